@@ -1,0 +1,122 @@
+"""The DAE protocol every solver consumes.
+
+A DAE is F(t, y, y') = 0 with n unknowns and n equations, of index two or
+less. What a solver may rely on:
+
+1. ``n``, ``names`` (one canonical dotted name per variable), ``units`` (SI
+   unit strings, "" for dimensionless), ``t0``.
+2. ``kinds``: int8 array of shape (n,), the class of each *variable*:
+   ``DIFFERENTIAL`` (its derivative appears), ``ALGEBRAIC`` (index 1: fixed
+   by the algebraic equations given the differential states) or ``INDEX2``
+   (fixed only through differentiated constraints, e.g. a Lagrange
+   multiplier or a constraint force of the velocity formulation).
+3. ``eq_kinds``: int8 array of shape (n,), the class of each *equation*:
+   ``DIFFERENTIAL`` (contains some y'), ``ALGEBRAIC`` (no y') or
+   ``CONSTRAINT`` (no y', and it constrains differential variables: it must be
+   differentiated once to fix the INDEX2 variables).
+4. ``y0``, ``yp0``: arrays (n,), the user's initial values and a guess of the
+   derivatives; not necessarily consistent.
+5. ``residual(t, y, yp)`` returns F, shape (n,).
+6. ``jacobians(t, y, yp)`` returns (dF/dy, dF/dy') as scipy.sparse CSC
+   matrices of shape (n, n), each with a sparsity pattern that never changes
+   between calls; ``jacobian(t, y, yp, c)`` returns the iteration matrix
+   dF/dy + c dF/dy' (CSC, fixed pattern).
+7. Events: ``n_events``; ``event_directions`` int8 (n_events,) with -1
+   (only falling zero crossings count), +1 (only rising) or 0 (both);
+   ``events(t, y, yp)`` the event functions, shape (n_events,);
+   ``on_event(t, y, yp, fired)`` is called once at a located event with
+   ``fired`` a bool array (n_events,); it may switch internal modes and
+   returns an :class:`EventAction`.
+8. ``set_mode_state(state)`` / ``mode_state()`` save and restore the
+   discrete state that ``on_event`` may change (so a solver can roll back).
+
+A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
+defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, Sequence, runtime_checkable
+
+import numpy as np
+import scipy.sparse as sp
+
+DIFFERENTIAL = 0
+ALGEBRAIC = 1
+INDEX2 = 2
+CONSTRAINT = 2  # equation class: a constraint to differentiate once
+
+KIND_NAMES = {DIFFERENTIAL: "differential", ALGEBRAIC: "algebraic", INDEX2: "index-2"}
+
+
+@dataclass
+class EventAction:
+    """What to do after an event.
+
+    ``y`` / ``yp``: new values (None keeps the current ones; the solver
+    re-initialises consistently either way). ``stop``: end the integration
+    here. ``message``: said in the results' event log.
+    """
+
+    y: np.ndarray | None = None
+    yp: np.ndarray | None = None
+    stop: bool = False
+    message: str = ""
+
+
+@runtime_checkable
+class DAE(Protocol):
+    n: int
+    names: Sequence[str]
+    units: Sequence[str]
+    kinds: np.ndarray
+    eq_kinds: np.ndarray
+    t0: float
+    y0: np.ndarray
+    yp0: np.ndarray
+    n_events: int
+    event_directions: np.ndarray
+
+    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray: ...
+
+    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]: ...
+
+    def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix: ...
+
+    def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray: ...
+
+    def on_event(self, t: float, y: np.ndarray, yp: np.ndarray, fired: np.ndarray) -> EventAction: ...
+
+    def mode_state(self) -> Any: ...
+
+    def set_mode_state(self, state: Any) -> None: ...
+
+
+class DAEBase:
+    """Defaults for the optional parts of the protocol (no events, no modes),
+    and ``jacobian`` from ``jacobians``.
+
+    A hand-written DAE subclasses this and sets ``n``, ``names``, ``units``,
+    ``kinds``, ``eq_kinds``, ``t0``, ``y0``, ``yp0`` and defines ``residual``
+    and ``jacobians``.
+    """
+
+    n_events: int = 0
+    event_directions: np.ndarray = np.zeros(0, dtype=np.int8)
+
+    def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix:
+        jy, jyp = self.jacobians(t, y, yp)
+        return (jy + c * jyp).tocsc()
+
+    def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+    def on_event(self, t: float, y: np.ndarray, yp: np.ndarray, fired: np.ndarray) -> EventAction:
+        return EventAction()
+
+    def mode_state(self) -> Any:
+        return None
+
+    def set_mode_state(self, state: Any) -> None:
+        return None
