@@ -1,0 +1,13 @@
+"""Published DAE test problems with reference solutions, on the DAE protocol
+of :mod:`bondflow.dae` (numpy and scipy only).
+
+Problems: :class:`Robertson`, :class:`Pendulum` (index 2), :class:`Transistor`,
+:class:`SliderCrank` (index 2), :class:`CarAxis` (index-2 GGL form),
+:class:`RCLadder`. Scores: :func:`scd`, :func:`mescd`.
+"""
+
+from ._base import ODEForm, Reference, ReferenceProblem
+from .robertson import Robertson
+from .scores import mescd, scd
+
+__all__ = ["ODEForm", "Reference", "ReferenceProblem", "Robertson", "mescd", "scd"]

@@ -1,0 +1,143 @@
+"""Shared pieces of the reference problems: the reference record, the optional
+ODE form, and the base class.
+
+Every problem is a :class:`bondflow.dae.DAEBase` with analytic sparse
+Jacobians of fixed sparsity pattern. A problem may also offer
+
+- ``ode_form()``: an equivalent explicit ODE z' = f(t, z) (possibly in other
+  coordinates) and the map back to the DAE's y, so that scipy's ``solve_ivp``
+  can reproduce the reference;
+- ``casadi_residual(t, y, yp)``: the residual written with generic arithmetic
+  and the math functions of :func:`_math_for`, so that the same code builds a
+  CasADi SX expression (the benchmarks use it). Nothing here imports casadi
+  unless such an expression is passed in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from bondflow.dae import DAEBase
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A published reference solution at one time.
+
+    ``t_end``: end time [s or the problem's time unit]. ``y``: reference
+    values, shape (len(indices),), of the variables ``indices`` (indices into
+    the DAE's y; all of them when the whole state is known). ``source``: where
+    the numbers come from. ``rtol``/``atol``: the error weights the published
+    scores use (scalars or arrays shaped like ``y``), ``None`` when the
+    problem states none.
+    """
+
+    t_end: float
+    y: np.ndarray
+    indices: np.ndarray
+    source: str
+    rtol: float | np.ndarray | None = None
+    atol: float | np.ndarray | None = None
+
+    def select(self, y_full: np.ndarray) -> np.ndarray:
+        """The components of a full DAE state (n,) that this reference covers."""
+        return np.asarray(y_full)[self.indices]
+
+
+@dataclass
+class ODEForm:
+    """An explicit ODE equivalent to a DAE, for scipy's ``solve_ivp``.
+
+    ``fun(t, z)`` -> z' (m,); ``jac(t, z)`` -> dense or sparse (m, m) or None;
+    ``z0`` (m,); ``to_y(t, z)`` maps z (m,) to the DAE's full state y (n,).
+    """
+
+    fun: Callable[[float, np.ndarray], np.ndarray]
+    jac: Callable[[float, np.ndarray], Any] | None
+    z0: np.ndarray
+    to_y: Callable[[float, np.ndarray], np.ndarray]
+    note: str = ""
+
+
+def _math_for(*xs: Any) -> ModuleType:
+    """numpy for floats and arrays; casadi when any argument is a CasADi
+    symbol (SX/MX/DM). casadi is imported only in that case."""
+    for x in xs:
+        if type(x).__module__.startswith("casadi"):
+            import casadi  # noqa: PLC0415 - optional, benchmarks only
+
+            return casadi
+    return np
+
+
+def csc_from_pattern(n: int, rows: np.ndarray, cols: np.ndarray) -> tuple[sp.csc_matrix, np.ndarray]:
+    """A CSC matrix (n, n) with the structural nonzeros (rows, cols), all
+    stored (even where a value is 0), and the permutation ``perm`` such that
+    ``mat.data[:] = values[perm]`` fills it from values listed in the order of
+    (rows, cols). The pattern then never changes between calls."""
+    rows = np.asarray(rows, dtype=np.int64)
+    cols = np.asarray(cols, dtype=np.int64)
+    order = np.lexsort((rows, cols))  # column-major, rows sorted within a column
+    r, c = rows[order], cols[order]
+    if len(r) > 1 and np.any((np.diff(c) == 0) & (np.diff(r) == 0)):
+        raise ValueError("duplicate (row, col) in a Jacobian pattern")
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.add.at(indptr, c + 1, 1)
+    indptr = np.cumsum(indptr).astype(np.int32)
+    mat = sp.csc_matrix((np.zeros(len(r)), r.astype(np.int32), indptr), shape=(n, n))
+    return mat, order
+
+
+class PatternMatrix:
+    """A sparse matrix with a fixed pattern, refilled from a value vector.
+
+    Build it once from the structural (rows, cols); ``fill(values)`` returns
+    a fresh CSC matrix (a copy, so callers may keep it) with those values.
+    """
+
+    def __init__(self, n: int, rows: Sequence[int], cols: Sequence[int]):
+        self.n = n
+        self._mat, self._perm = csc_from_pattern(n, np.asarray(rows), np.asarray(cols))
+
+    @property
+    def nnz(self) -> int:
+        return self._mat.nnz
+
+    def fill(self, values: np.ndarray) -> sp.csc_matrix:
+        m = self._mat.copy()
+        m.data[:] = np.asarray(values, dtype=float)[self._perm]
+        return m
+
+
+class ReferenceProblem(DAEBase):
+    """Base of the reference problems: names, units, kinds, initial values,
+    a :class:`Reference`, and a check that the protocol attributes agree."""
+
+    title: str = ""
+    n: int
+    names: list[str]
+    units: list[str]
+    kinds: np.ndarray
+    eq_kinds: np.ndarray
+    t0: float = 0.0
+    y0: np.ndarray
+    yp0: np.ndarray
+    reference: Reference
+
+    def _check(self) -> None:
+        n = self.n
+        for attr in ("names", "units", "kinds", "eq_kinds", "y0", "yp0"):
+            if len(getattr(self, attr)) != n:
+                raise ValueError(f"{type(self).__name__}.{attr} has length {len(getattr(self, attr))}, expected n = {n}")
+
+    def ode_form(self) -> ODEForm | None:
+        """An equivalent explicit ODE, or None when the problem has none."""
+        return None
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n={self.n})"

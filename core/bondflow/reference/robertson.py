@@ -1,0 +1,106 @@
+"""Robertson's chemical kinetics, DAE form (stiff, index 1).
+
+Robertson (1966); the DAE form of the Test Set for IVP Solvers and of
+SUNDIALS' ``idaRoberts_dns`` example. Equations (shared/REFERENCES.md)::
+
+    y1' = -0.04 y1 + 1e4 y2 y3
+    y2' =  0.04 y1 - 1e4 y2 y3 - 3e7 y2^2
+    0   =  y1 + y2 + y3 - 1
+
+written as F(t, y, y') = 0 with F1 = y1' + 0.04 y1 - 1e4 y2 y3,
+F2 = y2' - 0.04 y1 + 1e4 y2 y3 + 3e7 y2^2, F3 = y1 + y2 + y3 - 1.
+y(0) = (1, 0, 0), y'(0) = (-0.04, 0.04, 0) (consistent); t in [0, 4e10].
+Concentrations are dimensionless, t in seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from bondflow.dae import ALGEBRAIC, DIFFERENTIAL
+
+from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem
+
+K1, K2, K3 = 0.04, 1.0e4, 3.0e7
+
+#: Reference at t = 4e10 (reduced ODE, Radau at rtol 1e-13; shared/REFERENCES.md).
+ROBERTSON_REFERENCE = Reference(
+    t_end=4.0e10,
+    y=np.array([5.2083451767987e-08, 2.0833381779253e-13, 0.99999994791634]),
+    indices=np.arange(3),
+    source="shared/REFERENCES.md: reduced ODE, Radau at rtol 1e-13",
+)
+
+#: Peer figures (SUNDIALS IDA, analytic Jacobian, atol = rtol*(1e-4, 1e-10, 1e-4)).
+ATOL_WEIGHTS = np.array([1e-4, 1e-10, 1e-4])
+
+
+class Robertson(ReferenceProblem):
+    """Robertson DAE, n = 3: variables y1, y2 (differential), y3 (algebraic).
+
+    Equations 1, 2 differential, 3 algebraic (conservation of mass).
+    ``reference``: full state at t = 4e10. Suggested tolerances:
+    atol = rtol * ATOL_WEIGHTS (the weights of the published peer figures);
+    the atol trap is atol(y2) = 1e-6.
+    """
+
+    title = "Robertson (DAE form, index 1)"
+
+    def __init__(self) -> None:
+        self.n = 3
+        self.names = ["y1", "y2", "y3"]
+        self.units = ["", "", ""]
+        self.kinds = np.array([DIFFERENTIAL, DIFFERENTIAL, ALGEBRAIC], dtype=np.int8)
+        self.eq_kinds = np.array([DIFFERENTIAL, DIFFERENTIAL, ALGEBRAIC], dtype=np.int8)
+        self.t0 = 0.0
+        self.y0 = np.array([1.0, 0.0, 0.0])
+        self.yp0 = np.array([-K1, K1, 0.0])
+        self.reference = ROBERTSON_REFERENCE
+        # dF/dy: rows 0,1 depend on y1, y2, y3; row 2 on all three.
+        self._jy = PatternMatrix(3, [0, 0, 0, 1, 1, 1, 2, 2, 2], [0, 1, 2, 0, 1, 2, 0, 1, 2])
+        self._jyp = sp.csc_matrix(([1.0, 1.0], ([0, 1], [0, 1])), shape=(3, 3))
+        self._check()
+
+    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        """F (3,) at time t [s], state y (3,), derivative yp (3,) [1/s]."""
+        y1, y2, y3 = y
+        return np.array([
+            yp[0] + K1 * y1 - K2 * y2 * y3,
+            yp[1] - K1 * y1 + K2 * y2 * y3 + K3 * y2 * y2,
+            y1 + y2 + y3 - 1.0,
+        ])
+
+    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """(dF/dy, dF/dy'), each CSC (3, 3) with a fixed pattern."""
+        _, y2, y3 = y
+        jy = self._jy.fill([K1, -K2 * y3, -K2 * y2,
+                            -K1, K2 * y3 + 2 * K3 * y2, K2 * y2,
+                            1.0, 1.0, 1.0])
+        return jy, self._jyp.copy()
+
+    def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
+        """The residual as a list of 3 expressions, generic in the number type."""
+        return [yp[0] + K1 * y[0] - K2 * y[1] * y[2],
+                yp[1] - K1 * y[0] + K2 * y[1] * y[2] + K3 * y[1] * y[1],
+                y[0] + y[1] + y[2] - 1.0]
+
+    def ode_form(self) -> ODEForm:
+        """The reduced ODE in (y1, y2) with y3 = 1 - y1 - y2 eliminated."""
+
+        def fun(t: float, z: np.ndarray) -> np.ndarray:
+            y1, y2 = z
+            y3 = 1.0 - y1 - y2
+            return np.array([-K1 * y1 + K2 * y2 * y3, K1 * y1 - K2 * y2 * y3 - K3 * y2 * y2])
+
+        def jac(t: float, z: np.ndarray) -> np.ndarray:
+            y1, y2 = z
+            y3 = 1.0 - y1 - y2
+            # d(y2 y3)/dy1 = -y2; d(y2 y3)/dy2 = y3 - y2
+            return np.array([[-K1 - K2 * y2, K2 * (y3 - y2)],
+                             [K1 + K2 * y2, -K2 * (y3 - y2) - 2 * K3 * y2]])
+
+        def to_y(t: float, z: np.ndarray) -> np.ndarray:
+            return np.array([z[0], z[1], 1.0 - z[0] - z[1]])
+
+        return ODEForm(fun, jac, np.array([1.0, 0.0]), to_y, note="reduced ODE, y3 = 1 - y1 - y2")
