@@ -1,0 +1,518 @@
+"""Variable-coefficient BDF integrator for F(t, y, y') = 0 of index <= 2.
+
+The method is DASSL's (Brenan, Campbell & Petzold, *Numerical Solution of
+Initial-Value Problems in DAEs*, SIAM 1996, ch. 5): the solution history is
+kept as modified divided differences phi_j(n), the BDF coefficients are
+recomputed from the actual step history (the *variable-coefficient* form, not
+the fixed-leading-coefficient form of Jackson & Sacks-Davis 1980), orders 1-5,
+and the corrector is a modified Newton iteration with a reused iteration
+matrix dF/dy + cj dF/dy'.
+
+This module does one step at a time; :func:`bondflow.solver.solve` drives it
+(output, events, re-initialisation, results).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from bondflow.dae import DAE, INDEX2
+
+# --- constants of the method --------------------------------------------------
+#: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
+MAX_ORDER = 5
+#: Newton iterations per corrector solve (DASSL ``MAXIT``).
+MAX_NEWTON = 4
+#: Newton convergence test S * ||delta|| <= NEWTON_TOL (DASSL, 0.33).
+NEWTON_TOL = 0.33
+#: Newton rate above which the iteration is declared divergent (DASSL, 0.9).
+MAX_RATE = 0.9
+#: Reference convergence rate that sets the cj-ratio window for reusing the
+#: iteration matrix: refactor when cj/cjold leaves [(1-x)/(1+x), (1+x)/(1-x)]
+#: = [0.6, 1.667] (DASSL ``XRATE`` = 0.25).
+XRATE = 0.25
+#: Convergence failures with a current matrix allowed per step (DASSL, 10).
+MAX_CONV_FAILS = 10
+#: Singular iteration matrices allowed per step (DASSL, 3).
+MAX_SINGULAR = 3
+#: Step reduction after a convergence failure (DASSL, 0.25).
+CONV_FAIL_FACTOR = 0.25
+#: Error-test failure step factor bounds (DASSL: r in [0.25, 0.9], safety 0.9).
+ETF_MIN, ETF_MAX, ETF_SAFETY = 0.25, 0.9, 0.9
+#: Step growth after success: double if r >= 2, keep if 1 < r < 2, else shrink
+#: to r in [0.5, 0.9] (DASSL).
+GROW_MAX, SHRINK_MIN, SHRINK_MAX = 2.0, 0.5, 0.9
+#: Default bound between dense and sparse LU, number of unknowns (bondflow:
+#: below this a dense LAPACK factorisation is faster than SuperLU).
+DENSE_MAX_N = 150
+UROUND = float(np.finfo(float).eps)
+
+# step() return codes
+OK = 0
+FAIL_ERROR_TEST = 1   # step size too small after error-test failures
+FAIL_CONVERGENCE = 2  # repeated Newton convergence failures
+FAIL_SINGULAR = 3     # singular iteration matrix, repeatedly
+FAIL_HMIN = 4         # step size underflow
+
+
+class LinearSolver:
+    """LU of the iteration matrix, dense (LAPACK getrf) or sparse (SuperLU)."""
+
+    def __init__(self, n: int, kind: str) -> None:
+        if kind == "auto":
+            kind = "dense" if n <= DENSE_MAX_N else "sparse"
+        if kind not in ("dense", "sparse"):
+            raise ValueError(f"linear_solver must be 'auto', 'dense' or 'sparse', got {kind!r}")
+        self.kind = kind
+        self._lu: Any = None
+
+    def factor(self, mat: sp.spmatrix) -> bool:
+        """Factor ``mat`` (n, n); False when it is singular."""
+        if self.kind == "dense":
+            a = mat.toarray() if sp.issparse(mat) else np.array(mat, dtype=float)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                lu, piv = sla.lu_factor(a, check_finite=False, overwrite_a=True)
+            d = np.abs(np.diagonal(lu))
+            if not np.all(np.isfinite(d)) or d.min() == 0.0 or d.min() <= UROUND * 1e-3 * d.max():
+                self._lu = None
+                return False
+            self._lu = (lu, piv)
+            return True
+        try:
+            self._lu = spla.splu(sp.csc_matrix(mat))
+        except RuntimeError:  # "Factor is exactly singular"
+            self._lu = None
+            return False
+        return True
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.kind == "dense":
+            return sla.lu_solve(self._lu, b, check_finite=False)
+        return self._lu.solve(b)
+
+
+class BDF:
+    """One-step-at-a-time variable-coefficient BDF for a :class:`bondflow.dae.DAE`.
+
+    Contract:
+
+    1. ``BDF(dae, t, y, yp, t_stop, ...)`` takes *consistent* values y, yp
+       (n,) at t (see :mod:`bondflow.solver.initial`) and never steps past
+       ``t_stop``.
+    2. ``step()`` attempts steps until one is accepted or the step is given
+       up; it returns ``OK`` or a ``FAIL_*`` code. On ``OK``, ``t``, ``y``,
+       ``yp`` hold the new point, ``h_used``/``k_used`` the step and order just
+       used; ``h``/``k`` are the proposals for the next step. On failure the
+       state is the last accepted point, ``message`` says why and
+       ``dominant`` lists (name, weighted value) of the variables that
+       dominate the failing error estimate or Newton correction.
+    3. ``interpolate(ts)`` evaluates the interpolating polynomial of the last
+       step (dense output) at times ts (m,) in [t - h_used, t]: (y (m, n),
+       yp (m, n)).
+    4. ``restart(t, y, yp, h)`` drops the history (after an event) and starts
+       again at order 1.
+    5. Error control: weighted RMS norm with weights rtol*|y| + atol; INDEX2
+       variables excluded from the local error test (``index2="exclude"``,
+       the Newton test still includes them) or their error multiplied by h
+       (``index2="scale"``).
+    6. Iteration matrix reuse (DASSL): refactor when cj/cjold leaves
+       [0.6, 1.667], after a convergence failure with a stale matrix, or
+       after a convergence failure; a stale-matrix Newton step is scaled by
+       2/(1 + cj/cjold).
+    7. Counters: ``nst`` steps, ``netf`` error-test failures, ``ncfn``
+       convergence failures, ``nre`` residual evaluations, ``nje`` Jacobian
+       (iteration matrix) evaluations, ``nlu`` LU factorisations, ``nni``
+       Newton iterations.
+    """
+
+    def __init__(self, dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, t_stop: float, *,
+                 rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8,
+                 max_order: int = MAX_ORDER, max_step: float = math.inf, h0: float | None = None,
+                 index2: str = "exclude", linear_solver: str = "auto") -> None:
+        self.dae = dae
+        n = self.n = int(dae.n)
+        if not 1 <= max_order <= MAX_ORDER:
+            raise ValueError(f"max_order must be in 1..{MAX_ORDER}, got {max_order}")
+        if index2 not in ("exclude", "scale"):
+            raise ValueError(f"index2 must be 'exclude' or 'scale', got {index2!r}")
+        self.max_order = int(max_order)
+        self.hmax = float(max_step)
+        if not self.hmax > 0:
+            raise ValueError(f"max_step must be > 0, got {max_step}")
+        self.t_stop = float(t_stop)
+        self.span = abs(self.t_stop - float(t))
+        self.rtol = np.broadcast_to(np.asarray(rtol, dtype=float), (n,)).copy()
+        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+        if np.any(self.rtol < 0) or np.any(self.atol < 0) or np.any(self.rtol + self.atol <= 0):
+            raise ValueError("rtol and atol must be >= 0 and not both 0 for any variable")
+        self.index2 = index2
+        self.i2 = np.asarray(dae.kinds) == INDEX2
+        self.has_i2 = bool(self.i2.any())
+        self.names = list(dae.names)
+        self.lin = LinearSolver(n, linear_solver)
+        self.nst = self.netf = self.ncfn = self.nre = self.nje = self.nlu = self.nni = 0
+        self.message = ""
+        self.dominant: list[tuple[str, float]] = []
+        # work arrays, allocated once
+        self.phi = np.zeros((MAX_ORDER + 2, n))
+        self.psi = np.zeros(MAX_ORDER + 1)
+        self.alpha = np.zeros(MAX_ORDER + 1)
+        self.beta = np.zeros(MAX_ORDER + 1)
+        self.gamma = np.zeros(MAX_ORDER + 1)
+        self.sigma = np.zeros(MAX_ORDER + 1)
+        self.e = np.zeros(n)
+        self.iw = np.zeros(n)
+        self.iw_err = np.zeros(n)
+        self._buf = np.zeros(n)
+        self.restart(t, y, yp, h0)
+
+    # --- bookkeeping ------------------------------------------------------------
+    def restart(self, t: float, y: np.ndarray, yp: np.ndarray, h0: float | None = None) -> None:
+        """Start (again) at order 1 from consistent (t, y, yp)."""
+        self.t = float(t)
+        self.y = np.array(y, dtype=float)
+        self.yp = np.array(yp, dtype=float)
+        self._set_weights(self.y)
+        tdist = self.t_stop - self.t
+        if h0 is None:
+            # DASSL's initial step: 0.001 of the span, or 0.5/||y'|| if smaller.
+            h = 1e-3 * abs(tdist) if tdist != 0 else 1e-6
+            ypnorm = self._wrms(self.yp, self.iw)
+            if ypnorm > 0.5 / h:
+                h = 0.5 / ypnorm
+        else:
+            h = abs(float(h0))
+        h = min(h, self.hmax)
+        self.h = math.copysign(max(h, 4 * UROUND * max(abs(self.t), 1.0)), tdist if tdist != 0 else 1.0)
+        self.k = 1
+        self.kold = 0
+        self.hold = 0.0
+        self.ns = 0
+        self.phase = 0  # 0: start-up phase (raise order, double h); 1: normal
+        self.jcalc = -1  # -1: need a new matrix; 0: current this step; 1: from an earlier step
+        self.cj = 0.0
+        self.cjold = 1.0 / self.h
+        self.s = 100.0
+        self.phi[:] = 0.0
+        self.phi[0] = self.y
+        self.psi[:] = 0.0
+        self.h_used = 0.0
+        self.k_used = 0
+
+    def _set_weights(self, y: np.ndarray) -> None:
+        np.abs(y, out=self._buf)
+        self._buf *= self.rtol
+        self._buf += self.atol
+        np.divide(1.0, self._buf, out=self.iw)
+
+    def _wrms(self, v: np.ndarray, iw: np.ndarray) -> float:
+        b = np.multiply(v, iw, out=self._buf)
+        return math.sqrt(float(b @ b) / self.n)
+
+    def _res(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        self.nre += 1
+        return np.asarray(self.dae.residual(t, y, yp), dtype=float)
+
+    def _dominant(self, v: np.ndarray, iw: np.ndarray, count: int = 3) -> list[tuple[str, float]]:
+        w = np.abs(v * iw)
+        w[~np.isfinite(w)] = np.inf
+        order = np.argsort(-w)[:count]
+        return [(self.names[i], float(w[i])) for i in order if w[i] > 0]
+
+    # --- dense output -----------------------------------------------------------
+    def interpolate(self, ts: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Interpolating polynomial of the last step at ts (m,): y, yp (m, n).
+
+        DASSL's DDATRP: y(t) = sum_j c_j(t) phi_j with products of
+        (t - t_n + psi_{j-1}) / psi_j.
+        """
+        ts = np.atleast_1d(np.asarray(ts, dtype=float))
+        m = ts.shape[0]
+        kk = self.kold
+        dt = ts - self.t
+        c = np.ones(m)
+        d = np.zeros(m)
+        cs = np.zeros((m, kk + 1))
+        ds = np.zeros((m, kk + 1))
+        cs[:, 0] = 1.0
+        if kk > 0:
+            psi = self.psi
+            gam = dt / psi[0]
+            for j in range(1, kk + 1):
+                d = d * gam + c / psi[j - 1]
+                c = c * gam
+                gam = (dt + psi[j - 1]) / psi[j]
+                cs[:, j] = c
+                ds[:, j] = d
+        ph = self.phi[: kk + 1]
+        return cs @ ph, ds @ ph
+
+    # --- one step ---------------------------------------------------------------
+    def step(self) -> int:
+        """Take one step (retrying as needed); return OK or a FAIL_* code."""
+        ncf = nef = nsf = 0
+        phi, psi, alpha, beta, gamma, sigma = self.phi, self.psi, self.alpha, self.beta, self.gamma, self.sigma
+        e = self.e
+        # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
+        # may be far away; IDA only asks that t + h != t)
+        hmin = max(4.0 * UROUND * abs(self.t), 1e-280)
+        while True:
+            # keep within max_step and do not pass t_stop
+            h = self.h
+            if abs(h) > self.hmax:
+                h = math.copysign(self.hmax, h)
+            if (self.t + h - self.t_stop) * h > 0 or abs(self.t_stop - self.t - h) <= 4 * UROUND * abs(self.t_stop):
+                h = self.t_stop - self.t
+            if abs(h) < hmin:
+                self.message = f"step size {abs(h):.3g} fell below the minimum {hmin:.3g}"
+                return FAIL_HMIN
+            if self.kold == 0:
+                # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
+                phi[1] = h * self.yp
+                psi[0] = h
+            self.h = h
+            k = self.k
+            kp1 = k + 1
+            # --- coefficients (DDASTP block 200) ---
+            if h != self.hold or k != self.kold:
+                self.ns = 0
+            self.ns = ns = min(self.ns + 1, self.kold + 2)
+            if kp1 >= ns:
+                beta[0] = alpha[0] = sigma[0] = 1.0
+                gamma[0] = 0.0
+                temp1 = h
+                for i in range(1, kp1):
+                    temp2 = psi[i - 1]
+                    psi[i - 1] = temp1
+                    beta[i] = beta[i - 1] * psi[i - 1] / temp2
+                    temp1 = temp2 + h
+                    alpha[i] = h / temp1
+                    sigma[i] = i * sigma[i - 1] * alpha[i]
+                    gamma[i] = gamma[i - 1] + alpha[i - 1] / h
+                psi[k] = temp1
+            alphas = -sum(1.0 / i for i in range(1, kp1))
+            alpha0 = -float(alpha[:k].sum())
+            cj = -alphas / h
+            self.cj = cj
+            ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
+            ratio = cj / self.cjold
+            lo = (1.0 - XRATE) / (1.0 + XRATE)
+            if ratio < lo or ratio > 1.0 / lo:
+                self.jcalc = -1
+            if kp1 >= ns + 1:
+                phi[ns:kp1] *= beta[ns:kp1, None]
+            t_new = self.t + h
+            # error-test weights: INDEX2 variables excluded or scaled by h
+            iw_err = self.iw_err
+            iw_err[:] = self.iw
+            if self.has_i2:
+                iw_err[self.i2] = 0.0 if self.index2 == "exclude" else self.iw[self.i2] * abs(h)
+            # --- predict and correct (blocks 300-375) ---
+            while True:
+                y = phi[:kp1].sum(axis=0)
+                yp = gamma[1:kp1] @ phi[1:kp1]
+                pnorm = self._wrms(y, self.iw)
+                status = self._correct(t_new, y, yp, cj, pnorm)
+                if status == 1 and self.jcalc == 1:
+                    self.jcalc = -1  # stale matrix: redo the step with a fresh one
+                    continue
+                break
+            if status == 0:
+                # --- error estimates at orders k, k-1, k-2 (block 400) ---
+                enorm = self._wrms(e, iw_err)
+                erk = sigma[k] * enorm
+                terk = (k + 1) * erk
+                est = erk
+                knew = k
+                terkm1 = 0.0
+                erkm1 = 0.0
+                if k > 1:
+                    delta = phi[k] + e
+                    erkm1 = sigma[k - 1] * self._wrms(delta, iw_err)
+                    terkm1 = k * erkm1
+                    if k > 2:
+                        delta += phi[k - 1]
+                        erkm2 = sigma[k - 2] * self._wrms(delta, iw_err)
+                        terkm2 = (k - 1) * erkm2
+                        if max(terkm1, terkm2) <= terk:
+                            knew, est = k - 1, erkm1
+                    elif terkm1 <= 0.5 * terk:
+                        knew, est = k - 1, erkm1
+                err = ck * enorm
+                if err <= 1.0:
+                    self._accept(t_new, y, yp, h, k, knew, est, terk, terkm1)
+                    return OK
+            # --- failure: restore the history (block 600) ---
+            self.phase = 1
+            if kp1 >= ns + 1:
+                phi[ns:kp1] /= beta[ns:kp1, None]
+            for i in range(1, kp1):
+                psi[i - 1] = psi[i] - h
+            if status == 0:
+                # error-test failure
+                self.netf += 1
+                nef += 1
+                self.dominant = self._dominant(e, iw_err)
+                if nef == 1:
+                    self.k = knew
+                    r = ETF_SAFETY * (2.0 * est + 1e-4) ** (-1.0 / (knew + 1))
+                    r = max(ETF_MIN, min(ETF_MAX, r))
+                elif nef == 2:
+                    self.k = knew
+                    r = 0.25
+                else:
+                    self.k = 1
+                    r = 0.25
+                self.h = h * r
+                if abs(self.h) < hmin:
+                    self.message = (f"error test failed repeatedly (weighted error {err:.3g}) and the step size "
+                                    f"{abs(self.h):.3g} fell below the minimum {hmin:.3g}")
+                    return FAIL_ERROR_TEST
+            elif status == 2:
+                nsf += 1
+                self.ncfn += 1
+                self.h = h * 0.25
+                self.jcalc = -1
+                if nsf >= MAX_SINGULAR or abs(self.h) < hmin:
+                    self.message = f"the iteration matrix dF/dy + {cj:.3g} dF/dy' is singular"
+                    return FAIL_SINGULAR
+            else:
+                ncf += 1
+                self.ncfn += 1
+                self.h = h * CONV_FAIL_FACTOR
+                self.jcalc = -1
+                if ncf >= MAX_CONV_FAILS or abs(self.h) < hmin:
+                    why = "the Newton iteration failed to converge" + (
+                        f" {ncf} times" if ncf > 1 else "") + (
+                        "" if abs(self.h) >= hmin else f" and the step size fell below the minimum {hmin:.3g}")
+                    self.message = why + (f" ({self._newton_why})" if self._newton_why else "")
+                    return FAIL_CONVERGENCE
+
+    def _correct(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float, pnorm: float) -> int:
+        """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred).
+
+        Updates y, yp in place and accumulates the correction in self.e.
+        Returns 0 converged, 1 not converged, 2 singular matrix.
+        """
+        e = self.e
+        e[:] = 0.0
+        self._newton_why = ""
+        res = self._res(t, y, yp)
+        if not np.all(np.isfinite(res)):
+            self._newton_why = "residual not finite"
+            self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
+            return 1
+        if self.jcalc == -1:
+            self.nje += 1
+            mat = self.dae.jacobian(t, y, yp, cj)
+            self.nlu += 1
+            self.jcalc = 0
+            self.cjold = cj
+            self.s = 100.0
+            if not self.lin.factor(mat):
+                self._newton_why = "singular iteration matrix"
+                return 2
+        scale = 2.0 / (1.0 + cj / self.cjold)
+        iw = self.iw
+        m = 0
+        oldnrm = 1.0
+        while True:
+            self.nni += 1
+            delta = self.lin.solve(res)
+            if scale != 1.0:
+                delta *= scale
+            y -= delta
+            e -= delta
+            yp -= cj * delta
+            delnrm = self._wrms(delta, iw)
+            if not math.isfinite(delnrm):
+                self._newton_why = "Newton correction not finite"
+                self.dominant = self._dominant(delta, iw)
+                return 1
+            if delnrm <= 100.0 * UROUND * pnorm:
+                return 0
+            if m == 0:
+                oldnrm = delnrm
+            else:
+                rate = (delnrm / oldnrm) ** (1.0 / m)
+                if rate > MAX_RATE:
+                    self._newton_why = f"diverging, rate {rate:.2f}"
+                    self.dominant = self._dominant(delta, iw)
+                    return 1
+                self.s = rate / (1.0 - rate)
+            if self.s * delnrm <= NEWTON_TOL:
+                return 0
+            m += 1
+            if m >= MAX_NEWTON:
+                self._newton_why = f"no convergence in {MAX_NEWTON} iterations"
+                self.dominant = self._dominant(delta, iw)
+                return 1
+            res = self._res(t, y, yp)
+            if not np.all(np.isfinite(res)):
+                self._newton_why = "residual not finite"
+                self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
+                return 1
+
+    def _accept(self, t_new: float, y: np.ndarray, yp: np.ndarray, h: float, k: int, knew: int,
+                est: float, terk: float, terkm1: float) -> None:
+        """Blocks 500-595 of DDASTP: order and step for the next step, update phi."""
+        phi, e = self.phi, self.e
+        kp1 = k + 1
+        kdiff = k - self.kold
+        kold = self.kold = k
+        self.hold = h
+        self.nst += 1
+        self.jcalc = 1 if self.jcalc == 0 else self.jcalc
+        maxord = self.max_order
+        hnew = h
+        if knew == k - 1 or k == maxord:
+            self.phase = 1
+        if self.phase == 0:
+            # start-up: raise the order and double the step
+            self.k = kp1
+            hnew = 2.0 * h
+        else:
+            newk = k
+            if knew == k - 1:
+                newk, est = k - 1, self._erkm1_est(terkm1, k)
+            elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
+                delta = e - phi[kp1]
+                erkp1 = self._wrms(delta, self.iw_err) / (k + 2)
+                terkp1 = (k + 2) * erkp1
+                if k == 1:
+                    if terkp1 < 0.5 * terk:
+                        newk, est = kp1, erkp1
+                elif terkm1 <= min(terk, terkp1):
+                    newk, est = k - 1, terkm1 / k
+                elif not (terkp1 >= terk or k == maxord):
+                    newk, est = kp1, erkp1
+            self.k = newk
+            r = (2.0 * est + 1e-4) ** (-1.0 / (newk + 1))
+            if r >= GROW_MAX:
+                hnew = 2.0 * h
+            elif r <= 1.0:
+                hnew = h * max(SHRINK_MIN, min(SHRINK_MAX, r))
+        self.h = hnew
+        if kold < maxord:
+            phi[kp1] = e
+        phi[k] += e
+        for j in range(k - 1, -1, -1):
+            phi[j] += phi[j + 1]
+        self.t = t_new
+        self.y = y
+        self.yp = yp
+        self.h_used = h
+        self.k_used = k
+        self._set_weights(y)
+
+    @staticmethod
+    def _erkm1_est(terkm1: float, k: int) -> float:
+        return terkm1 / k

@@ -1,0 +1,270 @@
+"""Consistent initial values for DAEs of index <= 2.
+
+Index 1 (after SUNDIALS IDA's ``IDA_YA_YDP_INIT``, Brown, Hindmarsh & Petzold,
+SIAM J. Sci. Comput. 19, 1998): keep the differential y, solve F = 0 for y' of
+the differential variables and y of the algebraic ones, by Newton's method
+with the DAE's Jacobians.
+
+Index 2 (rows with ``eq_kinds == CONSTRAINT``, velocity-level constraints
+g(t, y) = 0):
+
+A. correct the differential variables by a minimum-norm (in the error
+   weights) Gauss-Newton step so that the constraint rows and the algebraic
+   rows hold; algebraic variables move freely, index-2 variables stay;
+B. solve the differential and algebraic rows together with the constraint
+   rows differentiated once, dg/dt = g_t + g_y y' = 0 (g_t by a forward
+   difference in t, g_y the constraint rows of dF/dy), for y' of the
+   differential variables, y of the algebraic and of the index-2 variables.
+
+Without constraint rows, B is exactly the index-1 problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
+
+#: Newton iterations allowed in each phase (IDA's ``maxnit`` is 4 per Jacobian,
+#: up to 10 Jacobians; one full Newton with line search needs fewer).
+MAX_ITERS = 30
+#: Converged when the weighted RMS update is below this (IDA uses
+#: 0.33 * 0.01 in its own norm; we ask for more, as the start sets the BDF history).
+UPDATE_TOL = 1e-9
+DENSE_MAX_N = 150
+
+
+class InitError(RuntimeError):
+    """Consistent initialisation failed; the message says at which phase."""
+
+
+@dataclass
+class Change:
+    """One value that initialisation changed: ``name``, ``what`` ("y" or
+    "y'"), ``old``, ``new`` (in the variable's SI unit, per second for y')."""
+
+    name: str
+    what: str
+    old: float
+    new: float
+
+    @property
+    def delta(self) -> float:
+        return self.new - self.old
+
+
+@dataclass
+class InitRecord:
+    """What consistent initialisation did at time ``t``.
+
+    ``projected``: differential variables moved to satisfy the constraints
+    and algebraic equations (index 2, phase A); ``changes``: every value that
+    changed (y of algebraic and index-2 variables, y' of differential ones,
+    and projected differential y), largest relative change first;
+    ``residual``: max |F| over the non-constraint rows plus max |g| at the
+    end; ``iterations``: Newton iterations (both phases); ``nre``/``nje``.
+    """
+
+    t: float
+    changes: list[Change] = field(default_factory=list)
+    projected: list[Change] = field(default_factory=list)
+    residual: float = 0.0
+    iterations: int = 0
+    nre: int = 0
+    nje: int = 0
+
+    def summary(self, count: int = 5) -> str:
+        if not self.changes:
+            return f"t = {self.t:.6g}: initial values were consistent"
+        parts = [f"{c.name}{'' if c.what == 'y' else chr(39)} {c.old:.6g} -> {c.new:.6g}" for c in self.changes[:count]]
+        more = f" and {len(self.changes) - count} more" if len(self.changes) > count else ""
+        return f"t = {self.t:.6g}: changed " + ", ".join(parts) + more
+
+
+def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np.ndarray:
+    if a.shape[0] <= DENSE_MAX_N:
+        ad = a.toarray()
+        if least_squares:
+            return sla.lstsq(ad, b, check_finite=False)[0]
+        return sla.solve(ad, b, check_finite=False)
+    return spla.splu(sp.csc_matrix(a)).solve(b)
+
+
+def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
+                    rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8
+                    ) -> tuple[np.ndarray, np.ndarray, InitRecord]:
+    """Consistent (y, y') near the given ones at time t [s].
+
+    ``y``, ``yp``: arrays (n,), not modified. ``rtol``/``atol``: the error
+    weights (scalar or (n,)) used to measure changes and convergence.
+    Returns (y, yp, record). Raises :class:`InitError` when a phase fails.
+    """
+    n = dae.n
+    y = np.array(y, dtype=float)
+    yp = np.array(yp, dtype=float)
+    kinds = np.asarray(dae.kinds)
+    eqk = np.asarray(dae.eq_kinds)
+    names = list(dae.names)
+    rtol_a = np.broadcast_to(np.asarray(rtol, dtype=float), (n,))
+    atol_a = np.broadcast_to(np.asarray(atol, dtype=float), (n,))
+    rec = InitRecord(t=float(t))
+    y_start, yp_start = y.copy(), yp.copy()
+
+    dvar = np.flatnonzero(kinds == DIFFERENTIAL)
+    avar = np.flatnonzero(kinds == ALGEBRAIC)
+    ivar = np.flatnonzero(kinds == INDEX2)
+    crow = np.flatnonzero(eqk == CONSTRAINT)
+    arow = np.flatnonzero(eqk == ALGEBRAIC)
+    if len(dvar) + len(avar) + len(ivar) != n:
+        raise InitError(f"kinds must be DIFFERENTIAL, ALGEBRAIC or INDEX2 for every variable; got {sorted(set(kinds.tolist()))}")
+
+    def weights(v: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
+        if idx is None:
+            return 1.0 / (rtol_a * np.abs(v) + atol_a)
+        return 1.0 / (rtol_a[idx] * np.abs(v[idx]) + atol_a[idx])
+
+    def res(tt: float, yy: np.ndarray, yyp: np.ndarray) -> np.ndarray:
+        rec.nre += 1
+        return np.asarray(dae.residual(tt, yy, yyp), dtype=float)
+
+    def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        rec.nje += 1
+        jy, jyp = dae.jacobians(t, yy, yyp)
+        return sp.csc_matrix(jy), sp.csc_matrix(jyp)
+
+    # ---- phase A: project the differential variables onto g = 0, F_alg = 0 ----
+    rows = np.concatenate([arow, crow])
+    if len(crow):
+        cols_d, cols_a = dvar, avar
+        for it in range(MAX_ITERS):
+            r = res(t, y, yp)[rows]
+            if not np.all(np.isfinite(r)):
+                raise InitError(f"t = {t:.6g}: residual is not finite at the initial values (rows {rows[~np.isfinite(r)][:5].tolist()})")
+            jy, _ = jacs(y, yp)
+            jr = jy[rows]
+            jd = jr[:, cols_d]
+            ja = jr[:, cols_a]
+            wd = weights(y, cols_d)
+            nd, na, nr = len(cols_d), len(cols_a), len(rows)
+            # KKT system of  min ||W dy_d||^2  s.t.  J_d dy_d + J_a dy_a = -r
+            kkt = sp.bmat([[sp.diags(wd ** 2), None, jd.T],
+                           [sp.csc_matrix((na, nd)) if na else None, sp.csc_matrix((na, na)) if na else None, ja.T if na else None],
+                           [jd, ja if na else None, sp.csc_matrix((nr, nr))]], format="csc") if na else \
+                sp.bmat([[sp.diags(wd ** 2), jd.T], [jd, sp.csc_matrix((nr, nr))]], format="csc")
+            rhs = np.concatenate([np.zeros(nd + na), -r])
+            try:
+                sol = _lin_solve(kkt, rhs, least_squares=True)
+            except (RuntimeError, np.linalg.LinAlgError) as exc:
+                raise InitError(f"t = {t:.6g}: projection onto the constraints failed ({exc}); "
+                                "the constraint rows may be dependent or not involve differential variables") from exc
+            dyd, dya = sol[:nd], sol[nd:nd + na]
+            y[cols_d] += dyd
+            y[cols_a] += dya
+            rec.iterations += 1
+            upd = math.sqrt((np.sum((dyd * wd) ** 2) + np.sum((dya * weights(y, cols_a)) ** 2)) / max(nd + na, 1))
+            if upd <= UPDATE_TOL:
+                break
+        else:
+            raise InitError(f"t = {t:.6g}: projection onto the constraints did not converge in {MAX_ITERS} iterations")
+
+    # ---- phase B: y' of differential, y of algebraic and index-2 variables ----
+    ycols = np.concatenate([avar, ivar])
+    nd, ny = len(dvar), len(ycols)
+    is_c = np.zeros(n, dtype=bool)
+    is_c[crow] = True
+    pc = sp.diags(is_c.astype(float))
+    pn = sp.diags((~is_c).astype(float))
+    dt = math.sqrt(UROUND) * max(1.0, abs(t))
+
+    def resid_b(yy: np.ndarray, yyp: np.ndarray, jy: sp.csc_matrix | None) -> np.ndarray:
+        f = res(t, yy, yyp)
+        if len(crow):
+            gt = (res(t + dt, yy, yyp)[crow] - f[crow]) / dt
+            if jy is None:
+                jy = jacs(yy, yyp)[0]
+            f[crow] = gt + jy[crow] @ yyp
+        return f
+
+    def scaled_norm(f: np.ndarray) -> float:
+        return float(np.max(np.abs(f))) if len(f) else 0.0
+
+    jy, jyp = jacs(y, yp)
+    f = resid_b(y, yp, jy)
+    if not np.all(np.isfinite(f)):
+        raise InitError(f"t = {t:.6g}: residual is not finite at the initial values")
+    for it in range(MAX_ITERS):
+        # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
+        # linear in y' and taken as independent of y (quasi-Newton there).
+        m_d = pn @ jyp[:, dvar] + pc @ jy[:, dvar]
+        m_y = pn @ jy[:, ycols]
+        mat = sp.hstack([m_d, m_y], format="csc")
+        try:
+            du = _lin_solve(mat, -f)
+        except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
+            raise InitError(f"t = {t:.6g}: the initialisation matrix is singular ({exc}); for index 2 the constraint "
+                            "rows must fix the index-2 variables through the differential equations") from exc
+        if not np.all(np.isfinite(du)):
+            raise InitError(f"t = {t:.6g}: the initialisation matrix is singular")
+        # damped Newton: halve the step until the residual max-norm decreases
+        f0 = scaled_norm(f)
+        lam = 1.0
+        for _ in range(12):
+            y_try, yp_try = y.copy(), yp.copy()
+            yp_try[dvar] += lam * du[:nd]
+            y_try[ycols] += lam * du[nd:]
+            f_try = resid_b(y_try, yp_try, None)
+            if np.all(np.isfinite(f_try)) and (scaled_norm(f_try) <= (1 - 1e-4 * lam) * f0 or f0 == 0):
+                break
+            lam *= 0.5
+        y, yp, f = y_try, yp_try, f_try
+        rec.iterations += 1
+        wy = weights(y, ycols)
+        wyp = weights(yp, dvar)
+        upd = lam * math.sqrt((np.sum((du[:nd] * wyp) ** 2) + np.sum((du[nd:] * wy) ** 2)) / max(nd + ny, 1))
+        if upd <= UPDATE_TOL or scaled_norm(f) == 0.0:
+            break
+        jy, jyp = jacs(y, yp)
+    else:
+        worst = int(np.argmax(np.abs(f)))
+        raise InitError(f"t = {t:.6g}: consistent initialisation did not converge in {MAX_ITERS} Newton iterations; "
+                        f"largest residual {abs(f[worst]):.3g} in equation {worst}")
+    # derivatives of algebraic variables from the differentiated algebraic
+    # rows (a better first BDF predictor; y' of index-2 variables left as given)
+    if len(avar) and len(arow) == len(avar):
+        try:
+            fa = res(t, y, yp)
+            fat = (res(t + dt, y, yp)[arow] - fa[arow]) / dt
+            jy, _ = jacs(y, yp)
+            ja = jy[arow][:, avar]
+            rhs = -(fat + jy[arow][:, dvar] @ yp[dvar] + jy[arow][:, ivar] @ yp[ivar])
+            ypa = _lin_solve(ja, rhs)
+            if np.all(np.isfinite(ypa)):
+                yp[avar] = ypa
+        except (RuntimeError, np.linalg.LinAlgError, ValueError):
+            pass
+
+    fin = res(t, y, yp)
+    rec.residual = float(np.max(np.abs(fin))) if n else 0.0
+
+    def diff(old: np.ndarray, new: np.ndarray, idx: np.ndarray, what: str) -> list[Change]:
+        out = []
+        for i in idx:
+            if abs(new[i] - old[i]) > 1e-12 * max(abs(old[i]), abs(new[i]), 1e-300) + 1e-300:
+                out.append(Change(names[i], what, float(old[i]), float(new[i])))
+        return out
+
+    rec.projected = diff(y_start, y, dvar, "y")
+    rec.changes = rec.projected + diff(y_start, y, ycols, "y") + diff(yp_start, yp, dvar, "y'")
+    w_all = weights(y)
+    pos = {nm: i for i, nm in enumerate(names)}
+    rec.changes.sort(key=lambda c: -abs(c.delta) * w_all[pos[c.name]])
+    return y, yp, rec
+
+
+UROUND = float(np.finfo(float).eps)

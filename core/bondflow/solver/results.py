@@ -1,0 +1,395 @@
+"""The driver ``solve`` and its :class:`Results`.
+
+``solve`` initialises consistently, steps the BDF, writes output at the
+requested times (or every step), finds and handles events, and turns every
+way a run can end (success, an event's stop, a failure, Ctrl-C) into a
+:class:`Results` that keeps what was computed.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from bondflow.dae import DAE, EventAction
+
+from . import bdf as _bdf
+from .events import ChatterGuard, crossings, locate_root, root_tolerance
+from .initial import InitError, InitRecord, consistent_init
+
+#: Events within this many root tolerances after a restart that count as the
+#: same event (a function that restarts at its zero does not fire again).
+CHATTER_COUNT = 10
+
+
+@dataclass
+class EventRecord:
+    """One handled event: time [s], ``which`` (indices of the functions that
+    fired), ``names`` (their names if the DAE gives ``event_names``),
+    ``message`` (the EventAction's), ``stop``."""
+
+    t: float
+    which: list[int]
+    names: list[str]
+    message: str = ""
+    stop: bool = False
+
+
+@dataclass
+class Results:
+    """Output of :func:`solve`.
+
+    ``t`` (m,) [s]; ``y``, ``yp`` (m, n) in the variables' SI units (per
+    second for yp); ``names``/``units`` (n,); ``status``: "success",
+    "failed", "interrupted" or "stopped" (an event asked to stop);
+    ``message``; ``stats``: steps, failed_steps, error_test_failures,
+    convergence_failures, nre, nje, nlu, newton_iters, events, init_nre,
+    init_nje, time_s; ``events``: list of :class:`EventRecord`; ``initial``:
+    list of :class:`InitRecord` (the start, then one per event restart);
+    ``exception``: the exception text if one ended the run.
+    ``result["a.b"]`` is the column (m,) of the variable named "a.b".
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    yp: np.ndarray
+    names: list[str]
+    units: list[str]
+    status: str
+    message: str
+    stats: dict[str, Any]
+    events: list[EventRecord] = field(default_factory=list)
+    initial: list[InitRecord] = field(default_factory=list)
+    exception: str = ""
+    _dense: list[tuple[float, float, int, np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def index(self, name: str) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            close = [n for n in self.names if name.split(".")[-1] in n][:5]
+            hint = f"; similar: {', '.join(close)}" if close else ""
+            raise KeyError(f"no variable named {name!r} in the results ({len(self.names)} variables{hint})") from None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.y[:, self.index(name)]
+
+    def unit(self, name: str) -> str:
+        """SI unit string of the variable ``name`` ("" for dimensionless)."""
+        return self.units[self.index(name)]
+
+    def derivative(self, name: str) -> np.ndarray:
+        """Column (m,) of y' of ``name`` [unit/s]."""
+        return self.yp[:, self.index(name)]
+
+    def sol(self, t: float | np.ndarray) -> np.ndarray:
+        """Dense output: y at t (scalar -> (n,), array (m,) -> (m, n)).
+
+        Available when ``solve(..., dense_output=True)``; between steps it
+        is the BDF interpolating polynomial of the step covering t.
+        """
+        if self._dense is None:
+            raise RuntimeError("dense output was not kept: call solve(..., dense_output=True)")
+        ts = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty((len(ts), len(self.names)))
+        ends = np.array([d[0] for d in self._dense])
+        for j, tt in enumerate(ts):
+            i = int(np.searchsorted(ends, tt))
+            i = min(max(i, 0), len(self._dense) - 1)
+            t_end, _, kold, psi, phi = self._dense[i]
+            out[j] = _interp(t_end, kold, psi, phi, tt)
+        return out[0] if np.ndim(t) == 0 else out
+
+    def __repr__(self) -> str:
+        return (f"Results(status={self.status!r}, points={len(self.t)}, n={len(self.names)}, "
+                f"steps={self.stats.get('steps')}, message={self.message!r})")
+
+
+def _interp(t: float, kold: int, psi: np.ndarray, phi: np.ndarray, tt: float) -> np.ndarray:
+    dt = tt - t
+    out = phi[0].copy()
+    c, gam = 1.0, dt / psi[0] if kold > 0 else 0.0
+    for j in range(1, kold + 1):
+        c *= gam
+        gam = (dt + psi[j - 1]) / psi[j]
+        out += c * phi[j]
+    return out
+
+
+class _Out:
+    """Output buffer (grows by chunks, no per-point reallocation)."""
+
+    def __init__(self, n: int, on_step: Callable[[float, np.ndarray], Any] | None) -> None:
+        self.n = n
+        self.cap = 1024
+        self.t = np.empty(self.cap)
+        self.y = np.empty((self.cap, n))
+        self.yp = np.empty((self.cap, n))
+        self.m = 0
+        self.on_step = on_step
+
+    def add(self, t: np.ndarray, y: np.ndarray, yp: np.ndarray) -> None:
+        t = np.atleast_1d(t)
+        y = np.atleast_2d(y)
+        yp = np.atleast_2d(yp)
+        k = len(t)
+        if self.m + k > self.cap:
+            self.cap = max(2 * self.cap, self.m + k)
+            for name in ("t", "y", "yp"):
+                old = getattr(self, name)
+                new = np.empty((self.cap,) + old.shape[1:])
+                new[: self.m] = old[: self.m]
+                setattr(self, name, new)
+        self.t[self.m:self.m + k] = t
+        self.y[self.m:self.m + k] = y
+        self.yp[self.m:self.m + k] = yp
+        self.m += k
+        if self.on_step is not None:
+            for i in range(k):
+                self.on_step(float(t[i]), y[i].copy())
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.t[: self.m].copy(), self.y[: self.m].copy(), self.yp[: self.m].copy()
+
+
+def _check_atol_trap(dae: DAE, atol: np.ndarray, ymax: np.ndarray) -> str:
+    """A warning when some variable never grew beyond a tenth of its atol:
+    its error is then not controlled (Robertson's atol(y2) = 1e-6 trap)."""
+    bad = [i for i in range(dae.n) if ymax[i] > 0 and ymax[i] < 0.1 * atol[i]]
+    if not bad:
+        return ""
+    names = ", ".join(f"{dae.names[i]} (max |y| {ymax[i]:.3g}, atol {atol[i]:.3g})" for i in bad[:5])
+    return (f"warning: atol is larger than the solution for {names}: their error is not controlled; "
+            "lower atol for them")
+
+
+def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8,
+          t_eval: Sequence[float] | np.ndarray | None = None, max_order: int = 5, max_step: float = math.inf,
+          h0: float | None = None, index2: str = "exclude", linear_solver: str = "auto",
+          max_steps: int = 500_000, progress: Callable[[float, float], Any] | None = None,
+          on_step: Callable[[float, np.ndarray], Any] | None = None, dense_output: bool = False,
+          chatter_count: int = CHATTER_COUNT, chatter_window: float | None = None,
+          initialize: bool = True) -> Results:
+    """Integrate the DAE from ``dae.t0`` to ``t_end`` [s].
+
+    ``rtol``/``atol``: scalars or arrays (n,) (atol in the variables' units).
+    ``t_eval``: output times (ascending, within [t0, t_end]); None writes
+    every step. ``max_order`` 1..5, ``max_step`` [s], ``h0`` first step [s]
+    (None: chosen). ``index2``: "exclude" the INDEX2 variables from the
+    error test, or "scale" their error by h. ``linear_solver``: "auto"
+    (dense LU up to 150 unknowns, sparse above), "dense" or "sparse".
+    ``max_steps``: the run fails after this many steps. ``progress(t,
+    fraction)`` is called after every step; ``on_step(t, y)`` for every
+    output point (t, y (n,)), e.g. to stream to disk. ``dense_output``:
+    keep the interpolants for ``Results.sol``. ``chatter_count`` events
+    within ``chatter_window`` [s] (default 1e-9 of the span) stop the run as
+    "failed". ``initialize``: compute consistent values first (and after
+    every event).
+
+    Never raises for a failing integration: the status and message of the
+    returned :class:`Results` say what happened.
+    """
+    clock = _time.perf_counter()
+    n = int(dae.n)
+    t0 = float(dae.t0)
+    t_end = float(t_end)
+    if not t_end > t0:
+        raise ValueError(f"t_end ({t_end}) must be greater than the DAE's t0 ({t0})")
+    rtol_a = np.broadcast_to(np.asarray(rtol, dtype=float), (n,)).copy()
+    atol_a = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+    names = list(dae.names)
+    units = list(getattr(dae, "units", [""] * n))
+    if t_eval is not None:
+        t_eval = np.asarray(t_eval, dtype=float).ravel()
+        if np.any(np.diff(t_eval) < 0):
+            raise ValueError("t_eval must be ascending")
+        if len(t_eval) and (t_eval[0] < t0 or t_eval[-1] > t_end):
+            raise ValueError(f"t_eval must lie within [t0, t_end] = [{t0}, {t_end}]")
+    n_ev = int(getattr(dae, "n_events", 0))
+    directions = np.asarray(getattr(dae, "event_directions", np.zeros(n_ev)), dtype=int).reshape(n_ev)
+    ev_names = list(getattr(dae, "event_names", [f"event {i}" for i in range(n_ev)]))
+    out = _Out(n, on_step)
+    event_log: list[EventRecord] = []
+    init_log: list[InitRecord] = []
+    dense: list | None = [] if dense_output else None
+    status, message, exc_text = "success", "", ""
+    solver: _bdf.BDF | None = None
+    ymax = np.zeros(n)
+    ev_pos = 0  # next t_eval index
+    init_nre = init_nje = 0
+    n_events = 0
+
+    def stats() -> dict[str, Any]:
+        s = solver
+        d = {"steps": s.nst if s else 0, "failed_steps": (s.netf + s.ncfn) if s else 0,
+             "error_test_failures": s.netf if s else 0, "convergence_failures": s.ncfn if s else 0,
+             "nre": (s.nre if s else 0) + init_nre, "nje": (s.nje if s else 0) + init_nje,
+             "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
+             "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
+             "linear_solver": s.lin.kind if s else ""}
+        return d
+
+    def emit_teval(t_lo: float, t_hi: float, inclusive_lo: bool = False) -> None:
+        nonlocal ev_pos
+        if t_eval is None:
+            return
+        j = ev_pos
+        while j < len(t_eval) and (t_eval[j] <= t_hi):
+            j += 1
+        if j > ev_pos:
+            ts = t_eval[ev_pos:j]
+            yy, yyp = solver.interpolate(ts)
+            out.add(ts, yy, yyp)
+            ev_pos = j
+
+    def do_init(t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        nonlocal init_nre, init_nje
+        if not initialize:
+            return y, yp
+        y2, yp2, rec = consistent_init(dae, t, y, yp, rtol=rtol_a, atol=atol_a)
+        init_nre += rec.nre
+        init_nje += rec.nje
+        init_log.append(rec)
+        return y2, yp2
+
+    span = t_end - t0
+    guard = ChatterGuard(chatter_count, chatter_window if chatter_window is not None else
+                         max(1e-9 * span, 1000 * root_tolerance(t_end, 0.0)))
+    y = np.array(dae.y0, dtype=float)
+    yp = np.array(dae.yp0, dtype=float)
+    t = t0
+    try:
+        try:
+            y, yp = do_init(t0, y, yp)
+        except InitError as exc:
+            status, message = "failed", f"consistent initialisation failed at t = {t0:.6g}: {exc}"
+            out.add(np.array([t0]), y, yp)
+            raise _Stop from None
+        solver = _bdf.BDF(dae, t0, y, yp, t_end, rtol=rtol_a, atol=atol_a, max_order=max_order,
+                          max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver)
+        if t_eval is None or (len(t_eval) and t_eval[0] == t0):
+            out.add(np.array([t0]), y, yp)
+            if t_eval is not None:
+                ev_pos = int(np.searchsorted(t_eval, t0, side="right"))
+        np.maximum(ymax, np.abs(y), out=ymax)
+        g_lo = np.asarray(dae.events(t0, y, yp), dtype=float) if n_ev else None
+        while solver.t < t_end:
+            if solver.nst >= max_steps:
+                status = "failed"
+                message = (f"too many steps: {max_steps} steps reached at t = {solver.t:.10g} (h = {solver.h:.3g}); "
+                           "raise max_steps or check the model for fast dynamics or chattering")
+                break
+            t_old = solver.t
+            code = solver.step()
+            if code != _bdf.OK:
+                status = "failed"
+                dom = ", ".join(f"{nm} ({w:.3g})" for nm, w in solver.dominant)
+                message = (f"at t = {solver.t:.10g} with step h = {solver.h:.3g}: {solver.message}"
+                           + (f"; dominant variables (weighted): {dom}" if dom else ""))
+                break
+            t_new = solver.t
+            np.maximum(ymax, np.abs(solver.y), out=ymax)
+            if not np.all(np.isfinite(solver.y)):
+                status = "failed"
+                bad = [names[i] for i in np.flatnonzero(~np.isfinite(solver.y))[:5]]
+                message = f"at t = {t_new:.10g}: solution is not finite in {', '.join(bad)}"
+                break
+            if dense is not None:
+                dense.append((t_new, solver.h_used, solver.kold, solver.psi.copy(),
+                              solver.phi[: solver.kold + 1].copy()))
+            handled = False
+            if n_ev:
+                g_hi = np.asarray(dae.events(t_new, solver.y, solver.yp), dtype=float)
+                if crossings(g_lo, g_hi, directions).any():
+                    handled = True
+
+                    def g_of(tt: float) -> np.ndarray:
+                        yy, yyp = solver.interpolate(tt)
+                        return np.asarray(dae.events(tt, yy[0], yyp[0]), dtype=float)
+
+                    ttol = root_tolerance(t_new, solver.h_used)
+                    t_r, g_r, fired, _ = locate_root(g_of, t_old, g_lo, t_new, g_hi, directions, ttol)
+                    emit_teval(t_old, t_r)
+                    yy, yyp = solver.interpolate(t_r)
+                    y_ev, yp_ev = yy[0], yyp[0]
+                    if t_eval is None:
+                        out.add(np.array([t_r]), y_ev, yp_ev)
+                    action = dae.on_event(t_r, y_ev.copy(), yp_ev.copy(), fired.copy())
+                    if action is None:
+                        action = EventAction()
+                    n_events += 1
+                    which = np.flatnonzero(fired).tolist()
+                    event_log.append(EventRecord(t_r, which, [ev_names[i] for i in which], action.message,
+                                                 action.stop))
+                    if action.stop:
+                        status = "stopped"
+                        message = f"stopped by event at t = {t_r:.10g}" + (f": {action.message}" if action.message else "")
+                        # the solution ends at the event
+                        solver.t = t_r
+                        solver.y, solver.yp = y_ev.copy(), yp_ev.copy()
+                        break
+                    chat = guard.add(t_r)
+                    if chat:
+                        status, message = "failed", chat
+                        solver.t = t_r
+                        break
+                    y_new = y_ev.copy() if action.y is None else np.array(action.y, dtype=float)
+                    yp_new = yp_ev.copy() if action.yp is None else np.array(action.yp, dtype=float)
+                    try:
+                        y_new, yp_new = do_init(t_r, y_new, yp_new)
+                    except InitError as exc:
+                        status = "failed"
+                        message = f"re-initialisation after the event at t = {t_r:.10g} failed: {exc}"
+                        solver.t = t_r
+                        break
+                    if t_eval is None:
+                        out.add(np.array([t_r]), y_new, yp_new)
+                    elif ev_pos < len(t_eval) and t_eval[ev_pos] == t_r:
+                        pass
+                    # restart at order 1 with a small step: no larger than the last step
+                    # and DASSL's starting-step rule at the new state
+                    h_last = abs(solver.h_used)
+                    solver.restart(t_r, y_new, yp_new, None)
+                    solver.h = math.copysign(min(abs(solver.h), h_last), solver.h)
+                    g_lo = np.asarray(dae.events(t_r, y_new, yp_new), dtype=float)
+                else:
+                    g_lo = g_hi
+            if not handled:
+                if t_eval is None:
+                    out.add(np.array([t_new]), solver.y, solver.yp)
+                else:
+                    emit_teval(t_old, t_new)
+            if progress is not None:
+                progress(solver.t, (solver.t - t0) / span)
+    except _Stop:
+        pass
+    except KeyboardInterrupt:
+        status = "interrupted"
+        tt = solver.t if solver else t0
+        message = f"interrupted (KeyboardInterrupt) at t = {tt:.10g}; results up to that time are kept"
+    except Exception as exc:  # noqa: BLE001 - a failing model keeps its results
+        status = "failed"
+        tt = solver.t if solver else t0
+        message = f"at t = {tt:.10g}: {type(exc).__name__} raised: {exc}"
+        exc_text = traceback.format_exc()
+    if status == "success":
+        message = f"reached t_end = {t_end:.10g}"
+        trap = _check_atol_trap(dae, atol_a, ymax)
+        if trap:
+            message += "; " + trap
+    tt, yy, yyp = out.arrays()
+    res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense)
+    return res
+
+
+class _Stop(Exception):
+    pass
