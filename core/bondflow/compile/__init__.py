@@ -1,0 +1,331 @@
+"""The compiler: a model tree to one DAE F(t, y, y') = 0.
+
+1. :mod:`.flatten` resolves word models to leaf components, bonds and signal
+   links and infers the domain of every port.
+2. Bond variables are joined by junction equalities and two-term balances in
+   a signed union-find (:mod:`.aliases`): one unknown per class.
+3. Each component type's residuals and partial derivatives are derived once
+   (:mod:`.kernels`) and evaluated over all instances through index arrays.
+4. :mod:`.structure` classifies variables and equations and finds singular or
+   index > 2 systems, naming the components involved.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..components import Component, ModelError
+from ..junctions import Junction
+from ..models import Model
+from ..ports import Power
+from ..units import UnitError, fill_placeholders, to_si
+from .aliases import eliminate
+from .flatten import Flat, flatten
+from .kernels import Kernel, kernel_for
+from .structure import StructuralError, analyse
+from .system import CompiledDAE, Group
+
+__all__ = ["compile_model", "CompiledDAE", "StructuralError"]
+
+
+def _port_label(flat: Flat, pid: int, k: int, letter: str) -> str:
+    d = flat.pid_domain[pid]
+    base = flat.port_path(pid)
+    if d.size == 1:
+        return f"{base}.{letter}"
+    return f"{base}.{(d.effort_names if letter == 'e' else d.flow_names)[k]}"
+
+
+def compile_model(root: Model) -> CompiledDAE:
+    """Compile ``root`` (a :class:`~bondflow.models.Model`) into a :class:`CompiledDAE`.
+
+    Raises :class:`ModelError` (dangling port, domain clash, bad parameter),
+    :class:`~bondflow.units.UnitError`, or :class:`StructuralError` (singular,
+    index above two) with the components named.
+    """
+    if isinstance(root, Component):
+        wrapper = Model("root")
+        wrapper.add(root.name or type(root).__name__.lower(), root)
+        root = wrapper
+    flat = flatten(root)
+    leaves, paths = flat.leaves, flat.paths
+    sizes_pid = np.array([d.size for d in flat.pid_domain], dtype=np.int64)
+    n_bond = len(flat.bond_tail)
+    bond_size = sizes_pid[np.asarray(flat.bond_tail, dtype=np.int64)] if n_bond else np.zeros(0, np.int64)
+    bond_base = np.concatenate([[0], np.cumsum(2 * bond_size)]).astype(np.int64)
+    n_raw = int(bond_base[-1])
+    # signal outputs get one raw variable each
+    sig_raw: dict[tuple[int, str], int] = {}
+    for i, comp in enumerate(leaves):
+        for spec in comp.port_specs():
+            if spec.kind == "signal" and spec.direction == "out":
+                sig_raw[(i, spec.name)] = n_raw
+                n_raw += 1
+
+    pid_bond = flat.pid_bond
+    pid_sign = np.where(flat.pid_is_head, 1, -1)
+    e_start = bond_base[pid_bond].tolist()  # first effort raw variable of each power port
+    pid_size = sizes_pid.tolist()
+    head_list = flat.pid_is_head.tolist()
+
+    # junction equalities (pairs) and balances (rows), vectorised over all junction ports
+    jp_pid: list[int] = []
+    jp_junc: list[int] = []
+    junctions: list[int] = []
+    for i, comp in enumerate(leaves):
+        if isinstance(comp, Junction):
+            specs_i = comp.port_specs()
+            if not specs_i:
+                raise ModelError(f"junction {paths[i]} has no bonds")
+            jp_pid.extend(flat.pid[(i, s_.name)] for s_ in specs_i)
+            jp_junc.extend([len(junctions)] * len(specs_i))
+            junctions.append(i)
+    jp_pid_a = np.asarray(jp_pid, dtype=np.int64)
+    jp_junc_a = np.asarray(jp_junc, dtype=np.int64)
+    e_start_a = bond_base[pid_bond]
+    j_kind = np.array([0 if leaves[i].kind == "0" else 1 for i in junctions], dtype=np.int64)
+    j_first = np.zeros(len(junctions), dtype=np.int64)
+    if len(jp_junc_a):
+        _, first_idx = np.unique(jp_junc_a, return_index=True)
+        j_first = jp_pid_a[first_idx]
+    j_size = sizes_pid[j_first] if len(junctions) else np.zeros(0, dtype=np.int64)
+    j_row0 = np.concatenate([[0], np.cumsum(j_size)]).astype(np.int64)
+    pa, pb, r_row, r_raw, r_c = [], [], [], [], []
+    size_p = sizes_pid[jp_pid_a] if len(jp_pid_a) else np.zeros(0, dtype=np.int64)
+    common_off = j_kind[jp_junc_a] * size_p  # 0-junction: efforts common; 1: flows
+    other_off = (1 - j_kind[jp_junc_a]) * size_p
+    not_first = jp_pid_a != j_first[jp_junc_a]
+    head_c = np.where(flat.pid_is_head[jp_pid_a], 1.0, -1.0)  # bond pointing into the junction counts +
+    for k in range(int(size_p.max()) if len(size_p) else 0):
+        has = size_p > k
+        m_ = has & not_first
+        pa.append(e_start_a[jp_pid_a[m_]] + common_off[m_] + k)
+        first_p = j_first[jp_junc_a[m_]]
+        pb.append(e_start_a[first_p] + common_off[m_] + k)
+        r_row.append(j_row0[jp_junc_a[has]] + k)
+        r_raw.append(e_start_a[jp_pid_a[has]] + other_off[has] + k)
+        r_c.append(head_c[has])
+    cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dtype=dt)  # noqa: E731
+    raw_to_var, raw_sign, kept, kept_ids = eliminate(
+        n_raw, (cat(pa, np.int64), cat(pb, np.int64)), (cat(r_row, np.int64), cat(r_raw, np.int64), cat(r_c, float)))
+    row_junction = np.repeat(np.asarray(junctions, dtype=np.int64), j_size)
+    n_port_vars = int(raw_to_var.max()) + 1 if n_raw else 0
+    raw_sign = raw_sign.astype(np.int8)
+    # signal inputs alias their source output
+    sig_in: dict[tuple[int, str], int] = {key: sig_raw[src] for key, src in flat.signal_src.items()}
+
+    # ----- groups of one type ---------------------------------------------------------------
+    by_type: dict[Any, list[int]] = {}
+    for i, comp in enumerate(leaves):
+        if isinstance(comp, Junction):
+            continue
+        sizes = tuple(int(sizes_pid[flat.pid[(i, s.name)]]) if s.kind == "power" else 1 for s in comp.port_specs())
+        by_type.setdefault((type(comp), comp.active_effects, sizes, comp.options()), []).append(i)
+
+    groups: list[Group] = []
+    n_var = n_port_vars
+    row = 0
+    ev = 0
+    y0_parts: list[tuple[np.ndarray, np.ndarray]] = []
+    unit_cache: dict[Any, str] = {}
+    state_units: list[tuple[np.ndarray, list[str]]] = []
+    unit_map: dict[int, dict[str, tuple[str, str]]] = {}
+    group_port_units: list[Any] = []
+    for key, members in by_type.items():
+        proto = leaves[members[0]]
+        kernel = kernel_for(proto, key[2])
+        N = len(members)
+        m = len(kernel.local)
+        L = np.empty((m, N), dtype=np.int64)
+        S = np.ones((m, N), dtype=np.int8)
+        specs = proto.port_specs()
+        pos = 0
+        port_pids: dict[str, np.ndarray] = {}
+        for spec, size in zip(specs, key[2]):
+            if spec.kind == "power":
+                pids = np.array([flat.pid[(i, spec.name)] for i in members], dtype=np.int64)
+                port_pids[spec.name] = pids
+                b = flat.pid_bond[pids]
+                sign_f = np.where(flat.pid_is_head[pids], 1, -1)
+                for k in range(size):
+                    e_raw = bond_base[b] + k
+                    f_raw = e_raw + bond_size[b]
+                    L[pos + k] = raw_to_var[e_raw]
+                    S[pos + k] = raw_sign[e_raw]
+                    L[pos + size + k] = raw_to_var[f_raw]
+                    S[pos + size + k] = raw_sign[f_raw] * sign_f
+                pos += 2 * size
+            else:
+                src = sig_raw if spec.direction == "out" else sig_in
+                raws = np.array([src[(i, spec.name)] for i in members], dtype=np.int64)
+                L[pos] = raw_to_var[raws]
+                S[pos] = raw_sign[raws]
+                pos += 1
+        n_own = m - pos  # states and internal variables
+        own = n_var + np.arange(n_own * N, dtype=np.int64).reshape(n_own, N)
+        L[pos:] = own
+        n_var += n_own * N
+        # parameters and initial values: defaults for all, then what each instance was given
+        decls_p = {p.name: p for p in proto.active_parameters()}
+        decls_s = [*proto.active_states(), *proto.active_variables()]
+        P = np.empty((len(kernel.params), N))
+        for r, pname in enumerate(kernel.params):
+            default = decls_p[pname].default
+            P[r] = np.nan if default is None else default
+        y_own = np.array([getattr(d, "initial", getattr(d, "guess", 0.0)) for d in decls_s],
+                         dtype=float).reshape(n_own, 1).repeat(N, axis=1)
+        row_of = {d.name: r for r, d in enumerate(decls_s)}
+        prow_of = {n_: r for r, n_ in enumerate(kernel.params)}
+        power_specs = [sp_ for sp_ in specs if sp_.kind == "power"]
+
+        port_domains = {sp_.name: [flat.pid_domain[p] for p in port_pids[sp_.name]] for sp_ in power_specs}
+
+        def port_units(j: int, port_domains=port_domains) -> dict[str, tuple[str, str]]:
+            return {name: (ds[j].effort_units[0], ds[j].flow_units[0]) for name, ds in port_domains.items()}
+
+        for j, i in enumerate(members):
+            comp = leaves[i]
+            if not comp.values:
+                continue
+            for vname, raw in comp.values.items():
+                if vname in prow_of:
+                    decl, target, r = decls_p[vname], P, prow_of[vname]
+                elif vname in row_of:
+                    decl, target, r = decls_s[row_of[vname]], y_own, row_of[vname]
+                else:
+                    continue  # a mode
+                if isinstance(raw, float):
+                    target[r, j] = raw
+                else:
+                    ukey = (decl.unit, tuple(flat.pid_domain[port_pids[sp_.name][j]].name for sp_ in power_specs))
+                    unit = unit_cache.get(ukey)
+                    if unit is None:
+                        unit = unit_cache[ukey] = fill_placeholders(decl.unit, port_units(j))
+                    target[r, j] = comp.si_value(decl, unit)
+        missing = np.isnan(P)
+        if missing.any():
+            r, j = map(int, np.argwhere(missing)[0])
+            decl = decls_p[kernel.params[r]]
+            raise ModelError(f"{paths[members[j]]}: parameter {decl.name!r} has no default and was not given "
+                             f"(expected a value in {fill_placeholders(decl.unit, port_units(j)) or 'dimensionless'})")
+        unit_map[members[0]] = port_units(0)
+        group_port_units.append(port_domains)
+        M = np.array([[leaves[i].values.get(md.name, md.initial) for i in members] for md in proto.modes],
+                     dtype=float).reshape(len(proto.modes), N)
+        y0_parts.append((own.ravel(), y_own.ravel()))
+        state_units.append((own, [fill_placeholders(d.unit, unit_map[members[0]]) for d in decls_s]))
+        st = list(kernel.state_local)
+        g = Group(kernel, members, L, S, L[st], S[st], P, M, row, ev)
+        groups.append(g)
+        row += kernel.n_eq * N
+        ev += kernel.n_events * N
+
+    # junction rows left after alias elimination
+    kr, kv, kc = kept
+    A = sp.csr_matrix((kc.astype(float), (kr, kv)), shape=(len(kept_ids), n_var))
+    jleaves = row_junction[kept_ids].tolist()
+    n_eq = row + len(kept_ids)
+
+    # names and units of the port and signal variables: prefer a component port over a junction's,
+    # and a bond's head over its tail
+    names: list[str | None] = [None] * n_var
+    units = [""] * n_var
+    n_pid = len(flat.pid_leaf)
+    is_junction = np.array([isinstance(leaves[i], Junction) for i in flat.pid_leaf], dtype=np.int64)
+    quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
+    cand_var, cand_q, cand_pid, cand_k = [], [], [], []
+    for k in range(int(sizes_pid.max()) if n_pid else 0):
+        has = np.flatnonzero(sizes_pid > k)
+        base = bond_base[pid_bond[has]] + k
+        for off in (0, 1):  # effort, flow
+            raw = base + off * sizes_pid[has]
+            cand_var.append(raw_to_var[raw])
+            cand_q.append(quality_pid[has])
+            cand_pid.append(has)
+            cand_k.append(np.full(len(has), 2 * k + off))
+    quality = np.full(n_var, 9, dtype=np.int64)
+    if cand_var:
+        cv, cq, cpid, ck = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k))
+        order = np.lexsort((cq, cv))
+        cv, cq, cpid, ck = cv[order], cq[order], cpid[order], ck[order]
+        first = np.flatnonzero(np.r_[True, cv[1:] != cv[:-1]])
+        for v, q, p, kk in zip(cv[first].tolist(), cq[first].tolist(), cpid[first].tolist(), ck[first].tolist()):
+            k, letter = divmod(kk, 2)
+            d = flat.pid_domain[p]
+            names[v] = _port_label(flat, p, k, "ef"[letter])
+            units[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
+            quality[v] = q
+    for (i, pname), raw in sig_raw.items():
+        v = raw_to_var[raw]
+        spec = leaves[i].port_spec(pname)
+        if names[v] is None or quality[v] > 0:
+            names[v] = f"{paths[i]}.{pname}"
+            units[v] = spec.unit
+            quality[v] = 0
+    for g, (own, own_units) in zip(groups, state_units):
+        k = g.kernel
+        own_names = [lv.name for lv in k.local[len(k.local) - own.shape[0]:]]
+        for r in range(own.shape[0]):
+            for j, leaf in enumerate(g.leaves):
+                names[own[r, j]] = f"{paths[leaf]}.{own_names[r]}"
+                units[own[r, j]] = own_units[r]
+    names = [nm if nm is not None else f"_v{i}" for i, nm in enumerate(names)]
+
+    y0 = np.zeros(n_var)
+    for idx, vals in y0_parts:
+        y0[idx] = vals
+
+    def build_alias() -> dict[str, tuple[int, int]]:
+        out: dict[str, tuple[int, int]] = {}
+        for pid in range(len(flat.pid_leaf)):
+            size = pid_size[pid]
+            for k in range(size):
+                e, f = e_start[pid] + k, e_start[pid] + size + k
+                out[_port_label(flat, pid, k, "e")] = (int(raw_to_var[e]), int(raw_sign[e]))
+                out[_port_label(flat, pid, k, "f")] = (int(raw_to_var[f]), int(raw_sign[f]) * int(pid_sign[pid]))
+        for (i, pname), raw in sig_raw.items():
+            out[f"{paths[i]}.{pname}"] = (int(raw_to_var[raw]), int(raw_sign[raw]))
+        for (i, pname), raw in sig_in.items():
+            out[f"{paths[i]}.{pname}"] = (int(raw_to_var[raw]), int(raw_sign[raw]))
+        for v, nm in enumerate(names):
+            out.setdefault(nm, (v, 1))
+        return out
+
+    if n_eq > n_var:  # keep the patterns square until the analysis reports the imbalance
+        A = sp.csr_matrix((A.data, A.indices, A.indptr), shape=(A.shape[0], n_eq))
+    dae = CompiledDAE(leaves=leaves, paths=paths, groups=groups, n=max(n_eq, n_var), names=names, units=units,
+                      alias=None, junction_matrix=A, junction_leaves=jleaves, y0=y0, alias_builder=build_alias,
+                      jrow0=row)
+    for g, pd in zip(groups, group_port_units):
+        g.port_domains = pd
+    (ry, cy), (rp, cp) = dae.coo_patterns()
+    try:
+        st = analyse(n_eq, n_var, (ry, cy), (rp, cp))
+    except StructuralError as exc:
+        raise _explain(exc, dae, n_eq, n_var) from None
+    dae.kinds, dae.eq_kinds, dae.index = st.kinds, st.eq_kinds, st.index
+    return dae
+
+
+def _explain(exc: StructuralError, dae: CompiledDAE, n_eq: int, n_var: int) -> StructuralError:
+    rows = [r for r in exc.rows if r < n_eq]
+    cols = [c for c in exc.cols if c < n_var]
+    owners = sorted({dae.equation_owner(r).split(" (")[0] for r in rows})
+    eqs = [dae.equation_owner(r) for r in rows[:8]]
+    var_names = [dae.names[c] for c in cols[:8]]
+    if exc.kind == "singular":
+        msg = (f"the model is structurally singular ({n_eq} equations, {n_var} unknowns): "
+               f"over- or under-determined around {', '.join(owners) or 'nothing identifiable'}.\n"
+               f"  equations involved: {'; '.join(eqs)}\n"
+               f"  unknowns involved: {', '.join(var_names)}\n"
+               f"  typical causes: two effort sources on one 0-junction, two flow sources on one 1-junction, "
+               f"or a loop of junctions with no component to set its effort or flow")
+    else:
+        msg = (f"the model has index above two: the constraints from {', '.join(owners)} do not fix every "
+               f"unknown after one differentiation.\n  constraints: {'; '.join(eqs)}\n"
+               f"  unknowns left: {', '.join(var_names)}\n"
+               f"  a position-level constraint between bodies or storages needs a velocity formulation")
+    return StructuralError(msg, rows, cols, exc.kind)

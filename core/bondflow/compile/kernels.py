@@ -1,0 +1,181 @@
+"""One vectorised numpy kernel per component type.
+
+A component *type* is its class, active effects, port sizes and structural
+options. Its residuals are derived symbolically once, with their partial
+derivatives with respect to the local unknowns and to the state
+derivatives; the nonzero ones are turned into Python source (sympy's NumPy
+printer after common-subexpression elimination) that evaluates all N
+instances at once on arrays of shape (m, N). The source is kept, so a kernel
+pickles by its text and rebuilds in a worker process.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+import sympy
+from sympy.printing.numpy import NumPyPrinter
+
+from ..components import Component, ModelError, Symbols
+from ..ports import Power
+
+
+@dataclass(frozen=True)
+class LocalVar:
+    """One unknown of a component instance: a port variable, state or internal variable."""
+
+    name: str  # "port.e", "p.e[1]", "q", "u"
+    kind: str  # "effort" | "flow" | "signal" | "state" | "var"
+    port: str | None = None
+    index: int = 0  # component of a vector port
+
+
+class _Printer(NumPyPrinter):
+    def _print_Heaviside(self, expr):  # H(0) = the second argument, 1 unless given
+        h0 = expr.args[1] if len(expr.args) > 1 else sympy.Rational(1, 2)
+        return f"numpy.heaviside({self._print(expr.args[0])}, {self._print(h0)})"
+
+
+def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list[str]) -> str:
+    """Source of ``def name(t, V, D, P, M, N)`` returning an array (len(outputs), N)."""
+    printer = _Printer({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+    lines = [f"def {name}({', '.join(args)}):", *("    " + u for u in unpack)]
+    subexprs, reduced = sympy.cse(outputs, symbols=sympy.numbered_symbols("_c"), optimizations="basic")
+    for sym, expr in subexprs:
+        lines.append(f"    {sym} = {printer.doprint(expr)}")
+    lines.append(f"    out = numpy.empty(({len(outputs)}, N))")
+    for i, expr in enumerate(reduced):
+        lines.append(f"    out[{i}] = {printer.doprint(expr)}")
+    lines.append("    return out")
+    return "\n".join(lines) + "\n"
+
+
+class Kernel:
+    """The compiled equations of one component type.
+
+    Attributes: ``local`` (the m local unknowns), ``state_local`` (position in
+    ``local`` of each state, k of them), ``n_eq``, ``params`` and ``modes``
+    (names), ``jac_y`` / ``jac_yp`` ((equation, local unknown) pairs of the
+    nonzero partial derivatives), ``equations`` (the residuals as text) and
+    ``n_events`` with ``event_directions``.
+
+    Calls, with V of shape (m, N), D (k, N), P (len(params), N), M (len(modes), N):
+    ``residual(t, V, D, P, M, N)`` -> (n_eq, N); ``jacobian(...)`` ->
+    (len(jac_y) + len(jac_yp), N); ``events(...)`` -> (n_events, N).
+    """
+
+    def __init__(self, proto: Component, sizes: tuple[int, ...]):
+        cls = type(proto)
+        self.type_name = cls.__name__
+        specs = proto.port_specs()
+        params = [p.name for p in proto.active_parameters()]
+        states = [s.name for s in proto.active_states()]
+        variables = [v.name for v in proto.active_variables()]
+        modes = [m.name for m in proto.modes]
+        s = Symbols(list(zip(specs, sizes)), params, states, variables, modes, proto.active_effects)
+        local: list[LocalVar] = []
+        for spec, size in zip(specs, sizes):
+            if isinstance(spec, Power):
+                for kind, letter in (("effort", "e"), ("flow", "f")):
+                    for k in range(size):
+                        nm = f"{spec.name}.{letter}" if size == 1 else f"{spec.name}.{letter}[{k}]"
+                        local.append(LocalVar(nm, kind, spec.name, k))
+            else:
+                local.append(LocalVar(spec.name, "signal", spec.name))
+        local += [LocalVar(n, "state") for n in states] + [LocalVar(n, "var") for n in variables]
+        self.local = tuple(local)
+        self.state_local = tuple(len(local) - len(variables) - len(states) + i for i in range(len(states)))
+        self.params, self.modes = tuple(params), tuple(modes)
+        try:
+            eqs = [sympy.sympify(e) for e in proto.equations(s)]
+        except ModelError:
+            raise
+        except Exception as exc:
+            raise ModelError(f"{self.type_name}: its equations fail to build: {type(exc).__name__}: {exc}") from exc
+        n_unknown = sum(1 for lv in local if lv.kind in ("state", "var")) \
+            + sum(size for spec, size in zip(specs, sizes) if isinstance(spec, Power)) \
+            + sum(1 for spec in specs if not isinstance(spec, Power) and spec.direction == "out")
+        if len(eqs) != n_unknown:
+            raise ModelError(
+                f"{self.type_name}: {len(eqs)} equations for {n_unknown} unknowns (one per power-port pair, "
+                f"signal output, state and variable); the equations must balance")
+        allowed = set(s.local) | set(s.derivatives) | set(s.params) | set(s.modes) | {s.t}
+        for i, e in enumerate(eqs):
+            stray = e.free_symbols - allowed
+            if stray:
+                raise ModelError(f"{self.type_name}: equation {i + 1} ({e}) uses undeclared symbols "
+                                 f"{sorted(map(str, stray))}")
+        self.n_eq = len(eqs)
+        self.equations = tuple(str(e) for e in eqs)
+        self.symbolic = tuple(eqs)
+        jy, jyp, jexprs = [], [], []
+        for i, e in enumerate(eqs):
+            for j, v in enumerate(s.local):
+                d = sympy.diff(e, v)
+                if d != 0:
+                    jy.append((i, j))
+                    jexprs.append(d)
+        for i, e in enumerate(eqs):
+            for k, dv in enumerate(s.derivatives):
+                d = sympy.diff(e, dv)
+                if d != 0:
+                    jyp.append((i, self.state_local[k]))
+                    jexprs.append(d)
+        self.jac_y, self.jac_yp = tuple(jy), tuple(jyp)
+        evs = proto.events(s)
+        self.n_events = len(evs)
+        self.event_directions = tuple(int(d) for _, d in evs)
+        # rename to positional identifiers for the generated source
+        ren: dict[sympy.Symbol, sympy.Symbol] = {s.t: sympy.Symbol("t", real=True)}
+        unpack = []
+        for group, arr in ((s.local, "V"), (s.derivatives, "D"), (s.params, "P"), (s.modes, "M")):
+            for i, sym in enumerate(group):
+                new = sympy.Symbol(f"{arr.lower()}{i}", real=True)
+                ren[sym] = new
+                unpack.append(f"{new} = {arr}[{i}]")
+        args = ["t", "V", "D", "P", "M", "N"]
+
+        def gen(name, exprs):
+            exprs = [sympy.sympify(x).xreplace(ren) for x in exprs]
+            used = set().union(*(x.free_symbols for x in exprs)) if exprs else set()
+            unp = [u for u in unpack if u.split(" = ")[0] in {str(x) for x in used}]
+            return _codegen(name, args, exprs, unp)
+
+        self.source = gen("residual", eqs) + gen("jacobian", jexprs) + gen("events", [e for e, _ in evs])
+        self._build()
+
+    def _build(self) -> None:
+        namespace: dict[str, Any] = {"numpy": np}
+        exec(compile(self.source, f"<kernel {self.type_name}>", "exec"), namespace)
+        self.residual: Callable[..., np.ndarray] = namespace["residual"]
+        self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]
+        self.events: Callable[..., np.ndarray] = namespace["events"]
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        for k in ("residual", "jacobian", "events", "symbolic"):
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.symbolic = tuple(sympy.sympify(e) for e in self.equations)
+        self._build()
+
+
+_CACHE: dict[Any, Kernel] = {}
+
+
+def type_key(comp: Component, sizes: tuple[int, ...]) -> Any:
+    return (type(comp), comp.active_effects, sizes, comp.options())
+
+
+def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
+    """The kernel of ``comp``'s type, derived once per process and cached."""
+    key = type_key(comp, sizes)
+    k = _CACHE.get(key)
+    if k is None:
+        k = _CACHE[key] = Kernel(comp, sizes)
+    return k

@@ -1,0 +1,152 @@
+"""Structural analysis of F(t, y, y') = 0 from its incidence (the Jacobian patterns).
+
+1. Structural regularity: a maximum transversal of equations against
+   unknowns (y and y' of a variable count as one). A deficient one means the
+   system is over- or under-determined somewhere; the Dulmage-Mendelsohn
+   reachability sets name those equations and unknowns.
+2. Index one: a perfect matching of equations against the highest
+   derivatives (y' of differential variables, y of algebraic ones).
+3. Otherwise, within the algebraic equations and algebraic variables, the
+   Dulmage-Mendelsohn over-determined part gives the *constraints* (to be
+   differentiated once) and the under-determined part the *index-2* variables
+   (fixed only through differentiated constraints, like a Lagrange
+   multiplier). Index two is confirmed by a perfect matching of the system
+   with the constraints differentiated once (Pantelides 1988 stops after one
+   differentiation); failing that, the index exceeds two and the constraints
+   that still fail are reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import maximum_bipartite_matching
+
+from ..dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
+
+
+class StructuralError(ValueError):
+    """A structurally singular system or one of index above two; carries equation and variable indices."""
+
+    def __init__(self, message: str, rows: list[int], cols: list[int], kind: str):
+        super().__init__(message)
+        self.rows, self.cols, self.kind = rows, cols, kind
+
+
+@dataclass
+class Structure:
+    kinds: np.ndarray  # (n,) variable classes
+    eq_kinds: np.ndarray  # (n,) equation classes
+    index: int  # structural differentiation index: 0, 1 or 2
+
+
+def _graph(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> sp.csr_matrix:
+    g = sp.csr_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=shape)
+    g.sum_duplicates()
+    g.data[:] = 1
+    return g
+
+
+def _match(g: sp.csr_matrix) -> np.ndarray:
+    """For each row the matched column, or -1."""
+    if g.shape[0] == 0 or g.shape[1] == 0:
+        return -np.ones(g.shape[0], dtype=np.int64)
+    return np.asarray(maximum_bipartite_matching(g, perm_type="column"), dtype=np.int64)
+
+
+def dulmage_mendelsohn(g: sp.csr_matrix, row_match: np.ndarray) -> tuple[list[int], list[int], list[int], list[int]]:
+    """(over rows, over cols, under rows, under cols) of the bipartite graph g.
+
+    Over-determined part: everything reachable by alternating paths from an
+    unmatched row; under-determined: from an unmatched column.
+    """
+    nr, nc = g.shape
+    col_match = -np.ones(nc, dtype=np.int64)
+    for r, c in enumerate(row_match):
+        if c >= 0:
+            col_match[c] = r
+    gc = g.tocsc()
+    # over: unmatched row -> its columns -> their matched rows -> ...
+    over_rows, over_cols = set(), set()
+    stack = [r for r in range(nr) if row_match[r] < 0]
+    over_rows.update(stack)
+    while stack:
+        r = stack.pop()
+        for c in g.indices[g.indptr[r]:g.indptr[r + 1]]:
+            if c not in over_cols:
+                over_cols.add(int(c))
+                r2 = col_match[c]
+                if r2 >= 0 and r2 not in over_rows:
+                    over_rows.add(int(r2))
+                    stack.append(int(r2))
+    under_rows, under_cols = set(), set()
+    stack = [c for c in range(nc) if col_match[c] < 0]
+    under_cols.update(stack)
+    while stack:
+        c = stack.pop()
+        for r in gc.indices[gc.indptr[c]:gc.indptr[c + 1]]:
+            if r not in under_rows:
+                under_rows.add(int(r))
+                c2 = row_match[r]
+                if c2 >= 0 and c2 not in under_cols:
+                    under_cols.add(int(c2))
+                    stack.append(int(c2))
+    return sorted(over_rows), sorted(over_cols), sorted(under_rows), sorted(under_cols)
+
+
+def analyse(n_eq: int, n_var: int, jy: tuple[np.ndarray, np.ndarray], jyp: tuple[np.ndarray, np.ndarray]) -> Structure:
+    """Classify the variables and equations of a DAE from the (row, col) patterns of dF/dy and dF/dy'."""
+    ry, cy = jy
+    rp, cp = jyp
+    both = _graph(np.concatenate([ry, rp]), np.concatenate([cy, cp]), (n_eq, n_var))
+    m = _match(both)
+    if n_eq != n_var or (m < 0).any():
+        o_r, o_c, u_r, u_c = dulmage_mendelsohn(both, m)
+        raise StructuralError(
+            f"structurally singular: {n_eq} equations for {n_var} unknowns", o_r + u_r, o_c + u_c,
+            "singular")
+    n = n_var
+    is_diff = np.zeros(n, dtype=bool)
+    is_diff[cp] = True
+    diff_eq = np.zeros(n, dtype=bool)
+    diff_eq[rp] = True
+    kinds = np.where(is_diff, DIFFERENTIAL, ALGEBRAIC).astype(np.int8)
+    eq_kinds = np.where(diff_eq, DIFFERENTIAL, ALGEBRAIC).astype(np.int8)
+    alg_y = ~is_diff[cy]
+    g1 = _graph(np.concatenate([rp, ry[alg_y]]), np.concatenate([cp, cy[alg_y]]), (n, n))
+    if (_match(g1) >= 0).all():
+        return Structure(kinds, eq_kinds, 1 if (~is_diff).any() else 0)
+
+    # algebraic subsystem: algebraic equations x algebraic variables
+    a_rows = np.flatnonzero(~diff_eq)
+    a_cols = np.flatnonzero(~is_diff)
+    row_pos = -np.ones(n, dtype=np.int64)
+    row_pos[a_rows] = np.arange(len(a_rows))
+    col_pos = -np.ones(n, dtype=np.int64)
+    col_pos[a_cols] = np.arange(len(a_cols))
+    sel = (row_pos[ry] >= 0) & (col_pos[cy] >= 0)
+    ga = _graph(row_pos[ry[sel]], col_pos[cy[sel]], (len(a_rows), len(a_cols)))
+    ma = _match(ga)
+    o_r, o_c, _, u_c = dulmage_mendelsohn(ga, ma)
+    constraint_rows = a_rows[o_r]
+    block_cols = a_cols[o_c]
+    kinds[a_cols[u_c]] = INDEX2
+    eq_kinds[constraint_rows] = CONSTRAINT
+
+    # the system with the constraints differentiated once: one column per variable
+    # (y' for differential and constraint-block variables, y for the other algebraic ones)
+    in_block = np.zeros(n, dtype=bool)
+    in_block[block_cols] = True
+    is_con = eq_kinds == CONSTRAINT
+    unknown_y = ~is_diff & ~in_block
+    keep_y = (unknown_y[cy] & ~is_con[ry]) | is_con[ry]
+    g2 = _graph(np.concatenate([rp[~is_con[rp]], ry[keep_y]]), np.concatenate([cp[~is_con[rp]], cy[keep_y]]), (n, n))
+    m2 = _match(g2)
+    if (m2 < 0).any():
+        o_r2, _, _, u_c2 = dulmage_mendelsohn(g2, m2)
+        bad = sorted(set(o_r2) & set(constraint_rows.tolist())) or o_r2
+        raise StructuralError("index above two: differentiating the constraints once does not fix every "
+                              "unknown", bad, u_c2, "index")
+    return Structure(kinds, eq_kinds, 2)

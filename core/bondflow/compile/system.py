@@ -1,0 +1,273 @@
+"""The compiled DAE: variables, kernels over index arrays, a fixed sparse pattern.
+
+Built by :func:`bondflow.compile.compile_model`. It implements the DAE
+protocol of :mod:`bondflow.dae` and holds parameter values in arrays, so
+:meth:`CompiledDAE.set_param` changes a value without a rebuild.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..components import Component, EventContext, ModelError, did_you_mean
+from ..dae import EventAction, KIND_NAMES
+from .kernels import Kernel
+
+
+@dataclass
+class Group:
+    """All instances of one component type: the kernel and its index arrays.
+
+    L, S: (m, N) global variable index and sign of each local unknown
+    (local value = S * y[L]); Ld, Sd: (k, N) for the states' derivatives;
+    P: (n_params, N) SI parameter values; M: (n_modes, N) modes; rows
+    row0 .. row0 + n_eq * N (equation i of instance j is row0 + i * N + j).
+    """
+
+    kernel: Kernel
+    leaves: list[int]
+    L: np.ndarray
+    S: np.ndarray
+    Ld: np.ndarray
+    Sd: np.ndarray
+    P: np.ndarray
+    M: np.ndarray
+    row0: int
+    ev0: int = 0
+    sign_y: np.ndarray = field(default=None)  # (nnz_y, N)
+    sign_yp: np.ndarray = field(default=None)
+    port_domains: dict = field(default_factory=dict)  # power port -> domain of each instance
+
+    @property
+    def N(self) -> int:
+        return len(self.leaves)
+
+
+class Pattern:
+    """A fixed CSC pattern for COO entries (rows, cols), duplicates summed."""
+
+    def __init__(self, n: int, rows: np.ndarray, cols: np.ndarray):
+        key = cols.astype(np.int64) * n + rows
+        uniq, self.pos = np.unique(key, return_inverse=True)
+        self.n, self.nnz = n, len(uniq)
+        self.indices = (uniq % n).astype(np.int32)
+        self.indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+
+    def matrix(self, values: np.ndarray) -> sp.csc_matrix:
+        data = np.bincount(self.pos, weights=values, minlength=self.nnz)
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
+class CompiledDAE:
+    """A model compiled to F(t, y, y') = 0; the DAE protocol of :mod:`bondflow.dae`.
+
+    Beyond the protocol: ``index`` (structural), ``param(path)`` /
+    ``set_param(path, value)``, ``lookup(name)`` -> (index, sign) for every
+    alias of a variable, ``equation_owner(row)``, ``describe()``,
+    ``initial_values()`` (consistent values and what had to change), and
+    ``simulate(t_end, **options)``.
+    """
+
+    t0 = 0.0
+
+    def __init__(self, *, leaves: list[Component], paths: list[str], groups: list[Group], n: int,
+                 names: list[str], units: list[str], alias: dict[str, tuple[int, int]] | None,
+                 junction_matrix: sp.csr_matrix, junction_leaves: list[int], y0: np.ndarray,
+                 kinds: np.ndarray | None = None, eq_kinds: np.ndarray | None = None, index: int = 0,
+                 alias_builder: Any = None, jrow0: int | None = None):
+        self.leaves, self.paths, self.groups = leaves, paths, groups
+        self.n = n
+        self.names, self.units = names, units
+        self._alias = alias
+        self._alias_builder = alias_builder
+        self.A = junction_matrix
+        self.junction_leaves = junction_leaves
+        self.jrow0 = n - junction_matrix.shape[0] if jrow0 is None else jrow0
+        self.y0 = y0
+        self.yp0 = np.zeros(n)
+        self.kinds = kinds if kinds is not None else np.zeros(n, dtype=np.int8)
+        self.eq_kinds = eq_kinds if eq_kinds is not None else np.zeros(n, dtype=np.int8)
+        self.index = index
+        self.n_events = sum(g.kernel.n_events * g.N for g in groups)
+        dirs = [np.repeat(np.array(g.kernel.event_directions, dtype=np.int8), g.N) for g in groups if g.kernel.n_events]
+        self.event_directions = np.concatenate(dirs) if dirs else np.zeros(0, dtype=np.int8)
+        self._patterns()
+
+    # ----- sparsity -------------------------------------------------------------------------
+    def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """(rows, cols) of dF/dy and of dF/dy' entries (duplicates possible), in value order."""
+        ry, cy, rp, cp = [], [], [], []
+        for g in self.groups:
+            k, N = g.kernel, g.N
+            inst = np.arange(N)
+            for i, j in k.jac_y:
+                ry.append(g.row0 + i * N + inst)
+                cy.append(g.L[j])
+            for i, j in k.jac_yp:
+                rp.append(g.row0 + i * N + inst)
+                cp.append(g.L[j])
+        A = self.A.tocoo()
+        ry.append(A.row + self.jrow0)
+        cy.append(A.col)
+        cat = lambda xs: np.concatenate(xs).astype(np.int64) if xs else np.zeros(0, dtype=np.int64)  # noqa: E731
+        return (cat(ry), cat(cy)), (cat(rp), cat(cp))
+
+    def _patterns(self) -> None:
+        (ry, cy), (rp, cp) = self.coo_patterns()
+        self._pat_y = Pattern(self.n, ry, cy)
+        self._pat_yp = Pattern(self.n, rp, cp)
+        self._pat_iter = Pattern(self.n, np.concatenate([ry, rp]), np.concatenate([cy, cp]))
+        self._n_y = len(ry)
+        for g in self.groups:
+            k = g.kernel
+            g.sign_y = np.array([g.S[j] for _, j in k.jac_y], dtype=float).reshape(len(k.jac_y), g.N)
+            g.sign_yp = np.array([g.S[j] for _, j in k.jac_yp], dtype=float).reshape(len(k.jac_yp), g.N)
+        self._A_data = self.A.tocoo().data.astype(float)
+
+    # ----- the protocol ---------------------------------------------------------------------
+    def _local(self, g: Group, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return y[g.L] * g.S, yp[g.Ld] * g.Sd
+
+    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        """F(t, y, y'), shape (n,)."""
+        F = np.empty(self.n)
+        for g in self.groups:
+            V, D = self._local(g, y, yp)
+            F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(t, V, D, g.P, g.M, g.N).ravel()
+        F[self.jrow0:] = self.A @ y
+        return F
+
+    def _jac_values(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        vy, vp = [], []
+        for g in self.groups:
+            V, D = self._local(g, y, yp)
+            J = g.kernel.jacobian(t, V, D, g.P, g.M, g.N)
+            ny = len(g.kernel.jac_y)
+            vy.append((J[:ny] * g.sign_y).ravel())
+            vp.append((J[ny:] * g.sign_yp).ravel())
+        vy.append(self._A_data)
+        return np.concatenate(vy), (np.concatenate(vp) if vp else np.zeros(0))
+
+    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """(dF/dy, dF/dy'), CSC (n, n), fixed patterns."""
+        vy, vp = self._jac_values(t, y, yp)
+        return self._pat_y.matrix(vy), self._pat_yp.matrix(vp)
+
+    def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix:
+        """dF/dy + c dF/dy', CSC (n, n), fixed pattern."""
+        vy, vp = self._jac_values(t, y, yp)
+        return self._pat_iter.matrix(np.concatenate([vy, c * vp]))
+
+    def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        out = [g.kernel.events(t, *self._local(g, y, yp), g.P, g.M, g.N).ravel()
+               for g in self.groups if g.kernel.n_events]
+        return np.concatenate(out) if out else np.zeros(0)
+
+    def on_event(self, t: float, y: np.ndarray, yp: np.ndarray, fired: np.ndarray) -> EventAction:
+        y_new = y.copy()
+        stop, messages = False, []
+        for g in self.groups:
+            k = g.kernel
+            if not k.n_events:
+                continue
+            block = fired[g.ev0:g.ev0 + k.n_events * g.N].reshape(k.n_events, g.N)
+            for which, j in zip(*np.nonzero(block)):
+                comp = self.leaves[g.leaves[j]]
+                values = {lv.name: float(g.S[m, j] * y[g.L[m, j]]) for m, lv in enumerate(k.local)}
+                modes = {name: float(g.M[m, j]) for m, name in enumerate(k.modes)}
+                ctx = EventContext(t, values, modes)
+                comp.on_event(int(which), ctx)
+                for m, name in enumerate(k.modes):
+                    g.M[m, j] = ctx.modes[name]
+                for name, value in ctx.reset.items():
+                    m = next((m for m, lv in enumerate(k.local) if lv.name == name), None)
+                    if m is None:
+                        raise ModelError(f"{self.paths[g.leaves[j]]}: on_event reset unknown variable {name!r}")
+                    y_new[g.L[m, j]] = value * g.S[m, j]
+                stop = stop or ctx.stop
+                if ctx.message:
+                    messages.append(f"{self.paths[g.leaves[j]]}: {ctx.message}")
+        return EventAction(y=y_new, stop=stop, message="; ".join(messages))
+
+    def mode_state(self) -> list[np.ndarray]:
+        return [g.M.copy() for g in self.groups]
+
+    def set_mode_state(self, state: list[np.ndarray]) -> None:
+        for g, M in zip(self.groups, state):
+            g.M[...] = M
+
+    # ----- names, parameters ----------------------------------------------------------------
+    @property
+    def alias(self) -> dict[str, tuple[int, int]]:
+        """Every name of every variable -> (index, sign): value = sign * y[index]."""
+        if self._alias is None:
+            self._alias = self._alias_builder()
+        return self._alias
+
+    def lookup(self, name: str) -> tuple[int, int]:
+        try:
+            return self.alias[name]
+        except KeyError:
+            raise KeyError(f"no variable {name!r}{did_you_mean(name, self.alias)}") from None
+
+    def _param_slot(self, path: str) -> tuple[Group, int, int]:
+        comp_path, _, pname = path.rpartition(".")
+        for g in self.groups:
+            for j, leaf in enumerate(g.leaves):
+                if self.paths[leaf] == comp_path:
+                    if pname in g.kernel.params:
+                        return g, g.kernel.params.index(pname), j
+                    raise KeyError(f"{comp_path} has no parameter {pname!r}"
+                                   f"{did_you_mean(pname, g.kernel.params)}; it has {list(g.kernel.params)}")
+        raise KeyError(f"no component {comp_path!r} with parameters{did_you_mean(comp_path, self.paths)}")
+
+    def param(self, path: str) -> float:
+        """The SI value of the parameter at a dotted path (``motor.armature.R``)."""
+        g, i, j = self._param_slot(path)
+        return float(g.P[i, j])
+
+    def set_param(self, path: str, value: Any) -> None:
+        """Change a parameter (plain float: SI; or a quantity) without rebuilding."""
+        g, i, j = self._param_slot(path)
+        comp = self.leaves[g.leaves[j]]
+        decl = next(p for p in comp.active_parameters() if p.name == g.kernel.params[i])
+        from ..units import fill_placeholders, to_si
+        unit = fill_placeholders(decl.unit, {name: (ds[j].effort_units[0], ds[j].flow_units[0])
+                                             for name, ds in g.port_domains.items()})
+        g.P[i, j] = to_si(value, unit, f"{path}")
+
+    def equation_owner(self, row: int) -> str:
+        """'component path: equation' for a row of F."""
+        if row >= self.jrow0:
+            leaf = self.junction_leaves[row - self.jrow0]
+            return f"{self.paths[leaf]} ({type(self.leaves[leaf]).__name__}-junction balance)"
+        for g in self.groups:
+            k = g.kernel
+            if g.row0 <= row < g.row0 + k.n_eq * g.N:
+                i, j = divmod(row - g.row0, g.N)
+                return f"{self.paths[g.leaves[j]]} ({k.type_name}: {k.equations[i]} = 0)"
+        return f"row {row}"
+
+    def describe(self) -> str:
+        """A text summary: variables by kind, equations with the component they come from."""
+        lines = [f"{self.n} unknowns, structural index {self.index}"]
+        for code, label in KIND_NAMES.items():
+            idx = np.flatnonzero(self.kinds == code)
+            lines.append(f"{label} ({len(idx)}): " + ", ".join(self.names[i] for i in idx[:50])
+                         + (" ..." if len(idx) > 50 else ""))
+        lines.append("equations:")
+        for r in range(min(self.n, 200)):
+            lines.append(f"  {r}: {self.equation_owner(r)}")
+        if self.n > 200:
+            lines.append(f"  ... {self.n - 200} more")
+        return "\n".join(lines)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_alias"] = self.alias
+        state["_alias_builder"] = None
+        return state

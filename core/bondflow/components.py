@@ -1,0 +1,323 @@
+"""The component protocol.
+
+A component type is a short class that declares its ports, parameters (each
+with an SI unit and a default), states (differential variables), internal
+algebraic variables, discrete modes and optional effects, and writes its
+constitutive relations as sympy residuals in :meth:`Component.equations`.
+Nothing assigns causality. The relations are derived once per component
+*type* (class, active effects, port sizes and structural options) and turned
+into one vectorised kernel evaluated over all instances of that type.
+
+Example, a linear capacitor on a generic port::
+
+    class C(Component):
+        ports = (Power("p"),)
+        parameters = (Param("C", "{p.f}*s/{p.e}", 1.0),)
+        states = (State("q", "{p.f}*s", 0.0),)
+
+        def equations(self, s):
+            return [s.der(s.q) - s.p.f, s.p.e - s.q / s.C]
+
+Variables of a power port follow the power-in convention (e * f is the power
+into the component).
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from typing import Any, ClassVar, Iterable, Sequence
+
+import sympy
+
+from .ports import Power, PortRef, PortSpec, Signal, get_domain
+from .units import UnitError, to_si
+
+
+class ModelError(ValueError):
+    """A model that cannot be built: names what is wrong, where, and what was expected."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A parameter: name, SI unit (may hold ``{port.e}``/``{port.f}`` placeholders), default, doc.
+
+    ``effect``: the parameter exists only when that effect is selected.
+    """
+
+    name: str
+    unit: str = ""
+    default: float | None = None
+    doc: str = ""
+    effect: str | None = None
+
+
+@dataclass(frozen=True)
+class State:
+    """A differential variable; ``initial`` is its default initial value (SI)."""
+
+    name: str
+    unit: str = ""
+    initial: float = 0.0
+    doc: str = ""
+    effect: str | None = None
+
+
+@dataclass(frozen=True)
+class Var:
+    """An internal algebraic variable; ``guess`` seeds consistent initialisation."""
+
+    name: str
+    unit: str = ""
+    guess: float = 0.0
+    doc: str = ""
+    effect: str | None = None
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A discrete state, changed only at events (e.g. a diode on/off); a float."""
+
+    name: str
+    initial: float = 0.0
+    doc: str = ""
+
+
+def _real(name: str) -> sympy.Symbol:
+    return sympy.Symbol(name, real=True)
+
+
+class PortSymbols:
+    """The symbols of one power port: ``e`` and ``f`` (a Symbol, or a tuple for vector ports)."""
+
+    def __init__(self, name: str, size: int):
+        es = tuple(_real(f"{name}_e{i}") for i in range(size))
+        fs = tuple(_real(f"{name}_f{i}") for i in range(size))
+        self.e = es[0] if size == 1 else es
+        self.f = fs[0] if size == 1 else fs
+        self.flat = es + fs
+
+
+class Symbols:
+    """The namespace handed to :meth:`Component.equations`.
+
+    Attributes: one per port (``s.p.e``, ``s.p.f``; a signal port is one
+    symbol), parameter, state, variable and mode; ``s.t`` is time;
+    ``s.der(x)`` the time derivative of state x; ``s.effects`` the active
+    effects (a frozenset of names).
+    """
+
+    def __init__(self, ports: Sequence[tuple[PortSpec, int]], params: Sequence[str], states: Sequence[str],
+                 variables: Sequence[str], modes: Sequence[str], effects: frozenset[str]):
+        self.t = _real("t")
+        self.effects = effects
+        self.local: list[sympy.Symbol] = []  # unknowns of the instance, kernel order
+        for spec, size in ports:
+            if hasattr(self, spec.name):
+                raise ModelError(f"the port name {spec.name!r} is used twice or is reserved")
+            if isinstance(spec, Power):
+                ps = PortSymbols(spec.name, size)
+                setattr(self, spec.name, ps)
+                self.local.extend(ps.flat)
+            else:
+                sym = _real(spec.name)
+                setattr(self, spec.name, sym)
+                self.local.append(sym)
+        self.state_symbols = [_real(n) for n in states]
+        self.derivatives = [_real(f"der_{n}") for n in states]
+        self._der = dict(zip(self.state_symbols, self.derivatives))
+        self.local.extend(self.state_symbols)
+        var_syms = [_real(n) for n in variables]
+        self.local.extend(var_syms)
+        self.params = [_real(n) for n in params]
+        self.modes = [_real(n) for n in modes]
+        for sym in (*self.state_symbols, *var_syms, *self.params, *self.modes):
+            if hasattr(self, sym.name):
+                raise ModelError(f"the name {sym.name!r} is used twice (port, parameter, state, variable "
+                                 f"or mode); each needs its own name")
+            setattr(self, sym.name, sym)
+
+    def der(self, x: sympy.Symbol) -> sympy.Symbol:
+        """The time derivative of state ``x``."""
+        try:
+            return self._der[x]
+        except KeyError:
+            raise ModelError(f"der({x}): only states have derivatives; states are "
+                             f"{[str(s) for s in self.state_symbols]}") from None
+
+
+class EventContext:
+    """What :meth:`Component.on_event` sees: local values and modes by name; it may set
+    ``modes[name]`` and ``reset[state] = value``."""
+
+    def __init__(self, t: float, values: dict[str, float], modes: dict[str, float]):
+        self.t = t
+        self.values = values
+        self.modes = modes
+        self.reset: dict[str, float] = {}
+        self.stop = False
+        self.message = ""
+
+
+def did_you_mean(name: str, options: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(options), n=3)
+    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+
+
+_SETTABLE: dict[Any, set[str]] = {}
+
+
+class Component:
+    """Base of every component.
+
+    Subclasses declare ``ports``, ``parameters``, ``states``, ``variables``,
+    ``modes`` and ``effects`` (name -> description) as class attributes and
+    define :meth:`equations`. An instance is made with parameter values and
+    initial states by keyword (plain floats are SI; strings or pint
+    quantities are converted and checked), and ``effects=`` to choose
+    effects other than ``default_effects``.
+
+    The equations must be as many as the instance's unknowns: one per power
+    port pair, plus one per signal output, state and variable.
+    """
+
+    ports: ClassVar[tuple[PortSpec, ...]] = ()
+    parameters: ClassVar[tuple[Param, ...]] = ()
+    states: ClassVar[tuple[State, ...]] = ()
+    variables: ClassVar[tuple[Var, ...]] = ()
+    modes: ClassVar[tuple[Mode, ...]] = ()
+    effects: ClassVar[dict[str, str]] = {}
+    default_effects: ClassVar[tuple[str, ...]] = ()
+    #: set by the plugin manager: the distribution that provides this type
+    provider: ClassVar[str] = "bondflow"
+
+    def __init__(self, name: str | None = None, /, *, effects: Iterable[str] | None = None,
+                 domain: str | dict[str, str] | None = None, **values: Any):
+        self.name = name
+        self.parent: Any = None
+        self._domains = self._domain_override(domain)
+        chosen = tuple(self.default_effects) if effects is None else tuple(effects)
+        for eff in chosen:
+            if eff not in self.effects:
+                raise ModelError(
+                    f"{type(self).__name__}: unknown effect {eff!r}{did_you_mean(eff, self.effects)}; "
+                    f"this component offers {sorted(self.effects) or 'no effects'}")
+        self.active_effects = frozenset(chosen)
+        self.values: dict[str, Any] = values
+        if values:
+            key = (type(self), self.active_effects, self.options())
+            settable = _SETTABLE.get(key)
+            if settable is None:
+                settable = _SETTABLE[key] = self.settable()
+            for key in values:
+                if key not in settable:
+                    raise ModelError(
+                        f"{type(self).__name__}{' ' + repr(name) if name else ''}: unknown parameter {key!r}"
+                        f"{did_you_mean(key, settable)}; it takes {sorted(settable) or 'none'}")
+
+    def settable(self) -> set[str]:
+        """Names that can be given by keyword: parameters, initial states, variable guesses, modes."""
+        return {p.name for p in self.active_parameters()} | {s.name for s in self.active_states()} \
+            | {v.name for v in self.active_variables()} | {m.name for m in self.modes}
+
+    # ----- declarations, filtered by the active effects -------------------------------------
+    def _active(self, items: Iterable[Any]) -> list[Any]:
+        return [x for x in items if getattr(x, "effect", None) is None or x.effect in self.active_effects]
+
+    def active_parameters(self) -> list[Param]:
+        return self._active(self.parameters)
+
+    def active_states(self) -> list[State]:
+        return self._active(self.states)
+
+    def active_variables(self) -> list[Var]:
+        return self._active(self.variables)
+
+    def _domain_override(self, domain: str | dict[str, str] | None) -> dict[str, str]:
+        """Domains given for generic ports: one name for all, or a dict port -> domain."""
+        if domain is None:
+            return {}
+        generic = [p.name for p in type(self).ports if isinstance(p, Power) and p.domain is None]
+        chosen = {p: domain for p in generic} if isinstance(domain, str) else dict(domain)
+        for port, dom in chosen.items():
+            if port not in generic:
+                raise ModelError(f"{type(self).__name__}: domain given for {port!r}, which is not a generic "
+                                 f"power port; generic ports are {generic}")
+            get_domain(dom, f"{type(self).__name__}.{port}: ")
+        return chosen
+
+    def port_specs(self) -> tuple[PortSpec, ...]:
+        if not self._domains:
+            return self.ports
+        return tuple(Power(p.name, self._domains[p.name], p.doc) if p.name in self._domains else p
+                     for p in self.ports)
+
+    def port_spec(self, name: str) -> PortSpec:
+        for p in self.port_specs():
+            if p.name == name:
+                return p
+        names = [p.name for p in self.port_specs()]
+        raise ModelError(f"{self.path or type(self).__name__}: no port {name!r}{did_you_mean(name, names)}; "
+                         f"ports are {names}")
+
+    def options(self) -> tuple:
+        """Structural options that change the equations (part of the type key); none by default."""
+        return ()
+
+    # ----- equations ------------------------------------------------------------------------
+    def equations(self, s: Symbols) -> list[sympy.Expr]:
+        """The residuals, each = 0 (see the class docstring for the count)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no equations")
+
+    def events(self, s: Symbols) -> list[tuple[sympy.Expr, int]]:
+        """Zero-crossing functions with their direction (-1 falling, +1 rising, 0 both)."""
+        return []
+
+    def on_event(self, which: int, ctx: EventContext) -> None:
+        """Called at event ``which`` of this instance; may change ``ctx.modes`` and ``ctx.reset``."""
+
+    # ----- naming ---------------------------------------------------------------------------
+    @property
+    def path(self) -> str:
+        parts = []
+        node: Any = self
+        while node is not None and node.parent is not None:
+            parts.append(node.name)
+            node = node.parent
+        return ".".join(reversed(parts))
+
+    def __getattr__(self, name: str) -> PortRef:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        for p in type(self).port_specs(self):
+            if p.name == name:
+                return PortRef(self, name, p)
+        raise AttributeError(f"{type(self).__name__} {self.path or ''} has no port or attribute {name!r}")
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.path or self.name or ''}>"
+
+    # ----- values ---------------------------------------------------------------------------
+    def si_value(self, decl: Param | State | Var | Mode, unit: str) -> float:
+        """The SI value of a parameter / initial state, checked against ``unit``."""
+        default = decl.default if isinstance(decl, Param) else getattr(decl, "initial", getattr(decl, "guess", 0.0))
+        raw = self.values.get(decl.name, default)
+        if raw is None:
+            raise ModelError(f"{self.path or type(self).__name__}: parameter {decl.name!r} has no default and was "
+                             f"not given (expected a value in {unit or 'dimensionless'})")
+        what = "parameter" if isinstance(decl, Param) else "initial value of"
+        return to_si(raw, unit, f"{self.path or type(self).__name__}: {what} {decl.name!r}")
+
+    def check_values(self) -> None:
+        """Check the units of values whose declared unit has no placeholder (early, at construction)."""
+        for decl in (*self.active_parameters(), *self.active_states()):
+            unit = decl.unit
+            if "{" not in unit and decl.name in self.values:
+                try:
+                    self.si_value(decl, unit)
+                except UnitError as exc:
+                    raise UnitError(str(exc)) from None
+
+
+__all__ = ["Component", "Param", "State", "Var", "Mode", "Power", "Signal", "Symbols", "EventContext",
+           "ModelError", "did_you_mean"]

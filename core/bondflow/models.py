@@ -1,0 +1,155 @@
+"""Word models: components made of components and bonds, with exposed ports.
+
+A word model is a :class:`Model`; subclass it to define one type that is
+reused many times::
+
+    class RCStage(Model):
+        def __init__(self, name=None, /, R=1.0, C=1.0):
+            super().__init__(name)
+            node = self.add("node", Zero())
+            series = self.add("series", One())
+            self.add("r", elements.R(R=R))
+            self.add("c", elements.C(C=C))
+            self.expose("inlet", series)      # a new bond position of the 1-junction
+            self.connect(series, self.r.port)
+            self.connect(series, node)
+            self.connect(node, self.c.port)
+            self.expose("outlet", node)
+
+``connect(a, b)`` joins two power ports by a bond whose power points from a
+to b, or a signal output a to a signal input b. A junction given instead of a
+port gets a new bond position. Models nest to any depth; every component,
+port, parameter and variable has a dotted path from the root
+(``stage3.c.q``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Iterator
+
+from .components import Component, ModelError, did_you_mean
+from .junctions import Junction
+from .ports import PortRef
+
+
+class Model:
+    """A word model: children by name, connections, exposed ports."""
+
+    def __init__(self, name: str | None = None, /):
+        self.name = name
+        self.parent: Model | None = None
+        self.children: dict[str, Component | Model] = {}
+        self.connections: list[tuple[PortRef, PortRef]] = []
+        self.exposed: dict[str, PortRef] = {}
+
+    # ----- building -------------------------------------------------------------------------
+    def add(self, name: str, child: "Component | Model") -> Any:
+        """Add ``child`` under ``name`` and return it."""
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ModelError(f"{self._where()}: child name {name!r} must be an identifier")
+        if name in self.children:
+            raise ModelError(f"{self._where()}: there is already a child named {name!r}")
+        if not isinstance(child, (Component, Model)):
+            raise ModelError(f"{self._where()}: {name!r} must be a component or a model, got {child!r}")
+        if child.parent is not None:
+            raise ModelError(f"{self._where()}: {child!r} already belongs to {child.parent!r}")
+        child.name = name
+        child.parent = self
+        self.children[name] = child
+        return child
+
+    def _port(self, x: Any, role: str) -> PortRef:
+        if isinstance(x, Junction):
+            return x.new_port()
+        if isinstance(x, PortRef):
+            return x
+        raise ModelError(f"{self._where()}: connect() {role} must be a port or a junction, got {x!r}")
+
+    def connect(self, a: Any, b: Any) -> None:
+        """Bond a to b (power from a to b), or link signal output a to signal input b."""
+        pa, pb = self._port(a, "first argument"), self._port(b, "second argument")
+        ka, kb = pa.spec.kind, pb.spec.kind
+        if ka != kb:
+            raise ModelError(f"{self._where()}: cannot connect {ka} port {pa.path} to {kb} port {pb.path}")
+        if ka == "signal":
+            if pa.spec.direction != "out" or pb.spec.direction != "in":
+                raise ModelError(f"{self._where()}: a signal goes from an output to an input; "
+                                 f"{pa.path} is an {pa.spec.direction}put, {pb.path} an {pb.spec.direction}put")
+        self.connections.append((pa, pb))
+
+    def expose(self, name: str, inner: Any) -> PortRef:
+        """Make ``inner`` (a port of a child, or a junction) a port ``name`` of this model."""
+        if name in self.exposed or name in self.children:
+            raise ModelError(f"{self._where()}: the name {name!r} is taken")
+        self.exposed[name] = self._port(inner, "exposed port")
+        return PortRef(self, name)  # type: ignore[arg-type]
+
+    # ----- looking up -----------------------------------------------------------------------
+    def port_spec(self, name: str):
+        try:
+            return self.exposed[name].spec
+        except KeyError:
+            raise ModelError(f"{self._where()}: no port {name!r}{did_you_mean(name, self.exposed)}; "
+                             f"exposed ports are {sorted(self.exposed)}") from None
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_") or name in ("children", "exposed", "connections", "parent", "name"):
+            raise AttributeError(name)
+        if name in self.children:
+            return self.children[name]
+        if name in self.exposed:
+            return PortRef(self, name)  # type: ignore[arg-type]
+        raise AttributeError(f"{self._where()} has no child or port {name!r}"
+                             f"{did_you_mean(name, [*self.children, *self.exposed])}")
+
+    def __getitem__(self, path: str) -> Any:
+        """The child, port or nested child at a dotted path (``"motor.armature"``)."""
+        node: Any = self
+        for part in path.split("."):
+            if isinstance(node, Model) and part in node.children:
+                node = node.children[part]
+            elif isinstance(node, Model) and part in node.exposed:
+                node = PortRef(node, part)  # type: ignore[arg-type]
+            elif isinstance(node, Component) and not isinstance(node, Junction) and \
+                    part in {p.name for p in node.port_specs()}:
+                node = PortRef(node, part)
+            else:
+                options = list(node.children) if isinstance(node, Model) else []
+                raise KeyError(f"no {part!r} in {getattr(node, 'path', '') or 'the model'} (path {path!r})"
+                               f"{did_you_mean(part, options)}")
+        return node
+
+    @property
+    def path(self) -> str:
+        parts = []
+        node: Any = self
+        while node is not None and node.parent is not None:
+            parts.append(node.name)
+            node = node.parent
+        return ".".join(reversed(parts))
+
+    def _where(self) -> str:
+        return f"model {self.path or self.name or type(self).__name__}"
+
+    def walk(self) -> Iterator[tuple["Model", Component]]:
+        """Every leaf component below, with the model that holds it (depth first)."""
+        for child in self.children.values():
+            if isinstance(child, Model):
+                yield from child.walk()
+            else:
+                yield self, child
+
+    def models(self) -> Iterator["Model"]:
+        yield self
+        for child in self.children.values():
+            if isinstance(child, Model):
+                yield from child.models()
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.path or self.name or ''}>"
+
+    def compile(self, **options: Any):
+        """Compile this model (as the root) into a DAE; see :func:`bondflow.compile.compile_model`."""
+        from .compile import compile_model
+
+        return compile_model(self, **options)

@@ -1,0 +1,117 @@
+"""Signal blocks: sources of signals in time, and the effort and flow sensors.
+
+Each block has one control output ``y``. Time functions with a corner or a
+jump (Step, Ramp) declare it as an event, so the solver restarts there.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sympy
+
+from .components import Component, ModelError, Param
+from .ports import Power, Signal
+
+
+class Constant(Component):
+    """y = k."""
+
+    ports = (Signal("y", "out"),)
+    parameters = (Param("k", "", 0.0, "value"),)
+
+    def equations(self, s):
+        return [s.y - s.k]
+
+
+class Step(Component):
+    """y = offset + height for t >= t0, offset before (an event at t0)."""
+
+    ports = (Signal("y", "out"),)
+    parameters = (Param("height", "", 1.0), Param("t0", "s", 0.0), Param("offset", "", 0.0))
+
+    def equations(self, s):
+        return [s.y - s.offset - s.height * sympy.Heaviside(s.t - s.t0, 1)]
+
+    def events(self, s):
+        return [(s.t - s.t0, 1)]
+
+
+class Ramp(Component):
+    """y = offset + slope * max(t - t0, 0) (an event at t0)."""
+
+    ports = (Signal("y", "out"),)
+    parameters = (Param("slope", "1/s", 1.0), Param("t0", "s", 0.0), Param("offset", "", 0.0))
+
+    def equations(self, s):
+        return [s.y - s.offset - s.slope * (s.t - s.t0) * sympy.Heaviside(s.t - s.t0, 1)]
+
+    def events(self, s):
+        return [(s.t - s.t0, 1)]
+
+
+class Sine(Component):
+    """y = offset + amplitude * sin(2 pi frequency t + phase)."""
+
+    ports = (Signal("y", "out"),)
+    parameters = (Param("amplitude", "", 1.0), Param("frequency", "Hz", 1.0), Param("phase", "rad", 0.0),
+                  Param("offset", "", 0.0))
+
+    def equations(self, s):
+        return [s.y - s.offset - s.amplitude * sympy.sin(2 * sympy.pi * s.frequency * s.t + s.phase)]
+
+
+class Expression(Component):
+    """y = an expression of t, of inputs ``u1``..``un`` and of named SI parameters.
+
+    ``Expression(expr="A*sin(w*t) + u1", inputs=1, A=2.0, w=3.0)``.
+    """
+
+    parameters = ()
+
+    def __init__(self, name: str | None = None, /, *, expr: str, inputs: int = 0, **values: Any):
+        self.expr = expr
+        self.n_inputs = int(inputs)
+        self._expr_params = tuple(values)
+        allowed = {"t", *self._expr_params, *(f"u{i + 1}" for i in range(self.n_inputs))}
+        try:
+            parsed = sympy.sympify(expr, locals={n: sympy.Symbol(n, real=True) for n in allowed})
+        except (sympy.SympifyError, SyntaxError, TypeError) as exc:
+            raise ModelError(f"Expression {name or ''}: cannot read {expr!r}: {exc}") from None
+        unknown = {str(x) for x in parsed.free_symbols} - allowed
+        if unknown:
+            raise ModelError(f"Expression {name or ''}: {expr!r} uses {sorted(unknown)}; it may use t, "
+                             f"{', '.join(sorted(allowed - {'t'})) or 'no inputs or parameters'}")
+        super().__init__(name, **values)
+
+    def port_specs(self):
+        return (Signal("y", "out"), *(Signal(f"u{i + 1}", "in") for i in range(self.n_inputs)))
+
+    def active_parameters(self):
+        return [Param(n, "", None, "expression parameter (SI)") for n in getattr(self, "_expr_params", ())]
+
+    def options(self):
+        return (self.expr, self.n_inputs, self._expr_params)
+
+    def equations(self, s):
+        env = {n: getattr(s, n) for n in (*self._expr_params, *(f"u{i + 1}" for i in range(self.n_inputs)))}
+        env["t"] = s.t
+        return [s.y - sympy.sympify(self.expr, locals=env)]
+
+
+class EffortSensor(Component):
+    """Measures the effort at its port and draws no flow: f = 0, y = e."""
+
+    ports = (Power("port"), Signal("y", "out"))
+
+    def equations(self, s):
+        return [s.port.f, s.y - s.port.e]
+
+
+class FlowSensor(Component):
+    """Measures the flow into its port with no effort drop: e = 0, y = f."""
+
+    ports = (Power("port"), Signal("y", "out"))
+
+    def equations(self, s):
+        return [s.port.e, s.y - s.port.f]

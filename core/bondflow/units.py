@@ -1,0 +1,85 @@
+"""Units: the one pint registry of the ecosystem, and conversion to SI floats.
+
+Parameters are declared with an SI unit string (``"ohm"``, ``"kg*m**2"``), or
+with placeholders that name a port's effort or flow unit (``"{p.f}*s/{p.e}"``
+for a generic capacitance), filled in once the port's domain is known. A value
+is given as a plain float (taken as SI), a pint Quantity, or a string such as
+``"12 V"`` or ``"0.30 kg m^2"``. Units are checked once, when a model is built;
+the numeric kernels see SI floats only.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+import pint
+
+ureg = pint.get_application_registry()
+Quantity = ureg.Quantity
+
+
+class UnitError(ValueError):
+    """A value whose dimension does not match the declaration."""
+
+
+@lru_cache(maxsize=None)
+def parse_unit(unit: str) -> Any:
+    """The pint Unit of an SI unit string ("" is dimensionless)."""
+    return ureg.Unit(unit) if unit else ureg.dimensionless
+
+
+def to_si(value: Any, unit: str, where: str) -> float:
+    """Convert ``value`` to a float in the SI unit ``unit``.
+
+    ``where`` names what is being set (``"motor.armature: parameter R"``) for
+    the error message. Plain numbers are taken as already SI.
+    """
+    if isinstance(value, bool):
+        raise UnitError(f"{where}: expected a number in {unit or 'dimensionless'}, got {value!r}")
+    if isinstance(value, (int, float)):
+        return float(value)
+    try:
+        q = Quantity(value) if isinstance(value, str) else value
+    except Exception as exc:  # pint raises several kinds for unparsable text
+        raise UnitError(
+            f"{where}: cannot read {value!r} as a quantity (expected a number with units of "
+            f"{unit or 'dimensionless'}, e.g. '1.5 {unit}'): {exc}"
+        ) from None
+    if isinstance(q, (int, float)):
+        return float(q)
+    if not isinstance(q, pint.Quantity):
+        raise UnitError(f"{where}: expected a number or a quantity in {unit or 'dimensionless'}, got {value!r}")
+    target = parse_unit(unit)
+    try:
+        return float(q.to(target).magnitude)
+    except pint.DimensionalityError:
+        raise UnitError(
+            f"{where}: expected units of {unit or 'dimensionless'} "
+            f"({target.dimensionality}), got {value!r} ({q.dimensionality})"
+        ) from None
+
+
+def fill_placeholders(unit: str, port_units: dict[str, tuple[str, str]]) -> str:
+    """Replace ``{port.e}`` / ``{port.f}`` in ``unit`` by the port's effort / flow unit.
+
+    ``port_units`` maps a port name to its (effort unit, flow unit).
+    """
+    if "{" not in unit:
+        return unit
+    out = unit
+    for port, (e, f) in port_units.items():
+        out = out.replace("{" + port + ".e}", f"({e})" if e else "1")
+        out = out.replace("{" + port + ".f}", f"({f})" if f else "1")
+    return out
+
+
+def simplify_unit(unit: str) -> str:
+    """A compact SI spelling of ``unit`` (for reports)."""
+    if not unit or "{" in unit:
+        return unit
+    try:
+        u = parse_unit(unit)
+        return format(u, "~") if u != ureg.dimensionless else ""
+    except Exception:
+        return unit
