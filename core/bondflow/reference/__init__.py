@@ -9,9 +9,10 @@ Problems: :class:`Robertson`, :class:`Pendulum` (index 2), :class:`Transistor`,
 from ._base import ODEForm, Reference, ReferenceProblem
 from .car_axis import CarAxis
 from .pendulum import Pendulum
+from .rc_ladder import RCLadder
 from .robertson import Robertson
 from .slider_crank import SliderCrank
 from .transistor import Transistor
 from .scores import mescd, scd
 
-__all__ = ["CarAxis", "ODEForm", "Reference", "Pendulum", "ReferenceProblem", "Robertson", "SliderCrank", "Transistor", "mescd", "scd"]
+__all__ = ["CarAxis", "ODEForm", "Reference", "Pendulum", "RCLadder", "ReferenceProblem", "Robertson", "SliderCrank", "Transistor", "mescd", "scd"]

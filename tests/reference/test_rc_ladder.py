@@ -1,0 +1,54 @@
+import time
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from bondflow.dae import DAE, DIFFERENTIAL
+from bondflow.reference import RCLadder, scd
+from bondflow.reference.checks import jacobian_error, same_pattern
+
+
+@pytest.mark.parametrize("N", [1, 2, 10])
+def test_protocol_and_consistency(N):
+    p = RCLadder(N)
+    assert isinstance(p, DAE) and p.n == N and np.all(p.kinds == DIFFERENTIAL)
+    assert np.all(p.residual(0.0, p.y0, p.yp0) == 0.0)
+    rng = np.random.default_rng(N)
+    y, yp = rng.normal(size=N), rng.normal(size=N)
+    assert jacobian_error(p, 3.0, y, yp) < 1e-8
+    assert same_pattern(p.jacobians(0, y, yp)[0], p.jacobians(1, 2 * y, yp)[0])
+
+
+def test_bad_n():
+    with pytest.raises(ValueError, match="positive integer"):
+        RCLadder(0)
+
+
+def test_no_reference_for_other_sizes():
+    assert RCLadder(7).reference is None and RCLadder(10, R=2.0).reference is None
+
+
+def test_casadi_form_on_floats_equals_residual():
+    p = RCLadder(10)
+    y, yp = np.linspace(0, 1, 10), np.ones(10)
+    assert np.array_equal(p.casadi_residual(2.0, y, yp), p.residual(2.0, y, yp))
+
+
+@pytest.mark.parametrize("N,method", [(10, "Radau"), (10, "BDF"), (1000, "Radau"), (1000, "BDF")])
+def test_scipy_reproduces_reference(N, method):
+    p = RCLadder(N)
+    ode = p.ode_form()
+    sol = solve_ivp(ode.fun, (0.0, 10.0), ode.z0, method=method, jac=ode.jac, rtol=1e-10, atol=1e-12)
+    assert sol.success
+    assert scd(p.reference.select(sol.y[:, -1]), p.reference.y) > 8.0
+
+
+def test_floor_is_fast_at_n_10000():
+    """Build plus solve, scipy BDF with the sparse Jacobian, rtol 1e-6: the
+    published floor is 0.14 s on one machine; allow a generous 5 s here."""
+    t0 = time.perf_counter()
+    p = RCLadder(10_000)
+    ode = p.ode_form()
+    sol = solve_ivp(ode.fun, (0.0, 10.0), ode.z0, method="BDF", jac=ode.jac, rtol=1e-6, atol=1e-8)
+    assert sol.success and time.perf_counter() - t0 < 5.0
