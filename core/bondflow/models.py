@@ -32,6 +32,12 @@ from .junctions import Junction
 from .ports import PortRef
 
 
+def _resolved_domain(ref: PortRef) -> str | None:
+    while isinstance(ref.owner, Model):
+        ref = ref.owner.exposed[ref.name]
+    return getattr(ref.spec, "domain", None)
+
+
 class Model:
     """A word model: children by name, connections, exposed ports."""
 
@@ -76,6 +82,32 @@ class Model:
                 raise ModelError(f"{self._where()}: a signal goes from an output to an input; "
                                  f"{pa.path} is an {pa.spec.direction}put, {pb.path} an {pb.spec.direction}put")
         self.connections.append((pa, pb))
+
+    def node(self, *ports: PortRef, name: str | None = None) -> Junction:
+        """Join several power ports at one point: a 0-junction where the domain's effort is common
+        (electrical, hydraulic), a 1-junction where its flow is (mechanics); bonds point into each port.
+        Returns the junction, added to this model as ``name`` (default ``node<k>``)."""
+        from .junctions import One, Zero
+
+        if len(ports) < 2:
+            raise ModelError(f"{self._where()}: node() joins two or more ports, got {len(ports)}")
+        domains = {_resolved_domain(p) for p in ports} - {None}
+        if len(domains) > 1:
+            raise ModelError(f"{self._where()}: node() of ports of different domains "
+                             f"{sorted(domains)}: {', '.join(p.path for p in ports)}")
+        if not domains:
+            raise ModelError(f"{self._where()}: node() cannot tell the domain of {', '.join(p.path for p in ports)}")
+        from .ports import get_domain
+
+        dom = get_domain(domains.pop())
+        junction = (Zero if dom.node == "0" else One)(domain=dom.name)
+        k = len(self.children)
+        while name is None or name in self.children:
+            name, k = f"node{k}", k + 1
+        self.add(name, junction)
+        for p in ports:
+            self.connect(junction, p)
+        return junction
 
     def expose(self, name: str, inner: Any) -> PortRef:
         """Make ``inner`` (a port of a child, or a junction) a port ``name`` of this model."""

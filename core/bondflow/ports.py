@@ -28,6 +28,10 @@ class Domain:
     effort_units: tuple[str, ...]
     flow_names: tuple[str, ...]
     flow_units: tuple[str, ...]
+    #: the junction that joins several ports at one point of the system: "0" where the effort is the
+    #: across variable (a node of common voltage or pressure), "1" where the flow is (a point of common
+    #: velocity in mechanics)
+    node: str = "0"
 
     @property
     def size(self) -> int:
@@ -46,17 +50,17 @@ def register_domain(domain: Domain) -> Domain:
     return domain
 
 
-def scalar_domain(name: str, effort: str, effort_unit: str, flow: str, flow_unit: str) -> Domain:
-    return Domain(name, (effort,), (effort_unit,), (flow,), (flow_unit,))
+def scalar_domain(name: str, effort: str, effort_unit: str, flow: str, flow_unit: str, node: str = "0") -> Domain:
+    return Domain(name, (effort,), (effort_unit,), (flow,), (flow_unit,), node)
 
 
 for _d in (
     scalar_domain("electrical", "voltage", "V", "current", "A"),
-    scalar_domain("translational", "force", "N", "velocity", "m/s"),
-    scalar_domain("rotational", "torque", "N*m", "angular velocity", "rad/s"),
+    scalar_domain("translational", "force", "N", "velocity", "m/s", "1"),
+    scalar_domain("rotational", "torque", "N*m", "angular velocity", "rad/s", "1"),
     scalar_domain("hydraulic", "pressure", "Pa", "volume flow", "m**3/s"),
     scalar_domain("thermal", "temperature", "K", "entropy flow", "W/K"),
-    Domain("planar", ("Fx", "Fy", "M"), ("N", "N", "N*m"), ("vx", "vy", "w"), ("m/s", "m/s", "rad/s")),
+    Domain("planar", ("Fx", "Fy", "M"), ("N", "N", "N*m"), ("vx", "vy", "w"), ("m/s", "m/s", "rad/s"), "1"),
 ):
     register_domain(_d)
 

@@ -1,0 +1,69 @@
+"""The test matrix.
+
+- ``tests``: everything (core and all plugins) on every Python 3.11+ found.
+- ``core``: the core alone, no plugin installed.
+- ``plugin-<name>``: one shipped plugin alone with the core, running its tests.
+- ``all``: the core with every plugin, all tests, on the default Python.
+- ``slow``: the long cases (``-m slow``).
+- ``bench``: the benchmarks (peer solvers as optional extras); writes docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nox
+
+ROOT = Path(__file__).parent
+PYTHONS = ["3.11", "3.12", "3.13"]
+PLUGINS = sorted(p.parent.name for p in (ROOT / "plugins").glob("*/pyproject.toml"))
+nox.options.sessions = ["tests"]
+nox.options.error_on_missing_interpreters = False
+
+
+def install_all(session: nox.Session) -> None:
+    session.install("-e", ".[test]", *[a for p in PLUGINS for a in ("-e", f"plugins/{p}")])
+
+
+@nox.session(python=PYTHONS)
+def tests(session: nox.Session) -> None:
+    install_all(session)
+    session.run("pytest", "-q", *session.posargs)
+
+
+@nox.session
+def core(session: nox.Session) -> None:
+    session.install("-e", ".[test]")
+    session.run("pytest", "-q", "tests", *session.posargs)
+
+
+def _plugin_session(name: str):
+    @nox.session(name=f"plugin-{name}")
+    def run(session: nox.Session) -> None:
+        session.install("-e", ".[test]", "-e", f"plugins/{name}")
+        session.run("pytest", "-q", f"plugins/{name}/tests", *session.posargs)
+
+    return run
+
+
+for _name in PLUGINS:
+    globals()[f"plugin_{_name}"] = _plugin_session(_name)
+
+
+@nox.session(name="all")
+def all_(session: nox.Session) -> None:
+    install_all(session)
+    session.run("pytest", "-q", *session.posargs)
+
+
+@nox.session
+def slow(session: nox.Session) -> None:
+    install_all(session)
+    session.run("pytest", "-q", "-m", "slow", *session.posargs)
+
+
+@nox.session
+def bench(session: nox.Session) -> None:
+    install_all(session)
+    session.install("-e", ".[bench]")
+    session.run("python", "-m", "benchmarks", *session.posargs)
