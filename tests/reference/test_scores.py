@@ -25,3 +25,20 @@ def test_mescd_mixes_absolute_and_relative():
 def test_shape_mismatch_is_an_error():
     with pytest.raises(ValueError, match="shape"):
         scd([1.0, 2.0], [1.0])
+
+
+def test_iteration_matrix_pattern_is_fixed_for_every_problem():
+    """jacobian(t, y, yp, c) keeps one pattern even where values are 0, and
+    equals dF/dy + c dF/dy'."""
+    from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
+    from bondflow.reference.checks import same_pattern
+
+    rng = np.random.default_rng(7)
+    for p in (Robertson(), Pendulum(), Transistor(), SliderCrank(), CarAxis(), CarAxis("velocity"), RCLadder(5)):
+        a = p.jacobian(p.t0, p.y0, p.yp0, 0.0)
+        y, yp = p.y0 + 0.01 * rng.normal(size=p.n), rng.normal(size=p.n)
+        b = p.jacobian(0.01, y, yp, 7.0)
+        assert same_pattern(a, b), type(p).__name__
+        jy, jyp = p.jacobians(0.01, y, yp)
+        assert np.allclose(b.toarray(), (jy + 7.0 * jyp).toarray(), rtol=1e-15, atol=0)
+        assert same_pattern(p.iteration_pattern(), a)

@@ -135,6 +135,48 @@ class ReferenceProblem(DAEBase):
             if len(getattr(self, attr)) != n:
                 raise ValueError(f"{type(self).__name__}.{attr} has length {len(getattr(self, attr))}, expected n = {n}")
 
+    # -- the iteration matrix with a fixed pattern --------------------------------
+    # DAEBase.jacobian computes jy + c*jyp with scipy, whose sparse addition
+    # drops entries that happen to be 0 (e.g. Robertson at y0): the pattern
+    # would change between calls. Here the union of the two fixed patterns is
+    # built once and filled by index maps.
+    _union: tuple[sp.csc_matrix, np.ndarray, np.ndarray] | None = None
+
+    def _union_maps(self, jy: sp.csc_matrix, jyp: sp.csc_matrix) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+        n = self.n
+        cy = jy.tocoo()
+        cp = jyp.tocoo()
+        keys_y = cy.col.astype(np.int64) * n + cy.row
+        keys_p = cp.col.astype(np.int64) * n + cp.row
+        keys = np.union1d(keys_y, keys_p)  # sorted: column-major, rows ascending
+        rows, cols = keys % n, keys // n
+        indptr = np.searchsorted(cols, np.arange(n + 1)).astype(np.int32)
+        mat = sp.csc_matrix((np.zeros(len(keys)), rows.astype(np.int32), indptr), shape=(n, n))
+        # maps from the CSC data order of jy / jyp into mat.data
+        order_y = np.searchsorted(keys, (jy.indices.astype(np.int64) + n * np.repeat(np.arange(n), np.diff(jy.indptr))))
+        order_p = np.searchsorted(keys, (jyp.indices.astype(np.int64) + n * np.repeat(np.arange(n), np.diff(jyp.indptr))))
+        return mat, order_y, order_p
+
+    def iteration_pattern(self) -> sp.csc_matrix:
+        """The fixed pattern of :meth:`jacobian` (CSC (n, n), values 1)."""
+        m = self.jacobian(self.t0, self.y0, self.yp0, 1.0)
+        m.data[:] = 1.0
+        return m
+
+    def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix:
+        """Iteration matrix dF/dy + c dF/dy' (CSC (n, n)); its pattern is the
+        union of the two Jacobians' fixed patterns and never changes."""
+        jy, jyp = self.jacobians(t, y, yp)
+        if self._union is None:
+            self._union = self._union_maps(jy, jyp)
+        mat, oy, op = self._union
+        data = np.zeros(mat.nnz)
+        np.add.at(data, oy, jy.data)
+        np.add.at(data, op, c * jyp.data)
+        out = mat.copy()
+        out.data[:] = data
+        return out
+
     def ode_form(self) -> ODEForm | None:
         """An equivalent explicit ODE, or None when the problem has none."""
         return None
