@@ -67,10 +67,14 @@ def fill_placeholders(unit: str, port_units: dict[str, tuple[str, str]]) -> str:
     """
     if "{" not in unit:
         return unit
+    def wrap(u: str) -> str:
+        if not u:
+            return "1"
+        return f"({u})" if any(ch in u for ch in "*/ ") else u
+
     out = unit
     for port, (e, f) in port_units.items():
-        out = out.replace("{" + port + ".e}", f"({e})" if e else "1")
-        out = out.replace("{" + port + ".f}", f"({f})" if f else "1")
+        out = out.replace("{" + port + ".e}", wrap(e)).replace("{" + port + ".f}", wrap(f))
     return out
 
 

@@ -1,0 +1,102 @@
+"""Build and compile time, peak memory, and total time (build + compile + solve) of the RC ladder.
+
+The ladder of shared/REFERENCES.md, built from elementary components
+(:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), at
+N = 10, 100, 1,000, 10,000. Times are medians of repeated runs in one process
+("warm": the component kernels are derived once per process and cached; the
+first, "cold" compile, which derives them, is reported apart). Peak memory is
+tracemalloc's peak during one build + compile. The floor is the same ladder
+written by hand as N capacitor voltages (bondflow.reference.RCLadder) solved
+by scipy's BDF with its sparse Jacobian, rtol 1e-6.
+
+Run: ``python benchmarks/compile_scaling.py`` (writes benchmarks/reports/compile_scaling.md).
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import platform
+import statistics
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from bondflow.compile import kernels
+from bondflow.reference import RCLadder
+from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+from bondflow.solver import solve
+
+SIZES = (10, 100, 1000, 10000)
+REPEATS = {10: 7, 100: 7, 1000: 5, 10000: 3}
+RTOL, ATOL = 1e-6, 1e-8
+
+
+def timed(fn):
+    t = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t, out
+
+
+def floor_time(N: int) -> float:
+    prob = RCLadder(N)
+    ode = prob.ode_form()
+    def run():
+        sol = solve_ivp(ode.fun, (0.0, 10.0), ode.z0, method="BDF", jac=ode.jac, rtol=RTOL, atol=ATOL)
+        assert sol.success
+    return statistics.median(timed(lambda: (RCLadder(N).ode_form(), run()))[0] for _ in range(3))
+
+
+def main() -> None:
+    kernels._CACHE.clear()
+    cold, _ = timed(lambda: rc_ladder_model(10).compile())
+    rows = []
+    for N in SIZES:
+        b, c, s, steps = [], [], [], 0
+        for _ in range(REPEATS[N]):
+            gc.collect()
+            tb, model = timed(lambda: rc_ladder_model(N))
+            tc, dae = timed(model.compile)
+            ts, res = timed(lambda: solve(dae, 10.0, rtol=RTOL, atol=ATOL))
+            assert res.status == "success", res.message
+            b.append(tb), c.append(tc), s.append(ts)
+            steps = res.stats["steps"]
+        tracemalloc.start()
+        rc_ladder_model(N).compile()
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        fl = floor_time(N)
+        rows.append((N, dae.n, statistics.median(b), statistics.median(c), peak / 2**20, statistics.median(s),
+                     steps, fl))
+        print(rows[-1], flush=True)
+    lines = [
+        "# RC ladder: build, compile, memory and total time",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {sys.version.split()[0]}, "
+        f"numpy {np.__version__}; {time.strftime('%Y-%m-%d')}. Script: benchmarks/compile_scaling.py.",
+        "",
+        f"Cold compile of N = 10 (derives the R, C, MSE and Sine kernels once per process): {cold:.3f} s.",
+        "Targets (issue 2): compile N = 1,000 under 0.2 s and N = 10,000 under 2 s, growing linearly.",
+        "",
+        "| N | unknowns | build model [s] | compile [s] | peak memory [MiB] | solve rtol 1e-6 [s] | steps "
+        "| total [s] | floor: scipy BDF, hand-written ODE [s] | total / floor |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for N, n, tb, tc, mem, ts, steps, fl in rows:
+        tot = tb + tc + ts
+        lines.append(f"| {N} | {n} | {tb:.4f} | {tc:.4f} | {mem:.1f} | {ts:.4f} | {steps} | {tot:.3f} | {fl:.4f} "
+                     f"| {tot / fl:.1f} |")
+    lines += ["", "The compiled DAE keeps every port variable that alias elimination cannot remove "
+              "(5N + 1 unknowns against the floor's N): efforts and flows of R and C stay as algebraic "
+              "unknowns, solved in the same sparse Newton system."]
+    out = Path(__file__).parent / "reports" / "compile_scaling.md"
+    out.write_text("\n".join(lines) + "\n")
+    print(out.read_text())
+
+
+if __name__ == "__main__":
+    main()
