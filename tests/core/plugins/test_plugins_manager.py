@@ -1,0 +1,124 @@
+"""The plugin manager with in-process plugins: lookup, the lazy mapping, errors, clashes, removal."""
+
+from __future__ import annotations
+
+import pytest
+
+import bondflow
+import bondflow.plugins as plugins
+from bondflow import Param, Power
+from bondflow.builtins import COMPONENTS, NAMES
+from bondflow.hookspecs import HOOKS
+import bondflow.hookspecs as hookspecs
+
+
+class Heat(bondflow.Component):
+    """A test component."""
+
+    ports = (Power("port", "thermal"),)
+    parameters = (Param("G", "W/K**2", 1.0, "conductance"),)
+
+    def equations(self, s):
+        return [s.port.f - s.G * s.port.e]
+
+
+def test_builtins_are_found_by_name(fresh_manager):
+    for name, cls in COMPONENTS:
+        assert plugins.get_component(name) is cls
+    assert set(NAMES) <= set(plugins.registry())
+    core = plugins.provider_of("C")
+    assert core.module == "bondflow.builtins" and core.distribution == "bondflow"
+
+
+def test_unknown_name_is_a_keyerror_with_suggestion_and_listing(fresh_manager):
+    with pytest.raises(KeyError) as info:
+        plugins.registry()["Zeor"]
+    msg = str(info.value)
+    assert "'Zeor'" in msg and "Did you mean 'Zero'" in msg and "FlowSensor" in msg
+    assert isinstance(info.value, plugins.UnknownComponentError) and info.value.name == "Zeor"
+
+
+def test_registry_is_read_only_mapping(fresh_manager):
+    reg = plugins.registry()
+    assert "C" in reg and "nope" not in reg and 42 not in reg
+    assert len(reg) == len(list(reg))
+    with pytest.raises(TypeError):
+        reg["C"] = object  # type: ignore[index]
+
+
+def test_in_process_plugin_registers_and_is_removed(make_plugin):
+    info = make_plugin("heat", lambda register: register.component(Heat, "HeatConductor"), "2.5")
+    assert info.status == "loaded" and info.registered == ("HeatConductor",)
+    assert plugins.get_component("HeatConductor") is Heat
+    assert Heat.provider == "heat"
+    assert any("heat 2.5 provides HeatConductor" in line for line in plugins.trace())
+    assert info in plugins.loaded_plugins()
+    plugins.unregister_plugin("heat")
+    with pytest.raises(KeyError, match="HeatConductor"):
+        plugins.get_component("HeatConductor")
+
+
+def test_clash_with_core_names_both(make_plugin):
+    info = make_plugin("copycat", lambda register: register.component(Heat, "C"), "0.3")
+    with pytest.raises(plugins.PluginClashError) as err:
+        plugins.get_component("C")
+    assert "bondflow 0.1.0" in str(err.value) and "copycat 0.3" in str(err.value)
+    assert any("claimed by more than one plugin" in p for p in info.problems)
+    assert plugins.get_component("R") is bondflow.elements.R  # the rest keeps working
+
+
+def test_failing_registration_is_reported_and_rolled_back(make_plugin):
+    def bad(register):
+        register.component(Heat, "Fine")
+        raise RuntimeError("boom in register")
+
+    with pytest.raises(plugins.PluginLoadError, match="boom in register"):
+        make_plugin("bad", bad, "9.9")
+    assert "Fine" not in plugins.registry()
+    assert plugins.get_component("C") is bondflow.elements.C
+
+
+@pytest.mark.parametrize("what, match", [
+    (lambda register: register.component(int), "Component subclass"),
+    (lambda register: register.component(Heat, "not a name"), "identifier"),
+    (lambda register: register.domain("thermal"), "bondflow.Domain"),
+])
+def test_bad_registrations_name_the_plugin(make_plugin, what, match):
+    with pytest.raises(plugins.PluginLoadError, match=match) as err:
+        make_plugin("oops", what, "1.2")
+    assert "oops 1.2" in str(err.value)
+
+
+def test_hook_with_wrong_signature_is_rejected(fresh_manager):
+    import types
+
+    mod = types.ModuleType("wrongsig")
+    mod.bondflow_register = hookspecs.hookimpl(lambda registrar_typo: None)
+    with pytest.raises(plugins.PluginLoadError, match="registrar_typo"):
+        plugins.register_plugin(mod, "wrongsig")
+
+
+def test_effects_and_domains_through_the_registrar(make_plugin):
+    dom = bondflow.Domain("heatflux", ("temperature",), ("K",), ("heat flow",), ("W",))
+
+    def reg(register):
+        register.domain(dom)
+        register.effect("radiation", "Stefan-Boltzmann exchange")
+
+    info = make_plugin("fx", reg)
+    assert plugins.effects()["radiation"] == "Stefan-Boltzmann exchange"
+    assert info.registered_domains == ("heatflux",)
+    from bondflow.ports import get_domain
+
+    assert get_domain("heatflux") is dom
+
+
+def test_every_hook_is_documented_and_exercised():
+    import pluggy
+
+    for name in HOOKS:
+        spec = getattr(hookspecs, name)
+        assert (spec.__doc__ or "").strip(), f"hook {name} has no docstring"
+    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    assert {h for h in dir(pm.hook) if h.startswith("bondflow_")} == set(HOOKS)
