@@ -10,11 +10,15 @@ g(t, y) = 0):
 
 A. correct the differential variables by a minimum-norm (in the error
    weights) Gauss-Newton step so that the constraint rows and the algebraic
-   rows hold; algebraic variables move freely, index-2 variables stay;
+   rows hold; algebraic and index-2 variables move far more cheaply (in a
+   compiled bond graph the index-2 flows of dependent storages appear in
+   junction balances);
 B. solve the differential and algebraic rows together with the constraint
    rows differentiated once, dg/dt = g_t + g_y y' = 0 (g_t by a forward
    difference in t, g_y the constraint rows of dF/dy), for y' of the
-   differential variables, y of the algebraic and of the index-2 variables.
+   differential variables and of the algebraic variables that appear in
+   constraint rows (fixed by A), and y of the other algebraic and of the
+   index-2 variables.
 
 Without constraint rows, B is exactly the index-1 problem.
 """
@@ -38,6 +42,10 @@ MAX_ITERS = 30
 #: 0.33 * 0.01 in its own norm; we ask for more, as the start sets the BDF history).
 UPDATE_TOL = 1e-9
 DENSE_MAX_N = 150
+#: Phase A lets algebraic variables move this much more cheaply than differential ones.
+ALG_FREEDOM = 1e3
+#: Phase A uses a dense least-squares solve up to this many unknowns, LSQR above.
+LSTSQ_DENSE_MAX = 3000
 
 
 class InitError(RuntimeError):
@@ -141,28 +149,34 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # ---- phase A: project the differential variables onto g = 0, F_alg = 0 ----
     rows = np.concatenate([arow, crow])
     if len(crow):
-        cols_d, cols_a = dvar, avar
+        # index-2 variables move freely too: in a bond graph they appear in junction balances
+        cols_d, cols_a = dvar, np.concatenate([avar, ivar])
         for it in range(MAX_ITERS):
             r = res(t, y, yp)[rows]
             if not np.all(np.isfinite(r)):
                 raise InitError(f"t = {t:.6g}: residual is not finite at the initial values (rows {rows[~np.isfinite(r)][:5].tolist()})")
+            if it and np.max(np.abs(r)) <= 100 * UROUND * (1.0 + np.max(np.abs(y))):
+                break  # satisfied to roundoff: the update test can be too strict when atol is tiny
             jy, _ = jacs(y, yp)
             jr = jy[rows]
             jd = jr[:, cols_d]
             ja = jr[:, cols_a]
             wd = weights(y, cols_d)
+            wa = weights(y, cols_a)
             nd, na, nr = len(cols_d), len(cols_a), len(rows)
-            # KKT system of  min ||W dy_d||^2  s.t.  J_d dy_d + J_a dy_a = -r
-            kkt = sp.bmat([[sp.diags(wd ** 2), None, jd.T],
-                           [sp.csc_matrix((na, nd)) if na else None, sp.csc_matrix((na, na)) if na else None, ja.T if na else None],
-                           [jd, ja if na else None, sp.csc_matrix((nr, nr))]], format="csc") if na else \
-                sp.bmat([[sp.diags(wd ** 2), jd.T], [jd, sp.csc_matrix((nr, nr))]], format="csc")
-            rhs = np.concatenate([np.zeros(nd + na), -r])
+            # min ||W_d dy_d||^2 (+ a much cheaper ||W_a dy_a||^2) s.t. J_d dy_d + J_a dy_a = -r, as the
+            # minimum-norm solution in scaled unknowns z = W dy; scaling the columns keeps it well
+            # conditioned where a KKT matrix with W^2 in it is not
+            m_s = sp.hstack([jd @ sp.diags(1.0 / wd), ja @ sp.diags(ALG_FREEDOM / wa)], format="csc")
             try:
-                sol = _lin_solve(kkt, rhs, least_squares=True)
-            except (RuntimeError, np.linalg.LinAlgError) as exc:
+                if m_s.shape[1] <= LSTSQ_DENSE_MAX:
+                    z = sla.lstsq(m_s.toarray(), -r, check_finite=False)[0]
+                else:
+                    z = spla.lsqr(m_s, -r, atol=1e-14, btol=1e-14, iter_lim=10 * m_s.shape[1])[0]
+            except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
                 raise InitError(f"t = {t:.6g}: projection onto the constraints failed ({exc}); "
                                 "the constraint rows may be dependent or not involve differential variables") from exc
+            sol = np.concatenate([z[:nd] / wd, z[nd:] * ALG_FREEDOM / wa])
             dyd, dya = sol[:nd], sol[nd:nd + na]
             y[cols_d] += dyd
             y[cols_a] += dya
@@ -174,8 +188,21 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             raise InitError(f"t = {t:.6g}: projection onto the constraints did not converge in {MAX_ITERS} iterations")
 
     # ---- phase B: y' of differential, y of algebraic and index-2 variables ----
-    ycols = np.concatenate([avar, ivar])
-    nd, ny = len(dvar), len(ycols)
+    # Algebraic variables that appear in constraint rows (a compiled bond graph's
+    # constraints pass through port variables) are fixed by phase A: their y'
+    # is an unknown of the differentiated constraints, like y' of the
+    # differential variables.
+    if len(crow):
+        jy0 = sp.csr_matrix(jacs(y, yp)[0][crow])
+        in_con = np.zeros(n, dtype=bool)
+        in_con[jy0.indices] = True
+        bvar = avar[in_con[avar]]
+        avar_y = avar[~in_con[avar]]
+    else:
+        bvar, avar_y = avar[:0], avar
+    ypcols = np.concatenate([dvar, bvar])
+    ycols = np.concatenate([avar_y, ivar])
+    nd, ny = len(ypcols), len(ycols)
     is_c = np.zeros(n, dtype=bool)
     is_c[crow] = True
     pc = sp.diags(is_c.astype(float))
@@ -201,7 +228,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     for it in range(MAX_ITERS):
         # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
         # linear in y' and taken as independent of y (quasi-Newton there).
-        m_d = pn @ jyp[:, dvar] + pc @ jy[:, dvar]
+        m_d = pn @ jyp[:, ypcols] + pc @ jy[:, ypcols]
         m_y = pn @ jy[:, ycols]
         mat = sp.hstack([m_d, m_y], format="csc")
         try:
@@ -216,7 +243,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         lam = 1.0
         for _ in range(12):
             y_try, yp_try = y.copy(), yp.copy()
-            yp_try[dvar] += lam * du[:nd]
+            yp_try[ypcols] += lam * du[:nd]
             y_try[ycols] += lam * du[nd:]
             f_try = resid_b(y_try, yp_try, None)
             if np.all(np.isfinite(f_try)) and (scaled_norm(f_try) <= (1 - 1e-4 * lam) * f0 or f0 == 0):
@@ -225,7 +252,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         y, yp, f = y_try, yp_try, f_try
         rec.iterations += 1
         wy = weights(y, ycols)
-        wyp = weights(yp, dvar)
+        wyp = weights(yp, ypcols)
         upd = lam * math.sqrt((np.sum((du[:nd] * wyp) ** 2) + np.sum((du[nd:] * wy) ** 2)) / max(nd + ny, 1))
         if upd <= UPDATE_TOL or scaled_norm(f) == 0.0:
             break
@@ -253,11 +280,10 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     rec.residual = float(np.max(np.abs(fin))) if n else 0.0
 
     def diff(old: np.ndarray, new: np.ndarray, idx: np.ndarray, what: str) -> list[Change]:
-        out = []
-        for i in idx:
-            if abs(new[i] - old[i]) > 1e-12 * max(abs(old[i]), abs(new[i]), 1e-300) + 1e-300:
-                out.append(Change(names[i], what, float(old[i]), float(new[i])))
-        return out
+        idx = np.asarray(idx, dtype=np.int64)
+        o, w = old[idx], new[idx]
+        moved = idx[np.abs(w - o) > 1e-12 * np.maximum(np.maximum(np.abs(o), np.abs(w)), 1e-300) + 1e-300]
+        return [Change(names[i], what, float(old[i]), float(new[i])) for i in moved.tolist()]
 
     rec.projected = diff(y_start, y, dvar, "y")
     rec.changes = rec.projected + diff(y_start, y, ycols, "y") + diff(yp_start, yp, dvar, "y'")
