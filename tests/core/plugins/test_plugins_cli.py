@@ -1,0 +1,82 @@
+"""``bondflow plugins`` and ``bondflow plugins show NAME`` (run in process through the CLI entry)."""
+
+from __future__ import annotations
+
+import bondflow
+from bondflow.cli import main
+from bondflow import Param, Power, State
+
+
+class Bucket(bondflow.Component):
+    """A leaky bucket (test component).
+
+    Ports: port (hydraulic).
+    Parameters: A, k.
+    States: V.
+    Effects: leak.
+    Equations: V' = f, e = rho g V / A.
+    """
+
+    ports = (Power("port", "hydraulic", "inlet"),)
+    parameters = (Param("A", "m**2", 0.5, "area"), Param("k", "m**3/s/Pa", None, "leak", effect="leak"))
+    states = (State("V", "m**3", 0.0, "volume"),)
+    effects = {"leak": "a linear leak to ambient"}
+
+    def equations(self, s):
+        leak = s.k * s.port.e if "leak" in s.effects else 0
+        return [s.der(s.V) - s.port.f + leak, s.port.e - 1000 * 9.81 * s.V / s.A]
+
+
+def test_list_shows_versions_ports_parameters_effects(make_plugin, capsys):
+    make_plugin("tank", lambda register: register.component(Bucket), "3.1")
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "bondflow 0.1.0" in out and "tank 3.1" in out
+    assert "Bucket" in out and "port (hydraulic)" in out
+    assert "A [m**2] = 0.5" in out and "k [m**3/s/Pa] = required" in out and "effects: leak" in out
+    assert "C [{port.f}*s/{port.e}] = 1.0" in out
+
+
+def test_list_reports_load_errors(make_plugin, capsys, monkeypatch):
+    import bondflow.plugins as plugins
+
+    m = plugins._manager()
+    info = plugins.PluginInfo("ghost", "bondflow-ghost", "0.0.1", "bondflow_ghost_not_installed.plugin",
+                              declared=("Ghost",))
+    m._add(info)
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "bondflow-ghost 0.0.1" in out and "[failed]" in out
+    assert "ModuleNotFoundError" in out and "bondflow_ghost_not_installed" in out
+    assert main(["plugins", "--strict"]) == 1
+
+
+def test_show_documents_equations(make_plugin, capsys):
+    make_plugin("tank", lambda register: register.component(Bucket), "3.1")
+    assert main(["plugins", "show", "Bucket"]) == 0
+    out = capsys.readouterr().out
+    assert "A leaky bucket" in out and "from tank 3.1" in out
+    assert "0 = V' - port.f" in out and "0 = port.e - 9810.0*V/A" in out
+    assert main(["plugins", "show", "Bucket", "--effects", "leak"]) == 0
+    out = capsys.readouterr().out
+    assert "0 = V' + k*port.e - port.f" in out and "leak: a linear leak to ambient" in out
+
+
+def test_show_builtin_fills_units_for_a_domain(fresh_manager, capsys):
+    assert main(["plugins", "show", "C", "--domain", "electrical"]) == 0
+    out = capsys.readouterr().out
+    assert "0 = port.e - q/C" in out and "in electrical" in out
+
+
+def test_show_unknown_name_suggests(fresh_manager, capsys):
+    assert main(["plugins", "show", "Rx"]) == 1
+    out = capsys.readouterr().out
+    assert "'Rx'" in out and "Did you mean 'R'" in out
+
+
+def test_names_only_imports_nothing(fresh_manager, capsys):
+    import bondflow.plugins as plugins
+
+    assert main(["plugins", "--names"]) == 0
+    assert "FlowSensor" in capsys.readouterr().out
+    assert plugins.loaded_plugins() == []
