@@ -22,7 +22,9 @@ def test_rigid_gear_train_spins_up_as_one_inertia():
     J_eq, b_eq = 0.01 + m * m * 0.2, m * m * 0.05  # reflected to shaft 1
     w1 = T / b_eq * (1 - np.exp(-res.t * b_eq / J_eq))
     assert np.abs(res["J1.port.f"] - w1).max() <= 1e-6 * w1.max()
-    assert np.abs(res["J2.port.f"] + m * res["J1.port.f"]).max() <= 1e-9 * w1.max()  # f2 = -m f1
+    # the TF's power-in law f2 = -m f1; the shaft behind it turns at w2 = m w1
+    assert np.abs(res["tf.p2.f"] + m * res["tf.p1.f"]).max() <= 1e-9 * w1.max()
+    assert np.abs(res["J2.port.f"] - m * res["J1.port.f"]).max() <= 1e-9 * w1.max()
 
 
 def test_capacitors_in_parallel_start_consistent_and_charge_as_one():
