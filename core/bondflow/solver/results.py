@@ -67,21 +67,35 @@ class Results:
     initial: list[InitRecord] = field(default_factory=list)
     exception: str = ""
     _dense: list[tuple[float, float, int, np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
+    #: name -> (index, sign) for every alias of a variable (a compiled model's ``lookup``), or None
+    lookup: Callable[[str], tuple[int, int]] | None = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
         return self.status == "success"
 
+    def _signed_index(self, name: str) -> tuple[int, int]:
+        pos = self.__dict__.get("_pos")
+        if pos is None:
+            pos = self.__dict__["_pos"] = {nm: i for i, nm in enumerate(self.names)}
+        if name in pos:
+            return pos[name], 1
+        if self.lookup is not None:
+            try:
+                return self.lookup(name)
+            except KeyError:
+                pass
+        close = [n for n in self.names if name.split(".")[-1] in n][:5]
+        hint = f"; similar: {', '.join(close)}" if close else ""
+        raise KeyError(f"no variable named {name!r} in the results ({len(self.names)} variables{hint})")
+
     def index(self, name: str) -> int:
-        try:
-            return self.names.index(name)
-        except ValueError:
-            close = [n for n in self.names if name.split(".")[-1] in n][:5]
-            hint = f"; similar: {', '.join(close)}" if close else ""
-            raise KeyError(f"no variable named {name!r} in the results ({len(self.names)} variables{hint})") from None
+        return self._signed_index(name)[0]
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self.y[:, self.index(name)]
+        """The column (m,) of variable ``name`` (any alias of it: ``tf.p2.f`` is ``-J2.port.f``)."""
+        i, sign = self._signed_index(name)
+        return self.y[:, i] if sign == 1 else sign * self.y[:, i]
 
     def unit(self, name: str) -> str:
         """SI unit string of the variable ``name`` ("" for dimensionless)."""
@@ -387,7 +401,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         if trap:
             message += "; " + trap
     tt, yy, yyp = out.arrays()
-    res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense)
+    res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense,
+                  getattr(dae, "lookup", None))
     return res
 
 
