@@ -84,6 +84,6 @@ def simplify_unit(unit: str) -> str:
         return unit
     try:
         u = parse_unit(unit)
-        return format(u, "~") if u != ureg.dimensionless else ""
+        return format(u, "~C") if u != ureg.dimensionless else ""
     except Exception:
         return unit

@@ -46,3 +46,19 @@ def test_capacitors_in_parallel_start_consistent_and_charge_as_one():
     v0 = res["c1.port.e"][0]
     v = 2.0 + (v0 - 2.0) * np.exp(-res.t / 6.0)  # R I + (v0 - R I) e^{-t / (R (C1 + C2))}
     assert np.abs(res["c1.port.e"] - v).max() < 1e-6
+
+
+def test_initial_values_report_what_had_to_change():
+    m = Model("cc")
+    z = m.add("z", Zero(domain="electrical"))
+    m.add("c1", C(C=1.0, q="2 C"))
+    m.add("c2", C(C=1.0, q=0.0))
+    m.connect(z, m.c1.port)
+    m.connect(z, m.c2.port)
+    dae = m.compile()
+    y, yp, record = dae.initial_values(rtol=1e-12, atol=1e-6)  # (nearly) equal error weights
+    q1, q2 = y[dae.lookup("c1.q")[0]], y[dae.lookup("c2.q")[0]]
+    # equal capacitors, equal weights: the minimum-norm correction shares the charge evenly
+    assert q1 == pytest.approx(q2, abs=1e-9) and q1 + q2 == pytest.approx(1.0, rel=1e-6)
+    assert {c.name for c in record.projected} == {"c1.q", "c2.q"}
+    assert "c1.q" in record.summary()

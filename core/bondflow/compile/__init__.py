@@ -21,7 +21,7 @@ from ..components import Component, ModelError
 from ..junctions import Junction
 from ..models import Model
 from ..ports import Power
-from ..units import UnitError, fill_placeholders, to_si
+from ..units import fill_placeholders, simplify_unit
 from .aliases import eliminate
 from .flatten import Flat, flatten
 from .kernels import Kernel, kernel_for
@@ -216,7 +216,8 @@ def compile_model(root: Model) -> CompiledDAE:
         M = np.array([[leaves[i].values.get(md.name, md.initial) for i in members] for md in proto.modes],
                      dtype=float).reshape(len(proto.modes), N)
         y0_parts.append((own.ravel(), y_own.ravel()))
-        state_units.append((own, [fill_placeholders(d.unit, unit_map[members[0]]) for d in decls_s]))
+        state_units.append((own, [simplify_unit(fill_placeholders(d.unit, unit_map[members[0]])) if "{" in d.unit
+                                  else d.unit for d in decls_s]))
         st = list(kernel.state_local)
         g = Group(kernel, members, L, S, L[st], S[st], P, M, row, ev)
         groups.append(g)

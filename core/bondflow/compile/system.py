@@ -266,6 +266,23 @@ class CompiledDAE:
             lines.append(f"  ... {self.n - 200} more")
         return "\n".join(lines)
 
+    def initial_values(self, rtol: float = 1e-6, atol: float = 1e-8):
+        """Consistent (y, y', record) at t0 from the user's initial states.
+
+        ``record.changes`` lists every value that had to change (old, new, by
+        name), ``record.projected`` the differential ones (dependent storages,
+        closed kinematic loops); see :func:`bondflow.solver.initial.consistent_init`.
+        """
+        from ..solver.initial import consistent_init
+
+        return consistent_init(self, self.t0, self.y0, self.yp0, rtol=rtol, atol=atol)
+
+    def simulate(self, t_end: float, **options: Any):
+        """Solve from t0 to ``t_end`` [s] with the core BDF; options as :func:`bondflow.solver.solve`."""
+        from ..solver import solve
+
+        return solve(self, t_end, **options)
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_alias"] = self.alias
