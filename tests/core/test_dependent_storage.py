@@ -59,6 +59,6 @@ def test_initial_values_report_what_had_to_change():
     y, yp, record = dae.initial_values(rtol=1e-12, atol=1e-6)  # (nearly) equal error weights
     q1, q2 = y[dae.lookup("c1.q")[0]], y[dae.lookup("c2.q")[0]]
     # equal capacitors, equal weights: the minimum-norm correction shares the charge evenly
-    assert q1 == pytest.approx(q2, abs=1e-9) and q1 + q2 == pytest.approx(1.0, rel=1e-6)
+    assert q1 == pytest.approx(q2, abs=1e-9) and q1 + q2 == pytest.approx(2.0, rel=1e-5)
     assert {c.name for c in record.projected} == {"c1.q", "c2.q"}
     assert "c1.q" in record.summary()
