@@ -1,0 +1,172 @@
+"""The contract kit: every built-in passes; each kind of broken component is caught."""
+
+from __future__ import annotations
+
+import pytest
+import sympy
+
+import bondflow
+from bondflow import Param, Power, Signal, State
+from bondflow import elements as el, signals as sg
+from bondflow.builtins import COMPONENTS
+from bondflow.testing import ContractError, check_components, check_plugin
+
+#: stored energy and dissipation of the built-ins (the elements module cannot carry them itself)
+BUILTIN_ENERGY = {
+    "C": (lambda c, s: s.q ** 2 / (2 * s.C), None),
+    "I": (lambda c, s: s.p ** 2 / (2 * s.I), None),
+    "R": (None, lambda c, s: s.R * s.port.f ** 2),
+    "MR": (None, lambda c, s: s.u * s.port.f ** 2),
+    "TF": (None, None), "GY": (None, None), "MTF": (None, None), "MGY": (None, None),
+    # e = q/C0 + k3 q^3 -> E = q^2/(2 C0) + k3 q^4 / 4
+    "NonlinearC": (lambda c, s: s.q ** 2 / (2 * s.C0) + s.k3 * s.q ** 4 / 4, None),
+    "NonlinearI": (lambda c, s: s.p ** 2 / (2 * s.L) + s.a * s.p ** 4 / 4, None),
+    "NonlinearR": (None, lambda c, s: (s.R0 * s.port.f + s.b * s.port.f ** 3) * s.port.f),
+    "EffortSensor": (None, None), "FlowSensor": (None, None),
+}
+
+
+def builtin_samples():
+    comps = dict(COMPONENTS)
+    comps["NonlinearC"] = el.NonlinearC(law="q/C0 + k3*q**3", C0=2.0, k3=0.5)
+    comps["NonlinearI"] = el.NonlinearI(law="p/L + a*p**3", L=2.0, a=0.1)
+    comps["NonlinearR"] = el.NonlinearR(law="R0*f + b*f**3", R0=2.0, b=0.1)
+    comps["Expression"] = sg.Expression(expr="A*sin(w*t) + u1", inputs=1, A=2.0, w=3.0)
+    return comps
+
+
+def test_builtins_pass_the_contract(fresh_manager):
+    report = check_components(builtin_samples(), docs=False, energy=BUILTIN_ENERGY)
+    assert report.ok
+    for name in BUILTIN_ENERGY:
+        assert report.status(name, "energy") == {"ok"}, name
+    for name in ("C", "TF", "Sine", "MTF"):
+        assert report.status(name, "jacobian") == {"ok"}
+
+
+def test_check_plugin_core_by_name(fresh_manager):
+    # classes that need construction arguments come as configured samples
+    samples = {k: v for k, v in builtin_samples().items() if not isinstance(v, type)}
+    report = check_plugin("core", samples=samples, docs=False, energy=BUILTIN_ENERGY)
+    assert set(report.components()) >= {"C", "Zero", "NonlinearC", "FlowSensor"}
+
+
+DOC = """A test component.
+
+    Ports: port.
+    Parameters: C.
+    States: q.
+    Effects: none.
+    Equations: q' = f, e = q/C.
+    """
+
+
+def _cap(energy_factor=0.5, extra_eq=None, eq_count=2, unit="{port.f}*s/{port.e}", doc=DOC, param=None):
+    class Cap(bondflow.Component):
+        __doc__ = doc
+        ports = (Power("port", "electrical"),)
+        parameters = (param or Param("C", unit, 1e-3, "capacitance"),)
+        states = (State("q", "A*s", 0.0),)
+
+        def equations(self, s):
+            eqs = [s.der(s.q) - s.port.f, s.port.e - s.q / s.C]
+            if extra_eq is not None:
+                eqs[1] = extra_eq(s)
+            return eqs[:eq_count]
+
+        def energy(self, s):
+            return energy_factor * s.q ** 2 / s.C
+
+    return Cap
+
+
+def test_good_component_passes_with_energy_declared():
+    report = check_components([_cap()])
+    assert report.status("Cap", "energy") == {"ok"} and report.status("Cap", "docstring") == {"ok"}
+
+
+def test_wrong_energy_is_caught():
+    with pytest.raises(ContractError, match=r"energy: dE/dt \+ dissipation"):
+        check_components([_cap(energy_factor=1.0)])
+
+
+def test_imbalanced_equations_are_caught():
+    with pytest.raises(ContractError, match="1 equations for 2 unknowns"):
+        check_components([_cap(eq_count=1)])
+
+
+def test_dependent_equations_are_caught():
+    with pytest.raises(ContractError, match="not independent"):
+        check_components([_cap(extra_eq=lambda s: 2 * (s.der(s.q) - s.port.f))])
+
+
+def test_bad_unit_and_undocumented_required_parameter_are_caught():
+    with pytest.raises(ContractError, match="does not parse"):
+        check_components([_cap(unit="blorp/s")])
+    with pytest.raises(ContractError, match="no default and no doc"):
+        check_components([_cap(param=Param("C", "F", None))])
+
+
+def test_missing_docstring_sections_are_caught():
+    with pytest.raises(ContractError, match="lacks the section.*Effects"):
+        check_components([_cap(doc="Ports: a. Parameters: b. States: c. Equations: d.")])
+
+
+def test_wrong_symbolic_jacobian_is_caught(monkeypatch):
+    import bondflow.testing as kit
+
+    real = kit._kernel
+
+    def tampered(comp):
+        k, sizes = real(comp)
+        good = k.jacobian
+        k.jacobian = lambda *a: 1.5 * good(*a)
+        return k, sizes
+
+    monkeypatch.setattr(kit, "_kernel", tampered)
+    with pytest.raises(ContractError, match=r"symbolic .* finite difference"):
+        check_components([_cap()])
+
+
+def test_effects_are_checked_one_by_one():
+    class Leaky(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("port", "hydraulic"),)
+        parameters = (Param("C", "m**3/Pa", 1e-9, "compliance"),
+                      Param("G", "m**3/s/Pa", None, "leak conductance", effect="leak"))
+        states = (State("V", "m**3", 0.0),)
+        effects = {"leak": "leak to ambient"}
+
+        def equations(self, s):
+            leak = s.G * s.port.e if "leak" in s.effects else 0
+            return [s.der(s.V) - s.port.f + leak, s.port.e - s.V / s.C]
+
+        def energy(self, s):
+            return s.V ** 2 / (2 * s.C)
+
+        def dissipation(self, s):
+            return s.G * s.port.e ** 2 if "leak" in s.effects else sympy.Integer(0)
+
+    report = check_components([Leaky])
+    assert {f.component for f in report.findings} == {"Leaky", "Leaky[leak]"}
+    assert report.status("Leaky", "energy") == {"ok"}
+
+    class LeakyForgot(Leaky):
+        def dissipation(self, s):
+            return sympy.Integer(0)
+
+    with pytest.raises(ContractError, match=r"LeakyForgot\[leak\]: energy"):
+        check_components([LeakyForgot])
+
+
+def test_signal_blocks_and_sensors():
+    class Gain(bondflow.Component):
+        __doc__ = DOC
+        ports = (Signal("u", "in", "V"), Signal("y", "out", "A"))
+        parameters = (Param("k", "A/V", 2.0, "gain"),)
+
+        def equations(self, s):
+            return [s.y - s.k * s.u]
+
+    report = check_components([Gain])
+    assert report.status("Gain", "jacobian") == {"ok"} and report.status("Gain", "energy") == {"skip"}
