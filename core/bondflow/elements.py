@@ -170,7 +170,7 @@ class LawComponent(OnePort):
 
     argument = ""
 
-    def __init__(self, name: str | None = None, /, *, law: str, effects=None, **values: Any):
+    def __init__(self, name: str | None = None, /, *, law: str, effects=None, domain=None, **values: Any):
         self.law = law
         known = {st.name for st in self.states}
         self._law_params = tuple(k for k in values if k not in known)
@@ -183,7 +183,7 @@ class LawComponent(OnePort):
         if free:
             raise ModelError(f"{type(self).__name__} {name or ''}: law {law!r} uses {sorted(free)}, "
                              f"which are neither {self.argument!r} nor given parameters {list(self._law_params)}")
-        super().__init__(name, effects=effects, **{k: (_si_base(v) if k in self._law_params else v)
+        super().__init__(name, effects=effects, domain=domain, **{k: (_si_base(v) if k in self._law_params else v)
                                                    for k, v in values.items()})
 
     def active_parameters(self):
