@@ -1,0 +1,139 @@
+"""Scenes: a system described in a TOML file, built and simulated by name.
+
+``bondflow.scenes.load(path)`` reads a scene file (format: docs/scene-format.md)
+and returns a :class:`Scene`; ``scene.build()`` makes the :class:`bondflow.Model`,
+``scene.compile()`` the :class:`~bondflow.CompiledDAE`, ``scene.run()`` simulates
+and returns the recorded outputs. The ``bondflow run/check/describe`` commands
+are thin layers over the same calls. Every problem with a scene is a
+:class:`SceneError` naming the file and line.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from .build import Built, build_model, compile_error
+from .schema import SceneError, SceneSpec, parse_scene, read_scene
+
+__all__ = ["Scene", "SceneError", "load", "loads"]
+
+
+class Scene:
+    """A scene read from a file (or text). Build, compile and run it with the scene's names.
+
+    Attributes: ``spec`` (the checked :class:`~.schema.SceneSpec`), ``name``, ``file``; after
+    :meth:`build`: ``built`` (paths, types, providers); after :meth:`compile`: ``dae``, and the wall times
+    ``build_s`` [s] (read, construct and compile).
+    """
+
+    def __init__(self, spec: SceneSpec, read_s: float = 0.0):
+        self.spec = spec
+        self.name = spec.name
+        self.file = spec.source.file
+        self.built: Built | None = None
+        self.dae: Any = None
+        self.read_s = read_s
+        self.construct_s = 0.0
+        self.compile_s = 0.0
+        self.plugins_before: set[str] = set()
+
+    @property
+    def build_s(self) -> float:
+        return self.read_s + self.construct_s + self.compile_s
+
+    def build(self) -> Any:
+        """The scene's :class:`bondflow.Model` (a new one each call). Raises :class:`SceneError`."""
+        from .. import plugins
+
+        self.plugins_before = {p.label for p in plugins.loaded_plugins()}
+        t0 = time.perf_counter()
+        self.built = build_model(self.spec)
+        self.construct_s = time.perf_counter() - t0
+        return self.built.model
+
+    def compile(self) -> Any:
+        """Build and compile; returns the :class:`~bondflow.CompiledDAE`. Raises :class:`SceneError`."""
+        from ..components import ModelError
+        from ..compile import StructuralError
+        from ..units import UnitError
+
+        model = self.build()
+        t0 = time.perf_counter()
+        try:
+            self.dae = model.compile()
+        except (ModelError, UnitError, StructuralError, KeyError) as exc:
+            raise compile_error(exc, self.built, self.spec) from None
+        self.compile_s = time.perf_counter() - t0
+        return self.dae
+
+    def outputs(self):
+        """The :class:`~.outputs.OutputPlan` against the compiled DAE (compiles first if needed)."""
+        from .outputs import OutputPlan, check_plot_panels
+
+        if self.dae is None:
+            self.compile()
+        plan = OutputPlan(self.dae, self.spec)
+        check_plot_panels(plan, self.spec)
+        return plan
+
+    def settings(self, t_end: float | None = None) -> dict[str, Any]:
+        """The solver settings of ``[simulation]`` (t_end [s], rtol, atol, t_eval, options)."""
+        from .run import solver_settings
+
+        return solver_settings(self.spec, t_end)
+
+    def check(self) -> Any:
+        """Everything but the simulation: build, compile, outputs and settings. Returns the OutputPlan."""
+        plan = self.outputs()
+        self.settings()
+        return plan
+
+    def run(self, out_dir: str | Path | None = None, *, t_end: float | None = None, progress=None,
+            formats: tuple[str, ...] = ("csv", "npz"), plot: bool | None = None):
+        """Simulate. With ``out_dir``, stream the outputs there (CSV, .npz) as they are computed and write the
+        plot (when matplotlib is installed and ``plot`` is not False). Returns a :class:`~.run.RunResult`.
+
+        A failing or interrupted simulation does not raise: the result's ``status`` says so and holds (and
+        the files keep) everything up to that time. A bad scene raises :class:`SceneError`.
+        """
+        from .run import RunResult, simulate, write_plot
+
+        plan = self.outputs()
+        settings = self.settings(t_end)
+        out = Path(out_dir) if out_dir is not None else None
+        t0 = time.perf_counter()
+        res, rec = simulate(self.dae, plan, settings, out, _stem(self.name), progress, formats)
+        solve_s = time.perf_counter() - t0
+        data = rec.data()
+        result = RunResult(res, data[:, 0], data[:, 1:], plan.names, plan.units, list(rec.files), self.build_s,
+                           solve_s)
+        want_plot = self.spec.outputs.plot if plot is None else (self.spec.outputs.plot if plot else False)
+        if out is not None and want_plot is not False and len(result.t):
+            png = write_plot(out / f"{_stem(self.name)}.png", result.t, result.data, plan.names, plan.units,
+                             want_plot, f"{self.name}: {res.status}")
+            if png is not None:
+                result.files.append(png)
+        return result
+
+    def __repr__(self) -> str:
+        return f"<Scene {self.name!r} from {self.file}>"
+
+
+def _stem(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name) or "scene"
+
+
+def load(path: str | Path) -> Scene:
+    """Read the scene file at ``path``. Raises :class:`SceneError` (file and line) for a bad scene."""
+    t0 = time.perf_counter()
+    spec = read_scene(path)
+    return Scene(spec, time.perf_counter() - t0)
+
+
+def loads(text: str, name: str = "scene", file: str = "<scene>") -> Scene:
+    """A scene from TOML text; ``file`` names it in error messages."""
+    t0 = time.perf_counter()
+    spec = parse_scene(text, file, name)
+    return Scene(spec, time.perf_counter() - t0)

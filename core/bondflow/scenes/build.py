@@ -1,0 +1,451 @@
+"""A checked scene specification to a :class:`bondflow.Model`.
+
+Component types are looked up by registered name through
+:func:`bondflow.plugins.get_component`, which imports only the plugins that
+provide them. Word models of the scene become nested :class:`Model`
+instances. Effects are resolved per component (defaults, then the scene's
+``[effects]``, then each enclosing instance's, then the component's own), so
+the compiler generates only the equations and variables of the active
+effects. Every error is a :class:`~.schema.SceneError` at the line that
+caused it.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from .. import plugins
+from ..components import Component, ModelError, did_you_mean
+from ..junctions import Junction
+from ..models import Model
+from ..ports import PortRef
+from ..units import UnitError
+from .lines import Path
+from .schema import Body, ComponentSpec, Connection, SceneError, SceneSpec, WordModelSpec
+
+
+@dataclass
+class EffectScope:
+    """Effects switched on/off for every component below a point of the tree (the scene, or an instance)."""
+
+    label: str
+    on: list[tuple[str, Path]]
+    off: list[tuple[str, Path]]
+    offered: set[str] = field(default_factory=set)
+
+
+@dataclass
+class Built:
+    """The result of :func:`build_model`.
+
+    ``model``: the root; ``leaves``: leaf path -> component; ``types``: instance path -> the type named in
+    the scene; ``entries``: instance path -> its key path in the file; ``origins``: (leaf path, value
+    name) -> where the value was given; ``providers``: registered type name -> providing distribution
+    label (``"bondflow 0.1.0"``).
+    """
+
+    model: Model
+    leaves: dict[str, Component]
+    types: dict[str, str]
+    entries: dict[str, Path]
+    origins: dict[tuple[str, str], Path]
+    providers: dict[str, str]
+    word_models: dict[str, str] = field(default_factory=dict)
+
+
+class _ModelType(Model):
+    """Base of the Model subclasses made for a scene's word models (so reprs name the word model)."""
+
+
+class Builder:
+    def __init__(self, spec: SceneSpec):
+        self.spec = spec
+        self.src = spec.source
+        self.leaves: dict[str, Component] = {}
+        self.types: dict[str, str] = {}
+        self.entries: dict[str, Path] = {}
+        self.origins: dict[tuple[str, str], Path] = {}
+        self.providers: dict[str, str] = {}
+        self.classes: dict[str, type] = {}
+        self.scopes: list[EffectScope] = []
+        self.model_classes: dict[str, type] = {}
+
+    def err(self, path: Path, msg: str) -> SceneError:
+        return self.src.error(path, msg)
+
+    # ----- types ------------------------------------------------------------------------------
+    def resolve_type(self, c: ComponentSpec, where: str) -> WordModelSpec | type:
+        if c.type in self.spec.models:
+            return self.spec.models[c.type]
+        if c.type in self.classes:
+            return self.classes[c.type]
+        tpath = c.path + ("type",)
+        try:
+            cls = plugins.get_component(c.type)
+        except plugins.UnknownComponentError:
+            names = [*plugins.registry(), *self.spec.models]
+            close = did_you_mean(c.type, names)
+            if not close:
+                low = [n for n in names if n.lower() == c.type.lower()]
+                close = f" (did you mean {low[0]!r}?)" if low else ""
+            raise self.err(tpath, f"{where}component {c.name!r}: unknown component type {c.type!r}{close}; expected "
+                                  f"a registered component name (`bondflow plugins` lists them) or a word model of "
+                                  f"this scene ({', '.join(self.spec.models) or 'none defined'})") from None
+        except plugins.PluginError as exc:
+            raise self.err(tpath, f"{where}component {c.name!r}: type {c.type!r}: {exc}") from None
+        try:
+            self.providers[c.type] = plugins.provider_of(c.type).label
+        except plugins.PluginError:
+            self.providers[c.type] = getattr(cls, "provider", "?")
+        self.classes[c.type] = cls
+        return cls
+
+    # ----- values -----------------------------------------------------------------------------
+    def subst(self, value: Any, path: Path, scope: dict[str, tuple[Any, Path]] | None, what: str) -> tuple[Any, Path]:
+        if isinstance(value, str) and value.startswith("$"):
+            ref = value[1:].strip()
+            if scope is None:
+                raise self.err(path, f"{what}: {value!r} refers to a word-model parameter, but this component is "
+                                     f"not inside a word model; give a value such as \"10 ohm\"")
+            if ref not in scope:
+                raise self.err(path, f"{what}: {value!r}: the word model has no parameter {ref!r}"
+                                     f"{did_you_mean(ref, scope)}; its parameters are {sorted(scope) or 'none'}")
+            return scope[ref]
+        return value, path
+
+    def effects_for(self, cls: type, c: ComponentSpec, chain: list[EffectScope], where: str) -> list[str] | None:
+        offered = dict(getattr(cls, "effects", {}) or {})
+        active = list(getattr(cls, "default_effects", ()))
+        for scope in chain:
+            scope.offered |= set(offered)
+            for name, _ in scope.on:
+                if name in offered and name not in active:
+                    active.append(name)
+            for name, _ in scope.off:
+                if name in active:
+                    active.remove(name)
+        own = c.effects
+        epath = c.path + ("effects",)
+
+        def check(name: str, p: Path) -> None:
+            if name not in offered:
+                raise self.err(p, f"{where}component {c.name!r} ({c.type}): unknown effect {name!r}"
+                                  f"{did_you_mean(name, offered)}; {c.type} offers "
+                                  f"{', '.join(sorted(offered)) or 'no effects'}")
+
+        if isinstance(own, list):
+            for i, name in enumerate(own):
+                check(name, epath + (i,))
+            active = list(dict.fromkeys(own))
+        elif isinstance(own, dict):
+            for i, name in enumerate(own.get("on", [])):
+                check(name, epath + ("on", i))
+                if name not in active:
+                    active.append(name)
+            for i, name in enumerate(own.get("off", [])):
+                check(name, epath + ("off", i))
+                if name in active:
+                    active.remove(name)
+        return active
+
+    def leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
+             chain: list[EffectScope], inst: str, where: str) -> Component:
+        values: dict[str, Any] = {}
+        for k, v in c.values.items():
+            values[k], self.origins[(inst, k)] = self.subst(v, c.path + (k,), scope,
+                                                            f"{where}component {c.name!r}: {k}")
+        label = f"{where}component {c.name!r} ({c.type})"
+        origin = {k: self.origins[(inst, k)] for k in values}
+        kwargs: dict[str, Any] = {}
+        if c.domain is not None:
+            kwargs["domain"] = c.domain
+        if issubclass(cls, Junction):
+            if values:
+                k = next(iter(values))
+                raise self.err(c.path + (k,), f"{label}: a junction takes no parameters, got {k!r}; it takes only "
+                                              f"'domain'")
+            if c.effects:
+                raise self.err(c.path + ("effects",), f"{label}: a junction has no effects")
+            if isinstance(c.domain, dict):
+                raise self.err(c.path + ("domain",), f"{label}: domain must be one domain name for a junction")
+        else:
+            kwargs["effects"] = self.effects_for(cls, c, chain, where)
+        try:
+            comp = cls(**kwargs, **values)
+        except ModelError as exc:
+            raise self._value_error(exc, c, label, values, origin) from None
+        except UnitError as exc:
+            raise self._value_error(exc, c, label, values, origin) from None
+        except KeyError as exc:  # an unknown domain
+            raise self.err(c.path + ("domain",), f"{label}: {exc.args[0] if exc.args else exc}") from None
+        except TypeError as exc:
+            msg = str(exc)
+            m = re.search(r"missing \d+ required keyword-only arguments?: (.*)", msg)
+            if m:
+                raise self.err(c.path, f"{label}: missing {m.group(1)} (a required argument of {c.type})") from None
+            m = re.search(r"unexpected keyword argument '(\w+)'", msg)
+            if m:
+                raise self.err(c.path + (m.group(1),), f"{label}: {c.type} takes no argument {m.group(1)!r}") from None
+            raise self.err(c.path, f"{label}: cannot make a {c.type} from the values given: {msg}") from None
+        try:
+            comp.check_values()
+        except UnitError as exc:
+            raise self._value_error(exc, c, label, values, origin) from None
+        return comp
+
+    def _value_error(self, exc: Exception, c: ComponentSpec, label: str, values: dict[str, Any],
+                     origin: dict[str, Path]) -> SceneError:
+        msg = str(exc)
+        m = re.search(r"unknown parameter '(\w+)'", msg)
+        if m:
+            key = m.group(1)
+            cls = self.classes.get(c.type)
+            decl = next((d for d in (*getattr(cls, "parameters", ()), *getattr(cls, "states", ()),
+                                     *getattr(cls, "variables", ())) if d.name == key), None)
+            if decl is not None and getattr(decl, "effect", None):
+                return self.err(c.path + (key,), f"{label}: {key!r} belongs to the effect {decl.effect!r}, which is "
+                                                 f"off for this component; switch it on (effects = {{ on = "
+                                                 f"[\"{decl.effect}\"] }}) or remove {key!r}")
+            rest = msg[m.end():].lstrip("; ")
+            return self.err(c.path + (key,), f"{label}: unknown parameter {key!r}{rest and '; ' + rest}")
+        m = re.search(r"(?:parameter|initial value of) '(\w+)'", msg)
+        if m and m.group(1) in values:
+            key = m.group(1)
+            text = msg.split(f"'{key}'", 1)[1].lstrip(": ")
+            return self.err(origin.get(key, c.path + (key,)), f"{label}: {key} = {values[key]!r}: {text}")
+        m = re.search(r"unknown effect '(\w+)'", msg)
+        if m:
+            return self.err(c.path + ("effects",), f"{label}: {msg.split(': ', 1)[-1]}")
+        return self.err(c.path, f"{label}: {msg}")
+
+    # ----- bodies -----------------------------------------------------------------------------
+    def fill(self, model: Model, body: Body, scope: dict[str, tuple[Any, Path]] | None, chain: list[EffectScope],
+             prefix: str, stack: tuple[str, ...], where: str) -> None:
+        for name, c in body.components.items():
+            target = self.resolve_type(c, where)
+            inst = prefix + name
+            self.entries[inst] = c.path
+            self.types[inst] = c.type
+            if isinstance(target, WordModelSpec):
+                if target.name in stack:
+                    raise self.err(c.path + ("type",), f"{where}component {name!r}: word model {target.name!r} "
+                                                       f"contains itself ({' -> '.join(stack + (target.name,))})")
+                model.add(name, self.instance(target, c, scope, chain, inst, stack))
+            else:
+                comp = self.leaf(target, c, scope, chain, inst, where)
+                model.add(name, comp)
+                self.leaves[inst] = comp
+        used: dict[tuple[int, str], Path] = {}
+        for conn in body.bonds:
+            a = self.endpoint(model, conn.a, conn, "power", where)
+            b = self.endpoint(model, conn.b, conn, "power", where)
+            for end, text in ((a, conn.a), (b, conn.b)):
+                self.claim(used, end, text, conn.path, "bonded")
+            self.connect(model, a, b, conn, where)
+        for conn in body.signals:
+            a = self.endpoint(model, conn.a, conn, "signal", where)
+            b = self.endpoint(model, conn.b, conn, "signal", where)
+            if a.spec.direction != "out":
+                raise self.err(conn.path, f"{where}signal {conn.a} -> {conn.b}: {conn.a} is a signal input; a signal "
+                                          f"goes from an output to an input")
+            if b.spec.direction != "in":
+                raise self.err(conn.path, f"{where}signal {conn.a} -> {conn.b}: {conn.b} is a signal output; a signal "
+                                          f"goes from an output to an input")
+            self.claim(used, b, conn.b, conn.path, "linked")
+            self.connect(model, a, b, conn, where)
+        for node in body.nodes:
+            refs = []
+            for i, p in enumerate(node.ports):
+                conn = Connection(p, p, node.path + (i,))
+                ref = self.endpoint(model, p, conn, "power", where)
+                if isinstance(ref, Junction):
+                    raise self.err(conn.path, f"{where}node {node.name!r}: {p!r} is a junction; bond it to the node "
+                                              f"instead (bonds = [\"{p} -> {node.name}\"])")
+                self.claim(used, ref, p, conn.path, "bonded")
+                refs.append(ref)
+            if node.name in model.children:
+                raise self.err(node.path, f"{where}node {node.name!r}: the name is already taken by a component")
+            try:
+                model.node(*refs, name=node.name)
+            except ModelError as exc:
+                raise self.err(node.path, f"{where}node {node.name!r}: {exc}") from None
+
+    def claim(self, used: dict[tuple[int, str], Path], end: Any, text: str, path: Path, verb: str) -> None:
+        if isinstance(end, Junction):
+            return
+        key = (id(end.owner), end.name)
+        if key in used:
+            raise self.err(path, f"port {text} is {verb} twice (first at line {self.src.line(used[key])}); a port "
+                                 f"carries one bond: join three or more ports with a junction or a node "
+                                 f"([connections] nodes = {{ n1 = [...] }})" if verb == "bonded" else
+                           f"signal input {text} is linked twice (first at line {self.src.line(used[key])}); an "
+                           f"input takes one signal")
+        used[key] = path
+
+    def connect(self, model: Model, a: Any, b: Any, conn: Connection, where: str) -> None:
+        try:
+            model.connect(a, b)
+        except ModelError as exc:
+            raise self.err(conn.path, f"{where}{conn.a} -> {conn.b}: {str(exc).split(': ', 1)[-1]}") from None
+
+    def endpoint(self, model: Model, text: str, conn: Connection, kind: str, where: str) -> Any:
+        parts = text.split(".")
+        node: Any = model
+        here = f"{where}{conn.a} -> {conn.b}" if conn.a != conn.b else f"{where}{text}"
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            done = ".".join(parts[:i])
+            if isinstance(node, Junction):
+                raise self.err(conn.path, f"{here}: {done!r} is a junction; bond the junction itself ({done!r}), "
+                                          f"which makes a new bond position")
+            if isinstance(node, Model):
+                if part in node.children:
+                    node = node.children[part]
+                    continue
+                if part in node.exposed and last:
+                    node = PortRef(node, part)
+                    break
+                options = [*node.children, *node.exposed]
+                inside = f"word model instance {done!r} ({type(node).__name__})" if done else "the scene"
+                raise self.err(conn.path, f"{here}: no component or port {part!r} in {inside}"
+                                          f"{did_you_mean(part, options)}; it has {', '.join(options) or 'nothing'}")
+            # a leaf component
+            ports = [p.name for p in node.port_specs()]
+            if part not in ports:
+                raise self.err(conn.path, f"{here}: component {done!r} ({self.types.get(done, type(node).__name__)}) "
+                                          f"has no port {part!r}{did_you_mean(part, ports)}; its ports are "
+                                          f"{', '.join(ports) or 'none'}")
+            if not last:
+                raise self.err(conn.path, f"{here}: {'.'.join(parts[:i + 1])!r} is a port; nothing lies below it")
+            node = PortRef(node, part)
+        if isinstance(node, Junction):
+            if kind == "signal":
+                raise self.err(conn.path, f"{here}: {text!r} is a junction, not a signal port")
+            return node
+        if isinstance(node, Model):
+            ports = sorted(node.exposed)
+            raise self.err(conn.path, f"{here}: {text!r} is a word-model instance, not a port; name one of its "
+                                      f"ports: {', '.join(f'{text}.{p}' for p in ports) or '(it exposes none)'}")
+        if isinstance(node, Component):
+            ports = [p.name for p in node.port_specs()]
+            raise self.err(conn.path, f"{here}: {text!r} is a component, not a port; name one of its ports: "
+                                      f"{', '.join(f'{text}.{p}' for p in ports)}")
+        spec_kind = node.spec.kind
+        if spec_kind != kind:
+            other = "signals" if spec_kind == "signal" else "bonds"
+            raise self.err(conn.path, f"{here}: {text} is a {spec_kind} port; list it under [connections] {other}")
+        return node
+
+    def instance(self, wm: WordModelSpec, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
+                 chain: list[EffectScope], inst: str, stack: tuple[str, ...]) -> Model:
+        params: dict[str, tuple[Any, Path]] = {k: (v, wm.path + ("parameters", k)) for k, v in wm.parameters.items()}
+        for k, v in c.values.items():
+            if k not in params:
+                raise self.err(c.path + (k,), f"component {c.name!r}: word model {wm.name} has no parameter {k!r}"
+                                              f"{did_you_mean(k, params)}; its parameters are "
+                                              f"{', '.join(sorted(params)) or 'none'}")
+            params[k] = self.subst(v, c.path + (k,), scope, f"component {c.name!r}: {k}")
+        if c.domain is not None:
+            raise self.err(c.path + ("domain",), f"component {c.name!r}: a word-model instance takes no domain")
+        sub_chain = list(chain)
+        if isinstance(c.effects, list):
+            raise self.err(c.path + ("effects",), f"component {c.name!r}: a word-model instance takes effects = "
+                                                  f"{{ on = [...], off = [...] }}, not an exact list")
+        if isinstance(c.effects, dict):
+            scope_e = EffectScope(f"instance {inst!r}", [(n, c.path + ("effects", "on", i))
+                                                         for i, n in enumerate(c.effects.get("on", []))],
+                                  [(n, c.path + ("effects", "off", i)) for i, n in enumerate(c.effects.get("off", []))])
+            self.scopes.append(scope_e)
+            sub_chain.append(scope_e)
+        cls = self.model_classes.get(wm.name)
+        if cls is None:
+            cls = self.model_classes[wm.name] = type(wm.name, (_ModelType,), {"__doc__": wm.description})
+        sub = cls(c.name)
+        self.fill(sub, wm, params, sub_chain, inst + ".", stack + (wm.name,), f"word model {wm.name}: ")
+        for pname, target in wm.ports.items():
+            p = wm.path + ("ports", pname)
+            conn = Connection(target, target, p)
+            end = self.endpoint(sub, target, conn, "power", f"word model {wm.name}: port {pname}: ")
+            try:
+                sub.expose(pname, end)
+            except ModelError as exc:
+                raise self.err(p, f"word model {wm.name}: port {pname!r}: {exc}") from None
+        return sub
+
+    # ----- overrides by path ------------------------------------------------------------------
+    def overrides(self, table: dict[str, tuple[Any, Path]], what: str) -> None:
+        for dotted, (value, p) in table.items():
+            label = "--set" if p == ("--set",) else f"[{what}]"
+            comp_path, _, key = dotted.rpartition(".")
+            comp = self.leaves.get(comp_path)
+            if comp is None:
+                if comp_path in self.types:
+                    raise self.err(p, f"{label} {dotted!r}: {comp_path!r} is a word-model instance "
+                                      f"({self.types[comp_path]}); set its parameters on the instance "
+                                      f"({comp_path.rpartition('.')[2]} = {{ type = \"{self.types[comp_path]}\", "
+                                      f"{key} = ... }}) or name a component inside it")
+                raise self.err(p, f"{label} {dotted!r}: no component {comp_path!r} in the scene"
+                                  f"{did_you_mean(comp_path, self.leaves)}")
+            if p == ("--set",):
+                names = sorted(comp.settable())
+                kind = "parameter or initial value"
+            elif what == "parameters":
+                names = [d.name for d in comp.active_parameters()]
+                kind = "parameter"
+            else:
+                names = [d.name for d in (*comp.active_states(), *comp.active_variables(), *comp.modes)]
+                kind = "state"
+            if key not in names:
+                raise self.err(p, f"{label} {dotted!r}: component {comp_path!r} ({self.types[comp_path]}) has no "
+                                  f"{kind} {key!r}{did_you_mean(key, names)}; its {kind}s are "
+                                  f"{', '.join(names) or 'none'}")
+            comp.values[key] = value
+            self.origins[(comp_path, key)] = p
+            try:
+                comp.check_values()
+            except UnitError as exc:
+                text = str(exc).split(f"'{key}'", 1)[-1].lstrip(": ")
+                raise self.err(p, f"{label} {dotted!r} = {value!r}: {text}") from None
+
+    def check_scopes(self) -> None:
+        for scope in self.scopes:
+            for name, p in (*scope.on, *scope.off):
+                if name not in scope.offered:
+                    raise self.err(p, f"{scope.label}: effect {name!r} is offered by no component in it"
+                                      f"{did_you_mean(name, scope.offered)}; its components offer "
+                                      f"{', '.join(sorted(scope.offered)) or 'no effects'}")
+
+    def build(self) -> Built:
+        root = Model(self.spec.name if self.spec.name.isidentifier() else None)
+        scene_scope = EffectScope("[effects]", self.spec.effects_on, self.spec.effects_off)
+        self.scopes.append(scene_scope)
+        self.fill(root, self.spec, None, [scene_scope], "", (), "")
+        self.overrides(self.spec.parameters, "parameters")
+        self.overrides(self.spec.initial, "initial")
+        self.check_scopes()
+        return Built(root, self.leaves, self.types, self.entries, self.origins, self.providers,
+                     {k: v.description for k, v in self.spec.models.items()})
+
+
+def build_model(spec: SceneSpec) -> Built:
+    """Build the scene's model (not compiled). Raises :class:`SceneError`."""
+    return Builder(spec).build()
+
+
+_VALUE_ERR = re.compile(r"^([\w.]+): (?:parameter|initial value of) '(\w+)'")
+
+
+def compile_error(exc: Exception, built: Built, spec: SceneSpec) -> SceneError:
+    """A compile error (ModelError, UnitError, StructuralError) as a SceneError at the best line."""
+    msg = str(exc)
+    m = _VALUE_ERR.match(msg)
+    if m and (m.group(1), m.group(2)) in built.origins:
+        return spec.source.error(built.origins[(m.group(1), m.group(2))], msg)
+    if m and m.group(1) in built.entries:
+        return spec.source.error(built.entries[m.group(1)], msg)
+    for path in sorted(built.entries, key=len, reverse=True):
+        if re.search(rf"(?<![\w.]){re.escape(path)}(?![\w])", msg):
+            return spec.source.error(built.entries[path], msg)
+    return SceneError(spec.source.file, None, msg)

@@ -1,0 +1,174 @@
+"""What a scene records: variables by dotted name and expressions of them, with units.
+
+:class:`OutputPlan` resolves the names of ``[outputs]`` against a compiled
+DAE once; :meth:`OutputPlan.columns` turns rows of the solution (the needed
+variables only) into the recorded columns, vectorised over a chunk of rows.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import pint
+import sympy
+
+from ..components import did_you_mean
+from ..dae import DIFFERENTIAL
+from ..units import simplify_unit, ureg
+from .schema import SceneError, SceneSpec
+
+_DOTTED = re.compile(r"(?<![\w.])([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+)")
+FUNCTIONS = {name: getattr(sympy, name) for name in ("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "Min",
+                                                       "Max", "asin", "acos", "atan", "sinh", "cosh", "tanh")}
+FUNCTIONS["abs"] = sympy.Abs
+FUNCTIONS["pi"] = sympy.pi
+#: named SI units tried, in order, when reporting an expression's unit
+NAMED_UNITS = ("W", "J", "N", "N*m", "Pa", "V", "A", "C", "F", "H", "ohm", "S", "Wb", "T", "m/s", "m/s**2",
+               "rad/s", "kg", "m", "s", "K", "m**3/s", "m**3", "kg*m**2", "Hz")
+
+
+@dataclass
+class Column:
+    """A recorded column: ``name``, ``unit`` (SI string), and either a variable (index into the DAE's y,
+    sign) or an expression (a numpy function of the needed variables)."""
+
+    name: str
+    unit: str
+    index: int = -1
+    sign: int = 1
+    func: object = None
+    args: tuple[int, ...] = ()  # positions of the expression's inputs in OutputPlan.needed
+
+
+def _unit_of(q: pint.Quantity) -> str:
+    dims = q.dimensionality
+    if not dims:
+        return ""
+    for u in NAMED_UNITS:
+        if ureg.Unit(u).dimensionality == dims:
+            return u
+    return simplify_unit(str(q.to_base_units().units))
+
+
+class OutputPlan:
+    """The columns a run records, resolved against ``dae``; ``needed``: DAE indices read per row."""
+
+    def __init__(self, dae, spec: SceneSpec):
+        src = spec.source
+        out = spec.outputs
+        self.columns: list[Column] = []
+        needed: dict[int, int] = {}
+
+        def need(i: int) -> int:
+            return needed.setdefault(i, len(needed))
+
+        def lookup(name: str, path, what: str) -> tuple[int, int]:
+            try:
+                return dae.lookup(name)
+            except KeyError:
+                states = [dae.names[i] for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)][:8]
+                raise src.error(path, f"{what}: no variable {name!r} in the compiled scene"
+                                      f"{did_you_mean(name, dae.alias)}; names are dotted paths to a port's e or "
+                                      f"f (r.port.f), a state (c.q) or a signal (sine.y); states here: "
+                                      f"{', '.join(states) or 'none'}") from None
+
+        if out.record is None:
+            record = [(dae.names[i], None) for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)]
+            if not record:
+                record = [(n, None) for n in dae.names[:20]]
+        else:
+            record = out.record
+        seen: set[str] = set()
+        for name, path in record:
+            if name in seen:
+                raise src.error(path, f"record: {name!r} is listed twice")
+            seen.add(name)
+            i, sgn = lookup(name, path, "record")
+            need(i)
+            self.columns.append(Column(name, dae.units[i], i, sgn))
+        t = sympy.Symbol("t", real=True)
+        for e in out.expressions:
+            if e.name in seen:
+                raise src.error(e.path, f"expression {e.name!r}: the name is already recorded")
+            seen.add(e.name)
+            dotted = list(dict.fromkeys(_DOTTED.findall(e.expr)))
+            syms = {d: sympy.Symbol(f"_x{k}", real=True) for k, d in enumerate(dotted)}
+            text = _DOTTED.sub(lambda m: syms[m.group(1)].name, e.expr)
+            local = {**FUNCTIONS, "t": t, **{s.name: s for s in syms.values()}}
+            try:
+                expr = sympy.sympify(text, locals=local)
+            except (sympy.SympifyError, SyntaxError, TypeError, AttributeError) as exc:
+                raise src.error(e.path, f"expression {e.name!r}: cannot read {e.expr!r}: {exc}") from None
+            free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values())}
+            if free:
+                bad = sorted(free)[0]
+                raise src.error(e.path, f"expression {e.name!r}: unknown name {bad!r} in {e.expr!r}; an expression "
+                                        f"uses dotted variable names (r.port.f), t, numbers and the functions "
+                                        f"{', '.join(sorted(k for k in FUNCTIONS if k != 'pi'))}")
+            idx = []
+            units = []
+            for d in dotted:
+                i, sgn = lookup(d, e.path, f"expression {e.name!r}")
+                idx.append((i, sgn))
+                units.append(dae.units[i])
+            args = [t, *syms.values()]
+            f = sympy.lambdify(args, expr, modules="numpy")
+            # the unit: evaluate once on quantities of value one
+            try:
+                qs = [ureg.Quantity(1.0, "s")] + [ureg.Quantity(1.0, u or "") for u in units]
+                q = f(*qs)
+                q = q if isinstance(q, pint.Quantity) else ureg.Quantity(q, "")
+                derived = _unit_of(q)
+            except pint.DimensionalityError as exc:
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} mixes units: {exc}") from None
+            except Exception:  # noqa: BLE001 - a function pint cannot carry units through
+                derived = None
+            unit = derived if derived is not None else (e.unit or "")
+            if e.unit:
+                try:
+                    given = ureg.Unit(e.unit)
+                except Exception:  # noqa: BLE001
+                    raise src.error(e.path, f"expression {e.name!r}: unit {e.unit!r} is not a unit pint knows") from None
+                if derived is not None and given.dimensionality != ureg.Quantity(1.0, derived or "").dimensionality:
+                    raise src.error(e.path, f"expression {e.name!r}: stated unit {e.unit!r} does not match the unit "
+                                            f"of {e.expr!r}, which is {derived or 'dimensionless'}")
+                unit = e.unit if derived is None else derived
+            pos = tuple(need(i) for i, _ in idx)
+            signs = np.array([s for _, s in idx], dtype=float)
+            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos))
+        self.needed = np.array(sorted(needed, key=needed.get), dtype=np.int64)
+        self.signs = np.ones(len(self.needed))
+        for c in self.columns:
+            if c.index >= 0:
+                self.signs[needed[c.index]] = c.sign
+        self._pos = needed
+        self.names = [c.name for c in self.columns]
+        self.units = [c.unit for c in self.columns]
+
+    def columns_of(self, t: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Recorded columns (m, k) from times (m,) and rows (m, len(needed)) of raw DAE values."""
+        out = np.empty((len(t), len(self.columns)))
+        for j, c in enumerate(self.columns):
+            if c.index >= 0:
+                out[:, j] = c.sign * rows[:, self._pos[c.index]]
+            else:
+                f, signs = c.func
+                vals = [rows[:, p] * s for p, s in zip(c.args, signs)]
+                out[:, j] = np.broadcast_to(np.asarray(f(t, *vals), dtype=float), (len(t),))
+        return out
+
+
+def check_plot_panels(plan: OutputPlan, spec: SceneSpec) -> None:
+    plot = spec.outputs.plot
+    if isinstance(plot, list):
+        for i, panel in enumerate(plot):
+            for j, name in enumerate(panel):
+                if name not in plan.names:
+                    raise spec.source.error(("outputs", "plot", i, j),
+                                            f"plot panel {i}: {name!r} is not recorded{did_you_mean(name, plan.names)};"
+                                            f" recorded: {', '.join(plan.names)}")
+
+
+__all__ = ["OutputPlan", "Column", "SceneError"]
