@@ -1,0 +1,1 @@
+"""Ready-made mechanisms of bondflow-joint (model builders used by examples, tests and benchmarks)."""
