@@ -276,6 +276,10 @@ class Component:
     def on_event(self, which: int, ctx: EventContext) -> None:
         """Called at event ``which`` of this instance; may change ``ctx.modes`` and ``ctx.reset``."""
 
+    def mode_initial(self, mode: Mode) -> float:
+        """The value of ``mode`` at the start: as given by keyword, else the declared initial value."""
+        return float(self.values.get(mode.name, mode.initial))
+
     # ----- naming ---------------------------------------------------------------------------
     @property
     def path(self) -> str:

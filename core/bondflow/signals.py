@@ -10,7 +10,7 @@ from typing import Any
 
 import sympy
 
-from .components import Component, ModelError, Param
+from .components import Component, Mode, ModelError, Param
 from .ports import Power, Signal
 
 
@@ -24,30 +24,41 @@ class Constant(Component):
         return [s.y - s.k]
 
 
-class Step(Component):
+class _Switched(Component):
+    """A time function that switches on at t0: the mode ``on`` changes only at the event, so the
+    residual stays smooth between events (a Heaviside in the residual would stall the step at t0)."""
+
+    modes = (Mode("on", 0.0, "0 before t0, 1 after"),)
+
+    def events(self, s):
+        return [(s.t - s.t0, 1)]
+
+    def on_event(self, which, ctx):
+        ctx.modes["on"] = 1.0
+
+    def mode_initial(self, mode: Mode) -> float:
+        t0 = self.si_value(next(p for p in self.parameters if p.name == "t0"), "s")
+        return 1.0 if t0 <= 0.0 else 0.0
+
+
+class Step(_Switched):
     """y = offset + height for t >= t0, offset before (an event at t0)."""
 
     ports = (Signal("y", "out"),)
     parameters = (Param("height", "", 1.0), Param("t0", "s", 0.0), Param("offset", "", 0.0))
 
     def equations(self, s):
-        return [s.y - s.offset - s.height * sympy.Heaviside(s.t - s.t0, 1)]
-
-    def events(self, s):
-        return [(s.t - s.t0, 1)]
+        return [s.y - s.offset - s.height * s.on]
 
 
-class Ramp(Component):
+class Ramp(_Switched):
     """y = offset + slope * max(t - t0, 0) (an event at t0)."""
 
     ports = (Signal("y", "out"),)
     parameters = (Param("slope", "1/s", 1.0), Param("t0", "s", 0.0), Param("offset", "", 0.0))
 
     def equations(self, s):
-        return [s.y - s.offset - s.slope * (s.t - s.t0) * sympy.Heaviside(s.t - s.t0, 1)]
-
-    def events(self, s):
-        return [(s.t - s.t0, 1)]
+        return [s.y - s.offset - s.slope * (s.t - s.t0) * s.on]
 
 
 class Sine(Component):

@@ -213,7 +213,7 @@ def compile_model(root: Model) -> CompiledDAE:
                              f"(expected a value in {fill_placeholders(decl.unit, port_units(j)) or 'dimensionless'})")
         unit_map[members[0]] = port_units(0)
         group_port_units.append(port_domains)
-        M = np.array([[leaves[i].values.get(md.name, md.initial) for i in members] for md in proto.modes],
+        M = np.array([[leaves[i].mode_initial(md) for i in members] for md in proto.modes],
                      dtype=float).reshape(len(proto.modes), N)
         y0_parts.append((own.ravel(), y_own.ravel()))
         state_units.append((own, [simplify_unit(fill_placeholders(d.unit, unit_map[members[0]])) if "{" in d.unit
