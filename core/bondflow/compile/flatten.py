@@ -66,19 +66,21 @@ def flatten(root: Model) -> Flat:
     paths = [c.path for c in leaves]
     flat = Flat(leaves, paths)
     index = {id(c): i for i, c in enumerate(leaves)}
+    pid, pid_leaf, pid_name, pid_spec = flat.pid, flat.pid_leaf, flat.pid_name, flat.pid_spec
     for i, comp in enumerate(leaves):
-        if isinstance(comp, Junction) and not comp.port_specs():
+        specs = comp.port_specs()
+        if not specs and isinstance(comp, Junction):
             raise ModelError(f"junction {paths[i]} has no bonds; connect it (model.connect(junction, port)) "
                              f"or remove it")
-        for spec in comp.port_specs():
+        for spec in specs:
             if spec.kind == "power":
-                flat.pid[(i, spec.name)] = len(flat.pid_leaf)
-                flat.pid_leaf.append(i)
-                flat.pid_name.append(spec.name)
-                flat.pid_spec.append(spec)
-    n_pid = len(flat.pid_leaf)
-    bond_of = -np.ones(n_pid, dtype=np.int64)
-    is_head = np.zeros(n_pid, dtype=bool)
+                pid[(i, spec.name)] = len(pid_leaf)
+                pid_leaf.append(i)
+                pid_name.append(spec.name)
+                pid_spec.append(spec)
+    n_pid = len(pid_leaf)
+    bond_of = [-1] * n_pid
+    is_head = [False] * n_pid
 
     def leaf_of(ref: PortRef, model: Model) -> int:
         i = index.get(id(ref.owner))
@@ -114,6 +116,8 @@ def flatten(root: Model) -> Flat:
                 if key in flat.signal_src:
                     raise ModelError(f"signal input {rb.path} is linked twice")
                 flat.signal_src[key] = (ia, ra.name)
+    bond_of = np.asarray(bond_of, dtype=np.int64)
+    is_head = np.asarray(is_head, dtype=bool)
     dangling = np.flatnonzero(bond_of < 0)
     if len(dangling):
         names = [flat.port_path(int(p)) for p in dangling[:6]]
