@@ -38,3 +38,14 @@ def make_plugin(fresh_manager):
             plugins.unregister_plugin(name)
         except plugins.PluginError:
             pass
+
+
+@pytest.fixture(scope="session")
+def plugin_venv(tmp_path_factory):
+    """One venv per session with the throwaway plugins (good, other, two broken, two clashing) installed."""
+    from .installed import Venv, throwaway_projects
+
+    root = tmp_path_factory.mktemp("plugin_venv")
+    venv = Venv(root / "venv")
+    venv.pip_install(*throwaway_projects(root / "projects"))
+    return venv
