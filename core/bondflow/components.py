@@ -159,6 +159,15 @@ class EventContext:
         self.message = ""
 
 
+def tree_path(node: Any) -> str:
+    """The dotted path of a component or word model from the root (the root itself has none)."""
+    parts = []
+    while node is not None and node.parent is not None:
+        parts.append(node.name)
+        node = node.parent
+    return ".".join(reversed(parts))
+
+
 def did_you_mean(name: str, options: Iterable[str]) -> str:
     close = difflib.get_close_matches(name, list(options), n=3)
     return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
@@ -283,12 +292,7 @@ class Component:
     # ----- naming ---------------------------------------------------------------------------
     @property
     def path(self) -> str:
-        parts = []
-        node: Any = self
-        while node is not None and node.parent is not None:
-            parts.append(node.name)
-            node = node.parent
-        return ".".join(reversed(parts))
+        return tree_path(self)
 
     def __getattr__(self, name: str) -> PortRef:
         if name.startswith("_"):

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from typing import Any, Iterator
 
-from .components import Component, ModelError, did_you_mean
+from .components import Component, ModelError, did_you_mean, tree_path
 from .junctions import Junction
 from .ports import PortRef
 
@@ -153,12 +153,7 @@ class Model:
 
     @property
     def path(self) -> str:
-        parts = []
-        node: Any = self
-        while node is not None and node.parent is not None:
-            parts.append(node.name)
-            node = node.parent
-        return ".".join(reversed(parts))
+        return tree_path(self)
 
     def _where(self) -> str:
         return f"model {self.path or self.name or type(self).__name__}"

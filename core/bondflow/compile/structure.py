@@ -56,6 +56,26 @@ def _match(g: sp.csr_matrix) -> np.ndarray:
     return np.asarray(maximum_bipartite_matching(g, perm_type="column"), dtype=np.int64)
 
 
+def _alternating(g: sp.spmatrix, back: np.ndarray, start: np.ndarray) -> tuple[set, set]:
+    """Nodes reachable by alternating paths from the unmatched ``start`` nodes of one side.
+
+    ``g`` is CSR with the start side as rows (CSC to start from columns); ``back`` maps a node of the
+    other side to its matched node on this side (-1: unmatched). Returns (this side's, the other side's).
+    """
+    near, far = {int(x) for x in start}, set()
+    stack = list(near)
+    while stack:
+        x = stack.pop()
+        for y in g.indices[g.indptr[x]:g.indptr[x + 1]]:
+            if y not in far:
+                far.add(int(y))
+                x2 = back[y]
+                if x2 >= 0 and x2 not in near:
+                    near.add(int(x2))
+                    stack.append(int(x2))
+    return near, far
+
+
 def dulmage_mendelsohn(g: sp.csr_matrix, row_match: np.ndarray) -> tuple[list[int], list[int], list[int], list[int]]:
     """(over rows, over cols, under rows, under cols) of the bipartite graph g.
 
@@ -67,32 +87,8 @@ def dulmage_mendelsohn(g: sp.csr_matrix, row_match: np.ndarray) -> tuple[list[in
     for r, c in enumerate(row_match):
         if c >= 0:
             col_match[c] = r
-    gc = g.tocsc()
-    # over: unmatched row -> its columns -> their matched rows -> ...
-    over_rows, over_cols = set(), set()
-    stack = [r for r in range(nr) if row_match[r] < 0]
-    over_rows.update(stack)
-    while stack:
-        r = stack.pop()
-        for c in g.indices[g.indptr[r]:g.indptr[r + 1]]:
-            if c not in over_cols:
-                over_cols.add(int(c))
-                r2 = col_match[c]
-                if r2 >= 0 and r2 not in over_rows:
-                    over_rows.add(int(r2))
-                    stack.append(int(r2))
-    under_rows, under_cols = set(), set()
-    stack = [c for c in range(nc) if col_match[c] < 0]
-    under_cols.update(stack)
-    while stack:
-        c = stack.pop()
-        for r in gc.indices[gc.indptr[c]:gc.indptr[c + 1]]:
-            if r not in under_rows:
-                under_rows.add(int(r))
-                c2 = row_match[r]
-                if c2 >= 0 and c2 not in under_cols:
-                    under_cols.add(int(c2))
-                    stack.append(int(c2))
+    over_rows, over_cols = _alternating(g, col_match, np.flatnonzero(row_match < 0))
+    under_cols, under_rows = _alternating(g.tocsc(), row_match, np.flatnonzero(col_match < 0))
     return sorted(over_rows), sorted(over_cols), sorted(under_rows), sorted(under_cols)
 
 
