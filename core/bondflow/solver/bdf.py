@@ -81,7 +81,8 @@ class LinearSolver:
                 warnings.simplefilter("ignore")
                 lu, piv = sla.lu_factor(a, check_finite=False, overwrite_a=True)
             d = np.abs(np.diagonal(lu))
-            if not np.all(np.isfinite(d)) or d.min() == 0.0 or d.min() <= UROUND * 1e-3 * d.max():
+            # exactly singular only: index-2 matrices have a condition ~ 1/h^2
+            if not np.all(np.isfinite(d)) or d.min() == 0.0:
                 self._lu = None
                 return False
             self._lu = (lu, piv)
@@ -215,7 +216,8 @@ class BDF:
 
     def _wrms(self, v: np.ndarray, iw: np.ndarray) -> float:
         b = np.multiply(v, iw, out=self._buf)
-        return math.sqrt(float(b @ b) / self.n)
+        # not b @ b: a threaded BLAS dot is slow on a loaded 2-core machine (0.8 ms at n = 50,000)
+        return math.sqrt(float(np.einsum("i,i->", b, b)) / self.n)
 
     def _res(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         self.nre += 1
@@ -301,6 +303,9 @@ class BDF:
             alphas = -sum(1.0 / i for i in range(1, kp1))
             alpha0 = -float(alpha[:k].sum())
             cj = -alphas / h
+            # DASSL: a rate estimate is only trusted for the cj it was made with
+            if cj != self.cj:
+                self.s = 100.0
             self.cj = cj
             ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
             ratio = cj / self.cjold

@@ -232,7 +232,10 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         m_y = pn @ jy[:, ycols]
         mat = sp.hstack([m_d, m_y], format="csc")
         try:
-            du = _lin_solve(mat, -f)
+            # dense: least squares, so a DAE whose classification leaves the
+            # matrix singular (algebraic relations hidden in combinations of
+            # rows, e.g. a singular mass matrix) still gets a minimum-norm step
+            du = _lin_solve(mat, -f, least_squares=True)
         except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
             raise InitError(f"t = {t:.6g}: the initialisation matrix is singular ({exc}); for index 2 the constraint "
                             "rows must fix the index-2 variables through the differential equations") from exc
