@@ -18,9 +18,9 @@ from typing import Any
 
 from .. import plugins
 from ..components import Component, ModelError, did_you_mean
-from ..junctions import Junction
+from ..junctions import Junction, One, Zero
 from ..models import Model
-from ..ports import PortRef
+from ..ports import PortRef, get_domain
 from ..units import UnitError
 from .lines import Path
 from .schema import Body, ComponentSpec, Connection, SceneError, SceneSpec, WordModelSpec
@@ -90,9 +90,10 @@ class Builder:
             if not close:
                 low = [n for n in names if n.lower() == c.type.lower()]
                 close = f" (did you mean {low[0]!r}?)" if low else ""
+            shown = ", ".join(names[:40]) + (", ..." if len(names) > 40 else "")
             raise self.err(tpath, f"{where}component {c.name!r}: unknown component type {c.type!r}{close}; expected "
-                                  f"a registered component name (`bondflow plugins` lists them) or a word model of "
-                                  f"this scene ({', '.join(self.spec.models) or 'none defined'})") from None
+                                  f"a registered component name or a word model of this scene; known: {shown} "
+                                  f"(`bondflow plugins` lists them with their plugins)") from None
         except plugins.PluginError as exc:
             raise self.err(tpath, f"{where}component {c.name!r}: type {c.type!r}: {exc}") from None
         try:
@@ -208,8 +209,7 @@ class Builder:
                 return self.err(c.path + (key,), f"{label}: {key!r} belongs to the effect {decl.effect!r}, which is "
                                                  f"off for this component; switch it on (effects = {{ on = "
                                                  f"[\"{decl.effect}\"] }}) or remove {key!r}")
-            rest = msg[m.end():].lstrip("; ")
-            return self.err(c.path + (key,), f"{label}: unknown parameter {key!r}{rest and '; ' + rest}")
+            return self.err(c.path + (key,), f"{label}: unknown parameter {key!r}{msg[m.end():]}")
         m = re.search(r"(?:parameter|initial value of) '(\w+)'", msg)
         if m and m.group(1) in values:
             key = m.group(1)
@@ -238,6 +238,34 @@ class Builder:
                 model.add(name, comp)
                 self.leaves[inst] = comp
         used: dict[tuple[int, str], Path] = {}
+        for node in body.nodes:
+            refs = []
+            for i, p in enumerate(node.ports):
+                conn = Connection(p, p, node.path + (i,))
+                ref = self.endpoint(model, p, conn, "power", where)
+                if isinstance(ref, Junction):
+                    raise self.err(conn.path, f"{where}node {node.name!r}: {p!r} is a junction; bond it to the node "
+                                              f"instead (bonds = [\"{p} -> {node.name}\"])")
+                self.claim(used, ref, p, conn.path, "bonded")
+                refs.append(ref)
+            if node.name in model.children:
+                raise self.err(node.path, f"{where}node {node.name!r}: the name is already taken by a component")
+            try:
+                if node.domain is None:
+                    model.node(*refs, name=node.name)
+                else:
+                    dom = get_domain(node.domain, f"node {node.name!r}: ")
+                    junction = model.add(node.name, (Zero if dom.node == "0" else One)(domain=dom.name))
+                    for ref in refs:
+                        model.connect(junction, ref)
+            except KeyError as exc:
+                raise self.err(node.path[:-1] + ("domain",), f"{where}{exc.args[0]}") from None
+            except ModelError as exc:
+                msg = str(exc).split(": ", 1)[-1]
+                if "cannot tell the domain" in msg:
+                    msg += (f"; no port here fixes it: give it, e.g. {node.name} = {{ ports = [...], "
+                            f"domain = \"electrical\" }}")
+                raise self.err(node.path, f"{where}node {node.name!r}: {msg}") from None
         for conn in body.bonds:
             a = self.endpoint(model, conn.a, conn, "power", where)
             b = self.endpoint(model, conn.b, conn, "power", where)
@@ -255,22 +283,6 @@ class Builder:
                                           f"goes from an output to an input")
             self.claim(used, b, conn.b, conn.path, "linked")
             self.connect(model, a, b, conn, where)
-        for node in body.nodes:
-            refs = []
-            for i, p in enumerate(node.ports):
-                conn = Connection(p, p, node.path + (i,))
-                ref = self.endpoint(model, p, conn, "power", where)
-                if isinstance(ref, Junction):
-                    raise self.err(conn.path, f"{where}node {node.name!r}: {p!r} is a junction; bond it to the node "
-                                              f"instead (bonds = [\"{p} -> {node.name}\"])")
-                self.claim(used, ref, p, conn.path, "bonded")
-                refs.append(ref)
-            if node.name in model.children:
-                raise self.err(node.path, f"{where}node {node.name!r}: the name is already taken by a component")
-            try:
-                model.node(*refs, name=node.name)
-            except ModelError as exc:
-                raise self.err(node.path, f"{where}node {node.name!r}: {exc}") from None
 
     def claim(self, used: dict[tuple[int, str], Path], end: Any, text: str, path: Path, verb: str) -> None:
         if isinstance(end, Junction):
@@ -357,6 +369,8 @@ class Builder:
             scope_e = EffectScope(f"instance {inst!r}", [(n, c.path + ("effects", "on", i))
                                                          for i, n in enumerate(c.effects.get("on", []))],
                                   [(n, c.path + ("effects", "off", i)) for i, n in enumerate(c.effects.get("off", []))])
+            scope_e.offered = self.offered_in(wm, stack + (wm.name,))
+            self.check_scope(scope_e)
             self.scopes.append(scope_e)
             sub_chain.append(scope_e)
         cls = self.model_classes.get(wm.name)
@@ -409,6 +423,25 @@ class Builder:
                 text = str(exc).split(f"'{key}'", 1)[-1].lstrip(": ")
                 raise self.err(p, f"{label} {dotted!r} = {value!r}: {text}") from None
 
+    def offered_in(self, body: Body, stack: tuple[str, ...] = (), where: str = "") -> set[str]:
+        """Every effect offered by a component below ``body`` (looking types up, constructing nothing)."""
+        out: set[str] = set()
+        for c in body.components.values():
+            target = self.resolve_type(c, where)
+            if isinstance(target, WordModelSpec):
+                if target.name not in stack:
+                    out |= self.offered_in(target, stack + (target.name,), f"word model {target.name}: ")
+            else:
+                out |= set(getattr(target, "effects", {}) or {})
+        return out
+
+    def check_scope(self, scope: EffectScope) -> None:
+        for name, p in (*scope.on, *scope.off):
+            if name not in scope.offered:
+                raise self.err(p, f"{scope.label}: effect {name!r} is offered by no component in it"
+                                  f"{did_you_mean(name, scope.offered)}; its components offer "
+                                  f"{', '.join(sorted(scope.offered)) or 'no effects'}")
+
     def check_scopes(self) -> None:
         for scope in self.scopes:
             for name, p in (*scope.on, *scope.off):
@@ -420,6 +453,9 @@ class Builder:
     def build(self) -> Built:
         root = Model(self.spec.name if self.spec.name.isidentifier() else None)
         scene_scope = EffectScope("[effects]", self.spec.effects_on, self.spec.effects_off)
+        if scene_scope.on or scene_scope.off:
+            scene_scope.offered = self.offered_in(self.spec)
+            self.check_scope(scene_scope)
         self.scopes.append(scene_scope)
         self.fill(root, self.spec, None, [scene_scope], "", (), "")
         self.overrides(self.spec.parameters, "parameters")
@@ -441,10 +477,12 @@ def compile_error(exc: Exception, built: Built, spec: SceneSpec) -> SceneError:
     """A compile error (ModelError, UnitError, StructuralError) as a SceneError at the best line."""
     msg = str(exc)
     m = _VALUE_ERR.match(msg)
-    if m and (m.group(1), m.group(2)) in built.origins:
-        return spec.source.error(built.origins[(m.group(1), m.group(2))], msg)
     if m and m.group(1) in built.entries:
-        return spec.source.error(built.entries[m.group(1)], msg)
+        path, key = m.group(1), m.group(2)
+        what = "parameter" if "parameter" in msg[:m.end()] else "initial value of"
+        text = f"component {path!r} ({built.types.get(path, '?')}): {what} {key}{msg[m.end():]}"
+        where = built.origins.get((path, key), built.entries[path])
+        return spec.source.error(where, text)
     for path in sorted(built.entries, key=len, reverse=True):
         if re.search(rf"(?<![\w.]){re.escape(path)}(?![\w])", msg):
             return spec.source.error(built.entries[path], msg)

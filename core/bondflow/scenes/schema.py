@@ -9,6 +9,7 @@ errors through the same :class:`SceneError`.
 
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -68,9 +69,12 @@ class Connection:
 
 @dataclass
 class NodeSpec:
+    """``name = [ports]`` or ``name = { ports = [...], domain = "..." }`` (``path`` locates the port list)."""
+
     name: str
     ports: list[str]
     path: Path
+    domain: str | None = None
 
 
 @dataclass
@@ -246,10 +250,19 @@ class _Reader:
             for nname, ports in nodes.items():
                 if not nname.isidentifier():
                     raise self.err(npath + (nname,), f"node name {nname!r} must be an identifier")
-                ps = self.strings(ports, npath + (nname,), f"node {nname!r}")
+                domain = None
+                if isinstance(ports, dict):
+                    self.keys(ports, ("ports", "domain"), npath + (nname,), f"node {nname!r}")
+                    if "domain" in ports:
+                        domain = self.string(ports["domain"], npath + (nname, "domain"), f"node {nname!r}: domain")
+                    ps = self.strings(ports.get("ports", []), npath + (nname, "ports"), f"node {nname!r}: ports")
+                    ppath = npath + (nname, "ports")
+                else:
+                    ps = self.strings(ports, npath + (nname,), f"node {nname!r}")
+                    ppath = npath + (nname,)
                 if len(ps) < 2:
                     raise self.err(npath + (nname,), f"node {nname!r} joins two or more ports, got {len(ps)}")
-                body.nodes.append(NodeSpec(nname, ps, npath + (nname,)))
+                body.nodes.append(NodeSpec(nname, ps, ppath, domain))
 
     def word_model(self, name: str, v: Any, path: Path) -> WordModelSpec:
         if not name.isidentifier():
@@ -389,15 +402,20 @@ def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         line = None
-        import re
-
         m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
         if m:
             line = int(m.group(1))
             msg = msg[:m.start()].strip() + f" (column {m.group(2)})"
         elif "end of document" in msg:
             line = text.count("\n") + 1
-        raise SceneError(file, line, f"malformed TOML: {msg}") from None
+        hint = ""
+        src_line = text.splitlines()[line - 1] if line and line <= len(text.splitlines()) else ""
+        unquoted = re.search(r"=\s*([-+]?[\d.]+(?:[eE][-+]?\d+)?\s+[A-Za-z][^,}\]#]*)", src_line)
+        if unquoted:
+            hint = f"; a value with units is a string: write \"{unquoted.group(1).strip()}\" in quotes"
+        elif msg.startswith("Unclosed"):
+            hint = "; a bracket or brace opened on this line or above is not closed"
+        raise SceneError(file, line, f"malformed TOML: {msg}{hint}") from None
     src = Source(file, LineMap(text))
     return _Reader(src).scene(data, default_name)
 

@@ -1,0 +1,132 @@
+"""Bad scenes: each error names the file and line, what was expected and what was given; never a traceback.
+
+Each case runs ``bondflow check`` in-process and checks the exit code (2) and the message; one test runs
+them all through a subprocess and checks that no traceback is printed.
+"""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from bondflow.cli import main
+
+from .conftest import PY, RC, subprocess_env
+
+# (case, how to break the RC scene (old, new) or a whole text, expected line, fragments of the message)
+CASES = [
+    ("malformed_toml", ('bonds = ["src.port -> loop",', 'bonds = [["src.port -> loop",'), 10,
+     ["malformed TOML: Unclosed array", "a bracket or brace opened on this line or above is not closed"]),
+    ("unquoted_units", ('R = "1 kohm"', 'R = 1 kohm'), 4,
+     ["malformed TOML", 'a value with units is a string: write "1 kohm" in quotes']),
+    ("unknown_component", ('type = "R"', 'type = "Resistr"'), 4,
+     ["unknown component type 'Resistr'", "expected a registered component name", "known: C, I, R"]),
+    ("did_you_mean_component", ('type = "C"', 'type = "c"'), 5,
+     ["unknown component type 'c' (did you mean 'C'?)"]),
+    ("unknown_parameter", ('R = "1 kohm"', 'Rr = "1 kohm"'), 4,
+     ["component 'r' (R): unknown parameter 'Rr' (did you mean 'R'?)", "it takes ['R']"]),
+    ("wrong_units", ('R = "1 kohm"', 'R = "1 kg"'), 4,
+     ["component 'r' (R): parameter R", "expected units of V/A", "got '1 kg'"]),
+    ("wrong_units_fixed_unit", ('t_end = "5 ms"', 't_end = "5 V"'), 11,
+     ["t_end", "expected units of s", "got '5 V'"]),
+    ("unreadable_quantity", ('C = "1 uF"', 'C = "1 microfarrad"'), 5,
+     ["component 'c' (C)", "cannot read '1 microfarrad' as a quantity"]),
+    ("unknown_port", ('"loop -> r.port"', '"loop -> r.prt"'), 8,
+     ["loop -> r.prt: component 'r' (R) has no port 'prt' (did you mean 'port'?)", "its ports are port"]),
+    ("bond_to_missing_component", ('"loop -> c.port"', '"loop -> cap.port"'), 8,
+     ["loop -> cap.port: no component or port 'cap' in the scene", "it has src, loop, r, c"]),
+    ("bond_to_a_component_not_a_port", ('"loop -> c.port"', '"loop -> c"'), 8,
+     ["'c' is a component, not a port; name one of its ports: c.port"]),
+    ("malformed_bond", ('"loop -> c.port"', '"loop c.port"'), 8,
+     ["expected \"FROM -> TO\"", "got 'loop c.port'"]),
+    ("port_bonded_twice", ('"loop -> c.port"]', '"loop -> c.port", "loop -> r.port"]'), 8,
+     ["port r.port is bonded twice"]),
+    ("dangling_port", (', "loop -> c.port"', ''), 5,
+     ["c.port is not connected"]),
+    ("unknown_effect_scene", ("[simulation]", '[effects]\non = ["gravty"]\n\n[simulation]'), 11,
+     ["[effects]: effect 'gravty' is offered by no component", "offer no effects"]),
+    ("unknown_effect_component", ('C = "1 uF"', 'C = "1 uF", effects = ["leak"]'), 5,
+     ["component 'c' (C): unknown effect 'leak'", "C offers no effects"]),
+    ("unknown_table", ("[simulation]", "[simulaton]"), 10,
+     ["unknown key 'simulaton'", "(did you mean 'simulation'?)"]),
+    ("unknown_simulation_key", ("rtol = 1e-7", "rtoll = 1e-7"), 12,
+     ["unknown key 'rtoll' in [simulation] (did you mean 'rtol'", "expected one of t_end, rtol"]),
+    ("missing_type", ('r = { type = "R", R = "1 kohm" }', 'r = { R = "1 kohm" }'), 4,
+     ["component 'r' has no 'type'"]),
+    ("unknown_record", ("points = 51", 'points = 51\n\n[outputs]\nrecord = ["c.qq"]'), 17,
+     ["record: no variable 'c.qq'", "(did you mean 'c.q'?)"]),
+    ("bad_expression", ("points = 51", '[outputs]\nexpressions = { p = "r.port.e * foo" }'), 15,
+     ["expression 'p': unknown name 'foo'"]),
+    ("expression_units", ("points = 51", '[outputs]\nexpressions = { p = "r.port.e + r.port.f" }'), 15,
+     ["expression 'p'", "mixes units"]),
+    ("signal_in_bonds", None, 7, ["sine.y is a signal port; list it under [connections] signals"]),
+]
+
+SIGNAL_IN_BONDS = """\
+[components]
+sine = { type = "Sine" }
+src = { type = "MSE", domain = "electrical" }
+r = { type = "R" }
+
+[connections]
+bonds = ["sine.y -> src.u", "src.port -> r.port"]
+"""
+
+
+def text_of(case) -> str:
+    name, change, _, _ = case
+    if change is None:
+        return SIGNAL_IN_BONDS
+    old, new = change
+    assert old in RC, name
+    return RC.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_scene_message(case, write, capsys):
+    name, _, line, fragments = case
+    path = write(text_of(case), f"{name}.toml")
+    code = main(["check", str(path)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith(f"error: {path}:{line}: "), err
+    for frag in fragments:
+        assert frag in err, (frag, err)
+    assert "Traceback" not in err
+
+
+def test_missing_parameter(leaky_plugin, write, capsys):
+    text = RC.replace('type = "C", C = "1 uF"', 'type = "LeakyC", C = "1 uF", effects = ["leakage"]')
+    path = write(text, "missing.toml")
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}:5: component 'c' (LeakyC): parameter R_leak has no default and was not "
+                          f"given (expected a value in V/A)"), err
+
+
+def test_missing_file_and_bad_usage(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nope.toml")]) == 2
+    assert "nope.toml: no such scene file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["run"])
+    assert info.value.code == 2
+
+
+def test_no_traceback_in_a_subprocess(tmp_path):
+    paths = []
+    for case in CASES:
+        p = tmp_path / f"{case[0]}.toml"
+        p.write_text(text_of(case), encoding="utf-8")
+        paths.append(p)
+    # one interpreter for all cases (start-up is the slow part), each through the real entry point
+    script = ("import sys\nfrom bondflow.cli import main\ncodes = [main(['check', p]) for p in sys.argv[1:]]\n"
+              "print('codes', codes)\n")
+    proc = subprocess.run([PY, "-c", script, *map(str, paths)], capture_output=True, text=True,
+                          env=subprocess_env(), timeout=300)
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout, proc.stderr
+    assert f"codes {[2] * len(CASES)}" in proc.stdout, (proc.stdout, proc.stderr)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error: ")]
+    assert len(lines) == len(CASES)
+    for case, p, ln in zip(CASES, paths, lines):
+        assert ln.startswith(f"error: {p}:{case[2]}: "), ln
