@@ -1,0 +1,1 @@
+"""Benchmarks (not a shipped package): ``python -m benchmarks`` writes docs/benchmarks.md."""
