@@ -1,0 +1,29 @@
+"""The bondflow plugin module of bondflow-electrical (entry point ``bondflow: electrical``)."""
+
+from __future__ import annotations
+
+from bondflow import Component
+from bondflow.hookspecs import hookimpl
+
+from . import machines, passive, semiconductors, sensors, sources, switches
+
+#: Every registered component type, by its registered name.
+COMPONENTS: dict[str, type] = {
+    name: getattr(module, name)
+    for module in (passive, sources, switches, semiconductors, machines, sensors)
+    for name in module.__all__
+    if isinstance(getattr(module, name), type) and issubclass(getattr(module, name), Component)
+    and name not in ("VoltageSource", "CurrentSource")
+}
+
+
+@hookimpl
+def bondflow_register(register) -> None:
+    """Register the electrical components (the domains they use are core domains)."""
+    for name, cls in COMPONENTS.items():
+        register.component(cls, name=name)
+
+
+@hookimpl
+def bondflow_component_names() -> list[str]:
+    return sorted(COMPONENTS)
