@@ -1,0 +1,141 @@
+"""Running scenes: outputs streamed to disk as computed (CSV with units, .npy while running, .npz at the end),
+kept on failure and on Ctrl-C, and the exit codes of ``bondflow run``."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+import bondflow.scenes as scenes
+import bondflow.scenes.run as scene_run
+from bondflow.cli import main
+
+from .conftest import RC
+
+OUTPUTS = '[outputs]\nrecord = ["c.port.e", "r.port.f"]\nexpressions = { P_r = "r.port.e * r.port.f" }\nplot = false\n'
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_csv_with_units_and_npz_hold_the_same_numbers(write, tmp_path, capsys):
+    path = write(RC + OUTPUTS, "rc.toml")
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out)]) == 0
+    stdout = capsys.readouterr().out
+    header, data = read_csv(out / "rc.csv")
+    assert header == ["t [s]", "c.port.e [V]", "r.port.f [A]", "P_r [W]"]
+    assert data.shape == (51, 4)
+    t, v, i, p = data.T
+    assert np.max(np.abs(v - 5 * (1 - np.exp(-t / 1e-3)))) < 5e-5
+    assert np.allclose(p, (5 - v) * i, rtol=1e-12, atol=1e-15)  # P_r = e_R * i with e_R = E - v_c
+    z = np.load(out / "rc.npz")
+    assert list(z["names"]) == ["c.port.e", "r.port.f", "P_r"]
+    assert list(z["units"]) == ["V", "A", "W"]
+    assert str(z["status"]) == "success"
+    assert np.array_equal(z["t"], t) and np.array_equal(z["c.port.e"], v)
+    assert not (out / "rc.partial.npy").exists()
+    # the summary: statistics and times
+    assert "solver: " in stdout and " steps, " in stdout and " Jacobians, " in stdout
+    assert "build " in stdout and "compile " in stdout and "; solve " in stdout
+    assert "success: reached t_end" in stdout
+
+
+def test_outputs_are_on_disk_while_the_run_goes_on(write, tmp_path, monkeypatch):
+    monkeypatch.setattr(scene_run, "FLUSH_ROWS", 5)
+    scene = scenes.load(write(RC.replace("points = 51", "") + OUTPUTS, "rc.toml"))
+    out = tmp_path / "live"
+    seen = []
+
+    def progress(t, fraction):
+        if 0.4 < fraction < 0.6 and not seen:
+            _, rows = read_csv(out / "rc.csv")
+            arr = np.load(out / "rc.partial.npy")
+            seen.append((t, len(rows), arr.shape, arr[-1, 0]))
+
+    res = scene.run(out, progress=progress)
+    assert res.status == "success"
+    t_mid, n_csv, shape, t_last = seen[0]
+    assert n_csv >= 5 and shape == (n_csv, 4)       # the two streams agree, and hold rows before the end
+    assert t_last <= t_mid < 5e-3
+    assert len(res.t) > n_csv
+
+
+def test_a_failed_run_keeps_its_results_and_says_so(write, tmp_path, capsys):
+    # 20 steps cannot reach t_end: the solver stops with "too many steps"
+    text = RC.replace("points = 51", "max_steps = 20") + OUTPUTS
+    out = tmp_path / "fail"
+    assert main(["run", str(write(text, "rc.toml")), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "error: simulation failed: too many steps" in err
+    assert f"results up to t = " in err and str(out) in err
+    _, data = read_csv(out / "rc.csv")
+    z = np.load(out / "rc.npz")
+    assert str(z["status"]) == "failed"
+    assert len(data) == len(z["t"]) == 21 and 0 < data[-1, 0] < 5e-3
+    assert "Traceback" not in err
+
+
+def test_ctrl_c_keeps_the_results_and_exits_130(write, tmp_path, capsys, monkeypatch):
+    calls = {"n": 0}
+
+    def interrupt(self, t, fraction):
+        calls["n"] += 1
+        if calls["n"] == 30:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(scene_run.ProgressBar, "__call__", interrupt)
+    out = tmp_path / "int"
+    text = RC.replace("points = 51", "") + OUTPUTS
+    assert main(["run", str(write(text, "rc.toml")), "-o", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "results up to t = " in err
+    _, data = read_csv(out / "rc.csv")
+    z = np.load(out / "rc.npz")
+    assert str(z["status"]) == "interrupted"
+    assert len(data) == len(z["t"]) >= 30 and data[-1, 0] < 5e-3
+
+
+def test_npy_header_stays_valid_for_any_row_count(tmp_path):
+    for rows in (0, 7, 10**12):
+        h = scene_run._npy_header(rows, 12)
+        assert len(h) == scene_run._NPY_HEADER and h.endswith(b"\n")
+    p = tmp_path / "x.npy"
+    a = np.arange(12.0).reshape(3, 4)
+    p.write_bytes(scene_run._npy_header(3, 4) + a.tobytes())
+    assert np.array_equal(np.load(p), a)
+
+
+def test_output_times_and_t_end_override(write, tmp_path, capsys):
+    text = RC.replace("points = 51", 'interval = "0.3 ms"') + OUTPUTS
+    res = scenes.loads(text).run()
+    assert np.allclose(res.t[:3], [0, 3e-4, 6e-4]) and res.t[-1] == pytest.approx(5e-3)
+    res = scenes.loads(RC.replace("points = 51", 'times = ["1 ms", "2 ms"]') + OUTPUTS).run()
+    assert np.allclose(res.t, [1e-3, 2e-3])
+    out = tmp_path / "o"
+    assert main(["run", str(write(RC + OUTPUTS, "rc.toml")), "-o", str(out), "--t-end", "1 ms", "-q"]) == 0
+    _, data = read_csv(out / "rc.csv")
+    assert data[-1, 0] == pytest.approx(1e-3)
+
+
+def test_set_overrides_a_parameter_from_the_command_line(write, tmp_path):
+    out = tmp_path / "s"
+    assert main(["run", str(write(RC + OUTPUTS, "rc.toml")), "-o", str(out), "-q", "--set", "r.R=2 kohm"]) == 0
+    _, data = read_csv(out / "rc.csv")
+    t, v = data[:, 0], data[:, 1]
+    assert np.max(np.abs(v - 5 * (1 - np.exp(-t / 2e-3)))) < 5e-5   # tau = 2 ms now
+
+
+def test_png_plot_with_the_plot_extra(write, tmp_path):
+    pytest.importorskip("matplotlib", reason="the optional `plot` extra is not installed")
+    out = tmp_path / "p"
+    res = scenes.load(write(RC + OUTPUTS.replace("plot = false", 'plot = [["c.port.e"], ["r.port.f", "P_r"]]'),
+                            "rc.toml")).run(out)
+    png = out / "rc.png"
+    assert png in res.files
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
