@@ -190,10 +190,12 @@ class Venv:
         purelib = subprocess.run([self.python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                                  check=True, capture_output=True, text=True).stdout.strip()
         self.site = Path(purelib)
-        # the outer environment's import path (a nox or tox venv is not the "system" of this venv)
-        outer = [p for p in [*site.getsitepackages(), site.getusersitepackages(), *sys.path]
+        # the outer environment's site directories (a nox or tox venv is not the "system" of this venv);
+        # added with site.addsitedir so their own .pth files (editable installs) are processed too
+        outer = [p for p in [*site.getsitepackages(), site.getusersitepackages()]
                  if p and Path(p).is_dir() and Path(p).resolve() != self.site.resolve()]
-        (self.site / "_bondflow_outer_env.pth").write_text("\n".join(dict.fromkeys(outer)) + "\n")
+        (self.site / "_bondflow_outer_env.pth").write_text(
+            f"import site; [site.addsitedir(p) for p in {list(dict.fromkeys(outer))!r}]\n")
 
     def env(self, **extra: str) -> dict[str, str]:
         env = {k: v for k, v in os.environ.items() if not k.startswith("BONDFLOW_")}
