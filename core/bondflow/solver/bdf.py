@@ -162,6 +162,8 @@ class BDF:
         self.nst = self.netf = self.ncfn = self.nre = self.nje = self.nlu = self.nni = 0
         self.message = ""
         self.dominant: list[tuple[str, float]] = []
+        #: diagnostic mode (order tests): keep h and k, skip the error test
+        self.fixed_step = False
         # work arrays, allocated once
         self.phi = np.zeros((MAX_ORDER + 2, n))
         self.psi = np.zeros(MAX_ORDER + 1)
@@ -207,6 +209,27 @@ class BDF:
         self.psi[:] = 0.0
         self.h_used = 0.0
         self.k_used = 0
+
+    def set_history(self, t: float, h: float, ys: np.ndarray) -> None:
+        """Diagnostics: start from exact past values at constant step h.
+
+        ``ys`` (k+1, n): y at t, t - h, ..., t - k h; the next steps use
+        order k with step h (set ``fixed_step`` to keep them). With a
+        constant step the modified divided differences are the backward
+        differences, phi_j = nabla^j y_n (BCP 1996 sec. 5.2).
+        """
+        ys = np.asarray(ys, dtype=float)
+        k = ys.shape[0] - 1
+        self.restart(t, ys[0], np.zeros(self.n), h)
+        d = ys.copy()
+        for j in range(k + 1):
+            self.phi[j] = d[0]
+            d = d[:-1] - d[1:]
+        self.psi[: k + 1] = h * np.arange(1, k + 2)
+        self.k = self.kold = k
+        self.hold = self.h = h
+        self.ns = 0
+        self.phase = 1
 
     def _set_weights(self, y: np.ndarray) -> None:
         np.abs(y, out=self._buf)
@@ -352,7 +375,7 @@ class BDF:
                     elif terkm1 <= 0.5 * terk:
                         knew, est = k - 1, erkm1
                 err = ck * enorm
-                if err <= 1.0:
+                if err <= 1.0 or self.fixed_step:
                     self._accept(t_new, y, yp, h, k, knew, est, terk, terkm1)
                     return OK
             # --- failure: restore the history (block 600) ---
@@ -505,6 +528,8 @@ class BDF:
                 hnew = 2.0 * h
             elif r <= 1.0:
                 hnew = h * max(SHRINK_MIN, min(SHRINK_MAX, r))
+        if self.fixed_step:
+            self.k, hnew = k, h
         self.h = hnew
         if kold < maxord:
             phi[kp1] = e

@@ -92,8 +92,8 @@ def locate_root(g: Callable[[float], np.ndarray], tlo: float, glo: np.ndarray, t
 
 class ChatterGuard:
     """Stops a run whose events come too thick: ``count`` events within a
-    time window of ``window`` [s] (default, set by the driver: a billionth of
-    the span, at least 1000 root tolerances)."""
+    time window of ``window`` [s] (default, set by the driver: 1e-7 of the
+    span, at least 1000 root tolerances)."""
 
     def __init__(self, count: int, window: float) -> None:
         self.count = int(count)

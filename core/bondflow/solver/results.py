@@ -22,9 +22,11 @@ from . import bdf as _bdf
 from .events import ChatterGuard, crossings, locate_root, root_tolerance
 from .initial import InitError, InitRecord, consistent_init
 
-#: Events within this many root tolerances after a restart that count as the
-#: same event (a function that restarts at its zero does not fire again).
+#: The chattering guard stops a run after CHATTER_COUNT events ...
 CHATTER_COUNT = 10
+#: ... within this fraction of the span (bondflow's choice: a run that needs
+#: ten events in 1e-7 of its span would need ~1e8 events to finish).
+CHATTER_WINDOW = 1e-7
 
 
 @dataclass
@@ -175,17 +177,6 @@ class _Out:
         return self.t[: self.m].copy(), self.y[: self.m].copy(), self.yp[: self.m].copy()
 
 
-def _check_atol_trap(dae: DAE, atol: np.ndarray, ymax: np.ndarray) -> str:
-    """A warning when some variable never grew beyond a tenth of its atol:
-    its error is then not controlled (Robertson's atol(y2) = 1e-6 trap)."""
-    bad = [i for i in range(dae.n) if ymax[i] > 0 and ymax[i] < 0.1 * atol[i]]
-    if not bad:
-        return ""
-    names = ", ".join(f"{dae.names[i]} (max |y| {ymax[i]:.3g}, atol {atol[i]:.3g})" for i in bad[:5])
-    return (f"warning: atol is larger than the solution for {names}: their error is not controlled; "
-            "lower atol for them")
-
-
 def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8,
           t_eval: Sequence[float] | np.ndarray | None = None, max_order: int = 5, max_step: float = math.inf,
           h0: float | None = None, index2: str = "exclude", linear_solver: str = "auto",
@@ -205,7 +196,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     fraction)`` is called after every step; ``on_step(t, y)`` for every
     output point (t, y (n,)), e.g. to stream to disk. ``dense_output``:
     keep the interpolants for ``Results.sol``. ``chatter_count`` events
-    within ``chatter_window`` [s] (default 1e-9 of the span) stop the run as
+    within ``chatter_window`` [s] (default 1e-7 of the span) stop the run as
     "failed". ``initialize``: compute consistent values first (and after
     every event).
 
@@ -277,7 +268,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
 
     span = t_end - t0
     guard = ChatterGuard(chatter_count, chatter_window if chatter_window is not None else
-                         max(1e-9 * span, 1000 * root_tolerance(t_end, 0.0)))
+                         max(CHATTER_WINDOW * span, 1000 * root_tolerance(t_end, 0.0)))
     y = np.array(dae.y0, dtype=float)
     yp = np.array(dae.yp0, dtype=float)
     t = t0
@@ -295,7 +286,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             if t_eval is not None:
                 ev_pos = int(np.searchsorted(t_eval, t0, side="right"))
         np.maximum(ymax, np.abs(y), out=ymax)
-        g_lo = np.asarray(dae.events(t0, y, yp), dtype=float) if n_ev else None
+        g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
         while solver.t < t_end:
             if solver.nst >= max_steps:
                 status = "failed"
@@ -374,7 +365,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     h_last = abs(solver.h_used)
                     solver.restart(t_r, y_new, yp_new, None)
                     solver.h = math.copysign(min(abs(solver.h), h_last), solver.h)
-                    g_lo = np.asarray(dae.events(t_r, y_new, yp_new), dtype=float)
+                    g_lo = _g_after_restart(dae, t_r, y_new, yp_new, solver.h)
                 else:
                     g_lo = g_hi
             if not handled:
@@ -397,13 +388,24 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         exc_text = traceback.format_exc()
     if status == "success":
         message = f"reached t_end = {t_end:.10g}"
-        trap = _check_atol_trap(dae, atol_a, ymax)
-        if trap:
-            message += "; " + trap
     tt, yy, yyp = out.arrays()
     res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense,
                   getattr(dae, "lookup", None))
     return res
+
+
+def _g_after_restart(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, h: float) -> np.ndarray:
+    """Event functions at a (re)start. A function exactly at zero takes the
+    sign it has just after t (at t + 100 uround (|t| + |h|), from y + dt y'),
+    as IDA's IDARcheck1 does, so a crossing right after a restart at a zero
+    (a ball leaving the ground) is not missed."""
+    g = np.asarray(dae.events(t, y, yp), dtype=float).copy()
+    zero = g == 0.0
+    if zero.any():
+        dt = math.copysign(root_tolerance(t, h), h)
+        g1 = np.asarray(dae.events(t + dt, y + dt * yp, yp), dtype=float)
+        g[zero] = g1[zero]
+    return g
 
 
 class _Stop(Exception):

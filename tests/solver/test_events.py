@@ -1,0 +1,87 @@
+"""Events: a bouncing ball with restitution against its analytic impact times,
+and the chattering guard on its Zeno limit."""
+
+import time
+
+import numpy as np
+import pytest
+
+from bondflow.dae import EventAction
+from bondflow.solver import solve
+
+from .problems import Ball
+
+
+def test_bounce_times_and_reset():
+    ball = Ball(h0=1.0, e=0.8)
+    r = solve(ball, 3.0, rtol=1e-8, atol=1e-10)
+    assert r.status == "success", r.message
+    exact = ball.impact_times(6)
+    exact = exact[exact < 3.0]
+    got = np.array([ev.t for ev in r.events])
+    assert len(got) == len(exact)
+    assert np.max(np.abs(got - exact)) < 1e-7
+    assert r.stats["events"] == len(exact)
+    assert all(ev.names == ["ground contact"] and ev.which == [0] for ev in r.events)
+    # each event writes the point before and after the reset at the same t
+    i = int(np.flatnonzero(r.t == got[0])[0])
+    assert r.t[i + 1] == got[0]
+    assert r["ball.v"][i] == pytest.approx(-np.sqrt(2 * 9.81), rel=1e-7)
+    assert r["ball.v"][i + 1] == pytest.approx(0.8 * np.sqrt(2 * 9.81), rel=1e-7)
+    # the algebraic kinetic energy was re-initialised consistently after the reset
+    assert r["ball.k"][i + 1] == pytest.approx(0.5 * r["ball.v"][i + 1] ** 2, rel=1e-12)
+    # one consistent initialisation at the start and one per event
+    assert len(r.initial) == 1 + len(exact)
+    changed = {(c.name, c.what) for c in r.initial[1].changes}
+    assert ("ball.k", "y") in changed and ("ball.h", "y'") in changed
+    # the height never goes (noticeably) below the ground
+    assert r["ball.h"].min() > -1e-8
+
+
+def test_bounce_with_t_eval_interpolates():
+    ball = Ball(h0=1.0, e=0.8)
+    te = np.linspace(0.0, 0.4, 9)  # before the first impact: h = 1 - g t^2 / 2
+    r = solve(ball, 0.4, rtol=1e-8, atol=1e-10, t_eval=te)
+    assert np.array_equal(r.t, te)
+    assert np.max(np.abs(r["ball.h"] - (1 - 0.5 * 9.81 * te ** 2))) < 1e-8
+
+
+def test_event_stop():
+    class StopBall(Ball):
+        def on_event(self, t, y, yp, fired):
+            return EventAction(stop=True, message="landed")
+
+    r = solve(StopBall(), 3.0)
+    assert r.status == "stopped"
+    assert "landed" in r.message
+    assert r.t[-1] == pytest.approx(np.sqrt(2 / 9.81), rel=1e-8)
+
+
+def test_chattering_guard_stops_zeno_ball():
+    """With e = 0.8 the impacts accumulate at t = 9 t1 = 4.066 s: the run
+    must stop there with a clear error, quickly, not crawl."""
+    ball = Ball(h0=1.0, e=0.8)
+    t_zeno = 9 * np.sqrt(2 / 9.81)
+    clock = time.perf_counter()
+    r = solve(ball, 10.0, rtol=1e-6, atol=1e-8)
+    elapsed = time.perf_counter() - clock
+    assert r.status == "failed"
+    assert "chattering" in r.message
+    assert elapsed < 20
+    assert abs(r.t[-1] - t_zeno) < 1e-3
+    assert len(r.t) > 10  # results up to the failure are kept
+
+
+def test_chattering_guard_same_time():
+    """An event whose action leaves the function crossing again at once."""
+
+    class Stuck(Ball):
+        def on_event(self, t, y, yp, fired):
+            y = y.copy()
+            y[1] = -1.0  # keep falling: the next crossing comes at once
+            y[0] = 1e-300
+            return EventAction(y=y)
+
+    r = solve(Stuck(), 2.0, chatter_count=5)
+    assert r.status == "failed" and "chattering" in r.message
+    assert len(r.events) == 5

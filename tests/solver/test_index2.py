@@ -1,0 +1,70 @@
+"""Index-2 problems: pendulum, slider crank, car axis (shared/REFERENCES.md)."""
+
+import numpy as np
+import pytest
+
+from bondflow.reference import scd
+from bondflow.reference.car_axis import CarAxis
+from bondflow.reference.pendulum import PENDULUM_FULL_STATE_T10, Pendulum
+from bondflow.reference.slider_crank import SliderCrank
+from bondflow.solver import solve
+
+X_REF, LAM_REF = 0.2750874625762502, 28.294567206066137
+
+
+@pytest.mark.parametrize("index2", ["exclude", "scale"])
+def test_pendulum_index2_at_1e7(index2):
+    """IDAS with lambda excluded, tol 1e-7: 1849 steps, position error 2.0e-6,
+    drift 7.7e-7 (shared/REFERENCES.md)."""
+    r = solve(Pendulum(), 10.0, rtol=1e-7, atol=1e-7, index2=index2)
+    assert r.status == "success", r.message
+    x, y, u, v, lam = r.y[-1]
+    assert abs(x - X_REF) < (1e-5 if index2 == "exclude" else 5e-5)
+    assert abs(lam - LAM_REF) < 1e-3
+    assert np.max(np.abs(r.y[-1, :4] - PENDULUM_FULL_STATE_T10[:4])) < 5e-5
+    drift = np.abs(r["x"] ** 2 + r["y"] ** 2 - 1.0)
+    assert drift.max() < 1e-5
+    # the velocity constraint itself holds at every step (Newton tolerance)
+    assert np.max(np.abs(r["x"] * r["u"] + r["y"] * r["v"])) < 1e-6
+    if index2 == "exclude":
+        assert r.stats["steps"] <= 1849
+
+
+def test_pendulum_error_and_drift_fall_with_tolerance():
+    errs, drifts = [], []
+    for tol in (1e-5, 1e-7, 1e-9):
+        r = solve(Pendulum(), 10.0, rtol=tol, atol=tol)
+        assert r.status == "success", r.message
+        errs.append(abs(r["x"][-1] - X_REF))
+        drifts.append(abs(r["x"][-1] ** 2 + r["y"][-1] ** 2 - 1))
+    assert errs[0] > 10 * errs[1] > 100 * errs[2] / 10, errs
+    assert drifts[0] > 10 * drifts[1] and drifts[1] > 10 * drifts[2], drifts
+
+
+def test_pendulum_lambda_in_error_test_costs_more():
+    """Scaling lambda's error by h keeps it in the test: it must still
+    succeed, and excluding it must not need more steps."""
+    ex = solve(Pendulum(), 10.0, rtol=1e-6, atol=1e-6, index2="exclude")
+    sc = solve(Pendulum(), 10.0, rtol=1e-6, atol=1e-6, index2="scale")
+    assert ex.success and sc.success
+    assert ex.stats["steps"] <= sc.stats["steps"]
+
+
+def test_slider_crank_first_step_and_end_values():
+    """IDA, DASSL and DASKR fail at the first step (shared/REFERENCES.md)."""
+    d = SliderCrank()
+    first = solve(d, 1e-6, rtol=1e-6, atol=1e-6)
+    assert first.status == "success", first.message
+    assert first.stats["steps"] >= 1
+    r = solve(SliderCrank(), 0.1, rtol=1e-6, atol=1e-6)
+    assert r.status == "success", r.message
+    # positions at t = 0.1: phi1, phi2, x3 to 5 digits, the small elastic modes to ~3
+    assert scd(r.y[-1, :3], d.reference.y[:3]) > 4.0
+    assert scd(r.y[-1, :7], d.reference.y) > 2.5
+
+
+def test_car_axis():
+    d = CarAxis()
+    r = solve(d, 3.0, rtol=1e-6, atol=1e-6)
+    assert r.status == "success", r.message
+    assert scd(r.y[-1, d.reference.indices], d.reference.y) > 2.5

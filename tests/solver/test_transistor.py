@@ -1,0 +1,24 @@
+"""Transistor amplifier (index 1, singular mass matrix) vs the test set's reference."""
+
+import pytest
+
+from bondflow.reference import scd
+from bondflow.reference.transistor import Transistor
+from bondflow.solver import solve
+
+
+@pytest.mark.parametrize("tol, digits", [(1e-6, 4.0)])
+def test_transistor_reference(tol, digits):
+    d = Transistor()
+    r = solve(d, 0.2, rtol=tol, atol=tol)
+    assert r.status == "success", r.message
+    assert r.initial[0].changes == []  # the reference's initial values are consistent
+    assert scd(r.y[-1], d.reference.y) > digits
+
+
+@pytest.mark.slow
+def test_transistor_tighter():
+    d = Transistor()
+    r = solve(d, 0.2, rtol=1e-8, atol=1e-8)
+    assert r.status == "success", r.message
+    assert scd(r.y[-1], d.reference.y) > 5.5
