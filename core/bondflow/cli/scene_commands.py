@@ -147,7 +147,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     scene = _load(args)
     t_end = _t_end(args)
     scene.check() if t_end is None else scene.outputs()
-    out = Path(args.out) if args.out else Path.cwd() / f"{scene.name}-results"
+    out = Path(args.out) if args.out else Path(f"{scene.name}-results")
     bar = ProgressBar(sys.stderr) if not (args.no_progress or args.quiet) else None
     formats = ("npz",) if args.no_csv else ("csv", "npz")
     try:

@@ -117,6 +117,14 @@ class Scene:
                 result.files.append(png)
         return result
 
+    def describe(self, limit: int = 400) -> str:
+        """What ``bondflow describe`` prints: components, effects, plugins, variables by kind, equations."""
+        from .describe import describe_scene
+
+        if self.dae is None:
+            self.compile()
+        return describe_scene(self, limit)
+
     def __repr__(self) -> str:
         return f"<Scene {self.name!r} from {self.file}>"
 

@@ -26,6 +26,16 @@ from .lines import Path
 from .schema import Body, ComponentSpec, Connection, SceneError, SceneSpec, WordModelSpec
 
 
+def close_to(name: str, options) -> str:
+    """A did-you-mean, also catching a difference of case only (``r`` for ``R``)."""
+    options = list(options)
+    hint = did_you_mean(name, options)
+    if hint:
+        return hint
+    same = [o for o in options if o.lower() == name.lower()]
+    return f" (did you mean {' or '.join(repr(o) for o in same)}?)" if same else ""
+
+
 @dataclass
 class EffectScope:
     """Effects switched on/off for every component below a point of the tree (the scene, or an instance)."""
@@ -86,7 +96,7 @@ class Builder:
             cls = plugins.get_component(c.type)
         except plugins.UnknownComponentError:
             names = [*plugins.registry(), *self.spec.models]
-            close = did_you_mean(c.type, names)
+            close = close_to(c.type, names)
             if not close:
                 low = [n for n in names if n.lower() == c.type.lower()]
                 close = f" (did you mean {low[0]!r}?)" if low else ""
@@ -112,7 +122,7 @@ class Builder:
                                      f"not inside a word model; give a value such as \"10 ohm\"")
             if ref not in scope:
                 raise self.err(path, f"{what}: {value!r}: the word model has no parameter {ref!r}"
-                                     f"{did_you_mean(ref, scope)}; its parameters are {sorted(scope) or 'none'}")
+                                     f"{close_to(ref, scope)}; its parameters are {sorted(scope) or 'none'}")
             return scope[ref]
         return value, path
 
@@ -133,7 +143,7 @@ class Builder:
         def check(name: str, p: Path) -> None:
             if name not in offered:
                 raise self.err(p, f"{where}component {c.name!r} ({c.type}): unknown effect {name!r}"
-                                  f"{did_you_mean(name, offered)}; {c.type} offers "
+                                  f"{close_to(name, offered)}; {c.type} offers "
                                   f"{', '.join(sorted(offered)) or 'no effects'}")
 
         if isinstance(own, list):
@@ -209,7 +219,12 @@ class Builder:
                 return self.err(c.path + (key,), f"{label}: {key!r} belongs to the effect {decl.effect!r}, which is "
                                                  f"off for this component; switch it on (effects = {{ on = "
                                                  f"[\"{decl.effect}\"] }}) or remove {key!r}")
-            return self.err(c.path + (key,), f"{label}: unknown parameter {key!r}{msg[m.end():]}")
+            rest = msg[m.end():]
+            if not rest.startswith(" (did you mean"):
+                cls_ = self.classes.get(c.type)
+                names = [d.name for d in (*getattr(cls_, "parameters", ()), *getattr(cls_, "states", ()))]
+                rest = close_to(key, names) + rest
+            return self.err(c.path + (key,), f"{label}: unknown parameter {key!r}{rest}")
         m = re.search(r"(?:parameter|initial value of) '(\w+)'", msg)
         if m and m.group(1) in values:
             key = m.group(1)
@@ -322,12 +337,12 @@ class Builder:
                 options = [*node.children, *node.exposed]
                 inside = f"word model instance {done!r} ({type(node).__name__})" if done else "the scene"
                 raise self.err(conn.path, f"{here}: no component or port {part!r} in {inside}"
-                                          f"{did_you_mean(part, options)}; it has {', '.join(options) or 'nothing'}")
+                                          f"{close_to(part, options)}; it has {', '.join(options) or 'nothing'}")
             # a leaf component
             ports = [p.name for p in node.port_specs()]
             if part not in ports:
                 raise self.err(conn.path, f"{here}: component {done!r} ({self.types.get(done, type(node).__name__)}) "
-                                          f"has no port {part!r}{did_you_mean(part, ports)}; its ports are "
+                                          f"has no port {part!r}{close_to(part, ports)}; its ports are "
                                           f"{', '.join(ports) or 'none'}")
             if not last:
                 raise self.err(conn.path, f"{here}: {'.'.join(parts[:i + 1])!r} is a port; nothing lies below it")
@@ -356,7 +371,7 @@ class Builder:
         for k, v in c.values.items():
             if k not in params:
                 raise self.err(c.path + (k,), f"component {c.name!r}: word model {wm.name} has no parameter {k!r}"
-                                              f"{did_you_mean(k, params)}; its parameters are "
+                                              f"{close_to(k, params)}; its parameters are "
                                               f"{', '.join(sorted(params)) or 'none'}")
             params[k] = self.subst(v, c.path + (k,), scope, f"component {c.name!r}: {k}")
         if c.domain is not None:
@@ -401,7 +416,7 @@ class Builder:
                                       f"({comp_path.rpartition('.')[2]} = {{ type = \"{self.types[comp_path]}\", "
                                       f"{key} = ... }}) or name a component inside it")
                 raise self.err(p, f"{label} {dotted!r}: no component {comp_path!r} in the scene"
-                                  f"{did_you_mean(comp_path, self.leaves)}")
+                                  f"{close_to(comp_path, self.leaves)}")
             if p == ("--set",):
                 names = sorted(comp.settable())
                 kind = "parameter or initial value"
@@ -413,7 +428,7 @@ class Builder:
                 kind = "state"
             if key not in names:
                 raise self.err(p, f"{label} {dotted!r}: component {comp_path!r} ({self.types[comp_path]}) has no "
-                                  f"{kind} {key!r}{did_you_mean(key, names)}; its {kind}s are "
+                                  f"{kind} {key!r}{close_to(key, names)}; its {kind}s are "
                                   f"{', '.join(names) or 'none'}")
             comp.values[key] = value
             self.origins[(comp_path, key)] = p
@@ -439,7 +454,7 @@ class Builder:
         for name, p in (*scope.on, *scope.off):
             if name not in scope.offered:
                 raise self.err(p, f"{scope.label}: effect {name!r} is offered by no component in it"
-                                  f"{did_you_mean(name, scope.offered)}; its components offer "
+                                  f"{close_to(name, scope.offered)}; its components offer "
                                   f"{', '.join(sorted(scope.offered)) or 'no effects'}")
 
     def check_scopes(self) -> None:
@@ -447,7 +462,7 @@ class Builder:
             for name, p in (*scope.on, *scope.off):
                 if name not in scope.offered:
                     raise self.err(p, f"{scope.label}: effect {name!r} is offered by no component in it"
-                                      f"{did_you_mean(name, scope.offered)}; its components offer "
+                                      f"{close_to(name, scope.offered)}; its components offer "
                                       f"{', '.join(sorted(scope.offered)) or 'no effects'}")
 
     def build(self) -> Built:
