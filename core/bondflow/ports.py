@@ -69,8 +69,13 @@ def get_domain(name: str, where: str = "") -> Domain:
     try:
         return DOMAINS[name]
     except KeyError:
-        known = ", ".join(sorted(DOMAINS))
-        raise KeyError(f"{where}unknown domain {name!r}; known domains: {known}") from None
+        pass
+    from . import plugins  # a plugin may declare the domain (entry-point group bondflow.domains): load it
+
+    if plugins.load_domain(name) and name in DOMAINS:
+        return DOMAINS[name]
+    known = ", ".join(sorted(DOMAINS))
+    raise KeyError(f"{where}unknown domain {name!r}; known domains: {known}") from None
 
 
 @dataclass(frozen=True)
