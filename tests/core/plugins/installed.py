@@ -132,6 +132,7 @@ class TwConductance(bondflow.Component):
 def bondflow_register(register):
     register.component(TwCapacity)
     register.component(TwConductance)
+    register.domain(bondflow.Domain("twheat", ("temperature",), ("K",), ("entropy flow",), ("W/K",)))
 '''
     other = COMPONENT_SRC.format(name="TwOther") + '''
 
@@ -168,7 +169,7 @@ def bondflow_register(register):
 '''
     return [
         project(root, "bondflow-twgood", "bondflow_twgood", "twgood", ["TwCapacity", "TwConductance"], good,
-                "1.2.3"),
+                "1.2.3", domains=("twheat",)),
         project(root, "bondflow-twother", "bondflow_twother", "twother", ["TwOther"], other, "0.4.0"),
         project(root, "bondflow-twbroken", "bondflow_twbroken", "twbroken", ["TwBroken"], broken_import, "0.0.1"),
         project(root, "bondflow-twbadreg", "bondflow_twbadreg", "twbadreg", ["TwBadReg"], broken_register, "0.0.2"),

@@ -66,8 +66,12 @@ def test_model_imports_only_the_plugin_it_uses_and_simulates(model_run):
 
 
 ISOLATION = """
-import json
+import json, sys
 import bondflow.plugins as p
+from bondflow.ports import get_domain
+before = "bondflow_twgood" in sys.modules
+dom = get_domain("twheat").effort_units
+domain = dict(before=before, after="bondflow_twgood" in sys.modules, units=dom)
 errors = {}
 for name in ("TwBroken", "TwBadReg", "TwClash"):
     try:
@@ -93,7 +97,7 @@ try:
 except ContractError as exc:
     broken = str(exc)
 kit = dict(ok=r.ok, comps=r.components(), broken=broken)
-print(json.dumps(dict(errors=errors, ok=ok, infos=infos, cli=cli, kit=kit)))
+print(json.dumps(dict(errors=errors, ok=ok, infos=infos, cli=cli, kit=kit, domain=domain)))
 """
 
 
@@ -172,3 +176,7 @@ def test_check_plugin_on_an_installed_plugin(isolation_run):
     out = isolation_run["kit"]
     assert out["ok"] and out["comps"] == ["TwCapacity", "TwConductance"]
     assert "bondflow-twbroken 0.0.1 is failed" in out["broken"]
+
+
+def test_a_declared_domain_loads_its_plugin_on_lookup(isolation_run):
+    assert isolation_run["domain"] == dict(before=False, after=True, units=["K"])
