@@ -70,12 +70,16 @@ class PeerResult:
     build: float = 0.0
     scd: float | None = None
     mescd: float | None = None
+    #: scd over the reference's DIFFERENTIAL variables only (e.g. the car axis
+    #: positions and velocities, without the index-2 multipliers)
+    scd_diff: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def row(self) -> dict[str, Any]:
         """A flat dict for tables (no arrays)."""
         return {k: getattr(self, k) for k in ("solver", "problem", "rtol", "success", "steps", "failed_steps",
-                                              "nre", "nje", "nlu", "scd", "mescd", "wall", "build", "message")}
+                                              "nre", "nje", "nlu", "scd", "mescd", "scd_diff", "wall", "build",
+                                              "message")}
 
 
 def _score(problem: Any, res: PeerResult, rtol: float, atol: Any) -> PeerResult:
@@ -86,6 +90,9 @@ def _score(problem: Any, res: PeerResult, rtol: float, atol: Any) -> PeerResult:
         a = np.asarray(atol, dtype=float)
         a = a[ref.indices] if a.ndim else a
         res.mescd = mescd(yr, ref.y, rtol, a)
+        dmask = problem.kinds[ref.indices] == DIFFERENTIAL
+        if np.any(dmask):
+            res.scd_diff = scd(yr[dmask], ref.y[dmask])
     return res
 
 
@@ -299,7 +306,10 @@ def run_casadi(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: fl
     values are consistent, and IDACalcIC fails on Robertson with t_end = 4e10).
     ``step0``: the first step; by default IDA's own rule h0 = min(1e-3 |t_end - t0|,
     0.5 / ||y'(0)||_WRMS) from the DAE's y0, yp0 (CasADi's default first step
-    fails on Robertson at t = 0). Index-2 forms run with suppress_algebraic.
+    fails on Robertson at t = 0); for index-2 forms at least 1e-5 |t_end - t0|,
+    since the Newton matrix of an index-2 DAE grows like 1/h^2 and IDAS's
+    corrector then fails at very small first steps (pendulum, rtol 1e-8).
+    Index-2 forms run with suppress_algebraic.
     Counters from CasADi's IDAS stats (nsteps, netfails + nncfails, nfevals,
     njevals, nlinsetups)."""
     import casadi as ca  # noqa: PLC0415 - optional peer
@@ -321,26 +331,41 @@ def run_casadi(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: fl
                             "step0": _ida_h0(problem, tf, rtol, atol_v) if step0 is None else step0}
     if form.index2:
         opts["suppress_algebraic"] = True
-    try:
-        integ = ca.integrator("I", "idas", dae, problem.t0, [tf], opts)
-    except Exception as exc:  # noqa: BLE001
-        return PeerResult("CasADi IDAS", name, rtol, atol, False, f"build failed: {exc}")
+        if step0 is None:
+            opts["step0"] = max(opts["step0"], 1e-5 * abs(tf - problem.t0))
+    # First-step candidates: the default above, then a few others, tried in turn
+    # only while IDAS fails before its first step (what was used is in extra).
+    span = abs(tf - problem.t0)
+    tries = [opts["step0"]] if step0 is not None else list(dict.fromkeys(
+        [opts["step0"], _ida_h0(problem, tf, rtol, atol_v), 1e-6 * span, 1e-4 * span, 1e-3 * span]))
     build = time.perf_counter() - tb
-    t0 = time.perf_counter()
-    res = PeerResult("CasADi IDAS", name, rtol, atol, True, "")
-    try:
-        args = {"x0": form.x0}
-        if form.z.numel():
-            args["z0"] = form.z0
-        out = integ(**args)
-        xv = np.array(out["xf"]).ravel()
-        zv = np.array(out["zf"]).ravel() if form.z.numel() else np.zeros(0)
-        res.y, res.t, res.message = form.to_y(xv, zv), tf, "reached t_end"
-    except Exception as exc:  # noqa: BLE001 - a peer failure is a result
-        res.success, res.message = False, str(exc).strip().splitlines()[-1][-200:]
-    res.wall = time.perf_counter() - t0
+    wall = 0.0
+    for k, h0 in enumerate(tries):
+        opts["step0"] = h0
+        tb = time.perf_counter()
+        try:
+            integ = ca.integrator("I", "idas", dae, problem.t0, [tf], opts)
+        except Exception as exc:  # noqa: BLE001
+            return PeerResult("CasADi IDAS", name, rtol, atol, False, f"build failed: {exc}")
+        build += time.perf_counter() - tb
+        t0 = time.perf_counter()
+        res = PeerResult("CasADi IDAS", name, rtol, atol, True, "")
+        try:
+            args = {"x0": form.x0}
+            if form.z.numel():
+                args["z0"] = form.z0
+            out = integ(**args)
+            xv = np.array(out["xf"]).ravel()
+            zv = np.array(out["zf"]).ravel() if form.z.numel() else np.zeros(0)
+            res.y, res.t, res.message = form.to_y(xv, zv), tf, "reached t_end"
+        except Exception as exc:  # noqa: BLE001 - a peer failure is a result
+            res.success, res.message = False, str(exc).strip().splitlines()[-1][-200:]
+        wall += time.perf_counter() - t0
+        st = integ.stats()
+        if res.success or st.get("nsteps", 0) > 0:
+            break
+    res.wall = wall  # includes failed first-step tries, if any
     res.build = build
-    st = integ.stats()
     res.steps = st.get("nsteps")
     if "netfails" in st or "nncfails" in st:
         res.failed_steps = int(st.get("netfails", 0)) + int(st.get("nncfails", 0))
@@ -348,6 +373,9 @@ def run_casadi(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: fl
     res.nje = st.get("njevals")
     res.nlu = st.get("nlinsetups")
     res.extra = {k: v for k, v in st.items() if isinstance(v, (int, float))}
+    res.extra.update(step0=opts["step0"], step0_tries=k + 1)
+    if k:
+        res.message += f" (first step {opts['step0']:.3g} s, try {k + 1} of {len(tries)})"
     return _score(problem, res, rtol, atol)
 
 
@@ -410,18 +438,20 @@ def default_atol(problem: Any, rtol: float) -> np.ndarray:
 
 
 def run_peer(peer: str, problem: Any, rtol: float, atol: Any) -> PeerResult:
-    """Dispatch: peer in ida, ida-fd, casadi, scipy-bdf, scipy-radau."""
+    """Dispatch: peer in ida, ida-fd, ida-all, casadi, scipy-bdf, scipy-radau."""
     if peer == "ida":
         return run_ida(problem, rtol, atol)
     if peer == "ida-fd":
         return run_ida(problem, rtol, atol, jacobian="fd")
+    if peer == "ida-all":  # index-2 variables kept in the error test
+        return run_ida(problem, rtol, atol, exclude_index2=False)
     if peer == "casadi":
         return run_casadi(problem, rtol, atol)
     if peer == "scipy-bdf":
         return run_scipy(problem, "BDF", rtol, atol)
     if peer == "scipy-radau":
         return run_scipy(problem, "Radau", rtol, atol)
-    raise ValueError(f"unknown peer {peer!r}; choose from ida, ida-fd, casadi, scipy-bdf, scipy-radau")
+    raise ValueError(f"unknown peer {peer!r}; choose from ida, ida-fd, ida-all, casadi, scipy-bdf, scipy-radau")
 
 
 def _fmt(v: Any) -> str:
@@ -441,7 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--markdown", action="store_true", help="print a markdown table")
     args = ap.parse_args(argv)
     cols = ["problem", "solver", "rtol", "success", "steps", "failed_steps", "nre", "nje", "nlu", "scd",
-            "mescd", "wall", "build", "message"]
+            "mescd", "scd_diff", "wall", "build", "message"]
     if args.markdown:
         print("| " + " | ".join(cols) + " |")
         print("|" + "---|" * len(cols))

@@ -83,3 +83,11 @@ def test_acceleration_ode_reproduces_reference_tight():
     ref = p.reference
     assert scd(y[:4], ref.y[:4]) > 10.0
     assert scd(ref.select(y), ref.y) > 8.0
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_casadi_form_on_floats_equals_residual(form):
+    p = CarAxis(form)
+    rng = np.random.default_rng(8)
+    y, yp = p.y0 + 0.1 * rng.normal(size=p.n), rng.normal(size=p.n)
+    assert np.allclose(p.casadi_residual(0.7, y, yp), p.residual(0.7, y, yp), rtol=1e-13, atol=1e-15)

@@ -49,7 +49,7 @@ import scipy.sparse as sp
 
 from bondflow.dae import CONSTRAINT, DIFFERENTIAL, INDEX2
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem
+from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem, _math_for
 
 #: Reference at t = 3 (shared/REFERENCES.md; test set 2.4), order xl, yl, xr, yr, u (4), lambda (2).
 CAR_REFERENCE_VALUES = np.array([
@@ -190,6 +190,36 @@ class CarAxis(ReferenceProblem):
         else:
             F[8:10] = h
         return F
+
+    def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
+        """The residual as a list of n expressions, generic in the number type."""
+        mth = _math_for(t, y, yp)
+        r, w, L, L0, k, g = self.r, self.w, self.L, self.L0, self.k, self.g
+        yb = r * mth.sin(w * t)
+        xb = mth.sqrt(L * L - yb * yb)
+        ybd = r * w * mth.cos(w * t)
+        xbd = -yb * ybd / xb
+        xl, yl, xr, yr, ul, vl, ur, vr, l1, l2 = (y[i] for i in range(10))
+        Ll = mth.sqrt(xl * xl + yl * yl)
+        Lr = mth.sqrt((xr - xb) ** 2 + (yr - yb) ** 2)
+        dx, dy = xl - xr, yl - yr
+        gt = [[xb, yb, 0.0, 0.0], [2 * dx, 2 * dy, -2 * dx, -2 * dy]]  # G, rows
+        out = []
+        u = [ul, vl, ur, vr]
+        for i in range(4):
+            e = yp[i] - u[i]
+            if self.ggl:
+                e = e - (gt[0][i] * y[10] + gt[1][i] * y[11])
+            out.append(e)
+        fe = [(L0 - Ll) * xl / Ll, (L0 - Ll) * yl / Ll, (L0 - Lr) * (xr - xb) / Lr, (L0 - Lr) * (yr - yb) / Lr]
+        for i in range(4):
+            grav = k * g if i in (1, 3) else 0.0
+            out.append(k * yp[4 + i] - fe[i] - (gt[0][i] * l1 + gt[1][i] * l2) + grav)
+        h = [xb * ul + yb * vl + xbd * xl + ybd * yl, 2 * dx * (ul - ur) + 2 * dy * (vl - vr)]
+        if self.ggl:
+            out += [xb * xl + yb * yl, dx * dx + dy * dy - L * L]
+        out += h
+        return out
 
     def _dense_dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         x, u, lam = y[:4], y[4:8], y[8:10]
