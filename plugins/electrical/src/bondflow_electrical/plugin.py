@@ -7,9 +7,12 @@ from bondflow.hookspecs import hookimpl
 
 from . import machines, passive, semiconductors, sensors, sources, switches
 
+#: Registered names that differ from the class name (``Ground`` is also a planar-mechanics name).
+RENAMED = {"Ground": "ElectricalGround"}
+
 #: Every registered component type, by its registered name.
 COMPONENTS: dict[str, type] = {
-    name: getattr(module, name)
+    RENAMED.get(name, name): getattr(module, name)
     for module in (passive, sources, switches, semiconductors, machines, sensors)
     for name in module.__all__
     if isinstance(getattr(module, name), type) and issubclass(getattr(module, name), Component)

@@ -25,7 +25,8 @@ class IdealSwitch(TwoPin):
     Modes: closed = 0 (give ``closed=1`` if the control starts above the threshold).
     Effects: none.
     Equations: ``p.f + n.f = 0``; closed: ``v = Ron i``; open: ``i = Goff v``.
-    Events: control rises through threshold -> closed; falls through it -> open.
+    Events: open and the control rises through threshold -> closed; closed and it falls
+    through the threshold -> open.
     """
 
     ports = (pin("p"), pin("n"), Signal("control", "in", "", "closed while above the threshold"))
@@ -36,7 +37,10 @@ class IdealSwitch(TwoPin):
         return _switch_law(s, v, i)
 
     def events(self, s):
-        return [(s.control - s.threshold, 1), (s.control - s.threshold, -1)]
+        # each crossing is armed only in the mode it leaves, so a restart right at the
+        # threshold cannot fire the same switch twice
+        level = s.control - s.threshold
+        return [((1 - s.closed) * level - s.closed, 1), (s.closed * level + (1 - s.closed), -1)]
 
     def on_event(self, which, ctx):
         ctx.modes["closed"] = 1.0 if which == 0 else 0.0
