@@ -88,3 +88,13 @@ def test_acceleration_ode_reproduces_reference_tight():
     """rtol = 1e-8: > 5.5 digits on the positions (about 30 s)."""
     p, y = _solve(1e-8)
     assert scd(p.reference.select(y), p.reference.y) > 5.5
+
+
+@pytest.mark.parametrize("opts", OPTIONS)
+def test_casadi_form_on_floats_equals_residual(opts):
+    p = SliderCrank(**opts)
+    rng = np.random.default_rng(9)
+    y = p.y0 * (1 + 0.3 * rng.normal(size=24)) + 1e-6 * rng.normal(size=24)
+    yp = rng.normal(size=24)
+    r = p.residual(0.03, y, yp)
+    assert np.allclose(p.casadi_residual(0.03, y, yp), r, rtol=1e-12, atol=1e-12 * np.max(np.abs(r)))

@@ -56,7 +56,7 @@ import scipy.sparse as sp
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem
+from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem, _math_for
 
 #: The test set's value of pi in RESMBS (single-precision digits, kept on purpose).
 PI_TESTSET = 3.1415927
@@ -285,6 +285,78 @@ class SliderCrank(ReferenceProblem):
         F[14:21] = self.mass_matrix(y) @ y[14:21] - self.forces(y) + self.constraint_matrix(y).T @ y[21:24]
         F[21:24] = self.constraint_matrix(y) @ y[7:14] - np.array([0.0, 0.0, self.omega])
         return F
+
+    def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
+        """The residual as a list of 24 scalar expressions, generic in the
+        number type (the same terms as :meth:`residual`, written with scalar
+        loops so that CasADi SX symbols pass through)."""
+        mth = _math_for(t, y, yp)
+        rho, l1, l2, m2, g = self.rho, self.l1, self.l2, self.m2, self.grav
+        MQ, KQ, BQ, DQ = self.MQ, self.KQ, self.BQ, self.DQ
+        C1, C2, C12, C21 = self.c1, self.c2, self.c12, self.c21
+        yl = [y[i] for i in range(24)]
+        p1, p2 = yl[0], yl[1]
+        q, qd, w, lam = yl[3:7], yl[10:14], yl[14:21], yl[21:24]
+        v1, v2 = yl[7], yl[8]
+        s, c = mth.sin(p1 - p2), mth.cos(p1 - p2)
+        sp1, cp1, sp2, cp2 = mth.sin(p1), mth.cos(p1), mth.sin(p2), mth.cos(p2)
+        R4 = range(4)
+
+        def dot(a, b):  # noqa: ANN001, ANN202
+            return sum(a[i] * b[i] for i in R4)
+
+        def matvec(A, x):  # noqa: ANN001, ANN202 - A constant (4, 4)
+            return [sum(A[i, j] * x[j] for j in R4 if A[i, j] != 0.0) for i in R4]
+
+        c1q, c2q, c1qd, c2qd, c12qd, c12q = dot(C1, q), dot(C2, q), dot(C1, qd), dot(C2, qd), dot(C12, qd), dot(C12, q)
+        mqq, bqd = matvec(MQ, q), matvec(BQ, qd)
+        qtb = matvec(BQ.T, q)
+        # mass matrix (symmetric), upper part
+        M = [[0.0] * 7 for _ in range(7)]
+        M[0][0] = self.j1 + m2 * l1 * l1
+        M[0][1] = 0.5 * l1 * l2 * m2 * c + rho * l1 * (s * c2q + c * c1q)
+        M[1][1] = self.j2 + dot(q, mqq) + 2.0 * rho * c12q
+        M[2][2] = self.m3
+        for i in R4:
+            M[0][3 + i] = rho * l1 * (-s * C1[i] + c * C2[i])
+            M[1][3 + i] = rho * C21[i] + rho * qtb[i]
+            for j in R4:
+                M[3 + j][3 + i] = MQ[j, i]
+        for i in range(7):
+            for j in range(i + 1, 7):
+                if j >= 3 and i >= 3:
+                    continue  # MQ block already full
+                M[j][i] = M[i][j]
+        lq = l2 + q[3]
+        G = [[l1 * cp1, lq * cp2, 0.0, 0.0, 0.0, 0.0, sp2],
+             [l1 * sp1, lq * sp2, 1.0, 0.0, 0.0, 0.0, -cp2],
+             [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]
+        f = [0.0] * 7
+        f[0] = (-0.5 * l1 * g * (self.m1 + 2.0 * m2) * cp1 - 0.5 * l1 * l2 * m2 * v2 * v2 * s
+                + rho * l1 * v2 * v2 * (-s * c1q + c * c2q) - 2.0 * rho * l1 * v2 * (c * c1qd + s * c2qd))
+        f[1] = (-0.5 * l2 * g * m2 * cp2 + 0.5 * l1 * l2 * m2 * v1 * v1 * s
+                + rho * l1 * v1 * v1 * (s * c1q - c * c2q) - 2.0 * rho * v2 * c12qd - 2.0 * v2 * dot(qd, mqq)
+                - rho * dot(qd, bqd) - rho * g * (cp2 * c1q - sp2 * c2q))
+        kq, dqd = matvec(KQ, q), matvec(DQ, qd)
+        for i in R4:
+            f[3 + i] = (v2 * v2 * mqq[i]
+                        + rho * (v2 * v2 * C12[i] + l1 * v1 * v1 * (c * C1[i] + s * C2[i]) + 2.0 * v2 * bqd[i])
+                        - rho * g * (sp2 * C1[i] + cp2 * C2[i]) - kq[i] - dqd[i])
+        if self.nonlinear_stiffness:
+            k, b = self._nl_fack, self._nl_facb
+            q1, q2, q3, q4 = q
+            ss = -4.0 * q3 + 2.0 * q4
+            nl = [q1 * q4 - b * q2 * ss, 4 * q2 * q4 - b * q1 * ss, 4.0 * b * q1 * q2,
+                  0.5 * q1 * q1 + 2 * q2 * q2 - 2 * b * q1 * q2]
+            for i in R4:
+                f[3 + i] = f[3 + i] - k * nl[i]
+        out = [yp[i] - yl[i + 7] for i in range(14)]
+        for i in range(7):
+            out.append(sum(M[i][j] * w[j] for j in range(7)) - f[i] + sum(G[k][i] * lam[k] for k in range(3)))
+        vel = yl[7:14]
+        for k in range(3):
+            out.append(sum(G[k][j] * vel[j] for j in range(7)) - (self.omega if k == 2 else 0.0))
+        return out
 
     def _dense_dfdy(self, y: np.ndarray) -> np.ndarray:
         """dF/dy, dense (24, 24), derived by hand from the terms above."""
