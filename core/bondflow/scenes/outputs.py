@@ -42,6 +42,21 @@ class Column:
     args: tuple[int, ...] = ()  # positions of the expression's inputs in OutputPlan.needed
 
 
+def _param(dae, path: str) -> tuple[float, str] | None:
+    """(SI value, SI unit) of the parameter at ``path``, or None if there is none."""
+    from ..units import fill_placeholders
+
+    try:
+        g, i, j = dae._param_slot(path)
+    except KeyError:
+        return None
+    comp = dae.leaves[g.leaves[j]]
+    decl = next((p for p in comp.active_parameters() if p.name == g.kernel.params[i]), None)
+    unit = "" if decl is None else fill_placeholders(decl.unit, {
+        name: (ds[j].effort_units[0], ds[j].flow_units[0]) for name, ds in g.port_domains.items()})
+    return float(g.P[i, j]), simplify_unit(unit) if unit else ""
+
+
 def _unit_of(q: pint.Quantity) -> str:
     dims = q.dimensionality
     if not dims:
@@ -105,20 +120,33 @@ class OutputPlan:
             if free:
                 bad = sorted(free)[0]
                 raise src.error(e.path, f"expression {e.name!r}: unknown name {bad!r} in {e.expr!r}; an expression "
-                                        f"uses dotted variable names (r.port.f), t, numbers and the functions "
+                                        f"uses dotted names of variables (r.port.f) and parameters (r.R), t, "
+                                        f"numbers and the functions "
                                         f"{', '.join(sorted(k for k in FUNCTIONS if k != 'pi'))}")
             idx = []
             units = []
+            consts: dict[sympy.Symbol, float] = {}
+            const_units: dict[sympy.Symbol, str] = {}
             for d in dotted:
+                par = None if d in dae.alias else _param(dae, d)
+                if par is not None:  # a parameter: a constant of the run
+                    consts[syms[d]], const_units[syms[d]] = par
+                    continue
                 i, sgn = lookup(d, e.path, f"expression {e.name!r}")
                 idx.append((i, sgn))
                 units.append(dae.units[i])
-            args = [t, *syms.values()]
+            var_syms = [syms[d] for d in dotted if syms[d] not in consts]
+            unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
+            const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
+            expr = expr.subs(consts)
+            args = [t, *var_syms]
             f = sympy.lambdify(args, expr, modules="numpy")
-            # the unit: evaluate once on quantities of value one
+            # the unit: evaluate once on quantities of value one (parameters at their values)
             try:
-                qs = [ureg.Quantity(1.0, "s")] + [ureg.Quantity(1.0, u or "") for u in units]
-                q = f(*qs)
+                fu = sympy.lambdify([*args, *(sympy.Symbol(f"_c_{k.name}", real=True) for k in consts)],
+                                    unit_expr, modules="numpy")
+                qs = [ureg.Quantity(1.0, "s")] + [ureg.Quantity(1.0, u or "") for u in units] + const_q
+                q = fu(*qs)
                 q = q if isinstance(q, pint.Quantity) else ureg.Quantity(q, "")
                 derived = _unit_of(q)
             except pint.DimensionalityError as exc:

@@ -1,0 +1,82 @@
+"""The scenes in examples/ run, and match their closed forms; the plugins' example scenes pass
+``bondflow check`` wherever the plugins they use are installed."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bondflow.scenes as scenes
+from bondflow import plugins
+from bondflow.cli import main
+
+ROOT = Path(__file__).resolve().parents[3]
+EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+PLUGIN_EXAMPLES = sorted(ROOT.glob("plugins/*/examples/*.toml"))
+
+
+def run(name: str):
+    res = scenes.load(ROOT / "examples" / f"{name}.toml").run()
+    assert res.status == "success", res.message
+    return res
+
+
+def test_every_core_example_is_checked_here():
+    assert {p.stem for p in EXAMPLES} == {"rc_circuit", "rc_ladder", "mass_spring_damper", "dc_motor"}
+
+
+def test_rc_circuit_matches_the_closed_form():
+    res = run("rc_circuit")
+    t = res.t
+    v = 5.0 * (1 - np.exp(-t / 1e-3))
+    assert np.max(np.abs(res["capacitor.port.e"] - v)) < 5e-5             # V (rtol 1e-6)
+    assert np.allclose(res["P_resistor"], (5.0 - v) ** 2 / 1e3, atol=2e-7)  # W
+
+
+def test_mass_spring_damper_matches_the_damped_oscillation():
+    # x(t) = x0 exp(-z wn t) (cos wd t + z / sqrt(1 - z^2) sin wd t), wn = 10 rad/s, z = 0.1
+    res = run("mass_spring_damper")
+    wn, z, x0 = 10.0, 0.1, 0.1
+    wd = wn * math.sqrt(1 - z * z)
+    t = res.t
+    x = x0 * np.exp(-z * wn * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
+    assert np.max(np.abs(res["spring.q"] - x)) < 1e-6                       # m, at rtol 1e-8
+    # energy decays monotonically by the damper's dissipation: E' = -b v^2 <= 0
+    e = res["energy"]
+    assert e[0] == pytest.approx(0.5 * 100 * x0 ** 2, rel=1e-9)
+    assert np.all(np.diff(e) <= 1e-9)
+
+
+def test_dc_motor_reaches_its_steady_speed():
+    res = run("dc_motor")
+    K, V, Ra, b = 0.05, 12.0, 1.0, 1e-4
+    w = K * V / (Ra * b + K * K)
+    assert res["J.port.f"][-1] == pytest.approx(w, rel=1e-3)   # 10 s is about twelve mechanical time constants
+    assert res["La.port.f"][-1] == pytest.approx(b * w / K, rel=1e-3)
+
+
+def test_rc_ladder_ends_as_a_divider():
+    res = run("rc_ladder")
+    # 8 x 1 kohm in series with 10 kohm: stage k's capacitor sits at (18 - k) / 18 V
+    assert res["s1.c.port.e"][-1] == pytest.approx(17 / 18, rel=1e-4)
+    assert res["s8.c.port.e"][-1] == pytest.approx(10 / 18, rel=1e-4)
+    assert res["load.port.f"][-1] == pytest.approx(1 / 18e3, rel=1e-4)
+
+
+def _types(path: Path) -> set[str]:
+    spec = scenes.load(path).spec
+    models = set(spec.models)
+    bodies = [spec, *spec.models.values()]
+    return {c.type for b in bodies for c in b.components.values()} - models
+
+
+@pytest.mark.parametrize("path", PLUGIN_EXAMPLES, ids=[f"{p.parts[-3]}/{p.name}" for p in PLUGIN_EXAMPLES])
+def test_plugin_example_scenes_check(path, capsys):
+    missing = sorted(t for t in _types(path) if t not in plugins.registry())
+    if missing:
+        pytest.skip(f"the plugin providing {', '.join(missing)} is not installed")
+    code = main(["check", str(path)])
+    assert code == 0, capsys.readouterr().err
