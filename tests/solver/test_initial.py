@@ -1,0 +1,59 @@
+"""Consistent initialisation: index 1 (y of algebraic, y' of differential)
+and index 2 (projection onto the constraints, then the differentiated
+constraints for y' and the index-2 variables); the record says what changed."""
+
+import numpy as np
+import pytest
+
+from bondflow.reference import Robertson
+from bondflow.reference.pendulum import Pendulum
+from bondflow.solver import consistent_init, solve
+
+
+def test_index1_fixes_algebraic_and_derivatives():
+    d = Robertson()
+    y0 = np.array([1.0, 0.0, 0.3])  # y3 violates y1 + y2 + y3 = 1
+    yp0 = np.zeros(3)
+    y, yp, rec = consistent_init(d, 0.0, y0, yp0)
+    assert y[:2].tolist() == [1.0, 0.0]  # differential values kept
+    assert y[2] == pytest.approx(0.0, abs=1e-14)
+    assert yp[0] == pytest.approx(-0.04) and yp[1] == pytest.approx(0.04)
+    assert np.max(np.abs(d.residual(0.0, y, yp))) < 1e-12
+    changed = {(c.name, c.what): c for c in rec.changes}
+    assert ("y3", "y") in changed and changed[("y3", "y")].delta == pytest.approx(-0.3)
+    assert ("y1", "y'") in changed and ("y2", "y'") in changed
+    assert rec.projected == []
+    assert "y3" in rec.summary()
+
+
+def test_index2_projects_and_solves_lambda():
+    d = Pendulum()
+    y0 = np.array([0.8, -0.6, 1.0, 0.5, 0.0])  # x u + y v = 0.5, not 0
+    y, yp, rec = consistent_init(d, 0.0, y0, np.zeros(5), rtol=1e-8, atol=1e-8)
+    x, yy, u, v, lam = y
+    assert abs(x * u + yy * v) < 1e-12  # the constraint holds
+    # differential variables were moved, by a small (minimum-norm) amount
+    moved = {c.name for c in rec.projected}
+    assert moved and moved <= {"x", "y", "u", "v"}
+    assert np.linalg.norm(y[:4] - y0[:4]) < 0.5
+    # lambda from the differentiated constraint: m (u^2 + v^2 - g y) / (x^2 + y^2)
+    assert lam == pytest.approx((u * u + v * v - 9.81 * yy) / (x * x + yy * yy), rel=1e-8)
+    assert np.max(np.abs(d.residual(0.0, y, yp)[:4])) < 1e-10
+    assert ("lambda", "y") in {(c.name, c.what) for c in rec.changes}
+
+
+def test_solve_records_initialisation_and_runs_from_inconsistent_start():
+    d = Pendulum()
+    d.y0 = np.array([1.0, 0.0, 0.3, 0.5, 0.0])  # velocity not tangent: x u + y v = 0.3
+    r = solve(d, 1.0, rtol=1e-7, atol=1e-7)
+    assert r.success, r.message
+    rec = r.initial[0]
+    assert rec.projected and rec.t == 0.0
+    assert np.max(np.abs(r["x"] * r["u"] + r["y"] * r["v"])) < 1e-6
+
+
+def test_consistent_values_are_left_alone():
+    d = Pendulum()
+    y, yp, rec = consistent_init(d, 0.0, d.y0, d.yp0)
+    assert rec.changes == [] and rec.projected == []
+    assert np.array_equal(y, d.y0)
