@@ -36,6 +36,9 @@ class EMF(Component):
     def equations(self, s):
         return [s.p.f + s.n.f, s.p.e - s.n.e - s.k * s.flange.f, s.flange.e + s.k * s.p.f]
 
+    def energy(self, s):
+        return 0  # lossless
+
 
 class Rotor(Component):
     """A rigid rotor with viscous friction to the housing, flanges a and b on one shaft.
@@ -54,6 +57,12 @@ class Rotor(Component):
 
     def equations(self, s):
         return [s.a.f - s.w, s.b.f - s.w, s.J * s.der(s.w) - s.a.e - s.b.e + s.d * s.w]
+
+    def energy(self, s):
+        return s.J * s.w**2 / 2
+
+    def dissipation(self, s):
+        return s.d * s.w**2
 
 
 class DCMotor(Component):
@@ -84,6 +93,12 @@ class DCMotor(Component):
         return [s.p.f + s.n.f, s.p.f - s.i, s.flange.f - s.w,
                 s.L * s.der(s.i) - v + s.R * s.i + s.k * s.w,
                 s.J * s.der(s.w) - s.k * s.i + s.b * s.w - s.flange.e]
+
+    def energy(self, s):
+        return s.L * s.i**2 / 2 + s.J * s.w**2 / 2
+
+    def dissipation(self, s):
+        return s.R * s.i**2 + s.b * s.w**2
 
 
 class DCMotorModel(Model):

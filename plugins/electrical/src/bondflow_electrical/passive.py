@@ -25,6 +25,9 @@ class Ground(OnePin):
     def equations(self, s):
         return [s.p.e]
 
+    def energy(self, s):
+        return 0  # takes no power: p.e = 0
+
 
 class Resistor(TwoPin):
     """Linear resistor.
@@ -41,6 +44,9 @@ class Resistor(TwoPin):
     def law(self, s, v, i):
         return [v - s.R * i]
 
+    def dissipation(self, s):
+        return s.R * s.p.f**2
+
 
 class Conductor(TwoPin):
     """Linear conductance (a resistor given by its conductance; G = 0 is an open circuit).
@@ -56,6 +62,9 @@ class Conductor(TwoPin):
 
     def law(self, s, v, i):
         return [i - s.G * v]
+
+    def dissipation(self, s):
+        return s.G * (s.p.e - s.n.e)**2
 
 
 class Capacitor(TwoPin):
@@ -74,6 +83,9 @@ class Capacitor(TwoPin):
     def law(self, s, v, i):
         return [v - s.v, s.C * s.der(s.v) - i]
 
+    def energy(self, s):
+        return s.C * s.v**2 / 2
+
 
 class Inductor(TwoPin):
     """Linear inductor; its state is its current.
@@ -90,6 +102,9 @@ class Inductor(TwoPin):
 
     def law(self, s, v, i):
         return [i - s.i, s.L * s.der(s.i) - v]
+
+    def energy(self, s):
+        return s.L * s.i**2 / 2
 
 
 class IdealTransformer(Component):
@@ -111,6 +126,9 @@ class IdealTransformer(Component):
     def equations(self, s):
         v1, v2 = s.p1.e - s.n1.e, s.p2.e - s.n2.e
         return [s.p1.f + s.n1.f, s.p2.f + s.n2.f, v1 - s.n * v2, s.p2.f + s.n * s.p1.f]
+
+    def energy(self, s):
+        return 0  # lossless
 
 
 __all__ = ["Ground", "Resistor", "Conductor", "Capacitor", "Inductor", "IdealTransformer"]

@@ -51,6 +51,9 @@ class IdealDiode(TwoPin):
     def on_event(self, which, ctx):
         ctx.modes["on"] = 0.0 if which == 0 else 1.0
 
+    def dissipation(self, s):
+        return (s.p.e - s.n.e) * s.p.f
+
 
 class ShockleyDiode(TwoPin):
     """Junction diode with the Shockley law (and an optional parallel conductance).
@@ -73,6 +76,9 @@ class ShockleyDiode(TwoPin):
     def law(self, s, v, i):
         return [i - s.Is * (limited_exp(v / (s.N * s.Vt), s.maxexp) - 1) - s.Gmin * v]
 
+    def dissipation(self, s):
+        return (s.p.e - s.n.e) * s.p.f
+
 
 class NPN(Component):
     """NPN bipolar transistor, Ebers-Moll injection model.
@@ -86,7 +92,7 @@ class NPN(Component):
     States: none.
     Effects: reverse (default on): the base-collector diode and the reverse transport current;
     without it the model is forward-active only (I_R = 0).
-    Equations (Ebers & Moll 1954, injection form), with
+    Equations: (Ebers & Moll 1954, injection form) with
     ``I_F = IES (exp(v_be / Vt) - 1)``, ``I_R = ICS (exp(v_bc / Vt) - 1)`` (0 without ``reverse``):
     ``c.f = alphaF I_F - I_R``; ``e.f = -(I_F - alphaR I_R)``; ``b.f + c.f + e.f = 0``,
     so the base takes ``(1 - alphaF) I_F + (1 - alphaR) I_R``.
@@ -110,6 +116,9 @@ class NPN(Component):
         else:
             i_r, alpha_r = 0, 0
         return [s.c.f - (s.alphaF * i_f - i_r), s.e.f + i_f - alpha_r * i_r, s.b.f + s.c.f + s.e.f]
+
+    def dissipation(self, s):
+        return s.c.e * s.c.f + s.b.e * s.b.f + s.e.e * s.e.f
 
 
 class IdealOpAmp(Component):

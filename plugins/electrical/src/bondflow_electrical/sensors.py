@@ -22,6 +22,9 @@ class VoltageSensor(TwoPin):
     def law(self, s, v, i):
         return [i, s.v - v]
 
+    def energy(self, s):
+        return 0  # an ideal sensor takes no power
+
 
 class CurrentSensor(TwoPin):
     """Ideal ammeter (no voltage drop), put in series.
@@ -38,6 +41,9 @@ class CurrentSensor(TwoPin):
     def law(self, s, v, i):
         return [v, s.i - i]
 
+    def energy(self, s):
+        return 0  # an ideal sensor takes no power
+
 
 class PotentialSensor(Component):
     """The potential of one pin against the ground (draws no current).
@@ -53,6 +59,9 @@ class PotentialSensor(Component):
 
     def equations(self, s):
         return [s.p.f, s.phi - s.p.e]
+
+    def energy(self, s):
+        return 0  # an ideal sensor takes no power
 
 
 __all__ = ["VoltageSensor", "CurrentSensor", "PotentialSensor"]

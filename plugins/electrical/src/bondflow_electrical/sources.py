@@ -253,7 +253,7 @@ class _PWLSource:
 _PWL_DOC = """Piecewise-linear {kind} source through the points (times[k], values[k]).
 
 Ports: p, n (pins).
-Parameters (structural, given by keyword, not changeable after the build): times [s] = (0,)
+Parameters: (structural, given by keyword, not changeable after the build) times [s] = (0,)
 (non-decreasing; a repeated time is a jump), values [{unit}] = (0,) (same length). The value is
 values[0] before times[0] and values[-1] after times[-1].
 States: none.

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from bondflow import Mode, Param, Signal
 
 from .interfaces import TwoPin, pin
+
+
+#: A time that never comes [s] (a finite default, as parameters must have one).
+NEVER = 1e30
 
 
 def _switch_law(s, v, i):
@@ -45,13 +48,16 @@ class IdealSwitch(TwoPin):
     def on_event(self, which, ctx):
         ctx.modes["closed"] = 1.0 if which == 0 else 0.0
 
+    def dissipation(self, s):
+        return (s.p.e - s.n.e) * s.p.f
+
 
 class TimedSwitch(TwoPin):
     """Ideal switch that closes at ``t_close`` and opens at ``t_open`` (events at both).
 
     Ports: p, n (pins).
     Parameters: Ron [ohm] = 0; Goff [S] = 0; t_close [s] = 0 (closing time);
-    t_open [s] = inf (opening time; inf: never). The state at the start follows the
+    t_open [s] = 1e30 (opening time; the default never comes). The state at the start follows the
     times given at construction (closed iff t_close <= 0 < t_open).
     States: none.
     Modes: closed.
@@ -61,7 +67,7 @@ class TimedSwitch(TwoPin):
     """
 
     parameters = (*_LOSSES, Param("t_close", "s", 0.0, "closing time"),
-                  Param("t_open", "s", math.inf, "opening time (inf: never)"))
+                  Param("t_open", "s", NEVER, "opening time (default: never)"))
     modes = (Mode("closed", 0.0, "1 while closed"),)
 
     def mode_initial(self, mode):
@@ -79,6 +85,9 @@ class TimedSwitch(TwoPin):
 
     def on_event(self, which, ctx):
         ctx.modes["closed"] = 1.0 if which == 0 else 0.0
+
+    def dissipation(self, s):
+        return (s.p.e - s.n.e) * s.p.f
 
 
 __all__ = ["IdealSwitch", "TimedSwitch"]
