@@ -95,7 +95,7 @@ class Builder:
         try:
             cls = plugins.get_component(c.type)
         except plugins.UnknownComponentError:
-            names = [*plugins.registry(), *self.spec.models]
+            names = sorted({*plugins.registry(), *self.spec.models})
             close = close_to(c.type, names)
             if not close:
                 low = [n for n in names if n.lower() == c.type.lower()]
