@@ -348,8 +348,13 @@ class PluginManager:
         key = self._key(info)
         known_classes = set(self.components.values())
         for name, cls in reg.components.items():
-            rivals = [k for k in self._usable(self.providers.get(name, [])) if k != key]
+            # the same plugin module seen twice (installed, and registered in process by its own tests)
+            # is not a clash, nor is one class registered again under its name
             owner = self.component_plugin.get(name)
+            if owner is not None and owner != key and self.components[name] is cls:
+                continue
+            rivals = [k for k in self._usable(self.providers.get(name, []))
+                      if k != key and self.plugins[k].module != info.module and k != owner]
             if owner is not None and owner != key:
                 rivals.append(owner)
             if rivals:

@@ -122,3 +122,24 @@ def test_every_hook_is_documented_and_exercised():
     pm = pluggy.PluginManager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
     assert {h for h in dir(pm.hook) if h.startswith("bondflow_")} == set(HOOKS)
+
+
+def test_same_module_in_process_and_discovered_is_not_a_clash(make_plugin):
+    """A plugin's own tests register its (installed) module in process: no clash with its entry points."""
+    import types
+
+    m = plugins._manager()
+    m._add(plugins.PluginInfo("heatmod", "bondflow-heatmod", "1.0", "heatmod_plugin", declared=("HeatConductor",)))
+    mod = types.ModuleType("heatmod_plugin")
+    mod.bondflow_register = hookspecs.hookimpl(lambda register: register.component(Heat, "HeatConductor"))
+    plugins.register_plugin(mod, "heatmod-test", "1.0")
+    try:
+        assert plugins.get_component("HeatConductor") is Heat
+    finally:
+        plugins.unregister_plugin("heatmod-test")
+
+
+def test_same_class_registered_twice_is_not_a_clash(make_plugin):
+    assert plugins.get_component("C") is bondflow.elements.C
+    make_plugin("alias", lambda register: register.component(bondflow.elements.C, "C"))
+    assert plugins.get_component("C") is bondflow.elements.C
