@@ -1,8 +1,10 @@
 """The test matrix.
 
 - ``tests``: everything (core and all plugins) on every Python 3.11+ found.
-- ``core``: the core alone, no plugin installed.
-- ``plugin-<name>``: one shipped plugin alone with the core, running its tests.
+- ``core``: the core alone, no plugin installed: ``tests/`` except ``tests/integration/`` (the home of
+  tests that need shipped plugins).
+- ``plugin-<name>``: one shipped plugin alone with the core (plus the shipped plugins it depends on,
+  installed from this tree), running its tests.
 - ``all``: the core with every plugin, all tests, on the default Python.
 - ``slow``: the long cases (``-m slow``).
 - ``bench``: the benchmarks (peer solvers as optional extras); writes docs/benchmarks.md.
@@ -10,6 +12,8 @@
 
 from __future__ import annotations
 
+import re
+import tomllib
 from pathlib import Path
 
 import nox
@@ -19,6 +23,19 @@ PYTHONS = ["3.11", "3.12", "3.13"]
 PLUGINS = sorted(p.parent.name for p in (ROOT / "plugins").glob("*/pyproject.toml"))
 nox.options.sessions = ["tests"]
 nox.options.error_on_missing_interpreters = False
+
+
+def local_dependencies(name: str) -> list[str]:
+    """The shipped plugins that plugin ``name`` depends on (``bondflow-<x>`` with ``plugins/<x>``), recursively:
+    installed from the tree, since they are not on a package index."""
+    meta = tomllib.loads((ROOT / "plugins" / name / "pyproject.toml").read_text())
+    out: list[str] = []
+    for dep in meta.get("project", {}).get("dependencies", []):
+        dist = re.split(r"[<>=!~;\[ (]", dep, maxsplit=1)[0].strip().lower().replace("_", "-")
+        sub = dist.removeprefix("bondflow-")
+        if dist.startswith("bondflow-") and sub in PLUGINS and sub not in out:
+            out += [d for d in [sub, *local_dependencies(sub)] if d not in out]
+    return out
 
 
 def install_all(session: nox.Session) -> None:
@@ -34,13 +51,14 @@ def tests(session: nox.Session) -> None:
 @nox.session
 def core(session: nox.Session) -> None:
     session.install("-e", ".[test]")
-    session.run("pytest", "-q", "tests", *session.posargs)
+    session.run("pytest", "-q", "tests", "--ignore=tests/integration", *session.posargs)
 
 
 def _plugin_session(name: str):
     @nox.session(name=f"plugin-{name}")
     def run(session: nox.Session) -> None:
-        session.install("-e", ".[test]", "-e", f"plugins/{name}")
+        deps = [a for d in local_dependencies(name) for a in ("-e", f"plugins/{d}")]
+        session.install("-e", ".[test]", "-e", f"plugins/{name}", *deps)
         session.run("pytest", "-q", f"plugins/{name}/tests", *session.posargs)
 
     return run
