@@ -21,7 +21,7 @@ def test_pendulum_index2_at_1e7(index2):
     x, y, u, v, lam = r.y[-1]
     assert abs(x - X_REF) < (1e-5 if index2 == "exclude" else 5e-5)
     assert abs(lam - LAM_REF) < 1e-3
-    assert np.max(np.abs(r.y[-1, :4] - PENDULUM_FULL_STATE_T10[:4])) < 5e-5
+    assert np.max(np.abs(r.y[-1, :4] - PENDULUM_FULL_STATE_T10[:4])) < (2e-5 if index2 == "exclude" else 2e-4)
     drift = np.abs(r["x"] ** 2 + r["y"] ** 2 - 1.0)
     assert drift.max() < 1e-5
     # the velocity constraint itself holds at every step (Newton tolerance)

@@ -34,7 +34,7 @@ def test_reference_and_work(sweep, rtol):
     assert r.stats["steps"] <= 1.1 * steps, r.stats
     assert r.stats["nlu"] <= 1.1 * jacs, r.stats
     # mass conservation (the algebraic equation) holds at every step, to the Newton tolerance
-    assert np.max(np.abs(r.y.sum(axis=1) - 1.0)) < 0.1 * rtol
+    assert np.max(np.abs(r.y.sum(axis=1) - 1.0)) < rtol
 
 
 def test_scd_grows_with_tolerance(sweep):

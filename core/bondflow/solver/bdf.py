@@ -15,15 +15,14 @@ This module does one step at a time; :func:`bondflow.solver.solve` drives it
 from __future__ import annotations
 
 import math
-import warnings
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
+from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bondflow.dae import DAE, INDEX2
+from bondflow.dae import DAE, INDEX2, DAEBase
 
 # --- constants of the method --------------------------------------------------
 #: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
@@ -77,12 +76,12 @@ class LinearSolver:
         """Factor ``mat`` (n, n); False when it is singular."""
         if self.kind == "dense":
             a = mat.toarray() if sp.issparse(mat) else np.array(mat, dtype=float)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                lu, piv = sla.lu_factor(a, check_finite=False, overwrite_a=True)
-            d = np.abs(np.diagonal(lu))
-            # exactly singular only: index-2 matrices have a condition ~ 1/h^2
-            if not np.all(np.isfinite(d)) or d.min() == 0.0:
+            # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
+            # ~20 us of argument checking per call, more than the work at small n
+            lu, piv, info = _getrf(a, overwrite_a=True)
+            if info != 0 or not np.isfinite(lu.diagonal()).all():
+                # info > 0: an exactly zero pivot (index-2 matrices have a
+                # condition ~ 1/h^2, so nothing is judged by size here)
                 self._lu = None
                 return False
             self._lu = (lu, piv)
@@ -96,7 +95,8 @@ class LinearSolver:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         if self.kind == "dense":
-            return sla.lu_solve(self._lu, b, check_finite=False)
+            x, _ = _getrs(self._lu[0], self._lu[1], b)
+            return x
         return self._lu.solve(b)
 
 
@@ -159,6 +159,7 @@ class BDF:
         self.has_i2 = bool(self.i2.any())
         self.names = list(dae.names)
         self.lin = LinearSolver(n, linear_solver)
+        self._dense_sum = self.lin.kind == "dense" and getattr(type(dae), "jacobian", None) is DAEBase.jacobian
         self.nst = self.netf = self.ncfn = self.nre = self.nje = self.nlu = self.nni = 0
         self.message = ""
         self.dominant: list[tuple[str, float]] = []
@@ -231,6 +232,17 @@ class BDF:
         self.ns = 0
         self.phase = 1
 
+    def _iteration_matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> Any:
+        """dF/dy + cj dF/dy'. For the dense LU of a DAE that inherits
+        DAEBase's ``jacobian``, both Jacobians are added as dense arrays
+        (a scipy sparse sum costs more than the whole LU at small n)."""
+        if self._dense_sum:
+            jy, jyp = self.dae.jacobians(t, y, yp)
+            a = jy.toarray()
+            a += cj * jyp.toarray()
+            return a
+        return self.dae.jacobian(t, y, yp, cj)
+
     def _set_weights(self, y: np.ndarray) -> None:
         np.abs(y, out=self._buf)
         self._buf *= self.rtol
@@ -239,6 +251,8 @@ class BDF:
 
     def _wrms(self, v: np.ndarray, iw: np.ndarray) -> float:
         b = np.multiply(v, iw, out=self._buf)
+        if self.n < 2000:
+            return math.sqrt(float(b.dot(b)) / self.n)
         # not b @ b: a threaded BLAS dot is slow on a loaded 2-core machine (0.8 ms at n = 50,000)
         return math.sqrt(float(np.einsum("i,i->", b, b)) / self.n)
 
@@ -339,10 +353,13 @@ class BDF:
                 phi[ns:kp1] *= beta[ns:kp1, None]
             t_new = self.t + h
             # error-test weights: INDEX2 variables excluded or scaled by h
-            iw_err = self.iw_err
-            iw_err[:] = self.iw
             if self.has_i2:
+                iw_err = self.iw_err
+                iw_err[:] = self.iw
                 iw_err[self.i2] = 0.0 if self.index2 == "exclude" else self.iw[self.i2] * abs(h)
+            else:
+                iw_err = self.iw
+            self._iw_err_cur = iw_err
             # --- predict and correct (blocks 300-375) ---
             while True:
                 y = phi[:kp1].sum(axis=0)
@@ -434,13 +451,13 @@ class BDF:
         e[:] = 0.0
         self._newton_why = ""
         res = self._res(t, y, yp)
-        if not np.all(np.isfinite(res)):
+        if not np.isfinite(res).all():
             self._newton_why = "residual not finite"
             self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
             return 1
         if self.jcalc == -1:
             self.nje += 1
-            mat = self.dae.jacobian(t, y, yp, cj)
+            mat = self._iteration_matrix(t, y, yp, cj)
             self.nlu += 1
             self.jcalc = 0
             self.cjold = cj
@@ -484,7 +501,7 @@ class BDF:
                 self.dominant = self._dominant(delta, iw)
                 return 1
             res = self._res(t, y, yp)
-            if not np.all(np.isfinite(res)):
+            if not np.isfinite(res).all():
                 self._newton_why = "residual not finite"
                 self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
                 return 1
@@ -513,7 +530,7 @@ class BDF:
                 newk, est = k - 1, self._erkm1_est(terkm1, k)
             elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
                 delta = e - phi[kp1]
-                erkp1 = self._wrms(delta, self.iw_err) / (k + 2)
+                erkp1 = self._wrms(delta, self._iw_err_cur) / (k + 2)
                 terkp1 = (k + 2) * erkp1
                 if k == 1:
                     if terkp1 < 0.5 * terk:
@@ -534,8 +551,8 @@ class BDF:
         if kold < maxord:
             phi[kp1] = e
         phi[k] += e
-        for j in range(k - 1, -1, -1):
-            phi[j] += phi[j + 1]
+        # phi_j += phi_{j+1} for j = k-1 .. 0, i.e. suffix sums
+        np.cumsum(phi[k::-1], axis=0, out=phi[k::-1])
         self.t = t_new
         self.y = y
         self.yp = yp

@@ -173,6 +173,19 @@ class _Out:
             for i in range(k):
                 self.on_step(float(t[i]), y[i].copy())
 
+    def add1(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
+        """One point (the per-step path)."""
+        if self.m == self.cap:
+            self.add(np.array([t]), y, yp)
+            return
+        m = self.m
+        self.t[m] = t
+        self.y[m] = y
+        self.yp[m] = yp
+        self.m = m + 1
+        if self.on_step is not None:
+            self.on_step(float(t), y.copy())
+
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.t[: self.m].copy(), self.y[: self.m].copy(), self.yp[: self.m].copy()
 
@@ -228,7 +241,6 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     dense: list | None = [] if dense_output else None
     status, message, exc_text = "success", "", ""
     solver: _bdf.BDF | None = None
-    ymax = np.zeros(n)
     ev_pos = 0  # next t_eval index
     init_nre = init_nje = 0
     n_events = 0
@@ -285,7 +297,6 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             out.add(np.array([t0]), y, yp)
             if t_eval is not None:
                 ev_pos = int(np.searchsorted(t_eval, t0, side="right"))
-        np.maximum(ymax, np.abs(y), out=ymax)
         g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
         while solver.t < t_end:
             if solver.nst >= max_steps:
@@ -302,8 +313,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                            + (f"; dominant variables (weighted): {dom}" if dom else ""))
                 break
             t_new = solver.t
-            np.maximum(ymax, np.abs(solver.y), out=ymax)
-            if not np.all(np.isfinite(solver.y)):
+            if not np.isfinite(solver.y).all():
                 status = "failed"
                 bad = [names[i] for i in np.flatnonzero(~np.isfinite(solver.y))[:5]]
                 message = f"at t = {t_new:.10g}: solution is not finite in {', '.join(bad)}"
@@ -370,7 +380,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     g_lo = g_hi
             if not handled:
                 if t_eval is None:
-                    out.add(np.array([t_new]), solver.y, solver.yp)
+                    out.add1(t_new, solver.y, solver.yp)
                 else:
                     emit_teval(t_old, t_new)
             if progress is not None:
