@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
 
 from bondflow.solver import solve
 from bondflow_electrical.examples import dc_motor_drive
@@ -15,11 +14,15 @@ V = 12.0
 
 
 def exact_speed(t, V, R, L, k, J, b, TL=0.0):
-    """x = (i, w): x' = A x + u, from rest (the matrix exponential of the linear motor)."""
+    """x = (i, w): x' = A x + u, from rest: x(t) = xs - exp(A t) xs, xs = -A^-1 u, with
+    exp(A t) from the eigen-decomposition of A (distinct eigenvalues)."""
     A = np.array([[-R / L, -k / L], [k / J, -b / J]])
     u = np.array([V / L, -TL / J])
     xs = -np.linalg.solve(A, u)
-    return np.array([(xs - expm(A * tt) @ xs)[1] for tt in t])
+    lam, X = np.linalg.eig(A)
+    c = np.linalg.solve(X, xs)
+    x = xs[:, None] - (X @ (c[:, None] * np.exp(np.outer(lam, t)))).real
+    return x[1]
 
 
 @pytest.fixture(scope="module")
