@@ -139,3 +139,68 @@ def test_png_plot_with_the_plot_extra(write, tmp_path):
     png = out / "rc.png"
     assert png in res.files
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+
+
+def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
+    # a run far too long to finish (max_step 1 us over 1 s); SIGINT once the CSV holds rows
+    import os
+    import signal
+    import subprocess
+    import time
+
+    from .conftest import PY, subprocess_env
+
+    scene = tmp_path / "long.toml"
+    scene.write_text(RC.replace('t_end = "5 ms"', 't_end = "1 s"').replace("points = 51", 'max_step = "1 us"')
+                     + OUTPUTS, encoding="utf-8")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([PY, "-c", "import sys; from bondflow.cli import main; sys.exit(main(sys.argv[1:]))",
+                             "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=subprocess_env())
+    csv_path = out / "long.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if csv_path.exists() and csv_path.read_text().count("\n") > 20:
+            break
+        time.sleep(0.1)
+    os.kill(proc.pid, signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "results up to t = " in stderr and "Traceback" not in stderr
+    _, data = read_csv(csv_path)
+    z = np.load(out / "long.npz")
+    assert str(z["status"]) == "interrupted"
+    assert len(data) == len(z["t"]) > 20 and np.all(np.diff(data[:, 0]) > 0)
+    assert np.array_equal(z["c.port.e"], data[:, 1])
+
+
+def test_progress_bar_only_on_a_terminal_after_its_delay():
+    import io
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    quiet = io.StringIO()
+    bar = scene_run.ProgressBar(quiet, delay=0.0)
+    bar(0.5, 0.5)
+    assert quiet.getvalue() == ""               # not a terminal: nothing
+    tty = Tty()
+    late = scene_run.ProgressBar(tty, delay=60.0)
+    late(0.5, 0.5)
+    assert tty.getvalue() == ""                 # a short run: nothing
+    bar = scene_run.ProgressBar(tty, delay=0.0)
+    bar(0.25, 0.25)
+    bar.finish()
+    text = tty.getvalue()
+    assert text.startswith("\r[") and " 25.0%" in text and "t = 0.25 s" in text and text.endswith("\n")
+
+
+def test_an_internal_error_is_reported_without_a_traceback(write, capsys, monkeypatch):
+    def boom(self):
+        raise RuntimeError("kaboom")
+
+    monkeypatch.setattr(scenes.Scene, "compile", boom)
+    assert main(["check", str(write(RC, "rc.toml"))]) == 3
+    err = capsys.readouterr().err
+    assert "internal error in bondflow" in err and "RuntimeError: kaboom" in err and "Traceback" not in err
