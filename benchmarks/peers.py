@@ -77,12 +77,29 @@ class PeerResult:
 
     def row(self) -> dict[str, Any]:
         """A flat dict for tables (no arrays)."""
-        return {k: getattr(self, k) for k in ("solver", "problem", "rtol", "success", "steps", "failed_steps",
-                                              "nre", "nje", "nlu", "scd", "mescd", "scd_diff", "wall", "build",
-                                              "message")}
+        row = {k: getattr(self, k) for k in ("solver", "problem", "rtol", "success", "steps", "failed_steps",
+                                             "nre", "nje", "nlu", "scd", "mescd", "scd_diff", "wall", "build",
+                                             "message")}
+        row["drift"] = self.extra.get("drift")
+        return row
+
+
+def _drift(problem: Any, t: float, y: np.ndarray) -> float | None:
+    """Position-level constraint drift at the end, for the problems that define it."""
+    if hasattr(problem, "drift"):
+        return float(problem.drift(y))
+    if hasattr(problem, "position_drift"):
+        return float(problem.position_drift(t, y))
+    if hasattr(problem, "position_constraints"):
+        return float(np.max(np.abs(problem.position_constraints(t, y))))
+    return None
 
 
 def _score(problem: Any, res: PeerResult, rtol: float, atol: Any) -> PeerResult:
+    if res.y is not None and np.all(np.isfinite(res.y)):
+        d = _drift(problem, res.t, res.y)
+        if d is not None:
+            res.extra["drift"] = d
     ref = getattr(problem, "reference", None)
     if res.y is not None and ref is not None and abs(res.t - ref.t_end) <= 1e-9 * max(1.0, abs(ref.t_end)):
         yr = ref.select(res.y)
@@ -90,6 +107,7 @@ def _score(problem: Any, res: PeerResult, rtol: float, atol: Any) -> PeerResult:
         a = np.asarray(atol, dtype=float)
         a = a[ref.indices] if a.ndim else a
         res.mescd = mescd(yr, ref.y, rtol, a)
+        res.extra["max_abs_err"] = float(np.max(np.abs(yr - ref.y)))
         dmask = problem.kinds[ref.indices] == DIFFERENTIAL
         if np.any(dmask):
             res.scd_diff = scd(yr[dmask], ref.y[dmask])
@@ -471,7 +489,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--markdown", action="store_true", help="print a markdown table")
     args = ap.parse_args(argv)
     cols = ["problem", "solver", "rtol", "success", "steps", "failed_steps", "nre", "nje", "nlu", "scd",
-            "mescd", "scd_diff", "wall", "build", "message"]
+            "mescd", "scd_diff", "drift", "wall", "build", "message"]
     if args.markdown:
         print("| " + " | ".join(cols) + " |")
         print("|" + "---|" * len(cols))

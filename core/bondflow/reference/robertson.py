@@ -35,6 +35,12 @@ ROBERTSON_REFERENCE = Reference(
 #: Peer figures (SUNDIALS IDA, analytic Jacobian, atol = rtol*(1e-4, 1e-10, 1e-4)).
 ATOL_WEIGHTS = np.array([1e-4, 1e-10, 1e-4])
 
+#: The atol trap (shared/REFERENCES.md): atol(y2) = 1e-6, far above y2 itself
+#: (y2 <= 3.7e-5); a solver with a finite-difference Jacobian then takes about
+#: 51,600 steps and ends near y1 = 8.7e-6 instead of 5.2e-8. A sound solver
+#: copes or warns. Use with any rtol, e.g. 1e-4.
+ATOL_TRAP = np.array([1e-6, 1e-6, 1e-6])
+
 
 class Robertson(ReferenceProblem):
     """Robertson DAE, n = 3: variables y1, y2 (differential), y3 (algebraic).
