@@ -302,7 +302,10 @@ def _check_jacobian(k: Any, data, rtol: float) -> tuple[list[str], np.ndarray]:
     if not ok.any():
         return ["the residual or its Jacobian is not finite at any of the random points"], J
     Jc, Fc = J[..., ok], F[..., ok]
-    scale = np.maximum(np.abs(Jc), np.abs(Fc)) + 1e-6
+    # relative to the entry, with a floor from the size of its row (finite differences of an entry that is
+    # zero still carry round-off from the rest of the equation)
+    row = np.abs(Jc).max(axis=1, keepdims=True)
+    scale = np.maximum(np.abs(Jc), np.abs(Fc)) + 1e-2 * row + 1e-12
     err = np.abs(Jc - Fc) / scale
     worst = np.unravel_index(int(np.argmax(err)), err.shape)
     if err[worst] > rtol:
@@ -434,8 +437,8 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
                      raise_on_failure: bool = True) -> ContractReport:
     """Check component classes or configured instances against the contract (see the module doc).
 
-    ``components``: classes or instances, or a mapping name -> class/instance (the name labels the
-    findings). ``domain``: the domain assumed for generic ports. ``points``: random points per check.
+    ``components``: classes, instances or (name, class/instance) pairs, or a mapping name ->
+    class/instance (the name labels the findings). ``domain``: the domain assumed for generic ports. ``points``: random points per check.
     ``energy``: per-name (energy_fn, dissipation_fn) overrides. ``docs=False`` skips the docstring
     check. Returns a :class:`ContractReport`; raises :class:`ContractError` with the report if any
     check failed and ``raise_on_failure``.
@@ -443,8 +446,11 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
     from .components import ModelError
     from .junctions import Junction
 
-    items = list(components.items()) if isinstance(components, Mapping) else \
-        [((c.__name__ if isinstance(c, type) else type(c).__name__), c) for c in components]
+    if isinstance(components, Mapping):
+        items = list(components.items())
+    else:
+        items = [(c[0], c[1]) if isinstance(c, tuple) and len(c) == 2 and isinstance(c[0], str) else
+                 ((c.__name__ if isinstance(c, type) else type(c).__name__), c) for c in components]
     rng = np.random.default_rng(seed)
     report = ContractReport()
     add = report.findings.append

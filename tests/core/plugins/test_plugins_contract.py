@@ -170,3 +170,23 @@ def test_signal_blocks_and_sensors():
 
     report = check_components([Gain])
     assert report.status("Gain", "jacobian") == {"ok"} and report.status("Gain", "energy") == {"skip"}
+
+
+def test_name_class_pairs_are_accepted_and_label_the_findings():
+    report = check_components([("MyCap", _cap())])
+    assert report.components() == ["MyCap"] and report.ok
+
+
+def test_trigonometric_constraint_rows_pass_the_jacobian_check():
+    """Entries that are zero next to large ones (a rotated constraint) must not fail on round-off."""
+
+    class Slider(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("a", "translational"), Power("b", "translational"), Signal("phi", "in", "rad"))
+        parameters = (Param("s", "1", 3.0, "scale"),)
+
+        def equations(self, s):
+            return [s.a.f - s.b.f * sympy.cos(s.phi), s.a.e + s.b.e + s.s * (s.a.e * sympy.sin(s.phi) * 1e3)]
+
+    report = check_components([Slider], points=32)
+    assert report.status("Slider", "jacobian") == {"ok"}
