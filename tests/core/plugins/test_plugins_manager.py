@@ -143,3 +143,34 @@ def test_same_class_registered_twice_is_not_a_clash(make_plugin):
     assert plugins.get_component("C") is bondflow.elements.C
     make_plugin("alias", lambda register: register.component(bondflow.elements.C, "C"))
     assert plugins.get_component("C") is bondflow.elements.C
+
+
+def test_core_entry_points_list_exactly_the_builtins():
+    import tomllib
+    from pathlib import Path
+
+    meta = tomllib.loads((Path(__file__).resolve().parents[3] / "pyproject.toml").read_text())
+    eps = meta["project"]["entry-points"]
+    assert eps["bondflow"] == {"core": "bondflow.builtins"}
+    assert list(eps["bondflow.components"]) == list(NAMES)
+    assert set(eps["bondflow.components"].values()) == {"bondflow.builtins"}
+
+
+def test_allow_and_block_variables_in_process(monkeypatch):
+    """The variables select among discovered plugins; the core is never blocked."""
+    monkeypatch.setenv(plugins.ENV_BLOCK, "core")
+    plugins.reset()
+    try:
+        assert plugins.get_component("C") is bondflow.elements.C
+        core = plugins.provider_of("C")
+        assert any("cannot be blocked" in p for p in core.problems)
+        m = plugins._manager()
+        m._add(plugins.PluginInfo("ghost", "bondflow-ghost", "0.1", "ghost_mod_missing", declared=("Ghost",)))
+        monkeypatch.setenv(plugins.ENV_BLOCK, "bondflow-ghost")
+        m.block = plugins._env_list(plugins.ENV_BLOCK)
+        m.plugins["bondflow-ghost:ghost"].status = m._select(m.plugins["bondflow-ghost:ghost"])
+        with pytest.raises(plugins.PluginLoadError, match="blocked by BONDFLOW_BLOCK_PLUGINS"):
+            plugins.get_component("Ghost")
+    finally:
+        monkeypatch.delenv(plugins.ENV_BLOCK)
+        plugins.reset()
