@@ -182,15 +182,33 @@ class Builder:
             if isinstance(c.domain, dict):
                 raise self.err(c.path + ("domain",), f"{label}: domain must be one domain name for a junction")
         else:
-            kwargs["effects"] = self.effects_for(cls, c, chain, where)
+            effects = self.effects_for(cls, c, chain, where)
+            if getattr(cls, "effects", None):  # components without effects may not take the keyword
+                kwargs["effects"] = effects
+        if c.domain is not None:
+            doms = c.domain.items() if isinstance(c.domain, dict) else [(None, c.domain)]
+            for port, dom in doms:
+                p = c.path + (("domain", port) if port else ("domain",))
+                if not isinstance(dom, str):
+                    raise self.err(p, f"{label}: domain must be a domain name, got {dom!r}")
+                try:
+                    get_domain(dom)
+                except KeyError:
+                    from ..ports import DOMAINS
+
+                    if plugins.load_domain(dom) and dom in DOMAINS:  # a domain a plugin declares
+                        continue
+
+                    raise self.err(p, f"{label}: unknown domain {dom!r}{close_to(dom, DOMAINS)}; known domains: "
+                                      f"{', '.join(sorted(DOMAINS))}") from None
         try:
             comp = cls(**kwargs, **values)
         except ModelError as exc:
             raise self._value_error(exc, c, label, values, origin) from None
         except UnitError as exc:
             raise self._value_error(exc, c, label, values, origin) from None
-        except KeyError as exc:  # an unknown domain
-            raise self.err(c.path + ("domain",), f"{label}: {exc.args[0] if exc.args else exc}") from None
+        except KeyError as exc:  # e.g. a domain a plugin should have registered
+            raise self.err(c.path, f"{label}: {exc.args[0] if exc.args else exc}") from None
         except TypeError as exc:
             msg = str(exc)
             m = re.search(r"missing \d+ required keyword-only arguments?: (.*)", msg)
@@ -490,7 +508,7 @@ _VALUE_ERR = re.compile(r"^([\w.]+): (?:parameter|initial value of) '(\w+)'")
 
 def compile_error(exc: Exception, built: Built, spec: SceneSpec) -> SceneError:
     """A compile error (ModelError, UnitError, StructuralError) as a SceneError at the best line."""
-    msg = str(exc)
+    msg = str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
     m = _VALUE_ERR.match(msg)
     if m and m.group(1) in built.entries:
         path, key = m.group(1), m.group(2)

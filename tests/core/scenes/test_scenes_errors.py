@@ -130,3 +130,40 @@ def test_no_traceback_in_a_subprocess(tmp_path):
     assert len(lines) == len(CASES)
     for case, p, ln in zip(CASES, paths, lines):
         assert ln.startswith(f"error: {p}:{case[2]}: "), ln
+
+
+MORE = [
+    ("unknown_domain", 'src = { type = "SE", E = "5 V", domain = "electric" }\nr = { type = "R" }\n'
+                       '[connections]\nbonds = ["src.port -> r.port"]\n', 2,
+     ["component 'src' (SE): unknown domain 'electric' (did you mean 'electrical'?)"]),
+    ("signal_backwards", 'sine = { type = "Sine" }\nsrc = { type = "MSE", domain = "electrical" }\nr = { type = "R" }\n'
+                         '[connections]\nbonds = ["src.port -> r.port"]\nsignals = ["src.u -> sine.y"]\n', 7,
+     ["signal src.u -> sine.y: src.u is a signal input"]),
+    ("node_of_two_domains", 'src = { type = "SE", E = "5 V", domain = "electrical" }\n'
+                            'm = { type = "I", domain = "translational" }\n[connections]\n'
+                            'nodes = { n = ["src.port", "m.port"] }\n', 5,
+     ["node 'n': node() of ports of different domains ['electrical', 'translational']"]),
+    ("word_model_parameter", '[models.S]\nparameters = { R = "1 ohm" }\nports = { p = "r.port" }\n'
+                             '[models.S.components]\nr = { type = "R", R = "$Rx" }\n[components]\n'
+                             'src = { type = "SE", E = "5 V", domain = "electrical" }\ns = { type = "S" }\n'
+                             '[connections]\nbonds = ["src.port -> s.p"]\n', 5,
+     ["word model S: component 'r': R: '$Rx': the word model has no parameter 'Rx' (did you mean 'R'?)"]),
+    ("structurally_singular", 'a = { type = "SE", E = "5 V", domain = "electrical" }\n'
+                              'b = { type = "SE", E = "3 V", domain = "electrical" }\nj = { type = "Zero" }\n'
+                              'r = { type = "R" }\n[connections]\nbonds = ["a.port -> j", "b.port -> j", "j -> r.port"]\n',
+     None, ["structurally singular", "two effort sources on one 0-junction"]),
+]
+
+
+@pytest.mark.parametrize("case", MORE, ids=[c[0] for c in MORE])
+def test_more_bad_scenes(case, write, capsys):
+    name, body, line, fragments = case
+    path = write("[components]\n" + body if not body.startswith("[") else body, f"{name}.toml")
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    if line is not None:
+        assert err.startswith(f"error: {path}:{line}: "), err
+    else:
+        assert err.startswith(f"error: {path}:"), err
+    for frag in fragments:
+        assert frag in err, (frag, err)
