@@ -7,7 +7,7 @@ expected line matches anything). The exit status must be 0, or 2 when an ``error
 ``error: simulation failed``, 130 for ``error: interrupted``). Everything runs in a fresh directory.
 
 Scene format: every ```toml block is a complete scene that loads, builds and compiles (and runs, when it
-has a [simulation] table).
+has a [simulation] table); its ```python block runs.
 """
 
 from __future__ import annotations
@@ -102,6 +102,14 @@ def test_user_guide(tmp_path, monkeypatch):
 
 
 SCENE_FORMAT = [b for b in blocks(DOCS / "scene-format.md") if b[0] == "toml"]
+SCENE_FORMAT_PY = [b for b in blocks(DOCS / "scene-format.md") if b[0] == "python"]
+
+
+def test_scene_format_python(capsys):
+    assert SCENE_FORMAT_PY
+    for _, text, line in SCENE_FORMAT_PY:
+        exec(compile(text, f"docs/scene-format.md:{line}", "exec"), {"__name__": "scene_format"})  # noqa: S102
+    assert "success" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("text,line", [(t, ln) for _, t, ln in SCENE_FORMAT],

@@ -1,5 +1,6 @@
-"""The scenes in examples/ run, and match their closed forms; the plugins' example scenes pass
-``bondflow check`` wherever the plugins they use are installed."""
+"""The core-only scenes in examples/ run and match their closed forms; the plugins' example scenes
+(plugins/*/examples/, examples/*/) pass ``bondflow check`` wherever the plugins they use are installed
+(each plugin's own tests run its examples)."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from bondflow.cli import main
 
 ROOT = Path(__file__).resolve().parents[3]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
-PLUGIN_EXAMPLES = sorted(ROOT.glob("plugins/*/examples/*.toml"))
+PLUGIN_EXAMPLES = sorted([*ROOT.glob("plugins/*/examples/*.toml"), *ROOT.glob("examples/*/*.toml")])
 
 
 def run(name: str):
@@ -73,7 +74,7 @@ def _types(path: Path) -> set[str]:
     return {c.type for b in bodies for c in b.components.values()} - models
 
 
-@pytest.mark.parametrize("path", PLUGIN_EXAMPLES, ids=[f"{p.parts[-3]}/{p.name}" for p in PLUGIN_EXAMPLES])
+@pytest.mark.parametrize("path", PLUGIN_EXAMPLES, ids=[str(p.relative_to(ROOT)) for p in PLUGIN_EXAMPLES])
 def test_plugin_example_scenes_check(path, capsys):
     missing = sorted(t for t in _types(path) if t not in plugins.registry())
     if missing:
