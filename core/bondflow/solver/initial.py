@@ -257,7 +257,11 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         wy = weights(y, ycols)
         wyp = weights(yp, ypcols)
         upd = lam * math.sqrt((np.sum((du[:nd] * wyp) ** 2) + np.sum((du[nd:] * wy) ** 2)) / max(nd + ny, 1))
-        if upd <= UPDATE_TOL or scaled_norm(f) == 0.0:
+        # an update at the rounding level of the values cannot shrink further (rtol < ~1e-7
+        # puts UPDATE_TOL below it for large values)
+        floor = 10.0 * UROUND * math.sqrt((np.sum((yp[ypcols] * wyp) ** 2) + np.sum((y[ycols] * wy) ** 2))
+                                          / max(nd + ny, 1))
+        if upd <= max(UPDATE_TOL, floor) or scaled_norm(f) == 0.0:
             break
         jy, jyp = jacs(y, yp)
     else:
