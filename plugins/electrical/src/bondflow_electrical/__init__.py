@@ -11,7 +11,7 @@ ideal op-amp), :mod:`.machines` (EMF, rotor, DC motor), :mod:`.sensors`.
 from .interfaces import OnePin, TwoPin
 from .machines import DCMotor, DCMotorModel, EMF, Rotor
 from .passive import Capacitor, Conductor, Ground, IdealTransformer, Inductor, Resistor
-from .semiconductors import NPN, IdealDiode, IdealOpAmp, ShockleyDiode
+from .semiconductors import NPN, PNP, IdealDiode, IdealOpAmp, ShockleyDiode
 from .sensors import CurrentSensor, PotentialSensor, VoltageSensor
 from .sources import (ConstantCurrent, ConstantVoltage, PulseCurrent, PulseVoltage, PWLCurrent, PWLVoltage,
                       SignalCurrent, SignalVoltage, SineCurrent, SineVoltage, StepCurrent, StepVoltage)
@@ -20,7 +20,7 @@ from .switches import IdealSwitch, TimedSwitch
 __version__ = "0.1.0"
 
 __all__ = ["OnePin", "TwoPin", "DCMotor", "DCMotorModel", "EMF", "Rotor", "Capacitor", "Conductor", "Ground", "IdealTransformer",
-           "Inductor", "Resistor", "NPN", "IdealDiode", "IdealOpAmp", "ShockleyDiode", "CurrentSensor",
+           "Inductor", "Resistor", "NPN", "PNP", "IdealDiode", "IdealOpAmp", "ShockleyDiode", "CurrentSensor",
            "PotentialSensor", "VoltageSensor", "ConstantCurrent", "ConstantVoltage", "PulseCurrent", "PulseVoltage",
            "PWLCurrent", "PWLVoltage", "SignalCurrent", "SignalVoltage", "SineCurrent", "SineVoltage", "StepCurrent",
            "StepVoltage", "IdealSwitch", "TimedSwitch"]

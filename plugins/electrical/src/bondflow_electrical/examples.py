@@ -33,9 +33,9 @@ def series_rlc(V: Any = 1.0, R: Any = 2.0, L: Any = 0.5, C: Any = 0.1) -> Model:
 
 def transistor_amplifier() -> Model:
     """The two-stage transistor amplifier of the Test Set for IVP Solvers (problem
-    "transamp", Mazzia & Magherini; Hairer, Lubich & Roche 1989), node k of the
-    test set being the node ``u<k>`` here (its potential: ``u<k>`` junction effort,
-    e.g. the result ``r1.p.e`` is U2 ... see :data:`TRANSISTOR_NODE_PROBES`).
+    "transamp", Mazzia & Magherini; Hairer, Lubich & Roche 1989). Node k of the
+    test set is the node ``u<k>`` here; :data:`TRANSISTOR_NODE_PROBES` names a
+    result variable equal to each node potential U1..U8.
 
     Circuit (from the test set's equations): U_e = 0.1 sin(200 pi t) V through R0
     into node 1; C1 from node 1 to 2; node 2: R1 to ground, R2 to U_b = 6 V, base of

@@ -121,6 +121,36 @@ class NPN(Component):
         return s.c.e * s.c.f + s.b.e * s.b.f + s.e.e * s.e.f
 
 
+class PNP(Component):
+    """PNP bipolar transistor, Ebers-Moll injection model (the NPN with all polarities reversed).
+
+    Ports: c (collector), b (base), e (emitter) (pins; flow = current into the pin).
+    Parameters: as :class:`NPN`: IES [A] = 1e-14; alphaF [1] = 0.99; Vt [V] = 0.025852;
+    maxexp [1] = 40; with the effect ``reverse``: ICS [A] = 1.98e-14, alphaR [1] = 0.5.
+    States: none.
+    Effects: reverse (default on), as for the NPN.
+    Equations: with ``I_F = IES (exp(v_eb / Vt) - 1)``, ``I_R = ICS (exp(v_cb / Vt) - 1)``:
+    ``c.f = -(alphaF I_F - I_R)``; ``e.f = I_F - alphaR I_R``; ``b.f + c.f + e.f = 0``.
+    """
+
+    ports = NPN.ports
+    parameters = NPN.parameters
+    effects = NPN.effects
+    default_effects = NPN.default_effects
+
+    def equations(self, s):
+        i_f = s.IES * (limited_exp((s.e.e - s.b.e) / s.Vt, s.maxexp) - 1)
+        if "reverse" in s.effects:
+            i_r = s.ICS * (limited_exp((s.c.e - s.b.e) / s.Vt, s.maxexp) - 1)
+            alpha_r = s.alphaR
+        else:
+            i_r, alpha_r = 0, 0
+        return [s.c.f + (s.alphaF * i_f - i_r), s.e.f - i_f + alpha_r * i_r, s.b.f + s.c.f + s.e.f]
+
+    def dissipation(self, s):
+        return s.c.e * s.c.f + s.b.e * s.b.f + s.e.e * s.e.f
+
+
 class IdealOpAmp(Component):
     """Ideal operational amplifier (a nullor): no input voltage, no input current, free output.
 
@@ -140,4 +170,4 @@ class IdealOpAmp(Component):
         return [s.in_p.e - s.in_n.e, s.in_p.f, s.in_n.f]
 
 
-__all__ = ["IdealDiode", "ShockleyDiode", "NPN", "IdealOpAmp", "THERMAL_VOLTAGE_300K", "limited_exp"]
+__all__ = ["IdealDiode", "ShockleyDiode", "NPN", "PNP", "IdealOpAmp", "THERMAL_VOLTAGE_300K", "limited_exp"]
