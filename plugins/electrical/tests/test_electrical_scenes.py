@@ -51,3 +51,14 @@ def test_half_wave_rectifier_scene(tmp_path):
     out = run("half_wave_rectifier", tmp_path)
     expected, _ = closed_form_events(0.06)
     np.testing.assert_allclose([e.t for e in out.results.events], expected, atol=1e-7)
+
+
+@pytest.mark.slow
+def test_transistor_amplifier_scene(tmp_path):
+    from bondflow.reference.transistor import TRANSISTOR_REFERENCE
+
+    out = run("transistor_amplifier", tmp_path)
+    probes = ["r0.p.e", "r1.p.e", "r3.p.e", "r4.n.e", "r5.p.e", "r7.p.e", "r8.n.e", "r9.p.e"]
+    u = np.array([out[n][-1] for n in probes])
+    err = np.abs(u - TRANSISTOR_REFERENCE.y) / (1 + np.abs(TRANSISTOR_REFERENCE.y))
+    assert err.max() < 5e-5, err
