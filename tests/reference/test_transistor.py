@@ -62,12 +62,14 @@ def _solve(prob, rtol):
     return ode.to_y(sol.t[-1], sol.y[:, -1])
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scipy's num_jac overflows harmlessly on exp()
 def test_underlying_ode_reproduces_reference(prob):
-    """scipy Radau on the underlying ODE, rtol = atol = 1e-7: >= 5 digits (about 7 s)."""
+    """scipy Radau on the underlying ODE, rtol = atol = 1e-7: >= 5 digits (about 5 s of CPU)."""
     assert scd(_solve(prob, 1e-7), prob.reference.y) > 5.0
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_underlying_ode_reproduces_reference_tight(prob):
     """rtol = atol = 1e-8: >= 7 digits (about 12 s)."""
     assert scd(_solve(prob, 1e-8), prob.reference.y) > 7.0

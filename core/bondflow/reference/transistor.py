@@ -204,13 +204,16 @@ class Transistor(ReferenceProblem):
         f_i + f_j = 0 (i, j the row pairs), i.e. (df_i + df_j)/dU U' = -d(f_i + f_j)/dt.
         Assumes U itself satisfies the algebraic equations."""
         fv = self.f(t, y)
-        J = self.dfdy(t, y).toarray()
-        M = self.mass.toarray()
-        A = np.zeros((8, 8))
-        rhs = np.zeros(8)
-        for k, i in enumerate(self._DIFF_ROWS):
-            A[k] = M[i]
-            rhs[k] = fv[i]
+        if not hasattr(self, "_cyp_A"):
+            self._cyp_A = np.zeros((8, 8))
+            self._cyp_A[:5] = self.mass.toarray()[list(self._DIFF_ROWS)]
+            self._cyp_rows = np.asarray(self._jy_rows)
+            self._cyp_cols = np.asarray(self._jy_cols)
+        J = np.zeros((8, 8))
+        J[self._cyp_rows, self._cyp_cols] = self._dfdy_values(y)
+        A = self._cyp_A.copy()
+        rhs = np.empty(8)
+        rhs[:5] = fv[list(self._DIFF_ROWS)]
         dfdt0 = -0.1 * 200.0 * PI * np.cos(200.0 * PI * t) / self.r[0]  # only f1 depends on t
         for k, (i, j) in enumerate(self._ALG_PAIRS):
             A[5 + k] = J[i] + J[j]
