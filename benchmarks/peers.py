@@ -33,7 +33,7 @@ try:  # let the script run from a checkout without installing the core
 except ImportError:  # pragma: no cover
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
 
-from bondflow.dae import ALGEBRAIC, DIFFERENTIAL, INDEX2
+from bondflow.dae import DIFFERENTIAL, INDEX2
 from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor, mescd, scd
 
 #: IDA: use the sparse direct solver (SuperLU_MT) from this many unknowns on;

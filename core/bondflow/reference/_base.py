@@ -15,7 +15,7 @@ Jacobians of fixed sparsity pattern. A problem may also offer
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import ModuleType
 from typing import Any, Callable, Sequence
 
