@@ -114,3 +114,42 @@ def test_resistive_load_switches_at_the_source_zeros():
     np.testing.assert_allclose([e.t for e in res.events], expected, atol=1e-9)
     src = 5.0 * np.sin(w * t - 1.0)
     np.testing.assert_allclose(res["load.p.e"], np.maximum(src, 0.0), atol=1e-7)
+
+
+def bridge_rectifier():
+    from bondflow_electrical import Capacitor
+
+    m = Model("bridge")
+    m.add("src", SineVoltage(V=10.0, f=50.0, phase=-0.3))
+    m.add("rs", Resistor(R=0.5))
+    for k in range(1, 5):  # a tiny off-conductance keeps the source's potential defined when all are off
+        m.add(f"d{k}", IdealDiode(Goff=1e-9))
+    m.add("c", Capacitor(C=220e-6))
+    m.add("load", Resistor(R=500.0))
+    m.add("gnd", Ground())
+    m.connect(m.src.p, m.rs.p)
+    m.node(m.rs.n, m.d1.p, m.d3.n, name="a")
+    m.node(m.src.n, m.d2.p, m.d4.n, name="b")
+    m.node(m.d1.n, m.d2.n, m.c.p, m.load.p, name="plus")
+    m.node(m.d3.p, m.d4.p, m.c.n, m.load.n, m.gnd.p, name="minus")
+    return m
+
+
+@pytest.mark.xfail(strict=True, reason="solver has no event iteration: when two series diodes' currents reach "
+                   "zero together, the root finder fires one; the other's current is already <= 0 after the "
+                   "restart, so its falling crossing is never seen and it stays on (see the report of the "
+                   "electrical library)")
+def test_bridge_rectifier_switches_diodes_in_pairs():
+    dae = bridge_rectifier().compile()
+    res = solve(dae, 0.06, rtol=1e-8, atol=1e-10, t_eval=np.linspace(0, 0.06, 61))
+    assert res.success, res.message
+    # event k of diode j (j = 0..3) is number 1 + 4 k + j (0: the sine's start event); each
+    # half period one pair conducts: d1 + d4 while the source is positive, d2 + d3 while negative
+    pairs = []
+    for e in res.events:
+        pairs.extend(sorted((w - 1) % 4 for w in e.which))
+    groups = [tuple(pairs[i:i + 2]) for i in range(0, len(pairs), 2)]
+    assert len(groups) >= 10
+    assert all(g in ((0, 3), (1, 2)) for g in groups), groups
+    # on then off of one pair, then the other pair
+    assert all(groups[2 * k] == groups[2 * k + 1] != groups[2 * k + 2] for k in range(len(groups) // 2 - 1)), groups
