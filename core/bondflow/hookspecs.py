@@ -45,8 +45,8 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 def bondflow_register(register) -> None:
     """Called once per plugin, when the first of its components is looked up, with a registrar.
 
-    ``register.component(cls, name=None)`` makes a :class:`bondflow.Component` subclass available by
-    ``name`` (default: the class name); every name should also be declared as an entry point in the
+    ``register.component(cls, name=None)`` makes a :class:`bondflow.Component` subclass (or a reusable
+    word model, a :class:`bondflow.Model` subclass) available by ``name`` (default: the class name); every name should also be declared as an entry point in the
     group ``bondflow.components``, or it cannot be found before the plugin is loaded.
     ``register.domain(domain)`` adds a physical domain (a :class:`bondflow.Domain`).
     ``register.effect(name, description)`` declares an effect name that the plugin's components offer
@@ -59,5 +59,16 @@ def bondflow_register(register) -> None:
     """
 
 
+@hookspec
+def bondflow_component_names() -> list[str]:
+    """Optional: the component names this plugin registers, as a consistency check.
+
+    Called right after :func:`bondflow_register`. The manager compares the list with the names the
+    plugin registered and with its ``bondflow.components`` entry points, and reports any difference
+    as a problem of the plugin (``bondflow plugins`` shows it; ``bondflow.testing.check_plugin`` fails
+    on it). Never used for discovery, which must not import the plugin. Return a list of names.
+    """
+
+
 #: every hook above, by name (a test checks each is documented and exercised)
-HOOKS = ("bondflow_register",)
+HOOKS = ("bondflow_register", "bondflow_component_names")

@@ -154,12 +154,15 @@ class Registrar:
         self.effects: dict[str, str] = {}
 
     def component(self, cls: type, name: str | None = None) -> type:
-        """Make component type ``cls`` available as ``name`` (default: ``cls.__name__``); returns ``cls``."""
+        """Make component type ``cls`` (a :class:`bondflow.Component` subclass, or a reusable word model: a
+        :class:`bondflow.Model` subclass) available as ``name`` (default: ``cls.__name__``); returns ``cls``."""
         from .components import Component
+        from .models import Model
 
         who = self._plugin.label
-        if not (isinstance(cls, type) and issubclass(cls, Component)):
-            raise TypeError(f"{who}: register.component expects a bondflow.Component subclass, got {cls!r}")
+        if not (isinstance(cls, type) and issubclass(cls, (Component, Model))):
+            raise TypeError(f"{who}: register.component expects a bondflow.Component or bondflow.Model "
+                            f"subclass, got {cls!r}")
         name = cls.__name__ if name is None else name
         if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.]*", name):
             raise ValueError(f"{who}: component name {name!r} for {cls.__name__} must be an identifier "
@@ -374,6 +377,17 @@ class PluginManager:
         for name in info.declared:
             if name not in reg.components:
                 info.problems.append(f"declares {name!r} in {COMPONENT_GROUP!r} but does not register it")
+        listed = self.pm.subset_hook_caller("bondflow_component_names", remove_plugins=others)()
+        if listed:
+            names = {n for part in listed for n in (part or [])}
+            if names != set(reg.components):
+                info.problems.append(
+                    f"bondflow_component_names() lists {sorted(names)} but the plugin registered "
+                    f"{sorted(reg.components)}")
+            if not info.in_process and names != set(info.declared):
+                info.problems.append(
+                    f"bondflow_component_names() lists {sorted(names)} but the {COMPONENT_GROUP!r} entry "
+                    f"points declare {sorted(info.declared)}")
         self.effect_docs.update(reg.effects)
         info.registered = tuple(n for n in reg.components if self.component_plugin.get(n) == key)
         info.registered_domains = tuple(d.name for d in reg.domains)

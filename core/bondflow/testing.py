@@ -36,8 +36,11 @@ For each component, and for its default effects, each single effect and all effe
    component you cannot edit (``fn(component, s)``; None for zero, so ``(None, None)`` declares a
    power-conserving element such as a transformer).
 5. **docstring**: the class docstring has the sections ``Ports``, ``Parameters``, ``States``,
-   ``Effects`` and ``Equations`` (a line starting with the section name and a colon, or the name
-   underlined numpy-style).
+   ``Effects`` and ``Equations`` (a line starting with the section name and a colon, or the name alone
+   on its line, numpy-style).
+
+A registered word model (a :class:`bondflow.Model` subclass) is built with its defaults and its
+docstring checked for ``Ports`` and ``Parameters``; its parts are components checked on their own.
 
 The older helpers ``finite_difference_jacobians`` / ``jacobian_error`` compare a whole DAE's
 Jacobians with finite differences.
@@ -418,14 +421,17 @@ def _check_energy(k: Any, comp: Any, sizes, data, e_fn: Callable | None, d_fn: C
     return "ok", f"balanced at {int(conv.sum())} consistent points (worst relative gap {gap[worst] / scale[worst]:.1e})"
 
 
-_SECTION_RE = {sec: re.compile(rf"^\s*{sec}\s*(:|\n\s*-{{3,}})", re.M) for sec in DOC_SECTIONS}
+#: a section starts a line: "Ports: ...", or "Ports" alone (numpy style, underlined or indented below)
+_SECTION_RE = {sec: re.compile(rf"^\s*{sec}\s*(:.*)?$", re.M) for sec in DOC_SECTIONS}
+#: a word model has no equations or states of its own
+WORD_MODEL_SECTIONS = ("Ports", "Parameters")
 
 
-def _check_doc(cls: type) -> list[str]:
+def _check_doc(cls: type, sections: tuple[str, ...] = DOC_SECTIONS) -> list[str]:
     doc = cls.__doc__ or ""
     if not doc.strip():
-        return [f"no docstring; it needs the sections {', '.join(DOC_SECTIONS)}"]
-    missing = [sec for sec, rx in _SECTION_RE.items() if not rx.search(doc)]
+        return [f"no docstring; it needs the sections {', '.join(sections)}"]
+    missing = [sec for sec in sections if not _SECTION_RE[sec].search(doc)]
     return [f"docstring lacks the section(s) {', '.join(missing)} (a line starting '{missing[0]}:')"] \
         if missing else []
 
@@ -454,11 +460,24 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
     rng = np.random.default_rng(seed)
     report = ContractReport()
     add = report.findings.append
+    from .models import Model
+
     for label, item in items:
         cls = item if isinstance(item, type) else type(item)
+        word_model = issubclass(cls, Model)
         if docs:
-            doc_problems = _check_doc(cls)
+            doc_problems = _check_doc(cls, WORD_MODEL_SECTIONS if word_model else DOC_SECTIONS)
             add(Finding(label, "docstring", "fail" if doc_problems else "ok", "; ".join(doc_problems)))
+        if word_model:
+            # a word model is checked by building it with its defaults; its parts are components
+            try:
+                if isinstance(item, type):
+                    item()
+                add(Finding(label, "construct", "ok"))
+            except Exception as exc:
+                add(Finding(label, "construct", "fail", f"cannot be built with its defaults "
+                                                        f"({type(exc).__name__}: {exc}); pass a configured instance"))
+            continue
         for tag, comp in _instances(label, item, domain):
             if isinstance(comp, Exception):
                 add(Finding(tag, "construct", "fail",

@@ -152,6 +152,8 @@ def describe(name: str, effects: list[str] | None = None, domain: str = "electri
         import inspect
 
         lines += [inspect.cleandoc(cls.__doc__ or ""), ""]
+    if not issubclass(cls, Component):
+        return "\n".join(lines + _word_model_lines(cls)).rstrip() + "\n"
     lines += _section("Ports", port_lines(cls))
     pu = port_units(cls, domain)
     lines += _section("Parameters", decl_lines(cls.parameters, "default", pu, domain))
@@ -170,8 +172,25 @@ def _section(title: str, items: list[str], empty: str = "none") -> list[str]:
     return [f"{title}:", *("  " + x for x in items)] if items else [f"{title}: {empty}"]
 
 
+def _word_model_lines(cls: type) -> list[str]:
+    """A registered word model (a Model subclass): its construction keywords with their defaults."""
+    import inspect
+
+    try:
+        sig = inspect.signature(cls.__init__)
+    except (TypeError, ValueError):
+        return ["word model"]
+    kws = [f"{p.name} = {p.default!r}" if p.default is not inspect.Parameter.empty else f"{p.name} (required)"
+           for p in sig.parameters.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    more = [p.name for p in sig.parameters.values() if p.kind is inspect.Parameter.VAR_KEYWORD]
+    return ["word model (bondflow.Model): ports and parameters in its docstring",
+            f"keywords: {', '.join(kws) or 'none'}" + (f", **{more[0]}" if more else "")]
+
+
 def summary_lines(cls: type) -> list[str]:
     """Short listing of one component for ``bondflow plugins``."""
+    if not issubclass(cls, Component):
+        return _word_model_lines(cls)
     ports = ", ".join(f"{p.name} ({p.domain or 'generic'})" if isinstance(p, Power) else
                       f"{p.name} (signal {p.direction}{' ' + p.unit if p.unit else ''})" for p in cls.ports)
     params = ", ".join(f"{d.name} [{d.unit or '1'}] = {_fmt_default(d.default)}" for d in cls.parameters)

@@ -80,3 +80,31 @@ def test_names_only_imports_nothing(fresh_manager, capsys):
     assert main(["plugins", "--names"]) == 0
     assert "FlowSensor" in capsys.readouterr().out
     assert plugins.loaded_plugins() == []
+
+
+class Chain(bondflow.Model):
+    """Two buckets in a row (a registered word model).
+
+    Ports: a.
+    Parameters: A [m**2] area of both.
+    """
+
+    def __init__(self, name=None, /, *, A: float = 0.5):
+        super().__init__(name)
+        self.add("b1", Bucket(A=A))
+        self.expose("a", self["b1"].port)
+
+
+def test_word_models_register_list_show_and_check(make_plugin, capsys):
+    from bondflow.testing import check_plugin
+
+    make_plugin("chains", lambda register: register.component(Chain), "0.2")
+    import bondflow.plugins as plugins
+
+    assert plugins.get_component("Chain") is Chain
+    assert main(["plugins"]) == 0
+    assert "keywords: A = 0.5" in capsys.readouterr().out
+    assert main(["plugins", "show", "Chain"]) == 0
+    assert "Two buckets in a row" in capsys.readouterr().out
+    report = check_plugin("chains")
+    assert report.status("Chain", "construct") == {"ok"} and report.status("Chain", "docstring") == {"ok"}

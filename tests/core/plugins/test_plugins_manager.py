@@ -174,3 +174,22 @@ def test_allow_and_block_variables_in_process(monkeypatch):
     finally:
         monkeypatch.delenv(plugins.ENV_BLOCK)
         plugins.reset()
+
+
+def test_component_names_hook_is_checked_against_registrations(fresh_manager):
+    import types
+
+    good = types.ModuleType("names_good")
+    good.bondflow_register = hookspecs.hookimpl(lambda register: register.component(Heat, "HeatA"))
+    good.bondflow_component_names = hookspecs.hookimpl(lambda: ["HeatA"])
+    bad = types.ModuleType("names_bad")
+    bad.bondflow_register = hookspecs.hookimpl(lambda register: register.component(Heat, "HeatB"))
+    bad.bondflow_component_names = hookspecs.hookimpl(lambda: ["HeatB", "Forgotten"])
+    try:
+        assert plugins.register_plugin(good, "names-good").problems == []
+        problems = plugins.register_plugin(bad, "names-bad").problems
+        assert len(problems) == 1 and "'Forgotten'" in problems[0] and "registered ['HeatB']" in problems[0]
+        assert plugins.get_component("HeatB") is Heat
+    finally:
+        for n in ("names-good", "names-bad"):
+            plugins.unregister_plugin(n)
