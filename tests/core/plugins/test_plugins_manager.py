@@ -79,7 +79,7 @@ def test_failing_registration_is_reported_and_rolled_back(make_plugin):
 
 
 @pytest.mark.parametrize("what, match", [
-    (lambda register: register.component(int), "Component subclass"),
+    (lambda register: register.component(int), "Component or bondflow.Model subclass"),
     (lambda register: register.component(Heat, "not a name"), "identifier"),
     (lambda register: register.domain("thermal"), "bondflow.Domain"),
 ])
