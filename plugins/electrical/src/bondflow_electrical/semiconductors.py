@@ -35,6 +35,8 @@ class IdealDiode(TwoPin):
     Equations: ``p.f + n.f = 0``; on: ``v = Vknee + Ron i``; off: ``i = Goff v``
     (one residual ``on (v - Vknee - Ron i) + (1 - on) (i - Goff v)``).
     Events: on and the current i falls through 0 -> off; off and v rises through Vknee -> on.
+    With Goff = 0 a node that only off diodes join to the circuit floats (singular system):
+    give Goff a tiny value (1e-9 S) there, e.g. in a bridge rectifier.
     """
 
     parameters = (Param("Ron", "ohm", 0.0, "resistance when on"), Param("Goff", "S", 0.0, "conductance when off"),
