@@ -1,0 +1,1 @@
+"""Model builders of the source paper's examples (used by the repository's examples, tests, benchmarks)."""
