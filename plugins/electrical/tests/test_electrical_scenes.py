@@ -28,7 +28,7 @@ def electrical_registered():
 
 
 def run(name: str, tmp_path):
-    out = scenes.load(EXAMPLES / f"{name}.toml").run(tmp_path)
+    out = scenes.load(EXAMPLES / f"{name}.toml").run(tmp_path, plot=False)  # plots: slow, not checked
     assert out.status == "success", out.message
     return out
 
