@@ -46,17 +46,18 @@ def test_jacobians_match_finite_differences(form):
         assert same_pattern(jy, first[0]) and same_pattern(jyp, first[1])
 
 
-def test_ggl_multipliers_vanish_on_the_exact_solution():
-    """Along the ODE solution (which satisfies both constraints) the GGL
-    residual vanishes with mu = 0."""
-    p = CarAxis("ggl")
+@pytest.mark.parametrize("form", FORMS)
+def test_dae_residual_vanishes_on_the_exact_solution(form):
+    """Along the ODE solution (which satisfies both constraints) the index-2
+    residual vanishes (GGL: with mu = 0)."""
+    p = CarAxis(form)
     ode = p.ode_form()
-    sol = solve_ivp(ode.fun, (0.0, 0.5), ode.z0, method="Radau", rtol=1e-10, atol=1e-10)
+    sol = solve_ivp(ode.fun, (0.0, 0.3), ode.z0, method="Radau", rtol=1e-9, atol=1e-9)
     z = sol.y[:, -1]
-    y = ode.to_y(0.5, z)
-    yp = np.zeros(12)
-    yp[:8] = ode.fun(0.5, z)
-    assert np.max(np.abs(p.residual(0.5, y, yp))) < 1e-7
+    y = ode.to_y(0.3, z)
+    yp = np.zeros(p.n)
+    yp[:8] = ode.fun(0.3, z)
+    assert np.max(np.abs(p.residual(0.3, y, yp))) < 1e-7
 
 
 def _solve(rtol):
