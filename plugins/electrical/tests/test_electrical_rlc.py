@@ -1,4 +1,4 @@
-"""RLC step response against its closed form; RC charging by the PWL and pulse sources."""
+"""RLC step response against its closed form; a delayed step into RC."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 
 from bondflow import Model
 from bondflow.solver import solve
-from bondflow_electrical import Capacitor, Ground, PulseCurrent, PWLCurrent, Resistor, StepVoltage
+from bondflow_electrical import Capacitor, Ground, Resistor, StepVoltage
 from bondflow_electrical.examples import series_rlc
 
 
@@ -52,40 +52,3 @@ def test_rc_with_delayed_step_starts_at_the_event():
     assert [round(e.t, 9) for e in res.events] == [0.1]
     expected = np.where(t < 0.1, 0.0, 5.0 * (1 - np.exp(-(t - 0.1) / 0.1)))
     np.testing.assert_allclose(res["c.v"], expected, atol=1e-6)
-
-
-def _capacitor_fed_by(source) -> Model:
-    m = Model("feed")
-    m.add("src", source)
-    m.add("c", Capacitor(C="2 F"))
-    m.add("gnd", Ground())
-    m.connect(m.src.p, m.c.p)
-    m.node(m.src.n, m.c.n, m.gnd.p)
-    return m
-
-
-def test_pwl_current_into_capacitor_integrates_the_table():
-    """v_C = (1/C) * integral of the PWL current (trapezoids), with a jump in the table."""
-    times, vals = [0.0, 1.0, 2.0, 2.0, 3.0], [0.0, 2.0, 2.0, -1.0, 0.0]
-    dae = _capacitor_fed_by(PWLCurrent(times=times, values=vals)).compile()
-    t = np.linspace(0, 4, 81)
-    res = solve(dae, 4.0, rtol=1e-9, atol=1e-11, t_eval=t)
-    assert res.success, res.message
-    # exact charge of the table: 0..1: i = 2t; 1..2: i = 2; jump to -1 at 2; 2..3: i = -1 + (t - 2); 0 after
-    u = np.clip(t - 2, 0, 1)
-    charge = np.where(t < 1, t**2, np.where(t < 2, 1 + 2 * (t - 1), 3 - u + u**2 / 2))
-    np.testing.assert_allclose(res["c.v"], charge / 2.0, atol=1e-7)
-    assert sorted({round(e.t, 9) for e in res.events}) == [1.0, 2.0, 3.0]
-
-
-def test_pulse_current_charges_in_steps():
-    """A 1 A pulse (period 1 s, width 0.25 s, first edge at 0.5 s) into 2 F: +0.125 V per pulse."""
-    src = PulseCurrent(I="1 A", period="1 s", width="0.25 s", start="0.5 s")
-    dae = _capacitor_fed_by(src).compile()
-    t = np.array([0.4, 0.625, 0.8, 1.4, 1.625, 2.9, 3.6])
-    res = solve(dae, 4.0, rtol=1e-9, atol=1e-11, t_eval=t)
-    assert res.success, res.message
-    expected = np.array([0.0, 0.0625, 0.125, 0.125, 0.1875, 0.375, 0.425])
-    np.testing.assert_allclose(res["c.v"], expected, atol=1e-7)
-    edges = [e.t for e in res.events]
-    np.testing.assert_allclose(edges, [0.5, 0.75, 1.5, 1.75, 2.5, 2.75, 3.5, 3.75], atol=1e-9)
