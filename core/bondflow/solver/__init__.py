@@ -8,9 +8,8 @@ the integration themselves.
 """
 
 from .bdf import BDF
-from .events import ChatteringError
 from .initial import Change, InitError, InitRecord, consistent_init
 from .results import EventRecord, Results, solve
 
-__all__ = ["BDF", "Change", "ChatteringError", "EventRecord", "InitError", "InitRecord", "Results",
+__all__ = ["BDF", "Change", "EventRecord", "InitError", "InitRecord", "Results",
            "consistent_init", "solve"]

@@ -51,6 +51,15 @@ GROW_MAX, SHRINK_MIN, SHRINK_MAX = 2.0, 0.5, 0.9
 #: Default bound between dense and sparse LU, number of unknowns (bondflow:
 #: below this a dense LAPACK factorisation is faster than SuperLU).
 DENSE_MAX_N = 150
+#: After a Newton failure dominated by an index-2 variable, weigh index-2
+#: variables by h in the Newton convergence test for this many steps
+#: (bondflow; after the h-scaling of their error, Hairer & Wanner II,
+#: VII.3). At tiny steps their corrections carry roundoff ~ uround / h^2
+#: (the iteration matrix's condition) and can never meet the unscaled test;
+#: elsewhere the unscaled test is kept, since a loose multiplier makes the
+#: error estimates of the differential variables noisy.
+NEWTON_I2_SCALE = True
+I2_RELAX_STEPS = 20
 UROUND = float(np.finfo(float).eps)
 
 # step() return codes
@@ -175,6 +184,9 @@ class BDF:
         self.e = np.zeros(n)
         self.iw = np.zeros(n)
         self.iw_err = np.zeros(n)
+        self.iw_newton = np.zeros(n)
+        self._iw_newton = self.iw
+        self._i2_relax = 0
         self._buf = np.zeros(n)
         self.restart(t, y, yp, h0)
 
@@ -238,8 +250,8 @@ class BDF:
         (a scipy sparse sum costs more than the whole LU at small n)."""
         if self._dense_sum:
             jy, jyp = self.dae.jacobians(t, y, yp)
-            a = jy.toarray()
-            a += cj * jyp.toarray()
+            a = jy.toarray() if sp.issparse(jy) else np.array(jy, dtype=float)
+            a += cj * (jyp.toarray() if sp.issparse(jyp) else np.asarray(jyp, dtype=float))
             return a
         return self.dae.jacobian(t, y, yp, cj)
 
@@ -360,6 +372,16 @@ class BDF:
             else:
                 iw_err = self.iw
             self._iw_err_cur = iw_err
+            if self.has_i2 and NEWTON_I2_SCALE and self._i2_relax > 0:
+                # Newton test: an index-2 variable's correction d moves the
+                # differential ones by about h d (its Newton correction grows
+                # like 1/h while theirs does not), so it is weighed times h
+                iw_n = self.iw_newton
+                iw_n[:] = self.iw
+                iw_n[self.i2] *= min(abs(h), 1.0)
+                self._iw_newton = iw_n
+            else:
+                self._iw_newton = self.iw
             # --- predict and correct (blocks 300-375) ---
             while True:
                 y = phi[:kp1].sum(axis=0)
@@ -432,6 +454,9 @@ class BDF:
             else:
                 ncf += 1
                 self.ncfn += 1
+                if self.has_i2 and self.dominant and self._i2_relax == 0 and \
+                        self.i2[self.names.index(self.dominant[0][0])]:
+                    self._i2_relax = I2_RELAX_STEPS
                 self.h = h * CONV_FAIL_FACTOR
                 self.jcalc = -1
                 if ncf >= MAX_CONV_FAILS or abs(self.h) < hmin:
@@ -466,7 +491,7 @@ class BDF:
                 self._newton_why = "singular iteration matrix"
                 return 2
         scale = 2.0 / (1.0 + cj / self.cjold)
-        iw = self.iw
+        iw = self._iw_newton
         m = 0
         oldnrm = 1.0
         while True:
@@ -479,8 +504,13 @@ class BDF:
             yp -= cj * delta
             delnrm = self._wrms(delta, iw)
             if not math.isfinite(delnrm):
-                self._newton_why = "Newton correction not finite"
-                self.dominant = self._dominant(delta, iw)
+                bad = ~np.isfinite(res)
+                if bad.any():
+                    self._newton_why = "residual not finite"
+                    self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(bad)[:3]]
+                else:
+                    self._newton_why = "Newton correction not finite"
+                    self.dominant = self._dominant(delta, iw)
                 return 1
             if delnrm <= 100.0 * UROUND * pnorm:
                 return 0
@@ -500,11 +530,8 @@ class BDF:
                 self._newton_why = f"no convergence in {MAX_NEWTON} iterations"
                 self.dominant = self._dominant(delta, iw)
                 return 1
+            # a non-finite residual shows up as a non-finite correction norm
             res = self._res(t, y, yp)
-            if not np.isfinite(res).all():
-                self._newton_why = "residual not finite"
-                self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
-                return 1
 
     def _accept(self, t_new: float, y: np.ndarray, yp: np.ndarray, h: float, k: int, knew: int,
                 est: float, terk: float, terkm1: float) -> None:
@@ -515,6 +542,8 @@ class BDF:
         kold = self.kold = k
         self.hold = h
         self.nst += 1
+        if self._i2_relax > 0:
+            self._i2_relax -= 1
         self.jcalc = 1 if self.jcalc == 0 else self.jcalc
         maxord = self.max_order
         hnew = h
@@ -527,7 +556,7 @@ class BDF:
         else:
             newk = k
             if knew == k - 1:
-                newk, est = k - 1, self._erkm1_est(terkm1, k)
+                newk = k - 1  # est is already erkm1
             elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
                 delta = e - phi[kp1]
                 erkp1 = self._wrms(delta, self._iw_err_cur) / (k + 2)
@@ -559,7 +588,3 @@ class BDF:
         self.h_used = h
         self.k_used = k
         self._set_weights(y)
-
-    @staticmethod
-    def _erkm1_est(terkm1: float, k: int) -> float:
-        return terkm1 / k

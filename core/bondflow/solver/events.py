@@ -21,10 +21,6 @@ UROUND = float(np.finfo(float).eps)
 MAX_ROOT_ITERS = 200
 
 
-class ChatteringError(RuntimeError):
-    """Events follow each other too closely (a chattering or Zeno mode switch)."""
-
-
 def root_tolerance(t: float, h: float) -> float:
     """IDA's tolerance for the location of a root near t with step h."""
     return ROOT_TOL_FACTOR * UROUND * (abs(t) + abs(h))

@@ -255,7 +255,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
              "linear_solver": s.lin.kind if s else ""}
         return d
 
-    def emit_teval(t_lo: float, t_hi: float, inclusive_lo: bool = False) -> None:
+    def emit_teval(t_hi: float) -> None:
+        """Write the t_eval points up to t_hi from the last step's interpolant."""
         nonlocal ev_pos
         if t_eval is None:
             return
@@ -313,11 +314,6 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                            + (f"; dominant variables (weighted): {dom}" if dom else ""))
                 break
             t_new = solver.t
-            if not np.isfinite(solver.y).all():
-                status = "failed"
-                bad = [names[i] for i in np.flatnonzero(~np.isfinite(solver.y))[:5]]
-                message = f"at t = {t_new:.10g}: solution is not finite in {', '.join(bad)}"
-                break
             if dense is not None:
                 dense.append((t_new, solver.h_used, solver.kold, solver.psi.copy(),
                               solver.phi[: solver.kold + 1].copy()))
@@ -333,7 +329,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
 
                     ttol = root_tolerance(t_new, solver.h_used)
                     t_r, g_r, fired, _ = locate_root(g_of, t_old, g_lo, t_new, g_hi, directions, ttol)
-                    emit_teval(t_old, t_r)
+                    emit_teval(t_r)
                     yy, yyp = solver.interpolate(t_r)
                     y_ev, yp_ev = yy[0], yyp[0]
                     if t_eval is None:
@@ -368,8 +364,6 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                         break
                     if t_eval is None:
                         out.add(np.array([t_r]), y_new, yp_new)
-                    elif ev_pos < len(t_eval) and t_eval[ev_pos] == t_r:
-                        pass
                     # restart at order 1 with a small step: no larger than the last step
                     # and DASSL's starting-step rule at the new state
                     h_last = abs(solver.h_used)
@@ -382,7 +376,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                 if t_eval is None:
                     out.add1(t_new, solver.y, solver.yp)
                 else:
-                    emit_teval(t_old, t_new)
+                    emit_teval(t_new)
             if progress is not None:
                 progress(solver.t, (solver.t - t0) / span)
     except _Stop:
