@@ -93,6 +93,18 @@ class DAE(Protocol):
     def set_mode_state(self, state: Any) -> None: ...
 
 
+def _union_pattern(n: int, a: sp.csc_matrix, b: sp.csc_matrix):
+    """CSC (indices, indptr) of the union of two patterns, and where each one's entries go in it."""
+    def keys(m: sp.csc_matrix) -> np.ndarray:
+        cols = np.repeat(np.arange(m.shape[1]), np.diff(m.indptr))
+        return cols.astype(np.int64) * n + m.indices
+
+    ka, kb = keys(a), keys(b)
+    uniq = np.unique(np.concatenate([ka, kb]))
+    indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+    return (uniq % n).astype(np.int32), indptr, np.searchsorted(uniq, ka), np.searchsorted(uniq, kb)
+
+
 class DAEBase:
     """Defaults for the optional parts of the protocol (no events, no modes),
     and ``jacobian`` from ``jacobians``.
@@ -106,8 +118,19 @@ class DAEBase:
     event_directions: np.ndarray = np.zeros(0, dtype=np.int8)
 
     def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix:
+        """dF/dy + c dF/dy' on the union of the two fixed patterns (a plain sparse sum would drop
+        entries that happen to cancel, and the pattern would change between calls)."""
         jy, jyp = self.jacobians(t, y, yp)
-        return (jy + c * jyp).tocsc()
+        jy, jyp = sp.csc_matrix(jy), sp.csc_matrix(jyp)
+        maps = self.__dict__.get("_iteration_maps")
+        if maps is None or maps[0] != (jy.nnz, jyp.nnz):
+            maps = self.__dict__["_iteration_maps"] = (
+                (jy.nnz, jyp.nnz), *_union_pattern(self.n, jy, jyp))
+        _, indices, indptr, pos_y, pos_yp = maps
+        data = np.zeros(len(indices))
+        np.add.at(data, pos_y, jy.data)
+        np.add.at(data, pos_yp, c * jyp.data)
+        return sp.csc_matrix((data, indices, indptr), shape=(self.n, self.n))
 
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         return np.zeros(0)
