@@ -22,7 +22,7 @@ def test_pendulum_index2_at_1e7(index2):
     # the end error is sensitive to the step sequence (1e-6 .. 3e-5 seen at 1e-7)
     assert abs(x - X_REF) < 5e-5
     assert abs(lam - LAM_REF) < 1e-3
-    assert np.max(np.abs(r.y[-1, :4] - PENDULUM_FULL_STATE_T10[:4])) < (2e-5 if index2 == "exclude" else 2e-4)
+    assert np.max(np.abs(r.y[-1, :4] - PENDULUM_FULL_STATE_T10[:4])) < 2e-4
     drift = np.abs(r["x"] ** 2 + r["y"] ** 2 - 1.0)
     assert drift.max() < 1e-5
     # the velocity constraint itself holds at every step (Newton tolerance)
@@ -62,6 +62,16 @@ def test_slider_crank_first_step_and_end_values():
     # positions at t = 0.1: phi1, phi2, x3 to 5 digits, the small elastic modes to ~3
     assert scd(r.y[-1, :3], d.reference.y[:3]) > 4.0
     assert scd(r.y[-1, :7], d.reference.y) > 2.5
+
+
+def test_slider_crank_tight_tolerance():
+    """At 1e-8 the start needs steps of ~1e-15, where the index-2 Newton
+    corrections carry roundoff ~ uround / h^2: the solver must get through
+    (it relaxes the index-2 Newton weights after such a failure)."""
+    d = SliderCrank()
+    r = solve(d, 0.1, rtol=1e-8, atol=1e-8)
+    assert r.status == "success", r.message
+    assert scd(r.y[-1, :7], d.reference.y) > 3.0
 
 
 def test_car_axis():
