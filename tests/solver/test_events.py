@@ -85,3 +85,16 @@ def test_chattering_guard_same_time():
     r = solve(Stuck(), 2.0, chatter_count=5)
     assert r.status == "failed" and "chattering" in r.message
     assert len(r.events) == 5
+
+
+def test_dense_output_respects_resets():
+    ball = Ball(h0=1.0, e=0.8)
+    r = solve(ball, 2.0, rtol=1e-9, atol=1e-11, dense_output=True)
+    ti = ball.impact_times(3)
+    v1 = 9.81 * ti[0]
+    # between the first and second impact: h = v (t - t1) - g (t - t1)^2 / 2 with v = e v1
+    ts = np.linspace(ti[0] + 1e-3, ti[1] - 1e-3, 25)
+    exact = 0.8 * v1 * (ts - ti[0]) - 0.5 * 9.81 * (ts - ti[0]) ** 2
+    assert np.max(np.abs(r.sol(ts)[:, 0] - exact)) < 1e-6
+    before = np.linspace(0.0, ti[0], 9)
+    assert np.max(np.abs(r.sol(before)[:, 0] - (1 - 0.5 * 9.81 * before ** 2))) < 1e-6

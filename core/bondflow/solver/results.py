@@ -117,11 +117,11 @@ class Results:
             raise RuntimeError("dense output was not kept: call solve(..., dense_output=True)")
         ts = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.empty((len(ts), len(self.names)))
-        ends = np.array([d[0] for d in self._dense])
+        ends = np.array([d[1] for d in self._dense])
         for j, tt in enumerate(ts):
             i = int(np.searchsorted(ends, tt))
             i = min(max(i, 0), len(self._dense) - 1)
-            t_end, _, kold, psi, phi = self._dense[i]
+            t_end, _, kold, psi, phi = self._dense[i]  # (base time, valid until, ...)
             out[j] = _interp(t_end, kold, psi, phi, tt)
         return out[0] if np.ndim(t) == 0 else out
 
@@ -315,7 +315,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                 break
             t_new = solver.t
             if dense is not None:
-                dense.append((t_new, solver.h_used, solver.kold, solver.psi.copy(),
+                # (base time of the interpolant, end of its validity, order, psi, phi)
+                dense.append((t_new, t_new, solver.kold, solver.psi.copy(),
                               solver.phi[: solver.kold + 1].copy()))
             handled = False
             if n_ev:
@@ -329,6 +330,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
 
                     ttol = root_tolerance(t_new, solver.h_used)
                     t_r, g_r, fired, _ = locate_root(g_of, t_old, g_lo, t_new, g_hi, directions, ttol)
+                    if dense is not None:
+                        dense[-1] = (dense[-1][0], t_r) + dense[-1][2:]
                     emit_teval(t_r)
                     yy, yyp = solver.interpolate(t_r)
                     y_ev, yp_ev = yy[0], yyp[0]
