@@ -176,11 +176,13 @@ class BDF:
         self.fixed_step = False
         # work arrays, allocated once
         self.phi = np.zeros((MAX_ORDER + 2, n))
-        self.psi = np.zeros(MAX_ORDER + 1)
-        self.alpha = np.zeros(MAX_ORDER + 1)
-        self.beta = np.zeros(MAX_ORDER + 1)
-        self.gamma = np.zeros(MAX_ORDER + 1)
-        self.sigma = np.zeros(MAX_ORDER + 1)
+        # method coefficients as Python lists: they are used one scalar at a
+        # time, where numpy scalars cost ~10x a float
+        self.psi = [0.0] * (MAX_ORDER + 1)
+        self.alpha = [0.0] * (MAX_ORDER + 1)
+        self.beta = [0.0] * (MAX_ORDER + 1)
+        self.gamma = [0.0] * (MAX_ORDER + 1)
+        self.sigma = [0.0] * (MAX_ORDER + 1)
         self.e = np.zeros(n)
         self.iw = np.zeros(n)
         self.iw_err = np.zeros(n)
@@ -219,7 +221,7 @@ class BDF:
         self.s = 100.0
         self.phi[:] = 0.0
         self.phi[0] = self.y
-        self.psi[:] = 0.0
+        self.psi[:] = [0.0] * (MAX_ORDER + 1)
         self.h_used = 0.0
         self.k_used = 0
 
@@ -238,7 +240,7 @@ class BDF:
         for j in range(k + 1):
             self.phi[j] = d[0]
             d = d[:-1] - d[1:]
-        self.psi[: k + 1] = h * np.arange(1, k + 2)
+        self.psi[: k + 1] = [h * (i + 1) for i in range(k + 1)]
         self.k = self.kold = k
         self.hold = self.h = h
         self.ns = 0
@@ -350,7 +352,7 @@ class BDF:
                     gamma[i] = gamma[i - 1] + alpha[i - 1] / h
                 psi[k] = temp1
             alphas = -sum(1.0 / i for i in range(1, kp1))
-            alpha0 = -float(alpha[:k].sum())
+            alpha0 = -sum(alpha[:k])
             cj = -alphas / h
             # DASSL: a rate estimate is only trusted for the cj it was made with
             if cj != self.cj:
@@ -362,7 +364,7 @@ class BDF:
             if ratio < lo or ratio > 1.0 / lo:
                 self.jcalc = -1
             if kp1 >= ns + 1:
-                phi[ns:kp1] *= beta[ns:kp1, None]
+                phi[ns:kp1] *= np.array(beta[ns:kp1])[:, None]
             t_new = self.t + h
             # error-test weights: INDEX2 variables excluded or scaled by h
             if self.has_i2:
@@ -385,7 +387,7 @@ class BDF:
             # --- predict and correct (blocks 300-375) ---
             while True:
                 y = phi[:kp1].sum(axis=0)
-                yp = gamma[1:kp1] @ phi[1:kp1]
+                yp = np.dot(gamma[1:kp1], phi[1:kp1])
                 pnorm = self._wrms(y, self.iw)
                 status = self._correct(t_new, y, yp, cj, pnorm)
                 if status == 1 and self.jcalc == 1:
@@ -420,7 +422,7 @@ class BDF:
             # --- failure: restore the history (block 600) ---
             self.phase = 1
             if kp1 >= ns + 1:
-                phi[ns:kp1] /= beta[ns:kp1, None]
+                phi[ns:kp1] /= np.array(beta[ns:kp1])[:, None]
             for i in range(1, kp1):
                 psi[i - 1] = psi[i] - h
             if status == 0:
