@@ -10,8 +10,10 @@ import pytest
 import bondflow
 from bondflow import plugins
 from bondflow.testing import check_components
-from bondflow_electrical import Capacitor, Resistor, plugin
+from bondflow_electrical import Capacitor, Resistor
 from bondflow_electrical.plugin import COMPONENTS
+
+from .helpers_electrical import electrical_plugin
 
 
 def test_contract_kit_passes_for_every_component():
@@ -20,6 +22,16 @@ def test_contract_kit_passes_for_every_component():
     for name in ("Resistor", "Capacitor", "Inductor", "IdealTransformer", "DCMotor", "Rotor", "EMF",
                  "IdealDiode", "ShockleyDiode", "NPN"):
         assert report.status(name, "energy") == {"ok"}, name
+
+
+def test_check_plugin_passes_through_the_plugin_manager():
+    """check_plugin as a user runs it (installed, or this source tree registered in-process)."""
+    from bondflow.testing import check_plugin
+
+    with electrical_plugin("electrical-contract") as name:
+        report = check_plugin(name)
+    assert report.ok
+    assert {f.component.split("[")[0] for f in report.findings} >= set(COMPONENTS)
 
 
 def test_entry_points_declare_exactly_the_registered_names():
@@ -31,12 +43,11 @@ def test_entry_points_declare_exactly_the_registered_names():
 
 
 def test_hook_registers_through_the_plugin_manager():
-    plugins.register_plugin(plugin, "electrical-test", "0.1.0")
-    try:
+    with electrical_plugin("electrical-test"):
         assert plugins.get_component("Resistor") is Resistor
         assert plugins.get_component("ElectricalGround").__name__ == "Ground"
-    finally:
-        plugins.unregister_plugin("electrical-test")
+        assert plugins.get_component("Resistor").provider == "bondflow-electrical" or \
+            plugins.provider_of("Resistor").name == "electrical-test"
 
 
 @pytest.mark.parametrize("name", sorted(COMPONENTS))

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bondflow import plugins, scenes
-from bondflow_electrical import plugin
+from bondflow import scenes
 
+from .helpers_electrical import electrical_plugin
 from .test_electrical_rectifier import closed_form_events
 from .test_electrical_rlc import rlc_closed_form
 
@@ -18,13 +18,8 @@ EXAMPLES = Path(__file__).parents[1] / "examples"
 
 @pytest.fixture(scope="module", autouse=True)
 def electrical_registered():
-    """Use the installed plugin if its entry points are there, else register it in-process."""
-    if "Resistor" in plugins.registry():
+    with electrical_plugin("electrical-scenes"):
         yield
-        return
-    plugins.register_plugin(plugin, "electrical-scenes", "0.1.0")
-    yield
-    plugins.unregister_plugin("electrical-scenes")
 
 
 def run(name: str, tmp_path):
