@@ -289,6 +289,7 @@ class PluginManager:
 
             infos.insert(0, PluginInfo("core", CORE_DIST, __version__, CORE_MODULE,
                                        declared=tuple(builtins.NAMES)))
+        infos.sort(key=lambda i: (i.module != CORE_MODULE, _norm(i.distribution), i.name))
         for info in infos:
             self._add(info)
 

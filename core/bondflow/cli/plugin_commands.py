@@ -163,7 +163,8 @@ def describe(name: str, effects: list[str] | None = None, domain: str = "electri
     eff = [f"{e}{' (default)' if e in cls.default_effects else ''}: {d}" for e, d in cls.effects.items()]
     lines += _section("Effects", eff)
     chosen = effects if effects is not None else list(cls.default_effects)
-    title = f"Equations (effects: {', '.join(chosen) or 'none'}; generic ports as {domain})"
+    generic = any(isinstance(p, Power) and p.domain is None for p in cls.ports)
+    title = f"Equations (effects: {', '.join(chosen) or 'none'}" + (f"; generic ports as {domain})" if generic else ")")
     lines += _section(title, equation_lines(cls, effects, domain), empty="none")
     return "\n".join(lines).rstrip() + "\n"
 
