@@ -97,7 +97,7 @@ class InitRecord:
 
 def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np.ndarray:
     if a.shape[0] <= DENSE_MAX_N:
-        ad = a.toarray()
+        ad = a.toarray() if sp.issparse(a) else a
         if least_squares:
             return sla.lstsq(ad, b, check_finite=False)[0]
         return sla.solve(ad, b, check_finite=False)
@@ -228,9 +228,17 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     for it in range(MAX_ITERS):
         # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
         # linear in y' and taken as independent of y (quasi-Newton there).
-        m_d = pn @ jyp[:, ypcols] + pc @ jy[:, ypcols]
-        m_y = pn @ jy[:, ycols]
-        mat = sp.hstack([m_d, m_y], format="csc")
+        if n <= DENSE_MAX_N:
+            # small systems: dense arrays (scipy sparse slicing costs ~50 us a call)
+            jyd, jypd = jy.toarray(), jyp.toarray()
+            mat = np.empty((n, nd + ny))
+            mat[:, :nd] = np.where(is_c[:, None], jyd[:, ypcols], jypd[:, ypcols])
+            mat[:, nd:] = jyd[:, ycols]
+            mat[is_c, nd:] = 0.0
+        else:
+            m_d = pn @ jyp[:, ypcols] + pc @ jy[:, ypcols]
+            m_y = pn @ jy[:, ycols]
+            mat = sp.hstack([m_d, m_y], format="csc")
         try:
             # dense: least squares, so a DAE whose classification leaves the
             # matrix singular (algebraic relations hidden in combinations of
@@ -275,8 +283,9 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             fa = res(t, y, yp)
             fat = (res(t + dt, y, yp)[arow] - fa[arow]) / dt
             jy, _ = jacs(y, yp)
-            ja = jy[arow][:, avar]
-            rhs = -(fat + jy[arow][:, dvar] @ yp[dvar] + jy[arow][:, ivar] @ yp[ivar])
+            jya = jy.toarray()[arow] if n <= DENSE_MAX_N else jy[arow]
+            ja = jya[:, avar]
+            rhs = -(fat + jya[:, dvar] @ yp[dvar] + jya[:, ivar] @ yp[ivar])
             ypa = _lin_solve(ja, rhs)
             if np.all(np.isfinite(ypa)):
                 yp[avar] = ypa
