@@ -11,7 +11,8 @@ import bondflow.plugins as p
 names = list(p.registry())
 infos = {i.distribution: dict(name=i.name, version=i.version, status=i.status, declared=list(i.declared),
                               error=i.error) for i in p.list_plugins()}
-print(json.dumps(dict(names=names, infos=infos,
+print(json.dumps(dict(names=names, infos=infos, provider=p.provider_of("TwOther").label,
+                      trace=[line for line in p.trace() if "bondflow-tw" in line],
                       imported=sorted(m for m in sys.modules if m.startswith("bondflow_tw")))))
 """
 
@@ -21,6 +22,8 @@ def test_discovery_reads_metadata_only(model_run):
     assert out["imported"] == []  # listing every name imported no plugin
     for n in ("TwCapacity", "TwConductance", "TwOther", "TwBroken", "TwBadReg", "TwClash", "TwOnlyA", "C"):
         assert n in out["names"]
+    assert out["provider"] == "bondflow-twother 0.4.0"  # who provides a name, still without import
+    assert any(line.startswith("discovered bondflow-twgood 1.2.3 plugin 'twgood'") for line in out["trace"])
     good = out["infos"]["bondflow-twgood"]
     assert good == dict(name="twgood", version="1.2.3", status="not loaded",
                         declared=["TwCapacity", "TwConductance"], error="")
@@ -43,7 +46,7 @@ res = solve(dae, 4.0, rtol=1e-8, atol=1e-10)
 print(json.dumps(dict(listing=listing, S_end=float(res["body.S"][-1]), t_end=float(res.t[-1]),
                       imported=sorted(k for k in sys.modules if k.startswith("bondflow_tw")),
                       loaded=sorted(i.distribution for i in p.loaded_plugins()),
-                      provider=cap.provider)))
+                      provider=cap.provider, trace=p.trace())))
 """
 
 
@@ -60,6 +63,8 @@ def test_model_imports_only_the_plugin_it_uses_and_simulates(model_run):
     assert out["imported"] == ["bondflow_twgood", "bondflow_twgood.plugin"]
     assert "bondflow-twother" not in out["loaded"] and "bondflow-twbroken" not in out["loaded"]
     assert out["provider"] == "bondflow-twgood"
+    assert any("bondflow-twgood 1.2.3 provides TwCapacity = bondflow_twgood.plugin.TwCapacity" in line
+               for line in out["trace"])
     # S' = -G (T0 + S/C - 300) = -(G/C) S: S(t) = S0 exp(-t G/C), G/C = 0.25 1/s
     assert out["t_end"] == pytest.approx(4.0)
     assert out["S_end"] == pytest.approx(10.0 * math.exp(-1.0), rel=1e-5)
