@@ -7,10 +7,11 @@ flow delivered leaves the source).
 
 Waveforms with a jump or a corner (step, pulse, piecewise-linear, a delayed
 sine) declare their switching instants as events, so the solver restarts
-exactly there instead of stepping over a discontinuity. The step, sine and
-PWL values are functions of time; the pulse level is a mode toggled at its
-edges (its edges come from sine zero crossings, which would round to the wrong
-side of a floor()-based formula).
+exactly there instead of stepping over a discontinuity, and switch their law
+through a mode changed only at those events (``on``, ``high``, ``segment``), so
+the residual is smooth between events. The pulse edges are the rising zero
+crossings of gated sines (a floor()-based formula of t could round to the wrong
+side of an edge at the located event time).
 """
 
 from __future__ import annotations
@@ -72,6 +73,8 @@ class _Started:
         ctx.modes["on"] = 1.0
 
     def mode_initial(self, mode):
+        if mode.name in self.values:
+            return float(self.values[mode.name])
         return 1.0 if _si(self, "start", "s") <= 0.0 else 0.0
 
 
