@@ -55,7 +55,7 @@ import pluggy
 from . import hookspecs
 
 __all__ = ["get_component", "registry", "list_plugins", "loaded_plugins", "provider_of", "trace", "reset",
-           "register_plugin", "unregister_plugin", "load_domain", "effects", "PluginInfo", "PluginError",
+           "register_plugin", "unregister_plugin", "load_domain", "effects", "warnings", "PluginInfo", "PluginError",
            "PluginLoadError", "PluginClashError", "UnknownComponentError", "GROUP", "COMPONENT_GROUP",
            "DOMAIN_GROUP", "ENV_ALLOW", "ENV_BLOCK"]
 
@@ -218,6 +218,7 @@ class PluginManager:
         self.effect_docs: dict[str, str] = {}
         self.clashes: dict[str, list[str]] = {}  # name -> plugin keys that registered it
         self.events: list[str] = []
+        self.warnings: list[str] = []  # problems of the environment (e.g. a variable naming no plugin)
         self.allow = _env_list(ENV_ALLOW)
         self.block = _env_list(ENV_BLOCK)
         self._discover()
@@ -292,6 +293,15 @@ class PluginManager:
         infos.sort(key=lambda i: (i.module != CORE_MODULE, _norm(i.distribution), i.name))
         for info in infos:
             self._add(info)
+        known = {_norm(x) for i in infos for x in (i.name, i.distribution)}
+        for var, names in ((ENV_ALLOW, self.allow), (ENV_BLOCK, self.block)):
+            for n in names:
+                if _norm(n) not in known:
+                    msg = (f"{var} names {n!r}, which is no installed plugin; plugins are "
+                           f"{sorted(i.name for i in infos)}")
+                    self.warnings.append(msg)
+                    self._trace(msg)
+                    log.warning(msg)
 
     # -- loading
     def _load(self, key: str) -> PluginInfo:
@@ -606,6 +616,11 @@ def load_domain(name: str) -> bool:
 def effects() -> dict[str, str]:
     """Effect names declared by the loaded plugins (``register.effect``) -> description."""
     return dict(_manager().effect_docs)
+
+
+def warnings() -> list[str]:
+    """Problems that belong to no one plugin, e.g. ``BONDFLOW_PLUGINS`` naming a plugin that is not installed."""
+    return list(_manager().warnings)
 
 
 def trace() -> list[str]:

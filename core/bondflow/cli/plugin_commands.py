@@ -208,6 +208,8 @@ def summary_lines(cls: type) -> list[str]:
 def run_list(args: argparse.Namespace) -> int:
     infos = plugins.list_plugins(load=not args.names)
     failed = 0
+    for w in plugins.warnings():
+        print(f"warning: {w}")
     for info in infos:
         print(f"{info.label}  plugin {info.name!r} ({info.module})  [{info.status}]")
         if info.error:

@@ -193,3 +193,18 @@ def test_component_names_hook_is_checked_against_registrations(fresh_manager):
     finally:
         for n in ("names-good", "names-bad"):
             plugins.unregister_plugin(n)
+
+
+def test_variables_naming_no_plugin_are_warned_about(monkeypatch, capsys):
+    from bondflow.cli import main
+
+    monkeypatch.setenv(plugins.ENV_ALLOW, "electrcal")
+    plugins.reset()
+    try:
+        assert any("BONDFLOW_PLUGINS names 'electrcal', which is no installed plugin" in w
+                   for w in plugins.warnings())
+        assert main(["plugins", "--names"]) == 0
+        assert "warning: BONDFLOW_PLUGINS names 'electrcal'" in capsys.readouterr().out
+    finally:
+        monkeypatch.delenv(plugins.ENV_ALLOW)
+        plugins.reset()
