@@ -244,7 +244,10 @@ def compile_model(root: Model) -> CompiledDAE:
         for off in (0, 1):  # effort, flow
             raw = base + off * sizes_pid[has]
             cand_var.append(raw_to_var[raw])
-            cand_q.append(quality_pid[has])
+            # a canonical name must read the variable with sign +1 (value = sign * y): an alias whose
+            # sign is -1 (e.g. one of two ports on a 0-junction, flows opposite) is a last resort
+            sign = raw_sign[raw].astype(np.int64) * (pid_sign[has] if off else 1)
+            cand_q.append(quality_pid[has] + 4 * (sign < 0))
             cand_pid.append(has)
             cand_k.append(np.full(len(has), 2 * k + off))
     quality = np.full(n_var, 9, dtype=np.int64)
