@@ -129,18 +129,23 @@ class BDF:
        yp (m, n)).
     4. ``restart(t, y, yp, h)`` drops the history (after an event) and starts
        again at order 1.
-    5. Error control: weighted RMS norm with weights rtol*|y| + atol; INDEX2
-       variables excluded from the local error test (``index2="exclude"``,
-       the Newton test still includes them) or their error multiplied by h
-       (``index2="scale"``).
-    6. Iteration matrix reuse (DASSL): refactor when cj/cjold leaves
-       [0.6, 1.667], after a convergence failure with a stale matrix, or
-       after a convergence failure; a stale-matrix Newton step is scaled by
-       2/(1 + cj/cjold).
+    5. Error control: weighted RMS norm with weights rtol*|y| + atol
+       (updated after every step); INDEX2 variables excluded from the local
+       error test (``index2="exclude"``; the Newton test still includes
+       them) or their error multiplied by h (``index2="scale"``). After a
+       Newton failure dominated by an INDEX2 variable, the Newton test
+       weighs INDEX2 variables by h for ``I2_RELAX_STEPS`` steps.
+    6. Iteration matrix reuse (DASSL): a new dF/dy + cj dF/dy' and LU when
+       cj/cjold leaves [0.6, 1.667] and after any convergence failure (with
+       a stale matrix the step is first retried with a fresh one); a
+       Newton step with a stale matrix is scaled by 2/(1 + cj/cjold).
     7. Counters: ``nst`` steps, ``netf`` error-test failures, ``ncfn``
-       convergence failures, ``nre`` residual evaluations, ``nje`` Jacobian
-       (iteration matrix) evaluations, ``nlu`` LU factorisations, ``nni``
-       Newton iterations.
+       convergence failures (singular matrices included), ``nre`` residual
+       evaluations, ``nje`` Jacobian (iteration matrix) evaluations, ``nlu``
+       LU factorisations, ``nni`` Newton iterations.
+    8. Diagnostics: ``set_history`` starts from exact past values at a
+       constant step and ``fixed_step = True`` keeps step and order and
+       skips the error test (for order-of-convergence tests).
     """
 
     def __init__(self, dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, t_stop: float, *,

@@ -104,6 +104,32 @@ def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np
     return spla.splu(sp.csc_matrix(a)).solve(b)
 
 
+
+def _project_dense(jd: np.ndarray, ja: np.ndarray, r: np.ndarray, wd: np.ndarray, wa: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The step of phase A: min ||W_d dy_d|| subject to J_d dy_d + J_a dy_a = -r, dy_a unpenalised.
+
+    The differential variables move only by the part of the residual that the algebraic
+    variables cannot absorb (its component orthogonal to range(J_a)); the algebraic ones then
+    take the rest (minimum norm in their weights). A finite weight on dy_a instead lets the
+    differential variables move whenever an algebraic variable starts at zero (weight 1/atol).
+    """
+    nr = len(r)
+    if ja.shape[1]:
+        u, sv, _ = sla.svd(ja, full_matrices=True, check_finite=False)
+        rank = int(np.sum(sv > max(ja.shape) * UROUND * (sv[0] if len(sv) else 0.0)))
+        u_perp = u[:, rank:]
+    else:
+        u_perp = np.eye(nr)
+    if u_perp.shape[1] and jd.shape[1]:
+        z = sla.lstsq(u_perp.T @ (jd / wd), -(u_perp.T @ r), check_finite=False)[0]
+        dyd = z / wd
+    else:
+        dyd = np.zeros(jd.shape[1])
+    rest = -r - jd @ dyd
+    dya = sla.lstsq(ja / wa, rest, check_finite=False)[0] / wa if ja.shape[1] else np.zeros(0)
+    return dyd, dya
+
 def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
                     rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8
                     ) -> tuple[np.ndarray, np.ndarray, InitRecord]:
@@ -167,17 +193,16 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             # min ||W_d dy_d||^2 (+ a much cheaper ||W_a dy_a||^2) s.t. J_d dy_d + J_a dy_a = -r, as the
             # minimum-norm solution in scaled unknowns z = W dy; scaling the columns keeps it well
             # conditioned where a KKT matrix with W^2 in it is not
-            m_s = sp.hstack([jd @ sp.diags(1.0 / wd), ja @ sp.diags(ALG_FREEDOM / wa)], format="csc")
             try:
-                if m_s.shape[1] <= LSTSQ_DENSE_MAX:
-                    z = sla.lstsq(m_s.toarray(), -r, check_finite=False)[0]
+                if nd + na <= LSTSQ_DENSE_MAX:
+                    dyd, dya = _project_dense(jd.toarray(), ja.toarray(), r, wd, wa)
                 else:
+                    m_s = sp.hstack([jd @ sp.diags(1.0 / wd), ja @ sp.diags(ALG_FREEDOM / wa)], format="csc")
                     z = spla.lsqr(m_s, -r, atol=1e-14, btol=1e-14, iter_lim=10 * m_s.shape[1])[0]
+                    dyd, dya = z[:nd] / wd, z[nd:] * ALG_FREEDOM / wa
             except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
                 raise InitError(f"t = {t:.6g}: projection onto the constraints failed ({exc}); "
                                 "the constraint rows may be dependent or not involve differential variables") from exc
-            sol = np.concatenate([z[:nd] / wd, z[nd:] * ALG_FREEDOM / wa])
-            dyd, dya = sol[:nd], sol[nd:nd + na]
             y[cols_d] += dyd
             y[cols_a] += dya
             rec.iterations += 1
