@@ -98,3 +98,24 @@ def test_dense_output_respects_resets():
     assert np.max(np.abs(r.sol(ts)[:, 0] - exact)) < 1e-6
     before = np.linspace(0.0, ti[0], 9)
     assert np.max(np.abs(r.sol(before)[:, 0] - (1 - 0.5 * 9.81 * before ** 2))) < 1e-6
+
+
+def test_event_directions_are_honoured():
+    """The same height function with direction +1 (rising only) never
+    fires for a falling ball; with 0 it fires at the first impact."""
+
+    class Rising(Ball):
+        def __init__(self):
+            super().__init__()
+            self.event_directions = np.array([1], dtype=np.int8)
+
+    class Both(Ball):
+        def __init__(self):
+            super().__init__()
+            self.event_directions = np.array([0], dtype=np.int8)
+
+    r = solve(Rising(), 0.6)
+    assert r.success and r.events == []
+    assert r["ball.h"][-1] < 0  # fell through: no event was asked for
+    b = solve(Both(), 0.6)
+    assert [round(ev.t, 8) for ev in b.events] == [round(float(np.sqrt(2 / 9.81)), 8)]

@@ -587,8 +587,13 @@ class BDF:
         if kold < maxord:
             phi[kp1] = e
         phi[k] += e
-        # phi_j += phi_{j+1} for j = k-1 .. 0, i.e. suffix sums
-        np.cumsum(phi[k::-1], axis=0, out=phi[k::-1])
+        # phi_j += phi_{j+1} for j = k-1 .. 0, i.e. suffix sums (one call for
+        # small n; for large n the overlapping reversed view makes numpy buffer)
+        if self.n <= 500:
+            np.cumsum(phi[k::-1], axis=0, out=phi[k::-1])
+        else:
+            for j in range(k - 1, -1, -1):
+                phi[j] += phi[j + 1]
         self.t = t_new
         self.y = y
         self.yp = yp
