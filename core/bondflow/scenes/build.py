@@ -12,6 +12,7 @@ caused it.
 
 from __future__ import annotations
 
+import gc
 import re
 from dataclasses import dataclass, field
 from typing import Any
@@ -338,6 +339,14 @@ class Builder:
     def endpoint(self, model: Model, text: str, conn: Connection, kind: str, where: str) -> Any:
         parts = text.split(".")
         node: Any = model
+        if len(parts) == 2:  # the common case, "child.port": no messages to prepare
+            child = model.children.get(parts[0])
+            if isinstance(child, Component) and not isinstance(child, Junction):
+                for spec in child.port_specs():
+                    if spec.name == parts[1]:
+                        if spec.kind != kind:
+                            break  # reported below
+                        return PortRef(child, parts[1], spec)
         here = f"{where}{conn.a} -> {conn.b}" if conn.a != conn.b else f"{where}{text}"
         for i, part in enumerate(parts):
             last = i == len(parts) - 1
@@ -484,6 +493,16 @@ class Builder:
                                       f"{', '.join(sorted(scope.offered)) or 'no effects'}")
 
     def build(self) -> Built:
+        # many small objects: the cyclic collector would rescan them all again and again (superlinear)
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return self._build()
+        finally:
+            if enabled:
+                gc.enable()
+
+    def _build(self) -> Built:
         root = Model(self.spec.name if self.spec.name.isidentifier() else None)
         scene_scope = EffectScope("[effects]", self.spec.effects_on, self.spec.effects_off)
         if scene_scope.on or scene_scope.off:
