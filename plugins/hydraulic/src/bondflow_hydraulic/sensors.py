@@ -1,0 +1,44 @@
+"""Ideal hydraulic sensors: pressure (draws no flow) and volume flow (in line, no pressure drop)."""
+
+from __future__ import annotations
+
+from bondflow import Component, Signal
+
+from .interfaces import OnePort, hport
+
+__all__ = ["PressureSensor", "VolumeFlowSensor"]
+
+
+class PressureSensor(OnePort):
+    """The pressure at a point.
+
+    Ports: port (hydraulic); y (signal out, Pa).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: port.f = 0; y = port.e.
+    """
+
+    ports = (hport("port"), Signal("y", "out", "Pa", "pressure"))
+
+    def equations(self, s):
+        return [s.port.f, s.y - s.port.e]
+
+
+class VolumeFlowSensor(Component):
+    """The volume flow through a line, from a to b.
+
+    Ports: a, b (hydraulic); y (signal out, m**3/s).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: a.e = b.e; a.f + b.f = 0; y = a.f.
+    """
+
+    ports = (hport("a"), hport("b"), Signal("y", "out", "m**3/s", "volume flow from a to b"))
+
+    def equations(self, s):
+        return [s.a.e - s.b.e, s.a.f + s.b.f, s.y - s.a.f]
+
+    def energy(self, s):  # in line, no drop: power in at a = power out at b
+        return 0

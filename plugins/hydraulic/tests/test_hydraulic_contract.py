@@ -1,0 +1,31 @@
+"""The contract kit over every component, and the registered names against pyproject.toml."""
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from bondflow import ModelError
+from bondflow.testing import check_components
+from bondflow_hydraulic import Accumulator, Chamber
+from bondflow_hydraulic.plugin import COMPONENTS, NAMES
+
+
+def test_every_component_passes_the_contract_kit():
+    items = dict(COMPONENTS)
+    items["Accumulator"] = Accumulator(Vf=1e-4)  # the gas law needs Vf < V0 at the sample points
+    report = check_components(items, raise_on_failure=False)
+    assert report.ok, "\n".join(map(str, report.failures))
+
+
+def test_entry_point_names_match_the_registered_components():
+    meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert list(meta["project"]["entry-points"]["bondflow.components"]) == list(NAMES)
+    assert meta["project"]["entry-points"]["bondflow"] == {"hydraulic": "bondflow_hydraulic.plugin"}
+
+
+def test_initial_pressure_becomes_the_strain_state():
+    c = Chamber(p="150 bar", beta="1.5 GPa")
+    assert c.values["strain"] == pytest.approx(1.5e7 / 1.5e9)
+    with pytest.raises(ModelError, match="not both"):
+        Chamber(p=1e5, strain=1e-4)
