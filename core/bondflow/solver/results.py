@@ -51,7 +51,8 @@ class Results:
     "failed", "interrupted" or "stopped" (an event asked to stop);
     ``message``; ``stats``: steps, failed_steps, error_test_failures,
     convergence_failures, nre, nje, nlu, newton_iters, events, init_nre,
-    init_nje, time_s; ``events``: list of :class:`EventRecord`; ``initial``:
+    init_nje, time_s, linear_solver ("dense" or "sparse"); ``events``: list
+    of :class:`EventRecord`; ``initial``:
     list of :class:`InitRecord` (the start, then one per event restart);
     ``exception``: the exception text if one ended the run.
     ``result["a.b"]`` is the column (m,) of the variable named "a.b".
