@@ -29,6 +29,18 @@ def parse_unit(unit: str) -> Any:
     return ureg.Unit(unit) if unit else ureg.dimensionless
 
 
+@lru_cache(maxsize=4096)
+def _text_to_si(value: str, unit: str) -> float:
+    """``to_si`` of a string, cached: pint's parser costs about 0.5 ms a call, and scenes repeat their
+    values ("1 kohm") over thousands of instances. Raises on any problem (the caller then reports it)."""
+    q = Quantity(value)
+    if isinstance(q, (int, float)):
+        return float(q)
+    if not isinstance(q, pint.Quantity):
+        raise TypeError(value)
+    return float(q.to(parse_unit(unit)).magnitude)
+
+
 def to_si(value: Any, unit: str, where: str) -> float:
     """Convert ``value`` to a float in the SI unit ``unit``.
 
@@ -39,6 +51,11 @@ def to_si(value: Any, unit: str, where: str) -> float:
         raise UnitError(f"{where}: expected a number in {unit or 'dimensionless'}, got {value!r}")
     if isinstance(value, (int, float)):
         return float(value)
+    if isinstance(value, str):
+        try:
+            return _text_to_si(value, unit)
+        except Exception:  # noqa: BLE001 - the uncached path below reports it, naming ``where``
+            pass
     try:
         q = Quantity(value) if isinstance(value, str) else value
     except Exception as exc:  # pint raises several kinds for unparsable text
