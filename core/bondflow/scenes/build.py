@@ -528,6 +528,11 @@ _VALUE_ERR = re.compile(r"^([\w.]+): (?:parameter|initial value of) '(\w+)'")
 def compile_error(exc: Exception, built: Built, spec: SceneSpec) -> SceneError:
     """A compile error (ModelError, UnitError, StructuralError) as a SceneError at the best line."""
     msg = str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
+    from .describe import _pretty  # equations in the components' own names (port.e, not port_e0)
+
+    msg = re.sub(r"([\w.]+) \((\w+): (.*?) = 0\)",
+                 lambda m_: f"{m_.group(1)} ({m_.group(2)}: {_pretty(m_.group(3), built.leaves.get(m_.group(1)))} = 0)",
+                 msg)
     m = _VALUE_ERR.match(msg)
     if m and m.group(1) in built.entries:
         path, key = m.group(1), m.group(2)
