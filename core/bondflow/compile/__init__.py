@@ -114,6 +114,33 @@ def compile_model(root: Model) -> CompiledDAE:
     row_junction = np.repeat(np.asarray(junctions, dtype=np.int64), j_size)
     n_port_vars = int(raw_to_var.max()) + 1 if n_raw else 0
     raw_sign = raw_sign.astype(np.int8)
+    # canonical names: prefer a component port over a junction's, and a bond's head over its tail;
+    # then orient each unknown so that its canonical name reads it with sign +1 (value = sign * y)
+    n_pid = len(flat.pid_leaf)
+    is_junction = np.array([isinstance(leaves[i], Junction) for i in flat.pid_leaf], dtype=np.int64)
+    quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
+    cand_var, cand_q, cand_pid, cand_k, cand_s = [], [], [], [], []
+    for k in range(int(sizes_pid.max()) if n_pid else 0):
+        has = np.flatnonzero(sizes_pid > k)
+        base = bond_base[pid_bond[has]] + k
+        for off in (0, 1):  # effort, flow
+            raw = base + off * sizes_pid[has]
+            cand_var.append(raw_to_var[raw])
+            cand_q.append(quality_pid[has])
+            cand_s.append(raw_sign[raw].astype(np.int64) * (pid_sign[has] if off else 1))
+            cand_pid.append(has)
+            cand_k.append(np.full(len(has), 2 * k + off))
+    best_port_label: list[tuple[int, int, int, int]] = []
+    if cand_var:
+        cv, cq, cpid, ck, cs = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k, cand_s))
+        order = np.lexsort((cq, cv))
+        cv, cq, cpid, ck, cs = cv[order], cq[order], cpid[order], ck[order], cs[order]
+        first = np.flatnonzero(np.r_[True, cv[1:] != cv[:-1]])
+        flip = np.zeros(n_port_vars, dtype=bool)
+        flip[cv[first][cs[first] < 0]] = True
+        raw_sign = np.where(flip[raw_to_var], -raw_sign, raw_sign).astype(np.int8)
+        kept = (kept[0], kept[1], np.where(flip[kept[1]], -kept[2], kept[2]))
+        best_port_label = list(zip(cv[first].tolist(), cq[first].tolist(), cpid[first].tolist(), ck[first].tolist()))
     # signal inputs alias their source output
     sig_in: dict[tuple[int, str], int] = {key: sig_raw[src] for key, src in flat.signal_src.items()}
 
@@ -230,38 +257,16 @@ def compile_model(root: Model) -> CompiledDAE:
     jleaves = row_junction[kept_ids].tolist()
     n_eq = row + len(kept_ids)
 
-    # names and units of the port and signal variables: prefer a component port over a junction's,
-    # and a bond's head over its tail
+    # names and units of the port and signal variables (chosen above)
     names: list[str | None] = [None] * n_var
     units = [""] * n_var
-    n_pid = len(flat.pid_leaf)
-    is_junction = np.array([isinstance(leaves[i], Junction) for i in flat.pid_leaf], dtype=np.int64)
-    quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
-    cand_var, cand_q, cand_pid, cand_k = [], [], [], []
-    for k in range(int(sizes_pid.max()) if n_pid else 0):
-        has = np.flatnonzero(sizes_pid > k)
-        base = bond_base[pid_bond[has]] + k
-        for off in (0, 1):  # effort, flow
-            raw = base + off * sizes_pid[has]
-            cand_var.append(raw_to_var[raw])
-            # a canonical name must read the variable with sign +1 (value = sign * y): an alias whose
-            # sign is -1 (e.g. one of two ports on a 0-junction, flows opposite) is a last resort
-            sign = raw_sign[raw].astype(np.int64) * (pid_sign[has] if off else 1)
-            cand_q.append(quality_pid[has] + 4 * (sign < 0))
-            cand_pid.append(has)
-            cand_k.append(np.full(len(has), 2 * k + off))
     quality = np.full(n_var, 9, dtype=np.int64)
-    if cand_var:
-        cv, cq, cpid, ck = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k))
-        order = np.lexsort((cq, cv))
-        cv, cq, cpid, ck = cv[order], cq[order], cpid[order], ck[order]
-        first = np.flatnonzero(np.r_[True, cv[1:] != cv[:-1]])
-        for v, q, p, kk in zip(cv[first].tolist(), cq[first].tolist(), cpid[first].tolist(), ck[first].tolist()):
-            k, letter = divmod(kk, 2)
-            d = flat.pid_domain[p]
-            names[v] = _port_label(flat, p, k, "ef"[letter])
-            units[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
-            quality[v] = q
+    for v, q, p, kk in best_port_label:
+        k, letter = divmod(kk, 2)
+        d = flat.pid_domain[p]
+        names[v] = _port_label(flat, p, k, "ef"[letter])
+        units[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
+        quality[v] = q
     for (i, pname), raw in sig_raw.items():
         v = raw_to_var[raw]
         spec = leaves[i].port_spec(pname)

@@ -249,3 +249,23 @@ def test_kernels_pickle_and_rebuild(rng):
     clone = pickle.loads(pickle.dumps(dae))
     assert np.array_equal(clone.residual(0.3, y, yp), dae.residual(0.3, y, yp))
     assert (clone.jacobian(0.3, y, yp, 2.0) != dae.jacobian(0.3, y, yp, 2.0)).nnz == 0
+
+
+def test_canonical_names_read_their_variable_with_sign_plus_one():
+    """A source's port is a bond's tail: its power-in flow is minus the bond's flow. Its canonical
+    name must still read the unknown as it is (value = +y), in the results and everywhere else."""
+    from bondflow.solver import solve
+
+    m = Model("sf")
+    z = m.add("z", Zero(domain="electrical"))
+    m.add("src", SF(F=1.0))
+    m.add("r", R(R=2.0))
+    m.connect(m.src.port, z)
+    m.connect(z, m.r.port)
+    dae = m.compile()
+    for name in dae.names:
+        assert dae.lookup(name)[1] == 1, name
+    res = solve(dae, 1.0)
+    assert res["src.port.f"][-1] == pytest.approx(-1.0)  # power-in: the source delivers 1 A
+    assert res["r.port.f"][-1] == pytest.approx(1.0)
+    assert res["r.port.e"][-1] == pytest.approx(2.0)
