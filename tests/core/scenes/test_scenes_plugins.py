@@ -51,6 +51,7 @@ SCRIPT = textwrap.dedent('''
     scene.compile()
     listed = sorted(plugins.registry())
     print(json.dumps({"imported": "bondflow_fakeplug" in sys.modules, "listed": "Heater" in listed,
+                      "plugin_modules": sorted(m for m in sys.modules if m.startswith("bondflow_")),
                       "loaded": sorted(p.label for p in plugins.loaded_plugins())}))
 ''')
 
@@ -75,6 +76,7 @@ def test_unused_plugin_is_never_imported(tmp_path):
     assert out["imported"] is False       # ... but never imported
     assert not (tmp_path / "marker").exists()
     assert not any("fakeplug" in x for x in out["loaded"])
+    assert out["plugin_modules"] == []     # nor any other installed plugin (e.g. bondflow_electrical)
 
 
 def test_used_plugin_is_imported(tmp_path):
