@@ -22,8 +22,7 @@ class BeamElement(Component):
     Variables
         l [m], c, s: chord length and direction; t1, t2 [rad]: end rotations relative to the chord;
         N [N], M1, M2 [N m]: axial force and end moments; ul1, wl1, ul2, wl2 [m/s]: node velocities in
-        the chord frame; aa1, at1, aa2, at2 [m/s^2]: their accelerations; Fa1, Ft1, Fa2, Ft2 [N]: the
-        node forces in the chord frame.
+        the chord frame.
     Parameters
         E [Pa], A [m^2], I [m^4], rho [kg/m^3], l0 [m] (undeformed length); eta [s] Kelvin-Voigt time
         constant (effect ``damping``); gx, gy [m/s^2] (effect ``gravity``).
@@ -55,15 +54,7 @@ class BeamElement(Component):
                  Var("ul1", "m/s", 0.0, "node-1 velocity along the chord"),
                  Var("wl1", "m/s", 0.0, "node-1 velocity across the chord"),
                  Var("ul2", "m/s", 0.0, "node-2 velocity along the chord"),
-                 Var("wl2", "m/s", 0.0, "node-2 velocity across the chord"),
-                 Var("aa1", "m/s**2", 0.0, "node-1 acceleration along the chord"),
-                 Var("at1", "m/s**2", 0.0, "node-1 acceleration across the chord"),
-                 Var("aa2", "m/s**2", 0.0, "node-2 acceleration along the chord"),
-                 Var("at2", "m/s**2", 0.0, "node-2 acceleration across the chord"),
-                 Var("Fa1", "N", 0.0, "force on node 1 along the chord"),
-                 Var("Ft1", "N", 0.0, "force on node 1 across the chord"),
-                 Var("Fa2", "N", 0.0, "force on node 2 along the chord"),
-                 Var("Ft2", "N", 0.0, "force on node 2 across the chord"))
+                 Var("wl2", "m/s", 0.0, "node-2 velocity across the chord"))
     effects = EFFECTS
     default_effects = ("geometric_stiffening", "rotary_inertia")
 

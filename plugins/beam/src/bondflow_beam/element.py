@@ -48,8 +48,7 @@ V_NAMES = ("u1", "v1", "w1", "u2", "v2", "w2")
 P_NAMES = ("E", "A", "I", "rho", "l0", "eta", "gx", "gy")
 #: internal variables of the element: chord length [m], direction cosines, end rotations [rad], axial force
 #: [N], end moments [N m], local node velocities [m/s] (axial, transverse)
-CHORD = ("l", "c", "s", "t1", "t2", "N", "M1", "M2", "ul1", "wl1", "ul2", "wl2", "aa1", "at1", "aa2", "at2",
-         "Fa1", "Ft1", "Fa2", "Ft2")
+CHORD = ("l", "c", "s", "t1", "t2", "N", "M1", "M2", "ul1", "wl1", "ul2", "wl2")
 
 
 def consistent_mass(m, l, rhoI, rotary: bool) -> sympy.Matrix:
@@ -96,8 +95,9 @@ def derive(effects: frozenset[str]):
     vd = [_sym("der_" + n) for n in V_NAMES]
     E, A, I, rho, l0, eta, gx, gy = (_sym(n) for n in P_NAMES)
     x1, y1, a1, x2, y2, a2 = q
-    l, c, s, t1, t2, N, M1, M2, ul1, wl1, ul2, wl2, aa1, at1, aa2, at2, Fa1, Ft1, Fa2, Ft2 = (
-        _sym(n) for n in CHORD)
+    # no internal variable may depend on accelerations: it would act like an index-2 variable in the
+    # error test (its BDF error estimate does not shrink with h)
+    l, c, s, t1, t2, N, M1, M2, ul1, wl1, ul2, wl2 = (_sym(n) for n in CHORD)
     kb = E * I / l0
     gs = "geometric_stiffening" in effects
     eps = (l - l0) / l0 + ((2 * t1**2 - t1 * t2 + 2 * t2**2) / 30 if gs else 0)
@@ -119,7 +119,7 @@ def derive(effects: frozenset[str]):
     vperp = [wl1, -ul1, 0, wl2, -ul2, 0]
     al_def = [c * vd[0] + s * vd[1], -s * vd[0] + c * vd[1], vd[2], c * vd[3] + s * vd[4], -s * vd[3] + c * vd[4],
               vd[5]]
-    al = [aa1, at1, vd[2], aa2, at2, vd[5]]
+    al = al_def
     bdot = (wl2 - wl1) / l
     Mvl = [sum(M[r, k] * vl[k] for k in range(6)) for r in range(6)]
     inner = [sum(M[r, k] * (al[k] + bdot * vperp[k]) for k in range(6)) for r in range(6)]
@@ -138,7 +138,7 @@ def derive(effects: frozenset[str]):
         fl = [fl[k] + Nr * dll[k] + M1r * dt1[k] + M2r * dt2[k] for k in range(6)]
         D = eta * (E * A * l0 * epsd**2 / 2 + kb * (2 * t1d**2 + 2 * t1d * t2d + 2 * t2d**2))
     fl_def = fl
-    forces = _rotate_to_global(c, s, [Fa1, Ft1, fl[2], Fa2, Ft2, fl[5]])
+    forces = _rotate_to_global(c, s, fl)
     Vg = sympy.Integer(0)
     if "gravity" in effects:
         Vg = -m * (gx * (x1 + x2) + gy * (y1 + y2)) / 2
@@ -146,15 +146,11 @@ def derive(effects: frozenset[str]):
                   forces[3] - m * gx / 2, forces[4] - m * gy / 2, forces[5]]
     def angle(a):  # branch-free rotation of the cross-section from the chord, |.| < pi
         return sympy.atan2(sympy.sin(a) * c - sympy.cos(a) * s, sympy.cos(a) * c + sympy.sin(a) * s)
-    # t_i = a_i - beta, as sin(a_i - t_i - beta) = 0: no branch cut, and cheap; the root nearest the
-    # start (t_i = 0 for the straight beam) is followed
     internal_eqs = [l - sympy.sqrt((x2 - x1)**2 + (y2 - y1)**2), l * c - (x2 - x1), l * s - (y2 - y1),
-                    sympy.sin(a1 - t1) * c - sympy.cos(a1 - t1) * s, sympy.sin(a2 - t2) * c - sympy.cos(a2 - t2) * s,
+                    t1 - angle(a1), t2 - angle(a2),
                     N - N_def, M1 - M1_def, M2 - M2_def,
                     ul1 - (c * v[0] + s * v[1]), wl1 - (-s * v[0] + c * v[1]),
-                    ul2 - (c * v[3] + s * v[4]), wl2 - (-s * v[3] + c * v[4]),
-                    aa1 - al_def[0], at1 - al_def[1], aa2 - al_def[3], at2 - al_def[4],
-                    Fa1 - fl_def[0], Ft1 - fl_def[1], Fa2 - fl_def[3], Ft2 - fl_def[4]]
+                    ul2 - (c * v[3] + s * v[4]), wl2 - (-s * v[3] + c * v[4])]
     le = sympy.sqrt((x2 - x1)**2 + (y2 - y1)**2)
     ce, se = (x2 - x1) / le, (y2 - y1) / le
     stage1 = {l: le, c: ce, s: se, ul1: c * v[0] + s * v[1], wl1: -s * v[0] + c * v[1],
@@ -162,11 +158,9 @@ def derive(effects: frozenset[str]):
     stage2 = {t1: angle(a1), t2: angle(a2)}
     stage3 = {c: ce, s: se, l: le}
     return {"q": tuple(q), "v": tuple(v), "vdot": tuple(vd), "params": (E, A, I, rho, l0, eta, gx, gy),
-            "internal": (l, c, s, t1, t2, N, M1, M2, ul1, wl1, ul2, wl2, aa1, at1, aa2, at2, Fa1, Ft1, Fa2, Ft2),
-            "forces": tuple(forces),
+            "internal": (l, c, s, t1, t2, N, M1, M2, ul1, wl1, ul2, wl2), "forces": tuple(forces),
             "internal_equations": tuple(internal_eqs), "T": T, "U": U, "D": D, "Vg": Vg,
-            "stages": ({Fa1: fl_def[0], Ft1: fl_def[1], Fa2: fl_def[3], Ft2: fl_def[4]},
-                       {aa1: al_def[0], at1: al_def[1], aa2: al_def[3], at2: al_def[4]}, {M1: M1_def, M2: M2_def}, {N: N_def}, {ul1: stage1[ul1], wl1: stage1[wl1],
+            "stages": ({M1: M1_def, M2: M2_def}, {N: N_def}, {ul1: stage1[ul1], wl1: stage1[wl1],
                        ul2: stage1[ul2], wl2: stage1[wl2]}, stage2, stage3)}
 
 
