@@ -29,6 +29,11 @@ less. What a solver may rely on:
    returns an :class:`EventAction`.
 8. ``set_mode_state(state)`` / ``mode_state()`` save and restore the
    discrete state that ``on_event`` may change (so a solver can roll back).
+9. Optional: ``event_owners`` int (n_events,), the component each event
+   function belongs to. After an event's action a solver fires, at the same
+   instant, the functions of *other* components that the action made cross
+   zero (a cascade); a component's own functions may jump as its mode
+   changes and are left to it. Without it, every unfired function counts.
 
 A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
 defaults.

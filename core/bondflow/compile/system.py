@@ -95,6 +95,9 @@ class CompiledDAE:
         self.n_events = sum(g.kernel.n_events * g.N for g in groups)
         dirs = [np.repeat(np.array(g.kernel.event_directions, dtype=np.int8), g.N) for g in groups if g.kernel.n_events]
         self.event_directions = np.concatenate(dirs) if dirs else np.zeros(0, dtype=np.int8)
+        owners = [np.tile(np.asarray(g.leaves, dtype=np.int64), g.kernel.n_events) for g in groups if g.kernel.n_events]
+        #: the leaf component of each event function (its kernel output is event-major over instances)
+        self.event_owners = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
         self._patterns()
 
     # ----- sparsity -------------------------------------------------------------------------

@@ -22,6 +22,11 @@ from . import bdf as _bdf
 from .events import ChatterGuard, crossings, locate_root, root_tolerance
 from .initial import InitError, InitRecord, consistent_init
 
+#: Events fired at one instant in a cascade (one action making other event functions cross), at most.
+MAX_CASCADE = 20
+#: A cascade crossing must leave zero by more than this (relative): a function that merely sits at zero
+#: at the event (both pairs of a bridge rectifier at the source's zero crossing) does not fire.
+CASCADE_NOISE = 1e-10
 #: The chattering guard stops a run after CHATTER_COUNT events ...
 CHATTER_COUNT = 10
 #: ... within this fraction of the span (bondflow's choice: a run that needs
@@ -300,6 +305,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             if t_eval is not None:
                 ev_pos = int(np.searchsorted(t_eval, t0, side="right"))
         g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
+        owners = getattr(dae, "event_owners", None)  # optional: the component of each event function
         while solver.t < t_end:
             if solver.nst >= max_steps:
                 status = "failed"
@@ -338,33 +344,62 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     y_ev, yp_ev = yy[0], yyp[0]
                     if t_eval is None:
                         out.add(np.array([t_r]), y_ev, yp_ev)
-                    action = dae.on_event(t_r, y_ev.copy(), yp_ev.copy(), fired.copy())
-                    if action is None:
-                        action = EventAction()
-                    n_events += 1
-                    which = np.flatnonzero(fired).tolist()
-                    event_log.append(EventRecord(t_r, which, [ev_names[i] for i in which], action.message,
-                                                 action.stop))
-                    if action.stop:
-                        status = "stopped"
-                        message = f"stopped by event at t = {t_r:.10g}" + (f": {action.message}" if action.message else "")
-                        # the solution ends at the event
-                        solver.t = t_r
-                        solver.y, solver.yp = y_ev.copy(), yp_ev.copy()
-                        break
-                    chat = guard.add(t_r)
-                    if chat:
-                        status, message = "failed", chat
-                        solver.t = t_r
-                        break
-                    y_new = y_ev.copy() if action.y is None else np.array(action.y, dtype=float)
-                    yp_new = yp_ev.copy() if action.yp is None else np.array(action.yp, dtype=float)
-                    try:
-                        y_new, yp_new = do_init(t_r, y_new, yp_new)
-                    except InitError as exc:
-                        status = "failed"
-                        message = f"re-initialisation after the event at t = {t_r:.10g} failed: {exc}"
-                        solver.t = t_r
+                    # An event's action may make other event functions jump across zero at the same
+                    # instant (a step source closing a switch, two diodes in series turning off
+                    # together): fire those too, until none is left.
+                    g_before = np.asarray(g_r, dtype=float)
+                    done = fired.copy()
+                    stopped = False
+                    for _cascade in range(MAX_CASCADE):
+                        action = dae.on_event(t_r, y_ev.copy(), yp_ev.copy(), fired.copy())
+                        if action is None:
+                            action = EventAction()
+                        n_events += 1
+                        which = np.flatnonzero(fired).tolist()
+                        event_log.append(EventRecord(t_r, which, [ev_names[i] for i in which], action.message,
+                                                     action.stop))
+                        if action.stop:
+                            status = "stopped"
+                            message = (f"stopped by event at t = {t_r:.10g}"
+                                       + (f": {action.message}" if action.message else ""))
+                            # the solution ends at the event
+                            solver.t = t_r
+                            solver.y, solver.yp = y_ev.copy(), yp_ev.copy()
+                            stopped = True
+                            break
+                        chat = guard.add(t_r)
+                        if chat:
+                            status, message = "failed", chat
+                            solver.t = t_r
+                            stopped = True
+                            break
+                        y_new = y_ev.copy() if action.y is None else np.array(action.y, dtype=float)
+                        yp_new = yp_ev.copy() if action.yp is None else np.array(action.yp, dtype=float)
+                        try:
+                            y_new, yp_new = do_init(t_r, y_new, yp_new)
+                        except InitError as exc:
+                            status = "failed"
+                            message = f"re-initialisation after the event at t = {t_r:.10g} failed: {exc}"
+                            solver.t = t_r
+                            stopped = True
+                            break
+                        g_after = np.asarray(dae.events(t_r, y_new, yp_new), dtype=float)
+                        # a component's own functions may jump as its mode changes (one armed, the
+                        # other disarmed): only other components' functions join the cascade
+                        mine = np.isin(owners, owners[done]) if owners is not None else done
+                        # and a crossing must hold a little ahead too (along y'), so that roundoff
+                        # around a function that sits at zero at this instant does not count
+                        dt_look = math.copysign(max(0.01 * abs(solver.h_used), 1e3 * root_tolerance(t_r, solver.h)),
+                                                solver.h)
+                        g_ahead = np.asarray(dae.events(t_r + dt_look, y_new + dt_look * yp_new, yp_new), dtype=float)
+                        clear = np.abs(g_after) > CASCADE_NOISE * np.maximum(1.0, np.abs(g_before))
+                        fired = (crossings(g_before, g_after, directions) & crossings(g_before, g_ahead, directions)
+                                 & clear & ~mine)
+                        if not fired.any():
+                            break
+                        done |= fired
+                        g_before, y_ev, yp_ev = g_after, y_new, yp_new
+                    if stopped:
                         break
                     if t_eval is None:
                         out.add(np.array([t_r]), y_new, yp_new)

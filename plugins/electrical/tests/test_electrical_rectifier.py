@@ -135,10 +135,9 @@ def bridge_rectifier():
     return m
 
 
-@pytest.mark.xfail(strict=True, reason="solver has no event iteration: when two series diodes' currents reach "
-                   "zero together, the root finder fires one; the other's current is already <= 0 after the "
-                   "restart, so its falling crossing is never seen and it stays on (see the report of the "
-                   "electrical library)")
+@pytest.mark.xfail(strict=True, reason="when two series diodes' currents reach zero together, the root finder "
+                   "fires one; the other's current is then left within roundoff of zero (Goff * v), which the "
+                   "solver's event cascade does not count as a crossing, so it may stay on for a while")
 def test_bridge_rectifier_switches_diodes_in_pairs():
     dae = bridge_rectifier().compile()
     res = solve(dae, 0.06, rtol=1e-8, atol=1e-10, t_eval=np.linspace(0, 0.06, 61))
