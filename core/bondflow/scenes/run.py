@@ -68,7 +68,11 @@ def solver_settings(spec: SceneSpec, t_end_override: float | None = None) -> dic
             raise src.error(p + ("interval",), f"interval must be positive, got {sim.interval!r}")
         n = int(math.floor(t_end / dt + 1e-9))
         ts = np.arange(n + 1) * dt
-        kw["t_eval"] = ts if abs(ts[-1] - t_end) < 1e-12 * t_end else np.append(ts, t_end)
+        if abs(ts[-1] - t_end) < 1e-9 * t_end:
+            ts[-1] = t_end  # 600 * 0.1 ms is 60.000000000000005 ms: the last output is t_end itself
+        else:
+            ts = np.append(ts, t_end)
+        kw["t_eval"] = ts
     elif sim.times is not None:
         ts = np.array([time_of(v, p + ("times", i), f"times[{i}]") for i, v in enumerate(sim.times)])
         if np.any(np.diff(ts) <= 0) or ts[0] < 0 or ts[-1] > t_end:
