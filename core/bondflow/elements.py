@@ -40,7 +40,14 @@ class OnePort(Component):
 
 
 class C(OnePort):
-    """Linear capacitance (compliance). States: q (displacement). Equations: q' = f, e = q/C."""
+    """Linear capacitance (compliance): electrical capacitor, mechanical spring compliance.
+
+    Ports: port (generic power port, power in).
+    Parameters: C [{port.f} s/{port.e}] = 1.
+    States: q [{port.f} s] = 0 (generalised displacement: charge, elongation, volume).
+    Effects: none.
+    Equations: q' = port.f; port.e = q / C.
+    """
 
     parameters = (Param("C", "{port.f}*s/{port.e}", 1.0, "capacitance / compliance"),)
     states = (State("q", "{port.f}*s", 0.0, "generalised displacement"),)
@@ -50,7 +57,14 @@ class C(OnePort):
 
 
 class I(OnePort):
-    """Linear inertance (inductance, mass). States: p (momentum). Equations: p' = e, f = p/I."""
+    """Linear inertance: inductance, mass, moment of inertia, fluid inertance.
+
+    Ports: port (generic power port, power in).
+    Parameters: I [{port.e} s/{port.f}] = 1.
+    States: p [{port.e} s] = 0 (generalised momentum: flux linkage, momentum).
+    Effects: none.
+    Equations: p' = port.e; port.f = p / I.
+    """
 
     parameters = (Param("I", "{port.e}*s/{port.f}", 1.0, "inertance / inductance / mass"),)
     states = (State("p", "{port.e}*s", 0.0, "generalised momentum"),)
@@ -60,7 +74,14 @@ class I(OnePort):
 
 
 class R(OnePort):
-    """Linear resistance. Equations: e = R f."""
+    """Linear resistance: resistor, damper, laminar restriction.
+
+    Ports: port (generic power port, power in).
+    Parameters: R [{port.e}/{port.f}] = 1.
+    States: none.
+    Effects: none.
+    Equations: port.e = R port.f.
+    """
 
     parameters = (Param("R", "{port.e}/{port.f}", 1.0, "resistance"),)
 
@@ -69,7 +90,14 @@ class R(OnePort):
 
 
 class SE(OnePort):
-    """Effort source. Equations: e = E."""
+    """Effort source.
+
+    Ports: port (generic power port).
+    Parameters: E [{port.e}] = 0.
+    States: none.
+    Effects: none.
+    Equations: port.e = E.
+    """
 
     parameters = (Param("E", "{port.e}", 0.0, "effort"),)
 
@@ -78,7 +106,14 @@ class SE(OnePort):
 
 
 class SF(OnePort):
-    """Flow source; F is the flow leaving the source. Equations: f = -F."""
+    """Flow source; F is the flow leaving the source.
+
+    Ports: port (generic power port).
+    Parameters: F [{port.f}] = 0 (flow delivered).
+    States: none.
+    Effects: none.
+    Equations: port.f = -F (power-in convention).
+    """
 
     parameters = (Param("F", "{port.f}", 0.0, "flow delivered"),)
 
@@ -93,7 +128,14 @@ class TwoPort(Component):
 
 
 class TF(TwoPort):
-    """Transformer. Equations: e1 = m e2, f2 = -m f1 (so e1 f1 + e2 f2 = 0)."""
+    """Transformer (gear, lever, ideal electrical transformer).
+
+    Ports: p1, p2 (generic power ports, power in at both).
+    Parameters: m [{p1.e}/{p2.e}] = 1 (modulus).
+    States: none.
+    Effects: none.
+    Equations: p1.e = m p2.e; p2.f = -m p1.f (so p1.e p1.f + p2.e p2.f = 0).
+    """
 
     parameters = (Param("m", "{p1.e}/{p2.e}", 1.0, "modulus"),)
 
@@ -102,7 +144,14 @@ class TF(TwoPort):
 
 
 class GY(TwoPort):
-    """Gyrator. Equations: e1 = -r f2, e2 = r f1 (so e1 f1 + e2 f2 = 0)."""
+    """Gyrator (electromechanical coupling, e.g. a motor's back-emf constant).
+
+    Ports: p1, p2 (generic power ports, power in at both).
+    Parameters: r [{p1.e}/{p2.f}] = 1 (modulus).
+    States: none.
+    Effects: none.
+    Equations: p1.e = -r p2.f; p2.e = r p1.f (so p1.e p1.f + p2.e p2.f = 0).
+    """
 
     parameters = (Param("r", "{p1.e}/{p2.f}", 1.0, "modulus"),)
 
@@ -111,7 +160,14 @@ class GY(TwoPort):
 
 
 class MTF(TwoPort):
-    """Modulated transformer: modulus from control port m. Equations as TF."""
+    """Modulated transformer: its modulus comes from a control port.
+
+    Ports: p1, p2 (generic power ports, power in); m (signal in, the modulus).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: p1.e = m p2.e; p2.f = -m p1.f.
+    """
 
     ports = (Power("p1"), Power("p2"), Signal("m", "in", "", "modulus"))
 
@@ -120,7 +176,14 @@ class MTF(TwoPort):
 
 
 class MGY(TwoPort):
-    """Modulated gyrator: modulus from control port r. Equations as GY."""
+    """Modulated gyrator: its modulus comes from a control port.
+
+    Ports: p1, p2 (generic power ports, power in); r (signal in, the modulus).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: p1.e = -r p2.f; p2.e = r p1.f.
+    """
 
     ports = (Power("p1"), Power("p2"), Signal("r", "in", "", "modulus"))
 
@@ -129,7 +192,14 @@ class MGY(TwoPort):
 
 
 class MR(OnePort):
-    """Modulated resistance: e = u f, with u from control port u."""
+    """Modulated resistance: the resistance comes from a control port.
+
+    Ports: port (generic power port, power in); u (signal in, the resistance).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: port.e = u port.f.
+    """
 
     ports = (Power("port"), Signal("u", "in", "", "resistance"))
 
@@ -138,7 +208,14 @@ class MR(OnePort):
 
 
 class MSE(OnePort):
-    """Modulated effort source: e = u."""
+    """Modulated effort source.
+
+    Ports: port (generic power port); u (signal in, the effort).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: port.e = u.
+    """
 
     ports = (Power("port"), Signal("u", "in", "", "effort"))
 
@@ -147,7 +224,14 @@ class MSE(OnePort):
 
 
 class MSF(OnePort):
-    """Modulated flow source: f = -u (u leaves the source)."""
+    """Modulated flow source; u is the flow leaving the source.
+
+    Ports: port (generic power port); u (signal in, the flow).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: port.f = -u.
+    """
 
     ports = (Power("port"), Signal("u", "in", "", "flow"))
 
@@ -202,7 +286,14 @@ class LawComponent(OnePort):
 
 
 class NonlinearC(LawComponent):
-    """Capacitance with e = phi(q): ``NonlinearC(law="q/C0 + k3*q**3", C0=..., k3=...)``."""
+    """Capacitance with a nonlinear law e = phi(q): ``NonlinearC(law="q/C0 + k3*q**3", C0=..., k3=...)``.
+
+    Ports: port (generic power port, power in).
+    Parameters: the names the law uses, given by keyword (SI; a quantity is converted to SI base units).
+    States: q [{port.f} s] = 0.
+    Effects: none.
+    Equations: q' = port.f; port.e = phi(q).
+    """
 
     argument = "q"
     states = (State("q", "{port.f}*s", 0.0),)
@@ -212,7 +303,14 @@ class NonlinearC(LawComponent):
 
 
 class NonlinearI(LawComponent):
-    """Inertance with f = phi(p)."""
+    """Inertance with a nonlinear law f = phi(p).
+
+    Ports: port (generic power port, power in).
+    Parameters: the names the law uses, given by keyword (SI).
+    States: p [{port.e} s] = 0.
+    Effects: none.
+    Equations: p' = port.e; port.f = phi(p).
+    """
 
     argument = "p"
     states = (State("p", "{port.e}*s", 0.0),)
@@ -222,7 +320,14 @@ class NonlinearI(LawComponent):
 
 
 class NonlinearR(LawComponent):
-    """Resistance with e = phi(f)."""
+    """Resistance with a nonlinear law e = phi(f), e.g. ``law="a*f*Abs(f)"``.
+
+    Ports: port (generic power port, power in).
+    Parameters: the names the law uses, given by keyword (SI).
+    States: none.
+    Effects: none.
+    Equations: port.e = phi(port.f).
+    """
 
     argument = "f"
 

@@ -60,12 +60,26 @@ class Junction(Component):
 
 
 class Zero(Junction):
-    """0-junction: e_1 = ... = e_k; sum of signed flows = 0 (in: +, out: -)."""
+    """0-junction: one common effort.
+
+    Ports: b1, b2, ... (made as bonds are connected; one domain, scalar or vector).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: e_1 = ... = e_k; sum of signed flows = 0 (a bond pointing in counts +, out -).
+    """
 
     kind = "0"
 
 
 class One(Junction):
-    """1-junction: f_1 = ... = f_k; sum of signed efforts = 0 (in: +, out: -)."""
+    """1-junction: one common flow.
+
+    Ports: b1, b2, ... (made as bonds are connected; one domain, scalar or vector).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: f_1 = ... = f_k; sum of signed efforts = 0 (a bond pointing in counts +, out -).
+    """
 
     kind = "1"

@@ -15,7 +15,14 @@ from .ports import Power, Signal
 
 
 class Constant(Component):
-    """y = k."""
+    """A constant signal.
+
+    Ports: y (signal out).
+    Parameters: k [] = 0.
+    States: none.
+    Effects: none.
+    Equations: y = k.
+    """
 
     ports = (Signal("y", "out"),)
     parameters = (Param("k", "", 0.0, "value"),)
@@ -42,7 +49,14 @@ class _Switched(Component):
 
 
 class Step(_Switched):
-    """y = offset + height for t >= t0, offset before (an event at t0)."""
+    """A step: offset before t0, offset + height from t0 on (an event at t0 switches it).
+
+    Ports: y (signal out).
+    Parameters: height [] = 1; t0 [s] = 0; offset [] = 0.
+    States: none (mode ``on``: 0 before t0, 1 after).
+    Effects: none.
+    Equations: y = offset + height on.
+    """
 
     ports = (Signal("y", "out"),)
     parameters = (Param("height", "", 1.0), Param("t0", "s", 0.0), Param("offset", "", 0.0))
@@ -52,7 +66,14 @@ class Step(_Switched):
 
 
 class Ramp(_Switched):
-    """y = offset + slope * max(t - t0, 0) (an event at t0)."""
+    """A ramp: offset before t0, then rising with slope (an event at t0 switches it).
+
+    Ports: y (signal out).
+    Parameters: slope [1/s] = 1; t0 [s] = 0; offset [] = 0.
+    States: none (mode ``on``: 0 before t0, 1 after).
+    Effects: none.
+    Equations: y = offset + slope (t - t0) on.
+    """
 
     ports = (Signal("y", "out"),)
     parameters = (Param("slope", "1/s", 1.0), Param("t0", "s", 0.0), Param("offset", "", 0.0))
@@ -62,7 +83,14 @@ class Ramp(_Switched):
 
 
 class Sine(Component):
-    """y = offset + amplitude * sin(2 pi frequency t + phase)."""
+    """A sine wave.
+
+    Ports: y (signal out).
+    Parameters: amplitude [] = 1; frequency [Hz] = 1; phase [rad] = 0; offset [] = 0.
+    States: none.
+    Effects: none.
+    Equations: y = offset + amplitude sin(2 pi frequency t + phase).
+    """
 
     ports = (Signal("y", "out"),)
     parameters = (Param("amplitude", "", 1.0), Param("frequency", "Hz", 1.0), Param("phase", "rad", 0.0),
@@ -73,9 +101,14 @@ class Sine(Component):
 
 
 class Expression(Component):
-    """y = an expression of t, of inputs ``u1``..``un`` and of named SI parameters.
-
+    """A signal given by an expression of t, of inputs u1..un and of named SI parameters:
     ``Expression(expr="A*sin(w*t) + u1", inputs=1, A=2.0, w=3.0)``.
+
+    Ports: y (signal out); u1 .. un (signal in).
+    Parameters: the names the expression uses, given by keyword (SI).
+    States: none.
+    Effects: none.
+    Equations: y = expr(t, u1, .., un).
     """
 
     parameters = ()
@@ -111,7 +144,14 @@ class Expression(Component):
 
 
 class EffortSensor(Component):
-    """Measures the effort at its port and draws no flow: f = 0, y = e."""
+    """Measures the effort at its port and draws no flow.
+
+    Ports: port (generic power port); y (signal out).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: port.f = 0; y = port.e.
+    """
 
     ports = (Power("port"), Signal("y", "out"))
 
@@ -120,7 +160,14 @@ class EffortSensor(Component):
 
 
 class FlowSensor(Component):
-    """Measures the flow into its port with no effort drop: e = 0, y = f."""
+    """Measures the flow into its port with no effort drop.
+
+    Ports: port (generic power port); y (signal out).
+    Parameters: none.
+    States: none.
+    Effects: none.
+    Equations: port.e = 0; y = port.f.
+    """
 
     ports = (Power("port"), Signal("y", "out"))
 

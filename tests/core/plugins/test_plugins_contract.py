@@ -36,7 +36,7 @@ def builtin_samples():
 
 
 def test_builtins_pass_the_contract(fresh_manager):
-    report = check_components(builtin_samples(), docs=False, energy=BUILTIN_ENERGY)
+    report = check_components(builtin_samples(), energy=BUILTIN_ENERGY)
     assert report.ok
     for name in BUILTIN_ENERGY:
         assert report.status(name, "energy") == {"ok"}, name
@@ -47,7 +47,7 @@ def test_builtins_pass_the_contract(fresh_manager):
 def test_check_plugin_core_by_name(fresh_manager):
     # classes that need construction arguments come as configured samples
     samples = {k: v for k, v in builtin_samples().items() if not isinstance(v, type)}
-    report = check_plugin("core", samples=samples, docs=False, energy=BUILTIN_ENERGY)
+    report = check_plugin("core", samples=samples, energy=BUILTIN_ENERGY)
     assert set(report.components()) >= {"C", "Zero", "NonlinearC", "FlowSensor"}
 
 
