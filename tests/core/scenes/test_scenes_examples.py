@@ -1,6 +1,5 @@
-"""The core-only scenes in examples/ run and match their closed forms; the plugins' example scenes
-(plugins/*/examples/, examples/*/) pass ``bondflow check`` wherever the plugins they use are installed
-(each plugin's own tests run its examples)."""
+"""The core-only scenes in examples/ run and match their closed forms (the plugins' example scenes are
+checked in tests/integration, which needs the plugins installed)."""
 
 from __future__ import annotations
 
@@ -11,12 +10,10 @@ import numpy as np
 import pytest
 
 import bondflow.scenes as scenes
-from bondflow import plugins
 from bondflow.cli import main
 
 ROOT = Path(__file__).resolve().parents[3]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
-PLUGIN_EXAMPLES = sorted([*ROOT.glob("plugins/*/examples/*.toml"), *ROOT.glob("examples/*/*.toml")])
 
 
 def run(name: str):
@@ -65,19 +62,3 @@ def test_rc_ladder_ends_as_a_divider():
     assert res["s1.c.port.e"][-1] == pytest.approx(17 / 18, rel=1e-4)
     assert res["s8.c.port.e"][-1] == pytest.approx(10 / 18, rel=1e-4)
     assert res["load.port.f"][-1] == pytest.approx(1 / 18e3, rel=1e-4)
-
-
-def _types(path: Path) -> set[str]:
-    spec = scenes.load(path).spec
-    models = set(spec.models)
-    bodies = [spec, *spec.models.values()]
-    return {c.type for b in bodies for c in b.components.values()} - models
-
-
-@pytest.mark.parametrize("path", PLUGIN_EXAMPLES, ids=[str(p.relative_to(ROOT)) for p in PLUGIN_EXAMPLES])
-def test_plugin_example_scenes_check(path, capsys):
-    missing = sorted(t for t in _types(path) if t not in plugins.registry())
-    if missing:
-        pytest.skip(f"the plugin providing {', '.join(missing)} is not installed")
-    code = main(["check", str(path)])
-    assert code == 0, capsys.readouterr().err
