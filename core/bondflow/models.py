@@ -32,6 +32,18 @@ from .junctions import Junction
 from .ports import PortRef
 
 
+def _is_flange(ref: PortRef) -> bool:
+    """A pin/flange port of a domain whose points are 1-junctions (mechanics)."""
+    while isinstance(ref.owner, Model):
+        ref = ref.owner.exposed[ref.name]
+    spec = ref.spec
+    if not getattr(spec, "pin", False) or spec.domain is None:
+        return False
+    from .ports import get_domain
+
+    return get_domain(spec.domain).node == "1"
+
+
 def _resolved_domain(ref: PortRef) -> str | None:
     while isinstance(ref.owner, Model):
         ref = ref.owner.exposed[ref.name]
@@ -81,6 +93,10 @@ class Model:
             if pa.spec.direction != "out" or pb.spec.direction != "in":
                 raise ModelError(f"{self._where()}: a signal goes from an output to an input; "
                                  f"{pa.path} is an {pa.spec.direction}put, {pb.path} an {pb.spec.direction}put")
+        elif _is_flange(pa) and _is_flange(pb):
+            # two flanges joined directly share their velocity: a node of two, not a bond
+            self.node(pa, pb)
+            return
         self.connections.append((pa, pb))
 
     def node(self, *ports: PortRef, name: str | None = None) -> Junction:

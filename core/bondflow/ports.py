@@ -90,6 +90,9 @@ class Power:
     name: str
     domain: str | None = None
     doc: str = ""
+    #: a pin or flange (Modelica-like): its flow is the velocity of a point, so two of them joined directly
+    #: meet at a point (the domain's node junction), not through a bond (equal efforts, opposite flows)
+    pin: bool = False
 
     kind: Literal["power"] = field(default="power", init=False)
 

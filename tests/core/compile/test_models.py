@@ -269,3 +269,32 @@ def test_canonical_names_read_their_variable_with_sign_plus_one():
     assert res["src.port.f"][-1] == pytest.approx(-1.0)  # power-in: the source delivers 1 A
     assert res["r.port.f"][-1] == pytest.approx(1.0)
     assert res["r.port.e"][-1] == pytest.approx(2.0)
+
+
+def test_two_flanges_joined_directly_meet_at_a_point():
+    """Flange ports (pin=True) of a mechanical domain: connect(a, b) makes a node (common velocity,
+    forces summing to zero), the Modelica meaning; plain bond-graph ports keep the bond's meaning
+    (equal efforts, opposite power-in flows)."""
+    from bondflow import Component, Power, State
+    from bondflow.solver import solve
+
+    def body(pin: bool):
+        class Body(Component):
+            ports = (Power("flange", "translational", pin=pin),)
+            states = (State("v", "m/s"),)
+
+            def equations(self, s):
+                return [2.0 * s.der(s.v) - s.flange.e, s.flange.f - s.v]
+
+        return Body
+
+    for pin, sign in ((True, 1.0), (False, -1.0)):
+        B = body(pin)
+        m = Model("m")
+        m.add("a", B(v=1.0))
+        m.add("b", B(v=sign))
+        m.connect(m.a.flange, m.b.flange)
+        assert len(m.children) == (3 if pin else 2)  # a node junction was added for flanges
+        res = solve(m.compile(), 1.0)
+        assert res.status == "success", res.message
+        assert np.allclose(res["a.v"], 1.0) and np.allclose(res["b.v"], sign)
