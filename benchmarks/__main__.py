@@ -55,12 +55,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-workprecision", action="store_true")
     ap.add_argument("--skip-scaling", action="store_true")
     ap.add_argument("--report-only", action="store_true", help="rebuild docs/benchmarks.md from the saved JSON")
+    ap.add_argument("--records", type=Path, default=WP_JSON,
+                    help="JSON file of the sweep records (merged into, pair by pair)")
     ap.add_argument("--shared-note", default="", help="a sentence on the load of the machine, for the report")
     args = ap.parse_args(argv)
 
     if not args.report_only and not args.skip_workprecision:
         tols = tuple(10.0 ** -k for k in range(2, 9)) if args.quick else wp.TOLERANCES
-        old = _load(WP_JSON) or {"rows": []}
+        old = _load(args.records) or {"rows": []}
         pairs = {(p, s) for p in args.problems for s in args.solvers}
         kept = [r for r in old["rows"] if (r["problem"], r["solver"]) not in pairs]
         data = {"machine": wp.machine(), "started": _now(), "load_start": list(os.getloadavg()),
@@ -71,13 +73,16 @@ def main(argv: list[str] | None = None) -> int:
             data["rows"] = kept + rows
             data["finished"] = _now()
             data["load_end"] = list(os.getloadavg())
-            _save(WP_JSON, data)
+            # merge into what is on disk now: another sweep may be writing other pairs
+            disk = _load(args.records) or {"rows": []}
+            others = [r for r in disk["rows"] if (r["problem"], r["solver"]) not in pairs]
+            _save(args.records, {**data, "rows": others + rows})
 
         wp.sweep(args.problems, args.solvers, tols, budget=args.budget, max_repeats=1 if args.quick else 5,
                  sink=sink)
     if not args.report_only and not args.skip_scaling:
         _save(SCALING_JSON, scaling.run(log=print))
-    out = report.write(_load(WP_JSON), _load(SCALING_JSON))
+    out = report.write(_load(args.records), _load(SCALING_JSON))
     print(f"wrote {out}")
     return 0
 

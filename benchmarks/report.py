@@ -216,7 +216,8 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
         lines += ["## Machine", "",
                   f"- {m.get('cpu', '?')}, {m.get('cpus')} cores, {m.get('platform')}",
                   f"- Python {m.get('python')}, numpy {m.get('numpy')}, scipy {m.get('scipy')}, "
-                  f"scikit-sundae {m.get('sksundae')}, CasADi {m.get('casadi')}",
+                  f"scikit-sundae {m.get('sksundae')}, CasADi {m.get('casadi')}; bondflow at commit "
+                  f"{m.get('commit', '?')}",
                   f"- sweep runs between {_span(wp['rows'])} UTC; 1-minute load average during the runs "
                   f"{_load_range(wp['rows'])} (2 cores: above 2 means runs shared the cores)",
                   f"- {wp.get('shared_note', '')}", ""]

@@ -249,6 +249,17 @@ def machine() -> dict[str, Any]:
         except Exception:  # noqa: BLE001 - optional peers
             info[mod] = "not installed"
     try:
+        import subprocess  # noqa: PLC0415
+
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "core/bondflow"], cwd=root, capture_output=True,
+                               text=True)
+        info["commit"] = head.stdout.strip() + (" + uncommitted changes in core/bondflow" if dirty.stdout.strip()
+                                                else "")
+    except OSError:
+        pass
+    try:
         info["loadavg"] = os.getloadavg()
     except OSError:
         pass
