@@ -21,7 +21,7 @@ def test_dc_motor_spins_up_an_inertia_from_another_plugin():
     m.add("load", get_component("Inertia")(J=f"{JL} kg*m^2"))
     m.connect(m.src.p, m.motor.p)
     m.node(m.src.n, m.motor.n, m.gnd.p)
-    m.node(m.motor.flange, m.load.flange)  # one shaft: a point of common speed
+    m.connect(m.motor.flange, m.load.flange)  # two flanges: one shaft, a point of common speed
     dae = m.compile()
     assert dae.index == 2
     res = solve(dae, 0.2, rtol=1e-8, atol=1e-10, t_eval=np.linspace(0, 0.2, 41))

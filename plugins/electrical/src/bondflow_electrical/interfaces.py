@@ -28,12 +28,12 @@ ROTATIONAL = "rotational"
 
 def pin(name: str, doc: str = "") -> Power:
     """An electrical pin: effort = potential [V], flow = current into the component [A]."""
-    return Power(name, ELECTRICAL, doc or f"pin {name}: potential [V], current into the component [A]")
+    return Power(name, ELECTRICAL, doc or f"pin {name}: potential [V], current into the component [A]", pin=True)
 
 
 def flange(name: str, doc: str = "") -> Power:
     """A rotational flange: effort = torque on the component at the flange [N*m], flow = its speed [rad/s]."""
-    return Power(name, ROTATIONAL, doc or f"flange {name}: torque on the component [N*m], speed [rad/s]")
+    return Power(name, ROTATIONAL, doc or f"flange {name}: torque on the component [N*m], speed [rad/s]", pin=True)
 
 
 class OnePin(Component):

@@ -34,12 +34,12 @@ ROTATIONAL = "rotational"
 
 def flange(name: str, doc: str = "") -> Power:
     """A translational flange: effort = force on the component [N], flow = flange velocity [m/s]."""
-    return Power(name, TRANSLATIONAL, doc or f"flange {name}: force on the component [N], velocity [m/s]")
+    return Power(name, TRANSLATIONAL, doc or f"flange {name}: force on the component [N], velocity [m/s]", pin=True)
 
 
 def rotational_flange(name: str, doc: str = "") -> Power:
     """A rotational flange: effort = torque on the component [N*m], flow = angular velocity [rad/s]."""
-    return Power(name, ROTATIONAL, doc or f"flange {name}: torque on the component [N*m], angular velocity [rad/s]")
+    return Power(name, ROTATIONAL, doc or f"flange {name}: torque on the component [N*m], angular velocity [rad/s]", pin=True)
 
 
 class OneFlange(Component):
