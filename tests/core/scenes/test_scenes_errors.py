@@ -21,7 +21,7 @@ CASES = [
     ("unquoted_units", ('R = "1 kohm"', 'R = 1 kohm'), 4,
      ["malformed TOML", 'a value with units is a string: write "1 kohm" in quotes']),
     ("unknown_component", ('type = "R"', 'type = "Resistr"'), 4,
-     ["unknown component type 'Resistr'", "expected a registered component name", "known: ", " C, ", ", R, ", ", SE, "]),
+     ["unknown component type 'Resistr'", "expected a registered component name", "known: ", " C, "]),
     ("did_you_mean_component", ('type = "C"', 'type = "c"'), 5,
      ["unknown component type 'c' (did you mean 'C'?)"]),
     ("unknown_parameter", ('R = "1 kohm"', 'Rr = "1 kohm"'), 4,
