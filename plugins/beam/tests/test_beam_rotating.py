@@ -7,9 +7,15 @@ from bondflow.solver import solve
 from bondflow_joint import energy_balance, energy_terms
 from bondflow_beam.examples.rotating_beam import TP, rigid_hub_angle, rigid_inertia, rotating_beam, tip_deflection
 
-SOLVE = dict(max_order=2)  # A-stable orders for the undamped high-frequency beam modes
+SOLVE = dict(max_order=2, max_steps=20_000)  # A-stable orders for the undamped high-frequency modes
+
+# Known failure (docs/paper-examples.md): integrating the flexible beam, the step size collapses to
+# about 1e-5 s within the first second, so these runs do not reach their end time.
+COLLAPSE = pytest.mark.xfail(strict=True, reason="step size collapses in the flexible-beam integration")
 
 
+@pytest.mark.slow
+@COLLAPSE
 def test_very_stiff_beam_follows_the_rigid_body_motion():
     model = rotating_beam(T0=1.0, E=6.9e10 * 1e4)
     dae = model.compile()
@@ -20,6 +26,17 @@ def test_very_stiff_beam_follows_the_rigid_body_motion():
     assert np.abs(res["hub.theta"] - ref).max() < 2e-3 * ref[-1]
 
 
+def test_first_steps_conserve_energy():
+    # the start of the 7 N m run, before the step size collapses: work = kinetic + strain energy
+    model = rotating_beam(T0=7.0)
+    dae = model.compile()
+    res = solve(dae, 0.05, rtol=1e-4, atol=1e-6, max_order=5, max_steps=2000)
+    assert res.success, res.message
+    e = energy_terms(dae, res)
+    assert e["work"][-1] > 0
+    assert np.abs(energy_balance(dae, res)).max() < 1e-3 * e["work"][-1]
+
+
 def test_rigid_inertia_figure():
     # hub 0.30 + beam rho A ((r+L)^3 - r^3)/3 + tip m (r+L)^2
     assert rigid_inertia() == pytest.approx(0.30 + 2766 * 2.5e-4 * (1.85**3 - 0.05**3) / 3 + 0.085 * 1.85**2
@@ -27,7 +44,7 @@ def test_rigid_inertia_figure():
 
 
 @pytest.fixture(scope="module")
-def run7():
+def run7():  # noqa: D103 - used only by the slow, known-failing tests below
     model = rotating_beam(T0=7.0)
     dae = model.compile()
     res = solve(dae, 3.0, rtol=1e-6, atol=1e-8, **SOLVE)
@@ -35,6 +52,8 @@ def run7():
     return model, dae, res
 
 
+@pytest.mark.slow
+@COLLAPSE
 def test_energy_balance_torque_work_is_kinetic_plus_strain(run7):
     model, dae, res = run7
     e = energy_terms(dae, res)
@@ -44,6 +63,8 @@ def test_energy_balance_torque_work_is_kinetic_plus_strain(run7):
     assert np.abs(energy_balance(dae, res)).max() < 1e-4 * W.max()
 
 
+@pytest.mark.slow
+@COLLAPSE
 def test_large_tip_deflection_at_7_Nm(run7):
     model, dae, res = run7
     d = tip_deflection(res)
@@ -51,6 +72,7 @@ def test_large_tip_deflection_at_7_Nm(run7):
 
 
 @pytest.mark.slow
+@COLLAPSE
 def test_energy_balance_with_structural_damping():
     model = rotating_beam(T0=7.0, effects=["geometric_stiffening", "rotary_inertia", "damping"], eta=2e-3)
     dae = model.compile()

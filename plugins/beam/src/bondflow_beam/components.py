@@ -21,7 +21,7 @@ class BeamElement(Component):
         node velocity and angular velocity (global frame).
     Variables
         l [m], c, s: chord length and direction; t1, t2 [rad]: end rotations relative to the chord;
-        N [N], M1, M2 [N m]: axial force and end moments; ul1, wl1, ul2, wl2 [m/s]: node velocities in
+        ul1, wl1, ul2, wl2 [m/s]: node velocities in
         the chord frame.
     Parameters
         E [Pa], A [m^2], I [m^4], rho [kg/m^3], l0 [m] (undeformed length); eta [s] Kelvin-Voigt time
@@ -49,9 +49,7 @@ class BeamElement(Component):
               State("Ed", "J", 0.0, "energy dissipated by structural damping", effect="damping"))
     variables = (Var("l", "m", 1.0, "chord length"), Var("c", "", 1.0, "chord direction, cos"),
                  Var("s", "", 0.0, "chord direction, sin"), Var("t1", "rad", 0.0, "node-1 rotation from the chord"),
-                 Var("t2", "rad", 0.0, "node-2 rotation from the chord"), Var("N", "N", 0.0, "axial force"),
-                 Var("M1", "N*m", 0.0, "end moment at node 1"), Var("M2", "N*m", 0.0, "end moment at node 2"),
-                 Var("ul1", "m/s", 0.0, "node-1 velocity along the chord"),
+                 Var("t2", "rad", 0.0, "node-2 rotation from the chord"),                  Var("ul1", "m/s", 0.0, "node-1 velocity along the chord"),
                  Var("wl1", "m/s", 0.0, "node-1 velocity across the chord"),
                  Var("ul2", "m/s", 0.0, "node-2 velocity along the chord"),
                  Var("wl2", "m/s", 0.0, "node-2 velocity across the chord"))

@@ -48,7 +48,7 @@ V_NAMES = ("u1", "v1", "w1", "u2", "v2", "w2")
 P_NAMES = ("E", "A", "I", "rho", "l0", "eta", "gx", "gy")
 #: internal variables of the element: chord length [m], direction cosines, end rotations [rad], axial force
 #: [N], end moments [N m], local node velocities [m/s] (axial, transverse)
-CHORD = ("l", "c", "s", "t1", "t2", "N", "M1", "M2", "ul1", "wl1", "ul2", "wl2")
+CHORD = ("l", "c", "s", "t1", "t2", "ul1", "wl1", "ul2", "wl2")
 
 
 def consistent_mass(m, l, rhoI, rotary: bool) -> sympy.Matrix:
@@ -97,14 +97,16 @@ def derive(effects: frozenset[str]):
     x1, y1, a1, x2, y2, a2 = q
     # no internal variable may depend on accelerations: it would act like an index-2 variable in the
     # error test (its BDF error estimate does not shrink with h)
-    l, c, s, t1, t2, N, M1, M2, ul1, wl1, ul2, wl2 = (_sym(n) for n in CHORD)
+    # nor may one be a stiff force (EA times a strain): the error test would see the axial vibration
+    # amplified by EA / l0, so the internal forces stay inline in the (index-2) port efforts
+    l, c, s, t1, t2, ul1, wl1, ul2, wl2 = (_sym(n) for n in CHORD)
     kb = E * I / l0
     gs = "geometric_stiffening" in effects
     eps = (l - l0) / l0 + ((2 * t1**2 - t1 * t2 + 2 * t2**2) / 30 if gs else 0)
     U = E * A * l0 * eps**2 / 2 + kb * (2 * t1**2 + 2 * t1 * t2 + 2 * t2**2)
-    N_def = E * A * eps
-    M1_def = kb * (4 * t1 + 2 * t2) + (N * l0 * (4 * t1 - t2) / 30 if gs else 0)
-    M2_def = kb * (2 * t1 + 4 * t2) + (N * l0 * (4 * t2 - t1) / 30 if gs else 0)
+    N = N_def = E * A * eps
+    M1 = M1_def = kb * (4 * t1 + 2 * t2) + (N * l0 * (4 * t1 - t2) / 30 if gs else 0)
+    M2 = M2_def = kb * (2 * t1 + 4 * t2) + (N * l0 * (4 * t2 - t1) / 30 if gs else 0)
     # everything below is in the chord frame: dl/dq = (-1, 0, 0, 1, 0, 0), G = (0, -1, 0, 0, 1, 0)/l
     Gl = [0, -1 / l, 0, 0, 1 / l, 0]
     dll = [-1, 0, 0, 1, 0, 0]
@@ -148,7 +150,6 @@ def derive(effects: frozenset[str]):
         return sympy.atan2(sympy.sin(a) * c - sympy.cos(a) * s, sympy.cos(a) * c + sympy.sin(a) * s)
     internal_eqs = [l - sympy.sqrt((x2 - x1)**2 + (y2 - y1)**2), l * c - (x2 - x1), l * s - (y2 - y1),
                     t1 - angle(a1), t2 - angle(a2),
-                    N - N_def, M1 - M1_def, M2 - M2_def,
                     ul1 - (c * v[0] + s * v[1]), wl1 - (-s * v[0] + c * v[1]),
                     ul2 - (c * v[3] + s * v[4]), wl2 - (-s * v[3] + c * v[4])]
     le = sympy.sqrt((x2 - x1)**2 + (y2 - y1)**2)
@@ -158,9 +159,9 @@ def derive(effects: frozenset[str]):
     stage2 = {t1: angle(a1), t2: angle(a2)}
     stage3 = {c: ce, s: se, l: le}
     return {"q": tuple(q), "v": tuple(v), "vdot": tuple(vd), "params": (E, A, I, rho, l0, eta, gx, gy),
-            "internal": (l, c, s, t1, t2, N, M1, M2, ul1, wl1, ul2, wl2), "forces": tuple(forces),
+            "internal": (l, c, s, t1, t2, ul1, wl1, ul2, wl2), "forces": tuple(forces),
             "internal_equations": tuple(internal_eqs), "T": T, "U": U, "D": D, "Vg": Vg,
-            "stages": ({M1: M1_def, M2: M2_def}, {N: N_def}, {ul1: stage1[ul1], wl1: stage1[wl1],
+            "stages": ({ul1: stage1[ul1], wl1: stage1[wl1],
                        ul2: stage1[ul2], wl2: stage1[wl2]}, stage2, stage3)}
 
 

@@ -1,0 +1,182 @@
+"""The source paper's two examples: build time, solve time, steps and accuracy at rtol 1e-4, 1e-6, 1e-8.
+
+Run: ``PYTHONPATH=core:plugins/joint/src:plugins/beam/src python benchmarks/paper_examples.py``
+Writes benchmarks/reports/paper_examples.md (the table) and docs/img/paper_*.png (the plots).
+
+Accuracy measures (each independent of the solver's own error estimate):
+- rigid four-bar: max over the run of |theta4 - Freudenstein(theta2)| [rad] (exact kinematics),
+  and the energy error max |W - (T - T0)| / W_end;
+- rotating beam: |hub angle - reference| and |tip deflection - reference| at t_end, the reference
+  being the same model at rtol = 1e-9, and the energy error max |W - (T + U)| / W_max;
+- flexible four-bar: energy error, loop-closure drift, and the distance of joint B from the rigid
+  solution's at t_end.
+Build time is the first compile in a fresh process (it includes deriving the kernels) and a rebuild.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+for p in ("core", "plugins/joint/src", "plugins/beam/src"):
+    sys.path.insert(0, str(ROOT / p))
+
+from bondflow.solver import solve  # noqa: E402
+from bondflow_beam.examples import fourbar as fb  # noqa: E402
+from bondflow_beam.examples import rotating_beam as rb  # noqa: E402
+from bondflow_joint import energy_balance, energy_terms, joint_drift, port_position  # noqa: E402
+from bondflow_joint.examples.fourbar import freudenstein  # noqa: E402
+
+RTOLS = (1e-4, 1e-6, 1e-8)
+T_BEAM, T_FOURBAR = 4.0, 12.0
+MAX_STEPS = 200_000
+
+
+def timed_build(make):
+    t = time.perf_counter()
+    model = make()
+    dae = model.compile()
+    first = time.perf_counter() - t
+    t = time.perf_counter()
+    model2 = make()
+    dae2 = model2.compile()
+    return model2, dae2, first, time.perf_counter() - t
+
+
+def run(dae, t_end, rtol, **kw):
+    t = time.perf_counter()
+    res = solve(dae, t_end, rtol=rtol, atol=rtol * 1e-2, max_steps=MAX_STEPS, **kw)
+    return res, time.perf_counter() - t
+
+
+def wrap(a):
+    return np.angle(np.exp(1j * a))
+
+
+def rotating(T0, rows, plots):
+    model, dae, first, rebuild = timed_build(lambda: rb.rotating_beam(T0))
+    ref, _ = run(dae, T_BEAM, 1e-9, max_order=2, t_eval=[T_BEAM])
+    ref_th, ref_d = ref["hub.theta"][-1], rb.tip_deflection(ref)[-1]
+    for rtol in RTOLS:
+        res, ts = run(dae, T_BEAM, rtol, max_order=2)
+        W = energy_terms(dae, res)["work"]
+        rows.append(dict(example=f"rotating beam, T0 = {T0:g} N m", rtol=rtol, build_first=first, build=rebuild,
+                         solve=ts, steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
+                         accuracy=f"hub {abs(res['hub.theta'][-1] - ref_th):.1e} rad, tip "
+                                  f"{abs(rb.tip_deflection(res)[-1] - ref_d):.1e} m, energy "
+                                  f"{np.abs(energy_balance(dae, res)).max() / W.max():.1e}"))
+        print(rows[-1], flush=True)
+        if rtol == 1e-6:
+            plots[f"beam{T0:g}"] = (res.t, res["hub.theta"], rb.tip_deflection(res))
+
+
+def rigid_fourbar(rows, plots):
+    model, dae, first, rebuild = timed_build(lambda: fb.fourbar(flexible=False))
+    for rtol in RTOLS:
+        res, ts = run(dae, T_FOURBAR, rtol)
+        t4, _ = freudenstein(res["crank.body.theta"])
+        W = energy_terms(dae, res)["work"]
+        drift = max(d.max() for d in joint_drift(model, dae, res).values())
+        rows.append(dict(example="four-bar, rigid", rtol=rtol, build_first=first, build=rebuild, solve=ts,
+                         steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
+                         accuracy=f"theta4 {np.abs(wrap(res['follower.body.theta'] - t4)).max():.1e} rad, energy "
+                                  f"{np.abs(energy_balance(dae, res)).max() / W[-1]:.1e}, drift {drift:.1e} m"))
+        print(rows[-1], flush=True)
+        if rtol == 1e-6:
+            xb, yb = port_position(dae, res, model["rod"].b)
+            plots["rigid"] = (res.t, res["crank.body.theta"], xb, yb)
+    return model, dae
+
+
+def flexible_fourbar(rows, plots, rigid):
+    rmodel, rdae = rigid
+    rres, _ = run(rdae, T_FOURBAR, 1e-8, t_eval=[T_FOURBAR])
+    xr, yr = (float(v[-1]) for v in port_position(rdae, rres, rmodel["rod"].b))
+    model, dae, first, rebuild = timed_build(lambda: fb.fourbar(flexible=True))
+    for rtol in RTOLS:
+        res, ts = run(dae, T_FOURBAR, rtol, max_order=2)
+        W = energy_terms(dae, res)["work"]
+        drift = max(d.max() for d in joint_drift(model, dae, res).values())
+        xb, yb = port_position(dae, res, model["rod"].b)
+        rows.append(dict(example="four-bar, flexible (1/6/4 elements)", rtol=rtol, build_first=first, build=rebuild,
+                         solve=ts, steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
+                         accuracy=f"energy {np.abs(energy_balance(dae, res)).max() / max(W[-1], 1e-30):.1e}, drift "
+                                  f"{drift:.1e} m, B from rigid {math.hypot(xb[-1] - xr, yb[-1] - yr):.1e} m"))
+        print(rows[-1], flush=True)
+        if rtol == 1e-6:
+            plots["flexible"] = (res.t, fb.crank_angle(res, True), xb, yb)
+
+
+def write(rows, plots):
+    out = ROOT / "benchmarks" / "reports"
+    out.mkdir(parents=True, exist_ok=True)
+    lines = ["# Paper examples: build, solve, steps, accuracy", "",
+             "Written by benchmarks/paper_examples.py (see its docstring for the accuracy measures).", "",
+             "| example | rtol | build, first [s] | build, again [s] | solve [s] | steps | failed | status | accuracy |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['example']} | {r['rtol']:g} | {r['build_first']:.2f} | {r['build']:.2f} | {r['solve']:.2f} "
+                     f"| {r['steps']} | {r['failed']} | {r['status']} | {r['accuracy']} |")
+    (out / "paper_examples.md").write_text("\n".join(lines) + "\n")
+    (out / "paper_examples.json").write_text(json.dumps(rows, indent=1))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return
+    img = ROOT / "docs" / "img"
+    img.mkdir(parents=True, exist_ok=True)
+    if any(k.startswith("beam") for k in plots):
+        fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+        for k, (t, th, d) in plots.items():
+            if k.startswith("beam"):
+                ax[0].plot(t, th, label=f"T0 = {k[4:]} N m")
+                ax[1].plot(t, d, label=f"T0 = {k[4:]} N m")
+        tt = np.linspace(0, T_BEAM, 400)
+        for T0 in (1.0, 7.0):
+            ax[0].plot(tt, rb.rigid_hub_angle(tt, T0), "k:", lw=0.8)
+        ax[0].set(xlabel="t [s]", ylabel="hub angle [rad]", title="hub angle (dotted: rigid)")
+        ax[1].set(xlabel="t [s]", ylabel="tip deflection [m]", title="tip deflection (hub frame)")
+        for a in ax:
+            a.legend()
+            a.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(img / "paper_rotating_beam.png", dpi=110)
+    if "rigid" in plots:
+        fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+        for k in ("rigid", "flexible"):
+            if k in plots:
+                t, th, xb, yb = plots[k]
+                ax[0].plot(t, th, label=k)
+                ax[1].plot(t, yb, label=k)
+        ax[0].set(xlabel="t [s]", ylabel="crank angle [rad]", title="crank angle")
+        ax[1].set(xlabel="t [s]", ylabel="y of joint B [m]", title="rod-follower joint B")
+        for a in ax:
+            a.legend()
+            a.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(img / "paper_fourbar.png", dpi=110)
+
+
+def main(which=("fourbar", "beam", "flexible")):
+    rows, plots = [], {}
+    rigid = rigid_fourbar(rows, plots) if "fourbar" in which or "flexible" in which else None
+    write(rows, plots)
+    if "beam" in which:
+        for T0 in (1.0, 7.0):
+            rotating(T0, rows, plots)
+            write(rows, plots)
+    if "flexible" in which:
+        flexible_fourbar(rows, plots, rigid)
+    write(rows, plots)
+
+
+if __name__ == "__main__":
+    main(tuple(sys.argv[1:]) or ("fourbar", "beam", "flexible"))
