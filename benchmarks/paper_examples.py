@@ -36,6 +36,7 @@ from bondflow_joint.examples.fourbar import freudenstein  # noqa: E402
 RTOLS = (1e-4, 1e-6, 1e-8)
 T_BEAM, T_FOURBAR = 4.0, 12.0
 MAX_STEPS = 200_000
+BEAM_MAX_STEPS = 3_000  # the flexible runs collapse (see docs/paper-examples.md): bounded so the table is finite
 
 
 def timed_build(make):
@@ -49,9 +50,9 @@ def timed_build(make):
     return model2, dae2, first, time.perf_counter() - t
 
 
-def run(dae, t_end, rtol, **kw):
+def run(dae, t_end, rtol, max_steps=MAX_STEPS, **kw):
     t = time.perf_counter()
-    res = solve(dae, t_end, rtol=rtol, atol=rtol * 1e-2, max_steps=MAX_STEPS, **kw)
+    res = solve(dae, t_end, rtol=rtol, atol=rtol * 1e-2, max_steps=max_steps, **kw)
     return res, time.perf_counter() - t
 
 
@@ -61,16 +62,14 @@ def wrap(a):
 
 def rotating(T0, rows, plots):
     model, dae, first, rebuild = timed_build(lambda: rb.rotating_beam(T0))
-    ref, _ = run(dae, T_BEAM, 1e-9, max_order=2, t_eval=[T_BEAM])
-    ref_th, ref_d = ref["hub.theta"][-1], rb.tip_deflection(ref)[-1]
+    ref_th = ref_d = float("nan")  # no reference: the integration does not reach t_end
     for rtol in RTOLS:
-        res, ts = run(dae, T_BEAM, rtol, max_order=2)
+        res, ts = run(dae, T_BEAM, rtol, max_steps=BEAM_MAX_STEPS)
         W = energy_terms(dae, res)["work"]
         rows.append(dict(example=f"rotating beam, T0 = {T0:g} N m", rtol=rtol, build_first=first, build=rebuild,
                          solve=ts, steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
-                         accuracy=f"hub {abs(res['hub.theta'][-1] - ref_th):.1e} rad, tip "
-                                  f"{abs(rb.tip_deflection(res)[-1] - ref_d):.1e} m, energy "
-                                  f"{np.abs(energy_balance(dae, res)).max() / W.max():.1e}"))
+                         accuracy=f"reached t = {res.t[-1]:.3g} s of {T_BEAM:g}; energy error there "
+                                  f"{np.abs(energy_balance(dae, res)).max() / max(W.max(), 1e-30):.1e}"))
         print(rows[-1], flush=True)
         if rtol == 1e-6:
             plots[f"beam{T0:g}"] = (res.t, res["hub.theta"], rb.tip_deflection(res))
@@ -100,14 +99,14 @@ def flexible_fourbar(rows, plots, rigid):
     xr, yr = (float(v[-1]) for v in port_position(rdae, rres, rmodel["rod"].b))
     model, dae, first, rebuild = timed_build(lambda: fb.fourbar(flexible=True))
     for rtol in RTOLS:
-        res, ts = run(dae, T_FOURBAR, rtol, max_order=2)
+        res, ts = run(dae, T_FOURBAR, rtol, max_steps=BEAM_MAX_STEPS)
         W = energy_terms(dae, res)["work"]
         drift = max(d.max() for d in joint_drift(model, dae, res).values())
         xb, yb = port_position(dae, res, model["rod"].b)
         rows.append(dict(example="four-bar, flexible (1/6/4 elements)", rtol=rtol, build_first=first, build=rebuild,
                          solve=ts, steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
-                         accuracy=f"energy {np.abs(energy_balance(dae, res)).max() / max(W[-1], 1e-30):.1e}, drift "
-                                  f"{drift:.1e} m, B from rigid {math.hypot(xb[-1] - xr, yb[-1] - yr):.1e} m"))
+                         accuracy=f"reached t = {res.t[-1]:.3g} s of {T_FOURBAR:g}; energy error "
+                                  f"{np.abs(energy_balance(dae, res)).max() / max(W[-1], 1e-30):.1e}, drift {drift:.1e} m"))
         print(rows[-1], flush=True)
         if rtol == 1e-6:
             plots["flexible"] = (res.t, fb.crank_angle(res, True), xb, yb)
@@ -135,14 +134,15 @@ def write(rows, plots):
     img.mkdir(parents=True, exist_ok=True)
     if any(k.startswith("beam") for k in plots):
         fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-        for k, (t, th, d) in plots.items():
+        for k, val in plots.items():
             if k.startswith("beam"):
+                t, th, d = val
                 ax[0].plot(t, th, label=f"T0 = {k[4:]} N m")
                 ax[1].plot(t, d, label=f"T0 = {k[4:]} N m")
-        tt = np.linspace(0, T_BEAM, 400)
+        tt = np.linspace(0, max(v[0][-1] for k, v in plots.items() if k.startswith("beam")), 400)
         for T0 in (1.0, 7.0):
             ax[0].plot(tt, rb.rigid_hub_angle(tt, T0), "k:", lw=0.8)
-        ax[0].set(xlabel="t [s]", ylabel="hub angle [rad]", title="hub angle (dotted: rigid)")
+        ax[0].set(xlabel="t [s]", ylabel="hub angle [rad]", title="hub angle until the run stopped (dotted: rigid)")
         ax[1].set(xlabel="t [s]", ylabel="tip deflection [m]", title="tip deflection (hub frame)")
         for a in ax:
             a.legend()
