@@ -9,7 +9,7 @@ from bondflow.solver import solve
 from bondflow_joint import energy_balance, energy_terms, joint_drift
 from bondflow_joint.examples.fourbar import freudenstein, initial_points, rigid_fourbar
 
-T_END = 12.0  # [s]: the crank turns past one revolution (7.0 rad)
+T_END = 12.0  # [s]: the crank turns past one revolution (8.22 rad)
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,7 @@ def test_kinematics_match_freudenstein_at_given_crank_angles(run):
 def test_torque_work_equals_kinetic_energy(run):
     model, dae, res = run
     e = energy_terms(dae, res)
-    assert e["work"][-1] > 0.05  # about T0 * 7 rad
+    assert e["work"][-1] > 0.05  # about T0 * 8.2 rad
     assert np.abs(e["potential"]).max() == 0.0
     assert np.abs(energy_balance(dae, res)).max() < 1e-6 * e["work"][-1] * 100  # 1e-4 relative
 
