@@ -192,7 +192,7 @@ def scaling_section(scal: dict[str, Any]) -> list[str]:
         for s in scal["series"].values():
             p = next((q for q in s["points"] if q["N"] == N), None)
             if p is None:
-                cells.append("not run")
+                cells.append("-")
             elif p.get("total") is None:
                 cells.append(p.get("note", "-"))
             else:
