@@ -7,7 +7,10 @@ vibration after it: the run must complete without NaN, the energy balance
 (torque work = kinetic + strain energy, no damping) must hold within 1e-3 of
 the work, the energy after the pulse must stay constant (BDF may damp a
 little: within 1e-2 of the work over 2 s) and must never grow, the
-position-level joint drift stays bounded, and the step does not collapse.
+step does not collapse. ``max_steps`` caps a crawl so that the case fails
+with the solver's message instead of running for ever: in this session (2
+loaded cores) the two runs together did not finish within 20 minutes, so the
+case is unverified; see the hard-case report.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from bondflow_beam.examples.rotating_beam import TP, rotating_beam, tip_deflecti
 @pytest.mark.parametrize("max_order", [5, 2])
 def test_flexible_beam_at_7_Nm_keeps_its_energy(max_order):
     dae = rotating_beam(T0=7.0).compile()
-    res = solve(dae, TP + 2.0, rtol=1e-6, atol=1e-8, max_order=max_order)
+    res = solve(dae, TP + 2.0, rtol=1e-6, atol=1e-8, max_order=max_order, max_steps=100_000)
     assert res.status == "success", res.message
     assert np.all(np.isfinite(res.y))
     e = joint.energy_terms(dae, res)
