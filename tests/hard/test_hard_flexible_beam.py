@@ -6,8 +6,8 @@ run it (orders up to 5), through the torque pulse (2 s) and 2 s of free
 vibration after it: the run must complete without NaN, the energy balance
 (torque work = kinetic + strain energy, no damping) must hold within 1e-3 of
 the work, the energy after the pulse must stay constant (BDF may damp a
-little: within 1e-2 of the work over 2 s) and must never grow, the
-step does not collapse. ``max_steps`` caps a crawl so that the case fails
+little: within 1e-2 of the work over 2 s) and must never grow, and the
+step must not collapse. ``max_steps`` caps a crawl so that the case fails
 with the solver's message instead of running for ever: in this session (2
 loaded cores) the two runs together did not finish within 20 minutes, so the
 case is unverified; see the hard-case report.
