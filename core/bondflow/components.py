@@ -199,6 +199,10 @@ class Component:
     default_effects: ClassVar[tuple[str, ...]] = ()
     #: set by the plugin manager: the distribution that provides this type
     provider: ClassVar[str] = "bondflow"
+    #: the highest BDF order that stays stable for this component's dynamics, or None for any: an
+    #: undamped structural element has oscillatory modes far above the motion of interest, for which
+    #: BDF orders 3 to 5 are unstable (they are not A-stable); orders 1 and 2 are
+    max_order: ClassVar[int | None] = None
 
     def __init__(self, name: str | None = None, /, *, effects: Iterable[str] | None = None,
                  domain: str | dict[str, str] | None = None, **values: Any):

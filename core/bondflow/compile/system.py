@@ -92,6 +92,9 @@ class CompiledDAE:
         self.kinds = kinds if kinds is not None else np.zeros(n, dtype=np.int8)
         self.eq_kinds = eq_kinds if eq_kinds is not None else np.zeros(n, dtype=np.int8)
         self.index = index
+        caps = [type(leaves[g.leaves[0]]).max_order for g in groups]
+        #: the highest BDF order the components allow (see Component.max_order); solvers honour it
+        self.max_order = min([c for c in caps if c is not None], default=None)
         self.n_events = sum(g.kernel.n_events * g.N for g in groups)
         dirs = [np.repeat(np.array(g.kernel.event_directions, dtype=np.int8), g.N) for g in groups if g.kernel.n_events]
         self.event_directions = np.concatenate(dirs) if dirs else np.zeros(0, dtype=np.int8)

@@ -248,6 +248,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
 
     jy, jyp = jacs(y, yp)
     f = resid_b(y, yp, jy)
+    f_first = scaled_norm(f)
     if not np.all(np.isfinite(f)):
         raise InitError(f"t = {t:.6g}: residual is not finite at the initial values")
     for it in range(MAX_ITERS):
@@ -295,6 +296,10 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         floor = 10.0 * UROUND * math.sqrt((np.sum((yp[ypcols] * wyp) ** 2) + np.sum((y[ycols] * wy) ** 2))
                                           / max(nd + ny, 1))
         if upd <= max(UPDATE_TOL, floor) or scaled_norm(f) == 0.0:
+            break
+        # a residual at roundoff relative to where it started is solved, even if a least-squares step
+        # along a near-null direction keeps the update from shrinking (a flexible mechanism: 3.5e-17)
+        if scaled_norm(f) <= 1e3 * UROUND * max(1.0, f_first):
             break
         jy, jyp = jacs(y, yp)
     else:

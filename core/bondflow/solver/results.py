@@ -258,7 +258,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
              "nre": (s.nre if s else 0) + init_nre, "nje": (s.nje if s else 0) + init_nje,
              "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
              "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
-             "linear_solver": s.lin.kind if s else ""}
+             "linear_solver": s.lin.kind if s else "", "max_order": max_order}
         return d
 
     def emit_teval(t_hi: float) -> None:
@@ -298,6 +298,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             status, message = "failed", f"consistent initialisation failed at t = {t0:.6g}: {exc}"
             out.add(np.array([t0]), y, yp)
             raise _Stop from None
+        model_cap = getattr(dae, "max_order", None)  # a model whose components need a stable low order
+        if model_cap is not None and model_cap < max_order:
+            max_order = int(model_cap)
         solver = _bdf.BDF(dae, t0, y, yp, t_end, rtol=rtol_a, atol=atol_a, max_order=max_order,
                           max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver)
         if t_eval is None or (len(t_eval) and t_eval[0] == t0):

@@ -38,6 +38,9 @@ class BeamElement(Component):
     """
 
     ports = (Power("a", "planar", "node 1"), Power("b", "planar", "node 2"))
+    #: axial and high bending modes of a fine mesh are undamped and far faster than the motion: BDF orders
+    #: above 2 are unstable for them (the step collapsed to ~1e-5 s); orders 1-2 are A-stable
+    max_order = 2
     parameters = (Param("E", "Pa", 2.1e11, "Young's modulus"), Param("A", "m**2", 1e-4, "cross-section area"),
                   Param("I", "m**4", 1e-9, "second moment of area"), Param("rho", "kg/m**3", 7850.0, "density"),
                   Param("l0", "m", 1.0, "undeformed length"),
