@@ -220,7 +220,8 @@ class Builder:
                 raise self.err(c.path + (m.group(1),), f"{label}: {c.type} takes no argument {m.group(1)!r}") from None
             raise self.err(c.path, f"{label}: cannot make a {c.type} from the values given: {msg}") from None
         try:
-            comp.check_values()
+            if isinstance(comp, Component):  # a registered word model checks its own values when built
+                comp.check_values()
         except UnitError as exc:
             raise self._value_error(exc, c, label, values, origin) from None
         return comp
