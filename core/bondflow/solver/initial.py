@@ -248,7 +248,6 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
 
     jy, jyp = jacs(y, yp)
     f = resid_b(y, yp, jy)
-    f_first = scaled_norm(f)
     if not np.all(np.isfinite(f)):
         raise InitError(f"t = {t:.6g}: residual is not finite at the initial values")
     for it in range(MAX_ITERS):
@@ -297,9 +296,15 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
                                           / max(nd + ny, 1))
         if upd <= max(UPDATE_TOL, floor) or scaled_norm(f) == 0.0:
             break
-        # a residual at roundoff relative to where it started is solved, even if a least-squares step
-        # along a near-null direction keeps the update from shrinking (a flexible mechanism: 3.5e-17)
-        if scaled_norm(f) <= 1e3 * UROUND * max(1.0, f_first):
+        # a residual at roundoff of each row's own terms is solved, even if a least-squares step along a
+        # near-null direction keeps the update from shrinking (a flexible mechanism: 3.5e-17); per row, so
+        # that rows of tiny units (m^3/s beside Pa) are judged on their own scale
+        terms = abs(jy) @ np.abs(y) + abs(jyp) @ np.abs(yp)
+        if np.all(np.abs(f) <= 1e3 * UROUND * terms):
+            break
+        # no progress is possible any more (the line search could not lower the residual) and what is left
+        # is roundoff of the largest terms of the system: solved
+        if scaled_norm(f) >= f0 and scaled_norm(f) <= 1e3 * UROUND * float(np.max(terms, initial=0.0)):
             break
         jy, jyp = jacs(y, yp)
     else:
