@@ -66,17 +66,16 @@ SHOCKLEY_BRIDGE_XFAIL = pytest.mark.xfail(strict=True, reason=(
 
 @pytest.mark.parametrize("diode, params, drop", [
     pytest.param(elec.ShockleyDiode, {"Gmin": 1e-12}, 0.9, marks=[pytest.mark.slow, SHOCKLEY_BRIDGE_XFAIL]),
-    pytest.param(elec.IdealDiode, {"Goff": 1e-9}, 0.0, marks=pytest.mark.xfail(strict=True, reason=(
-        "solver: at the first switching of the ideal bridge (t = 1.6 ms, two diodes at once) the step "
-        "falls to 4e-15 s and the run fails with a singular iteration matrix naming the floating node "
-        "potentials (src.n.e, rs.p.e, rs.n.e): a clear failure, but a failure; reported")))])
+    pytest.param(elec.IdealDiode, {"Goff": 1e-9}, 0.0)])
 def test_full_wave_bridge_rectifies_both_half_waves(diode, params, drop):
     """Shockley diodes (exponential law: stiff, no events) with SPICE's usual
     Gmin = 1e-12 S, or ideal diodes (two switch at once at every half wave) with
     Goff = 1e-9 S; the source starts at sin(-0.5) < 0. Over 10 cycles: finite, the output never
     passes the source peak less two diode drops (at most 0.9 V each for the
     Shockley law at these currents, 0 for ideal diodes) and never goes below 0;
-    with ideal diodes at most 4 switchings a cycle (no chattering); in the steady
+    with ideal diodes d2 + d3 (forward biased at the start) turn on at t = 0, every event
+    switches one whole pair (two diodes whose currents reach zero at the same instant turn
+    off together) and at most 4 switchings a cycle (no chattering); in the steady
     state the ripple has the period 1/(2 f) (both half waves conduct)."""
     t_end = 10 / F
     res = solve(bridge(diode, **params).compile(), t_end, rtol=1e-6, atol=1e-9)
@@ -86,6 +85,10 @@ def test_full_wave_bridge_rectifies_both_half_waves(diode, params, drop):
     assert v.min() >= -1e-6 and v.max() <= V * (1 + 1e-9)
     if diode is elec.IdealDiode:
         assert len(res.events) <= 4 * 10 + 2, len(res.events)
+        assert res.events[0].t == 0.0
+        # function w of diode j (0..3) is 1 + 4 k + j (k: its k-th function; 0 is the source's)
+        pairs = [tuple(sorted({(w - 1) % 4 for w in e.which})) for e in res.events]
+        assert pairs[0] == (1, 2) and all(p in ((0, 3), (1, 2)) for p in pairs), pairs
     # both half waves charge: the output peaks once per half period in the last cycles
     t = np.linspace(8 / F, t_end, 2001)
     vv = np.interp(t, res.t, v)
@@ -115,19 +118,35 @@ def test_bridge_with_floating_nodes_is_solved_or_rejected_clearly(diode):
                                                                               "d1.p.e", "d2.p.e"))), msg
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "an ideal diode that starts off with v = 0 and v rising never turns on: its turn-on function "
-    "starts exactly at 0 at t0 and crossings from an exact 0 are not events (as in IDA's root "
-    "finding); it needs a mode consistent with the initial state (bondflow-electrical) or an "
-    "initial-event rule (solver). Reported; the first cycle is silently wrong meanwhile"))
 def test_rectifier_starting_at_a_zero_of_the_source_charges_in_the_first_half_wave():
-    """Source V sin(2 pi f t) from t = 0 (phase 0): the diode must conduct in the first
-    positive half wave, so the capacitor is charged near V by t = 1/(2 f)."""
-    res = solve(half_wave_rectifier(V=V, f=F, phase=0.0).compile(), 1 / F, rtol=1e-6, atol=1e-9)
+    """Source V sin(2 pi f t) from t = 0 (phase 0): the diode starts off at v = 0 with v
+    rising, so it must turn on at t = 0 (the solver's rule for a function departing from
+    zero at the start) and conduct in the first positive half wave. Closed form while on:
+    C v' = (vs - v) / Rs - v / R from v(0) = 0, v = v_p(t) - v_p(0) e^(-a t) with a = (R + Rs) /
+    (R Rs C), v_p = A sin(w t) + B cos(w t), A = g a / (a^2 + w^2), B = -g w / (a^2 + w^2),
+    g = V / (Rs C); off when the current (vs - v) / Rs falls to 0 (brentq). Checked: the first
+    event at t = 0 exactly, the turn-off time to 1e-7 s (measured 1.3e-12 s), v_C over the conduction
+    to 1e-5 V (measured 9e-9 V)."""
+    from scipy.optimize import brentq
+
+    Rs, C, R = 1.0, 100e-6, 1000.0
+    w = 2 * np.pi * F
+    a, g = (R + Rs) / (R * Rs * C), V / (Rs * C)
+    A, B = g * a / (a**2 + w**2), -g * w / (a**2 + w**2)
+
+    def v_on(t):
+        return A * np.sin(w * t) + B * np.cos(w * t) - B * np.exp(-a * t)
+
+    t_off = brentq(lambda t: V * np.sin(w * t) - v_on(t), 0.2 / F, 0.5 / F, xtol=1e-15)
+    te = np.linspace(0.0, t_off, 201)
+    res = solve(half_wave_rectifier(V=V, f=F, phase=0.0, Rs=Rs, C=C, R=R).compile(), 1 / F, rtol=1e-8,
+                atol=1e-10, t_eval=te)
     assert res.status == "success", res.message
-    v = res["c.p.e"] - res["c.n.e"]
-    assert v[res.t <= 0.5 / F].max() >= 0.9 * V
-    assert len(res.events) >= 2
+    assert res.events[0].t == 0.0
+    assert res.events[1].t == pytest.approx(t_off, abs=1e-7)
+    assert len(res.events) == 2  # on at 0, off (it turns on again only in the next cycle)
+    np.testing.assert_allclose(res["c.v"][:-1], v_on(te[:-1]), rtol=0, atol=1e-5)
+    assert res["c.v"].max() >= 0.9 * V
 
 
 def relief_circuit(Q_mean=1e-4, Q_amp=2e-4, f=20.0, V=2e-4, p_set=1e7, G=2e-9) -> Model:

@@ -6,6 +6,22 @@ functions at once, as SUNDIALS IDA's ``IDARootfind`` does; the tolerance is
 ``ROOT_TOL_FACTOR`` * unit roundoff * (|t| + |h|) (IDA: 100 * uround). The
 root returned is the right end of the last bracket, so the crossing has
 happened at the returned time.
+
+Two rules (bondflow's, beyond IDA) decide which other functions fire at the
+same instant:
+
+- :func:`simultaneous`: at a located root, every other function that changes
+  sign within the same step and sits at zero there, to the run's relative
+  tolerance of its own size over the step, fires with it (two diodes in
+  series whose currents reach zero together; their roots differ by far more
+  than the root tolerance, by the off-state leak currents and the dense
+  output's error, so the root finder alone would keep only one).
+- :func:`departing_zero`: at the start, and after every event's action, a
+  directed function that sits at zero and moves, a little ahead, to the side
+  its direction fires on, fires at once (an ideal diode at v = 0 with v
+  rising). A function at zero gives no sign change to locate, so IDA never
+  reports it; a function with direction 0 does not fire this way, as the
+  side it came from is unknown.
 """
 
 from __future__ import annotations
@@ -33,6 +49,27 @@ def crossings(glo: np.ndarray, ghi: np.ndarray, directions: np.ndarray) -> np.nd
     rising = (glo < 0.0) & (ghi >= 0.0)
     falling = (glo > 0.0) & (ghi <= 0.0)
     return np.where(directions > 0, rising, np.where(directions < 0, falling, rising | falling))
+
+
+def simultaneous(glo: np.ndarray, ghi: np.ndarray, g_root: np.ndarray, directions: np.ndarray,
+                 rtol: float) -> np.ndarray:
+    """Bool (n_events,): the functions that cross zero in the step [glo -> ghi]
+    (values at its ends) and sit at zero at the located root (``g_root``):
+    ``|g_root| <= rtol * max(|glo|, |ghi|)``, so their own root lies within
+    about rtol of the step from it."""
+    scale = np.maximum(np.abs(glo), np.abs(ghi))
+    return crossings(glo, ghi, directions) & (np.abs(g_root) <= rtol * scale)
+
+
+def departing_zero(g_side: np.ndarray, g_now: np.ndarray, g_ahead: np.ndarray, directions: np.ndarray,
+                   zero_tol: np.ndarray | float) -> np.ndarray:
+    """Bool (n_events,): the directed functions at zero now (``|g_now| <=
+    zero_tol``) that move away from it to their firing side a little ahead
+    (``g_ahead``). ``g_side``: a value from before (a function exactly at 0
+    there is taken to come from the side opposite its direction)."""
+    side = np.where(g_side != 0.0, g_side, -directions.astype(float))
+    return ((np.abs(g_now) <= zero_tol) & (directions != 0) & crossings(side, g_ahead, directions)
+            & (np.abs(g_ahead) > np.abs(g_now)))
 
 
 def locate_root(g: Callable[[float], np.ndarray], tlo: float, glo: np.ndarray, thi: float, ghi: np.ndarray,

@@ -19,7 +19,7 @@ import numpy as np
 from bondflow.dae import DAE, EventAction
 
 from . import bdf as _bdf
-from .events import ChatterGuard, crossings, locate_root, root_tolerance
+from .events import ChatterGuard, crossings, departing_zero, locate_root, root_tolerance, simultaneous
 from .initial import InitError, InitRecord, consistent_init
 
 #: Events fired at one instant in a cascade (one action making other event functions cross), at most.
@@ -77,9 +77,6 @@ class Results:
     _dense: list[tuple[float, float, int, np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
     #: name -> (index, sign) for every alias of a variable (a compiled model's ``lookup``), or None
     lookup: Callable[[str], tuple[int, int]] | None = field(default=None, repr=False)
-    #: name, y (m, n) -> column (m,) of a variable that is not a column of y (one the compiler
-    #: eliminated by substitution: ReducedDAE.derive), or None
-    derive: Callable[[str, np.ndarray], np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
@@ -105,12 +102,7 @@ class Results:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """The column (m,) of variable ``name`` (any alias of it: ``tf.p2.f`` is ``-J2.port.f``)."""
-        try:
-            i, sign = self._signed_index(name)
-        except KeyError:
-            if self.derive is None:
-                raise
-            return self.derive(name, self.y)
+        i, sign = self._signed_index(name)
         return self.y[:, i] if sign == 1 else sign * self.y[:, i]
 
     def unit(self, name: str) -> str:
@@ -315,8 +307,87 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             out.add(np.array([t0]), y, yp)
             if t_eval is not None:
                 ev_pos = int(np.searchsorted(t_eval, t0, side="right"))
-        g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
         owners = getattr(dae, "event_owners", None)  # optional: the component of each event function
+        rtol_min = float(rtol_a.min())
+
+        def fire(t_r: float, y_ev: np.ndarray, yp_ev: np.ndarray, fired: np.ndarray, quiet: np.ndarray,
+                 g_before: np.ndarray, scale: np.ndarray,
+                 h_ref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+            """Handle the events ``fired`` at t_r and the cascade they set off; return (y, y', which
+            functions acted (bool, n_events)) after it, or None when the run ends there (status and
+            message set). ``quiet``: fired functions that
+            merely sit at zero; an action of theirs that changes nothing is not an event. ``scale``
+            (n_events,): each function's size over the step, for what counts as sitting at zero."""
+            nonlocal status, message, n_events
+            done = np.zeros(n_ev, dtype=bool)
+            tried = fired.copy()
+            y_new, yp_new = y_ev, yp_ev
+            for _cascade in range(MAX_CASCADE):
+                action, which = _act(dae, t_r, y_ev, yp_ev, fired, quiet)
+                if not which:
+                    break  # only functions at zero whose actions change nothing: already consistent
+                done[which] = True
+                n_events += 1
+                event_log.append(EventRecord(t_r, which, [ev_names[i] for i in which], action.message,
+                                             action.stop))
+                if action.stop:
+                    status = "stopped"
+                    message = f"stopped by event at t = {t_r:.10g}" + (f": {action.message}" if action.message else "")
+                    solver.t = t_r  # the solution ends at the event
+                    solver.y, solver.yp = y_ev.copy(), yp_ev.copy()
+                    return None
+                chat = guard.add(t_r)
+                if chat:
+                    status, message = "failed", chat
+                    solver.t = t_r
+                    return None
+                try:
+                    y_new, yp_new = do_init(t_r, np.array(action.y, dtype=float), np.array(action.yp, dtype=float))
+                except InitError as exc:
+                    status = "failed"
+                    message = f"re-initialisation after the event at t = {t_r:.10g} failed: {exc}"
+                    solver.t = t_r
+                    return None
+                # An action may make other event functions jump across zero at the same instant (a step
+                # source closing a switch): fire those too, until none is left. A component's own functions
+                # may jump as its mode changes (one armed, the other disarmed): only other components'
+                # functions join. A crossing must hold a little ahead too (along y'), so that roundoff
+                # around a function that sits at zero at this instant does not count; a directed function
+                # that sits at zero and moves to its firing side fires as well (departing_zero).
+                g_after = np.asarray(dae.events(t_r, y_new, yp_new), dtype=float)
+                mine = np.isin(owners, owners[done]) if owners is not None else done
+                dt_look = math.copysign(max(0.01 * abs(h_ref), 1e3 * root_tolerance(t_r, solver.h)), solver.h)
+                g_ahead = np.asarray(dae.events(t_r + dt_look, y_new + dt_look * yp_new, yp_new), dtype=float)
+                clear = np.abs(g_after) > CASCADE_NOISE * np.maximum(1.0, np.abs(g_before))
+                crossed = (crossings(g_before, g_after, directions) & crossings(g_before, g_ahead, directions)
+                           & clear & ~mine)
+                quiet = departing_zero(g_before, g_after, g_ahead, directions, rtol_min * scale) & ~crossed & ~mine
+                quiet &= ~tried
+                fired = crossed | quiet
+                if not fired.any():
+                    break
+                tried |= fired
+                g_before, y_ev, yp_ev = g_after, y_new, yp_new
+            return y_new, yp_new, done
+
+        if n_ev:
+            # a directed event function exactly at zero at the start that moves to its firing side
+            # fires now (an ideal diode starting off at v = 0 with v rising)
+            g_start = np.asarray(dae.events(t0, y, yp), dtype=float)
+            dt0 = math.copysign(max(0.01 * abs(solver.h), 1e3 * root_tolerance(t0, solver.h)), solver.h)
+            g_ahead0 = np.asarray(dae.events(t0 + dt0, y + dt0 * yp, yp), dtype=float)
+            start = departing_zero(g_start, g_start, g_ahead0, directions, 0.0)
+            if start.any():
+                n_logged = len(event_log)
+                after0 = fire(t0, y, yp, start, start.copy(), g_start, np.zeros(n_ev), solver.h)
+                if after0 is None:
+                    raise _Stop
+                if len(event_log) > n_logged:
+                    y, yp, _ = after0
+                    if t_eval is None:
+                        out.add(np.array([t0]), y, yp)
+                    solver.restart(t0, y, yp, None)
+        g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
         while solver.t < t_end:
             if solver.nst >= max_steps:
                 status = "failed"
@@ -355,63 +426,13 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     y_ev, yp_ev = yy[0], yyp[0]
                     if t_eval is None:
                         out.add(np.array([t_r]), y_ev, yp_ev)
-                    # An event's action may make other event functions jump across zero at the same
-                    # instant (a step source closing a switch, two diodes in series turning off
-                    # together): fire those too, until none is left.
-                    g_before = np.asarray(g_r, dtype=float)
-                    done = fired.copy()
-                    stopped = False
-                    for _cascade in range(MAX_CASCADE):
-                        action = dae.on_event(t_r, y_ev.copy(), yp_ev.copy(), fired.copy())
-                        if action is None:
-                            action = EventAction()
-                        n_events += 1
-                        which = np.flatnonzero(fired).tolist()
-                        event_log.append(EventRecord(t_r, which, [ev_names[i] for i in which], action.message,
-                                                     action.stop))
-                        if action.stop:
-                            status = "stopped"
-                            message = (f"stopped by event at t = {t_r:.10g}"
-                                       + (f": {action.message}" if action.message else ""))
-                            # the solution ends at the event
-                            solver.t = t_r
-                            solver.y, solver.yp = y_ev.copy(), yp_ev.copy()
-                            stopped = True
-                            break
-                        chat = guard.add(t_r)
-                        if chat:
-                            status, message = "failed", chat
-                            solver.t = t_r
-                            stopped = True
-                            break
-                        y_new = y_ev.copy() if action.y is None else np.array(action.y, dtype=float)
-                        yp_new = yp_ev.copy() if action.yp is None else np.array(action.yp, dtype=float)
-                        try:
-                            y_new, yp_new = do_init(t_r, y_new, yp_new)
-                        except InitError as exc:
-                            status = "failed"
-                            message = f"re-initialisation after the event at t = {t_r:.10g} failed: {exc}"
-                            solver.t = t_r
-                            stopped = True
-                            break
-                        g_after = np.asarray(dae.events(t_r, y_new, yp_new), dtype=float)
-                        # a component's own functions may jump as its mode changes (one armed, the
-                        # other disarmed): only other components' functions join the cascade
-                        mine = np.isin(owners, owners[done]) if owners is not None else done
-                        # and a crossing must hold a little ahead too (along y'), so that roundoff
-                        # around a function that sits at zero at this instant does not count
-                        dt_look = math.copysign(max(0.01 * abs(solver.h_used), 1e3 * root_tolerance(t_r, solver.h)),
-                                                solver.h)
-                        g_ahead = np.asarray(dae.events(t_r + dt_look, y_new + dt_look * yp_new, yp_new), dtype=float)
-                        clear = np.abs(g_after) > CASCADE_NOISE * np.maximum(1.0, np.abs(g_before))
-                        fired = (crossings(g_before, g_after, directions) & crossings(g_before, g_ahead, directions)
-                                 & clear & ~mine)
-                        if not fired.any():
-                            break
-                        done |= fired
-                        g_before, y_ev, yp_ev = g_after, y_new, yp_new
-                    if stopped:
+                    # the functions that reach zero together with it fire with it (a bridge's diode pair)
+                    fired = fired | simultaneous(g_lo, g_hi, g_r, directions, rtol_min)
+                    after = fire(t_r, y_ev, yp_ev, fired, np.zeros(n_ev, dtype=bool), g_r,
+                                 np.maximum(np.abs(g_lo), np.abs(g_hi)), solver.h_used)
+                    if after is None:
                         break
+                    y_new, yp_new, done = after
                     if t_eval is None:
                         out.add(np.array([t_r]), y_new, yp_new)
                     # restart at order 1 with a small step: no larger than the last step
@@ -419,7 +440,14 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     h_last = abs(solver.h_used)
                     solver.restart(t_r, y_new, yp_new, None)
                     solver.h = math.copysign(min(abs(solver.h), h_last), solver.h)
-                    g_lo = _g_after_restart(dae, t_r, y_new, yp_new, solver.h)
+                    g_new = _g_after_restart(dae, t_r, y_new, yp_new, solver.h)
+                    # a function that fired with the root before its own zero, a hair later (still on
+                    # its starting side at the root, and left there by its action), must not fire
+                    # again at that zero: it is taken as crossed
+                    ahead = done & (np.sign(g_r) == np.sign(g_lo)) & (np.sign(g_new) == np.sign(g_lo)) & (
+                        np.abs(g_new) <= rtol_min * np.maximum(np.abs(g_lo), np.abs(g_hi)))
+                    g_new[ahead] = -g_new[ahead]
+                    g_lo = g_new
                 else:
                     g_lo = g_hi
             if not handled:
@@ -444,7 +472,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         message = f"reached t_end = {t_end:.10g}"
     tt, yy, yyp = out.arrays()
     res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense,
-                  getattr(dae, "lookup", None), getattr(dae, "derive", None))
+                  getattr(dae, "lookup", None))
     return res
 
 
@@ -460,6 +488,53 @@ def _g_after_restart(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, h: float
         g1 = np.asarray(dae.events(t + dt, y + dt * yp, yp), dtype=float)
         g[zero] = g1[zero]
     return g
+
+
+def _act(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, fired: np.ndarray,
+         quiet: np.ndarray) -> tuple[EventAction, list[int]]:
+    """Call ``on_event`` for ``fired`` (bool, n_events): once for those not ``quiet``, then one by
+    one for the quiet ones, each kept only if its action changes something (a mode by
+    ``mode_state()``, y, y', a stop or a message; a DAE without ``mode_state`` always counts as
+    changed). Returns the combined action (y and y' always set) and the indices that acted."""
+    which: list[int] = []
+    y_cur, yp_cur = y.copy(), yp.copy()
+    stop, messages = False, []
+
+    def apply(a: EventAction | None) -> tuple[np.ndarray, np.ndarray, EventAction]:
+        a = a if a is not None else EventAction()
+        y1 = y_cur if a.y is None else np.array(a.y, dtype=float)
+        yp1 = yp_cur if a.yp is None else np.array(a.yp, dtype=float)
+        return y1, yp1, a
+
+    loud = fired & ~quiet
+    if loud.any():
+        y_cur, yp_cur, a = apply(dae.on_event(t, y_cur.copy(), yp_cur.copy(), loud.copy()))
+        which += np.flatnonzero(loud).tolist()
+        stop, messages = stop or a.stop, messages + ([a.message] if a.message else [])
+    state_of = getattr(dae, "mode_state", None)
+    for i in np.flatnonzero(fired & quiet):
+        before = state_of() if state_of is not None else None
+        one = np.zeros(len(fired), dtype=bool)
+        one[i] = True
+        y1, yp1, a = apply(dae.on_event(t, y_cur.copy(), yp_cur.copy(), one))
+        unchanged = (before is not None and _same_state(before, state_of()) and np.array_equal(y1, y_cur)
+                     and np.array_equal(yp1, yp_cur) and not a.stop and not a.message)
+        if unchanged:
+            continue
+        which.append(int(i))
+        y_cur, yp_cur = y1, yp1
+        stop, messages = stop or a.stop, messages + ([a.message] if a.message else [])
+    return EventAction(y=y_cur, yp=yp_cur, stop=stop, message="; ".join(messages)), sorted(which)
+
+
+def _same_state(a: Any, b: Any) -> bool:
+    """Whether two ``mode_state()`` snapshots are equal (arrays, or lists / tuples of them)."""
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same_state(x, z) for x, z in zip(a, b))
+    try:
+        return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+    except Exception:  # noqa: BLE001 - an opaque state: compare by ==
+        return bool(a == b)
 
 
 class _Stop(Exception):

@@ -135,20 +135,75 @@ def bridge_rectifier():
     return m
 
 
-@pytest.mark.xfail(strict=True, reason="when two series diodes' currents reach zero together, the root finder "
-                   "fires one; the other's current is then left within roundoff of zero (Goff * v), which the "
-                   "solver's event cascade does not count as a crossing, so it may stay on for a while")
+BRIDGE = dict(V=10.0, f=50.0, phase=-0.3, Rs=0.5, C=220e-6, R=500.0)
+
+
+def bridge_closed_form(t_end: float, V=10.0, f=50.0, phase=-0.3, Rs=0.5, C=220e-6, R=500.0):
+    """Switching times of the ideal bridge (Goff -> 0) in closed form, as for the half wave
+    with |vs| for vs: a pair conducts while |vs| > v_C, with s = sign(vs) fixed over the
+    interval, C v' = (s vs - v) / Rs - v / R, so v = s v_p(t) + (v_on - s v_p(t_on)) e^(-a (t - t_on));
+    off, v = v_off e^(-(t - t_off) / (R C)). At t = 0, vs = V sin(phase) < 0 and v_C = 0: d2 and
+    d3 conduct from the start. Returns [(t, "on" | "off", s)] and the pieces (t0, t1, v(t))."""
+    w = 2 * np.pi * f
+    a = (R + Rs) / (R * Rs * C)
+    g = V / (Rs * C)
+    A, B = g * a / (a**2 + w**2), -g * w / (a**2 + w**2)
+
+    def vs(t):
+        return V * np.sin(w * t + phase)
+
+    def vp(t):
+        return A * np.sin(w * t + phase) + B * np.cos(w * t + phase)
+
+    events, pieces = [(0.0, "on", -1.0)], []
+    t0, v0, on, sgn = 0.0, 0.0, True, -1.0
+    while t0 < t_end:
+        if on:
+            def v(t, t0=t0, v0=v0, sgn=sgn):
+                return sgn * vp(t) + (v0 - sgn * vp(t0)) * np.exp(-a * (t - t0))
+
+            def h(t, v=v, sgn=sgn):  # the pair's current * Rs: falls through 0 at the turn-off
+                return sgn * vs(t) - v(t)
+        else:
+            def v(t, t0=t0, v0=v0):
+                return v0 * np.exp(-(t - t0) / (R * C))
+
+            def h(t, v=v):  # the larger pair voltage: rises through 0 at the turn-on
+                return np.abs(vs(t)) - v(t)
+        grid = np.linspace(t0 + 1e-7, t0 + 1.0 / f, 20001)
+        hv = h(grid)
+        k = np.flatnonzero((hv[:-1] > 0) & (hv[1:] <= 0)) if on else np.flatnonzero((hv[:-1] < 0) & (hv[1:] >= 0))
+        t1 = brentq(h, grid[k[0]], grid[k[0] + 1], xtol=1e-15, rtol=1e-15)
+        pieces.append((t0, t1, v))
+        if not on:
+            sgn = float(np.sign(vs(t1)))
+        on = not on
+        events.append((t1, "on" if on else "off", sgn))
+        t0, v0 = t1, v(t1)
+    return [e for e in events if e[0] < t_end], pieces
+
+
 def test_bridge_rectifier_switches_diodes_in_pairs():
+    """Ideal bridge (Goff = 1e-9 S), source 10 V sin(2 pi 50 t - 0.3), Rs = 0.5 Ohm, C = 220 uF,
+    R = 500 Ohm. The two diodes of a pair reach zero current at the same instant; both must turn
+    off there (one event), and d2 + d3, forward biased at the start, turn on at t = 0. Checked:
+    every event switches one whole pair, alternately d2 + d3 (vs < 0) and d1 + d4 (vs > 0);
+    event times against the closed form to 1e-8 s (measured 3e-10 s); v_C to 1e-5 V (measured
+    4e-7 V; the leak Goff |v| ~ 1e-8 A against a 20 mA load is not in the closed form)."""
+    t_end = 0.06
     dae = bridge_rectifier().compile()
-    res = solve(dae, 0.06, rtol=1e-8, atol=1e-10, t_eval=np.linspace(0, 0.06, 61))
+    t = np.linspace(0, t_end, 601)
+    res = solve(dae, t_end, rtol=1e-8, atol=1e-10, t_eval=t)
     assert res.success, res.message
-    # event k of diode j (j = 0..3) is number 1 + 4 k + j (0: the sine's start event); each
-    # half period one pair conducts: d1 + d4 while the source is positive, d2 + d3 while negative
-    pairs = []
-    for e in res.events:
-        pairs.extend(sorted((w - 1) % 4 for w in e.which))
-    groups = [tuple(pairs[i:i + 2]) for i in range(0, len(pairs), 2)]
-    assert len(groups) >= 10
-    assert all(g in ((0, 3), (1, 2)) for g in groups), groups
-    # on then off of one pair, then the other pair
-    assert all(groups[2 * k] == groups[2 * k + 1] != groups[2 * k + 2] for k in range(len(groups) // 2 - 1)), groups
+    expected, pieces = bridge_closed_form(t_end)
+    # event function w of diode j (j = 0..3) is number 1 + 4 k + j (k: its k-th function; 0 is the sine's)
+    groups = [tuple(sorted({(w - 1) % 4 for w in e.which})) for e in res.events]
+    assert len(groups) == len(expected), (groups, expected)
+    want = [(1, 2) if s < 0 else (0, 3) for _, _, s in expected]
+    assert groups == want, (groups, want)
+    np.testing.assert_allclose([e.t for e in res.events], [e[0] for e in expected], rtol=0, atol=1e-8)
+    exact = np.empty_like(t)
+    for a, b, f in pieces:
+        sel = (t >= a) & (t <= b)
+        exact[sel] = f(t[sel])
+    np.testing.assert_allclose(res["c.v"], exact, rtol=0, atol=1e-5)

@@ -34,7 +34,11 @@ class IdealDiode(TwoPin):
     Effects: none.
     Equations: ``p.f + n.f = 0``; on: ``v = Vknee + Ron i``; off: ``i = Goff v``
     (one residual ``on (v - Vknee - Ron i) + (1 - on) (i - Goff v)``).
-    Events: on and the current i falls through 0 -> off; off and v rises through Vknee -> on.
+    Events: on and the current i falls through 0 -> off; off and v rises through Vknee -> on;
+    a start check at t = 0 (the function t, at zero and rising there, fires at once by the
+    solver's rule for functions departing from zero at a start): a diode that starts off with
+    v > Vknee turns on, one that starts on with i < 0 turns off, so the initial mode need not
+    be given (``on``) for the circuit's initial state; a consistent one is kept without an event.
     With Goff = 0 a node that only off diodes join to the circuit floats (singular system):
     give Goff a tiny value (1e-9 S) there, e.g. in a bridge rectifier.
     """
@@ -48,10 +52,21 @@ class IdealDiode(TwoPin):
 
     def events(self, s):
         v, i = s.p.e - s.n.e, s.p.f
-        return [(s.on * i + (1 - s.on), -1), ((1 - s.on) * (v - s.Vknee) - s.on, 1)]
+        return [(s.on * i + (1 - s.on), -1), ((1 - s.on) * (v - s.Vknee) - s.on, 1), (s.t, 1)]
 
     def on_event(self, which, ctx):
-        ctx.modes["on"] = 0.0 if which == 0 else 1.0
+        if which < 2:
+            ctx.modes["on"] = 0.0 if which == 0 else 1.0
+            return
+        # the start check: the mode consistent with the initial state (an exact tie keeps the mode)
+        v, i = ctx.values["p.e"] - ctx.values["n.e"], ctx.values["p.f"]
+        if ctx.modes["on"] == 0.0 and v > self.si_value(self._param("Vknee"), "V"):
+            ctx.modes["on"] = 1.0
+        elif ctx.modes["on"] == 1.0 and i < 0.0:
+            ctx.modes["on"] = 0.0
+
+    def _param(self, name):
+        return next(p for p in self.active_parameters() if p.name == name)
 
     def dissipation(self, s):
         return (s.p.e - s.n.e) * s.p.f
