@@ -77,6 +77,9 @@ class Results:
     _dense: list[tuple[float, float, int, np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
     #: name -> (index, sign) for every alias of a variable (a compiled model's ``lookup``), or None
     lookup: Callable[[str], tuple[int, int]] | None = field(default=None, repr=False)
+    #: name, y (m, n) -> column (m,) of a variable that is not a column of y (one the compiler
+    #: eliminated by substitution: ReducedDAE.derive), or None
+    derive: Callable[[str, np.ndarray], np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
@@ -102,7 +105,12 @@ class Results:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """The column (m,) of variable ``name`` (any alias of it: ``tf.p2.f`` is ``-J2.port.f``)."""
-        i, sign = self._signed_index(name)
+        try:
+            i, sign = self._signed_index(name)
+        except KeyError:
+            if self.derive is None:
+                raise
+            return self.derive(name, self.y)
         return self.y[:, i] if sign == 1 else sign * self.y[:, i]
 
     def unit(self, name: str) -> str:
@@ -472,7 +480,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         message = f"reached t_end = {t_end:.10g}"
     tt, yy, yyp = out.arrays()
     res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense,
-                  getattr(dae, "lookup", None))
+                  getattr(dae, "lookup", None), getattr(dae, "derive", None))
     return res
 
 
