@@ -168,6 +168,18 @@ class CompiledDAE:
         vy, vp = self._jac_values(t, y, yp)
         return self._pat_iter.matrix(np.concatenate([vy, c * vp]))
 
+    def iteration_matrix_dense(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
+        """dF/dy + c dF/dy' as a dense (n, n) Fortran-ordered array, the kernels' values scattered
+        straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
+        ``jacobian(t, y, yp, c).toarray()``, duplicates summed in the same order."""
+        vy, vp = self._jac_values(t, y, yp)
+        n = self.n
+        flat = self.__dict__.get("_dense_flat")
+        if flat is None:
+            (ry, cy), (rp, cp) = self.coo_patterns()
+            flat = self._dense_flat = np.concatenate([cy * n + ry, cp * n + rp])
+        return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
+
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         out = [g.kernel.events(t, *self._local(g, y, yp), g.P, g.M, g.N).ravel()
                for g in self.groups if g.kernel.n_events]
