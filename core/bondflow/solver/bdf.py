@@ -22,7 +22,7 @@ from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bondflow.dae import DAE, INDEX2, DAEBase
+from bondflow.dae import DAE, INDEX2
 
 # --- constants of the method --------------------------------------------------
 #: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
@@ -61,6 +61,8 @@ DENSE_MAX_N = 150
 NEWTON_I2_SCALE = True
 I2_RELAX_STEPS = 20
 UROUND = float(np.finfo(float).eps)
+#: alpha_s = -sum_{i=1..k} 1/i, the fixed-leading-coefficient part of cj (BCP 1996 sec. 5.2)
+_ALPHAS = [-sum(1.0 / i for i in range(1, k + 1)) for k in range(MAX_ORDER + 1)]
 
 # step() return codes
 OK = 0
@@ -81,10 +83,17 @@ class LinearSolver:
         self.kind = kind
         self._lu: Any = None
 
-    def factor(self, mat: sp.spmatrix) -> bool:
-        """Factor ``mat`` (n, n); False when it is singular."""
+    def factor(self, mat: sp.spmatrix | np.ndarray, owned: bool = False) -> bool:
+        """Factor ``mat`` (n, n); False when it is singular. ``owned``: a
+        dense ``mat`` is the caller's scratch and may be overwritten (no copy
+        when it is Fortran-ordered float64)."""
         if self.kind == "dense":
-            a = mat.toarray() if sp.issparse(mat) else np.array(mat, dtype=float)
+            if sp.issparse(mat):
+                a = mat.toarray(order="F")
+            elif owned:
+                a = np.asarray(mat, dtype=float, order="F")
+            else:
+                a = np.array(mat, dtype=float, order="F")
             # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
             # ~20 us of argument checking per call, more than the work at small n
             lu, piv, info = _getrf(a, overwrite_a=True)
@@ -173,7 +182,9 @@ class BDF:
         self.has_i2 = bool(self.i2.any())
         self.names = list(dae.names)
         self.lin = LinearSolver(n, linear_solver)
-        self._dense_sum = self.lin.kind == "dense" and getattr(type(dae), "jacobian", None) is DAEBase.jacobian
+        #: optional protocol extension: the iteration matrix as a dense array (compiled models)
+        self._dense_fn = getattr(dae, "iteration_matrix_dense", None) if self.lin.kind == "dense" else None
+        self._scatter_cache: tuple | None = None
         self.nst = self.netf = self.ncfn = self.nre = self.nje = self.nlu = self.nni = 0
         self.message = ""
         self.dominant: list[tuple[str, float]] = []
@@ -195,6 +206,17 @@ class BDF:
         self._iw_newton = self.iw
         self._i2_relax = 0
         self._buf = np.zeros(n)
+        self._w = np.zeros(n)
+        self._d = np.zeros(n)
+        self._tmp3 = np.zeros((3, n))
+        #: INDEX2 excluded from the error test: iw_err = iw * _keep, updated with iw
+        self._exclude_i2 = self.has_i2 and index2 == "exclude"
+        self._keep = (~self.i2).astype(float)
+        self._iw_err_cur = self.iw
+        #: predictor coefficients gamma_1..gamma_k of y'
+        self._cpred = np.zeros(MAX_ORDER + 1)
+        #: Newton update coefficients of y, y', e (row 1 is cj)
+        self._cz = np.ones((3, 1))
         self.restart(t, y, yp, h0)
 
     # --- bookkeeping ------------------------------------------------------------
@@ -252,21 +274,51 @@ class BDF:
         self.phase = 1
 
     def _iteration_matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> Any:
-        """dF/dy + cj dF/dy'. For the dense LU of a DAE that inherits
-        DAEBase's ``jacobian``, both Jacobians are added as dense arrays
-        (a scipy sparse sum costs more than the whole LU at small n)."""
-        if self._dense_sum:
+        """dF/dy + cj dF/dy'.
+
+        For the dense LU the matrix is built dense, without a sparse
+        iteration matrix (scipy.sparse construction and ``toarray`` cost more
+        than the whole LU at small n): from the DAE's optional
+        ``iteration_matrix_dense(t, y, yp, c)`` (a compiled model scatters its
+        kernels' values straight into an array), else from the two CSC
+        Jacobians of ``jacobians`` scattered by their (fixed) patterns into
+        one array (the protocol's ``jacobian`` is their sum by definition).
+        A dense result is Fortran-ordered and owned (LAPACK factors it in
+        place)."""
+        if self.lin.kind == "dense":
+            dense = self._dense_fn
+            if dense is not None:
+                return dense(t, y, yp, cj)
             jy, jyp = self.dae.jacobians(t, y, yp)
-            a = jy.toarray() if sp.issparse(jy) else np.array(jy, dtype=float)
-            a += cj * (jyp.toarray() if sp.issparse(jyp) else np.asarray(jyp, dtype=float))
-            return a
+            return self._scatter(jy, jyp, cj)
         return self.dae.jacobian(t, y, yp, cj)
 
+    def _scatter(self, jy: Any, jyp: Any, cj: float) -> np.ndarray:
+        """jy + cj jyp as a dense Fortran-ordered (n, n) array."""
+        n = self.n
+        if type(jy) is sp.csc_matrix and type(jyp) is sp.csc_matrix:
+            key = (jy.indptr.tobytes(), jy.indices.tobytes(), jyp.indptr.tobytes(), jyp.indices.tobytes())
+            cache = self._scatter_cache
+            if cache is None or cache[0] != key:
+                def flat(m: sp.csc_matrix) -> np.ndarray:  # column-major position of every stored entry
+                    cols = np.repeat(np.arange(n, dtype=np.int64), np.diff(m.indptr))
+                    return cols * n + m.indices
+                cache = self._scatter_cache = (key, np.concatenate([flat(jy), flat(jyp)]))
+            # bincount sums duplicate entries, as toarray() does
+            vals = np.concatenate((jy.data, cj * jyp.data))
+            return np.bincount(cache[1], weights=vals, minlength=n * n).reshape((n, n), order="F")
+        a = jy.toarray(order="F") if sp.issparse(jy) else np.array(jy, dtype=float, order="F")
+        a += cj * (jyp.toarray() if sp.issparse(jyp) else np.asarray(jyp, dtype=float))
+        return a
+
     def _set_weights(self, y: np.ndarray) -> None:
-        np.abs(y, out=self._buf)
-        self._buf *= self.rtol
-        self._buf += self.atol
-        np.divide(1.0, self._buf, out=self.iw)
+        b = np.abs(y, out=self._buf)
+        b *= self.rtol
+        b += self.atol
+        np.divide(1.0, b, out=self.iw)
+        if self._exclude_i2:
+            # the error-test weights: INDEX2 variables get weight 0
+            np.multiply(self.iw, self._keep, out=self.iw_err)
 
     def _wrms(self, v: np.ndarray, iw: np.ndarray) -> float:
         b = np.multiply(v, iw, out=self._buf)
@@ -274,10 +326,6 @@ class BDF:
             return math.sqrt(float(b.dot(b)) / self.n)
         # not b @ b: a threaded BLAS dot is slow on a loaded 2-core machine (0.8 ms at n = 50,000)
         return math.sqrt(float(np.einsum("i,i->", b, b)) / self.n)
-
-    def _res(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        self.nre += 1
-        return np.asarray(self.dae.residual(t, y, yp), dtype=float)
 
     def _dominant(self, v: np.ndarray, iw: np.ndarray, count: int = 3) -> list[tuple[str, float]]:
         w = np.abs(v * iw)
@@ -315,34 +363,46 @@ class BDF:
 
     # --- one step ---------------------------------------------------------------
     def step(self) -> int:
-        """Take one step (retrying as needed); return OK or a FAIL_* code."""
+        """Take one step (retrying as needed); return OK or a FAIL_* code.
+
+        The hot loop of a run: on small systems numpy's per-call overhead
+        (about 1 us) dominates, so the code keeps the number of array
+        operations low (one matrix product predicts y, y' and zeroes the
+        correction; one update applies a Newton correction to all three),
+        does the coefficient recurrences on Python floats and reads
+        attributes into locals once.
+        """
         ncf = nef = nsf = 0
         phi, psi, alpha, beta, gamma, sigma = self.phi, self.psi, self.alpha, self.beta, self.gamma, self.sigma
-        e = self.e
+        cpred = self._cpred
+        hmax, t_stop, kold = self.hmax, self.t_stop, self.kold
+        has_i2 = self.has_i2
         # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
         # may be far away; IDA only asks that t + h != t)
         hmin = max(4.0 * UROUND * abs(self.t), 1e-280)
+        lo = (1.0 - XRATE) / (1.0 + XRATE)
         while True:
+            t = self.t
             # keep within max_step and do not pass t_stop
             h = self.h
-            if abs(h) > self.hmax:
-                h = math.copysign(self.hmax, h)
-            if (self.t + h - self.t_stop) * h > 0 or abs(self.t_stop - self.t - h) <= 4 * UROUND * abs(self.t_stop):
-                h = self.t_stop - self.t
+            if abs(h) > hmax:
+                h = math.copysign(hmax, h)
+            if (t + h - t_stop) * h > 0 or abs(t_stop - t - h) <= 4 * UROUND * abs(t_stop):
+                h = t_stop - t
             if abs(h) < hmin:
                 self.message = f"step size {abs(h):.3g} fell below the minimum {hmin:.3g}"
                 return FAIL_HMIN
-            if self.kold == 0:
+            if kold == 0:
                 # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
-                phi[1] = h * self.yp
+                np.multiply(self.yp, h, out=phi[1])
                 psi[0] = h
             self.h = h
             k = self.k
             kp1 = k + 1
             # --- coefficients (DDASTP block 200) ---
-            if h != self.hold or k != self.kold:
+            if h != self.hold or k != kold:
                 self.ns = 0
-            self.ns = ns = min(self.ns + 1, self.kold + 2)
+            self.ns = ns = min(self.ns + 1, kold + 2)
             if kp1 >= ns:
                 beta[0] = alpha[0] = sigma[0] = 1.0
                 gamma[0] = 0.0
@@ -356,7 +416,7 @@ class BDF:
                     sigma[i] = i * sigma[i - 1] * alpha[i]
                     gamma[i] = gamma[i - 1] + alpha[i - 1] / h
                 psi[k] = temp1
-            alphas = -sum(1.0 / i for i in range(1, kp1))
+            alphas = _ALPHAS[k]
             alpha0 = -sum(alpha[:k])
             cj = -alphas / h
             # DASSL: a rate estimate is only trusted for the cj it was made with
@@ -365,21 +425,22 @@ class BDF:
             self.cj = cj
             ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
             ratio = cj / self.cjold
-            lo = (1.0 - XRATE) / (1.0 + XRATE)
             if ratio < lo or ratio > 1.0 / lo:
                 self.jcalc = -1
-            if kp1 >= ns + 1:
-                phi[ns:kp1] *= np.array(beta[ns:kp1])[:, None]
-            t_new = self.t + h
-            # error-test weights: INDEX2 variables excluded or scaled by h
-            if self.has_i2:
+            for i in range(ns, kp1):
+                phi[i] *= beta[i]
+            t_new = t + h
+            # error-test weights: INDEX2 variables excluded (weights kept by
+            # _set_weights) or scaled by h
+            if has_i2:
                 iw_err = self.iw_err
-                iw_err[:] = self.iw
-                iw_err[self.i2] = 0.0 if self.index2 == "exclude" else self.iw[self.i2] * abs(h)
+                if not self._exclude_i2:
+                    iw_err[:] = self.iw
+                    iw_err[self.i2] = self.iw[self.i2] * abs(h)
             else:
                 iw_err = self.iw
             self._iw_err_cur = iw_err
-            if self.has_i2 and NEWTON_I2_SCALE and self._i2_relax > 0:
+            if has_i2 and NEWTON_I2_SCALE and self._i2_relax > 0:
                 # Newton test: an index-2 variable's correction d moves the
                 # differential ones by about h d (its Newton correction grows
                 # like 1/h while theirs does not), so it is weighed times h
@@ -390,18 +451,30 @@ class BDF:
             else:
                 self._iw_newton = self.iw
             # --- predict and correct (blocks 300-375) ---
+            # rows of z: y = sum_j phi_j, y' = sum_j gamma_j phi_j, the correction e = 0
+            # (a single matrix product would be one call less but rounds
+            # differently, and the step sequence of a stiff problem follows
+            # its last bits)
+            g = cpred[:kp1 - 1]
+            g[:] = gamma[1:kp1]
             while True:
-                y = phi[:kp1].sum(axis=0)
-                yp = np.dot(gamma[1:kp1], phi[1:kp1])
-                pnorm = self._wrms(y, self.iw)
-                status = self._correct(t_new, y, yp, cj, pnorm)
+                z = np.empty((3, self.n))
+                np.add.reduce(phi[:kp1], axis=0, out=z[0])  # np.sum without its wrapper
+                np.dot(g, phi[1:kp1], out=z[1])
+                z[2] = 0.0
+                status = self._correct(t_new, z, cj)
                 if status == 1 and self.jcalc == 1:
                     self.jcalc = -1  # stale matrix: redo the step with a fresh one
                     continue
                 break
+            y, yp, e = z[0], z[1], z[2]
+            self.e = e
             if status == 0:
                 # --- error estimates at orders k, k-1, k-2 (block 400) ---
-                enorm = self._wrms(e, iw_err)
+                n = self.n
+                w = self._w
+                np.multiply(e, iw_err, out=w)
+                enorm = math.sqrt(float(w.dot(w)) / n)
                 erk = sigma[k] * enorm
                 terk = (k + 1) * erk
                 est = erk
@@ -409,12 +482,14 @@ class BDF:
                 terkm1 = 0.0
                 erkm1 = 0.0
                 if k > 1:
-                    delta = phi[k] + e
-                    erkm1 = sigma[k - 1] * self._wrms(delta, iw_err)
+                    delta = np.add(phi[k], e, out=self._d)
+                    np.multiply(delta, iw_err, out=w)
+                    erkm1 = sigma[k - 1] * math.sqrt(float(w.dot(w)) / n)
                     terkm1 = k * erkm1
                     if k > 2:
                         delta += phi[k - 1]
-                        erkm2 = sigma[k - 2] * self._wrms(delta, iw_err)
+                        np.multiply(delta, iw_err, out=w)
+                        erkm2 = sigma[k - 2] * math.sqrt(float(w.dot(w)) / n)
                         terkm2 = (k - 1) * erkm2
                         if max(terkm1, terkm2) <= terk:
                             knew, est = k - 1, erkm1
@@ -426,8 +501,8 @@ class BDF:
                     return OK
             # --- failure: restore the history (block 600) ---
             self.phase = 1
-            if kp1 >= ns + 1:
-                phi[ns:kp1] /= np.array(beta[ns:kp1])[:, None]
+            for i in range(ns, kp1):
+                phi[i] /= beta[i]
             for i in range(1, kp1):
                 psi[i - 1] = psi[i] - h
             if status == 0:
@@ -461,7 +536,7 @@ class BDF:
             else:
                 ncf += 1
                 self.ncfn += 1
-                if self.has_i2 and self.dominant and self._i2_relax == 0 and \
+                if has_i2 and self.dominant and self._i2_relax == 0 and \
                         self.i2[self.names.index(self.dominant[0][0])]:
                     self._i2_relax = I2_RELAX_STEPS
                 self.h = h * CONV_FAIL_FACTOR
@@ -473,43 +548,65 @@ class BDF:
                     self.message = why + (f" ({self._newton_why})" if self._newton_why else "")
                     return FAIL_CONVERGENCE
 
-    def _correct(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float, pnorm: float) -> int:
+    def _correct(self, t: float, z: np.ndarray, cj: float) -> int:
         """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred).
 
-        Updates y, yp in place and accumulates the correction in self.e.
-        Returns 0 converged, 1 not converged, 2 singular matrix.
+        ``z`` (3, n): the predicted y and y' and a zero correction e; updated
+        in place (e accumulates the corrections). Returns 0 converged, 1 not
+        converged, 2 singular matrix.
         """
-        e = self.e
-        e[:] = 0.0
+        y, yp = z[0], z[1]
         self._newton_why = ""
-        res = self._res(t, y, yp)
-        if not np.isfinite(res).all():
-            self._newton_why = "residual not finite"
-            self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
-            return 1
+        residual = self.dae.residual
+        n = self.n
+        buf = self._buf
+        b = np.multiply(y, self.iw, out=buf)
+        pnorm = math.sqrt(float(b.dot(b)) / n) if n < 2000 else math.sqrt(float(np.einsum("i,i->", b, b)) / n)
+        self.nre += 1
+        res = np.asarray(residual(t, y, yp), dtype=float)
         if self.jcalc == -1:
+            # (otherwise a non-finite residual shows up as a non-finite correction norm)
+            if not np.isfinite(res).all():
+                self._newton_why = "residual not finite"
+                self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
+                return 1
             self.nje += 1
             mat = self._iteration_matrix(t, y, yp, cj)
             self.nlu += 1
             self.jcalc = 0
             self.cjold = cj
             self.s = 100.0
-            if not self.lin.factor(mat):
+            if not self.lin.factor(mat, owned=True):
                 self._newton_why = "singular iteration matrix"
                 return 2
         scale = 2.0 / (1.0 + cj / self.cjold)
         iw = self._iw_newton
+        dense = self.lin.kind == "dense"
+        if dense:
+            lu, piv = self.lin._lu
+        else:
+            lsolve = self.lin._lu.solve
+        cz = self._cz  # (3, 1): how a correction moves y, y' and e
+        cz[1, 0] = cj
+        tmp = self._tmp3
+        small = n < 2000
+        stol = 100.0 * UROUND * pnorm
         m = 0
         oldnrm = 1.0
         while True:
             self.nni += 1
-            delta = self.lin.solve(res)
+            if dense:
+                delta = _getrs(lu, piv, res)[0]
+            else:
+                delta = lsolve(res)
             if scale != 1.0:
                 delta *= scale
-            y -= delta
-            e -= delta
-            yp -= cj * delta
-            delnrm = self._wrms(delta, iw)
+            # y -= delta, y' -= cj delta, e -= delta in two calls
+            np.multiply(cz, delta, out=tmp)
+            z -= tmp
+            b = np.multiply(delta, iw, out=buf)
+            # not b @ b at large n: a threaded BLAS dot is slow on a loaded 2-core machine
+            delnrm = math.sqrt(float(b.dot(b)) / n) if small else math.sqrt(float(np.einsum("i,i->", b, b)) / n)
             if not math.isfinite(delnrm):
                 bad = ~np.isfinite(res)
                 if bad.any():
@@ -519,7 +616,7 @@ class BDF:
                     self._newton_why = "Newton correction not finite"
                     self.dominant = self._dominant(delta, iw)
                 return 1
-            if delnrm <= 100.0 * UROUND * pnorm:
+            if delnrm <= stol:
                 return 0
             if m == 0:
                 oldnrm = delnrm
@@ -537,8 +634,8 @@ class BDF:
                 self._newton_why = f"no convergence in {MAX_NEWTON} iterations"
                 self.dominant = self._dominant(delta, iw)
                 return 1
-            # a non-finite residual shows up as a non-finite correction norm
-            res = self._res(t, y, yp)
+            self.nre += 1
+            res = np.asarray(residual(t, y, yp), dtype=float)
 
     def _accept(self, t_new: float, y: np.ndarray, yp: np.ndarray, h: float, k: int, knew: int,
                 est: float, terk: float, terkm1: float) -> None:
@@ -565,7 +662,7 @@ class BDF:
             if knew == k - 1:
                 newk = k - 1  # est is already erkm1
             elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
-                delta = e - phi[kp1]
+                delta = np.subtract(e, phi[kp1], out=self._d)
                 erkp1 = self._wrms(delta, self._iw_err_cur) / (k + 2)
                 terkp1 = (k + 2) * erkp1
                 if k == 1:
@@ -587,13 +684,11 @@ class BDF:
         if kold < maxord:
             phi[kp1] = e
         phi[k] += e
-        # phi_j += phi_{j+1} for j = k-1 .. 0, i.e. suffix sums (one call for
-        # small n; for large n the overlapping reversed view makes numpy buffer)
-        if self.n <= 500:
-            np.cumsum(phi[k::-1], axis=0, out=phi[k::-1])
-        else:
-            for j in range(k - 1, -1, -1):
-                phi[j] += phi[j + 1]
+        # phi_j += phi_{j+1} for j = k-1 .. 0 (suffix sums; row by row, a
+        # cumsum over the reversed view costs ~10 us at small n and makes
+        # numpy buffer at large n)
+        for j in range(k - 1, -1, -1):
+            phi[j] += phi[j + 1]
         self.t = t_new
         self.y = y
         self.yp = yp

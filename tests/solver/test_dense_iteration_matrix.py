@@ -1,0 +1,91 @@
+"""The dense iteration matrix of the small-system path (no scipy.sparse in the
+step loop) equals the sparse one, and a run with it equals a run with the
+sparse LU to the tolerance."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from bondflow.dae import DIFFERENTIAL, DAEBase
+from bondflow.reference import CarAxis, Pendulum, Robertson, SliderCrank, Transistor
+from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+from bondflow.solver import solve
+from bondflow.solver.bdf import BDF
+
+from .problems import Oscillator
+
+
+def _point(dae, seed=0):
+    rng = np.random.default_rng(seed)
+    return dae.y0 + 0.1 * rng.standard_normal(dae.n), dae.yp0 + 0.1 * rng.standard_normal(dae.n)
+
+
+@pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, SliderCrank, CarAxis, Oscillator])
+def test_scattered_matrix_equals_the_sparse_iteration_matrix(make):
+    dae = make()
+    solver = BDF(dae, dae.t0, dae.y0, dae.yp0, 1.0, linear_solver="dense")
+    for seed, cj in ((0, 1.0), (1, 37.5), (2, 1e6)):
+        y, yp = _point(dae, seed)
+        a = solver._iteration_matrix(0.0, y, yp, cj)
+        assert isinstance(a, np.ndarray) and a.flags.f_contiguous and a.shape == (dae.n, dae.n)
+        # the protocol's iteration matrix, bit for bit (same additions in the same order)
+        assert np.array_equal(a, dae.jacobian(0.0, y, yp, cj).toarray())
+
+
+def test_compiled_model_builds_its_dense_matrix_without_scipy_sparse():
+    dae = rc_ladder_model(3).compile()
+    y, yp = _point(dae)
+    a = dae.iteration_matrix_dense(0.0, y, yp, 12.5)
+    assert a.flags.f_contiguous and not sp.issparse(a)
+    assert np.array_equal(a, dae.jacobian(0.0, y, yp, 12.5).toarray())
+    solver = BDF(dae, dae.t0, dae.y0, dae.yp0, 1.0)
+    assert solver.lin.kind == "dense" and solver._dense_fn is not None
+
+
+class _ChangingPattern(DAEBase):
+    """x' = -x with a Jacobian whose stored pattern changes between calls
+    (sp.csc_matrix of a dense array drops zeros): the scatter must follow it.
+    Also stores a duplicate entry, which toarray() sums."""
+
+    n = 2
+    names = ["a", "b"]
+    units = ["", ""]
+    kinds = np.array([DIFFERENTIAL, DIFFERENTIAL], dtype=np.int8)
+    eq_kinds = kinds
+    t0 = 0.0
+    y0 = np.array([1.0, 2.0])
+    yp0 = np.array([-1.0, -4.0])
+
+    def residual(self, t, y, yp):
+        return np.array([yp[0] + y[0], yp[1] + 2.0 * y[1]])
+
+    def jacobians(self, t, y, yp):
+        off = 0.0 if t < 0.5 else 1e-300  # a stored entry appears at t >= 0.5 (value ~0)
+        jy = sp.csc_matrix(np.array([[1.0, off], [0.0, 2.0]]))
+        # (0, 0) stored twice, 0.5 + 0.5: not canonical, summed by toarray()
+        jyp = sp.csc_matrix((np.array([0.5, 0.5, 1.0]), np.array([0, 0, 1]), np.array([0, 2, 3])), shape=(2, 2))
+        return jy, jyp
+
+
+def test_scatter_follows_a_changing_pattern_and_sums_duplicates():
+    dae = _ChangingPattern()
+    solver = BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, linear_solver="dense")
+    for t in (0.0, 1.0, 0.0):
+        a = solver._iteration_matrix(t, dae.y0, dae.yp0, 3.0)
+        jy, jyp = dae.jacobians(t, dae.y0, dae.yp0)
+        assert np.array_equal(a, jy.toarray() + 3.0 * jyp.toarray())
+    r = solve(dae, 1.0, rtol=1e-8, atol=1e-10, t_eval=[1.0])
+    assert r.success
+    assert r.y[-1] == pytest.approx([np.exp(-1.0), 2.0 * np.exp(-2.0)], rel=1e-6)
+
+
+@pytest.mark.parametrize("make, t_end", [(Pendulum, 2.0), (Robertson, 40.0), (CarAxis, 0.5)])
+def test_dense_and_sparse_lu_runs_agree(make, t_end):
+    dense = solve(make(), t_end, rtol=1e-7, atol=1e-9, t_eval=[t_end], linear_solver="dense")
+    sparse = solve(make(), t_end, rtol=1e-7, atol=1e-9, t_eval=[t_end], linear_solver="sparse")
+    assert dense.success and sparse.success
+    assert dense.stats["linear_solver"] == "dense" and sparse.stats["linear_solver"] == "sparse"
+    # the same method on the same matrices: the LUs differ only in pivoting/roundoff
+    scale = np.maximum(np.abs(sparse.y[-1]), 1e-3)
+    assert np.max(np.abs(dense.y[-1] - sparse.y[-1]) / scale) < 1e-4
+    assert abs(dense.stats["steps"] - sparse.stats["steps"]) <= 0.1 * sparse.stats["steps"]
