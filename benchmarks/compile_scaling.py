@@ -51,28 +51,33 @@ def floor_time(N: int) -> float:
     return statistics.median(timed(lambda: (RCLadder(N).ode_form(), run()))[0] for _ in range(3))
 
 
+def measure(N: int, eliminate: bool, fl: float) -> tuple:
+    b, c, s, steps = [], [], [], 0
+    for _ in range(REPEATS[N]):
+        gc.collect()
+        tb, model = timed(lambda: rc_ladder_model(N))
+        tc, dae = timed(lambda: model.compile(eliminate=eliminate))
+        ts, res = timed(lambda: solve(dae, 10.0, rtol=RTOL, atol=ATOL))
+        assert res.status == "success", res.message
+        b.append(tb), c.append(tc), s.append(ts)
+        steps = res.stats["steps"]
+    tracemalloc.start()
+    rc_ladder_model(N).compile(eliminate=eliminate)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    row = (N, dae.n, statistics.median(b), statistics.median(c), peak / 2**20, statistics.median(s), steps, fl)
+    print(("eliminate" if eliminate else "full"), row, flush=True)
+    return row
+
+
 def main() -> None:
     kernels._CACHE.clear()
     cold, _ = timed(lambda: rc_ladder_model(10).compile())
-    rows = []
+    rows: dict[bool, list] = {False: [], True: []}
     for N in SIZES:
-        b, c, s, steps = [], [], [], 0
-        for _ in range(REPEATS[N]):
-            gc.collect()
-            tb, model = timed(lambda: rc_ladder_model(N))
-            tc, dae = timed(model.compile)
-            ts, res = timed(lambda: solve(dae, 10.0, rtol=RTOL, atol=ATOL))
-            assert res.status == "success", res.message
-            b.append(tb), c.append(tc), s.append(ts)
-            steps = res.stats["steps"]
-        tracemalloc.start()
-        rc_ladder_model(N).compile()
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
         fl = floor_time(N)
-        rows.append((N, dae.n, statistics.median(b), statistics.median(c), peak / 2**20, statistics.median(s),
-                     steps, fl))
-        print(rows[-1], flush=True)
+        for eliminate in (False, True):
+            rows[eliminate].append(measure(N, eliminate, fl))
     lines = [
         "# RC ladder: build, compile, memory and total time",
         "",
@@ -80,19 +85,29 @@ def main() -> None:
         f"numpy {np.__version__}; {time.strftime('%Y-%m-%d')}. Script: benchmarks/compile_scaling.py.",
         "",
         f"Cold compile of N = 10 (derives the R, C, MSE and Sine kernels once per process): {cold:.3f} s.",
-        "Targets (issue 2): compile N = 1,000 under 0.2 s and N = 10,000 under 2 s, growing linearly.",
+        "Targets (issue 2): compile N = 1,000 under 0.2 s and N = 10,000 under 2 s, growing linearly; "
+        "(issue 7) total at N = 10,000 within 5x the floor.",
         "",
-        "| N | unknowns | build model [s] | compile [s] | peak memory [MiB] | solve rtol 1e-6 [s] | steps "
-        "| total [s] | floor: scipy BDF, hand-written ODE [s] | total / floor |",
-        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for N, n, tb, tc, mem, ts, steps, fl in rows:
-        tot = tb + tc + ts
-        lines.append(f"| {N} | {n} | {tb:.4f} | {tc:.4f} | {mem:.1f} | {ts:.4f} | {steps} | {tot:.3f} | {fl:.4f} "
-                     f"| {tot / fl:.1f} |")
-    lines += ["", "The compiled DAE keeps every port variable that alias elimination cannot remove "
-              "(5N + 1 unknowns against the floor's N): efforts and flows of R and C stay as algebraic "
-              "unknowns, solved in the same sparse Newton system."]
+    head = ["| N | unknowns | build model [s] | compile [s] | peak memory [MiB] | solve rtol 1e-6 [s] | steps "
+            "| total [s] | floor: scipy BDF, hand-written ODE [s] | total / floor |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for eliminate, title, note in (
+            (False, "## `model.compile()` (default): alias elimination only",
+             "Every port variable that alias elimination cannot remove stays (5N + 1 unknowns against the "
+             "floor's N): efforts and flows of R and C are algebraic unknowns of the sparse Newton system."),
+            (True, "## `model.compile(eliminate=True)`: explicit algebraic elimination as well",
+             "The variables that one linear equation defines explicitly (each resistor's effort and flow, "
+             "each capacitor's effort and flow, the junction balances) are substituted out "
+             "(core/bondflow/compile/eliminate.py): N + 1 unknowns (the N charges and the sine source's "
+             "output). Compile includes the elimination; the eliminated variables stay readable by name "
+             "(`Results[name]`, `dae.value(name, y)`).")):
+        lines += [title, "", note, "", *head]
+        for N, n, tb, tc, mem, ts, steps, fl in rows[eliminate]:
+            tot = tb + tc + ts
+            lines.append(f"| {N} | {n} | {tb:.4f} | {tc:.4f} | {mem:.1f} | {ts:.4f} | {steps} | {tot:.3f} "
+                         f"| {fl:.4f} | {tot / fl:.1f} |")
+        lines.append("")
     out = Path(__file__).parent / "reports" / "compile_scaling.md"
     out.write_text("\n".join(lines) + "\n")
     print(out.read_text())

@@ -8,7 +8,8 @@ rtol 1e-6, atol 1e-8, by
   (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), compiled
   (5N + 1 unknowns), solved by bondflow's BDF. Total = build the model +
   compile + solve. The component kernels are derived once per process and
-  cached; the cold first compile is reported apart.
+  cached; the cold first compile is reported apart. A second series compiles
+  with ``eliminate=True`` (explicit algebraic elimination: N + 1 unknowns).
 - the floor: the ladder written by hand as N capacitor voltages
   (:class:`bondflow.reference.RCLadder`), with scipy's BDF and its sparse
   constant Jacobian, and with CasADi's IDAS (SX expressions built and
@@ -71,11 +72,11 @@ def _median_of(fn: Callable[[], dict[str, Any]], reps: int) -> dict[str, Any]:
     return out
 
 
-def bondflow_point(N: int) -> dict[str, Any]:
+def bondflow_point(N: int, eliminate: bool = False) -> dict[str, Any]:
     t0 = time.perf_counter()
     model = rc_ladder_model(N)
     t1 = time.perf_counter()
-    dae = model.compile()
+    dae = model.compile(eliminate=eliminate)
     t2 = time.perf_counter()
     res = solve(dae, T_END, rtol=RTOL, atol=ATOL, t_eval=[T_END])
     t3 = time.perf_counter()
@@ -161,13 +162,14 @@ def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print
     cold = time.perf_counter() - t
     series: dict[str, Any] = {
         "bondflow": {"label": "bondflow (bond graph: build + compile + solve)", "points": []},
+        "bondflow-eliminate": {"label": "bondflow, compile(eliminate=True) (N + 1 unknowns)", "points": []},
         "floor-scipy": {"label": "floor: hand-written ODE, scipy BDF", "points": []},
         "floor-casadi": {"label": "floor: hand-written ODE, CasADi IDAS (build + solve)", "points": []},
         "bondgraphtools": {"label": "BondGraphTools 0.4.6 (equation derivation only)", "points": []},
     }
     for N in sizes:
-        for key, fn in (("bondflow", bondflow_point), ("floor-scipy", scipy_floor_point),
-                        ("floor-casadi", casadi_floor_point)):
+        for key, fn in (("bondflow", bondflow_point), ("bondflow-eliminate", lambda N: bondflow_point(N, True)),
+                        ("floor-scipy", scipy_floor_point), ("floor-casadi", casadi_floor_point)):
             p = _median_of(lambda: fn(N), _repeats(N))
             series[key]["points"].append(p)
             if log:
@@ -181,13 +183,15 @@ def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print
             break
     notes = [f"bondflow's first (cold) compile in a process, N = 10, deriving the R, C, MSE and Sine kernels: "
              f"{cold:.3f} s; the table's bondflow figures are warm (kernels cached), medians of the stated runs."]
-    b = {p["N"]: p for p in series["bondflow"]["points"]}
     f = {p["N"]: p for p in series["floor-scipy"]["points"]}
     c = {p["N"]: p for p in series["floor-casadi"]["points"]}
-    for N in sizes:
-        if N in b and N in f and b[N].get("total") and f[N].get("total"):
+    for key, label in (("bondflow", "bondflow"), ("bondflow-eliminate", "bondflow, eliminate=True,")):
+        b = {p["N"]: p for p in series[key]["points"]}
+        for N in sizes:
+            if not (N in b and N in f and b[N].get("total") and f[N].get("total")):
+                continue
             floor = min(f[N]["total"], c[N]["total"] if c.get(N, {}).get("total") else np.inf)
-            notes.append(f"N = {N:,}: bondflow {b[N]['unknowns']} unknowns, build {b[N]['build']:.3g} s, compile "
+            notes.append(f"N = {N:,}: {label} {b[N]['unknowns']} unknowns, build {b[N]['build']:.3g} s, compile "
                          f"{b[N]['compile']:.3g} s, solve {b[N]['solve']:.3g} s ({b[N]['steps']} steps, "
                          f"{b[N]['nlu']} LU); total / best floor = {b[N]['total'] / floor:.1f} "
                          "(target at N = 10,000: <= 5)")

@@ -174,6 +174,8 @@ def did_you_mean(name: str, options: Iterable[str]) -> str:
 
 
 _SETTABLE: dict[Any, set[str]] = {}
+#: each class's default effects, checked once (a frozenset shared by its instances)
+_DEFAULT_EFFECTS: dict[tuple[type, tuple[str, ...]], frozenset[str]] = {}
 
 
 class Component:
@@ -208,17 +210,24 @@ class Component:
                  domain: str | dict[str, str] | None = None, **values: Any):
         self.name = name
         self.parent: Any = None
-        self._domains = self._domain_override(domain)
-        chosen = tuple(self.default_effects) if effects is None else tuple(effects)
-        for eff in chosen:
-            if eff not in self.effects:
-                raise ModelError(
-                    f"{type(self).__name__}: unknown effect {eff!r}{did_you_mean(eff, self.effects)}; "
-                    f"this component offers {sorted(self.effects) or 'no effects'}")
-        self.active_effects = frozenset(chosen)
+        self._domains = self._domain_override(domain) if domain is not None else {}
+        cls = type(self)
+        dkey = (cls, tuple(self.default_effects))
+        active = _DEFAULT_EFFECTS.get(dkey) if effects is None else None
+        if active is None:
+            chosen = tuple(self.default_effects) if effects is None else tuple(effects)
+            for eff in chosen:
+                if eff not in self.effects:
+                    raise ModelError(
+                        f"{type(self).__name__}: unknown effect {eff!r}{did_you_mean(eff, self.effects)}; "
+                        f"this component offers {sorted(self.effects) or 'no effects'}")
+            active = frozenset(chosen)
+            if effects is None:
+                _DEFAULT_EFFECTS[dkey] = active
+        self.active_effects = active
         self.values: dict[str, Any] = values
         if values:
-            key = (type(self), self.active_effects, self.options())
+            key = (cls, active, self.options())
             settable = _SETTABLE.get(key)
             if settable is None:
                 settable = _SETTABLE[key] = self.settable()

@@ -29,7 +29,7 @@ from typing import Any, Iterator
 
 from .components import Component, ModelError, did_you_mean, tree_path
 from .junctions import Junction
-from .ports import PortRef
+from .ports import PortRef, Power, get_domain
 
 
 def _is_flange(ref: PortRef) -> bool:
@@ -39,8 +39,6 @@ def _is_flange(ref: PortRef) -> bool:
     spec = ref.spec
     if not getattr(spec, "pin", False) or spec.domain is None:
         return False
-    from .ports import get_domain
-
     return get_domain(spec.domain).node == "1"
 
 
@@ -85,8 +83,15 @@ class Model:
 
     def connect(self, a: Any, b: Any) -> None:
         """Bond a to b (power from a to b), or link signal output a to signal input b."""
-        pa, pb = self._port(a, "first argument"), self._port(b, "second argument")
-        ka, kb = pa.spec.kind, pb.spec.kind
+        # the common cases first (this runs once per bond of a large model)
+        pa = a if type(a) is PortRef else a.new_port() if isinstance(a, Junction) else self._port(a, "first argument")
+        pb = b if type(b) is PortRef else b.new_port() if isinstance(b, Junction) else self._port(b, "second argument")
+        sa, sb = pa._spec or pa.spec, pb._spec or pb.spec
+        if type(sa) is Power and type(sb) is Power and not (sa.pin and sb.pin) \
+                and type(pa.owner) is not Model and type(pb.owner) is not Model:
+            self.connections.append((pa, pb))
+            return
+        ka, kb = sa.kind, sb.kind
         if ka != kb:
             raise ModelError(f"{self._where()}: cannot connect {ka} port {pa.path} to {kb} port {pb.path}")
         if ka == "signal":

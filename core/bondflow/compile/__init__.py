@@ -18,11 +18,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..components import Component, ModelError
-from ..junctions import Junction
 from ..models import Model
 from ..ports import Power
 from ..units import fill_placeholders, simplify_unit
-from .aliases import eliminate
+from .aliases import eliminate as eliminate_aliases
 from .flatten import Flat, flatten
 from .kernels import Kernel, kernel_for
 from .structure import StructuralError, analyse
@@ -39,28 +38,40 @@ def _port_label(flat: Flat, pid: int, k: int, letter: str) -> str:
     return f"{base}.{(d.effort_names if letter == 'e' else d.flow_names)[k]}"
 
 
-def compile_model(root: Model) -> CompiledDAE:
+def compile_model(root: Model, *, eliminate: bool = False) -> CompiledDAE:
     """Compile ``root`` (a :class:`~bondflow.models.Model`) into a :class:`CompiledDAE`.
+
+    ``eliminate=True``: also substitute out the algebraic variables that one
+    linear equation defines explicitly (a resistor's effort, a capacitor's
+    voltage, a junction balance's last flow); the result is a
+    :class:`~bondflow.compile.eliminate.ReducedDAE` with fewer unknowns, whose
+    ``lookup`` covers the kept variables and ``value(name, y)`` (or
+    ``Results[name]``) every variable. See :mod:`.eliminate`.
 
     Raises :class:`ModelError` (dangling port, domain clash, bad parameter),
     :class:`~bondflow.units.UnitError`, or :class:`StructuralError` (singular,
     index above two) with the components named.
     """
+    return _compile(root, eliminate)
+
+
+def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     if isinstance(root, Component):
         wrapper = Model("root")
         wrapper.add(root.name or type(root).__name__.lower(), root)
         root = wrapper
     flat = flatten(root)
     leaves, paths = flat.leaves, flat.paths
-    sizes_pid = np.array([d.size for d in flat.pid_domain], dtype=np.int64)
+    sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
     n_bond = len(flat.bond_tail)
     bond_size = sizes_pid[np.asarray(flat.bond_tail, dtype=np.int64)] if n_bond else np.zeros(0, np.int64)
     bond_base = np.concatenate([[0], np.cumsum(2 * bond_size)]).astype(np.int64)
     n_raw = int(bond_base[-1])
     # signal outputs get one raw variable each
     sig_raw: dict[tuple[int, str], int] = {}
-    for i, comp in enumerate(leaves):
-        for spec in comp.port_specs():
+    specs_of, is_j = flat.specs, flat.is_junction
+    for i, specs_i in enumerate(specs_of):
+        for spec in specs_i:
             if spec.kind == "signal" and spec.direction == "out":
                 sig_raw[(i, spec.name)] = n_raw
                 n_raw += 1
@@ -75,14 +86,14 @@ def compile_model(root: Model) -> CompiledDAE:
     jp_pid: list[int] = []
     jp_junc: list[int] = []
     junctions: list[int] = []
-    for i, comp in enumerate(leaves):
-        if isinstance(comp, Junction):
-            specs_i = comp.port_specs()
-            if not specs_i:
-                raise ModelError(f"junction {paths[i]} has no bonds")
-            jp_pid.extend(flat.pid[(i, s_.name)] for s_ in specs_i)
-            jp_junc.extend([len(junctions)] * len(specs_i))
-            junctions.append(i)
+    pid_of = flat.pid
+    for i in [i for i, j in enumerate(is_j) if j]:
+        specs_i = specs_of[i]
+        if not specs_i:
+            raise ModelError(f"junction {paths[i]} has no bonds")
+        jp_pid.extend([pid_of[(i, s_.name)] for s_ in specs_i])
+        jp_junc.extend([len(junctions)] * len(specs_i))
+        junctions.append(i)
     jp_pid_a = np.asarray(jp_pid, dtype=np.int64)
     jp_junc_a = np.asarray(jp_junc, dtype=np.int64)
     e_start_a = bond_base[pid_bond]
@@ -109,7 +120,7 @@ def compile_model(root: Model) -> CompiledDAE:
         r_raw.append(e_start_a[jp_pid_a[has]] + other_off[has] + k)
         r_c.append(head_c[has])
     cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dtype=dt)  # noqa: E731
-    raw_to_var, raw_sign, kept, kept_ids = eliminate(
+    raw_to_var, raw_sign, kept, kept_ids = eliminate_aliases(
         n_raw, (cat(pa, np.int64), cat(pb, np.int64)), (cat(r_row, np.int64), cat(r_raw, np.int64), cat(r_c, float)))
     row_junction = np.repeat(np.asarray(junctions, dtype=np.int64), j_size)
     n_port_vars = int(raw_to_var.max()) + 1 if n_raw else 0
@@ -117,7 +128,8 @@ def compile_model(root: Model) -> CompiledDAE:
     # canonical names: prefer a component port over a junction's, and a bond's head over its tail;
     # then orient each unknown so that its canonical name reads it with sign +1 (value = sign * y)
     n_pid = len(flat.pid_leaf)
-    is_junction = np.array([isinstance(leaves[i], Junction) for i in flat.pid_leaf], dtype=np.int64)
+    is_junction = np.asarray(is_j, dtype=np.int64)[np.asarray(flat.pid_leaf, dtype=np.int64)] if n_pid \
+        else np.zeros(0, dtype=np.int64)
     quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
     cand_var, cand_q, cand_pid, cand_k, cand_s = [], [], [], [], []
     for k in range(int(sizes_pid.max()) if n_pid else 0):
@@ -147,9 +159,9 @@ def compile_model(root: Model) -> CompiledDAE:
     # ----- groups of one type ---------------------------------------------------------------
     by_type: dict[Any, list[int]] = {}
     for i, comp in enumerate(leaves):
-        if isinstance(comp, Junction):
+        if is_j[i]:
             continue
-        sizes = tuple(int(sizes_pid[flat.pid[(i, s.name)]]) if s.kind == "power" else 1 for s in comp.port_specs())
+        sizes = tuple([pid_size[pid_of[(i, s.name)]] if s.kind == "power" else 1 for s in specs_of[i]])
         by_type.setdefault((type(comp), comp.active_effects, sizes, comp.options()), []).append(i)
 
     groups: list[Group] = []
@@ -261,12 +273,18 @@ def compile_model(root: Model) -> CompiledDAE:
     names: list[str | None] = [None] * n_var
     units = [""] * n_var
     quality = np.full(n_var, 9, dtype=np.int64)
+    pid_leaf_l, pid_name_l, pid_domain_l = flat.pid_leaf, flat.pid_name, flat.pid_domain
     for v, q, p, kk in best_port_label:
         k, letter = divmod(kk, 2)
-        d = flat.pid_domain[p]
-        names[v] = _port_label(flat, p, k, "ef"[letter])
+        d = pid_domain_l[p]
+        if pid_size[p] == 1:
+            names[v] = f"{paths[pid_leaf_l[p]]}.{pid_name_l[p]}.{'ef'[letter]}"
+        else:
+            names[v] = _port_label(flat, p, k, "ef"[letter])
         units[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
-        quality[v] = q
+    if best_port_label:
+        bl = np.asarray(best_port_label, dtype=np.int64)
+        quality[bl[:, 0]] = bl[:, 1]
     for (i, pname), raw in sig_raw.items():
         v = raw_to_var[raw]
         spec = leaves[i].port_spec(pname)
@@ -278,9 +296,10 @@ def compile_model(root: Model) -> CompiledDAE:
         k = g.kernel
         own_names = [lv.name for lv in k.local[len(k.local) - own.shape[0]:]]
         for r in range(own.shape[0]):
-            for j, leaf in enumerate(g.leaves):
-                names[own[r, j]] = f"{paths[leaf]}.{own_names[r]}"
-                units[own[r, j]] = own_units[r]
+            nm, un = own_names[r], own_units[r]
+            for v, leaf in zip(own[r].tolist(), g.leaves):
+                names[v] = f"{paths[leaf]}.{nm}"
+                units[v] = un
     names = [nm if nm is not None else f"_v{i}" for i, nm in enumerate(names)]
 
     y0 = np.zeros(n_var)
@@ -316,6 +335,10 @@ def compile_model(root: Model) -> CompiledDAE:
     except StructuralError as exc:
         raise _explain(exc, dae, n_eq, n_var) from None
     dae.kinds, dae.eq_kinds, dae.index = st.kinds, st.eq_kinds, st.index
+    if eliminate:
+        from .eliminate import eliminate_explicit
+
+        return eliminate_explicit(dae)
     return dae
 
 

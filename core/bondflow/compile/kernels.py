@@ -59,7 +59,8 @@ class Kernel:
     ``local`` of each state, k of them), ``n_eq``, ``params`` and ``modes``
     (names), ``jac_y`` / ``jac_yp`` ((equation, local unknown) pairs of the
     nonzero partial derivatives), ``equations`` (the residuals as text) and
-    ``n_events`` with ``event_directions``.
+    ``n_events`` with ``event_directions``; ``linear`` (per equation: homogeneous and linear in the
+    local unknowns with coefficients that depend on parameters only).
 
     Calls, with V of shape (m, N), D (k, N), P (len(params), N), M (len(modes), N):
     ``residual(t, V, D, P, M, N)`` -> (n_eq, N); ``jacobian(...)`` ->
@@ -124,6 +125,15 @@ class Kernel:
                     jyp.append((i, self.state_local[k]))
                     jexprs.append(d)
         self.jac_y, self.jac_yp = tuple(jy), tuple(jyp)
+        # rows sum_j a_j(P) v_j = 0: homogeneous, linear in the local unknowns, coefficients of parameters
+        # only (no t, modes or derivatives); the compiler may solve them for one unknown (eliminate.py)
+        params_set, locals_ = set(s.params), list(s.local)
+        zero = {v: 0 for v in locals_}
+        self.linear = tuple(
+            not (e.free_symbols & (set(s.derivatives) | set(s.modes) | {s.t}))
+            and all(sympy.diff(e, v).free_symbols <= params_set for v in locals_ if e.has(v))
+            and sympy.expand(e.xreplace(zero)) == 0
+            for e in eqs)
         evs = proto.events(s)
         self.n_events = len(evs)
         self.event_directions = tuple(int(d) for _, d in evs)

@@ -1,0 +1,485 @@
+"""Explicit algebraic elimination: solve linear defining equations for one unknown and substitute.
+
+After alias elimination a bond graph still keeps, as algebraic unknowns,
+the port variables that a component's law defines explicitly: a resistor's
+effort ``e = R f``, a capacitor's ``e = q / C``, a junction's balance solved
+for one flow. Each such *pivot* equation is homogeneous and linear with
+coefficients that depend on parameters only (``Kernel.linear``; junction
+balances always are), so the unknown it defines is a fixed linear
+combination of others. Taking pivots in rounds (an equation whose other
+unknowns are all known or defined in earlier rounds defines the last one),
+every eliminated variable becomes a sparse linear combination of the kept
+ones, ``y_full = E z``, and the pivot equations drop out: what is left is
+the same DAE in fewer unknowns, F_kept(t, E z, z') = 0, with Jacobian
+(dF_kept/dy) E on a fixed pattern.
+
+Not eliminated: differential and index-2 variables, variables in constraint
+equations (index 2) and every local unknown of a component with events
+(its event functions and ``on_event`` read and reset them). A row of E
+with more than ``MAX_FILL`` entries keeps its variable instead (a long chain
+of substitutions would fill E in). Parameters enter E's values, not its
+pattern: :meth:`ReducedDAE.set_param` recomputes them.
+
+The eliminated variables stay readable: :meth:`ReducedDAE.value` /
+:meth:`ReducedDAE.expand` compute them from the kept ones, and
+``Results[name]`` does so through :meth:`ReducedDAE.derive`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..components import ModelError, did_you_mean
+from ..dae import ALGEBRAIC, CONSTRAINT
+from .structure import StructuralError, analyse
+from .system import CompiledDAE, Pattern
+
+#: an eliminated variable may depend on at most this many kept ones
+MAX_FILL = 32
+#: rounds of pivoting (each resolves every equation left with one unknown)
+MAX_ROUNDS = 200
+#: a pivot below this fraction of its row's largest coefficient is not used
+PIVOT_TOL = 1e-10
+
+
+def _linear_rows(dae: CompiledDAE) -> np.ndarray:
+    rows = []
+    for g in dae.groups:
+        lin = getattr(g.kernel, "linear", ())
+        for i, ok in enumerate(lin):
+            if ok:
+                rows.append(g.row0 + i * g.N + np.arange(g.N))
+    rows.append(np.arange(dae.jrow0, dae.n))
+    return np.concatenate(rows).astype(np.int64)
+
+
+def _event_vars(dae: CompiledDAE) -> np.ndarray:
+    out = [g.L.ravel() for g in dae.groups if g.kernel.n_events]
+    return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Concatenated aranges start[i] .. start[i] + count[i]."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offs = np.repeat(np.cumsum(counts) - counts, counts)
+    return np.repeat(starts, counts) + np.arange(total) - offs
+
+
+def choose_pivots(jy: sp.csr_matrix, lin_rows: np.ndarray, candidate: np.ndarray, other_rows_vars: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(pivot rows, pivot variables, round of each) in rounds.
+
+    ``jy``: dF/dy (CSR, n x n, its values exact on the linear rows);
+    ``lin_rows``: rows that may serve as pivots; ``candidate``: bool (n,)
+    variables that may be eliminated; ``other_rows_vars``: bool (n,)
+    variables that appear in some row that cannot be a pivot (kept first
+    when the rounds stall: such a row stays an equation and needs them).
+    """
+    n = jy.shape[0]
+    B = jy[lin_rows]
+    B.sum_duplicates()
+    indptr, indices, data = B.indptr, B.indices.astype(np.int64), B.data
+    m = len(lin_rows)
+    entry_row = np.repeat(np.arange(m), np.diff(indptr))
+    rowmax = np.zeros(m)
+    np.maximum.at(rowmax, entry_row, np.abs(data))
+    ones = sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(m, n))
+    unresolved = candidate.copy()
+    pending = np.ones(m, dtype=bool)
+    piv_r, piv_v, piv_k = [], [], []
+    tore_other = False
+    for k in range(MAX_ROUNDS):
+        cnt = ones @ unresolved.astype(float)
+        pending &= cnt > 0  # a row whose unknowns are all known stays an equation
+        if not pending.any():
+            break
+        ready = pending & (cnt == 1)
+        if ready.any():
+            sel = ready[entry_row] & unresolved[indices]
+            r, v, c = entry_row[sel], indices[sel], data[sel]
+            ok = np.abs(c) > PIVOT_TOL * rowmax[r]
+            pending[r[~ok]] = False  # numerically no pivot: the row stays, its variable may be pivoted elsewhere
+            r, v = r[ok], v[ok]
+            v, first = np.unique(v, return_index=True)  # one row per variable; the others stay pending
+            r = r[first]
+            unresolved[v] = False
+            pending[r] = False
+            piv_r.append(lin_rows[r])
+            piv_v.append(v)
+            piv_k.append(np.full(len(v), k))
+            continue
+        # stalled: every pending row has two or more unresolved unknowns; keep some (tearing)
+        if not tore_other:
+            tore_other = True
+            keep = unresolved & other_rows_vars
+            if keep.any():
+                unresolved &= ~keep
+                continue
+        per_var = ones[np.flatnonzero(pending)].T @ np.ones(int(pending.sum()))
+        per_var[~unresolved] = 0
+        if per_var.max() <= 0:
+            break
+        unresolved[per_var == per_var.max()] = False
+    cat = lambda xs: np.concatenate(xs).astype(np.int64) if xs else np.zeros(0, dtype=np.int64)  # noqa: E731
+    return cat(piv_r), cat(piv_v), cat(piv_k)
+
+
+class _Plan:
+    """The substitution y_full = E z: pivots, E's fixed pattern and how to compute its values."""
+
+    def __init__(self, n: int, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, piv_k: np.ndarray):
+        self.n = n
+        self.piv_r, self.piv_v, self.piv_k = piv_r, piv_v, piv_k
+        # pattern of E in full-column space, round by round; a row over MAX_FILL keeps its variable
+        is_elim = np.zeros(n, dtype=bool)
+        is_elim[piv_v] = True
+        kept_mask = ~is_elim
+        E_pat = sp.csr_matrix((np.ones(int(kept_mask.sum())), (np.flatnonzero(kept_mask),
+                                                               np.flatnonzero(kept_mask))), shape=(n, n))
+        rounds = [np.flatnonzero(piv_k == k) for k in np.unique(piv_k)]
+        for idx in rounds:
+            T = self._T(jy, piv_r[idx], piv_v[idx], structural=True)
+            P = (T @ E_pat).tocsr()
+            over = np.diff(P.indptr) > MAX_FILL
+            if over.any():  # these variables are kept after all, with their pivot rows as equations
+                back = idx[over]
+                is_elim[piv_v[back]] = False
+                keep = np.ones(len(idx), dtype=bool)
+                keep[over] = False
+                P = P[keep]
+                idx = idx[keep]
+                newly = piv_v[back]
+            else:
+                newly = np.zeros(0, dtype=np.int64)
+            rows_p = np.repeat(piv_v[idx], np.diff(P.indptr))
+            E_coo = E_pat.tocoo()
+            rr = np.concatenate([E_coo.row, rows_p, newly])
+            cc = np.concatenate([E_coo.col, P.indices, newly])
+            E_pat = sp.csr_matrix((np.ones(len(rr)), (rr, cc)), shape=(n, n))
+            E_pat.data[:] = 1.0
+        used = is_elim[piv_v]
+        self.piv_r, self.piv_v, self.piv_k = piv_r[used], piv_v[used], piv_k[used]
+        self.kept = np.flatnonzero(~is_elim)  # full index of each reduced unknown
+        self.red_of = -np.ones(n, dtype=np.int64)
+        self.red_of[self.kept] = np.arange(len(self.kept))
+        E_pat.sort_indices()
+        self.E_indptr, self.E_full_indices = E_pat.indptr, E_pat.indices.astype(np.int64)
+        self.E_keys = np.repeat(np.arange(n), np.diff(E_pat.indptr)).astype(np.int64) * n + self.E_full_indices
+        self.rounds = [np.flatnonzero(self.piv_k == k) for k in np.unique(self.piv_k)]
+
+    @staticmethod
+    def _T(jy: sp.csr_matrix, rows: np.ndarray, vars_: np.ndarray, structural: bool) -> sp.csr_matrix:
+        """Rows x_i = sum_j T_ij y_j of the pivots (rows[i] solved for vars_[i]); (len(rows), n)."""
+        n = jy.shape[1]
+        sub = jy[rows]
+        sub.sum_duplicates()
+        er = np.repeat(np.arange(len(rows)), np.diff(sub.indptr))
+        ec = sub.indices.astype(np.int64)
+        is_piv = ec == vars_[er]
+        if structural:
+            vals = np.ones(int((~is_piv).sum()))
+        else:
+            a = np.zeros(len(rows))
+            a[er[is_piv]] = sub.data[is_piv]
+            vals = -sub.data[~is_piv] / a[er[~is_piv]]
+        return sp.csr_matrix((vals, (er[~is_piv], ec[~is_piv])), shape=(len(rows), n))
+
+    def values(self, jy: sp.csr_matrix) -> np.ndarray:
+        """E's values on its fixed pattern from the (exact) coefficients of the pivot rows in ``jy``."""
+        n = self.n
+        a = jy[self.piv_r]
+        a.sum_duplicates()
+        er = np.repeat(np.arange(len(self.piv_r)), np.diff(a.indptr))
+        pv = a.data[a.indices == self.piv_v[er]]
+        tiny = np.abs(pv) <= PIVOT_TOL * np.abs(a).max(axis=1).toarray().ravel()
+        if tiny.any():
+            raise ModelError(f"{int(tiny.sum())} eliminated variable(s) lost their pivot (a parameter made the "
+                             f"coefficient zero); compile again (Model.compile(eliminate=True)) or with "
+                             f"eliminate=False")
+        kept = self.kept
+        E = sp.csr_matrix((np.ones(len(kept)), (kept, kept)), shape=(n, n))
+        for idx in self.rounds:
+            T = self._T(jy, self.piv_r[idx], self.piv_v[idx], structural=False)
+            P = (T @ E).tocoo()
+            E = E + sp.csr_matrix((P.data, (self.piv_v[idx][P.row], P.col)), shape=(n, n))
+        E = E.tocsr()
+        E.sum_duplicates()
+        keys = np.repeat(np.arange(n), np.diff(E.indptr)).astype(np.int64) * n + E.indices
+        out = np.zeros(len(self.E_keys))
+        pos = np.searchsorted(self.E_keys, keys)
+        if len(keys) and not (self.E_keys[np.minimum(pos, len(self.E_keys) - 1)] == keys).all():
+            raise AssertionError("internal: a substitution coefficient falls outside its fixed pattern")
+        out[pos] = E.data
+        return out
+
+
+class ReducedDAE:
+    """A :class:`CompiledDAE` with its explicitly defined algebraic variables substituted out.
+
+    The DAE protocol holds in the reduced unknowns z (``n``, ``names``,
+    ``kinds``, ``residual``, ``jacobians``, ...); the full model's variables
+    are ``expand(z)`` (``E z``). ``full`` is the unreduced CompiledDAE.
+    ``lookup(name)`` gives (index, sign) of a kept variable and raises
+    KeyError for an eliminated one, which :meth:`value` reads instead.
+    """
+
+    def __init__(self, full: CompiledDAE, plan: _Plan, jy: sp.csr_matrix):
+        self.full = full
+        self.plan = plan
+        n_full = full.n
+        kept = plan.kept
+        self.n = len(kept)
+        self.n_eliminated = n_full - self.n
+        keep_row = np.ones(n_full, dtype=bool)
+        keep_row[plan.piv_r] = False
+        self.rows = np.flatnonzero(keep_row)  # full equation of each reduced row
+        new_row = -np.ones(n_full, dtype=np.int64)
+        new_row[self.rows] = np.arange(self.n)
+        self.names = [full.names[i] for i in kept]
+        self.units = [full.units[i] for i in kept]
+        self.y0 = full.y0[kept].copy()
+        self.yp0 = np.zeros(self.n)
+        self.t0 = full.t0
+        # dF/dy entries of kept rows expanded through E: entry p times E[col_p, :]
+        (ry, cy), (rp, cp) = full.coo_patterns()
+        sel = np.flatnonzero(keep_row[ry])
+        counts = np.diff(plan.E_indptr)[cy[sel]]
+        self._p_idx = np.repeat(sel, counts)
+        self._e_pos = _ranges(plan.E_indptr[cy[sel]], counts)
+        out_r = new_row[ry[self._p_idx]]
+        out_c = plan.red_of[plan.E_full_indices[self._e_pos]]
+        selp = np.flatnonzero(keep_row[rp])
+        if (plan.red_of[cp[selp]] < 0).any() or (~keep_row[rp]).any():
+            raise ModelError("internal: an eliminated variable or pivot row carries a derivative")
+        self._pp_idx = selp
+        pr, pc = new_row[rp[selp]], plan.red_of[cp[selp]]
+        self._pat_y = Pattern(self.n, out_r, out_c)
+        self._pat_yp = Pattern(self.n, pr, pc)
+        self._pat_iter = Pattern(self.n, np.concatenate([out_r, pr]), np.concatenate([out_c, pc]))
+        self._coo = ((out_r, out_c), (pr, pc))
+        # only the groups (component types) with a kept equation are evaluated; a group whose every
+        # equation was a pivot (the resistors of an RC ladder) is not, nor the pivoted junction balances
+        self._need, self._off_y, self._off_yp = [], [], []
+        oy = op = 0
+        for g in full.groups:
+            k = g.kernel
+            lo, hi = g.row0, g.row0 + k.n_eq * g.N
+            self._need.append(bool(keep_row[lo:hi].any()))
+            self._off_y.append(oy)
+            self._off_yp.append(op)
+            oy += len(k.jac_y) * g.N
+            op += len(k.jac_yp) * g.N
+        self._n_vy, self._n_vp = oy + len(full._A_data), op
+        self._vy = np.zeros(self._n_vy)
+        self._vy[oy:] = full._A_data
+        self._vp = np.zeros(op)
+        jk = self.rows[self.rows >= full.jrow0]
+        self._j_rows = jk
+        self._A_kept = full.A[jk - full.jrow0].tocsr()
+        self._E_cols = plan.red_of[plan.E_full_indices]
+        self._set_values(jy)
+        # events and modes are the full model's (their variables are never eliminated)
+        self.n_events = full.n_events
+        self.event_directions = full.event_directions
+        self.event_owners = full.event_owners
+        self.max_order = full.max_order
+        self.leaves, self.paths, self.groups = full.leaves, full.paths, full.groups
+        self.kinds = np.zeros(self.n, dtype=np.int8)
+        self.eq_kinds = np.zeros(self.n, dtype=np.int8)
+        self.index = 0
+        self._alias: dict[str, tuple[int, int]] | None = None
+
+    def _set_values(self, jy: sp.csr_matrix) -> None:
+        self._E_data = self.plan.values(jy)
+        self.E = sp.csr_matrix((self._E_data, self._E_cols, self.plan.E_indptr), shape=(self.full.n, self.n))
+        self._w = self._E_data[self._e_pos]
+
+    # ----- the protocol in the reduced unknowns ------------------------------------------------
+    def expand(self, z: np.ndarray) -> np.ndarray:
+        """The full model's variables from reduced ones: (n,) -> (n_full,), or (m, n) -> (m, n_full)."""
+        z = np.asarray(z, dtype=float)
+        return self.E @ z if z.ndim == 1 else (self.E @ z.T).T
+
+    def _full_yp(self, zp: np.ndarray) -> np.ndarray:
+        yp = np.zeros(self.full.n)
+        yp[self.plan.kept] = zp  # eliminated variables are algebraic: their derivatives appear nowhere
+        return yp
+
+    def residual(self, t: float, z: np.ndarray, zp: np.ndarray) -> np.ndarray:
+        """F of the kept equations at (E z, z'), shape (n,)."""
+        y, yp = self.E @ z, self._full_yp(zp)
+        F = np.empty(self.full.n)  # rows of groups that are not evaluated are never read
+        for g, need in zip(self.full.groups, self._need):
+            if need:
+                F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(
+                    t, y[g.L] * g.S, yp[g.Ld] * g.Sd, g.P, g.M, g.N).ravel()
+        F[self._j_rows] = self._A_kept @ y
+        return F[self.rows]
+
+    def _jac_values(self, t: float, z: np.ndarray, zp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y, yp = self.E @ z, self._full_yp(zp)
+        vy, vp = self._vy, self._vp
+        for g, need, oy, op in zip(self.full.groups, self._need, self._off_y, self._off_yp):
+            if not need:
+                continue
+            J = g.kernel.jacobian(t, y[g.L] * g.S, yp[g.Ld] * g.Sd, g.P, g.M, g.N)
+            ny = len(g.kernel.jac_y)
+            vy[oy:oy + ny * g.N] = (J[:ny] * g.sign_y).ravel()
+            vp[op:op + (len(J) - ny) * g.N] = (J[ny:] * g.sign_yp).ravel()
+        return vy[self._p_idx] * self._w, vp[self._pp_idx]
+
+    def jacobians(self, t: float, z: np.ndarray, zp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """((dF/dy) E, dF/dy'), CSC (n, n), fixed patterns."""
+        vy, vp = self._jac_values(t, z, zp)
+        return self._pat_y.matrix(vy), self._pat_yp.matrix(vp)
+
+    def jacobian(self, t: float, z: np.ndarray, zp: np.ndarray, c: float) -> sp.csc_matrix:
+        vy, vp = self._jac_values(t, z, zp)
+        return self._pat_iter.matrix(np.concatenate([vy, c * vp]))
+
+    def iteration_matrix_dense(self, t: float, z: np.ndarray, zp: np.ndarray, c: float) -> np.ndarray:
+        """dF/dy + c dF/dy' as a dense (n, n) Fortran-ordered array (for a dense LU of a small system);
+        equal to ``jacobian(t, z, zp, c).toarray()``."""
+        vy, vp = self._jac_values(t, z, zp)
+        n = self.n
+        flat = self.__dict__.get("_dense_flat")
+        if flat is None:
+            (ry, cy), (rp, cp) = self._coo
+            flat = self._dense_flat = np.concatenate([cy * n + ry, cp * n + rp])
+        return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
+
+    def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        return self._coo
+
+    def events(self, t: float, z: np.ndarray, zp: np.ndarray) -> np.ndarray:
+        return self.full.events(t, self.E @ z, self._full_yp(zp))
+
+    def on_event(self, t: float, z: np.ndarray, zp: np.ndarray, fired: np.ndarray):
+        action = self.full.on_event(t, self.E @ z, self._full_yp(zp), fired)
+        if action.y is not None:
+            action.y = action.y[self.plan.kept]
+        if action.yp is not None:
+            action.yp = action.yp[self.plan.kept]
+        return action
+
+    def mode_state(self) -> list[np.ndarray]:
+        return self.full.mode_state()
+
+    def set_mode_state(self, state: list[np.ndarray]) -> None:
+        self.full.set_mode_state(state)
+
+    # ----- names, values, parameters -----------------------------------------------------------
+    @property
+    def alias(self) -> dict[str, tuple[int, int]]:
+        """Every name of a kept variable -> (index, sign) in the reduced unknowns."""
+        if self._alias is None:
+            red = self.plan.red_of
+            self._alias = {nm: (int(red[i]), s) for nm, (i, s) in self.full.alias.items() if red[i] >= 0}
+        return self._alias
+
+    def lookup(self, name: str) -> tuple[int, int]:
+        i, s = self.full.lookup(name)
+        r = int(self.plan.red_of[i])
+        if r < 0:
+            raise KeyError(f"{name!r} was eliminated by the compiler (it is a linear combination of kept "
+                           f"unknowns): read it with dae.value({name!r}, y) or Results[{name!r}]")
+        return r, s
+
+    def value(self, name: str, z: np.ndarray) -> np.ndarray | float:
+        """Variable ``name`` (any alias, kept or eliminated) from reduced values z (n,) or (m, n)."""
+        i, s = self.full.lookup(name)
+        lo, hi = self.plan.E_indptr[i], self.plan.E_indptr[i + 1]
+        cols, w = self._E_cols[lo:hi], self._E_data[lo:hi]
+        z = np.asarray(z, dtype=float)
+        out = z[..., cols] @ w
+        return s * (float(out) if z.ndim == 1 else out)
+
+    def derive(self, name: str, Y: np.ndarray) -> np.ndarray:
+        """Results hook: column (m,) of ``name`` from the solution rows Y (m, n)."""
+        try:
+            return self.value(name, Y)
+        except KeyError:
+            raise KeyError(f"no variable {name!r}{did_you_mean(name, self.full.alias)}") from None
+
+    def unit_of(self, name: str) -> str:
+        return self.full.units[self.full.lookup(name)[0]]
+
+    def param(self, path: str) -> float:
+        return self.full.param(path)
+
+    def set_param(self, path: str, value: Any) -> None:
+        """Change a parameter without a rebuild; the substitution's coefficients follow."""
+        self.full.set_param(path, value)
+        self._set_values(_jy(self.full))
+
+    def equation_owner(self, row: int) -> str:
+        return self.full.equation_owner(int(self.rows[row]))
+
+    def describe(self) -> str:
+        head = (f"({self.n_eliminated} more variables of the model were eliminated by substitution: "
+                f"defined explicitly and linearly by one equation each)")
+        return CompiledDAE.describe(self) + "\n" + head  # type: ignore[arg-type]
+
+    def initial_values(self, rtol: float = 1e-6, atol: float = 1e-8):
+        from ..solver.initial import consistent_init
+
+        return consistent_init(self, self.t0, self.y0, self.yp0, rtol=rtol, atol=atol)
+
+    def simulate(self, t_end: float, **options: Any):
+        from ..solver import solve
+
+        return solve(self, t_end, **options)
+
+
+def _jy(dae: CompiledDAE) -> sp.csr_matrix:
+    jy, _ = dae.jacobians(dae.t0, dae.y0, dae.yp0)
+    return jy.tocsr()
+
+
+def eliminate_explicit(dae: CompiledDAE) -> CompiledDAE | ReducedDAE:
+    """``dae`` with its explicitly and linearly defined algebraic variables substituted out
+    (a :class:`ReducedDAE`), or ``dae`` itself when nothing can be eliminated safely."""
+    n = dae.n
+    jy = _jy(dae)
+    lin = np.zeros(n, dtype=bool)
+    lin[_linear_rows(dae)] = True
+    lin &= dae.eq_kinds != CONSTRAINT
+    candidate = dae.kinds == ALGEBRAIC
+    candidate[_event_vars(dae)] = False
+    jcoo = jy.tocoo()
+    con_rows = dae.eq_kinds == CONSTRAINT
+    candidate[jcoo.col[con_rows[jcoo.row]]] = False
+    (_, _), (rp, cp) = dae.coo_patterns()
+    candidate[cp] = False
+    # variables of the algebraic equations that stay (not linear): each such equation needs one of them
+    has_yp = np.zeros(n, dtype=bool)
+    has_yp[rp] = True
+    stays = ~lin[jcoo.row] & ~has_yp[jcoo.row]
+    other = np.zeros(n, dtype=bool)
+    other[jcoo.col[stays]] = True
+    lin_rows = np.flatnonzero(lin)
+    if not len(lin_rows) or not candidate.any():
+        return dae
+    piv_r, piv_v, piv_k = choose_pivots(jy, lin_rows, candidate, other)
+    if not len(piv_v):
+        return dae
+    plan = _Plan(n, jy, piv_r, piv_v, piv_k)
+    if not len(plan.piv_v):
+        return dae
+    red = ReducedDAE(dae, plan, jy)
+    (ry, cy), (rp2, cp2) = red.coo_patterns()
+    try:
+        st = analyse(red.n, red.n, (ry, cy), (rp2, cp2))
+    except StructuralError:
+        return dae  # the substitution must not change the structure; keep the full system
+    same = (st.index == dae.index and int((st.kinds != ALGEBRAIC).sum()) == int((dae.kinds != ALGEBRAIC).sum())
+            and int((st.eq_kinds == CONSTRAINT).sum()) == int((dae.eq_kinds == CONSTRAINT).sum()))
+    if not same:
+        return dae
+    red.kinds, red.eq_kinds, red.index = st.kinds, st.eq_kinds, st.index
+    return red
