@@ -60,6 +60,14 @@ DENSE_MAX_N = 150
 #: error estimates of the differential variables noisy.
 NEWTON_I2_SCALE = True
 I2_RELAX_STEPS = 20
+#: With the filtered error estimate (``error_filter``): a first Newton
+#: correction larger than this (weighted norm) is not accepted on a rate
+#: estimate inherited from earlier steps; the iteration goes on and measures
+#: the rate of the current matrix (bondflow). The inherited rate of a matrix
+#: factored many steps ago can be ~1e-7 and then accepts corrections 1e6
+#: times the tolerance: in a stiff undamped structure (a rotating beam with
+#: axial modes at 1e5 rad/s) those errors pile up in the unresolved modes.
+FIRST_CORRECTION_MAX = 100.0
 UROUND = float(np.finfo(float).eps)
 #: alpha_s = -sum_{i=1..k} 1/i, the fixed-leading-coefficient part of cj (BCP 1996 sec. 5.2)
 _ALPHAS = [-sum(1.0 / i for i in range(1, k + 1)) for k in range(MAX_ORDER + 1)]
@@ -160,8 +168,10 @@ class BDF:
     def __init__(self, dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, t_stop: float, *,
                  rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8,
                  max_order: int = MAX_ORDER, max_step: float = math.inf, h0: float | None = None,
-                 index2: str = "exclude", linear_solver: str = "auto") -> None:
+                 index2: str = "exclude", linear_solver: str = "auto", error_filter: bool = False) -> None:
         self.dae = dae
+        self.error_filter = bool(error_filter)
+        self._jyp: Any = None
         n = self.n = int(dae.n)
         if not 1 <= max_order <= MAX_ORDER:
             raise ValueError(f"max_order must be in 1..{MAX_ORDER}, got {max_order}")
@@ -416,6 +426,7 @@ class BDF:
                     sigma[i] = i * sigma[i - 1] * alpha[i]
                     gamma[i] = gamma[i - 1] + alpha[i - 1] / h
                 psi[k] = temp1
+                cpred[:k] = gamma[1:kp1]
             alphas = _ALPHAS[k]
             alpha0 = -sum(alpha[:k])
             cj = -alphas / h
@@ -455,13 +466,11 @@ class BDF:
             # (a single matrix product would be one call less but rounds
             # differently, and the step sequence of a stiff problem follows
             # its last bits)
-            g = cpred[:kp1 - 1]
-            g[:] = gamma[1:kp1]
+            g = cpred[:k]  # gamma_1..gamma_k, set with the coefficients
             while True:
-                z = np.empty((3, self.n))
+                z = np.zeros((3, self.n))
                 np.add.reduce(phi[:kp1], axis=0, out=z[0])  # np.sum without its wrapper
                 np.dot(g, phi[1:kp1], out=z[1])
-                z[2] = 0.0
                 status = self._correct(t_new, z, cj)
                 if status == 1 and self.jcalc == 1:
                     self.jcalc = -1  # stale matrix: redo the step with a fresh one
@@ -473,6 +482,8 @@ class BDF:
                 # --- error estimates at orders k, k-1, k-2 (block 400) ---
                 n = self.n
                 w = self._w
+                if self.error_filter:
+                    e, fphi = self._filtered(e, k)
                 np.multiply(e, iw_err, out=w)
                 enorm = math.sqrt(float(w.dot(w)) / n)
                 erk = sigma[k] * enorm
@@ -482,12 +493,12 @@ class BDF:
                 terkm1 = 0.0
                 erkm1 = 0.0
                 if k > 1:
-                    delta = np.add(phi[k], e, out=self._d)
+                    delta = np.add(fphi[k] if self.error_filter else phi[k], e, out=self._d)
                     np.multiply(delta, iw_err, out=w)
                     erkm1 = sigma[k - 1] * math.sqrt(float(w.dot(w)) / n)
                     terkm1 = k * erkm1
                     if k > 2:
-                        delta += phi[k - 1]
+                        delta += fphi[k - 1] if self.error_filter else phi[k - 1]
                         np.multiply(delta, iw_err, out=w)
                         erkm2 = sigma[k - 2] * math.sqrt(float(w.dot(w)) / n)
                         terkm2 = (k - 1) * erkm2
@@ -496,6 +507,7 @@ class BDF:
                     elif terkm1 <= 0.5 * terk:
                         knew, est = k - 1, erkm1
                 err = ck * enorm
+                self._e_est = e
                 if err <= 1.0 or self.fixed_step:
                     self._accept(t_new, y, yp, h, k, knew, est, terk, terkm1)
                     return OK
@@ -509,7 +521,7 @@ class BDF:
                 # error-test failure
                 self.netf += 1
                 nef += 1
-                self.dominant = self._dominant(e, iw_err)
+                self.dominant = self._dominant(self._e_est, iw_err)
                 if nef == 1:
                     self.k = knew
                     r = ETF_SAFETY * (2.0 * est + 1e-4) ** (-1.0 / (knew + 1))
@@ -548,6 +560,22 @@ class BDF:
                     self.message = why + (f" ({self._newton_why})" if self._newton_why else "")
                     return FAIL_CONVERGENCE
 
+    def _filtered(self, e: np.ndarray, k: int) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+        """The error estimate filtered by P = (dF/dy + cj dF/dy')^-1 cj dF/dy' (Shampine,
+        "Implementation of implicit formulas for the solution of ODEs", SIAM J. Sci. Stat. Comput. 1,
+        1980; as in RADAU5, Hairer & Wanner II, IV.8): for y' = lambda y it is e / (1 - h lambda /
+        alpha_s), e itself where h |lambda| is small and e / (h |lambda|) for stiff components, which
+        the step damps and need not resolve. Returns P e and P phi_j for the j the order selection
+        reads (k-1, k, k+1), all from one multi-right-hand-side solve with the current LU (the matrix
+        and dF/dy' of its last evaluation, the cj it was made with)."""
+        js = [j for j in (k - 1, k, k + 1) if 1 <= j <= MAX_ORDER + 1]
+        v = np.vstack([e[None, :], self.phi[js]])  # (1 + len(js), n)
+        rhs = np.asarray(self._jyp @ v.T, dtype=float) * self.cjold  # (n, m)
+        out = self.lin.solve(np.asfortranarray(rhs) if self.lin.kind == "dense" else rhs)
+        out = np.asarray(out).T
+        self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
+        return np.ascontiguousarray(out[0]), self._fphi
+
     def _correct(self, t: float, z: np.ndarray, cj: float) -> int:
         """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred).
 
@@ -571,7 +599,12 @@ class BDF:
                 self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
                 return 1
             self.nje += 1
-            mat = self._iteration_matrix(t, y, yp, cj)
+            if self.error_filter:
+                jy, jyp = self.dae.jacobians(t, y, yp)
+                self._jyp = jyp
+                mat = self._scatter(jy, jyp, cj) if self.lin.kind == "dense" else sp.csc_matrix(jy + cj * jyp)
+            else:
+                mat = self._iteration_matrix(t, y, yp, cj)
             self.nlu += 1
             self.jcalc = 0
             self.cjold = cj
@@ -627,7 +660,8 @@ class BDF:
                     self.dominant = self._dominant(delta, iw)
                     return 1
                 self.s = rate / (1.0 - rate)
-            if self.s * delnrm <= NEWTON_TOL:
+            if self.s * delnrm <= NEWTON_TOL and not (
+                    m == 0 and self.error_filter and delnrm > FIRST_CORRECTION_MAX):
                 return 0
             m += 1
             if m >= MAX_NEWTON:
@@ -662,7 +696,10 @@ class BDF:
             if knew == k - 1:
                 newk = k - 1  # est is already erkm1
             elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
-                delta = np.subtract(e, phi[kp1], out=self._d)
+                if self.error_filter:
+                    delta = np.subtract(self._e_est, self._fphi[kp1], out=self._d)
+                else:
+                    delta = np.subtract(e, phi[kp1], out=self._d)
                 erkp1 = self._wrms(delta, self._iw_err_cur) / (k + 2)
                 terkp1 = (k + 2) * erkp1
                 if k == 1:
