@@ -205,6 +205,10 @@ class Component:
     #: undamped structural element has oscillatory modes far above the motion of interest, for which
     #: BDF orders 3 to 5 are unstable (they are not A-stable); orders 1 and 2 are
     max_order: ClassVar[int | None] = None
+    #: True asks the solver for its filtered error estimate (``solve(error_filter=...)``): for
+    #: components with undamped modes far faster than the motion of interest (a fine beam mesh),
+    #: which the integration damps rather than resolves
+    error_filter: ClassVar[bool] = False
 
     def __init__(self, name: str | None = None, /, *, effects: Iterable[str] | None = None,
                  domain: str | dict[str, str] | None = None, **values: Any):

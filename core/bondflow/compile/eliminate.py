@@ -288,6 +288,7 @@ class ReducedDAE:
         self.event_directions = full.event_directions
         self.event_owners = full.event_owners
         self.max_order = full.max_order
+        self.error_filter = full.error_filter
         self.leaves, self.paths, self.groups = full.leaves, full.paths, full.groups
         self.kinds = np.zeros(self.n, dtype=np.int8)
         self.eq_kinds = np.zeros(self.n, dtype=np.int8)

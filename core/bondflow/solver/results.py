@@ -210,7 +210,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
           max_steps: int = 500_000, progress: Callable[[float, float], Any] | None = None,
           on_step: Callable[[float, np.ndarray], Any] | None = None, dense_output: bool = False,
           chatter_count: int = CHATTER_COUNT, chatter_window: float | None = None,
-          initialize: bool = True) -> Results:
+          initialize: bool = True, error_filter: bool | None = None) -> Results:
     """Integrate the DAE from ``dae.t0`` to ``t_end`` [s].
 
     ``rtol``/``atol``: scalars or arrays (n,) (atol in the variables' units).
@@ -225,7 +225,11 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     keep the interpolants for ``Results.sol``. ``chatter_count`` events
     within ``chatter_window`` [s] (default 1e-7 of the span) stop the run as
     "failed". ``initialize``: compute consistent values first (and after
-    every event).
+    every event). ``error_filter``: filter the local error estimate by the
+    iteration matrix (Shampine 1980; see :meth:`bondflow.solver.bdf.BDF._filtered`),
+    so that stiff components the step damps do not shrink it; None: as the
+    model asks (``dae.error_filter``, set by components such as flexible beam
+    elements whose undamped high-frequency modes need not be resolved).
 
     Never raises for a failing integration: the status and message of the
     returned :class:`Results` say what happened.
@@ -266,7 +270,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
              "nre": (s.nre if s else 0) + init_nre, "nje": (s.nje if s else 0) + init_nje,
              "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
              "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
-             "linear_solver": s.lin.kind if s else "", "max_order": max_order}
+             "linear_solver": s.lin.kind if s else "", "max_order": max_order,
+             "error_filter": bool(error_filter)}
         return d
 
     def emit_teval(t_hi: float) -> None:
@@ -309,8 +314,11 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         model_cap = getattr(dae, "max_order", None)  # a model whose components need a stable low order
         if model_cap is not None and model_cap < max_order:
             max_order = int(model_cap)
+        if error_filter is None:
+            error_filter = bool(getattr(dae, "error_filter", False))
         solver = _bdf.BDF(dae, t0, y, yp, t_end, rtol=rtol_a, atol=atol_a, max_order=max_order,
-                          max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver)
+                          max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver,
+                          error_filter=error_filter)
         if t_eval is None or (len(t_eval) and t_eval[0] == t0):
             out.add(np.array([t0]), y, yp)
             if t_eval is not None:
