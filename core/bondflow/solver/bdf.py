@@ -80,6 +80,11 @@ FAIL_SINGULAR = 3     # singular iteration matrix, repeatedly
 FAIL_HMIN = 4         # step size underflow
 
 
+def _sumsq(b: np.ndarray) -> float:
+    """b . b; at large n not by a threaded BLAS dot, which is slow on a loaded 2-core machine (as in _wrms)."""
+    return float(b.dot(b)) if len(b) < 2000 else float(np.einsum("i,i->", b, b))
+
+
 class LinearSolver:
     """LU of the iteration matrix, dense (LAPACK getrf) or sparse (SuperLU)."""
 
@@ -485,7 +490,7 @@ class BDF:
                 if self.error_filter:
                     e, fphi = self._filtered(e, k)
                 np.multiply(e, iw_err, out=w)
-                enorm = math.sqrt(float(w.dot(w)) / n)
+                enorm = math.sqrt(_sumsq(w) / n)
                 erk = sigma[k] * enorm
                 terk = (k + 1) * erk
                 est = erk
@@ -495,12 +500,12 @@ class BDF:
                 if k > 1:
                     delta = np.add(fphi[k] if self.error_filter else phi[k], e, out=self._d)
                     np.multiply(delta, iw_err, out=w)
-                    erkm1 = sigma[k - 1] * math.sqrt(float(w.dot(w)) / n)
+                    erkm1 = sigma[k - 1] * math.sqrt(_sumsq(w) / n)
                     terkm1 = k * erkm1
                     if k > 2:
                         delta += fphi[k - 1] if self.error_filter else phi[k - 1]
                         np.multiply(delta, iw_err, out=w)
-                        erkm2 = sigma[k - 2] * math.sqrt(float(w.dot(w)) / n)
+                        erkm2 = sigma[k - 2] * math.sqrt(_sumsq(w) / n)
                         terkm2 = (k - 1) * erkm2
                         if max(terkm1, terkm2) <= terk:
                             knew, est = k - 1, erkm1
