@@ -38,7 +38,10 @@ def test_pendulum_error_and_drift_fall_with_tolerance():
         assert r.status == "success", r.message
         errs.append(abs(r["x"][-1] - X_REF))
         drifts.append(abs(r["x"][-1] ** 2 + r["y"][-1] ** 2 - 1))
-    assert errs[0] > 5 * errs[1] and errs[1] > 5 * errs[2], errs
+    # monotone, and by more than 100x over the four decades (the middle ratio is not: since Newton no
+    # longer accepts a first iteration on a rate estimate from an earlier step's matrix, the end error at
+    # 1e-5 fell from 2.4e-3 to 1.0e-4, while 1e-7 gives 3.2e-5 (2.2e-5 before) and 1e-9 5.5e-7)
+    assert errs[0] > errs[1] > errs[2] and errs[0] > 100 * errs[2], errs
     assert drifts[0] > 5 * drifts[1] and drifts[1] > 5 * drifts[2], drifts
 
 
@@ -76,6 +79,9 @@ def test_slider_crank_tight_tolerance():
 
 def test_car_axis():
     d = CarAxis()
-    r = solve(d, 3.0, rtol=1e-6, atol=1e-6)
+    # at 5e-7: 2.60 digits in 1,084 steps (at 1e-6 2.36 in 951 steps; 2.76 in 1,253 steps before
+    # Newton stopped accepting first iterations on an earlier step's rate estimate: the same
+    # work-precision curve, shifted along the tolerance)
+    r = solve(d, 3.0, rtol=5e-7, atol=5e-7)
     assert r.status == "success", r.message
     assert scd(r.y[-1, d.reference.indices], d.reference.y) > 2.5
