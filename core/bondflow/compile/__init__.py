@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import gc
 from typing import Any
 
 import numpy as np
@@ -52,7 +53,17 @@ def compile_model(root: Model, *, eliminate: bool = False) -> CompiledDAE:
     :class:`~bondflow.units.UnitError`, or :class:`StructuralError` (singular,
     index above two) with the components named.
     """
-    return _compile(root, eliminate)
+    # The compile makes a few small containers per component (keys, tuples, lists) and frees almost none
+    # until it ends: the cyclic garbage collector's passes over the growing heap find nothing to free and
+    # took about a fifth of the compile time of a 10,000-stage RC ladder (benchmarks/compile_scaling.py),
+    # so it is paused meanwhile (reference counting still frees what is dropped) and restored after.
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _compile(root, eliminate)
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def _compile(root: Model, eliminate: bool) -> CompiledDAE:
@@ -82,20 +93,23 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     pid_size = sizes_pid.tolist()
     head_list = flat.pid_is_head.tolist()
 
+    # a leaf's power ports have consecutive ids in the order of its specs: the first one of each leaf
+    pid_leaf_a = np.asarray(flat.pid_leaf, dtype=np.int64)
+    leaf_pid0 = np.full(len(leaves), -1, dtype=np.int64)
+    if len(pid_leaf_a):
+        starts = np.flatnonzero(np.r_[True, pid_leaf_a[1:] != pid_leaf_a[:-1]])
+        leaf_pid0[pid_leaf_a[starts]] = starts
+
     # junction equalities (pairs) and balances (rows), vectorised over all junction ports
-    jp_pid: list[int] = []
-    jp_junc: list[int] = []
-    junctions: list[int] = []
-    pid_of = flat.pid
-    for i in [i for i, j in enumerate(is_j) if j]:
-        specs_i = specs_of[i]
-        if not specs_i:
-            raise ModelError(f"junction {paths[i]} has no bonds")
-        jp_pid.extend([pid_of[(i, s_.name)] for s_ in specs_i])
-        jp_junc.extend([len(junctions)] * len(specs_i))
-        junctions.append(i)
-    jp_pid_a = np.asarray(jp_pid, dtype=np.int64)
-    jp_junc_a = np.asarray(jp_junc, dtype=np.int64)
+    is_j_a = np.asarray(is_j, dtype=bool)
+    junctions: list[int] = np.flatnonzero(is_j_a).tolist()
+    bare = [i for i in junctions if leaf_pid0[i] < 0]
+    if bare:
+        raise ModelError(f"junction {paths[bare[0]]} has no bonds")
+    junction_of_leaf = np.full(len(leaves), -1, dtype=np.int64)
+    junction_of_leaf[junctions] = np.arange(len(junctions))
+    jp_pid_a = np.flatnonzero(is_j_a[pid_leaf_a]) if len(pid_leaf_a) else np.zeros(0, dtype=np.int64)
+    jp_junc_a = junction_of_leaf[pid_leaf_a[jp_pid_a]]
     e_start_a = bond_base[pid_bond]
     j_kind = np.array([0 if leaves[i].kind == "0" else 1 for i in junctions], dtype=np.int64)
     j_first = np.zeros(len(junctions), dtype=np.int64)
@@ -157,12 +171,35 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     sig_in: dict[tuple[int, str], int] = {key: sig_raw[src] for key, src in flat.signal_src.items()}
 
     # ----- groups of one type ---------------------------------------------------------------
-    by_type: dict[Any, list[int]] = {}
+    # by class, effects, options and ports first (a loop over the leaves), then by the port sizes (arrays)
+    by_decl: dict[Any, list[int]] = {}
     for i, comp in enumerate(leaves):
         if is_j[i]:
             continue
-        sizes = tuple([pid_size[pid_of[(i, s.name)]] if s.kind == "power" else 1 for s in specs_of[i]])
-        by_type.setdefault((type(comp), comp.active_effects, sizes, comp.options()), []).append(i)
+        cls, specs_i = type(comp), specs_of[i]
+        ports_key = None if specs_i is cls.ports else tuple([(s_.kind, s_.name) for s_ in specs_i])
+        by_decl.setdefault((cls, comp.active_effects, comp.options(), ports_key), []).append(i)
+    by_type: dict[Any, list[int]] = {}
+    for (cls, effects, options, _), members in by_decl.items():
+        specs = specs_of[members[0]]
+        m_a = np.asarray(members, dtype=np.int64)
+        n_power = sum(1 for s_ in specs if s_.kind == "power")
+        if n_power:
+            size_rows = sizes_pid[leaf_pid0[m_a][:, None] + np.arange(n_power)]  # (members, power ports)
+            rows_u, inv = np.unique(size_rows, axis=0, return_inverse=True)
+            inv = inv.reshape(-1)
+        else:
+            rows_u, inv = np.zeros((1, 0), dtype=np.int64), np.zeros(len(members), dtype=np.int64)
+        for u, row_u in enumerate(rows_u.tolist()):
+            it = iter(row_u)
+            sizes = tuple([next(it) if s_.kind == "power" else 1 for s_ in specs])
+            by_type.setdefault((cls, effects, sizes, options), []).extend(
+                m_a[inv == u].tolist() if len(rows_u) > 1 else members)
+    # instances in model order, types in the order of their first instance (as before this grouping)
+    for members in by_type.values():
+        if any(a > b for a, b in zip(members, members[1:])):
+            members.sort()
+    by_type = dict(sorted(by_type.items(), key=lambda kv: kv[1][0]))
 
     groups: list[Group] = []
     n_var = n_port_vars
@@ -182,10 +219,12 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         S = np.ones((m, N), dtype=np.int8)
         specs = proto.port_specs()
         pos = 0
+        power_k = 0
         port_pids: dict[str, np.ndarray] = {}
         for spec, size in zip(specs, key[2]):
             if spec.kind == "power":
-                pids = np.array([flat.pid[(i, spec.name)] for i in members], dtype=np.int64)
+                pids = leaf_pid0[np.asarray(members, dtype=np.int64)] + power_k
+                power_k += 1
                 port_pids[spec.name] = pids
                 b = flat.pid_bond[pids]
                 sign_f = np.where(flat.pid_is_head[pids], 1, -1)

@@ -307,8 +307,12 @@ class ReducedDAE:
         return self.E @ z if z.ndim == 1 else (self.E @ z.T).T
 
     def _full_yp(self, zp: np.ndarray) -> np.ndarray:
-        yp = np.zeros(self.full.n)
-        yp[self.plan.kept] = zp  # eliminated variables are algebraic: their derivatives appear nowhere
+        # eliminated variables are algebraic: their derivatives appear nowhere and stay 0 in the buffer;
+        # callers copy what they keep (the kernels read it within the call)
+        yp = self.__dict__.get("_yp_buf")
+        if yp is None:
+            yp = self._yp_buf = np.zeros(self.full.n)
+        yp[self.plan.kept] = zp
         return yp
 
     def residual(self, t: float, z: np.ndarray, zp: np.ndarray) -> np.ndarray:
