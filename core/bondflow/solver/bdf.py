@@ -617,6 +617,12 @@ class BDF:
             if not self.lin.factor(mat, owned=True):
                 self._newton_why = "singular iteration matrix"
                 return 2
+        elif self.jcalc == 1:
+            # a matrix from an earlier step: the rate estimate s it left is not trusted for a
+            # first-iteration acceptance (bondflow; docs/solver.md): where the Jacobian has changed
+            # since (an exponential diode or transistor law), the old matrix gives small corrections
+            # that a carried-over small s accepted although the residual was not solved
+            self.s = 100.0
         scale = 2.0 / (1.0 + cj / self.cjold)
         iw = self._iw_newton
         dense = self.lin.kind == "dense"
