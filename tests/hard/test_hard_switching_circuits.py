@@ -59,17 +59,15 @@ def bridge(diode, phase=-0.5, **diode_params) -> Model:
     return m
 
 
-SHOCKLEY_BRIDGE_XFAIL = pytest.mark.xfail(strict=True, reason=(
-    "solver: the Shockley bridge takes ~75 s on 2 loaded cores and its step falls to ~1.7e-12 s "
-    "(below the 1e-10 s floor) around the diode turn-ons; reported to the solver engineer"))
-
-
 @pytest.mark.parametrize("diode, params, drop", [
-    pytest.param(elec.ShockleyDiode, {"Gmin": 1e-12}, 0.9, marks=[pytest.mark.slow, SHOCKLEY_BRIDGE_XFAIL]),
+    pytest.param(elec.ShockleyDiode, {"Gmin": 1e-12}, 0.9, marks=pytest.mark.slow),
     pytest.param(elec.IdealDiode, {"Goff": 1e-9}, 0.0)])
 def test_full_wave_bridge_rectifies_both_half_waves(diode, params, drop):
     """Shockley diodes (exponential law: stiff, no events) with SPICE's usual
-    Gmin = 1e-12 S, or ideal diodes (two switch at once at every half wave) with
+    Gmin = 1e-12 S (the case that needed the Newton rule of docs/solver.md: a matrix
+    from an earlier step gets no first-iteration acceptance on an old rate estimate;
+    before, the step fell to 8e-14 s or the run failed at t = 0.178 s), or ideal
+    diodes (two switch at once at every half wave) with
     Goff = 1e-9 S; the source starts at sin(-0.5) < 0. Over 10 cycles: finite, the output never
     passes the source peak less two diode drops (at most 0.9 V each for the
     Shockley law at these currents, 0 for ideal diodes) and never goes below 0;
