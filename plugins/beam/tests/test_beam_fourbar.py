@@ -48,18 +48,38 @@ def test_link_errors_are_named():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="step size collapses in the flexible-beam integration (docs/paper-examples.md)")
 def test_flexible_tends_to_rigid_as_E_grows():
+    # without the cross-section rotary inertia (rho I L, 3 % of the crank's J) the rigid mechanism is
+    # the flexible one's limit: joint B's distance from its rigid place at t = 3 s falls like 1/E
+    # (measured: 1.29e-5 m at the paper's E, 5.0e-7 m at 10 E)
     rigid = fourbar(flexible=False)
     rdae = rigid.compile()
-    rres = solve(rdae, 3.0, rtol=1e-8, atol=1e-10, t_eval=[3.0])
+    rres = solve(rdae, 3.0, rtol=1e-9, atol=1e-11, t_eval=[3.0])
     xr, yr = (v[-1] for v in port_position(rdae, rres, rigid["rod"].b))
     gaps = []
-    for scale in (1.0, 100.0):
-        m = fourbar(flexible=True, E_scale=scale)
+    for scale in (1.0, 10.0):
+        m = fourbar(flexible=True, E_scale=scale, beam_effects=("geometric_stiffening",))
         dae = m.compile()
-        res = solve(dae, 3.0, rtol=1e-6, atol=1e-8, max_order=2, max_steps=20_000, t_eval=[3.0])
+        res = solve(dae, 3.0, rtol=1e-7, atol=1e-9, max_steps=30_000, t_eval=[3.0])
         assert res.success, res.message
         xb, yb = (v[-1] for v in port_position(dae, res, m["rod"].b))
         gaps.append(math.hypot(xb - xr, yb - yr))
+    assert 1e-6 < gaps[0] < 1e-4  # [m]: the paper's links do bend, a little
     assert gaps[1] < 0.1 * gaps[0]
+
+
+@pytest.mark.slow
+def test_flexible_fourbar_runs_a_full_crank_revolution():
+    # the paper mesh (crank 1, rod 6, follower 4 elements; the rod's E is 1e7 Pa), from rest under the
+    # torque law until the crank has turned once: no collapse of the step, work = energy, loops closed
+    m = fourbar(flexible=True)
+    dae = m.compile()
+    res = solve(dae, 11.0, rtol=1e-6, atol=1e-8, max_steps=60_000)
+    assert res.success, res.message
+    turned = res["crank.beam.e1.a1"] - res["crank.beam.e1.a1"][0]
+    assert turned[-1] > 2 * math.pi
+    h = np.diff(res.t)
+    assert h[res.t[1:] > 0.1].min() > 1e-5  # [s]
+    W = energy_terms(dae, res)["work"]
+    assert np.abs(energy_balance(dae, res)).max() < 1e-4 * W[-1]
+    assert max(d.max() for d in joint_drift(m, dae, res).values()) < 1e-5  # [m]
