@@ -71,6 +71,7 @@ def measure(N: int, eliminate: bool, fl: float) -> tuple:
 
 
 def main() -> None:
+    load0 = os.getloadavg()[0]
     kernels._CACHE.clear()
     cold, _ = timed(lambda: rc_ladder_model(10).compile())
     rows: dict[bool, list] = {False: [], True: []}
@@ -82,7 +83,9 @@ def main() -> None:
         "# RC ladder: build, compile, memory and total time",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {sys.version.split()[0]}, "
-        f"numpy {np.__version__}; {time.strftime('%Y-%m-%d')}. Script: benchmarks/compile_scaling.py.",
+        f"numpy {np.__version__}; {time.strftime('%Y-%m-%d %H:%M')} UTC. Script: benchmarks/compile_scaling.py.",
+        f"Load average (1 min) at the start {load0:.1f}, at the end {os.getloadavg()[0]:.1f} (a shared machine: "
+        f"times are medians of the runs stated in the script).",
         "",
         f"Cold compile of N = 10 (derives the R, C, MSE and Sine kernels once per process): {cold:.3f} s.",
         "Targets (issue 2): compile N = 1,000 under 0.2 s and N = 10,000 under 2 s, growing linearly; "

@@ -22,7 +22,10 @@ pattern: :meth:`ReducedDAE.set_param` recomputes them.
 
 The eliminated variables stay readable: :meth:`ReducedDAE.value` /
 :meth:`ReducedDAE.expand` compute them from the kept ones, and
-``Results[name]`` does so through :meth:`ReducedDAE.derive`.
+``Results[name]`` does so through :meth:`ReducedDAE.derive`. A solver's
+error test then covers the kept unknowns only: ``atol`` must suit them (an
+RC circuit keeps the charges, in C; with 1 uF capacitors an atol meant for
+volts is six orders of magnitude too loose).
 """
 
 from __future__ import annotations
@@ -130,64 +133,77 @@ def choose_pivots(jy: sp.csr_matrix, lin_rows: np.ndarray, candidate: np.ndarray
 
 
 class _Plan:
-    """The substitution y_full = E z: pivots, E's fixed pattern and how to compute its values."""
+    """The substitution y_full = E z: pivots, E's fixed pattern and how to compute its values.
+
+    The pivot rows give x = T_ee x + T_ek y_kept for the eliminated x, with T_ee nilpotent (a pivot
+    uses only variables of earlier rounds), so E's rows of the eliminated variables are
+    (I - T_ee)^-1 T_ek = sum over k of T_ee^k T_ek: one sparse product per round. The pattern is taken
+    from the same sum on |T| (no cancellation), the values from T.
+    """
 
     def __init__(self, n: int, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, piv_k: np.ndarray):
         self.n = n
+        # a row of E over MAX_FILL keeps its variable (its pivot row stays an equation): the earliest
+        # round's first, as later rows may be over only through it
+        for it in range(MAX_ROUNDS + 1):
+            acc = self._sum(jy, piv_r, piv_v, structural=True)
+            over = np.diff(acc.indptr) > MAX_FILL
+            if not over.any() or it == MAX_ROUNDS:
+                break
+            drop = over if it == MAX_ROUNDS - 1 else over & (piv_k == piv_k[over].min())
+            piv_r, piv_v, piv_k = piv_r[~drop], piv_v[~drop], piv_k[~drop]
         self.piv_r, self.piv_v, self.piv_k = piv_r, piv_v, piv_k
-        # pattern of E in full-column space, round by round; a row over MAX_FILL keeps its variable
         is_elim = np.zeros(n, dtype=bool)
         is_elim[piv_v] = True
-        kept_mask = ~is_elim
-        E_pat = sp.csr_matrix((np.ones(int(kept_mask.sum())), (np.flatnonzero(kept_mask),
-                                                               np.flatnonzero(kept_mask))), shape=(n, n))
-        rounds = [np.flatnonzero(piv_k == k) for k in np.unique(piv_k)]
-        for idx in rounds:
-            T = self._T(jy, piv_r[idx], piv_v[idx], structural=True)
-            P = (T @ E_pat).tocsr()
-            over = np.diff(P.indptr) > MAX_FILL
-            if over.any():  # these variables are kept after all, with their pivot rows as equations
-                back = idx[over]
-                is_elim[piv_v[back]] = False
-                keep = np.ones(len(idx), dtype=bool)
-                keep[over] = False
-                P = P[keep]
-                idx = idx[keep]
-                newly = piv_v[back]
-            else:
-                newly = np.zeros(0, dtype=np.int64)
-            rows_p = np.repeat(piv_v[idx], np.diff(P.indptr))
-            E_coo = E_pat.tocoo()
-            rr = np.concatenate([E_coo.row, rows_p, newly])
-            cc = np.concatenate([E_coo.col, P.indices, newly])
-            E_pat = sp.csr_matrix((np.ones(len(rr)), (rr, cc)), shape=(n, n))
-            E_pat.data[:] = 1.0
-        used = is_elim[piv_v]
-        self.piv_r, self.piv_v, self.piv_k = piv_r[used], piv_v[used], piv_k[used]
         self.kept = np.flatnonzero(~is_elim)  # full index of each reduced unknown
         self.red_of = -np.ones(n, dtype=np.int64)
         self.red_of[self.kept] = np.arange(len(self.kept))
-        E_pat.sort_indices()
+        E_pat = self._assemble(acc)
         self.E_indptr, self.E_full_indices = E_pat.indptr, E_pat.indices.astype(np.int64)
         self.E_keys = np.repeat(np.arange(n), np.diff(E_pat.indptr)).astype(np.int64) * n + self.E_full_indices
-        self.rounds = [np.flatnonzero(self.piv_k == k) for k in np.unique(self.piv_k)]
 
-    @staticmethod
-    def _T(jy: sp.csr_matrix, rows: np.ndarray, vars_: np.ndarray, structural: bool) -> sp.csr_matrix:
-        """Rows x_i = sum_j T_ij y_j of the pivots (rows[i] solved for vars_[i]); (len(rows), n)."""
-        n = jy.shape[1]
-        sub = jy[rows]
+    def _sum(self, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, structural: bool) -> sp.csr_matrix:
+        """Rows (len(piv_v), n) of E for the eliminated variables, in full-column space."""
+        n, m = self.n, len(piv_v)
+        sub = jy[piv_r]
         sub.sum_duplicates()
-        er = np.repeat(np.arange(len(rows)), np.diff(sub.indptr))
+        er = np.repeat(np.arange(m), np.diff(sub.indptr))
         ec = sub.indices.astype(np.int64)
-        is_piv = ec == vars_[er]
+        is_piv = ec == piv_v[er]
         if structural:
             vals = np.ones(int((~is_piv).sum()))
         else:
-            a = np.zeros(len(rows))
+            a = np.zeros(m)
             a[er[is_piv]] = sub.data[is_piv]
             vals = -sub.data[~is_piv] / a[er[~is_piv]]
-        return sp.csr_matrix((vals, (er[~is_piv], ec[~is_piv])), shape=(len(rows), n))
+        r, c = er[~is_piv], ec[~is_piv]
+        pos = -np.ones(n, dtype=np.int64)
+        pos[piv_v] = np.arange(m)
+        e = pos[c] >= 0
+        T_ee = sp.csr_matrix((vals[e], (r[e], pos[c[e]])), shape=(m, m))
+        X = acc = sp.csr_matrix((vals[~e], (r[~e], c[~e])), shape=(m, n))
+        for _ in range(MAX_ROUNDS):
+            if not T_ee.nnz:
+                break
+            X = T_ee @ X
+            if not X.nnz:
+                break
+            acc = acc + X
+        acc = acc.tocsr()
+        acc.sum_duplicates()
+        return acc
+
+    def _assemble(self, acc: sp.csr_matrix) -> sp.csr_matrix:
+        """E (n, n) in full-column space: identity rows for the kept, ``acc``'s rows for the eliminated."""
+        n, kept = self.n, self.kept
+        a = acc.tocoo()
+        rows = np.concatenate([kept, self.piv_v[a.row]])
+        cols = np.concatenate([kept, a.col])
+        vals = np.concatenate([np.ones(len(kept)), a.data])
+        E = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+        E.sum_duplicates()
+        E.sort_indices()
+        return E
 
     def values(self, jy: sp.csr_matrix) -> np.ndarray:
         """E's values on its fixed pattern from the (exact) coefficients of the pivot rows in ``jy``."""
@@ -201,14 +217,7 @@ class _Plan:
             raise ModelError(f"{int(tiny.sum())} eliminated variable(s) lost their pivot (a parameter made the "
                              f"coefficient zero); compile again (Model.compile(eliminate=True)) or with "
                              f"eliminate=False")
-        kept = self.kept
-        E = sp.csr_matrix((np.ones(len(kept)), (kept, kept)), shape=(n, n))
-        for idx in self.rounds:
-            T = self._T(jy, self.piv_r[idx], self.piv_v[idx], structural=False)
-            P = (T @ E).tocoo()
-            E = E + sp.csr_matrix((P.data, (self.piv_v[idx][P.row], P.col)), shape=(n, n))
-        E = E.tocsr()
-        E.sum_duplicates()
+        E = self._assemble(self._sum(jy, self.piv_r, self.piv_v, structural=False))
         keys = np.repeat(np.arange(n), np.diff(E.indptr)).astype(np.int64) * n + E.indices
         out = np.zeros(len(self.E_keys))
         pos = np.searchsorted(self.E_keys, keys)

@@ -8,7 +8,7 @@ model: Jacobians against finite differences, the solution of every variable
 import numpy as np
 import pytest
 
-from bondflow import Model, Zero
+from bondflow import Model, ModelError, Zero
 from bondflow.compile import eliminate as elim_mod
 from bondflow.compile.eliminate import ReducedDAE
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
@@ -124,6 +124,12 @@ def test_set_param_updates_the_substitution():
     for nm in ("c2.q", "c3.q", "r2.port.e", "r3.port.f"):
         assert np.abs(r1[nm] - r2[nm]).max() < 1e-7, nm
     assert red.param("r2.R") == 4.0
+
+
+def test_a_parameter_that_removes_a_pivot_is_a_clear_error():
+    red = rc_ladder_model(3).compile(eliminate=True)
+    with pytest.raises(ModelError, match="lost their pivot"):
+        red.set_param("r2.R", 0.0)  # the resistor's law was solved for its current: f = e / R
 
 
 def test_variables_of_components_with_events_are_kept():
