@@ -86,7 +86,7 @@ def plot_problem(rows: list[dict[str, Any]], problem: str, title: str, path: Pat
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    solvers = list(dict.fromkeys(r["solver"] for r in rows if r["problem"] == problem))
+    solvers = _solvers_of(rows, problem)
     for sk in solvers:
         rs = [r for r in rows if r["problem"] == problem and r["solver"] == sk]
         good = [r for r in rs if _ok(r)]
@@ -251,7 +251,7 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
             img = IMG / f"wp_{pk}.png"
             plot_problem(rows, pk, spec.title, img)
             lines += [f"## {spec.title}", "", f"![work-precision, {pk}](img/{img.name})", ""]
-            for sk in dict.fromkeys(r["solver"] for r in rows if r["problem"] == pk):
+            for sk in _solvers_of(rows, pk):
                 label = next(r["label"] for r in rows if r["problem"] == pk and r["solver"] == sk)
                 lines += [f"### {label}", ""] + table(rows, pk, sk) + [""]
     if scal:
@@ -270,6 +270,16 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
         lines += [""]
     path.write_text("\n".join(lines).rstrip() + "\n")
     return path
+
+
+def _solvers_of(rows: list[dict[str, Any]], problem: str) -> list[str]:
+    """The solver keys with records for ``problem``, in the order of the solver table (bondflow's
+    variants first), whatever order the records were merged in."""
+    from .workprecision import SOLVERS  # noqa: PLC0415
+
+    order = {k: i for i, k in enumerate(SOLVERS)}
+    keys = dict.fromkeys(r["solver"] for r in rows if r["problem"] == problem)
+    return sorted(keys, key=lambda k: order.get(k, len(order)))
 
 
 def _span(rows: list[dict[str, Any]]) -> str:
