@@ -60,14 +60,6 @@ DENSE_MAX_N = 150
 #: error estimates of the differential variables noisy.
 NEWTON_I2_SCALE = True
 I2_RELAX_STEPS = 20
-#: With the filtered error estimate (``error_filter``): a first Newton
-#: correction larger than this (weighted norm) is not accepted on a rate
-#: estimate inherited from earlier steps; the iteration goes on and measures
-#: the rate of the current matrix (bondflow). The inherited rate of a matrix
-#: factored many steps ago can be ~1e-7 and then accepts corrections 1e6
-#: times the tolerance: in a stiff undamped structure (a rotating beam with
-#: axial modes at 1e5 rad/s) those errors pile up in the unresolved modes.
-FIRST_CORRECTION_MAX = 100.0
 UROUND = float(np.finfo(float).eps)
 #: alpha_s = -sum_{i=1..k} 1/i, the fixed-leading-coefficient part of cj (BCP 1996 sec. 5.2)
 _ALPHAS = [-sum(1.0 / i for i in range(1, k + 1)) for k in range(MAX_ORDER + 1)]
@@ -671,8 +663,7 @@ class BDF:
                     self.dominant = self._dominant(delta, iw)
                     return 1
                 self.s = rate / (1.0 - rate)
-            if self.s * delnrm <= NEWTON_TOL and not (
-                    m == 0 and self.error_filter and delnrm > FIRST_CORRECTION_MAX):
+            if self.s * delnrm <= NEWTON_TOL:
                 return 0
             m += 1
             if m >= MAX_NEWTON:

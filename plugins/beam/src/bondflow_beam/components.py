@@ -110,6 +110,10 @@ class Beam(Model):
         neighbouring elements share a node (a planar 1-junction: common velocity, forces balance).
     """
 
+    #: the effects a scene can switch on every element (read by the scenes layer like a component's)
+    effects = EFFECTS
+    default_effects = BeamElement.default_effects
+
     def __init__(self, name: str | None = None, /, *, n: int = 10, L: float = 1.0, x: float = 0.0,
                  y: float = 0.0, angle: float = 0.0, effects: Iterable[str] | None = None, **params: Any):
         super().__init__(name)
@@ -155,6 +159,10 @@ class Link(Model):
     Equations
         those of :class:`bondflow_joint.Body` or of :class:`Beam`.
     """
+
+    #: offered to scenes: ``[effects] on = ["flexible"]`` makes every link of a mechanism flexible
+    effects = {"flexible": "the link is a meshed co-rotational beam instead of a rigid body", **EFFECTS}
+    default_effects: tuple[str, ...] = ()
 
     def __init__(self, name: str | None = None, /, *, p: tuple[float, float], q: tuple[float, float], m: float,
                  J: float | None = None, A: float | None = None, I: float | None = None, E: float | None = None,
