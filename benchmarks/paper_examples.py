@@ -7,9 +7,10 @@ Accuracy measures (each independent of the solver's own error estimate):
 - rigid four-bar: max over the run of |theta4 - Freudenstein(theta2)| [rad] (exact kinematics),
   and the energy error max |W - (T - T0)| / W_end;
 - rotating beam: |hub angle - reference| and |tip deflection - reference| at t_end, the reference
-  being the same model at rtol = 1e-9, and the energy error max |W - (T + U)| / W_max;
-- flexible four-bar: energy error, loop-closure drift, and the distance of joint B from the rigid
-  solution's at t_end.
+  being the same model at rtol = 1e-8 (the 1e-8 row itself has only its energy error), and the
+  energy error max |W - (T + U)| / W_max;
+- flexible four-bar: energy error, loop-closure drift, the distance of joint B from the rtol = 1e-8
+  run's at t_end (the 1e-8 row: from the rigid solution's, the flexibility itself).
 Build time is the first compile in a fresh process (it includes deriving the kernels) and a rebuild.
 """
 
@@ -34,9 +35,8 @@ from bondflow_joint import energy_balance, energy_terms, joint_drift, port_posit
 from bondflow_joint.examples.fourbar import freudenstein  # noqa: E402
 
 RTOLS = (1e-4, 1e-6, 1e-8)
-T_BEAM, T_FOURBAR = 4.0, 12.0
-MAX_STEPS = 200_000
-BEAM_MAX_STEPS = 3_000  # the flexible runs collapse (see docs/paper-examples.md): bounded so the table is finite
+T_BEAM, T_FOURBAR = 3.0, 11.0  # the 2 s torque pulse and 1 s of free vibration; a full crank revolution
+MAX_STEPS = 400_000
 
 
 def timed_build(make):
@@ -62,14 +62,20 @@ def wrap(a):
 
 def rotating(T0, rows, plots):
     model, dae, first, rebuild = timed_build(lambda: rb.rotating_beam(T0))
-    ref_th = ref_d = float("nan")  # no reference: the integration does not reach t_end
-    for rtol in RTOLS:
-        res, ts = run(dae, T_BEAM, rtol, max_steps=BEAM_MAX_STEPS)
+    ref = None
+    for rtol in sorted(RTOLS):  # the tightest first: it is the reference of the others
+        res, ts = run(dae, T_BEAM, rtol)
         W = energy_terms(dae, res)["work"]
+        th, d = float(res["hub.theta"][-1]), float(rb.tip_deflection(res)[-1])
+        if ref is None:
+            ref = (th, d)
+            vs = "reference of the rows above"
+        else:
+            vs = f"hub angle {abs(th - ref[0]):.1e} rad, tip {abs(d - ref[1]):.1e} m"
         rows.append(dict(example=f"rotating beam, T0 = {T0:g} N m", rtol=rtol, build_first=first, build=rebuild,
                          solve=ts, steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
-                         accuracy=f"reached t = {res.t[-1]:.3g} s of {T_BEAM:g}; energy error there "
-                                  f"{np.abs(energy_balance(dae, res)).max() / max(W.max(), 1e-30):.1e}"))
+                         accuracy=f"{vs}; energy {np.abs(energy_balance(dae, res)).max() / max(W.max(), 1e-30):.1e}"
+                                  f" (max tip deflection {np.abs(rb.tip_deflection(res)).max():.3f} m)"))
         print(rows[-1], flush=True)
         if rtol == 1e-6:
             plots[f"beam{T0:g}"] = (res.t, res["hub.theta"], rb.tip_deflection(res))
@@ -98,15 +104,23 @@ def flexible_fourbar(rows, plots, rigid):
     rres, _ = run(rdae, T_FOURBAR, 1e-8, t_eval=[T_FOURBAR])
     xr, yr = (float(v[-1]) for v in port_position(rdae, rres, rmodel["rod"].b))
     model, dae, first, rebuild = timed_build(lambda: fb.fourbar(flexible=True))
-    for rtol in RTOLS:
-        res, ts = run(dae, T_FOURBAR, rtol, max_steps=BEAM_MAX_STEPS)
+    ref = None
+    for rtol in sorted(RTOLS):
+        res, ts = run(dae, T_FOURBAR, rtol)
         W = energy_terms(dae, res)["work"]
         drift = max(d.max() for d in joint_drift(model, dae, res).values())
         xb, yb = port_position(dae, res, model["rod"].b)
+        if ref is None:
+            ref = (float(xb[-1]), float(yb[-1]))
+            vs = f"B {math.hypot(ref[0] - xr, ref[1] - yr):.1e} m from rigid"
+        else:
+            vs = f"B {math.hypot(xb[-1] - ref[0], yb[-1] - ref[1]):.1e} m from 1e-8"
+        turned = (fb.crank_angle(res, True)[-1] - fb.crank_angle(res, True)[0]) / (2 * math.pi)
         rows.append(dict(example="four-bar, flexible (1/6/4 elements)", rtol=rtol, build_first=first, build=rebuild,
                          solve=ts, steps=res.stats["steps"], failed=res.stats["failed_steps"], status=res.status,
-                         accuracy=f"reached t = {res.t[-1]:.3g} s of {T_FOURBAR:g}; energy error "
-                                  f"{np.abs(energy_balance(dae, res)).max() / max(W[-1], 1e-30):.1e}, drift {drift:.1e} m"))
+                         accuracy=f"{vs}; energy {np.abs(energy_balance(dae, res)).max() / max(W[-1], 1e-30):.1e}, "
+                                  f"drift {drift:.1e} m; {turned:.2f} rev; smallest step "
+                                  f"{np.diff(res.t)[res.t[1:] > 0.1].min():.1e} s"))
         print(rows[-1], flush=True)
         if rtol == 1e-6:
             plots["flexible"] = (res.t, fb.crank_angle(res, True), xb, yb)
@@ -142,7 +156,7 @@ def write(rows, plots):
         tt = np.linspace(0, max(v[0][-1] for k, v in plots.items() if k.startswith("beam")), 400)
         for T0 in (1.0, 7.0):
             ax[0].plot(tt, rb.rigid_hub_angle(tt, T0), "k:", lw=0.8)
-        ax[0].set(xlabel="t [s]", ylabel="hub angle [rad]", title="hub angle until the run stopped (dotted: rigid)")
+        ax[0].set(xlabel="t [s]", ylabel="hub angle [rad]", title="hub angle (dotted: rigid body)")
         ax[1].set(xlabel="t [s]", ylabel="tip deflection [m]", title="tip deflection (hub frame)")
         for a in ax:
             a.legend()
