@@ -162,3 +162,14 @@ def test_a_fill_cap_keeps_variables_instead(monkeypatch, rng):
     r1, r2 = solve(full, 10.0, t_eval=t_eval, **TOL), solve(red, 10.0, t_eval=t_eval, **TOL)
     for nm in ("c5.q", "r1.port.f", "c3.port.e"):
         assert np.abs(r1[nm] - r2[nm]).max() < 1e-7, nm
+
+
+def test_a_reduced_dae_pickles_and_solves_the_same():
+    import pickle
+
+    red = rc_ladder_model(4).compile(eliminate=True)
+    again = pickle.loads(pickle.dumps(red))
+    t_eval = np.linspace(0, 5, 6)
+    r1, r2 = solve(red, 5.0, t_eval=t_eval), solve(again, 5.0, t_eval=t_eval)
+    assert np.array_equal(r1.y, r2.y)
+    assert np.array_equal(r1["r3.port.f"], r2["r3.port.f"])
