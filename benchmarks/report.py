@@ -23,6 +23,7 @@ STYLE = {
     "bondflow": ("C0", "o", "-"), "bondflow-o2": ("C0", "s", "--"), "bondflow-scale": ("C0", "^", ":"),
     "bondflow-compiled": ("C9", "D", "-."), "ida": ("C1", "v", "-"), "casadi": ("C2", "P", "-"),
     "scipy-bdf": ("C3", "x", "-"), "scipy-radau": ("C4", "*", "-"),
+    "bondflow-nofilter": ("C0", "s", "--"), "ida-o2": ("C1", "^", "--"),  # benchmarks/flexible_problems.py
 }
 
 
@@ -268,6 +269,10 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
         for note in scal.get("notes", []):
             lines += [f"- {note}"]
         lines += [""]
+    # the flexible examples' section (benchmarks/flexible_problems.py): its own records, kept in place
+    from .flexible_problems import section as flexible_section  # noqa: PLC0415
+
+    lines += [""] + flexible_section()
     path.write_text("\n".join(lines).rstrip() + "\n")
     return path
 
