@@ -219,8 +219,13 @@ def solver_specs() -> dict[str, Any]:
     :data:`CRAWL_MAX_STEPS` steps, so that it fails instead of crawling), SUNDIALS IDA on the same
     compiled residual and analytic iteration matrix (its default max order 5, and max order 2),
     with its own cap :data:`IDA_MAX_STEPS` and SUNDIALS' dense LU (SuperLU_MT measured 2x slower
-at n = 305). CasADi IDAS needs a symbolic residual (``casadi_residual``), which a
-    compiled bondflow DAE does not offer; scipy needs an ODE form: neither runs here."""
+    at n = 305). CasADi IDAS needs a symbolic residual (``casadi_residual``), which a
+    compiled bondflow DAE does not offer; scipy needs an ODE form: neither runs here.
+
+    Every solver starts from the same consistent values (:func:`_compiled`), so bondflow runs
+    with ``initialize=False``, as IDA does (no IDACalcIC): the times compare integrations only.
+    bondflow's own consistent initialisation of these models costs a fixed 1-2 s per solve (see
+    the report), which a user pays once per run."""
     from .peers import run_ida  # noqa: PLC0415
     from .workprecision import SolverSpec, run_bondflow  # noqa: PLC0415
 
@@ -228,10 +233,10 @@ at n = 305). CasADi IDAS needs a symbolic residual (``casadi_residual``), which 
     cap = IDA_MAX_STEPS
     return {
         "bondflow": SolverSpec("bondflow", "bondflow BDF (defaults: filtered estimate, order <= 2)",
-                               lambda p, r, a: run_bondflow(p, r, a, label="bondflow BDF")),
+                               lambda p, r, a: run_bondflow(p, r, a, label="bondflow BDF", initialize=False)),
         "bondflow-nofilter": SolverSpec("bondflow-nofilter", f"{nof} (max {CRAWL_MAX_STEPS:,} steps)",
                                         lambda p, r, a: run_bondflow(p, r, a, label=nof, error_filter=False,
-                                                                     max_steps=p.max_steps)),
+                                                                     max_steps=p.max_steps, initialize=False)),
         "ida": SolverSpec("ida", f"IDA (scikit-sundae, dense), max order 5 (max {cap:,} steps)",
                           lambda p, r, a: run_ida(p, r, a, max_steps=cap, linsolver="dense")),
         "ida-o2": SolverSpec("ida-o2", f"IDA (scikit-sundae, dense), max order 2 (max {cap:,} steps)",
@@ -312,7 +317,8 @@ def section(records: dict[str, Any] | None = None, write_plots: bool = True) -> 
                    f"these runs cost seconds to minutes each), atol = rtol on every unknown.")
     out += ["- scd = -log10 of the largest relative error of those outputs at t_end against the reference; time: "
             "the integration only (the model is compiled once per process, and its consistent initial values "
-            "are computed once and given to every solver), median of repeated runs "
+            "are computed once and given to every solver: bondflow runs with `initialize=False`, IDA without "
+            "IDACalcIC), median of repeated runs "
             f"(at most {records.get('max_repeats', '?')}; one for runs over 5 s).",
             "- Solvers: bondflow's BDF with its defaults (for these models: the filtered error estimate of "
             "`solve(error_filter=...)` and BDF order <= 2, both asked for by the beam elements); the same with "
