@@ -276,6 +276,62 @@ def run_sweep(problems: list[str], solvers: list[str], *, budget: float = 60.0, 
 
 
 
+
+# ---------------------------------------------------------------------------------------
+# what the filter buys over the whole pulse and after it (the beam over 3 s)
+# ---------------------------------------------------------------------------------------
+FILTER_JSON = REPORTS / "flexible_filter_3s.json"
+FILTER_T_END = 3.0
+FILTER_RTOLS = (1e-3, 1e-4, 1e-5)
+FILTER_REF_RTOL = 1e-7
+#: (rtol, atol / rtol) of the comparison: atol = rtol as in the sweep, and atol = rtol / 100 as in
+#: benchmarks/paper_examples.py (tighter on the small elastic displacements and velocities)
+FILTER_CASES = tuple((r, 1.0) for r in FILTER_RTOLS) + ((1e-3, 1e-2), (1e-4, 1e-2))
+
+
+def filter_horizon(log: Any = print) -> dict[str, Any]:
+    """The rotating beam over 3 s (the 2 s pulse and 1 s of free motion after it), bondflow with
+    and without the error filter at :data:`FILTER_RTOLS` (no filter: at most
+    :data:`CRAWL_MAX_STEPS` steps), one run each; outputs compared with a filtered run at
+    :data:`FILTER_REF_RTOL` (a rough self-reference: no convergence check). Writes :data:`FILTER_JSON`."""
+    from bondflow.reference import scd  # noqa: PLC0415
+
+    p = CompiledProblem("rotating_beam")
+    tf = FILTER_T_END
+    idx = p.indices
+
+    def one(rtol: float, filt: bool, max_steps: int, af: float = 1.0) -> dict[str, Any]:
+        t0 = time.perf_counter()
+        res = solve(p, tf, rtol=rtol, atol=af * rtol, t_eval=[tf], error_filter=filt, max_steps=max_steps,
+                    initialize=False)
+        wall = time.perf_counter() - t0
+        st = res.stats
+        row = {"rtol": rtol, "atol": af * rtol, "error_filter": filt, "status": res.status, "message": str(res.message)[:200],
+               "steps": st["steps"], "failed_steps": st["failed_steps"], "nre": st["nre"], "nlu": st["nlu"],
+               "wall": wall, "t_reached": float(res.t[-1]) if len(res.t) else None,
+               "y": [float(v) for v in res.y[-1][idx]] if len(res.t) and res.t[-1] >= tf else None,
+               "load1": os.getloadavg()[0]}
+        log(f"beam 3 s rtol {rtol:g} filter {filt}: {row['status']} {row['steps']} steps, {row['nlu']} LU, "
+            f"{wall:.1f} s, t = {row['t_reached']}")
+        return row
+
+    old = json.loads(FILTER_JSON.read_text()) if FILTER_JSON.exists() else {}
+    ref = old.get("reference") if old.get("reference", {}).get("rtol") == FILTER_REF_RTOL else None
+    ref = ref or one(FILTER_REF_RTOL, True, 2_000_000)
+    done = {(r["rtol"], r.get("atol", r["rtol"]), r["error_filter"]): r for r in old.get("rows", [])}
+    rows = []
+    for r, af in FILTER_CASES:
+        for f in (True, False):
+            key = (r, af * r, f)
+            rows.append(done[key] if key in done else one(r, f, 2_000_000 if f else CRAWL_MAX_STEPS, af))
+    for r in rows:
+        r["scd"] = scd(np.array(r["y"]), np.array(ref["y"])) if r["y"] is not None and ref["y"] is not None else None
+    data = {"t_end": tf, "outputs": list(p.spec.outputs), "reference": ref, "rows": rows,
+            "ran_at": time.strftime("%Y-%m-%d %H:%M", time.gmtime())}
+    FILTER_JSON.write_text(json.dumps(data, indent=1) + "\n")
+    return data
+
+
 # ---------------------------------------------------------------------------------------
 # the report section
 # ---------------------------------------------------------------------------------------
@@ -293,7 +349,10 @@ def section(records: dict[str, Any] | None = None, write_plots: bool = True) -> 
     out = [BEGIN, "", "## The source paper's flexible examples: rotating beam and flexible four-bar", ""]
     if not records or not records.get("rows"):
         return out + ["Not run yet: `python -m benchmarks.flexible_problems --reference --sweep --report`.", "", END]
-    rows = records["rows"]
+    rows = [dict(r) for r in records["rows"]]
+    for r in rows:  # where a failed run got to
+        if r["status"] == "failed" and r.get("t_reached") is not None:
+            r["message"] = f"{r['message']} (reached t = {r['t_reached']:.3g} s of {SPECS[r['problem']].t_end:g})"
     m = records.get("machine", {})
     ts = sorted(r["ran_at"] for r in rows if r.get("ran_at"))
     loads = [r["load1"] for r in rows if r.get("load1") is not None]
@@ -347,6 +406,7 @@ def section(records: dict[str, Any] | None = None, write_plots: bool = True) -> 
                    f"| rtol = atol = {c['rtol']:g}: {c['steps']:,} steps, {c['wall']:.0f} s | {ref['check_scd']:.2f} "
                    f"| {vals} |")
     out += ["", "Scores well above the check's scd are not meaningful (the reference is not that accurate).", ""]
+    out += filter_section()
     for key, spec in SPECS.items():
         if not any(r["problem"] == key for r in rows):
             continue
@@ -358,6 +418,29 @@ def section(records: dict[str, Any] | None = None, write_plots: bool = True) -> 
             label = next(r["label"] for r in rows if r["problem"] == key and r["solver"] == sk)
             out += [f"#### {label}", ""] + report.table(rows, key, sk) + [""]
     return out + [END]
+
+
+def filter_section() -> list[str]:
+    """The table of :func:`filter_horizon`, if it was run."""
+    if not FILTER_JSON.exists():
+        return []
+    d = json.loads(FILTER_JSON.read_text())
+    ref = d["reference"]
+    out = [f"### What the filter buys: the rotating beam over {d['t_end']:g} s", "",
+           f"The 1 s problem above ends inside the torque pulse. Over {d['t_end']:g} s (the 2 s pulse and 1 s of "
+           f"free motion after it; run {d['ran_at']} UTC, one run each, `python -m benchmarks.flexible_problems "
+           f"--filter-3s`), bondflow with and without the filtered error estimate (no filter: at most "
+           f"{CRAWL_MAX_STEPS:,} steps). scd against a filtered run at rtol = atol = {ref['rtol']:g} "
+           f"({ref['steps']:,} steps, {ref['wall']:.0f} s; a rough self-reference with no convergence check) on "
+           + ", ".join(f"`{o}`" for o in d["outputs"]) + " at t_end.", "",
+           "| rtol | atol | error filter | steps | failed steps | nre | nlu | scd | time [s] | result |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in d["rows"]:
+        res = "ok" if r["status"] == "success" else f"**FAILED** at t = {r['t_reached']:.3g} s: {r['message'][:120]}"
+        sc = "-" if r.get("scd") is None else f"{r['scd']:.2f}"
+        out.append(f"| {r['rtol']:.0e} | {r.get('atol', r['rtol']):.0e} | {'on (default)' if r['error_filter'] else 'off'} | {r['steps']:,} "
+                   f"| {r['failed_steps']:,} | {r['nre']:,} | {r['nlu']:,} | {sc} | {r['wall']:.3g} | {res} |")
+    return out + [""]
 
 
 def splice(text: str, lines: list[str]) -> str:
@@ -388,6 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=60.0,
                     help="seconds; a slower run ends the sweep of its (problem, solver) pair")
     ap.add_argument("--max-repeats", type=int, default=3)
+    ap.add_argument("--filter-3s", action="store_true", help="the beam over 3 s with and without the filter")
     ap.add_argument("--report", action="store_true",
                     help="write the plots and this section of docs/benchmarks.md (the rest is kept)")
     args = ap.parse_args(argv)
@@ -396,6 +480,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.sweep:
         run_sweep(args.problems, args.solvers or list(solver_specs()), budget=args.budget,
                   max_repeats=args.max_repeats)
+    if args.filter_3s:
+        filter_horizon()
     if args.report:
         print(f"wrote {splice_section()}")
     return 0
