@@ -21,6 +21,7 @@ ANALYSIS = Path(__file__).resolve().parent / "reports" / "analysis.md"
 #: Plot styles per solver key: (colour, marker, line style).
 STYLE = {
     "bondflow": ("C0", "o", "-"), "bondflow-o2": ("C0", "s", "--"), "bondflow-scale": ("C0", "^", ":"),
+    "bondflow-filter": ("C5", "o", "--"),
     "bondflow-compiled": ("C9", "D", "-."), "ida": ("C1", "v", "-"), "casadi": ("C2", "P", "-"),
     "scipy-bdf": ("C3", "x", "-"), "scipy-radau": ("C4", "*", "-"),
     "bondflow-nofilter": ("C0", "s", "--"), "ida-o2": ("C1", "^", "--"),  # benchmarks/flexible_problems.py
