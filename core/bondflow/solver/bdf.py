@@ -567,9 +567,13 @@ class BDF:
         and dF/dy' of its last evaluation, the cj it was made with)."""
         js = [j for j in (k - 1, k, k + 1) if 1 <= j <= MAX_ORDER + 1]
         v = np.vstack([e[None, :], self.phi[js]])  # (1 + len(js), n)
-        rhs = np.asarray(self._jyp @ v.T, dtype=float) * self.cjold  # (n, m)
-        out = self.lin.solve(np.asfortranarray(rhs) if self.lin.kind == "dense" else rhs)
-        out = np.asarray(out).T
+        if self.lin.kind == "dense":
+            # rows of v times (dF/dy')^T: the right-hand sides as rows, i.e. a Fortran-ordered (n, m) array
+            rhs = (v @ self._jyp) * self.cjold if isinstance(self._jyp, np.ndarray) else \
+                np.asarray(self._jyp @ v.T).T * self.cjold
+            out = self.lin.solve(rhs.T).T
+        else:
+            out = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
         self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
         return np.ascontiguousarray(out[0]), self._fphi
 
@@ -598,7 +602,9 @@ class BDF:
             self.nje += 1
             if self.error_filter:
                 jy, jyp = self.dae.jacobians(t, y, yp)
-                self._jyp = jyp
+                # dense LU: dF/dy' as a (transposed, C-ordered) array, so the filter's products are
+                # one BLAS call instead of a scipy.sparse product (~30 us each at small n)
+                self._jyp = jyp.toarray().T.copy() if self.lin.kind == "dense" and sp.issparse(jyp) else jyp
                 mat = self._scatter(jy, jyp, cj) if self.lin.kind == "dense" else sp.csc_matrix(jy + cj * jyp)
             else:
                 mat = self._iteration_matrix(t, y, yp, cj)
