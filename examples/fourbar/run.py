@@ -23,7 +23,7 @@ T_END = float(sys.argv[2]) if len(sys.argv) > 2 else 12.0
 
 model = fourbar(flexible=FLEXIBLE)          # <- the one line: rigid or flexible links
 dae = model.compile()
-res = solve(dae, T_END, rtol=1e-6, atol=1e-8, max_order=2 if FLEXIBLE else 5)
+res = solve(dae, T_END, rtol=1e-6, atol=1e-8)  # flexible links cap the order at 2 themselves
 print(res)
 W = energy_terms(dae, res)["work"]
 print(f"crank angle at {T_END} s: {crank_angle(res, FLEXIBLE)[-1]:.4f} rad")

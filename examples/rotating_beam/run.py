@@ -22,7 +22,7 @@ T0 = float(sys.argv[1]) if len(sys.argv) > 1 else 7.0
 T_END = float(sys.argv[2]) if len(sys.argv) > 2 else 4.0
 
 dae = rotating_beam(T0).compile()
-res = solve(dae, T_END, rtol=1e-6, atol=1e-8, max_order=2)
+res = solve(dae, T_END, rtol=1e-6, atol=1e-8)  # the beam elements cap the order at 2 and ask for the filtered estimate
 print(res)
 d = tip_deflection(res)
 W = energy_terms(dae, res)["work"]
