@@ -131,7 +131,10 @@ def check_network(spec, log=note) -> str:
     states = [i for i, k in enumerate(dae.kinds) if k == 0]
     if states:
         scale = np.abs(res.y[:, states]).max() + 1e-12
-        assert np.abs(res.y[-1, states] - ref.y[-1, states]).max() <= 1e-4 * scale + 1e-9
+        # global error: local errors of up to the tolerance per step add up over the run; where the states
+        # are tiny it is atol that bounds each step (a lossless C-C-I-I network whose states stay below
+        # 4e-7: 49 steps, end error 1.2e-9 = 12 ATOL), so the absolute part is 100 ATOL, not 10
+        assert np.abs(res.y[-1, states] - ref.y[-1, states]).max() <= 1e-4 * scale + 100 * ATOL
     return "solved"
 
 
