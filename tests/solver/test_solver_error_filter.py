@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+
+from bondflow.dae import DIFFERENTIAL, DAEBase
 
 from bondflow.solver import solve
 from bondflow.solver.bdf import BDF, OK
@@ -23,6 +26,42 @@ def test_filtered_estimate_is_the_iteration_matrix_applied_to_the_correction():
     for j, v in fphi.items():
         np.testing.assert_allclose(v, np.linalg.solve(jy + c * jyp, c * jyp @ bdf.phi[j]), rtol=1e-10,
                                    atol=1e-14 * np.abs(bdf.phi[j]).max())
+
+
+class MassOscillator(DAEBase):
+    """M y' = K y with a non-symmetric mass matrix M (so a transposed dF/dy' would show); Jacobians
+    as scipy.sparse or as numpy arrays."""
+
+    def __init__(self, dense: bool) -> None:
+        self.dense = dense
+        self.n = 2
+        self.names, self.units = ["m.x", "m.v"], ["m", "m/s"]
+        self.kinds = np.array([DIFFERENTIAL, DIFFERENTIAL], dtype=np.int8)
+        self.eq_kinds = self.kinds.copy()
+        self.M = np.array([[1.0, 0.5], [0.0, 2.0]])
+        self.K = np.array([[0.0, 1.0], [-400.0, 0.0]])
+        self.t0, self.y0 = 0.0, np.array([1.0, 0.0])
+        self.yp0 = np.linalg.solve(self.M, self.K @ self.y0)
+
+    def residual(self, t, y, yp):
+        return self.M @ yp - self.K @ y
+
+    def jacobians(self, t, y, yp):
+        if self.dense:
+            return -self.K, self.M.copy()
+        return sp.csc_matrix(-self.K), sp.csc_matrix(self.M)
+
+
+@pytest.mark.parametrize("dense", [False, True])
+def test_filter_with_a_non_symmetric_mass_matrix(dense):
+    dae = MassOscillator(dense)
+    bdf = BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, rtol=1e-6, atol=1e-8, error_filter=True)
+    for _ in range(10):
+        assert bdf.step() == OK
+    e = np.array([2e-6, -7e-5])
+    filtered, _ = bdf._filtered(e, bdf.k)
+    c = bdf.cjold
+    np.testing.assert_allclose(filtered, np.linalg.solve(-dae.K + c * dae.M, c * dae.M @ e), rtol=1e-12)
 
 
 def test_filter_shrinks_only_the_stiff_part():

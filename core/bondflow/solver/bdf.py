@@ -569,8 +569,7 @@ class BDF:
         v = np.vstack([e[None, :], self.phi[js]])  # (1 + len(js), n)
         if self.lin.kind == "dense":
             # rows of v times (dF/dy')^T: the right-hand sides as rows, i.e. a Fortran-ordered (n, m) array
-            rhs = (v @ self._jyp) * self.cjold if isinstance(self._jyp, np.ndarray) else \
-                np.asarray(self._jyp @ v.T).T * self.cjold
+            rhs = (v @ self._jyp) * self.cjold  # self._jyp holds (dF/dy')^T here
             out = self.lin.solve(rhs.T).T
         else:
             out = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
@@ -604,8 +603,11 @@ class BDF:
                 jy, jyp = self.dae.jacobians(t, y, yp)
                 # dense LU: dF/dy' as a (transposed, C-ordered) array, so the filter's products are
                 # one BLAS call instead of a scipy.sparse product (~30 us each at small n)
-                self._jyp = jyp.toarray().T.copy() if self.lin.kind == "dense" and sp.issparse(jyp) else jyp
                 mat = self._scatter(jy, jyp, cj) if self.lin.kind == "dense" else sp.csc_matrix(jy + cj * jyp)
+                if self.lin.kind == "dense":
+                    self._jyp = np.asarray(jyp.toarray() if sp.issparse(jyp) else jyp, dtype=float).T.copy()
+                else:
+                    self._jyp = jyp
             else:
                 mat = self._iteration_matrix(t, y, yp, cj)
             self.nlu += 1
