@@ -33,6 +33,8 @@ A complete plugin module::
 
 from __future__ import annotations
 
+from typing import Callable, Iterable
+
 import pluggy
 
 PROJECT = "bondflow"
@@ -68,6 +70,26 @@ def bondflow_component_names() -> list[str]:
     as a problem of the plugin (``bondflow plugins`` shows it; ``bondflow.testing.check_plugin`` fails
     on it). Never used for discovery, which must not import the plugin. Return a list of names.
     """
+
+
+def component_hooks(components: "Iterable[tuple[str, type]]") -> tuple[Callable[..., None], Callable[[], list[str]]]:
+    """Both hooks for a plugin that registers a fixed list of (name, component class) pairs::
+
+        COMPONENTS = (("Spring", Spring), ("Damper", Damper))
+        bondflow_register, bondflow_component_names = component_hooks(COMPONENTS)
+    """
+    pairs = tuple(components)
+
+    @hookimpl
+    def bondflow_register(register) -> None:
+        for name, cls in pairs:
+            register.component(cls, name)
+
+    @hookimpl
+    def bondflow_component_names() -> list[str]:
+        return [name for name, _ in pairs]
+
+    return bondflow_register, bondflow_component_names
 
 
 #: every hook above, by name (a test checks each is documented and exercised)

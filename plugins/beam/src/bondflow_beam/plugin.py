@@ -1,17 +1,8 @@
 """The bondflow plugin module of bondflow-beam (entry point ``beam``)."""
 
-from bondflow.hookspecs import hookimpl
+from bondflow.hookspecs import component_hooks
 
 from .components import Beam, BeamElement, Link
 
-
-@hookimpl
-def bondflow_register(register):
-    register.component(BeamElement)
-    for model in (Beam, Link):  # word models, made by their constructor like components
-        register.component(model)
-
-
-@hookimpl
-def bondflow_component_names():
-    return ["BeamElement", "Beam", "Link"]
+# Beam and Link are word models, made by their constructor like components
+bondflow_register, bondflow_component_names = component_hooks((c.__name__, c) for c in (BeamElement, Beam, Link))

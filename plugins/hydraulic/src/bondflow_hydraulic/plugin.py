@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from bondflow.hookspecs import hookimpl
+from bondflow.hookspecs import component_hooks
 
 from . import components, sensors, sources
 
@@ -11,13 +11,4 @@ from . import components, sensors, sources
 COMPONENTS = tuple((name, getattr(mod, name)) for mod in (components, sources, sensors) for name in mod.__all__)
 NAMES = tuple(name for name, _ in COMPONENTS)
 
-
-@hookimpl
-def bondflow_register(register) -> None:
-    for name, cls in COMPONENTS:
-        register.component(cls, name)
-
-
-@hookimpl
-def bondflow_component_names() -> list[str]:
-    return list(NAMES)
+bondflow_register, bondflow_component_names = component_hooks(COMPONENTS)

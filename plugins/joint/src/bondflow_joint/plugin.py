@@ -1,6 +1,6 @@
 """The bondflow plugin module of bondflow-joint (entry point ``joint``)."""
 
-from bondflow.hookspecs import hookimpl
+from bondflow.hookspecs import component_hooks
 
 from .components import Body, Ground, PointMass
 from .forces import Force, SpringDamper, Torque
@@ -8,13 +8,4 @@ from .joints import Prismatic, Revolute, Weld
 
 COMPONENTS = (Body, PointMass, Ground, Revolute, Prismatic, Weld, SpringDamper, Torque, Force)
 
-
-@hookimpl
-def bondflow_register(register):
-    for cls in COMPONENTS:
-        register.component(cls)
-
-
-@hookimpl
-def bondflow_component_names():
-    return [c.__name__ for c in COMPONENTS]
+bondflow_register, bondflow_component_names = component_hooks((c.__name__, c) for c in COMPONENTS)
