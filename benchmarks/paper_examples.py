@@ -158,11 +158,7 @@ def write(rows, plots):
             ax[0].plot(tt, rb.rigid_hub_angle(tt, T0), "k:", lw=0.8)
         ax[0].set(xlabel="t [s]", ylabel="hub angle [rad]", title="hub angle (dotted: rigid body)")
         ax[1].set(xlabel="t [s]", ylabel="tip deflection [m]", title="tip deflection (hub frame)")
-        for a in ax:
-            a.legend()
-            a.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(img / "paper_rotating_beam.png", dpi=110)
+        _save(fig, ax, img / "paper_rotating_beam.png")
     if "rigid" in plots:
         fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
         for k in ("rigid", "flexible"):
@@ -172,11 +168,15 @@ def write(rows, plots):
                 ax[1].plot(t, yb, label=k)
         ax[0].set(xlabel="t [s]", ylabel="crank angle [rad]", title="crank angle")
         ax[1].set(xlabel="t [s]", ylabel="y of joint B [m]", title="rod-follower joint B")
-        for a in ax:
-            a.legend()
-            a.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(img / "paper_fourbar.png", dpi=110)
+        _save(fig, ax, img / "paper_fourbar.png")
+
+
+def _save(fig, ax, path: Path) -> None:
+    for a in ax:
+        a.legend()
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 def main(which=("fourbar", "beam", "flexible")):
