@@ -18,11 +18,12 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
+from scipy.linalg.lapack import dgetrs as _getrs
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from bondflow.dae import DAE, INDEX2
+
+from .linear import LinearSolver
 
 # --- constants of the method --------------------------------------------------
 #: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
@@ -48,9 +49,6 @@ ETF_MIN, ETF_MAX, ETF_SAFETY = 0.25, 0.9, 0.9
 #: Step growth after success: double if r >= 2, keep if 1 < r < 2, else shrink
 #: to r in [0.5, 0.9] (DASSL).
 GROW_MAX, SHRINK_MIN, SHRINK_MAX = 2.0, 0.5, 0.9
-#: Default bound between dense and sparse LU, number of unknowns (bondflow:
-#: below this a dense LAPACK factorisation is faster than SuperLU).
-DENSE_MAX_N = 150
 #: After a Newton failure dominated by an index-2 variable, weigh index-2
 #: variables by h in the Newton convergence test for this many steps
 #: (bondflow; after the h-scaling of their error, Hairer & Wanner II,
@@ -75,52 +73,6 @@ FAIL_HMIN = 4         # step size underflow
 def _sumsq(b: np.ndarray) -> float:
     """b . b; at large n not by a threaded BLAS dot, which is slow on a loaded 2-core machine (as in _wrms)."""
     return float(b.dot(b)) if len(b) < 2000 else float(np.einsum("i,i->", b, b))
-
-
-class LinearSolver:
-    """LU of the iteration matrix, dense (LAPACK getrf) or sparse (SuperLU)."""
-
-    def __init__(self, n: int, kind: str) -> None:
-        if kind == "auto":
-            kind = "dense" if n <= DENSE_MAX_N else "sparse"
-        if kind not in ("dense", "sparse"):
-            raise ValueError(f"linear_solver must be 'auto', 'dense' or 'sparse', got {kind!r}")
-        self.kind = kind
-        self._lu: Any = None
-
-    def factor(self, mat: sp.spmatrix | np.ndarray, owned: bool = False) -> bool:
-        """Factor ``mat`` (n, n); False when it is singular. ``owned``: a
-        dense ``mat`` is the caller's scratch and may be overwritten (no copy
-        when it is Fortran-ordered float64)."""
-        if self.kind == "dense":
-            if sp.issparse(mat):
-                a = mat.toarray(order="F")
-            elif owned:
-                a = np.asarray(mat, dtype=float, order="F")
-            else:
-                a = np.array(mat, dtype=float, order="F")
-            # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
-            # ~20 us of argument checking per call, more than the work at small n
-            lu, piv, info = _getrf(a, overwrite_a=True)
-            if info != 0 or not np.isfinite(lu.diagonal()).all():
-                # info > 0: an exactly zero pivot (index-2 matrices have a
-                # condition ~ 1/h^2, so nothing is judged by size here)
-                self._lu = None
-                return False
-            self._lu = (lu, piv)
-            return True
-        try:
-            self._lu = spla.splu(sp.csc_matrix(mat))
-        except RuntimeError:  # "Factor is exactly singular"
-            self._lu = None
-            return False
-        return True
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        if self.kind == "dense":
-            x, _ = _getrs(self._lu[0], self._lu[1], b)
-            return x
-        return self._lu.solve(b)
 
 
 class BDF:

@@ -35,13 +35,14 @@ import scipy.sparse.linalg as spla
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
 
+from .linear import DENSE_MAX_N
+
 #: Newton iterations allowed in each phase (IDA's ``maxnit`` is 4 per Jacobian,
 #: up to 10 Jacobians; one full Newton with line search needs fewer).
 MAX_ITERS = 30
 #: Converged when the weighted RMS update is below this (IDA uses
 #: 0.33 * 0.01 in its own norm; we ask for more, as the start sets the BDF history).
 UPDATE_TOL = 1e-9
-DENSE_MAX_N = 150
 #: Phase A lets algebraic variables move this much more cheaply than differential ones.
 ALG_FREEDOM = 1e3
 #: Phase A uses a dense least-squares solve up to this many unknowns, LSQR above.
