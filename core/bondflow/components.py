@@ -174,6 +174,34 @@ def did_you_mean(name: str, options: Iterable[str]) -> str:
 
 
 _SETTABLE: dict[Any, set[str]] = {}
+#: the ``_domains`` of a component given no domain override (shared, never mutated)
+_NO_DOMAINS: dict[str, str] = {}
+_PORT_TABLES: dict[type, tuple[tuple[PortSpec, ...], dict[str, PortSpec]]] = {}
+
+
+class _PortAttribute:
+    """``component.<port>`` on the class: the instance's :class:`PortRef` (a non-data descriptor, so
+    an instance attribute of the same name still wins)."""
+
+    __slots__ = ("name",)
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, cls: type | None = None) -> Any:
+        if obj is None:
+            return self
+        return obj._port_ref(self.name)
+
+
+def _port_table(cls: type) -> dict[str, PortSpec]:
+    """A class's declared ports by name (what ``component.<port>`` looks up), empty for a class whose
+    ``port_specs`` computes its ports; rebuilt if ``cls.ports`` is replaced."""
+    entry = _PORT_TABLES.get(cls)
+    if entry is None or entry[0] is not cls.ports:
+        fixed = cls.port_specs is Component.port_specs
+        entry = _PORT_TABLES[cls] = (cls.ports, {p.name: p for p in cls.ports} if fixed else {})
+    return entry[1]
 #: each class's default effects, checked once (a frozenset shared by its instances)
 _DEFAULT_EFFECTS: dict[tuple[type, tuple[str, ...]], frozenset[str]] = {}
 
@@ -210,15 +238,27 @@ class Component:
     #: which the integration damps rather than resolves
     error_filter: ClassVar[bool] = False
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # ``component.<port>`` by ordinary attribute lookup (a miss that falls through to
+        # ``__getattr__`` costs a microsecond, once per bond of a large model)
+        for spec in cls.__dict__.get("ports", ()):
+            if isinstance(getattr(spec, "name", None), str) and spec.name.isidentifier() \
+                    and not any(spec.name in k.__dict__ for k in cls.__mro__):
+                setattr(cls, spec.name, _PortAttribute(spec.name))
+
     def __init__(self, name: str | None = None, /, *, effects: Iterable[str] | None = None,
                  domain: str | dict[str, str] | None = None, **values: Any):
         self.name = name
         self.parent: Any = None
-        self._domains = self._domain_override(domain) if domain is not None else {}
+        self._domains = self._domain_override(domain) if domain is not None else _NO_DOMAINS
         cls = type(self)
-        dkey = (cls, tuple(self.default_effects))
-        active = _DEFAULT_EFFECTS.get(dkey) if effects is None else None
+        defaults = self.default_effects
+        if type(defaults) is not tuple:
+            defaults = tuple(defaults)
+        active = _DEFAULT_EFFECTS.get((cls, defaults)) if effects is None else None
         if active is None:
+            dkey = (cls, defaults)
             chosen = tuple(self.default_effects) if effects is None else tuple(effects)
             for eff in chosen:
                 if eff not in self.effects:
@@ -312,8 +352,15 @@ class Component:
         return tree_path(self)
 
     def __getattr__(self, name: str) -> PortRef:
-        if name.startswith("_"):
+        if name[0] == "_":
             raise AttributeError(name)
+        return self._port_ref(name)
+
+    def _port_ref(self, name: str) -> PortRef:
+        if not self._domains:
+            spec = _port_table(type(self)).get(name)
+            if spec is not None:
+                return PortRef(self, name, spec)
         for p in type(self).port_specs(self):
             if p.name == name:
                 return PortRef(self, name, p)

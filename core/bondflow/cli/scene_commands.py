@@ -167,7 +167,7 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"({st.get('error_test_failures', 0)} error test, {st.get('convergence_failures', 0)} convergence), "
               f"{st.get('nre', 0)} residuals, {st.get('nje', 0)} Jacobians, {st.get('nlu', 0)} LU, "
               f"{st.get('newton_iters', 0)} Newton iterations, {st.get('events', 0)} events"
-              + (f", {st['linear_solver']} LU" if st.get("linear_solver") else ""))
+              + (f", {st.get('lu') or st['linear_solver']} LU" if st.get("linear_solver") else ""))
         for f in result.files:
             extra = f" ({len(result.t)} rows x {1 + len(result.names)} columns)" if f.suffix == ".csv" else ""
             print(f"wrote {f}{extra}")

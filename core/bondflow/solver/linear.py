@@ -1,7 +1,8 @@
 """The linear algebra of the Newton iteration: LU of the iteration matrix.
 
-Dense (LAPACK getrf/getrs) for small systems, sparse (SuperLU) for large,
-chosen by the number of unknowns.
+Dense (LAPACK getrf/getrs) for small systems, sparse for large, chosen by
+the number of unknowns; a sparse matrix is factored as a band (LAPACK
+gbtrf/gbtrs) when a reordering makes it narrow, else by SuperLU.
 """
 
 from __future__ import annotations
@@ -9,17 +10,34 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
+from scipy.linalg.lapack import (dgbtrf as _gbtrf, dgbtrs as _gbtrs, dgetrf as _getrf, dgetrs as _getrs,
+                                 dgttrf as _gttrf, dgttrs as _gttrs)
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import maximum_bipartite_matching, reverse_cuthill_mckee
 
 #: Default bound between dense and sparse LU, number of unknowns (bondflow:
 #: below this a dense LAPACK factorisation is faster than SuperLU).
 DENSE_MAX_N = 150
+#: A sparse iteration matrix whose rows and columns, reordered by reverse
+#: Cuthill-McKee, fit in a band of at most this many sub- plus
+#: super-diagonals is factored by LAPACK's banded LU (gbtrf: O(n kl (kl + ku))
+#: with partial pivoting) instead of SuperLU, whose column ordering and
+#: supernode set-up dominate on chains (bondflow, a 10,000-stage RC ladder
+#: reduced to a tridiagonal matrix: SuperLU factors in 4.8 ms and solves in
+#: 0.22 ms; gttrf/gttrs take 0.12 and 0.16 ms, gbtrf/gbtrs 0.47 and 0.40 ms).
+BAND_MAX = 24
 
 
 class LinearSolver:
-    """LU of the iteration matrix, dense (LAPACK getrf) or sparse (SuperLU)."""
+    """LU of the iteration matrix: dense (LAPACK getrf), or sparse, as a band
+    (LAPACK gbtrf after a reverse Cuthill-McKee reordering) when the pattern
+    allows it, else SuperLU.
+
+    ``kind``: "dense" or "sparse" (what the caller assembles); ``method``:
+    "dense", "banded" or "superlu" (what factors it; a sparse solver decides at
+    its first matrix and again whenever the pattern leaves the band).
+    """
 
     def __init__(self, n: int, kind: str) -> None:
         if kind == "auto":
@@ -27,7 +45,15 @@ class LinearSolver:
         if kind not in ("dense", "sparse"):
             raise ValueError(f"linear_solver must be 'auto', 'dense' or 'sparse', got {kind!r}")
         self.kind = kind
+        self.method = "dense" if kind == "dense" else ""
         self._lu: Any = None
+        # banded plan: row and column orders, sub- and super-diagonals, and for the pattern last seen
+        # (its CSC indptr and indices) where each stored entry goes in the band storage
+        self._rows: np.ndarray | None = None
+        self._cols: np.ndarray | None = None
+        self._kl = self._ku = 0
+        self._pattern: tuple[np.ndarray, np.ndarray] | None = None
+        self._where: np.ndarray | None = None
 
     def factor(self, mat: sp.spmatrix | np.ndarray, owned: bool = False) -> bool:
         """Factor ``mat`` (n, n); False when it is singular. ``owned``: a
@@ -40,7 +66,7 @@ class LinearSolver:
                 a = np.asarray(mat, dtype=float, order="F")
             else:
                 a = np.array(mat, dtype=float, order="F")
-            # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
+        # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
             # ~20 us of argument checking per call, more than the work at small n
             lu, piv, info = _getrf(a, overwrite_a=True)
             if info != 0 or not np.isfinite(lu.diagonal()).all():
@@ -50,11 +76,95 @@ class LinearSolver:
                 return False
             self._lu = (lu, piv)
             return True
+        csc = sp.csc_matrix(mat)
+        if self.method != "superlu":
+            if self._rows is None:
+                self._plan(csc)
+            if self._rows is not None and self._locate(csc):
+                return self._factor_band(csc.data)
         try:
-            self._lu = spla.splu(sp.csc_matrix(mat))
+            self._lu = spla.splu(csc)
         except RuntimeError:  # "Factor is exactly singular"
             self._lu = None
             return False
+        return True
+
+    def _plan(self, csc: sp.csc_matrix) -> None:
+        """Choose banded or SuperLU for this pattern: pair each column with a row holding an entry (a
+        DAE's equations and unknowns come in no common order): as given when the diagonal is full, by
+        each column's largest entry when those rows differ, and by a maximum bipartite matching; order
+        rows and columns by reverse Cuthill-McKee on each paired pattern, and keep the narrowest band,
+        if it is at most :data:`BAND_MAX` wide."""
+        n = csc.shape[0]
+        self._rows = None
+        self.method = "superlu"
+        coo = csc.tocoo()
+        best = None
+        matchings = []
+        if np.count_nonzero(np.bincount(coo.row[coo.row == coo.col], minlength=n)) == n:
+            matchings.append(np.arange(n))  # a full diagonal: the given pairing first
+        largest = np.asarray(abs(csc).argmax(axis=0)).ravel()  # each column's largest entry, if one per row
+        if len(np.unique(largest)) == n:
+            matchings.append(largest.astype(np.int64))
+        match = maximum_bipartite_matching(csc.tocsr(), perm_type="row")  # the row matched to each column
+        if len(match) == n and (match >= 0).all():
+            matchings.append(np.asarray(match, dtype=np.int64))
+        for match in matchings:
+            cols = reverse_cuthill_mckee(csc.tocsr()[match], symmetric_mode=False).astype(np.int64)
+            rows = match[cols]
+            rinv, cinv = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+            rinv[rows] = cinv[cols] = np.arange(n)
+            d = rinv[coo.row] - cinv[coo.col]
+            kl, ku = (max(int(d.max()), 0), max(int(-d.min()), 0)) if len(d) else (0, 0)
+            if best is None or kl + ku < best[0] + best[1]:
+                best = (kl, ku, rows, cols, rinv, cinv)
+        if best is not None and best[0] + best[1] <= BAND_MAX:
+            self._kl, self._ku, self._rows, self._cols, self._rinv, self._cinv = best
+            self._pattern = None
+            self.method = "banded"
+
+    def _locate(self, csc: sp.csc_matrix) -> bool:
+        """Where the stored entries go in the band storage (cached while the pattern stays); False when
+        an entry falls outside the band (the solver then plans again at the next matrix)."""
+        pat = self._pattern
+        if pat is not None and pat[0].shape == csc.indptr.shape and pat[1].shape == csc.indices.shape \
+                and np.array_equal(pat[1], csc.indices) and np.array_equal(pat[0], csc.indptr):
+            return True
+        n, kl, ku = len(self._rows), self._kl, self._ku
+        col = np.repeat(np.arange(n), np.diff(csc.indptr))
+        i, j = self._rinv[csc.indices], self._cinv[col]
+        d = i - j
+        if len(d) and (d.max() > kl or -d.min() > ku):
+            self._rows = None
+            self.method = ""
+            return False
+        if kl <= 1 and ku <= 1:  # one buffer [sub-diagonal (n-1) | diagonal (n) | super-diagonal (n-1)]
+            self._where = np.where(d > 0, j, np.where(d == 0, (n - 1) + i, (2 * n - 1) + i))
+        else:  # LAPACK band storage (2 kl + ku + 1, n), Fortran order: A[i, j] at [kl + ku + i - j, j]
+            self._where = (kl + ku + d) + (2 * kl + ku + 1) * j
+        self._pattern = (csc.indptr.copy(), csc.indices.copy())
+        return True
+
+    def _factor_band(self, data: np.ndarray) -> bool:
+        kl, ku = self._kl, self._ku
+        n = len(self._rows)
+        if kl <= 1 and ku <= 1:  # tridiagonal: gttrf/gttrs, without gbtrs's BLAS call per column
+            buf = np.zeros(3 * n - 2)
+            buf[self._where] = data
+            dl, d, du = buf[:n - 1], buf[n - 1:2 * n - 1], buf[2 * n - 1:]
+            dl, d, du, du2, piv, info = _gttrf(dl, d, du, overwrite_dl=True, overwrite_d=True, overwrite_du=True)
+            if info != 0 or not np.isfinite(d).all():
+                self._lu = None
+                return False
+            self._lu = _TridiagonalLU(dl, d, du, du2, piv, self._rows, self._cols)
+            return True
+        ab = np.zeros((2 * kl + ku + 1, n), order="F")
+        ab.ravel(order="F")[self._where] = data
+        lu, piv, info = _gbtrf(ab, kl, ku, overwrite_ab=True)
+        if info != 0 or not np.isfinite(lu[kl + ku]).all():
+            self._lu = None
+            return False
+        self._lu = _BandLU(lu, piv, kl, ku, self._rows, self._cols)
         return True
 
     def solve(self, b: np.ndarray) -> np.ndarray:
@@ -62,3 +172,36 @@ class LinearSolver:
             x, _ = _getrs(self._lu[0], self._lu[1], b)
             return x
         return self._lu.solve(b)
+
+
+class _TridiagonalLU:
+    """A tridiagonal LU of the reordered matrix A[rows][:, cols], solving A x = b in the original order."""
+
+    __slots__ = ("dl", "d", "du", "du2", "piv", "rows", "cols")
+
+    def __init__(self, dl: np.ndarray, d: np.ndarray, du: np.ndarray, du2: np.ndarray, piv: np.ndarray,
+                 rows: np.ndarray, cols: np.ndarray) -> None:
+        self.dl, self.d, self.du, self.du2, self.piv, self.rows, self.cols = dl, d, du, du2, piv, rows, cols
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        y, _ = _gttrs(self.dl, self.d, self.du, self.du2, self.piv, b[self.rows], overwrite_b=True)
+        x = np.empty_like(y)
+        x[self.cols] = y
+        return x
+
+
+class _BandLU:
+    """A banded LU of the reordered matrix A[rows][:, cols], solving A x = b in the original order
+    (like SuperLU's ``solve``)."""
+
+    __slots__ = ("lu", "piv", "kl", "ku", "rows", "cols")
+
+    def __init__(self, lu: np.ndarray, piv: np.ndarray, kl: int, ku: int, rows: np.ndarray,
+                 cols: np.ndarray) -> None:
+        self.lu, self.piv, self.kl, self.ku, self.rows, self.cols = lu, piv, kl, ku, rows, cols
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        y, _ = _gbtrs(self.lu, self.kl, self.ku, b[self.rows], self.piv, overwrite_b=True)
+        x = np.empty_like(y)
+        x[self.cols] = y
+        return x

@@ -56,7 +56,8 @@ class Results:
     "failed", "interrupted" or "stopped" (an event asked to stop);
     ``message``; ``stats``: steps, failed_steps, error_test_failures,
     convergence_failures, nre, nje, nlu, newton_iters, events, init_nre,
-    init_nje, time_s, linear_solver ("dense" or "sparse"); ``events``: list
+    init_nje, time_s, linear_solver ("dense" or "sparse"), lu ("dense",
+    "banded" or "superlu": what factored the last matrix); ``events``: list
     of :class:`EventRecord`; ``initial``:
     list of :class:`InitRecord` (the start, then one per event restart);
     ``exception``: the exception text if one ended the run.
@@ -270,7 +271,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
              "nre": (s.nre if s else 0) + init_nre, "nje": (s.nje if s else 0) + init_nje,
              "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
              "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
-             "linear_solver": s.lin.kind if s else "", "max_order": max_order,
+             "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "", "max_order": max_order,
              "error_filter": bool(error_filter)}
         return d
 
