@@ -39,12 +39,17 @@ class Junction(Component):
 
     def new_port(self) -> PortRef:
         """Add one bond position to the junction and return it."""
+        spec = self.add_bond_position()
+        return PortRef(self, spec.name, spec)
+
+    def add_bond_position(self) -> Power:
+        """Add one bond position to the junction and return its port declaration."""
         key = (len(self._ports) + 1, self._domain)
         spec = _PORTS.get(key)
         if spec is None:
             spec = _PORTS[key] = Power(f"b{key[0]}", self._domain)
         self._ports.append(spec)
-        return PortRef(self, spec.name, spec)
+        return spec
 
     def __getattr__(self, name: str) -> PortRef:
         if name.startswith("_"):

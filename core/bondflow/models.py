@@ -55,7 +55,11 @@ class Model:
         self.name = name
         self.parent: Model | None = None
         self.children: dict[str, Component | Model] = {}
-        self.connections: list[tuple[PortRef, PortRef]] = []
+        # the connections as parallel lists of both ends' owner, port name and port spec (the owner
+        # may be a word model, whose exposed port flattening resolves): no objects per bond (a 10,000-stage model makes 40,000 of them, and
+        # the cyclic garbage collector's passes over such objects cost more than making them)
+        self._ends: tuple[list[Any], list[str], list[Any], list[Any], list[str], list[Any]] = \
+            ([], [], [], [], [], [])
         self.exposed: dict[str, PortRef] = {}
 
     # ----- building -------------------------------------------------------------------------
@@ -84,25 +88,49 @@ class Model:
     def connect(self, a: Any, b: Any) -> None:
         """Bond a to b (power from a to b), or link signal output a to signal input b."""
         # the common cases first (this runs once per bond of a large model)
-        pa = a if type(a) is PortRef else a.new_port() if isinstance(a, Junction) else self._port(a, "first argument")
-        pb = b if type(b) is PortRef else b.new_port() if isinstance(b, Junction) else self._port(b, "second argument")
-        sa, sb = pa._spec or pa.spec, pb._spec or pb.spec
-        if type(sa) is Power and type(sb) is Power and not (sa.pin and sb.pin) \
-                and type(pa.owner) is not Model and type(pb.owner) is not Model:
-            self.connections.append((pa, pb))
-            return
-        ka, kb = sa.kind, sb.kind
-        if ka != kb:
-            raise ModelError(f"{self._where()}: cannot connect {ka} port {pa.path} to {kb} port {pb.path}")
-        if ka == "signal":
-            if pa.spec.direction != "out" or pb.spec.direction != "in":
-                raise ModelError(f"{self._where()}: a signal goes from an output to an input; "
-                                 f"{pa.path} is an {pa.spec.direction}put, {pb.path} an {pb.spec.direction}put")
-        elif _is_flange(pa) and _is_flange(pb):
-            # two flanges joined directly share their velocity: a node of two, not a bond
-            self.node(pa, pb)
-            return
-        self.connections.append((pa, pb))
+        if type(a) is PortRef:
+            oa, na, sa = a.owner, a.name, a._spec or a.spec
+        elif isinstance(a, Junction):
+            sa = a.add_bond_position()
+            oa, na = a, sa.name
+        else:
+            pa = self._port(a, "first argument")
+            oa, na, sa = pa.owner, pa.name, pa.spec
+        if type(b) is PortRef:
+            ob, nb, sb = b.owner, b.name, b._spec or b.spec
+        elif isinstance(b, Junction):
+            sb = b.add_bond_position()
+            ob, nb = b, sb.name
+        else:
+            pb = self._port(b, "second argument")
+            ob, nb, sb = pb.owner, pb.name, pb.spec
+        if not (type(sa) is Power and type(sb) is Power and not (sa.pin and sb.pin)
+                and type(oa) is not Model and type(ob) is not Model):
+            pa, pb = PortRef(oa, na, sa), PortRef(ob, nb, sb)
+            ka, kb = sa.kind, sb.kind
+            if ka != kb:
+                raise ModelError(f"{self._where()}: cannot connect {ka} port {pa.path} to {kb} port {pb.path}")
+            if ka == "signal":
+                if sa.direction != "out" or sb.direction != "in":
+                    raise ModelError(f"{self._where()}: a signal goes from an output to an input; "
+                                     f"{pa.path} is an {sa.direction}put, {pb.path} an {sb.direction}put")
+            elif _is_flange(pa) and _is_flange(pb):
+                # two flanges joined directly share their velocity: a node of two, not a bond
+                self.node(pa, pb)
+                return
+        ends = self._ends
+        ends[0].append(oa)
+        ends[1].append(na)
+        ends[2].append(sa)
+        ends[3].append(ob)
+        ends[4].append(nb)
+        ends[5].append(sb)
+
+    @property
+    def connections(self) -> list[tuple[PortRef, PortRef]]:
+        """The bonds and signal links made here, as (from, to) port pairs, in the order made."""
+        oa, na, sa, ob, nb, sb = self._ends
+        return [(PortRef(*x), PortRef(*y)) for x, y in zip(zip(oa, na, sa), zip(ob, nb, sb))]
 
     def node(self, *ports: PortRef, name: str | None = None) -> Junction:
         """Join several power ports at one point: a 0-junction where the domain's effort is common
@@ -146,7 +174,7 @@ class Model:
                              f"exposed ports are {sorted(self.exposed)}") from None
 
     def __getattr__(self, name: str) -> Any:
-        if name.startswith("_") or name in ("children", "exposed", "connections", "parent", "name"):
+        if name.startswith("_") or name in ("children", "exposed", "parent", "name"):
             raise AttributeError(name)
         if name in self.children:
             return self.children[name]

@@ -103,19 +103,24 @@ def flatten(root: Model) -> Flat:
     tails, heads = flat.bond_tail, flat.bond_head
     add_tail, add_head, index_get = tails.append, heads.append, index.get
     for model in root.models():
-        for a, b in model.connections:
-            ra = _resolve(a) if isinstance(a.owner, Model) else a
-            rb = _resolve(b) if isinstance(b.owner, Model) else b
-            ia, ib = index_get(id(ra.owner)), index_get(id(rb.owner))
+        for oa, na, sa, ob, nb, sb in zip(*model._ends):
+            if isinstance(oa, Model):
+                ra = _resolve(PortRef(oa, na))
+                oa, na, sa = ra.owner, ra.name, ra.spec
+            if isinstance(ob, Model):
+                rb = _resolve(PortRef(ob, nb))
+                ob, nb, sb = rb.owner, rb.name, rb.spec
+            ia, ib = index_get(id(oa)), index_get(id(ob))
             if ia is None or ib is None:
-                leaf_of(ra, model), leaf_of(rb, model)
-            sa, sb = ra._spec or ra.spec, rb._spec or rb.spec
+                leaf_of(PortRef(oa, na, sa), model), leaf_of(PortRef(ob, nb, sb), model)
             if sa.kind == "power":
                 if sb.kind != "power":
-                    raise ModelError(f"cannot bond power port {ra.path} to signal port {rb.path}")
-                add_tail(pid[(ia, ra.name)])
-                add_head(pid[(ib, rb.name)])
+                    raise ModelError(f"cannot bond power port {PortRef(oa, na).path} to signal port "
+                                     f"{PortRef(ob, nb).path}")
+                add_tail(pid[(ia, na)])
+                add_head(pid[(ib, nb)])
             else:
+                ra, rb = PortRef(oa, na, sa), PortRef(ob, nb, sb)
                 if sb.kind != "signal":
                     raise ModelError(f"cannot link signal port {ra.path} to power port {rb.path}")
                 if sa.direction != "out" or sb.direction != "in":
