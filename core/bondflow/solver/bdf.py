@@ -205,6 +205,8 @@ class BDF:
         self.cj = 0.0
         self.cjold = 1.0 / self.h
         self.s = 100.0
+        #: s was measured in the last corrector call (index-2 systems keep it for one step)
+        self._s_fresh = False
         self.phi[:] = 0.0
         self.phi[0] = self.y
         self.psi[:] = [0.0] * (MAX_ORDER + 1)
@@ -569,12 +571,16 @@ class BDF:
             if not self.lin.factor(mat, owned=True):
                 self._newton_why = "singular iteration matrix"
                 return 2
-        elif self.jcalc == 1:
+        elif self.jcalc == 1 and not (self.has_i2 and self._s_fresh):
             # a matrix from an earlier step: the rate estimate s it left is not trusted for a
             # first-iteration acceptance (bondflow; docs/solver.md): where the Jacobian has changed
             # since (an exponential diode or transistor law), the old matrix gives small corrections
-            # that a carried-over small s accepted although the residual was not solved
+            # that a carried-over small s accepted although the residual was not solved. With
+            # index-2 variables, a rate measured on the step just before (same matrix, same cj) is
+            # kept for this one step: there a stale matrix often diverges on the second iteration
+            # where the first correction was good, and each such failure costs a new LU
             self.s = 100.0
+        self._s_fresh = False
         scale = 2.0 / (1.0 + cj / self.cjold)
         iw = self._iw_newton
         dense = self.lin.kind == "dense"
@@ -623,6 +629,7 @@ class BDF:
                     self.dominant = self._dominant(delta, iw)
                     return 1
                 self.s = rate / (1.0 - rate)
+                self._s_fresh = True
             if self.s * delnrm <= NEWTON_TOL:
                 return 0
             m += 1
