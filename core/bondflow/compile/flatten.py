@@ -9,6 +9,8 @@ bonds and junctions tie together.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import compress
+from operator import attrgetter
 
 import numpy as np
 import scipy.sparse as sp
@@ -24,8 +26,8 @@ from ..ports import Domain, PortRef, Power, get_domain
 class Flat:
     """The flattened model.
 
-    ``leaves``: leaf components; ``pid``: (leaf, port name) -> power-port id;
-    ``pid_leaf`` / ``pid_name``: back; ``bond_tail`` / ``bond_head``: power-port
+    ``leaves``: leaf components; ``pid_leaf`` / ``pid_name``: the leaf and
+    port name of each power-port id; ``bond_tail`` / ``bond_head``: power-port
     ids of each bond; ``pid_bond``: the bond at each power port and whether the
     port is its head; ``signal_src``: (leaf, input) -> (leaf, output);
     ``pid_domain``: the domain of each power port.
@@ -33,7 +35,6 @@ class Flat:
 
     leaves: list[Component]
     paths: list[str]
-    pid: dict[tuple[int, str], int] = field(default_factory=dict)
     pid_leaf: list[int] = field(default_factory=list)
     pid_name: list[str] = field(default_factory=list)
     bond_tail: list[int] = field(default_factory=list)
@@ -80,17 +81,34 @@ def flatten(root: Model) -> Flat:
     _leaves(root, f"{root.path}." if root.path else "", leaves, paths)
     flat = Flat(leaves, paths)
     index = {id(c): i for i, c in enumerate(leaves)}
-    pid, pid_leaf, pid_name, pid_spec = flat.pid, flat.pid_leaf, flat.pid_name, flat.pid_spec
+    pid_leaf, pid_name, pid_spec = flat.pid_leaf, flat.pid_name, flat.pid_spec
     flat.is_junction = is_j = [isinstance(c, Junction) for c in leaves]
     flat.specs = specs_of = [c.port_specs() for c in leaves]
     for i in [i for i, specs in enumerate(specs_of) if not specs and is_j[i]][:1]:
         raise ModelError(f"junction {paths[i]} has no bonds; connect it (model.connect(junction, port)) "
                          f"or remove it")
-    owned = [(i, spec) for i, specs in enumerate(specs_of) for spec in specs if spec.kind == "power"]
-    pid_leaf.extend([i for i, _ in owned])
-    pid_spec.extend([spec for _, spec in owned])
+    # power-port ids: consecutive per leaf, in the order of its specs; a port's id is its leaf's first id
+    # plus its position among the leaf's power ports, from one table per spec tuple (shared by the
+    # instances of a class) or, for junctions, one table of the bond positions b1, b2, ...
+    tables: dict[int, dict[str, int]] = {}
+    most = max((len(specs) for specs, j in zip(specs_of, is_j) if j), default=0)
+    junction_table = {f"b{k + 1}": k for k in range(most)}
+    pos_of: list[dict[str, int]] = []
+    for specs, j in zip(specs_of, is_j):
+        if j:
+            pos_of.append(junction_table)
+            continue
+        table = tables.get(id(specs))
+        if table is None:
+            table = tables[id(specs)] = {sp_.name: k for k, sp_ in enumerate(
+                [sp_ for sp_ in specs if sp_.kind == "power"])}
+        pos_of.append(table)
+    counts = np.fromiter(map(len, [specs if j else pos for specs, j, pos in zip(specs_of, is_j, pos_of)]),
+                         dtype=np.int64, count=len(leaves))
+    pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64).tolist() if len(leaves) else []
+    pid_leaf.extend(np.repeat(np.arange(len(leaves)), counts).tolist())
+    pid_spec.extend([spec for specs in specs_of for spec in specs if spec.kind == "power"])
     pid_name.extend([spec.name for spec in pid_spec])
-    pid.update(zip(zip(pid_leaf, pid_name), range(len(owned))))
     n_pid = len(pid_leaf)
 
     def leaf_of(ref: PortRef, model: Model) -> int:
@@ -101,35 +119,42 @@ def flatten(root: Model) -> Flat:
         return i
 
     tails, heads = flat.bond_tail, flat.bond_head
-    add_tail, add_head, index_get = tails.append, heads.append, index.get
+    index_get = index.get
+    kind_of = attrgetter("kind")
     for model in root.models():
-        for oa, na, sa, ob, nb, sb in zip(*model._ends):
-            if isinstance(oa, Model):
-                ra = _resolve(PortRef(oa, na))
-                oa, na, sa = ra.owner, ra.name, ra.spec
-            if isinstance(ob, Model):
-                rb = _resolve(PortRef(ob, nb))
-                ob, nb, sb = rb.owner, rb.name, rb.spec
-            ia, ib = index_get(id(oa)), index_get(id(ob))
-            if ia is None or ib is None:
-                leaf_of(PortRef(oa, na, sa), model), leaf_of(PortRef(ob, nb, sb), model)
-            if sa.kind == "power":
-                if sb.kind != "power":
-                    raise ModelError(f"cannot bond power port {PortRef(oa, na).path} to signal port "
-                                     f"{PortRef(ob, nb).path}")
-                add_tail(pid[(ia, na)])
-                add_head(pid[(ib, nb)])
-            else:
-                ra, rb = PortRef(oa, na, sa), PortRef(ob, nb, sb)
-                if sb.kind != "signal":
+        oa, na, sa, ob, nb, sb = (list(x) for x in model._ends)
+        if not oa:
+            continue
+        # ends at a word model's exposed port: the leaf port behind it
+        if any(issubclass(t, Model) for t in set(map(type, oa)) | set(map(type, ob))):
+            for owners, names, specs in ((oa, na, sa), (ob, nb, sb)):
+                for k in [k for k, o in enumerate(owners) if isinstance(o, Model)]:
+                    r = _resolve(PortRef(owners[k], names[k]))
+                    owners[k], names[k], specs[k] = r.owner, r.name, r.spec
+        ia, ib = list(map(index_get, map(id, oa))), list(map(index_get, map(id, ob)))
+        if None in ia or None in ib:
+            for o, n, s_ in (*zip(oa, na, sa), *zip(ob, nb, sb)):
+                leaf_of(PortRef(o, n, s_), model)
+        ka, kb = list(map(kind_of, sa)), list(map(kind_of, sb))
+        power = None
+        if "signal" in ka or "signal" in kb:
+            power = [x == "power" and y == "power" for x, y in zip(ka, kb)]
+            for k in [k for k, p in enumerate(power) if not p]:
+                ra, rb = PortRef(oa[k], na[k], sa[k]), PortRef(ob[k], nb[k], sb[k])
+                if ka[k] == "power":
+                    raise ModelError(f"cannot bond power port {ra.path} to signal port {rb.path}")
+                if kb[k] != "signal":
                     raise ModelError(f"cannot link signal port {ra.path} to power port {rb.path}")
-                if sa.direction != "out" or sb.direction != "in":
+                if sa[k].direction != "out" or sb[k].direction != "in":
                     raise ModelError(f"a signal goes from an output to an input: {ra.path} is an "
-                                     f"{sa.direction}put, {rb.path} an {sb.direction}put")
-                key = (ib, rb.name)
+                                     f"{sa[k].direction}put, {rb.path} an {sb[k].direction}put")
+                key = (ib[k], nb[k])
                 if key in flat.signal_src:
                     raise ModelError(f"signal input {rb.path} is linked twice")
-                flat.signal_src[key] = (ia, ra.name)
+                flat.signal_src[key] = (ia[k], na[k])
+            ia, na, ib, nb = (list(compress(x, power)) for x in (ia, na, ib, nb))
+        tails.extend([pid0[i] + pos_of[i][name] for i, name in zip(ia, na)])
+        heads.extend([pid0[i] + pos_of[i][name] for i, name in zip(ib, nb)])
     tail_a = np.asarray(tails, dtype=np.int64)
     head_a = np.asarray(heads, dtype=np.int64)
     ends = np.empty(2 * len(tails), dtype=np.int64)  # bond k's tail, then its head, in connection order
@@ -163,45 +188,49 @@ def flatten(root: Model) -> Flat:
 
 def _infer_domains(flat: Flat) -> None:
     n = len(flat.pid_leaf)
-    a = list(flat.bond_tail)
-    b = list(flat.bond_head)
+    tails = np.asarray(flat.bond_tail, dtype=np.int64)
+    heads = np.asarray(flat.bond_head, dtype=np.int64)
     # a leaf's ports have consecutive power-port ids: join each port of a junction to its first one
     if n:
         pl = np.asarray(flat.pid_leaf, dtype=np.int64)
         same = np.r_[False, pl[1:] == pl[:-1]]
         first = np.maximum.accumulate(np.where(same, 0, np.arange(n)))
         join = same & np.asarray(flat.is_junction, dtype=bool)[pl]
-        a.extend(np.flatnonzero(join).tolist())
-        b.extend(first[join].tolist())
-    graph = sp.coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
+        tails = np.concatenate([tails, np.flatnonzero(join)])
+        heads = np.concatenate([heads, first[join]])
+    graph = sp.coo_matrix((np.ones(len(tails), dtype=np.int8), (tails, heads)), shape=(n, n))
     _, label = connected_components(graph, directed=False)
-    label = label.tolist()
-    declared: dict[int, tuple[str, int]] = {}
+    # each port's declared domain as a code (-1: generic), then each joined set's first declared one
     spec_domain = [spec.domain for spec in flat.pid_spec]
-    for p in [p for p, d in enumerate(spec_domain) if d is not None]:
-        spec = flat.pid_spec[p]
-        r = label[p]
-        if r in declared and declared[r][0] != spec.domain:
-            other = declared[r][1]
+    names = sorted({d for d in spec_domain if d is not None})
+    code_of: dict[str | None, int] = {d: k for k, d in enumerate(names)}
+    code_of[None] = -1
+    codes = np.fromiter(map(code_of.__getitem__, spec_domain), dtype=np.int64, count=n)
+    declared = np.flatnonzero(codes >= 0)
+    set_code = np.full(int(label.max()) + 1 if n else 0, -1, dtype=np.int64)
+    set_port = np.full(len(set_code), -1, dtype=np.int64)
+    if len(declared):
+        sets, first_k = np.unique(label[declared], return_index=True)
+        set_port[sets] = declared[first_k]
+        set_code[sets] = codes[declared[first_k]]
+        clash = np.flatnonzero(codes[declared] != set_code[label[declared]])
+        if len(clash):
+            p = int(declared[clash[0]])
+            other = int(set_port[label[p]])
             raise ModelError(
-                f"bond between different domains: {flat.port_path(other)} is {declared[r][0]}, "
-                f"{flat.port_path(p)} is {spec.domain}; ports joined by bonds and junctions must share one "
+                f"bond between different domains: {flat.port_path(other)} is {spec_domain[other]}, "
+                f"{flat.port_path(p)} is {spec_domain[p]}; ports joined by bonds and junctions must share one "
                 f"domain (use a TF or GY between domains)")
-        declared.setdefault(r, (spec.domain, p))
-    of_label: dict[int, Domain] = {}
-    cache: dict[str, Domain] = {}
-    for r, (name, p) in declared.items():
-        d = cache.get(name)
-        if d is None:
-            d = cache[name] = get_domain(name, f"{flat.port_path(p)}: ")
-        of_label[r] = d
-    missing = [p for p, r in enumerate(label) if r not in of_label]
-    if missing:
-        r = label[missing[0]]
-        members = [flat.port_path(q) for q in range(n) if label[q] == r][:6]
+    port_code = set_code[label] if n else np.zeros(0, dtype=np.int64)
+    missing = np.flatnonzero(port_code < 0)
+    if len(missing):
+        members = [flat.port_path(int(q)) for q in np.flatnonzero(label == label[missing[0]])[:6]]
         raise ModelError(f"cannot tell the domain of ports {', '.join(members)}: they are joined only to "
                          f"generic elements; give one of them a domain (e.g. R(domain='electrical')) or "
                          f"bond it to a port of a known domain")
-    flat.pid_domain = [of_label[r] for r in label]
-    size_of = {r: d.size for r, d in of_label.items()}
-    flat.pid_size = [size_of[r] for r in label]
+    first_of_name = {}
+    for p in declared[np.unique(codes[declared], return_index=True)[1]].tolist() if len(declared) else []:
+        first_of_name[spec_domain[p]] = p
+    domains = [get_domain(name, f"{flat.port_path(first_of_name[name])}: ") for name in names]
+    flat.pid_domain = list(map(domains.__getitem__, port_code.tolist()))
+    flat.pid_size = np.array([d.size for d in domains], dtype=np.int64)[port_code].tolist() if n else []
