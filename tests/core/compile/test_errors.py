@@ -173,3 +173,84 @@ def test_gyrator_between_domains_is_fine():
     dae = m.compile()
     assert dae.index == 1  # algebraic only
     assert dae.units[dae.lookup("b.port.f")[0]] == "rad/s"
+
+
+def _source_and_sine():
+    from bondflow.elements import MSE
+    from bondflow.signals import Sine
+
+    m = Model("m")
+    m.add("src", MSE(domain="electrical"))
+    m.add("sine", Sine(amplitude=1.0, frequency=1.0))
+    m.add("r", R(R=1.0))
+    m.connect(m.src.port, m.r.port)
+    return m
+
+
+def test_a_signal_input_linked_twice_is_named():
+    from bondflow.signals import Sine
+
+    m = _source_and_sine()
+    m.add("sine2", Sine(amplitude=1.0, frequency=2.0))
+    m.connect(m.sine.y, m.src.u)
+    m.connect(m.sine2.y, m.src.u)
+    with pytest.raises(ModelError, match=r"signal input src\.u is linked twice"):
+        m.compile()
+
+
+def test_an_unlinked_signal_input_is_named():
+    m = _source_and_sine()
+    with pytest.raises(ModelError, match=r"signal input src\.u is not connected"):
+        m.compile()
+
+
+def test_a_power_port_bonded_to_a_word_models_signal_is_named():
+    from bondflow.signals import Sine
+
+    class Box(Model):
+        def __init__(self, name=None, /):
+            super().__init__(name)
+            self.add("sine", Sine(amplitude=1.0, frequency=1.0))
+            self.expose("out", self.sine.y)
+
+    m = _source_and_sine()
+    m.connect(m.sine.y, m.src.u)
+    m.add("box", Box())
+    m.add("c", C(C=1.0))
+    with pytest.raises(ModelError, match=r"cannot connect power port c\.port to signal port box\.out"):
+        m.connect(m.c.port, m.box.out)
+
+
+def test_a_port_of_a_component_never_added_is_named():
+    m = Model("m")
+    m.add("v", SE(E=1.0, domain="electrical"))
+    stray = R(R=1.0)
+    m.connect(m.v.port, stray.port)
+    with pytest.raises(ModelError, match=r"never added to the model \(use model\.add\)"):
+        m.compile()
+
+
+def test_ports_joined_only_to_generic_elements_are_named():
+    m = Model("m")
+    m.add("r", R(R=1.0))
+    m.add("c", C(C=1.0))
+    m.connect(m.r.port, m.c.port)
+    with pytest.raises(ModelError, match=r"cannot tell the domain of ports r\.port, c\.port"):
+        m.compile()
+
+
+def test_word_model_ports_resolve_to_the_leaves_behind_them():
+    class Stage(Model):
+        def __init__(self, name=None, /):
+            super().__init__(name)
+            node = self.add("node", Zero())
+            self.add("c", C(C=2.0))
+            self.connect(node, self.c.port)
+            self.expose("inlet", node)
+
+    m = Model("m")
+    m.add("v", SE(E=3.0, domain="electrical"))
+    m.add("stage", Stage())
+    m.connect(m.v.port, m.stage.inlet)
+    dae = m.compile()
+    assert "stage.c.q" in dae.names
