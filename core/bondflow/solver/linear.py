@@ -103,9 +103,15 @@ class LinearSolver:
         matchings = []
         if np.count_nonzero(np.bincount(coo.row[coo.row == coo.col], minlength=n)) == n:
             matchings.append(np.arange(n))  # a full diagonal: the given pairing first
-        largest = np.asarray(abs(csc).argmax(axis=0)).ravel()  # each column's largest entry, if one per row
-        if len(np.unique(largest)) == n:
-            matchings.append(largest.astype(np.int64))
+        counts = np.diff(csc.indptr)
+        if (counts > 0).all():  # each column's largest entry, if they lie in different rows
+            size = np.abs(csc.data)
+            col = np.repeat(np.arange(n), counts)
+            top = size == np.maximum.reduceat(size, csc.indptr[:-1])[col]
+            _, first = np.unique(col[top], return_index=True)
+            largest = csc.indices[np.flatnonzero(top)[first]].astype(np.int64)
+            if len(np.unique(largest)) == n:
+                matchings.append(largest)
         match = maximum_bipartite_matching(csc.tocsr(), perm_type="row")  # the row matched to each column
         if len(match) == n and (match >= 0).all():
             matchings.append(np.asarray(match, dtype=np.int64))
