@@ -174,6 +174,9 @@ def did_you_mean(name: str, options: Iterable[str]) -> str:
 
 
 _SETTABLE: dict[Any, set[str]] = {}
+#: per class without structural options: (its default_effects, their frozenset, the settable names or
+#: None while no instance was given values), for instances made with default effects and no domain
+_PLAIN: dict[type, tuple[Any, frozenset[str], set[str] | None]] = {}
 #: the ``_domains`` of a component given no domain override (shared, never mutated)
 _NO_DOMAINS: dict[str, str] = {}
 _PORT_TABLES: dict[type, tuple[tuple[PortSpec, ...], dict[str, PortSpec]]] = {}
@@ -251,8 +254,18 @@ class Component:
                  domain: str | dict[str, str] | None = None, **values: Any):
         self.name = name
         self.parent: Any = None
-        self._domains = self._domain_override(domain) if domain is not None else _NO_DOMAINS
         cls = type(self)
+        if effects is None and domain is None:
+            # the common case, once per instance of a large model: default effects, no domain override
+            fast = _PLAIN.get(cls)
+            if fast is not None and fast[0] is cls.default_effects:
+                self._domains = _NO_DOMAINS
+                self.active_effects = fast[1]
+                self.values = values
+                settable = fast[2]
+                if not values or (settable is not None and all(map(settable.__contains__, values))):
+                    return
+        self._domains = self._domain_override(domain) if domain is not None else _NO_DOMAINS
         defaults = self.default_effects
         if type(defaults) is not tuple:
             defaults = tuple(defaults)
@@ -270,11 +283,16 @@ class Component:
                 _DEFAULT_EFFECTS[dkey] = active
         self.active_effects = active
         self.values: dict[str, Any] = values
+        plain = effects is None and domain is None and cls.options is Component.options
+        if plain and cls not in _PLAIN:
+            _PLAIN[cls] = (cls.default_effects, active, None)
         if values:
             key = (cls, active, self.options())
             settable = _SETTABLE.get(key)
             if settable is None:
                 settable = _SETTABLE[key] = self.settable()
+            if plain:
+                _PLAIN[cls] = (cls.default_effects, active, settable)
             for key in values:
                 if key not in settable:
                     raise ModelError(
