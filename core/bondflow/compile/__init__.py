@@ -81,17 +81,13 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     # signal outputs get one raw variable each
     sig_raw: dict[tuple[int, str], int] = {}
     specs_of, is_j = flat.specs, flat.is_junction
-    for i, specs_i in enumerate(specs_of):
-        for spec in specs_i:
-            if spec.kind == "signal" and spec.direction == "out":
-                sig_raw[(i, spec.name)] = n_raw
-                n_raw += 1
+    for i, outputs in flat.signal_outputs:
+        for name in outputs:
+            sig_raw[(i, name)] = n_raw
+            n_raw += 1
 
     pid_bond = flat.pid_bond
     pid_sign = np.where(flat.pid_is_head, 1, -1)
-    e_start = bond_base[pid_bond].tolist()  # first effort raw variable of each power port
-    pid_size = sizes_pid.tolist()
-    head_list = flat.pid_is_head.tolist()
 
     # a leaf's power ports have consecutive ids in the order of its specs: the first one of each leaf
     pid_leaf_a = np.asarray(flat.pid_leaf, dtype=np.int64)
@@ -156,7 +152,8 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
             cand_s.append(raw_sign[raw].astype(np.int64) * (pid_sign[has] if off else 1))
             cand_pid.append(has)
             cand_k.append(np.full(len(has), 2 * k + off))
-    best_port_label: list[tuple[int, int, int, int]] = []
+    # the best-named port of each port variable: variable, quality, power-port id, 2 k + (0 effort, 1 flow)
+    best_v = best_q = best_p = best_k = np.zeros(0, dtype=np.int64)
     if cand_var:
         cv, cq, cpid, ck, cs = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k, cand_s))
         order = np.lexsort((cq, cv))
@@ -166,7 +163,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         flip[cv[first][cs[first] < 0]] = True
         raw_sign = np.where(flip[raw_to_var], -raw_sign, raw_sign).astype(np.int8)
         kept = (kept[0], kept[1], np.where(flip[kept[1]], -kept[2], kept[2]))
-        best_port_label = list(zip(cv[first].tolist(), cq[first].tolist(), cpid[first].tolist(), ck[first].tolist()))
+        best_v, best_q, best_p, best_k = cv[first], cq[first], cpid[first], ck[first]
     # signal inputs alias their source output
     sig_in: dict[tuple[int, str], int] = {key: sig_raw[src] for key, src in flat.signal_src.items()}
 
@@ -313,17 +310,17 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     units = [""] * n_var
     quality = np.full(n_var, 9, dtype=np.int64)
     pid_leaf_l, pid_name_l, pid_domain_l = flat.pid_leaf, flat.pid_name, flat.pid_domain
-    for v, q, p, kk in best_port_label:
-        k, letter = divmod(kk, 2)
+    scalar = sizes_pid[best_p] == 1
+    for v, p, kk in zip(best_v[scalar].tolist(), best_p[scalar].tolist(), best_k[scalar].tolist()):
+        names[v] = f"{paths[pid_leaf_l[p]]}.{pid_name_l[p]}.{'ef'[kk]}"
         d = pid_domain_l[p]
-        if pid_size[p] == 1:
-            names[v] = f"{paths[pid_leaf_l[p]]}.{pid_name_l[p]}.{'ef'[letter]}"
-        else:
-            names[v] = _port_label(flat, p, k, "ef"[letter])
+        units[v] = (d.effort_units if kk == 0 else d.flow_units)[0]
+    for v, p, kk in zip(best_v[~scalar].tolist(), best_p[~scalar].tolist(), best_k[~scalar].tolist()):
+        k, letter = divmod(kk, 2)
+        names[v] = _port_label(flat, p, k, "ef"[letter])
+        d = pid_domain_l[p]
         units[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
-    if best_port_label:
-        bl = np.asarray(best_port_label, dtype=np.int64)
-        quality[bl[:, 0]] = bl[:, 1]
+    quality[best_v] = best_q
     for (i, pname), raw in sig_raw.items():
         v = raw_to_var[raw]
         spec = leaves[i].port_spec(pname)
@@ -347,6 +344,8 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
 
     def build_alias() -> dict[str, tuple[int, int]]:
         out: dict[str, tuple[int, int]] = {}
+        pid_size = sizes_pid.tolist()
+        e_start = bond_base[pid_bond].tolist()  # first effort raw variable of each power port
         for pid in range(len(flat.pid_leaf)):
             size = pid_size[pid]
             for k in range(size):

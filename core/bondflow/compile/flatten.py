@@ -9,7 +9,8 @@ bonds and junctions tie together.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import compress
+from itertools import chain
+from typing import Any
 from operator import attrgetter
 
 import numpy as np
@@ -45,8 +46,9 @@ class Flat:
     pid_domain: list[Domain] = field(default_factory=list)
     pid_spec: list[Power] = field(default_factory=list)
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
-    pid_size: list[int] = field(default_factory=list)  # pairs of each power port (its domain's size)
+    pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
     is_junction: list[bool] = field(default_factory=list)
+    signal_outputs: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)  # (leaf, output names)
 
     def port_path(self, pid: int) -> str:
         return f"{self.paths[self.pid_leaf[pid]]}.{self.pid_name[pid]}"
@@ -63,6 +65,18 @@ def _resolve(ref: PortRef) -> PortRef:
         if hops > 10_000:
             raise ModelError(f"exposed port {ref.path} refers to itself")
     return ref
+
+
+def _positions(items: list[Any], value: Any) -> list[int]:
+    """Where ``value`` occurs in ``items`` (a scan in C: the values sought are rare)."""
+    out: list[int] = []
+    k = -1
+    while True:
+        try:
+            k = items.index(value, k + 1)
+        except ValueError:
+            return out
+        out.append(k)
 
 
 def _leaves(model: Model, prefix: str, leaves: list[Component], paths: list[str]) -> None:
@@ -84,30 +98,43 @@ def flatten(root: Model) -> Flat:
     pid_leaf, pid_name, pid_spec = flat.pid_leaf, flat.pid_name, flat.pid_spec
     flat.is_junction = is_j = [isinstance(c, Junction) for c in leaves]
     flat.specs = specs_of = [c.port_specs() for c in leaves]
-    for i in [i for i, specs in enumerate(specs_of) if not specs and is_j[i]][:1]:
-        raise ModelError(f"junction {paths[i]} has no bonds; connect it (model.connect(junction, port)) "
-                         f"or remove it")
     # power-port ids: consecutive per leaf, in the order of its specs; a port's id is its leaf's first id
     # plus its position among the leaf's power ports, from one table per spec tuple (shared by the
-    # instances of a class) or, for junctions, one table of the bond positions b1, b2, ...
-    tables: dict[int, dict[str, int]] = {}
-    most = max((len(specs) for specs, j in zip(specs_of, is_j) if j), default=0)
-    junction_table = {f"b{k + 1}": k for k in range(most)}
+    # instances of a class) or, for junctions (all of whose ports are power ports), one table of the
+    # bond positions b1, b2, ...
+    # per spec tuple: power-port positions, power specs, signal inputs, signal outputs
+    tables: dict[int, tuple[dict[str, int], tuple, tuple[str, ...], tuple[str, ...]]] = {}
+    junction_table: dict[str, int] = {}
     pos_of: list[dict[str, int]] = []
-    for specs, j in zip(specs_of, is_j):
+    power_of: list[tuple] = []
+    inputs: list[tuple[int, tuple[str, ...]]] = []  # leaves with signal inputs
+    outputs = flat.signal_outputs
+    for i, (specs, j) in enumerate(zip(specs_of, is_j)):
         if j:
+            if not specs:
+                raise ModelError(f"junction {paths[i]} has no bonds; connect it (model.connect(junction, port)) "
+                                 f"or remove it")
+            while len(junction_table) < len(specs):
+                junction_table[f"b{len(junction_table) + 1}"] = len(junction_table)
             pos_of.append(junction_table)
+            power_of.append(specs)
             continue
-        table = tables.get(id(specs))
-        if table is None:
-            table = tables[id(specs)] = {sp_.name: k for k, sp_ in enumerate(
-                [sp_ for sp_ in specs if sp_.kind == "power"])}
-        pos_of.append(table)
-    counts = np.fromiter(map(len, [specs if j else pos for specs, j, pos in zip(specs_of, is_j, pos_of)]),
-                         dtype=np.int64, count=len(leaves))
+        entry = tables.get(id(specs))
+        if entry is None:
+            power = tuple([sp_ for sp_ in specs if sp_.kind == "power"])
+            entry = tables[id(specs)] = ({sp_.name: k for k, sp_ in enumerate(power)}, power, tuple(
+                [sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "in"]), tuple(
+                [sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "out"]))
+        pos_of.append(entry[0])
+        power_of.append(entry[1])
+        if entry[2]:
+            inputs.append((i, entry[2]))
+        if entry[3]:
+            outputs.append((i, entry[3]))
+    counts = np.fromiter(map(len, power_of), dtype=np.int64, count=len(leaves))
     pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64).tolist() if len(leaves) else []
     pid_leaf.extend(np.repeat(np.arange(len(leaves)), counts).tolist())
-    pid_spec.extend([spec for specs in specs_of for spec in specs if spec.kind == "power"])
+    pid_spec.extend(chain.from_iterable(power_of))
     pid_name.extend([spec.name for spec in pid_spec])
     n_pid = len(pid_leaf)
 
@@ -136,10 +163,9 @@ def flatten(root: Model) -> Flat:
             for o, n, s_ in (*zip(oa, na, sa), *zip(ob, nb, sb)):
                 leaf_of(PortRef(o, n, s_), model)
         ka, kb = list(map(kind_of, sa)), list(map(kind_of, sb))
-        power = None
-        if "signal" in ka or "signal" in kb:
-            power = [x == "power" and y == "power" for x, y in zip(ka, kb)]
-            for k in [k for k, p in enumerate(power) if not p]:
+        links = sorted(set(_positions(ka, "signal")) | set(_positions(kb, "signal")))
+        if links:
+            for k in links:
                 ra, rb = PortRef(oa[k], na[k], sa[k]), PortRef(ob[k], nb[k], sb[k])
                 if ka[k] == "power":
                     raise ModelError(f"cannot bond power port {ra.path} to signal port {rb.path}")
@@ -152,7 +178,9 @@ def flatten(root: Model) -> Flat:
                 if key in flat.signal_src:
                     raise ModelError(f"signal input {rb.path} is linked twice")
                 flat.signal_src[key] = (ia[k], na[k])
-            ia, na, ib, nb = (list(compress(x, power)) for x in (ia, na, ib, nb))
+            for x in (ia, na, ib, nb):
+                for k in reversed(links):
+                    del x[k]
         tails.extend([pid0[i] + pos_of[i][name] for i, name in zip(ia, na)])
         heads.extend([pid0[i] + pos_of[i][name] for i, name in zip(ib, nb)])
     tail_a = np.asarray(tails, dtype=np.int64)
@@ -176,11 +204,11 @@ def flatten(root: Model) -> Flat:
         raise ModelError(f"dangling port{'s' if len(dangling) > 1 else ''}: {', '.join(names)}{more} "
                          f"{'is' if len(dangling) == 1 else 'are'} not connected; bond each to a component or a "
                          f"junction (a source, ground or sink closes a circuit)")
-    for i, specs in enumerate(specs_of):
-        for spec in specs:
-            if spec.kind == "signal" and spec.direction == "in" and (i, spec.name) not in flat.signal_src:
-                raise ModelError(f"signal input {paths[i]}.{spec.name} is not connected; link a signal output "
-                                 f"to it (model.connect(source.y, {paths[i] or 'component'}.{spec.name}))")
+    for i, names_in in inputs:
+        for name in names_in:
+            if (i, name) not in flat.signal_src:
+                raise ModelError(f"signal input {paths[i]}.{name} is not connected; link a signal output "
+                                 f"to it (model.connect(source.y, {paths[i] or 'component'}.{name}))")
     flat.pid_bond, flat.pid_is_head = bond_of, is_head
     _infer_domains(flat)
     return flat
@@ -233,4 +261,5 @@ def _infer_domains(flat: Flat) -> None:
         first_of_name[spec_domain[p]] = p
     domains = [get_domain(name, f"{flat.port_path(first_of_name[name])}: ") for name in names]
     flat.pid_domain = list(map(domains.__getitem__, port_code.tolist()))
-    flat.pid_size = np.array([d.size for d in domains], dtype=np.int64)[port_code].tolist() if n else []
+    flat.pid_size = np.array([d.size for d in domains], dtype=np.int64)[port_code] if n \
+        else np.zeros(0, dtype=np.int64)
