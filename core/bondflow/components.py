@@ -186,14 +186,17 @@ class _PortAttribute:
     """``component.<port>`` on the class: the instance's :class:`PortRef` (a non-data descriptor, so
     an instance attribute of the same name still wins)."""
 
-    __slots__ = ("name",)
+    __slots__ = ("name", "spec", "ports")
 
-    def __init__(self, name: str) -> None:
-        self.name = name
+    def __init__(self, spec: PortSpec, ports: tuple[PortSpec, ...]) -> None:
+        self.name, self.spec, self.ports = spec.name, spec, ports
 
     def __get__(self, obj: Any, cls: type | None = None) -> Any:
         if obj is None:
             return self
+        kind = type(obj)
+        if not obj._domains and kind.ports is self.ports and kind.port_specs is _DECLARED_PORTS:
+            return PortRef(obj, self.name, self.spec)
         return obj._port_ref(self.name)
 
 
@@ -248,7 +251,7 @@ class Component:
         for spec in cls.__dict__.get("ports", ()):
             if isinstance(getattr(spec, "name", None), str) and spec.name.isidentifier() \
                     and not any(spec.name in k.__dict__ for k in cls.__mro__):
-                setattr(cls, spec.name, _PortAttribute(spec.name))
+                setattr(cls, spec.name, _PortAttribute(spec, cls.ports))
 
     def __init__(self, name: str | None = None, /, *, effects: Iterable[str] | None = None,
                  domain: str | dict[str, str] | None = None, **values: Any):
@@ -408,6 +411,9 @@ class Component:
                 except UnitError as exc:
                     raise UnitError(str(exc)) from None
 
+
+#: the base class's port_specs: a class that keeps it has exactly its declared ports
+_DECLARED_PORTS = Component.port_specs
 
 __all__ = ["Component", "Param", "State", "Var", "Mode", "Power", "Signal", "Symbols", "EventContext",
            "ModelError", "did_you_mean"]
