@@ -7,7 +7,7 @@ gbtrf/gbtrs) when a reordering makes it narrow, else by SuperLU.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 from scipy.linalg.lapack import (dgbtrf as _gbtrf, dgbtrs as _gbtrs, dgetrf as _getrf, dgetrs as _getrs,
@@ -98,25 +98,10 @@ class LinearSolver:
         n = csc.shape[0]
         self._rows = None
         self.method = "superlu"
-        coo = csc.tocoo()
+        coo, csr = csc.tocoo(), csc.tocsr()
         best = None
-        matchings = []
-        if np.count_nonzero(np.bincount(coo.row[coo.row == coo.col], minlength=n)) == n:
-            matchings.append(np.arange(n))  # a full diagonal: the given pairing first
-        counts = np.diff(csc.indptr)
-        if (counts > 0).all():  # each column's largest entry, if they lie in different rows
-            size = np.abs(csc.data)
-            col = np.repeat(np.arange(n), counts)
-            top = size == np.maximum.reduceat(size, csc.indptr[:-1])[col]
-            _, first = np.unique(col[top], return_index=True)
-            largest = csc.indices[np.flatnonzero(top)[first]].astype(np.int64)
-            if len(np.unique(largest)) == n:
-                matchings.append(largest)
-        match = maximum_bipartite_matching(csc.tocsr(), perm_type="row")  # the row matched to each column
-        if len(match) == n and (match >= 0).all():
-            matchings.append(np.asarray(match, dtype=np.int64))
-        for match in matchings:
-            cols = reverse_cuthill_mckee(csc.tocsr()[match], symmetric_mode=False).astype(np.int64)
+        for match in _pairings(csc, coo, csr):
+            cols = reverse_cuthill_mckee(csr[match], symmetric_mode=False).astype(np.int64)
             rows = match[cols]
             rinv, cinv = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
             rinv[rows] = cinv[cols] = np.arange(n)
@@ -124,6 +109,8 @@ class LinearSolver:
             kl, ku = (max(int(d.max()), 0), max(int(-d.min()), 0)) if len(d) else (0, 0)
             if best is None or kl + ku < best[0] + best[1]:
                 best = (kl, ku, rows, cols, rinv, cinv)
+            if kl + ku <= 2:
+                break  # tridiagonal: no pairing does better
         if best is not None and best[0] + best[1] <= BAND_MAX:
             self._kl, self._ku, self._rows, self._cols, self._rinv, self._cinv = best
             self._pattern = None
@@ -178,6 +165,28 @@ class LinearSolver:
             x, _ = _getrs(self._lu[0], self._lu[1], b)
             return x
         return self._lu.solve(b)
+
+
+def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix, csr: sp.csr_matrix) -> Iterator[np.ndarray]:
+    """Candidate pairings of columns with rows (the row paired with each column), best guesses first:
+    the given one when the diagonal is full, each column's largest entry when those rows differ, a
+    maximum bipartite matching."""
+    n = csc.shape[0]
+    on = coo.row == coo.col
+    if np.count_nonzero(np.bincount(coo.row[on], minlength=n)) == n:
+        yield np.arange(n)
+    counts = np.diff(csc.indptr)
+    if (counts > 0).all():
+        size = np.abs(csc.data)
+        col = np.repeat(np.arange(n), counts)
+        top = size == np.maximum.reduceat(size, csc.indptr[:-1])[col]
+        _, first = np.unique(col[top], return_index=True)
+        largest = csc.indices[np.flatnonzero(top)[first]].astype(np.int64)
+        if len(np.unique(largest)) == n:
+            yield largest
+    match = maximum_bipartite_matching(csr, perm_type="row")
+    if len(match) == n and (match >= 0).all():
+        yield np.asarray(match, dtype=np.int64)
 
 
 class _TridiagonalLU:
