@@ -16,7 +16,8 @@ from .components import Component, ModelError
 from .ports import Power, PortRef
 
 
-_PORTS: dict[tuple[int, str | None], Power] = {}
+#: the port declarations b1, b2, ... of junctions of each domain (shared by all junctions)
+_PORTS: dict[str | None, list[Power]] = {}
 
 
 class Junction(Component):
@@ -44,11 +45,15 @@ class Junction(Component):
 
     def add_bond_position(self) -> Power:
         """Add one bond position to the junction and return its port declaration."""
-        key = (len(self._ports) + 1, self._domain)
-        spec = _PORTS.get(key)
-        if spec is None:
-            spec = _PORTS[key] = Power(f"b{key[0]}", self._domain)
-        self._ports.append(spec)
+        ports = self._ports
+        shared = _PORTS.get(self._domain)
+        if shared is None:
+            shared = _PORTS[self._domain] = []
+        k = len(ports)
+        while len(shared) <= k:
+            shared.append(Power(f"b{len(shared) + 1}", self._domain))
+        spec = shared[k]
+        ports.append(spec)
         return spec
 
     def __getattr__(self, name: str) -> PortRef:

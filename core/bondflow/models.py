@@ -55,28 +55,33 @@ class Model:
         self.name = name
         self.parent: Model | None = None
         self.children: dict[str, Component | Model] = {}
-        # the connections as parallel lists of both ends' owner, port name and port spec (the owner
+        # the connections as one flat list of both ends' owner, port name and port spec (the owner
         # may be a word model, whose exposed port flattening resolves): no objects per bond (a 10,000-stage model makes 40,000 of them, and
         # the cyclic garbage collector's passes over such objects cost more than making them)
-        self._ends: tuple[list[Any], list[str], list[Any], list[Any], list[str], list[Any]] = \
-            ([], [], [], [], [], [])
+        self._ends: list[Any] = []  # per connection: from-owner, name, spec, to-owner, name, spec
         self.exposed: dict[str, PortRef] = {}
 
     # ----- building -------------------------------------------------------------------------
     def add(self, name: str, child: "Component | Model") -> Any:
         """Add ``child`` under ``name`` and return it."""
+        children = self.children
+        if type(name) is not str or not name.isidentifier() or name in children \
+                or not isinstance(child, (Component, Model)) or child.parent is not None:
+            self._refuse(name, child)
+        child.name = name
+        child.parent = self
+        children[name] = child
+        return child
+
+    def _refuse(self, name: Any, child: Any) -> None:
+        """The error for a child that :meth:`add` cannot take."""
         if not isinstance(name, str) or not name.isidentifier():
             raise ModelError(f"{self._where()}: child name {name!r} must be an identifier")
         if name in self.children:
             raise ModelError(f"{self._where()}: there is already a child named {name!r}")
         if not isinstance(child, (Component, Model)):
             raise ModelError(f"{self._where()}: {name!r} must be a component or a model, got {child!r}")
-        if child.parent is not None:
-            raise ModelError(f"{self._where()}: {child!r} already belongs to {child.parent!r}")
-        child.name = name
-        child.parent = self
-        self.children[name] = child
-        return child
+        raise ModelError(f"{self._where()}: {child!r} already belongs to {child.parent!r}")
 
     def _port(self, x: Any, role: str) -> PortRef:
         if isinstance(x, Junction):
@@ -118,19 +123,13 @@ class Model:
                 # two flanges joined directly share their velocity: a node of two, not a bond
                 self.node(pa, pb)
                 return
-        ends = self._ends
-        ends[0].append(oa)
-        ends[1].append(na)
-        ends[2].append(sa)
-        ends[3].append(ob)
-        ends[4].append(nb)
-        ends[5].append(sb)
+        self._ends.extend((oa, na, sa, ob, nb, sb))
 
     @property
     def connections(self) -> list[tuple[PortRef, PortRef]]:
         """The bonds and signal links made here, as (from, to) port pairs, in the order made."""
-        oa, na, sa, ob, nb, sb = self._ends
-        return [(PortRef(*x), PortRef(*y)) for x, y in zip(zip(oa, na, sa), zip(ob, nb, sb))]
+        e = self._ends
+        return [(PortRef(*e[k:k + 3]), PortRef(*e[k + 3:k + 6])) for k in range(0, len(e), 6)]
 
     def node(self, *ports: PortRef, name: str | None = None) -> Junction:
         """Join several power ports at one point: a 0-junction where the domain's effort is common

@@ -149,7 +149,8 @@ def flatten(root: Model) -> Flat:
     index_get = index.get
     kind_of = attrgetter("kind")
     for model in root.models():
-        oa, na, sa, ob, nb, sb = (list(x) for x in model._ends)
+        e = model._ends
+        oa, na, sa, ob, nb, sb = (e[k::6] for k in range(6))
         if not oa:
             continue
         # ends at a word model's exposed port: the leaf port behind it
