@@ -32,11 +32,11 @@ class Junction(Component):
 
     def __init__(self, name: str | None = None, /, *, domain: str | None = None):
         super().__init__(name)
-        self._ports: list[Power] = []
+        self._bonds = 0  # bond positions b1 .. b<_bonds>: the first _bonds of _PORTS[domain]
         self._domain = domain
 
     def port_specs(self) -> tuple[Power, ...]:
-        return tuple(self._ports)
+        return tuple(_PORTS[self._domain][:self._bonds]) if self._bonds else ()
 
     def new_port(self) -> PortRef:
         """Add one bond position to the junction and return it."""
@@ -45,21 +45,19 @@ class Junction(Component):
 
     def add_bond_position(self) -> Power:
         """Add one bond position to the junction and return its port declaration."""
-        ports = self._ports
         shared = _PORTS.get(self._domain)
         if shared is None:
             shared = _PORTS[self._domain] = []
-        k = len(ports)
+        k = self._bonds
         while len(shared) <= k:
             shared.append(Power(f"b{len(shared) + 1}", self._domain))
-        spec = shared[k]
-        ports.append(spec)
-        return spec
+        self._bonds = k + 1
+        return shared[k]
 
     def __getattr__(self, name: str) -> PortRef:
         if name.startswith("_"):
             raise AttributeError(name)
-        for p in self._ports:
+        for p in self.port_specs():
             if p.name == name:
                 return PortRef(self, name)
         raise AttributeError(f"junction {self.path or ''} has no port {name!r}; connect the junction itself "
