@@ -18,6 +18,8 @@ from .ports import Power, PortRef
 
 #: the port declarations b1, b2, ... of junctions of each domain (shared by all junctions)
 _PORTS: dict[str | None, list[Power]] = {}
+#: ... and their prefixes: _PREFIXES[domain][k] is the port tuple of a junction with k bonds
+_PREFIXES: dict[str | None, list[tuple[Power, ...]]] = {}
 
 
 class Junction(Component):
@@ -36,7 +38,7 @@ class Junction(Component):
         self._domain = domain
 
     def port_specs(self) -> tuple[Power, ...]:
-        return tuple(_PORTS[self._domain][:self._bonds]) if self._bonds else ()
+        return _PREFIXES[self._domain][self._bonds] if self._bonds else ()
 
     def new_port(self) -> PortRef:
         """Add one bond position to the junction and return it."""
@@ -48,9 +50,11 @@ class Junction(Component):
         shared = _PORTS.get(self._domain)
         if shared is None:
             shared = _PORTS[self._domain] = []
+            _PREFIXES[self._domain] = [()]
         k = self._bonds
         while len(shared) <= k:
             shared.append(Power(f"b{len(shared) + 1}", self._domain))
+            _PREFIXES[self._domain].append(tuple(shared))
         self._bonds = k + 1
         return shared[k]
 
