@@ -73,6 +73,7 @@ def measure(N: int, eliminate: bool, fl: float) -> tuple:
 def main() -> None:
     load0 = os.getloadavg()[0]
     kernels._CACHE.clear()
+    os.environ["BONDFLOW_CACHE_DIR"] = "off"  # cold: derived, not read from the disk cache
     cold, _ = timed(lambda: rc_ladder_model(10).compile())
     rows: dict[bool, list] = {False: [], True: []}
     for N in SIZES:

@@ -29,6 +29,7 @@ Published totals of other tools are other machines and say so.
 
 from __future__ import annotations
 
+import os
 import statistics
 import subprocess
 import sys
@@ -157,6 +158,7 @@ def bgt_point(N: int, limit: float = BGT_LIMIT) -> dict[str, Any]:
 def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print) -> dict[str, Any]:
     """All series; a dict for JSON and :func:`benchmarks.report.plot_scaling`."""
     kernels._CACHE.clear()
+    os.environ["BONDFLOW_CACHE_DIR"] = "off"  # cold: derived, not read from the disk cache
     t = time.perf_counter()
     rc_ladder_model(10).compile()
     cold = time.perf_counter() - t

@@ -7,11 +7,25 @@ derivatives; the nonzero ones are turned into Python source (sympy's NumPy
 printer after common-subexpression elimination) that evaluates all N
 instances at once on arrays of shape (m, N). The source is kept, so a kernel
 pickles by its text and rebuilds in a worker process.
+
+Derived kernels are also kept on disk between processes (the derivation of a
+beam element takes seconds): in ``$BONDFLOW_CACHE_DIR``, else
+``$XDG_CACHE_HOME/bondflow/kernels``, else ``~/.cache/bondflow/kernels``;
+``BONDFLOW_CACHE_DIR=off`` turns that off. An entry is found by the component
+type and a fingerprint of the source files of the packages that define the
+class and its bases, of bondflow itself, and of the sympy and Python versions,
+so editing a component's package derives its kernels again.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import sys
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -42,7 +56,9 @@ def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list
     """Source of ``def name(t, V, D, P, M, N)`` returning an array (len(outputs), N)."""
     printer = _Printer({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
     lines = [f"def {name}({', '.join(args)}):", *("    " + u for u in unpack)]
-    subexprs, reduced = sympy.cse(outputs, symbols=sympy.numbered_symbols("_c"), optimizations="basic")
+    # no pre-optimizations: "basic" adds factor_terms, which took half of a beam element's derivation and
+    # made its kernels slower to evaluate (bondflow: 538 -> 481 us a residual of the rotating beam)
+    subexprs, reduced = sympy.cse(outputs, symbols=sympy.numbered_symbols("_c"))
     for sym, expr in subexprs:
         lines.append(f"    {sym} = {printer.doprint(expr)}")
     lines.append(f"    out = numpy.empty(({len(outputs)}, N))")
@@ -110,7 +126,7 @@ class Kernel:
                                  f"{sorted(map(str, stray))}")
         self.n_eq = len(eqs)
         self.equations = tuple(str(e) for e in eqs)
-        self.symbolic = tuple(eqs)
+        self._symbolic: tuple[sympy.Expr, ...] | None = tuple(eqs)
         jy, jyp, jexprs = [], [], []
         for i, e in enumerate(eqs):
             for j, v in enumerate(s.local):
@@ -163,16 +179,44 @@ class Kernel:
         self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]
         self.events: Callable[..., np.ndarray] = namespace["events"]
 
+    @property
+    def symbolic(self) -> tuple[sympy.Expr, ...]:
+        """The residuals as sympy expressions (parsed again from ``equations`` after unpickling)."""
+        if self._symbolic is None:
+            self._symbolic = tuple(sympy.sympify(e) for e in self.equations)
+        return self._symbolic
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        for k in ("residual", "jacobian", "events", "symbolic"):
+        for k in ("residual", "jacobian", "events", "_symbolic"):
             state.pop(k, None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self.symbolic = tuple(sympy.sympify(e) for e in self.equations)
+        self._symbolic = None
         self._build()
+
+    def to_json(self) -> str:
+        """The kernel as JSON (what the disk cache keeps)."""
+        state = self.__getstate__()
+        state["local"] = [[lv.name, lv.kind, lv.port, lv.index] for lv in self.local]
+        return json.dumps({"format": _FORMAT, **state})
+
+    @classmethod
+    def from_json(cls, text: str) -> "Kernel":
+        state = json.loads(text)
+        if state.pop("format", None) != _FORMAT:
+            raise ValueError("another kernel format")
+        state["local"] = tuple(LocalVar(*x) for x in state["local"])
+        for key in ("state_local", "params", "modes", "linear", "event_directions"):
+            state[key] = tuple(state[key])
+        for key in ("jac_y", "jac_yp"):
+            state[key] = tuple(tuple(x) for x in state[key])
+        state["equations"] = tuple(state["equations"])
+        k = cls.__new__(cls)
+        k.__setstate__(state)
+        return k
 
 
 _CACHE: dict[Any, Kernel] = {}
@@ -183,9 +227,82 @@ def type_key(comp: Component, sizes: tuple[int, ...]) -> Any:
 
 
 def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
-    """The kernel of ``comp``'s type, derived once per process and cached."""
+    """The kernel of ``comp``'s type: derived once per process (or read from the disk cache) and kept."""
     key = type_key(comp, sizes)
     k = _CACHE.get(key)
     if k is None:
-        k = _CACHE[key] = Kernel(comp, sizes)
+        k = _CACHE[key] = _from_disk_or_derived(comp, sizes)
     return k
+
+
+#: bumped whenever the derivation or the stored fields change
+_FORMAT = 1
+_FINGERPRINTS: dict[str, str | None] = {}
+
+
+def cache_dir() -> Path | None:
+    """The disk cache's folder, or None when it is off (``BONDFLOW_CACHE_DIR=off``)."""
+    env = os.environ.get("BONDFLOW_CACHE_DIR")
+    if env is not None:
+        return None if env.strip().lower() in ("", "off", "0", "no", "false") else Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "bondflow" / "kernels"
+
+
+def _package_fingerprint(module_name: str) -> str | None:
+    """A hash of every source file of the top-level package holding ``module_name`` (None: no files)."""
+    top = module_name.split(".")[0]
+    if top not in _FINGERPRINTS:
+        mod = sys.modules.get(top)
+        roots = list(getattr(mod, "__path__", None) or []) or ([mod.__file__] if getattr(mod, "__file__", None) else [])
+        h = hashlib.sha256()
+        found = False
+        try:
+            for root in map(Path, roots):
+                for f in (sorted(root.rglob("*.py")) if root.is_dir() else [root]):
+                    h.update(str(f.relative_to(root) if root.is_dir() else f.name).encode() + b"\0")
+                    h.update(f.read_bytes())
+                    found = True
+        except OSError:
+            found = False
+        _FINGERPRINTS[top] = h.hexdigest() if found else None
+    return _FINGERPRINTS[top]
+
+
+def _disk_key(comp: Component, sizes: tuple[int, ...]) -> str | None:
+    cls = type(comp)
+    if "<locals>" in cls.__qualname__:
+        return None  # a class made in a function may close over its variables: its source does not fix it
+    parts = [f"format {_FORMAT}", f"python {sys.version_info[0]}.{sys.version_info[1]}", f"sympy {sympy.__version__}"]
+    for name in sorted({"bondflow", *(k.__module__ for k in cls.__mro__ if k.__module__ != "builtins")}):
+        fp = _package_fingerprint(name)
+        if fp is None:
+            return None  # a class without source files on disk (made at run time): not cached
+        parts.append(f"{name.split('.')[0]} {fp}")
+    options = repr(comp.options())
+    if " at 0x" in options:
+        return None  # options that print an object's address differ between processes
+    parts += [f"{cls.__module__}.{cls.__qualname__}", repr(sorted(comp.active_effects)), repr(sizes), options]
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+def _from_disk_or_derived(comp: Component, sizes: tuple[int, ...]) -> Kernel:
+    folder = cache_dir()
+    key = _disk_key(comp, sizes) if folder is not None else None
+    if key is None:
+        return Kernel(comp, sizes)
+    path = folder / f"{key}.json"
+    try:
+        return Kernel.from_json(path.read_text())
+    except (OSError, ValueError, KeyError, TypeError, SyntaxError):
+        pass  # absent, unreadable, or from another format: derive it again
+    kernel = Kernel(comp, sizes)
+    try:  # written to a temporary file first, so that a reader never sees half an entry
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(kernel.to_json())
+        os.replace(tmp, path)
+    except OSError:
+        pass  # a read-only or full disk: the kernel still works, it is only not kept
+    return kernel
