@@ -151,6 +151,17 @@ def test_random_passive_network_never_gains_energy_many(spec):
     event(check_network(spec))
 
 
+def test_a_symmetric_bridge_whose_bridge_current_is_roundoff_is_solved():
+    """Found by the slow sweep: two equal branches joined by resistors whose currents are zero by
+    symmetry, so each is a difference of equal efforts and carries roundoff (about 2e-15 A) above the
+    reference run's atol of 1e-13 times the convergence bound; Newton's corrections then stopped
+    shrinking, were taken for divergence, and the step fell to 3.5e-18 s at t = 4e-13 s."""
+    branch = [("0", [("C", 10.0 ** (-2 / 4), 1.0), ("R", 10.0 ** (-3 / 4), 0.5)]), ("0", [("R", 0.1, -0.5)])]
+    spec = ("0", [("1", [*branch, ("0", [("C", 10.0 ** (-2 / 4), 1.0), ("R", 10.0 ** (-3 / 4), 0.5)])]),
+                  ("1", [*branch, ("0", [("C", 10.0 ** (-2 / 4), 1.0)])])])
+    assert check_network(spec, log=None) == "solved"
+
+
 def test_a_pure_lc_loop_keeps_its_energy():
     """The lossless case the random trees rarely hit: C and I on a 1-junction,
     E must stay (BDF damps slightly: within 1e-4 over about 1.6 periods)."""

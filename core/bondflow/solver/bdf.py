@@ -34,6 +34,10 @@ MAX_NEWTON = 4
 NEWTON_TOL = 0.33
 #: Newton rate above which the iteration is declared divergent (DASSL, 0.9).
 MAX_RATE = 0.9
+#: With a matrix made at the current point, Newton corrections that stop shrinking while both are at
+#: most this (in the error weights: 1/33 of the 0.33 convergence bound) are roundoff, and the iteration
+#: is converged (bondflow; DASSL and IDA declare divergence).
+ROUNDOFF_NEWTON = 0.01
 #: Reference convergence rate that sets the cj-ratio window for reusing the
 #: iteration matrix: refactor when cj/cjold leaves [(1-x)/(1+x), (1+x)/(1-x)]
 #: = [0.6, 1.667] (DASSL ``XRATE`` = 0.25).
@@ -624,6 +628,12 @@ class BDF:
                 oldnrm = delnrm
             else:
                 rate = (delnrm / oldnrm) ** (1.0 / m)
+                if rate > MAX_RATE and self.jcalc == 0 and max(delnrm, oldnrm) <= ROUNDOFF_NEWTON:
+                    # corrections that stop shrinking far below the tolerance, with a matrix made at
+                    # this very point: roundoff, not divergence (bondflow; a variable that is a small
+                    # difference of large ones, e.g. a bridge current near zero, carries roundoff of
+                    # eps times the large ones, above a tight atol; the iteration has converged)
+                    return 0
                 if rate > MAX_RATE:
                     self._newton_why = f"diverging, rate {rate:.2f}"
                     self.dominant = self._dominant(delta, iw)
