@@ -208,6 +208,8 @@ def _port_table(cls: type) -> dict[str, PortSpec]:
         fixed = cls.port_specs is Component.port_specs
         entry = _PORT_TABLES[cls] = (cls.ports, {p.name: p for p in cls.ports} if fixed else {})
     return entry[1]
+
+
 #: each class's default effects, checked once (a frozenset shared by its instances)
 _DEFAULT_EFFECTS: dict[tuple[type, tuple[str, ...]], frozenset[str]] = {}
 
@@ -373,7 +375,7 @@ class Component:
         return tree_path(self)
 
     def __getattr__(self, name: str) -> PortRef:
-        if name[0] == "_":
+        if name[:1] == "_":
             raise AttributeError(name)
         return self._port_ref(name)
 

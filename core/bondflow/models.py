@@ -56,8 +56,9 @@ class Model:
         self.parent: Model | None = None
         self.children: dict[str, Component | Model] = {}
         # the connections as one flat list of both ends' owner, port name and port spec (the owner
-        # may be a word model, whose exposed port flattening resolves): no objects per bond (a 10,000-stage model makes 40,000 of them, and
-        # the cyclic garbage collector's passes over such objects cost more than making them)
+        # may be a word model, whose exposed port flattening resolves): no objects per bond (a
+        # 10,000-stage model makes 40,000 bonds, and the cyclic garbage collector's passes over
+        # objects made per bond cost more than making them)
         self._ends: list[Any] = []  # per connection: from-owner, name, spec, to-owner, name, spec
         self.exposed: dict[str, PortRef] = {}
 
