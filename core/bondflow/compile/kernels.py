@@ -237,7 +237,7 @@ def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
 
 #: bumped whenever the derivation or the stored fields change
 _FORMAT = 1
-_FINGERPRINTS: dict[str, str | None] = {}
+_FINGERPRINTS: dict[str, tuple[tuple, str]] = {}  # top-level package -> (files' sizes and times, hash)
 
 
 def cache_dir() -> Path | None:
@@ -250,23 +250,34 @@ def cache_dir() -> Path | None:
 
 
 def _package_fingerprint(module_name: str) -> str | None:
-    """A hash of every source file of the top-level package holding ``module_name`` (None: no files)."""
+    """A hash of every source file of the top-level package holding ``module_name`` (None: no files).
+
+    Asked once per component type and process (a kernel found in memory is not looked up on disk);
+    the files' sizes and times are checked each time, so a module edited and reloaded in a running
+    session is hashed again."""
     top = module_name.split(".")[0]
-    if top not in _FINGERPRINTS:
-        mod = sys.modules.get(top)
-        roots = list(getattr(mod, "__path__", None) or []) or ([mod.__file__] if getattr(mod, "__file__", None) else [])
-        h = hashlib.sha256()
-        found = False
-        try:
-            for root in map(Path, roots):
-                for f in (sorted(root.rglob("*.py")) if root.is_dir() else [root]):
-                    h.update(str(f.relative_to(root) if root.is_dir() else f.name).encode() + b"\0")
-                    h.update(f.read_bytes())
-                    found = True
-        except OSError:
-            found = False
-        _FINGERPRINTS[top] = h.hexdigest() if found else None
-    return _FINGERPRINTS[top]
+    mod = sys.modules.get(top)
+    roots = list(getattr(mod, "__path__", None) or []) or ([mod.__file__] if getattr(mod, "__file__", None) else [])
+    try:
+        files = [(root, f) for root in map(Path, roots)
+                 for f in (sorted(root.rglob("*.py")) if root.is_dir() else [root])]
+        stamp = tuple((str(f), st.st_size, st.st_mtime_ns) for _, f in files for st in [f.stat()])
+    except OSError:
+        return None
+    if not files:
+        return None
+    known = _FINGERPRINTS.get(top)
+    if known is not None and known[0] == stamp:
+        return known[1]
+    h = hashlib.sha256()
+    try:
+        for root, f in files:
+            h.update(str(f.relative_to(root) if root.is_dir() else f.name).encode() + b"\0")
+            h.update(f.read_bytes())
+    except OSError:
+        return None
+    _FINGERPRINTS[top] = (stamp, h.hexdigest())
+    return _FINGERPRINTS[top][1]
 
 
 def _disk_key(comp: Component, sizes: tuple[int, ...]) -> str | None:

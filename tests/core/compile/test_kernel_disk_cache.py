@@ -80,6 +80,16 @@ def test_editing_the_components_package_derives_its_kernel_again(package):
     assert len(list(cache.glob("*.json"))) == 2
 
 
+def test_a_module_edited_and_reloaded_in_a_running_session_is_derived_again(package):
+    write, cache = package
+    first = kernels.kernel_for(write(2)(), (1,))
+    remembered = dict(kernels._FINGERPRINTS)  # the running session's hash of the files as they were
+    spring = write(17)  # another size, so that a coarse file clock cannot hide the edit
+    kernels._FINGERPRINTS.update(remembered)
+    second = kernels.kernel_for(spring(), (1,))
+    assert "2*" in first.equations[1] and "17*" in second.equations[1]
+
+
 def test_a_corrupt_entry_is_derived_again_and_replaced(package):
     write, cache = package
     spring = write(2)
