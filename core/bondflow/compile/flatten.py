@@ -9,7 +9,7 @@ bonds and junctions tie together.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import chain
+from itertools import chain, compress
 from typing import Any
 from operator import attrgetter
 
@@ -179,9 +179,10 @@ def flatten(root: Model) -> Flat:
                 if key in flat.signal_src:
                     raise ModelError(f"signal input {rb.path} is linked twice")
                 flat.signal_src[key] = (ia[k], na[k])
-            for x in (ia, na, ib, nb):
-                for k in reversed(links):
-                    del x[k]
+            keep = [True] * len(ia)
+            for k in links:
+                keep[k] = False
+            ia, na, ib, nb = (list(compress(x, keep)) for x in (ia, na, ib, nb))
         tails.extend([pid0[i] + pos_of[i][name] for i, name in zip(ia, na)])
         heads.extend([pid0[i] + pos_of[i][name] for i, name in zip(ib, nb)])
     tail_a = np.asarray(tails, dtype=np.int64)
