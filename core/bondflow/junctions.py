@@ -18,8 +18,8 @@ from .ports import Power, PortRef
 
 #: the port declarations b1, b2, ... of junctions of each domain (shared by all junctions)
 _PORTS: dict[str | None, list[Power]] = {}
-#: ... and their prefixes: _PREFIXES[domain][k] is the port tuple of a junction with k bonds
-_PREFIXES: dict[str | None, list[tuple[Power, ...]]] = {}
+#: ... and the port tuples of junctions with k bonds, made as asked for: (domain, k) -> the first k
+_PREFIXES: dict[tuple[str | None, int], tuple[Power, ...]] = {}
 
 
 class Junction(Component):
@@ -38,7 +38,11 @@ class Junction(Component):
         self._domain = domain
 
     def port_specs(self) -> tuple[Power, ...]:
-        return _PREFIXES[self._domain][self._bonds] if self._bonds else ()
+        key = (self._domain, self._bonds)
+        specs = _PREFIXES.get(key)
+        if specs is None:
+            specs = _PREFIXES[key] = tuple(_PORTS[self._domain][:self._bonds]) if self._bonds else ()
+        return specs
 
     def new_port(self) -> PortRef:
         """Add one bond position to the junction and return it."""
@@ -50,11 +54,9 @@ class Junction(Component):
         shared = _PORTS.get(self._domain)
         if shared is None:
             shared = _PORTS[self._domain] = []
-            _PREFIXES[self._domain] = [()]
         k = self._bonds
         while len(shared) <= k:
             shared.append(Power(f"b{len(shared) + 1}", self._domain))
-            _PREFIXES[self._domain].append(tuple(shared))
         self._bonds = k + 1
         return shared[k]
 
