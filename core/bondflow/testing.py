@@ -48,7 +48,6 @@ Jacobians with finite differences.
 
 from __future__ import annotations
 
-import itertools
 import math
 import re
 from dataclasses import dataclass, field

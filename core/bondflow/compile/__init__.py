@@ -20,11 +20,10 @@ import scipy.sparse as sp
 
 from ..components import Component, ModelError
 from ..models import Model
-from ..ports import Power
 from ..units import fill_placeholders, simplify_unit
 from .aliases import eliminate as eliminate_aliases
 from .flatten import Flat, flatten
-from .kernels import Kernel, kernel_for
+from .kernels import kernel_for
 from .structure import StructuralError, analyse
 from .system import CompiledDAE, Group
 

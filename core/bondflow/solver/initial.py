@@ -190,7 +190,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             ja = jr[:, cols_a]
             wd = weights(y, cols_d)
             wa = weights(y, cols_a)
-            nd, na, nr = len(cols_d), len(cols_a), len(rows)
+            nd, na = len(cols_d), len(cols_a)
             # min ||W_d dy_d||^2 (+ a much cheaper ||W_a dy_a||^2) s.t. J_d dy_d + J_a dy_a = -r, as the
             # minimum-norm solution in scaled unknowns z = W dy; scaling the columns keeps it well
             # conditioned where a KKT matrix with W^2 in it is not

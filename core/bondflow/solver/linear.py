@@ -51,6 +51,8 @@ class LinearSolver:
         # (its CSC indptr and indices) where each stored entry goes in the band storage
         self._rows: np.ndarray | None = None
         self._cols: np.ndarray | None = None
+        self._rinv: np.ndarray | None = None  # position of each row / column in the band order
+        self._cinv: np.ndarray | None = None
         self._kl = self._ku = 0
         self._pattern: tuple[np.ndarray, np.ndarray] | None = None
         self._where: np.ndarray | None = None
@@ -98,6 +100,8 @@ class LinearSolver:
         n = csc.shape[0]
         self._rows = None
         self.method = "superlu"
+        if n < 3:
+            return  # (a sparse solver forced on a tiny system)
         coo, csr = csc.tocoo(), csc.tocsr()
         best = None
         for match in _pairings(csc, coo, csr):

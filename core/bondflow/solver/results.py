@@ -304,7 +304,6 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                          max(CHATTER_WINDOW * span, 1000 * root_tolerance(t_end, 0.0)))
     y = np.array(dae.y0, dtype=float)
     yp = np.array(dae.yp0, dtype=float)
-    t = t0
     try:
         try:
             y, yp = do_init(t0, y, yp)
