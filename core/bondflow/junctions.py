@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from .components import Component, ModelError
+from .components import _NO_DOMAINS, Component, ModelError
 from .ports import Power, PortRef
 
 
@@ -20,6 +20,7 @@ from .ports import Power, PortRef
 _PORTS: dict[str | None, list[Power]] = {}
 #: ... and the port tuples of junctions with k bonds, made as asked for: (domain, k) -> the first k
 _PREFIXES: dict[tuple[str | None, int], tuple[Power, ...]] = {}
+_NO_EFFECTS: frozenset[str] = frozenset()
 
 
 class Junction(Component):
@@ -33,7 +34,12 @@ class Junction(Component):
     kind: ClassVar[str] = ""
 
     def __init__(self, name: str | None = None, /, *, domain: str | None = None):
-        super().__init__(name)
+        # Component.__init__ for no effects, values or domain override, inline (once per junction)
+        self.name = name
+        self.parent = None
+        self._domains = _NO_DOMAINS
+        self.active_effects = _NO_EFFECTS
+        self.values = {}
         self._bonds = 0  # bond positions b1 .. b<_bonds>: the first _bonds of _PORTS[domain]
         self._domain = domain
 

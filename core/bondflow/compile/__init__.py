@@ -27,6 +27,9 @@ from .kernels import kernel_for
 from .structure import StructuralError, analyse
 from .system import CompiledDAE, Group
 
+#: a value not given (distinct from any value a user can give)
+_ABSENT = object()
+
 __all__ = ["compile_model", "CompiledDAE", "StructuralError"]
 
 
@@ -98,9 +101,9 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     # junction equalities (pairs) and balances (rows), vectorised over all junction ports
     is_j_a = np.asarray(is_j, dtype=bool)
     junctions: list[int] = np.flatnonzero(is_j_a).tolist()
-    bare = [i for i in junctions if leaf_pid0[i] < 0]
-    if bare:
-        raise ModelError(f"junction {paths[bare[0]]} has no bonds")
+    bare = np.flatnonzero(is_j_a & (leaf_pid0 < 0))
+    if len(bare):
+        raise ModelError(f"junction {paths[int(bare[0])]} has no bonds")
     junction_of_leaf = np.full(len(leaves), -1, dtype=np.int64)
     junction_of_leaf[junctions] = np.arange(len(junctions))
     jp_pid_a = np.flatnonzero(is_j_a[pid_leaf_a]) if len(pid_leaf_a) else np.zeros(0, dtype=np.int64)
@@ -169,12 +172,14 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     # ----- groups of one type ---------------------------------------------------------------
     # by class, effects, options and ports first (a loop over the leaves), then by the port sizes (arrays)
     by_decl: dict[Any, list[int]] = {}
+    no_options = Component.options
     for i, comp in enumerate(leaves):
         if is_j[i]:
             continue
         cls, specs_i = type(comp), specs_of[i]
         ports_key = None if specs_i is cls.ports else tuple([(s_.kind, s_.name) for s_ in specs_i])
-        by_decl.setdefault((cls, comp.active_effects, comp.options(), ports_key), []).append(i)
+        options = () if cls.options is no_options else comp.options()
+        by_decl.setdefault((cls, comp.active_effects, options, ports_key), []).append(i)
     by_type: dict[Any, list[int]] = {}
     for (cls, effects, options, _), members in by_decl.items():
         specs = specs_of[members[0]]
@@ -182,8 +187,11 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         n_power = sum(1 for s_ in specs if s_.kind == "power")
         if n_power:
             size_rows = sizes_pid[leaf_pid0[m_a][:, None] + np.arange(n_power)]  # (members, power ports)
-            rows_u, inv = np.unique(size_rows, axis=0, return_inverse=True)
-            inv = inv.reshape(-1)
+            if (size_rows == size_rows[0]).all():  # the common case, and far cheaper than unique rows
+                rows_u, inv = size_rows[:1], np.zeros(len(members), dtype=np.int64)
+            else:
+                rows_u, inv = np.unique(size_rows, axis=0, return_inverse=True)
+                inv = inv.reshape(-1)
         else:
             rows_u, inv = np.zeros((1, 0), dtype=np.int64), np.zeros(len(members), dtype=np.int64)
         for u, row_u in enumerate(rows_u.tolist()):
@@ -260,10 +268,26 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         def port_units(j: int, port_domains=port_domains) -> dict[str, tuple[str, str]]:
             return {name: (ds[j].effort_units[0], ds[j].flow_units[0]) for name, ds in port_domains.items()}
 
-        for j, i in enumerate(members):
-            comp = leaves[i]
-            if not comp.values:
+        # given values: floats (SI) by name for all instances at once, then the rest instance by instance
+        given = [leaves[i].values for i in members]
+        convert: set[int] = set()
+        for vname in set().union(*given):
+            if vname in prow_of:
+                target, r = P, prow_of[vname]
+            elif vname in row_of:
+                target, r = y_own, row_of[vname]
+            else:
+                continue  # a mode
+            raws = [v.get(vname, _ABSENT) for v in given]
+            is_float = np.array([isinstance(x, float) for x in raws], dtype=bool)
+            if is_float.all():
+                target[r] = raws
                 continue
+            at = np.flatnonzero(is_float).tolist()
+            target[r, at] = [raws[j] for j in at]
+            convert.update(j for j in np.flatnonzero(~is_float).tolist() if raws[j] is not _ABSENT)
+        for j in sorted(convert):
+            comp = leaves[members[j]]
             for vname, raw in comp.values.items():
                 if vname in prow_of:
                     decl, target, r = decls_p[vname], P, prow_of[vname]
@@ -271,9 +295,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
                     decl, target, r = decls_s[row_of[vname]], y_own, row_of[vname]
                 else:
                     continue  # a mode
-                if isinstance(raw, float):
-                    target[r, j] = raw
-                else:
+                if not isinstance(raw, float):
                     ukey = (decl.unit, tuple(flat.pid_domain[port_pids[sp_.name][j]].name for sp_ in power_specs))
                     unit = unit_cache.get(ukey)
                     if unit is None:

@@ -17,10 +17,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from ..components import Component, ModelError
-from ..junctions import Junction
+from ..components import _DECLARED_PORTS, Component, ModelError
+from ..junctions import _PREFIXES, Junction
 from ..models import Model
 from ..ports import Domain, PortRef, Power, get_domain
+
+_JUNCTION_PORTS = Junction.port_specs
 
 
 @dataclass
@@ -79,25 +81,51 @@ def _positions(items: list[Any], value: Any) -> list[int]:
         out.append(k)
 
 
-def _leaves(model: Model, prefix: str, leaves: list[Component], paths: list[str]) -> None:
-    """Leaves below ``model`` depth first, with their dotted paths (as :func:`tree_path` gives them)."""
-    for name, child in model.children.items():
+def _leaves(model: Model, prefix: str, leaves: list[Component], paths: list[str], models: list[Model]) -> None:
+    """Leaves below ``model`` depth first, with their dotted paths (as :func:`tree_path` gives them), and
+    the word models (``model`` first)."""
+    models.append(model)
+    children = model.children
+    if not any(issubclass(t, Model) for t in set(map(type, children.values()))):
+        leaves.extend(children.values())
+        paths.extend([prefix + name for name in children])
+        return
+    for name, child in children.items():
         if isinstance(child, Model):
-            _leaves(child, f"{prefix}{name}.", leaves, paths)
+            _leaves(child, f"{prefix}{name}.", leaves, paths, models)
         else:
             leaves.append(child)
             paths.append(prefix + name)
 
 
+def _port_specs(leaves: list[Component], types: list[type]) -> list[tuple]:
+    """Each leaf's ``port_specs()``; for the classes that keep the declared ports or the junctions' own
+    method, read without the call (once per leaf of a large model)."""
+    declared = {t for t in set(types) if t.port_specs is _DECLARED_PORTS}
+    junction = {t for t in set(types) if t.port_specs is _JUNCTION_PORTS}
+    if not junction:
+        return [c.ports if t in declared and not c._domains else c.port_specs() for c, t in zip(leaves, types)]
+    prefixes = _PREFIXES
+    return [c.ports if t in declared and not c._domains else
+            (prefixes.get((c._domain, c._bonds)) or c.port_specs() if t in junction else c.port_specs())
+            for c, t in zip(leaves, types)]
+
+
 def flatten(root: Model) -> Flat:
     leaves: list[Component] = []
     paths: list[str] = []
-    _leaves(root, f"{root.path}." if root.path else "", leaves, paths)
+    models: list[Model] = []
+    _leaves(root, f"{root.path}." if root.path else "", leaves, paths, models)
     flat = Flat(leaves, paths)
-    index = {id(c): i for i, c in enumerate(leaves)}
+    # a leaf's index from its owner's id: a sorted array searched (a dict of 40,000 ids costs more)
+    leaf_ids = np.fromiter(map(id, leaves), dtype=np.uint64, count=len(leaves))
+    id_order = np.argsort(leaf_ids)
+    sorted_ids = leaf_ids[id_order]
     pid_leaf, pid_name, pid_spec = flat.pid_leaf, flat.pid_name, flat.pid_spec
-    flat.is_junction = is_j = [isinstance(c, Junction) for c in leaves]
-    flat.specs = specs_of = [c.port_specs() for c in leaves]
+    types = list(map(type, leaves))
+    junction_types = {t for t in set(types) if issubclass(t, Junction)}
+    flat.is_junction = is_j = [t in junction_types for t in types]
+    flat.specs = specs_of = _port_specs(leaves, types)
     # power-port ids: consecutive per leaf, in the order of its specs; a port's id is its leaf's first id
     # plus its position among the leaf's power ports, from one table per spec tuple (shared by the
     # instances of a class) or, for junctions (all of whose ports are power ports), one table of the
@@ -138,17 +166,21 @@ def flatten(root: Model) -> Flat:
     pid_name.extend([spec.name for spec in pid_spec])
     n_pid = len(pid_leaf)
 
-    def leaf_of(ref: PortRef, model: Model) -> int:
-        i = index.get(id(ref.owner))
-        if i is None:
+    def leaf_index(model: Model, owners: list[Any], names: list[str], specs: list[Any]) -> np.ndarray:
+        """The leaf index of each owner (a component of this tree)."""
+        ids = np.fromiter(map(id, owners), dtype=np.uint64, count=len(owners))
+        at = np.minimum(np.searchsorted(sorted_ids, ids), max(len(sorted_ids) - 1, 0))
+        found = sorted_ids[at] == ids if len(sorted_ids) else np.zeros(len(ids), dtype=bool)
+        if not found.all():
+            k = int(np.flatnonzero(~found)[0])
+            ref = PortRef(owners[k], names[k], specs[k])
             raise ModelError(f"model {model.path or model.name or 'root'}: port {ref.path} belongs to "
                              f"{ref.owner!r}, which was never added to the model (use model.add)")
-        return i
+        return id_order[at]
 
     tails, heads = flat.bond_tail, flat.bond_head
-    index_get = index.get
     kind_of = attrgetter("kind")
-    for model in root.models():
+    for model in models:
         e = model._ends
         oa, na, sa, ob, nb, sb = (e[k::6] for k in range(6))
         if not oa:
@@ -159,10 +191,7 @@ def flatten(root: Model) -> Flat:
                 for k in [k for k, o in enumerate(owners) if isinstance(o, Model)]:
                     r = _resolve(PortRef(owners[k], names[k]))
                     owners[k], names[k], specs[k] = r.owner, r.name, r.spec
-        ia, ib = list(map(index_get, map(id, oa))), list(map(index_get, map(id, ob)))
-        if None in ia or None in ib:
-            for o, n, s_ in (*zip(oa, na, sa), *zip(ob, nb, sb)):
-                leaf_of(PortRef(o, n, s_), model)
+        ia, ib = leaf_index(model, oa, na, sa).tolist(), leaf_index(model, ob, nb, sb).tolist()
         ka, kb = list(map(kind_of, sa)), list(map(kind_of, sb))
         links = sorted(set(_positions(ka, "signal")) | set(_positions(kb, "signal")))
         if links:

@@ -107,7 +107,17 @@ class CompiledDAE:
 
     # ----- sparsity -------------------------------------------------------------------------
     def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
-        """(rows, cols) of dF/dy and of dF/dy' entries (duplicates possible), in value order."""
+        """(rows, cols) of dF/dy and of dF/dy' entries (duplicates possible), in value order (read-only
+        arrays, made once)."""
+        made = self.__dict__.get("_coo")
+        if made is None:
+            made = self._coo = self._coo_patterns()
+            for rc in made:
+                for a in rc:
+                    a.flags.writeable = False
+        return made
+
+    def _coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
         ry, cy, rp, cp = [], [], [], []
         for g in self.groups:
             k, N = g.kernel, g.N
@@ -128,8 +138,7 @@ class CompiledDAE:
         (ry, cy), (rp, cp) = self.coo_patterns()
         self._pat_y = Pattern(self.n, ry, cy)
         self._pat_yp = Pattern(self.n, rp, cp)
-        self._pat_iter = Pattern(self.n, np.concatenate([ry, rp]), np.concatenate([cy, cp]))
-        self._n_y = len(ry)
+        self._pat_iter: Pattern | None = None  # made when first asked for (a reduced model never asks)
         for g in self.groups:
             k = g.kernel
             g.sign_y = np.array([g.S[j] for _, j in k.jac_y], dtype=float).reshape(len(k.jac_y), g.N)
@@ -168,6 +177,9 @@ class CompiledDAE:
     def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix:
         """dF/dy + c dF/dy', CSC (n, n), fixed pattern."""
         vy, vp = self._jac_values(t, y, yp)
+        if self._pat_iter is None:
+            (ry, cy), (rp, cp) = self.coo_patterns()
+            self._pat_iter = Pattern(self.n, np.concatenate([ry, rp]), np.concatenate([cy, cp]))
         return self._pat_iter.matrix(np.concatenate([vy, c * vp]))
 
     def iteration_matrix_dense(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:

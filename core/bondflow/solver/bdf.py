@@ -63,6 +63,9 @@ GROW_MAX, SHRINK_MIN, SHRINK_MAX = 2.0, 0.5, 0.9
 NEWTON_I2_SCALE = True
 I2_RELAX_STEPS = 20
 UROUND = float(np.finfo(float).eps)
+#: the cj-ratio window of XRATE
+_CJ_LO = (1.0 - XRATE) / (1.0 + XRATE)
+_CJ_HI = 1.0 / _CJ_LO
 #: alpha_s = -sum_{i=1..k} 1/i, the fixed-leading-coefficient part of cj (BCP 1996 sec. 5.2)
 _ALPHAS = [-sum(1.0 / i for i in range(1, k + 1)) for k in range(MAX_ORDER + 1)]
 
@@ -155,6 +158,9 @@ class BDF:
         self.fixed_step = False
         # work arrays, allocated once
         self.phi = np.zeros((MAX_ORDER + 2, n))
+        #: the rows of phi as views, so that a row update is one ufunc call (``phi[j] += x`` also
+        #: indexes phi twice and assigns the row back onto itself: ~1.5 us more at small n)
+        self._rows = list(self.phi)
         # method coefficients as Python lists: they are used one scalar at a
         # time, where numpy scalars cost ~10x a float
         self.psi = [0.0] * (MAX_ORDER + 1)
@@ -178,6 +184,14 @@ class BDF:
         self._iw_err_cur = self.iw
         #: predictor coefficients gamma_1..gamma_k of y'
         self._cpred = np.zeros(MAX_ORDER + 1)
+        #: per order k, the views the predictor reads: phi_0..phi_k, phi_1..phi_k, gamma_1..gamma_k
+        self._pred_views = [(self.phi[:k + 1], self.phi[1:k + 1], self._cpred[:k]) for k in range(MAX_ORDER + 1)]
+        #: alpha_0 and the error constant ck of the current coefficients, and the order they were made for
+        self._alpha0 = self._ck = 0.0
+        self._coef_k = -1
+        self._residual = dae.residual
+        #: below this size a dot product is a BLAS call (see _sumsq)
+        self._small = n < 2000
         #: Newton update coefficients of y, y', e (row 1 is cj)
         self._cz = np.ones((3, 1))
         self.restart(t, y, yp, h0)
@@ -214,6 +228,7 @@ class BDF:
         self.phi[:] = 0.0
         self.phi[0] = self.y
         self.psi[:] = [0.0] * (MAX_ORDER + 1)
+        self._coef_k = -1
         self.h_used = 0.0
         self.k_used = 0
 
@@ -280,7 +295,7 @@ class BDF:
         b = np.abs(y, out=self._buf)
         b *= self.rtol
         b += self.atol
-        np.divide(1.0, b, out=self.iw)
+        np.reciprocal(b, out=self.iw)  # (1.0 / b bit for bit, without converting the scalar)
         if self._exclude_i2:
             # the error-test weights: INDEX2 variables get weight 0
             np.multiply(self.iw, self._keep, out=self.iw_err)
@@ -339,13 +354,15 @@ class BDF:
         """
         ncf = nef = nsf = 0
         phi, psi, alpha, beta, gamma, sigma = self.phi, self.psi, self.alpha, self.beta, self.gamma, self.sigma
+        rows = self._rows
         cpred = self._cpred
         hmax, t_stop, kold = self.hmax, self.t_stop, self.kold
         has_i2 = self.has_i2
+        small = self._small
+        n = self.n
         # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
         # may be far away; IDA only asks that t + h != t)
         hmin = max(4.0 * UROUND * abs(self.t), 1e-280)
-        lo = (1.0 - XRATE) / (1.0 + XRATE)
         while True:
             t = self.t
             # keep within max_step and do not pass t_stop
@@ -383,18 +400,23 @@ class BDF:
                 psi[k] = temp1
                 cpred[:k] = gamma[1:kp1]
             alphas = _ALPHAS[k]
-            alpha0 = -sum(alpha[:k])
+            if kp1 >= ns or k != self._coef_k:
+                # (alpha changes only with the coefficients above)
+                alpha0 = -sum(alpha[:k])
+                ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
+                self._alpha0, self._ck, self._coef_k = alpha0, ck, k
+            else:
+                alpha0, ck = self._alpha0, self._ck
             cj = -alphas / h
             # DASSL: a rate estimate is only trusted for the cj it was made with
             if cj != self.cj:
                 self.s = 100.0
             self.cj = cj
-            ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
             ratio = cj / self.cjold
-            if ratio < lo or ratio > 1.0 / lo:
+            if ratio < _CJ_LO or ratio > _CJ_HI:
                 self.jcalc = -1
             for i in range(ns, kp1):
-                phi[i] *= beta[i]
+                np.multiply(rows[i], beta[i], out=rows[i])
             t_new = t + h
             # error-test weights: INDEX2 variables excluded (weights kept by
             # _set_weights) or scaled by h
@@ -421,26 +443,28 @@ class BDF:
             # (a single matrix product would be one call less but rounds
             # differently, and the step sequence of a stiff problem follows
             # its last bits)
-            g = cpred[:k]  # gamma_1..gamma_k, set with the coefficients
+            heads, tails, g = self._pred_views[k]  # phi_0..phi_k, phi_1..phi_k, gamma_1..gamma_k
             while True:
-                z = np.zeros((3, self.n))
-                np.add.reduce(phi[:kp1], axis=0, out=z[0])  # np.sum without its wrapper
-                np.dot(g, phi[1:kp1], out=z[1])
-                status = self._correct(t_new, z, cj)
+                z = np.zeros((3, n))
+                y, yp, e = z[0], z[1], z[2]
+                np.add.reduce(heads, axis=0, out=y)  # np.sum without its wrapper
+                np.dot(g, tails, out=yp)
+                status = self._correct(t_new, z, y, yp, cj)
                 if status == 1 and self.jcalc == 1:
                     self.jcalc = -1  # stale matrix: redo the step with a fresh one
                     continue
                 break
-            y, yp, e = z[0], z[1], z[2]
             self.e = e
             if status == 0:
                 # --- error estimates at orders k, k-1, k-2 (block 400) ---
-                n = self.n
                 w = self._w
                 if self.error_filter:
                     e, fphi = self._filtered(e, k)
+                    ephi = fphi
+                else:
+                    ephi = rows
                 np.multiply(e, iw_err, out=w)
-                enorm = math.sqrt(_sumsq(w) / n)
+                enorm = math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
                 erk = sigma[k] * enorm
                 terk = (k + 1) * erk
                 est = erk
@@ -448,17 +472,19 @@ class BDF:
                 terkm1 = 0.0
                 erkm1 = 0.0
                 if k > 1:
-                    delta = np.add(fphi[k] if self.error_filter else phi[k], e, out=self._d)
+                    delta = np.add(ephi[k], e, out=self._d)
                     np.multiply(delta, iw_err, out=w)
-                    erkm1 = sigma[k - 1] * math.sqrt(_sumsq(w) / n)
+                    erkm1 = sigma[k - 1] * math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
                     terkm1 = k * erkm1
                     if k > 2:
-                        delta += fphi[k - 1] if self.error_filter else phi[k - 1]
-                        np.multiply(delta, iw_err, out=w)
-                        erkm2 = sigma[k - 2] * math.sqrt(_sumsq(w) / n)
-                        terkm2 = (k - 1) * erkm2
-                        if max(terkm1, terkm2) <= terk:
-                            knew, est = k - 1, erkm1
+                        # (terkm2 matters only when terkm1 <= terk)
+                        if terkm1 <= terk:
+                            delta += ephi[k - 1]
+                            np.multiply(delta, iw_err, out=w)
+                            erkm2 = sigma[k - 2] * math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
+                            terkm2 = (k - 1) * erkm2
+                            if max(terkm1, terkm2) <= terk:
+                                knew, est = k - 1, erkm1
                     elif terkm1 <= 0.5 * terk:
                         knew, est = k - 1, erkm1
                 err = ck * enorm
@@ -469,7 +495,7 @@ class BDF:
             # --- failure: restore the history (block 600) ---
             self.phase = 1
             for i in range(ns, kp1):
-                phi[i] /= beta[i]
+                np.divide(rows[i], beta[i], out=rows[i])
             for i in range(1, kp1):
                 psi[i - 1] = psi[i] - h
             if status == 0:
@@ -534,20 +560,20 @@ class BDF:
         self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
         return np.ascontiguousarray(out[0]), self._fphi
 
-    def _correct(self, t: float, z: np.ndarray, cj: float) -> int:
+    def _correct(self, t: float, z: np.ndarray, y: np.ndarray, yp: np.ndarray, cj: float) -> int:
         """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred).
 
         ``z`` (3, n): the predicted y and y' and a zero correction e; updated
-        in place (e accumulates the corrections). Returns 0 converged, 1 not
-        converged, 2 singular matrix.
+        in place (e accumulates the corrections); ``y``, ``yp``: its first two
+        rows. Returns 0 converged, 1 not converged, 2 singular matrix.
         """
-        y, yp = z[0], z[1]
         self._newton_why = ""
-        residual = self.dae.residual
+        residual = self._residual
         n = self.n
         buf = self._buf
+        small = self._small
         b = np.multiply(y, self.iw, out=buf)
-        pnorm = math.sqrt(float(b.dot(b)) / n) if n < 2000 else math.sqrt(float(np.einsum("i,i->", b, b)) / n)
+        pnorm = math.sqrt((float(b.dot(b)) if small else _sumsq(b)) / n)
         self.nre += 1
         res = np.asarray(residual(t, y, yp), dtype=float)
         if self.jcalc == -1:
@@ -595,7 +621,6 @@ class BDF:
         cz = self._cz  # (3, 1): how a correction moves y, y' and e
         cz[1, 0] = cj
         tmp = self._tmp3
-        small = n < 2000
         stol = 100.0 * UROUND * pnorm
         m = 0
         oldnrm = 1.0
@@ -612,7 +637,7 @@ class BDF:
             z -= tmp
             b = np.multiply(delta, iw, out=buf)
             # not b @ b at large n: a threaded BLAS dot is slow on a loaded 2-core machine
-            delnrm = math.sqrt(float(b.dot(b)) / n) if small else math.sqrt(float(np.einsum("i,i->", b, b)) / n)
+            delnrm = math.sqrt((float(b.dot(b)) if small else _sumsq(b)) / n)
             if not math.isfinite(delnrm):
                 bad = ~np.isfinite(res)
                 if bad.any():
@@ -653,7 +678,7 @@ class BDF:
     def _accept(self, t_new: float, y: np.ndarray, yp: np.ndarray, h: float, k: int, knew: int,
                 est: float, terk: float, terkm1: float) -> None:
         """Blocks 500-595 of DDASTP: order and step for the next step, update phi."""
-        phi, e = self.phi, self.e
+        rows, e = self._rows, self.e
         kp1 = k + 1
         kdiff = k - self.kold
         kold = self.kold = k
@@ -678,7 +703,7 @@ class BDF:
                 if self.error_filter:
                     delta = np.subtract(self._e_est, self._fphi[kp1], out=self._d)
                 else:
-                    delta = np.subtract(e, phi[kp1], out=self._d)
+                    delta = np.subtract(e, rows[kp1], out=self._d)
                 erkp1 = self._wrms(delta, self._iw_err_cur) / (k + 2)
                 terkp1 = (k + 2) * erkp1
                 if k == 1:
@@ -698,13 +723,13 @@ class BDF:
             self.k, hnew = k, h
         self.h = hnew
         if kold < maxord:
-            phi[kp1] = e
-        phi[k] += e
+            np.copyto(rows[kp1], e)
+        np.add(rows[k], e, out=rows[k])
         # phi_j += phi_{j+1} for j = k-1 .. 0 (suffix sums; row by row, a
         # cumsum over the reversed view costs ~10 us at small n and makes
         # numpy buffer at large n)
         for j in range(k - 1, -1, -1):
-            phi[j] += phi[j + 1]
+            np.add(rows[j], rows[j + 1], out=rows[j])
         self.t = t_new
         self.y = y
         self.yp = yp
