@@ -25,10 +25,11 @@ def _record_calls(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
     calls: list[dict] = []
     original = bdf_mod.BDF._correct
 
-    def wrapped(self, t, z, cj):  # noqa: ANN001, ANN202
+    def wrapped(self, t, *args):  # noqa: ANN001, ANN002, ANN202
+        cj = args[-1]
         entry = {"jcalc": self.jcalc, "fresh": self._s_fresh, "s_in": self.s, "cj_same": cj == self.cj,
                  "nni": self.nni}
-        status = original(self, t, z, cj)
+        status = original(self, t, *args)
         entry.update(status=status, iters=self.nni - entry["nni"], s_out=self.s, measured=self._s_fresh)
         calls.append(entry)
         return status
