@@ -327,37 +327,41 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     n_eq = row + len(kept_ids)
 
     # names and units of the port and signal variables (chosen above)
-    names: list[str | None] = [None] * n_var
-    units = [""] * n_var
+    names_a = np.full(n_var, None, dtype=object)
+    units_a = np.full(n_var, "", dtype=object)
     quality = np.full(n_var, 9, dtype=np.int64)
-    pid_leaf_l, pid_name_l, pid_domain_l = flat.pid_leaf, flat.pid_name, flat.pid_domain
+    pid_name_l, pid_domain_l = flat.pid_name, flat.pid_domain
     scalar = sizes_pid[best_p] == 1
-    for v, p, kk in zip(best_v[scalar].tolist(), best_p[scalar].tolist(), best_k[scalar].tolist()):
-        names[v] = f"{paths[pid_leaf_l[p]]}.{pid_name_l[p]}.{'ef'[kk]}"
-        d = pid_domain_l[p]
-        units[v] = (d.effort_units if kk == 0 else d.flow_units)[0]
+    vs, ps, ks = best_v[scalar], best_p[scalar], best_k[scalar]
+    names_a[vs] = [f"{paths[i]}.{pid_name_l[p]}.{'ef'[k]}"
+                   for i, p, k in zip(pid_leaf_a[ps].tolist(), ps.tolist(), ks.tolist())]
+    unit_table = np.array([[d.effort_units[0], d.flow_units[0]] for d in flat.domains], dtype=object
+                          ).reshape(len(flat.domains), 2)
+    units_a[vs] = unit_table[flat.pid_domain_code[ps], ks]
     for v, p, kk in zip(best_v[~scalar].tolist(), best_p[~scalar].tolist(), best_k[~scalar].tolist()):
         k, letter = divmod(kk, 2)
-        names[v] = _port_label(flat, p, k, "ef"[letter])
+        names_a[v] = _port_label(flat, p, k, "ef"[letter])
         d = pid_domain_l[p]
-        units[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
+        units_a[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
     quality[best_v] = best_q
     for (i, pname), raw in sig_raw.items():
         v = raw_to_var[raw]
         spec = leaves[i].port_spec(pname)
-        if names[v] is None or quality[v] > 0:
-            names[v] = f"{paths[i]}.{pname}"
-            units[v] = spec.unit
+        if names_a[v] is None or quality[v] > 0:
+            names_a[v] = f"{paths[i]}.{pname}"
+            units_a[v] = spec.unit
             quality[v] = 0
     for g, (own, own_units) in zip(groups, state_units):
         k = g.kernel
         own_names = [lv.name for lv in k.local[len(k.local) - own.shape[0]:]]
         for r in range(own.shape[0]):
-            nm, un = own_names[r], own_units[r]
-            for v, leaf in zip(own[r].tolist(), g.leaves):
-                names[v] = f"{paths[leaf]}.{nm}"
-                units[v] = un
-    names = [nm if nm is not None else f"_v{i}" for i, nm in enumerate(names)]
+            nm = own_names[r]
+            names_a[own[r]] = [f"{paths[leaf]}.{nm}" for leaf in g.leaves]
+            units_a[own[r]] = own_units[r]
+    names: list[str] = names_a.tolist()
+    for i in np.flatnonzero(np.equal(names_a, None)).tolist():
+        names[i] = f"_v{i}"
+    units: list[str] = units_a.tolist()
 
     y0 = np.zeros(n_var)
     for idx, vals in y0_parts:

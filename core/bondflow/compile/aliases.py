@@ -88,7 +88,9 @@ def eliminate(n_raw: int, pairs: tuple[np.ndarray, np.ndarray], rows: tuple[np.n
     coeff = np.bincount(inv, weights=r_c, minlength=len(ukey))
     nz = coeff != 0
     t_row, t_lab, t_c = (ukey // n_lab)[nz], (ukey % n_lab)[nz], coeff[nz]
-    row_ids, first, count = np.unique(t_row, return_index=True, return_counts=True)
+    # t_row is sorted (ukey is): its runs are the rows
+    first = np.flatnonzero(np.r_[True, t_row[1:] != t_row[:-1]]) if len(t_row) else np.zeros(0, dtype=np.int64)
+    row_ids, count = t_row[first], np.diff(np.r_[first, len(t_row)])
     uf = SignedUnionFind(n_lab)
     keep_mask = np.ones(len(row_ids), dtype=bool)
     for i in np.flatnonzero(count == 2):
@@ -97,20 +99,23 @@ def eliminate(n_raw: int, pairs: tuple[np.ndarray, np.ndarray], rows: tuple[np.n
         if abs(ca) == abs(cb) and uf.union(int(t_lab[j]), int(t_lab[j + 1]), -int(np.sign(ca * cb))):
             keep_mask[i] = False
     # rows that lost every term still count (0 = 0 is a structural defect the analysis reports)
-    all_rows = np.unique(r_row)
-    empty = np.setdiff1d(all_rows, row_ids)
+    n_rows = int(r_row.max()) + 1 if len(r_row) else 0
+    present = np.bincount(r_row, minlength=n_rows) > 0
+    present[row_ids] = False
+    empty = np.flatnonzero(present)
     rep = np.arange(n_lab)
     sgn = np.ones(n_lab, dtype=np.int8)
     touched = np.flatnonzero(np.asarray(uf.parent) != np.arange(n_lab))
     for x in touched.tolist():
         r, s = uf.find(x)
         rep[x], sgn[x] = r, s
-    uniq, var_of_rep = np.unique(rep, return_inverse=True)
-    var_of_lab = var_of_rep
+    # unknowns numbered by their representatives in increasing order
+    is_rep = rep == np.arange(n_lab)
+    var_of_lab = (np.cumsum(is_rep) - 1)[rep]
     var = var_of_lab[label]
     sign = sgn[label]
     kept_ids = np.concatenate([row_ids[keep_mask], empty])
-    new_row = -np.ones(int(all_rows.max()) + 1 if len(all_rows) else 0, dtype=np.int64)
+    new_row = -np.ones(n_rows, dtype=np.int64)
     new_row[kept_ids] = np.arange(len(kept_ids))
     sel = new_row[t_row] >= 0
     kept = (new_row[t_row[sel]], var_of_lab[t_lab[sel]], t_c[sel] * sgn[t_lab[sel]])

@@ -289,8 +289,21 @@ class ReducedDAE:
         self._vp = np.zeros(op)
         jk = self.rows[self.rows >= full.jrow0]
         self._j_rows = jk
+        self._j_out = new_row[jk]
         self._A_kept = full.A[jk - full.jrow0].tocsr()
         self._E_cols = plan.red_of[plan.E_full_indices]
+        # per evaluated group: its kept rows (positions in its residual block, reduced rows) and its
+        # states' derivatives as positions in z' (an eliminated variable has none)
+        self._evaluated: list[tuple[Any, np.ndarray | None, np.ndarray, np.ndarray]] = []
+        for g, need in zip(full.groups, self._need):
+            if not need:
+                continue
+            block = keep_row[g.row0:g.row0 + g.kernel.n_eq * g.N]
+            take = None if block.all() else np.flatnonzero(block)
+            out = new_row[g.row0:g.row0 + g.kernel.n_eq * g.N][block]
+            dz = plan.red_of[g.Ld]
+            sd = None if (g.Sd == 1).all() else g.Sd.astype(float)
+            self._evaluated.append((g, take, out, dz, sd))
         self._set_values(jy)
         # events and modes are the full model's (their variables are never eliminated)
         self.n_events = full.n_events
@@ -308,6 +321,20 @@ class ReducedDAE:
         self._E_data = self.plan.values(jy)
         self.E = sp.csr_matrix((self._E_data, self._E_cols, self.plan.E_indptr), shape=(self.full.n, self.n))
         self._w = self._E_data[self._e_pos]
+        # each evaluated group's local unknowns straight from z: its rows of E, signed (S E[L] z is
+        # S y[L] without forming y), and the kept junction rows as A E
+        self._G = []
+        for g, *_ in self._evaluated:
+            rows = self.E[g.L.ravel()]
+            rows.data *= np.repeat(g.S.ravel(), np.diff(rows.indptr))
+            self._G.append(rows)
+        self._AE = (self._A_kept @ self.E).tocsr()
+
+    def _locals(self, z: np.ndarray, zp: np.ndarray) -> Any:
+        """(group, kept rows, reduced rows, V, D) of each evaluated group: its local unknowns and
+        states' derivatives."""
+        for (g, take, out, dz, sd), G in zip(self._evaluated, self._G):
+            yield g, take, out, (G @ z).reshape(g.L.shape), zp[dz] if sd is None else zp[dz] * sd
 
     # ----- the protocol in the reduced unknowns ------------------------------------------------
     def expand(self, z: np.ndarray) -> np.ndarray:
@@ -326,22 +353,19 @@ class ReducedDAE:
 
     def residual(self, t: float, z: np.ndarray, zp: np.ndarray) -> np.ndarray:
         """F of the kept equations at (E z, z'), shape (n,)."""
-        y, yp = self.E @ z, self._full_yp(zp)
-        F = np.empty(self.full.n)  # rows of groups that are not evaluated are never read
-        for g, need in zip(self.full.groups, self._need):
-            if need:
-                F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(
-                    t, y[g.L] * g.S, yp[g.Ld] * g.Sd, g.P, g.M, g.N).ravel()
-        F[self._j_rows] = self._A_kept @ y
-        return F[self.rows]
+        F = np.empty(self.n)
+        for g, take, out, V, D in self._locals(z, zp):
+            Fg = g.kernel.residual(t, V, D, g.P, g.M, g.N).ravel()
+            F[out] = Fg if take is None else Fg[take]
+        if len(self._j_out):
+            F[self._j_out] = self._AE @ z
+        return F
 
     def _jac_values(self, t: float, z: np.ndarray, zp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        y, yp = self.E @ z, self._full_yp(zp)
         vy, vp = self._vy, self._vp
-        for g, need, oy, op in zip(self.full.groups, self._need, self._off_y, self._off_yp):
-            if not need:
-                continue
-            J = g.kernel.jacobian(t, y[g.L] * g.S, yp[g.Ld] * g.Sd, g.P, g.M, g.N)
+        offsets = [(oy, op) for need, oy, op in zip(self._need, self._off_y, self._off_yp) if need]
+        for (g, _, _, V, D), (oy, op) in zip(self._locals(z, zp), offsets):
+            J = g.kernel.jacobian(t, V, D, g.P, g.M, g.N)
             ny = len(g.kernel.jac_y)
             vy[oy:oy + ny * g.N] = (J[:ny] * g.sign_y).ravel()
             vp[op:op + (len(J) - ny) * g.N] = (J[ny:] * g.sign_yp).ravel()

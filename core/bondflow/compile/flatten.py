@@ -46,6 +46,8 @@ class Flat:
     pid_is_head: np.ndarray | None = None
     signal_src: dict[tuple[int, str], tuple[int, str]] = field(default_factory=dict)
     pid_domain: list[Domain] = field(default_factory=list)
+    domains: list[Domain] = field(default_factory=list)  # the domains present
+    pid_domain_code: np.ndarray | None = None  # (n_pid,) each power port's position in ``domains``
     pid_spec: list[Power] = field(default_factory=list)
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
     pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
@@ -291,6 +293,7 @@ def _infer_domains(flat: Flat) -> None:
     for p in declared[np.unique(codes[declared], return_index=True)[1]].tolist() if len(declared) else []:
         first_of_name[spec_domain[p]] = p
     domains = [get_domain(name, f"{flat.port_path(first_of_name[name])}: ") for name in names]
+    flat.domains, flat.pid_domain_code = domains, port_code
     flat.pid_domain = list(map(domains.__getitem__, port_code.tolist()))
     flat.pid_size = np.array([d.size for d in domains], dtype=np.int64)[port_code] if n \
         else np.zeros(0, dtype=np.int64)
