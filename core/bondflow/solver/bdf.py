@@ -161,6 +161,11 @@ class BDF:
         #: the rows of phi as views, so that a row update is one ufunc call (``phi[j] += x`` also
         #: indexes phi twice and assigns the row back onto itself: ~1.5 us more at small n)
         self._rows = list(self.phi)
+        #: phi_j .. phi_0 (reversed views) for the suffix sums of _accept: one accumulate over them
+        #: costs ~2 us up to n ~ 64 against ~1 us a row, but walks the rows column by column, which
+        #: is slower than row by row above that (n = 10,000: 285 against 19 us)
+        self._rev_views = [self.phi[j::-1] for j in range(MAX_ORDER + 2)]
+        self._accumulate = n <= 64
         # method coefficients as Python lists: they are used one scalar at a
         # time, where numpy scalars cost ~10x a float
         self.psi = [0.0] * (MAX_ORDER + 1)
@@ -178,6 +183,7 @@ class BDF:
         self._w = np.zeros(n)
         self._d = np.zeros(n)
         self._tmp3 = np.zeros((3, n))
+        self._tmp1 = self._tmp3[1]
         #: INDEX2 excluded from the error test: iw_err = iw * _keep, updated with iw
         self._exclude_i2 = self.has_i2 and index2 == "exclude"
         self._keep = (~self.i2).astype(float)
@@ -192,8 +198,10 @@ class BDF:
         self._residual = dae.residual
         #: below this size a dot product is a BLAS call (see _sumsq)
         self._small = n < 2000
-        #: Newton update coefficients of y, y', e (row 1 is cj)
-        self._cz = np.ones((3, 1))
+        #: 0-d scratch scalars (the step's scale factor; cj): at small n a ufunc with a 0-d array
+        #: operand costs ~0.5 us less than with a Python float, which it converts on every call
+        self._sc = np.zeros(())
+        self._cjs = np.zeros(())
         self.restart(t, y, yp, h0)
 
     # --- bookkeeping ------------------------------------------------------------
@@ -415,8 +423,10 @@ class BDF:
             ratio = cj / self.cjold
             if ratio < _CJ_LO or ratio > _CJ_HI:
                 self.jcalc = -1
+            sc = self._sc
             for i in range(ns, kp1):
-                np.multiply(rows[i], beta[i], out=rows[i])
+                sc[()] = beta[i]
+                np.multiply(rows[i], sc, out=rows[i])
             t_new = t + h
             # error-test weights: INDEX2 variables excluded (weights kept by
             # _set_weights) or scaled by h
@@ -618,9 +628,12 @@ class BDF:
             lu, piv = self.lin._lu
         else:
             lsolve = self.lin._lu.solve
-        cz = self._cz  # (3, 1): how a correction moves y, y' and e
-        cz[1, 0] = cj
-        tmp = self._tmp3
+        tmp = self._tmp3  # rows: how a correction moves y, y' and e
+        tmp1 = self._tmp1
+        cjs = self._cjs
+        cjs[()] = cj
+        sc = self._sc
+        sc[()] = scale
         stol = 100.0 * UROUND * pnorm
         m = 0
         oldnrm = 1.0
@@ -631,9 +644,11 @@ class BDF:
             else:
                 delta = lsolve(res)
             if scale != 1.0:
-                delta *= scale
-            # y -= delta, y' -= cj delta, e -= delta in two calls
-            np.multiply(cz, delta, out=tmp)
+                np.multiply(delta, sc, out=delta)
+            # y -= delta, y' -= cj delta, e -= delta (a broadcast assignment and one product are
+            # cheaper than a (3, 1) x (n,) broadcast product)
+            tmp[:] = delta
+            np.multiply(tmp1, cjs, out=tmp1)
             z -= tmp
             b = np.multiply(delta, iw, out=buf)
             # not b @ b at large n: a threaded BLAS dot is slow on a loaded 2-core machine
@@ -722,14 +737,15 @@ class BDF:
         if self.fixed_step:
             self.k, hnew = k, h
         self.h = hnew
-        if kold < maxord:
-            np.copyto(rows[kp1], e)
-        np.add(rows[k], e, out=rows[k])
-        # phi_j += phi_{j+1} for j = k-1 .. 0 (suffix sums; row by row, a
-        # cumsum over the reversed view costs ~10 us at small n and makes
-        # numpy buffer at large n)
-        for j in range(k - 1, -1, -1):
-            np.add(rows[j], rows[j + 1], out=rows[j])
+        # phi_{k+1} = e (read at the next step if the order rises; at k = max_order a scratch row
+        # that nothing reads), then phi_j += phi_{j+1} for j = k .. 0: suffix sums, in the same
+        # order either way
+        np.copyto(rows[kp1], e)
+        if self._accumulate:
+            np.add.accumulate(self._rev_views[kp1], axis=0, out=self._rev_views[kp1])
+        else:
+            for j in range(k, -1, -1):
+                np.add(rows[j], rows[j + 1], out=rows[j])
         self.t = t_new
         self.y = y
         self.yp = yp

@@ -231,8 +231,9 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     nd, ny = len(ypcols), len(ycols)
     is_c = np.zeros(n, dtype=bool)
     is_c[crow] = True
-    pc = sp.diags(is_c.astype(float))
-    pn = sp.diags((~is_c).astype(float))
+    if n > DENSE_MAX_N:  # (the sparse assembly below; ~0.2 ms to build at any size)
+        pc = sp.diags(is_c.astype(float))
+        pn = sp.diags((~is_c).astype(float))
     dt = math.sqrt(UROUND) * max(1.0, abs(t))
 
     def resid_b(yy: np.ndarray, yyp: np.ndarray, jy: sp.csc_matrix | None) -> np.ndarray:

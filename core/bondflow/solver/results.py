@@ -261,6 +261,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     status, message, exc_text = "success", "", ""
     solver: _bdf.BDF | None = None
     ev_pos = 0  # next t_eval index
+    next_te = math.inf  # t_eval[ev_pos] as a float (inf when all are written): the per-step test
     init_nre = init_nje = 0
     n_events = 0
 
@@ -277,7 +278,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
 
     def emit_teval(t_hi: float) -> None:
         """Write the t_eval points up to t_hi from the last step's interpolant."""
-        nonlocal ev_pos
+        nonlocal ev_pos, next_te
         if t_eval is None:
             return
         j = ev_pos
@@ -288,6 +289,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             yy, yyp = solver.interpolate(ts)
             out.add(ts, yy, yyp)
             ev_pos = j
+            next_te = float(t_eval[j]) if j < len(t_eval) else math.inf
 
     def do_init(t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         nonlocal init_nre, init_nje
@@ -323,6 +325,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             out.add(np.array([t0]), y, yp)
             if t_eval is not None:
                 ev_pos = int(np.searchsorted(t_eval, t0, side="right"))
+        if t_eval is not None and ev_pos < len(t_eval):
+            next_te = float(t_eval[ev_pos])
         owners = getattr(dae, "event_owners", None)  # optional: the component of each event function
         rtol_min = float(rtol_a.min())
 
@@ -469,7 +473,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             if not handled:
                 if t_eval is None:
                     out.add1(t_new, solver.y, solver.yp)
-                else:
+                elif t_new >= next_te:
                     emit_teval(t_new)
             if progress is not None:
                 progress(solver.t, (solver.t - t0) / span)
