@@ -34,7 +34,7 @@ __all__ = ["compile_model", "CompiledDAE", "StructuralError"]
 
 
 def _port_label(flat: Flat, pid: int, k: int, letter: str) -> str:
-    d = flat.pid_domain[pid]
+    d = flat.domain_of(pid)
     base = flat.port_path(pid)
     if d.size == 1:
         return f"{base}.{letter}"
@@ -77,7 +77,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     leaves, paths = flat.leaves, flat.paths
     sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
     n_bond = len(flat.bond_tail)
-    bond_size = sizes_pid[np.asarray(flat.bond_tail, dtype=np.int64)] if n_bond else np.zeros(0, np.int64)
+    bond_size = sizes_pid[flat.bond_tail] if n_bond else np.zeros(0, np.int64)
     bond_base = np.concatenate([[0], np.cumsum(2 * bond_size)]).astype(np.int64)
     n_raw = int(bond_base[-1])
     # signal outputs get one raw variable each
@@ -92,7 +92,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     pid_sign = np.where(flat.pid_is_head, 1, -1)
 
     # a leaf's power ports have consecutive ids in the order of its specs: the first one of each leaf
-    pid_leaf_a = np.asarray(flat.pid_leaf, dtype=np.int64)
+    pid_leaf_a = flat.pid_leaf
     leaf_pid0 = np.full(len(leaves), -1, dtype=np.int64)
     if len(pid_leaf_a):
         starts = np.flatnonzero(np.r_[True, pid_leaf_a[1:] != pid_leaf_a[:-1]])
@@ -140,7 +140,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     # canonical names: prefer a component port over a junction's, and a bond's head over its tail;
     # then orient each unknown so that its canonical name reads it with sign +1 (value = sign * y)
     n_pid = len(flat.pid_leaf)
-    is_junction = np.asarray(is_j, dtype=np.int64)[np.asarray(flat.pid_leaf, dtype=np.int64)] if n_pid \
+    is_junction = is_j_a[pid_leaf_a].astype(np.int64) if n_pid \
         else np.zeros(0, dtype=np.int64)
     quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
     cand_var, cand_q, cand_pid, cand_k, cand_s = [], [], [], [], []
@@ -263,7 +263,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         prow_of = {n_: r for r, n_ in enumerate(kernel.params)}
         power_specs = [sp_ for sp_ in specs if sp_.kind == "power"]
 
-        port_domains = {sp_.name: [flat.pid_domain[p] for p in port_pids[sp_.name]] for sp_ in power_specs}
+        port_domains = {sp_.name: flat.domains[flat.pid_domain_code[port_pids[sp_.name]]] for sp_ in power_specs}
 
         def port_units(j: int, port_domains=port_domains) -> dict[str, tuple[str, str]]:
             return {name: (ds[j].effort_units[0], ds[j].flow_units[0]) for name, ds in port_domains.items()}
@@ -296,7 +296,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
                 else:
                     continue  # a mode
                 if not isinstance(raw, float):
-                    ukey = (decl.unit, tuple(flat.pid_domain[port_pids[sp_.name][j]].name for sp_ in power_specs))
+                    ukey = (decl.unit, tuple(flat.domain_of(port_pids[sp_.name][j]).name for sp_ in power_specs))
                     unit = unit_cache.get(ukey)
                     if unit is None:
                         unit = unit_cache[ukey] = fill_placeholders(decl.unit, port_units(j))
@@ -330,7 +330,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     names_a = np.full(n_var, None, dtype=object)
     units_a = np.full(n_var, "", dtype=object)
     quality = np.full(n_var, 9, dtype=np.int64)
-    pid_name_l, pid_domain_l = flat.pid_name, flat.pid_domain
+    pid_name_l = flat.pid_name
     scalar = sizes_pid[best_p] == 1
     vs, ps, ks = best_v[scalar], best_p[scalar], best_k[scalar]
     names_a[vs] = [f"{paths[i]}.{pid_name_l[p]}.{'ef'[k]}"
@@ -341,7 +341,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     for v, p, kk in zip(best_v[~scalar].tolist(), best_p[~scalar].tolist(), best_k[~scalar].tolist()):
         k, letter = divmod(kk, 2)
         names_a[v] = _port_label(flat, p, k, "ef"[letter])
-        d = pid_domain_l[p]
+        d = flat.domain_of(p)
         units_a[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
     quality[best_v] = best_q
     for (i, pname), raw in sig_raw.items():
@@ -385,11 +385,47 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
             out.setdefault(nm, (v, 1))
         return out
 
+    leaf_at: dict[str, int] = {}
+    name_at: dict[str, int] = {}
+
+    def resolve(name: str) -> tuple[int, int] | None:
+        """``build_alias()[name]`` for one name, without building every name: a port variable
+        ``<leaf>.<port>.<e, f or the domain's pair name>``, a signal ``<leaf>.<signal>``, or a
+        variable's own name; None if it is none of these."""
+        if not leaf_at:
+            leaf_at.update(zip(paths, range(len(paths))))
+        head, _, last = name.rpartition(".")
+        leaf_path, _, port = head.rpartition(".")
+        i = leaf_at.get(leaf_path)
+        if i is not None:
+            power = [sp_.name for sp_ in specs_of[i] if sp_.kind == "power"]
+            if port in power:
+                pid = int(leaf_pid0[i]) + power.index(port)
+                size, d = int(sizes_pid[pid]), flat.domain_of(pid)
+                if size == 1:
+                    k, is_f = {"e": (0, False), "f": (0, True)}.get(last, (-1, False))
+                elif last in d.effort_names:
+                    k, is_f = d.effort_names.index(last), False
+                else:
+                    k, is_f = (d.flow_names.index(last), True) if last in d.flow_names else (-1, False)
+                if k >= 0:
+                    raw = int(bond_base[pid_bond[pid]]) + k + (size if is_f else 0)
+                    return int(raw_to_var[raw]), int(raw_sign[raw]) * (int(pid_sign[pid]) if is_f else 1)
+        i = leaf_at.get(head)
+        if i is not None:
+            raw = sig_raw.get((i, last), sig_in.get((i, last)))
+            if raw is not None:
+                return int(raw_to_var[raw]), int(raw_sign[raw])
+        if not name_at:
+            name_at.update(zip(reversed(names), range(len(names) - 1, -1, -1)))  # the first of equal names
+        v = name_at.get(name)
+        return None if v is None else (v, 1)
+
     if n_eq > n_var:  # keep the patterns square until the analysis reports the imbalance
         A = sp.csr_matrix((A.data, A.indices, A.indptr), shape=(A.shape[0], n_eq))
     dae = CompiledDAE(leaves=leaves, paths=paths, groups=groups, n=max(n_eq, n_var), names=names, units=units,
                       alias=None, junction_matrix=A, junction_leaves=jleaves, y0=y0, alias_builder=build_alias,
-                      jrow0=row)
+                      jrow0=row, resolver=resolve)
     for g, pd in zip(groups, group_port_units):
         g.port_domains = pd
     (ry, cy), (rp, cp) = dae.coo_patterns()

@@ -33,26 +33,28 @@ class Flat:
     port name of each power-port id; ``bond_tail`` / ``bond_head``: power-port
     ids of each bond; ``pid_bond``: the bond at each power port and whether the
     port is its head; ``signal_src``: (leaf, input) -> (leaf, output);
-    ``pid_domain``: the domain of each power port.
+    ``domain_of(pid)``: the domain of a power port.
     """
 
     leaves: list[Component]
     paths: list[str]
-    pid_leaf: list[int] = field(default_factory=list)
+    pid_leaf: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     pid_name: list[str] = field(default_factory=list)
-    bond_tail: list[int] = field(default_factory=list)
-    bond_head: list[int] = field(default_factory=list)
+    bond_tail: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    bond_head: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     pid_bond: np.ndarray | None = None
     pid_is_head: np.ndarray | None = None
     signal_src: dict[tuple[int, str], tuple[int, str]] = field(default_factory=dict)
-    pid_domain: list[Domain] = field(default_factory=list)
-    domains: list[Domain] = field(default_factory=list)  # the domains present
+    domains: np.ndarray | None = None  # (n_domains,) object array: the domains present
     pid_domain_code: np.ndarray | None = None  # (n_pid,) each power port's position in ``domains``
     pid_spec: list[Power] = field(default_factory=list)
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
     pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
     is_junction: list[bool] = field(default_factory=list)
     signal_outputs: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)  # (leaf, output names)
+
+    def domain_of(self, pid: int) -> Domain:
+        return self.domains[self.pid_domain_code[pid]]
 
     def port_path(self, pid: int) -> str:
         return f"{self.paths[self.pid_leaf[pid]]}.{self.pid_name[pid]}"
@@ -123,7 +125,7 @@ def flatten(root: Model) -> Flat:
     leaf_ids = np.fromiter(map(id, leaves), dtype=np.uint64, count=len(leaves))
     id_order = np.argsort(leaf_ids)
     sorted_ids = leaf_ids[id_order]
-    pid_leaf, pid_name, pid_spec = flat.pid_leaf, flat.pid_name, flat.pid_spec
+    pid_name, pid_spec = flat.pid_name, flat.pid_spec
     types = list(map(type, leaves))
     junction_types = {t for t in set(types) if issubclass(t, Junction)}
     flat.is_junction = is_j = [t in junction_types for t in types]
@@ -163,10 +165,10 @@ def flatten(root: Model) -> Flat:
             outputs.append((i, entry[3]))
     counts = np.fromiter(map(len, power_of), dtype=np.int64, count=len(leaves))
     pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64).tolist() if len(leaves) else []
-    pid_leaf.extend(np.repeat(np.arange(len(leaves)), counts).tolist())
+    flat.pid_leaf = np.repeat(np.arange(len(leaves), dtype=np.int64), counts)
     pid_spec.extend(chain.from_iterable(power_of))
     pid_name.extend([spec.name for spec in pid_spec])
-    n_pid = len(pid_leaf)
+    n_pid = len(flat.pid_leaf)
 
     def leaf_index(model: Model, owners: list[Any], names: list[str], specs: list[Any]) -> np.ndarray:
         """The leaf index of each owner (a component of this tree)."""
@@ -180,7 +182,8 @@ def flatten(root: Model) -> Flat:
                              f"{ref.owner!r}, which was never added to the model (use model.add)")
         return id_order[at]
 
-    tails, heads = flat.bond_tail, flat.bond_head
+    tails: list[int] = []
+    heads: list[int] = []
     kind_of = attrgetter("kind")
     for model in models:
         e = model._ends
@@ -216,8 +219,8 @@ def flatten(root: Model) -> Flat:
             ia, na, ib, nb = (list(compress(x, keep)) for x in (ia, na, ib, nb))
         tails.extend([pid0[i] + pos_of[i][name] for i, name in zip(ia, na)])
         heads.extend([pid0[i] + pos_of[i][name] for i, name in zip(ib, nb)])
-    tail_a = np.asarray(tails, dtype=np.int64)
-    head_a = np.asarray(heads, dtype=np.int64)
+    flat.bond_tail = tail_a = np.asarray(tails, dtype=np.int64)
+    flat.bond_head = head_a = np.asarray(heads, dtype=np.int64)
     ends = np.empty(2 * len(tails), dtype=np.int64)  # bond k's tail, then its head, in connection order
     ends[0::2], ends[1::2] = tail_a, head_a
     if len(ends) and np.bincount(ends, minlength=n_pid).max() > 1:
@@ -249,11 +252,10 @@ def flatten(root: Model) -> Flat:
 
 def _infer_domains(flat: Flat) -> None:
     n = len(flat.pid_leaf)
-    tails = np.asarray(flat.bond_tail, dtype=np.int64)
-    heads = np.asarray(flat.bond_head, dtype=np.int64)
+    tails, heads = flat.bond_tail, flat.bond_head
     # a leaf's ports have consecutive power-port ids: join each port of a junction to its first one
     if n:
-        pl = np.asarray(flat.pid_leaf, dtype=np.int64)
+        pl = flat.pid_leaf
         same = np.r_[False, pl[1:] == pl[:-1]]
         first = np.maximum.accumulate(np.where(same, 0, np.arange(n)))
         join = same & np.asarray(flat.is_junction, dtype=bool)[pl]
@@ -293,7 +295,8 @@ def _infer_domains(flat: Flat) -> None:
     for p in declared[np.unique(codes[declared], return_index=True)[1]].tolist() if len(declared) else []:
         first_of_name[spec_domain[p]] = p
     domains = [get_domain(name, f"{flat.port_path(first_of_name[name])}: ") for name in names]
-    flat.domains, flat.pid_domain_code = domains, port_code
-    flat.pid_domain = list(map(domains.__getitem__, port_code.tolist()))
+    flat.domains = np.empty(len(domains), dtype=object)
+    flat.domains[:] = domains
+    flat.pid_domain_code = port_code
     flat.pid_size = np.array([d.size for d in domains], dtype=np.int64)[port_code] if n \
         else np.zeros(0, dtype=np.int64)

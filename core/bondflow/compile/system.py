@@ -78,12 +78,15 @@ class CompiledDAE:
                  names: list[str], units: list[str], alias: dict[str, tuple[int, int]] | None,
                  junction_matrix: sp.csr_matrix, junction_leaves: list[int], y0: np.ndarray,
                  kinds: np.ndarray | None = None, eq_kinds: np.ndarray | None = None, index: int = 0,
-                 alias_builder: Any = None, jrow0: int | None = None):
+                 alias_builder: Any = None, jrow0: int | None = None, resolver: Any = None):
         self.leaves, self.paths, self.groups = leaves, paths, groups
         self.n = n
         self.names, self.units = names, units
         self._alias = alias
         self._alias_builder = alias_builder
+        #: name -> (index, sign) or None, for one name without the whole map (a large model's map of
+        #: every alias takes a while to make)
+        self._resolver = resolver
         self.A = junction_matrix
         self.junction_leaves = junction_leaves
         self.jrow0 = n - junction_matrix.shape[0] if jrow0 is None else jrow0
@@ -241,6 +244,10 @@ class CompiledDAE:
         return self._alias
 
     def lookup(self, name: str) -> tuple[int, int]:
+        if self._alias is None and self._resolver is not None:
+            found = self._resolver(name)
+            if found is not None:
+                return found
         try:
             return self.alias[name]
         except KeyError:
@@ -318,5 +325,5 @@ class CompiledDAE:
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_alias"] = self.alias
-        state["_alias_builder"] = None
+        state["_alias_builder"] = state["_resolver"] = None
         return state

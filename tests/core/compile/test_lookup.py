@@ -1,0 +1,78 @@
+"""Looking one name up (``CompiledDAE.lookup``) agrees with the map of every alias, name by name,
+without making that map (a large model's map takes a while)."""
+
+import pytest
+
+from bondflow import Component, Power, State
+from bondflow.elements import C, MSE, R
+from bondflow.junctions import One, Zero
+from bondflow.models import Model
+from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+from bondflow.signals import Sine
+
+
+class Stage(Model):
+    def __init__(self, name=None, /):
+        super().__init__(name)
+        node, series = self.add("node", Zero()), self.add("series", One())
+        self.add("r", R(R=2.0))
+        self.add("c", C(C=0.5))
+        self.expose("inlet", series)
+        self.connect(series, self.r.port)
+        self.connect(series, node)
+        self.connect(node, self.c.port)
+        self.expose("outlet", node)
+
+
+def _word_models() -> Model:
+    m = Model("chain")
+    src = m.add("src", MSE(domain="electrical"))
+    m.connect(m.add("sine", Sine(amplitude=2.0)).y, src.u)
+    a, b = m.add("a", Stage()), m.add("b", Stage())
+    m.connect(src.port, a.inlet)
+    m.connect(a.outlet, b.inlet)
+    m.connect(b.outlet, m.add("load", R(R=3.0)).port)
+    return m
+
+
+def _planar() -> Model:
+    class Mass2D(Component):
+        ports = (Power("port", "planar"),)
+        states = (State("px"), State("py"), State("h"))
+
+        def equations(self, s):
+            e, f = s.port.e, s.port.f
+            return [s.der(s.px) - e[0], s.der(s.py) - e[1], s.der(s.h) - e[2],
+                    f[0] - s.px / 2.0, f[1] - s.py / 2.0, f[2] - s.h / 0.5]
+
+    class Push(Component):
+        ports = (Power("port", "planar"),)
+
+        def equations(self, s):
+            return [s.port.e[0] - 1.0, s.port.e[1] + 2.0, s.port.e[2] - 0.5]
+
+    m = Model("planar")
+    j = m.add("j", One())
+    m.add("push", Push())
+    m.add("body", Mass2D())
+    m.connect(m.push.port, j)
+    m.connect(j, m.body.port)
+    return m
+
+
+@pytest.mark.parametrize("make", [lambda: rc_ladder_model(4), _word_models, _planar])
+@pytest.mark.parametrize("eliminate", [False, True])
+def test_each_name_looked_up_alone_reads_what_the_alias_map_reads(make, eliminate):
+    full = make().compile(eliminate=eliminate)
+    dae = getattr(full, "full", full)
+    alone = {name: dae.lookup(name) for name in make().compile().alias}  # names of a fresh compile
+    assert dae._alias is None  # nothing above made the whole map
+    assert alone == dae.alias  # made now: the same (index, sign) for every name
+
+
+def test_unknown_names_still_fail_with_a_suggestion():
+    dae = rc_ladder_model(3).compile()
+    with pytest.raises(KeyError, match="did you mean"):
+        dae.lookup("c3.port.g")
+    with pytest.raises(KeyError):
+        dae.lookup("nowhere.q")
