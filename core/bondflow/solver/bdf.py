@@ -740,7 +740,7 @@ class BDF:
         # phi_{k+1} = e (read at the next step if the order rises; at k = max_order a scratch row
         # that nothing reads), then phi_j += phi_{j+1} for j = k .. 0: suffix sums, in the same
         # order either way
-        np.copyto(rows[kp1], e)
+        rows[kp1][:] = e
         if self._accumulate:
             np.add.accumulate(self._rev_views[kp1], axis=0, out=self._rev_views[kp1])
         else:
