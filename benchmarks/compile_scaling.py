@@ -51,13 +51,20 @@ def floor_time(N: int) -> float:
     return statistics.median(timed(lambda: (RCLadder(N).ode_form(), run()))[0] for _ in range(3))
 
 
+def _solve_and_read(dae):
+    """Solve, and read capacitor 1's voltage by name (the floor's answer is an array at hand)."""
+    res = solve(dae, 10.0, rtol=RTOL, atol=ATOL)
+    res["c1.port.e"]
+    return res
+
+
 def measure(N: int, eliminate: bool, fl: float) -> tuple:
     b, c, s, steps = [], [], [], 0
     for _ in range(REPEATS[N]):
         gc.collect()
         tb, model = timed(lambda: rc_ladder_model(N))
         tc, dae = timed(lambda: model.compile(eliminate=eliminate))
-        ts, res = timed(lambda: solve(dae, 10.0, rtol=RTOL, atol=ATOL))
+        ts, res = timed(lambda: _solve_and_read(dae))
         assert res.status == "success", res.message
         b.append(tb), c.append(tc), s.append(ts)
         steps = res.stats["steps"]
@@ -93,7 +100,7 @@ def main() -> None:
         "(issue 7) total at N = 10,000 within 5x the floor.",
         "",
     ]
-    head = ["| N | unknowns | build model [s] | compile [s] | peak memory [MiB] | solve rtol 1e-6 [s] | steps "
+    head = ["| N | unknowns | build model [s] | compile [s] | peak memory [MiB] | solve rtol 1e-6, read c1.port.e [s] | steps "
             "| total [s] | floor: scipy BDF, hand-written ODE [s] | total / floor |",
             "|---|---|---|---|---|---|---|---|---|---|"]
     for eliminate, title, note in (

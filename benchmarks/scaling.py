@@ -8,7 +8,8 @@ rtol 1e-6, atol 1e-8, by
   (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), compiled
   (5N + 1 unknowns), solved by bondflow's BDF. Total = build the model +
   compile + solve. The component kernels are derived once per process and
-  cached; the cold first compile is reported apart. A second series compiles
+  cached; the cold first compile is reported apart. The solve includes
+  reading the answer (capacitor 1's voltage) by name. A second series compiles
   with ``eliminate=True`` (explicit algebraic elimination: N + 1 unknowns).
 - the floor: the ladder written by hand as N capacitor voltages
   (:class:`bondflow.reference.RCLadder`), with scipy's BDF and its sparse
@@ -80,8 +81,8 @@ def bondflow_point(N: int, eliminate: bool = False) -> dict[str, Any]:
     dae = model.compile(eliminate=eliminate)
     t2 = time.perf_counter()
     res = solve(dae, T_END, rtol=RTOL, atol=ATOL, t_eval=[T_END])
+    v1 = float(res["c1.port.e"][-1])  # the answer read by name is part of the total (the floor's is an array)
     t3 = time.perf_counter()
-    v1 = float(res["c1.port.e"][-1])
     ref = RCLadder(N).reference
     err = abs(v1 - ref.y[0]) / abs(ref.y[0]) if ref is not None else None
     return {"N": N, "unknowns": dae.n, "build": t1 - t0, "compile": t2 - t1, "solve": t3 - t2, "total": t3 - t0,

@@ -327,41 +327,52 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     n_eq = row + len(kept_ids)
 
     # names and units of the port and signal variables (chosen above)
-    names_a = np.full(n_var, None, dtype=object)
-    units_a = np.full(n_var, "", dtype=object)
     quality = np.full(n_var, 9, dtype=np.int64)
-    pid_name_l = flat.pid_name
+    quality[best_v] = best_q
     scalar = sizes_pid[best_p] == 1
-    vs, ps, ks = best_v[scalar], best_p[scalar], best_k[scalar]
-    names_a[vs] = [f"{paths[i]}.{pid_name_l[p]}.{'ef'[k]}"
-                   for i, p, k in zip(pid_leaf_a[ps].tolist(), ps.tolist(), ks.tolist())]
     unit_table = np.array([[d.effort_units[0], d.flow_units[0]] for d in flat.domains], dtype=object
                           ).reshape(len(flat.domains), 2)
-    units_a[vs] = unit_table[flat.pid_domain_code[ps], ks]
-    for v, p, kk in zip(best_v[~scalar].tolist(), best_p[~scalar].tolist(), best_k[~scalar].tolist()):
-        k, letter = divmod(kk, 2)
-        names_a[v] = _port_label(flat, p, k, "ef"[letter])
-        d = flat.domain_of(p)
-        units_a[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
-    quality[best_v] = best_q
-    for (i, pname), raw in sig_raw.items():
-        v = raw_to_var[raw]
-        spec = leaves[i].port_spec(pname)
-        if names_a[v] is None or quality[v] > 0:
-            names_a[v] = f"{paths[i]}.{pname}"
-            units_a[v] = spec.unit
-            quality[v] = 0
-    for g, (own, own_units) in zip(groups, state_units):
-        k = g.kernel
-        own_names = [lv.name for lv in k.local[len(k.local) - own.shape[0]:]]
-        for r in range(own.shape[0]):
-            nm = own_names[r]
-            names_a[own[r]] = [f"{paths[leaf]}.{nm}" for leaf in g.leaves]
-            units_a[own[r]] = own_units[r]
-    names: list[str] = names_a.tolist()
-    for i in np.flatnonzero(np.equal(names_a, None)).tolist():
-        names[i] = f"_v{i}"
-    units: list[str] = units_a.tolist()
+    signal_names = [(int(raw_to_var[raw]), f"{paths[i]}.{pname}", leaves[i].port_spec(pname).unit)
+                    for (i, pname), raw in sig_raw.items()]
+    own_rows = [(own, own_units, [lv.name for lv in g.kernel.local[len(g.kernel.local) - own.shape[0]:]], g.leaves)
+                for g, (own, own_units) in zip(groups, state_units)]
+
+    def names_of(idx: np.ndarray | None) -> tuple[list[str], list[str]]:
+        """Names and units of the unknowns ``idx`` (every one when None), made when first asked for: a
+        reduced model needs those of its kept unknowns only."""
+        want = np.ones(n_var, dtype=bool)
+        if idx is not None:
+            want[:] = False
+            want[idx] = True
+        names_a = np.full(n_var, None, dtype=object)
+        units_a = np.full(n_var, "", dtype=object)
+        pid_name = flat.pid_name
+        chosen = want[best_v]
+        vs, ps, ks = best_v[chosen & scalar], best_p[chosen & scalar], best_k[chosen & scalar]
+        names_a[vs] = [f"{paths[i]}.{pid_name[p]}.{'ef'[k]}" for i, p, k in
+                       zip(pid_leaf_a[ps].tolist(), ps.tolist(), ks.tolist())]
+        units_a[vs] = unit_table[flat.pid_domain_code[ps], ks]
+        vector = chosen & ~scalar
+        for v, p, kk in zip(best_v[vector].tolist(), best_p[vector].tolist(), best_k[vector].tolist()):
+            k, letter = divmod(kk, 2)
+            names_a[v] = _port_label(flat, p, k, "ef"[letter])
+            d = flat.domain_of(p)
+            units_a[v] = (d.effort_units if letter == 0 else d.flow_units)[k]
+        q = quality.copy()
+        for v, name, unit in signal_names:
+            if want[v] and (names_a[v] is None or q[v] > 0):
+                names_a[v], units_a[v], q[v] = name, unit, 0
+        for own, own_units, own_names, members in own_rows:
+            for r in range(own.shape[0]):
+                at = np.flatnonzero(want[own[r]]).tolist()
+                nm = own_names[r]
+                names_a[own[r][at]] = [f"{paths[members[j]]}.{nm}" for j in at]
+                units_a[own[r][at]] = own_units[r]
+        take = np.arange(n_var) if idx is None else np.asarray(idx, dtype=np.int64)
+        names: list[str] = names_a[take].tolist()
+        for j in np.flatnonzero(np.equal(names_a[take], None)).tolist():
+            names[j] = f"_v{int(take[j])}"
+        return names, units_a[take].tolist()
 
     y0 = np.zeros(n_var)
     for idx, vals in y0_parts:
@@ -381,7 +392,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
             out[f"{paths[i]}.{pname}"] = (int(raw_to_var[raw]), int(raw_sign[raw]))
         for (i, pname), raw in sig_in.items():
             out[f"{paths[i]}.{pname}"] = (int(raw_to_var[raw]), int(raw_sign[raw]))
-        for v, nm in enumerate(names):
+        for v, nm in enumerate(dae.names):
             out.setdefault(nm, (v, 1))
         return out
 
@@ -417,13 +428,15 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
             if raw is not None:
                 return int(raw_to_var[raw]), int(raw_sign[raw])
         if not name_at:
+            names = dae.names
             name_at.update(zip(reversed(names), range(len(names) - 1, -1, -1)))  # the first of equal names
         v = name_at.get(name)
         return None if v is None else (v, 1)
 
     if n_eq > n_var:  # keep the patterns square until the analysis reports the imbalance
         A = sp.csr_matrix((A.data, A.indices, A.indptr), shape=(A.shape[0], n_eq))
-    dae = CompiledDAE(leaves=leaves, paths=paths, groups=groups, n=max(n_eq, n_var), names=names, units=units,
+    dae = CompiledDAE(leaves=leaves, paths=paths, groups=groups, n=max(n_eq, n_var), names=None, units=None,
+                      names_of=names_of,
                       alias=None, junction_matrix=A, junction_leaves=jleaves, y0=y0, alias_builder=build_alias,
                       jrow0=row, resolver=resolve)
     for g, pd in zip(groups, group_port_units):

@@ -249,8 +249,7 @@ class ReducedDAE:
         self.rows = np.flatnonzero(keep_row)  # full equation of each reduced row
         new_row = -np.ones(n_full, dtype=np.int64)
         new_row[self.rows] = np.arange(self.n)
-        self.names = [full.names[i] for i in kept]
-        self.units = [full.units[i] for i in kept]
+        self.names, self.units = full.names_of(kept)
         self.y0 = full.y0[kept].copy()
         self.yp0 = np.zeros(self.n)
         self.t0 = full.t0

@@ -75,13 +75,16 @@ class CompiledDAE:
     t0 = 0.0
 
     def __init__(self, *, leaves: list[Component], paths: list[str], groups: list[Group], n: int,
-                 names: list[str], units: list[str], alias: dict[str, tuple[int, int]] | None,
+                 names: list[str] | None, units: list[str] | None, alias: dict[str, tuple[int, int]] | None,
                  junction_matrix: sp.csr_matrix, junction_leaves: list[int], y0: np.ndarray,
                  kinds: np.ndarray | None = None, eq_kinds: np.ndarray | None = None, index: int = 0,
-                 alias_builder: Any = None, jrow0: int | None = None, resolver: Any = None):
+                 alias_builder: Any = None, jrow0: int | None = None, resolver: Any = None,
+                 names_of: Any = None):
         self.leaves, self.paths, self.groups = leaves, paths, groups
         self.n = n
-        self.names, self.units = names, units
+        self._names, self._units = names, units
+        #: idx (or None for all) -> (names, units) of those unknowns, when ``names`` is not given
+        self._names_of = names_of
         self._alias = alias
         self._alias_builder = alias_builder
         #: name -> (index, sign) or None, for one name without the whole map (a large model's map of
@@ -237,6 +240,26 @@ class CompiledDAE:
 
     # ----- names, parameters ----------------------------------------------------------------
     @property
+    def names(self) -> list[str]:
+        """The name of each unknown (n_var,): the best-named port, signal or own name."""
+        if self._names is None:
+            self._names, self._units = self._names_of(None)
+        return self._names
+
+    @property
+    def units(self) -> list[str]:
+        """The SI unit of each unknown (n_var,)."""
+        if self._units is None:
+            self._names, self._units = self._names_of(None)
+        return self._units
+
+    def names_of(self, idx: np.ndarray) -> tuple[list[str], list[str]]:
+        """(names, units) of the unknowns ``idx`` only."""
+        if self._names is None and self._names_of is not None:
+            return self._names_of(idx)
+        return [self.names[i] for i in idx], [self.units[i] for i in idx]
+
+    @property
     def alias(self) -> dict[str, tuple[int, int]]:
         """Every name of every variable -> (index, sign): value = sign * y[index]."""
         if self._alias is None:
@@ -325,5 +348,6 @@ class CompiledDAE:
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_alias"] = self.alias
-        state["_alias_builder"] = state["_resolver"] = None
+        state["_names"], state["_units"] = self.names, self.units
+        state["_alias_builder"] = state["_resolver"] = state["_names_of"] = None
         return state

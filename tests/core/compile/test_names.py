@@ -1,6 +1,8 @@
-"""Looking one name up (``CompiledDAE.lookup``) agrees with the map of every alias, name by name,
-without making that map (a large model's map takes a while)."""
+"""Names made when asked for: looking one name up (``CompiledDAE.lookup``) agrees with the map of
+every alias without making that map, and the names of some unknowns (``names_of``, what a reduced
+model asks for) agree with the list of all (a large model's map and list take a while)."""
 
+import numpy as np
 import pytest
 
 from bondflow import Component, Power, State
@@ -76,3 +78,15 @@ def test_unknown_names_still_fail_with_a_suggestion():
         dae.lookup("c3.port.g")
     with pytest.raises(KeyError):
         dae.lookup("nowhere.q")
+
+
+@pytest.mark.parametrize("make", [lambda: rc_ladder_model(4), _word_models, _planar])
+def test_names_of_some_unknowns_are_those_of_the_list_of_all(make):
+    dae = make().compile()
+    some = np.random.default_rng(3).choice(dae.n, size=dae.n // 2, replace=False)
+    names, units = dae.names_of(some)
+    assert dae._names is None  # made for those only
+    assert names == [dae.names[i] for i in some] and units == [dae.units[i] for i in some]
+    reduced = make().compile(eliminate=True)
+    assert reduced.names == [reduced.full.names[i] for i in reduced.plan.kept]
+    assert reduced.units == [reduced.full.units[i] for i in reduced.plan.kept]
