@@ -158,9 +158,11 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     best_v = best_q = best_p = best_k = np.zeros(0, dtype=np.int64)
     if cand_var:
         cv, cq, cpid, ck, cs = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k, cand_s))
-        order = np.lexsort((cq, cv))
-        cv, cq, cpid, ck, cs = cv[order], cq[order], cpid[order], ck[order], cs[order]
-        first = np.flatnonzero(np.r_[True, cv[1:] != cv[:-1]])
+        # each variable's candidate of least quality, the first of equals (no sort: a minimum per variable)
+        m = len(cv)
+        best = np.full(n_port_vars, m * 4, dtype=np.int64)  # quality < 4
+        np.minimum.at(best, cv, cq * m + np.arange(m))
+        first = best[best < m * 4] % m  # in increasing variable order
         flip = np.zeros(n_port_vars, dtype=bool)
         flip[cv[first][cs[first] < 0]] = True
         raw_sign = np.where(flip[raw_to_var], -raw_sign, raw_sign).astype(np.int8)
@@ -173,9 +175,8 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     # by class, effects, options and ports first (a loop over the leaves), then by the port sizes (arrays)
     by_decl: dict[Any, list[int]] = {}
     no_options = Component.options
-    for i, comp in enumerate(leaves):
-        if is_j[i]:
-            continue
+    for i in np.flatnonzero(~is_j_a).tolist():
+        comp = leaves[i]
         cls, specs_i = type(comp), specs_of[i]
         ports_key = None if specs_i is cls.ports else tuple([(s_.kind, s_.name) for s_ in specs_i])
         options = () if cls.options is no_options else comp.options()
