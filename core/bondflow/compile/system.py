@@ -51,11 +51,14 @@ class Pattern:
     """A fixed CSC pattern for COO entries (rows, cols), duplicates summed."""
 
     def __init__(self, n: int, rows: np.ndarray, cols: np.ndarray):
-        key = cols.astype(np.int64) * n + rows
-        uniq, self.pos = np.unique(key, return_inverse=True)
+        # the pattern from scipy's conversion (a counting sort by column), each entry's place in it by
+        # a search of its (column, row) key: half the time of np.unique's sort of all keys
+        shape = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsc()
+        uniq = np.repeat(np.arange(n, dtype=np.int64), np.diff(shape.indptr)) * n + shape.indices
+        self.pos = np.searchsorted(uniq, cols.astype(np.int64) * n + rows)
         self.n, self.nnz = n, len(uniq)
-        self.indices = (uniq % n).astype(np.int32)
-        self.indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+        self.indices = shape.indices.astype(np.int32)
+        self.indptr = shape.indptr.astype(np.int32)
 
     def matrix(self, values: np.ndarray) -> sp.csc_matrix:
         data = np.bincount(self.pos, weights=values, minlength=self.nnz)
@@ -141,10 +144,11 @@ class CompiledDAE:
         return (cat(ry), cat(cy)), (cat(rp), cat(cp))
 
     def _patterns(self) -> None:
-        (ry, cy), (rp, cp) = self.coo_patterns()
-        self._pat_y = Pattern(self.n, ry, cy)
-        self._pat_yp = Pattern(self.n, rp, cp)
-        self._pat_iter: Pattern | None = None  # made when first asked for (a reduced model never asks)
+        # the CSC patterns are made when first asked for (a reduced model asks for dF/dy' and dF/dy
+        # once, never for the iteration matrix)
+        self._pat_y: Pattern | None = None
+        self._pat_yp: Pattern | None = None
+        self._pat_iter: Pattern | None = None
         for g in self.groups:
             k = g.kernel
             g.sign_y = np.array([g.S[j] for _, j in k.jac_y], dtype=float).reshape(len(k.jac_y), g.N)
@@ -178,6 +182,9 @@ class CompiledDAE:
     def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """(dF/dy, dF/dy'), CSC (n, n), fixed patterns."""
         vy, vp = self._jac_values(t, y, yp)
+        if self._pat_y is None:
+            (ry, cy), (rp, cp) = self.coo_patterns()
+            self._pat_y, self._pat_yp = Pattern(self.n, ry, cy), Pattern(self.n, rp, cp)
         return self._pat_y.matrix(vy), self._pat_yp.matrix(vp)
 
     def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix:
