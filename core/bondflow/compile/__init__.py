@@ -175,12 +175,22 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     # by class, effects, options and ports first (a loop over the leaves), then by the port sizes (arrays)
     by_decl: dict[Any, list[int]] = {}
     no_options = Component.options
+    # instances of a class without structural options that share its effects and port tuple share a
+    # list, found by identities (one dict lookup per instance)
+    shared: dict[tuple[type, int, int], list[int]] = {}
     for i in np.flatnonzero(~is_j_a).tolist():
         comp = leaves[i]
-        cls, specs_i = type(comp), specs_of[i]
+        cls, specs_i, effects = type(comp), specs_of[i], comp.active_effects
+        members = shared.get((cls, id(effects), id(specs_i)))
+        if members is not None:
+            members.append(i)
+            continue
         ports_key = None if specs_i is cls.ports else tuple([(s_.kind, s_.name) for s_ in specs_i])
-        options = () if cls.options is no_options else comp.options()
-        by_decl.setdefault((cls, comp.active_effects, options, ports_key), []).append(i)
+        plain = cls.options is no_options
+        members = by_decl.setdefault((cls, effects, () if plain else comp.options(), ports_key), [])
+        members.append(i)
+        if plain:
+            shared[(cls, id(effects), id(specs_i))] = members
     by_type: dict[Any, list[int]] = {}
     for (cls, effects, options, _), members in by_decl.items():
         specs = specs_of[members[0]]
