@@ -355,10 +355,11 @@ class BDF:
 
         The hot loop of a run: on small systems numpy's per-call overhead
         (about 1 us) dominates, so the code keeps the number of array
-        operations low (one matrix product predicts y, y' and zeroes the
-        correction; one update applies a Newton correction to all three),
-        does the coefficient recurrences on Python floats and reads
-        attributes into locals once.
+        operations low (y, y' and the correction are rows of one array that
+        one subtraction moves by a Newton correction; rows of phi are
+        updated through kept views), does the coefficient recurrences on
+        Python floats and reads attributes into locals once
+        (docs/solver.md, "Hot loop").
         """
         ncf = nef = nsf = 0
         phi, psi, alpha, beta, gamma, sigma = self.phi, self.psi, self.alpha, self.beta, self.gamma, self.sigma
