@@ -41,8 +41,7 @@ MAX_STEPS = 400_000
 
 def timed_build(make):
     t = time.perf_counter()
-    model = make()
-    dae = model.compile()
+    make().compile()
     first = time.perf_counter() - t
     t = time.perf_counter()
     model2 = make()

@@ -235,8 +235,8 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
                   "the same Python residual), time <= 3 against CasADi's compiled IDAS.", ""]
         lines += targets_section(rows, problems) + [""]
         lines += ["## Protocol", "",
-                  f"- rtol from 1e-2 to 1e-10 in half decades; atol = rtol except Robertson "
-                  f"(atol = rtol * (1e-4, 1e-10, 1e-4), the test set's weights).",
+                  "- rtol from 1e-2 to 1e-10 in half decades; atol = rtol except Robertson "
+                  "(atol = rtol * (1e-4, 1e-10, 1e-4), the test set's weights).",
                   "- scd = -log10 of the largest relative error at the end time over the reference components; "
                   "mescd with the weights atol/rtol (shared/REFERENCES.md).",
                   "- time: the integration only (wall clock, median of the repeated runs; the run count is in the "

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bondflow import Model, One, Zero
-from bondflow.elements import C, GY, I, R, SE, TF
+from bondflow import Model, One
+from bondflow.elements import C, GY, I, R, SE
 
 
 def values(dae, y: np.ndarray, name: str) -> float:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bondflow import Model, ModelError, One, Zero
-from bondflow.elements import C, GY, I, MGY, MR, MSE, MSF, MTF, NonlinearC, NonlinearI, NonlinearR, R, SE, SF, TF
+from bondflow.elements import GY, MGY, MR, MSE, MSF, MTF, NonlinearC, NonlinearI, NonlinearR, R, SE, TF
 from bondflow.signals import Constant, EffortSensor, Expression, FlowSensor, Sine
 from bondflow.solver import solve
 
@@ -97,9 +97,7 @@ def test_sensors_read_effort_and_flow_without_loading():
     assert np.allclose(res["i.y"], src / 4.0, atol=1e-9)
 
 
-def test_transformer_and_gyrator_conserve_power(rng):
-    from bondflow.testing import jacobian_error
-
+def test_transformer_and_gyrator_conserve_power():
     for two_port in (TF(m=0.3), GY(r=1.7)):
         m = Model("tp")
         m.add("src", SE(E=2.0, domain="electrical"))

@@ -1,7 +1,5 @@
 """Cylinders: extension speed Q / A and pressure from the load F / A."""
 
-import math
-
 import numpy as np
 import pytest
 

@@ -1,7 +1,5 @@
 """A supply pressure that jumps past a check valve's cracking pressure opens it at that instant."""
 
-import numpy as np
-
 from bondflow import Model
 from bondflow.signals import Step
 from bondflow.solver import solve

@@ -113,7 +113,7 @@ def test_pump_delivers_D_w_and_needs_torque_D_dp():
 
 def test_directional_valve_drives_a_cylinder_both_ways_and_holds_it_centred():
     # supply 100 bar, P->A opens at u = +1: the load moves at the orifice-limited speed
-    ps, A_a, A_b, Am, F = 1e7, 1e-3, 5e-4, 1e-5, 0.0
+    ps, A_a, A_b, Am = 1e7, 1e-3, 5e-4, 1e-5
     results = {}
     for u in (1.0, 0.0, -1.0):
         model = Model("drive")

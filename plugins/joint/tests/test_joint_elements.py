@@ -2,12 +2,11 @@
 
 import math
 
-import numpy as np
 import pytest
 
 from bondflow import Model, ModelError
 from bondflow.solver import solve
-from bondflow_joint import (Body, Ground, PointMass, Prismatic, SpringDamper, Torque, energy_balance,
+from bondflow_joint import (Body, Ground, Prismatic, SpringDamper, Torque, energy_balance,
                             ground_pin, weld)
 
 

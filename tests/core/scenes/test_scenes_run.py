@@ -73,7 +73,7 @@ def test_a_failed_run_keeps_its_results_and_says_so(write, tmp_path, capsys):
     assert main(["run", str(write(text, "rc.toml")), "-o", str(out)]) == 1
     err = capsys.readouterr().err
     assert "error: simulation failed: too many steps" in err
-    assert f"results up to t = " in err and str(out) in err
+    assert "results up to t = " in err and str(out) in err
     _, data = read_csv(out / "rc.csv")
     z = np.load(out / "rc.npz")
     assert str(z["status"]) == "failed"

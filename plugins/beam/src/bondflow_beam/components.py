@@ -5,12 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
-import numpy as np
-
 from bondflow import Component, Model, ModelError, Param, Power, State, Var
 from bondflow_joint import Body
 
-from .element import CHORD, EFFECTS, Q_NAMES, V_NAMES, derive, energy_functions
+from .element import EFFECTS, Q_NAMES, V_NAMES, derive, energy_functions
 
 
 class BeamElement(Component):

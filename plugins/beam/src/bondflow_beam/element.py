@@ -105,8 +105,8 @@ def derive(effects: frozenset[str]):
     eps = (l - l0) / l0 + ((2 * t1**2 - t1 * t2 + 2 * t2**2) / 30 if gs else 0)
     U = E * A * l0 * eps**2 / 2 + kb * (2 * t1**2 + 2 * t1 * t2 + 2 * t2**2)
     N = N_def = E * A * eps
-    M1 = M1_def = kb * (4 * t1 + 2 * t2) + (N * l0 * (4 * t1 - t2) / 30 if gs else 0)
-    M2 = M2_def = kb * (2 * t1 + 4 * t2) + (N * l0 * (4 * t2 - t1) / 30 if gs else 0)
+    M1 = kb * (4 * t1 + 2 * t2) + (N * l0 * (4 * t1 - t2) / 30 if gs else 0)
+    M2 = kb * (2 * t1 + 4 * t2) + (N * l0 * (4 * t2 - t1) / 30 if gs else 0)
     # everything below is in the chord frame: dl/dq = (-1, 0, 0, 1, 0, 0), G = (0, -1, 0, 0, 1, 0)/l
     Gl = [0, -1 / l, 0, 0, 1 / l, 0]
     dll = [-1, 0, 0, 1, 0, 0]
@@ -139,7 +139,6 @@ def derive(effects: frozenset[str]):
         M2r = eta * kb * (2 * t1d + 4 * t2d) + (Nr * l0 * (4 * t2 - t1) / 30 if gs else 0)
         fl = [fl[k] + Nr * dll[k] + M1r * dt1[k] + M2r * dt2[k] for k in range(6)]
         D = eta * (E * A * l0 * epsd**2 / 2 + kb * (2 * t1d**2 + 2 * t1d * t2d + 2 * t2d**2))
-    fl_def = fl
     forces = _rotate_to_global(c, s, fl)
     Vg = sympy.Integer(0)
     if "gravity" in effects:

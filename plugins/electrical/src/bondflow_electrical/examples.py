@@ -150,7 +150,7 @@ def dc_motor_drive(V: Any = 12.0, load_torque: Any = 0.0, word_model: bool = Fal
 def _si(value: Any, unit: str) -> float:
     from bondflow.units import to_si
 
-    return to_si(value, unit, f"load torque")
+    return to_si(value, unit, "load torque")
 
 
 __all__ = ["series_rlc", "transistor_amplifier", "TRANSISTOR_NODE_PROBES", "half_wave_rectifier",

@@ -7,7 +7,6 @@ massless, so they balance. Each kinematic relation is at velocity level.
 
 from __future__ import annotations
 
-import numpy as np
 import sympy
 
 from bondflow import Component, Param, Power, State
