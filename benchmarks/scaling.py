@@ -25,11 +25,15 @@ rtol 1e-6, atol 1e-8, by
   law; a time-varying source needs BondGraphTools' control variables, whose
   ``lambdify`` on ``sympy.symarray`` fails with sympy 1.14).
 
+Each point is the median of repeated runs in one process, each run after a
+``gc.collect()`` (as timeit would, but with the collector left on).
+
 Published totals of other tools are other machines and say so.
 """
 
 from __future__ import annotations
 
+import gc
 import os
 import statistics
 import subprocess
@@ -61,11 +65,16 @@ PUBLISHED = {
 
 
 def _repeats(N: int) -> int:
-    return 5 if N <= 300 else (3 if N <= 3000 else 2)
+    return 5 if N <= 300 else 3
 
 
 def _median_of(fn: Callable[[], dict[str, Any]], reps: int) -> dict[str, Any]:
-    runs = [fn() for _ in range(reps)]
+    runs = []
+    for _ in range(reps):
+        # each run starts from a collected heap: the cyclic garbage of the run before (a 10,000-stage
+        # model and its DAE) would otherwise be freed inside the next one's build (50-80 ms)
+        gc.collect()
+        runs.append(fn())
     out = dict(runs[0])
     for key in ("build", "compile", "solve", "total"):
         if key in out and out[key] is not None:

@@ -60,6 +60,7 @@ class Model:
         # 10,000-stage model makes 40,000 bonds, and the cyclic garbage collector's passes over
         # objects made per bond cost more than making them)
         self._ends: list[Any] = []  # per connection: from-owner, name, spec, to-owner, name, spec
+        self._links: list[int] = []  # which connections are signal links (the rest are bonds)
         self.exposed: dict[str, PortRef] = {}
 
     # ----- building -------------------------------------------------------------------------
@@ -121,6 +122,7 @@ class Model:
                 if sa.direction != "out" or sb.direction != "in":
                     raise ModelError(f"{self._where()}: a signal goes from an output to an input; "
                                      f"{pa.path} is an {sa.direction}put, {pb.path} an {sb.direction}put")
+                self._links.append(len(self._ends) // 6)
             elif _is_flange(pa) and _is_flange(pb):
                 # two flanges joined directly share their velocity: a node of two, not a bond
                 self.node(pa, pb)

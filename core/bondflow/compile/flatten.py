@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from itertools import chain, compress
 from typing import Any
-from operator import attrgetter
 
 import numpy as np
 import scipy.sparse as sp
@@ -71,18 +70,6 @@ def _resolve(ref: PortRef) -> PortRef:
         if hops > 10_000:
             raise ModelError(f"exposed port {ref.path} refers to itself")
     return ref
-
-
-def _positions(items: list[Any], value: Any) -> list[int]:
-    """Where ``value`` occurs in ``items`` (a scan in C: the values sought are rare)."""
-    out: list[int] = []
-    k = -1
-    while True:
-        try:
-            k = items.index(value, k + 1)
-        except ValueError:
-            return out
-        out.append(k)
 
 
 def _leaves(model: Model, prefix: str, leaves: list[Component], paths: list[str], models: list[Model]) -> None:
@@ -170,48 +157,43 @@ def flatten(root: Model) -> Flat:
     pid_name.extend([spec.name for spec in pid_spec])
     n_pid = len(flat.pid_leaf)
 
-    def leaf_index(model: Model, owners: list[Any], names: list[str], specs: list[Any]) -> np.ndarray:
-        """The leaf index of each owner (a component of this tree)."""
+    def leaf_index(owners: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+        """The leaf index of each owner, and whether it is a leaf of this tree."""
         ids = np.fromiter(map(id, owners), dtype=np.uint64, count=len(owners))
         at = np.minimum(np.searchsorted(sorted_ids, ids), max(len(sorted_ids) - 1, 0))
         found = sorted_ids[at] == ids if len(sorted_ids) else np.zeros(len(ids), dtype=bool)
-        if not found.all():
-            k = int(np.flatnonzero(~found)[0])
-            ref = PortRef(owners[k], names[k], specs[k])
-            raise ModelError(f"model {model.path or model.name or 'root'}: port {ref.path} belongs to "
-                             f"{ref.owner!r}, which was never added to the model (use model.add)")
-        return id_order[at]
+        return id_order[at], found
 
     tails: list[int] = []
     heads: list[int] = []
-    kind_of = attrgetter("kind")
     for model in models:
         e = model._ends
         oa, na, sa, ob, nb, sb = (e[k::6] for k in range(6))
         if not oa:
             continue
-        # ends at a word model's exposed port: the leaf port behind it
-        if any(issubclass(t, Model) for t in set(map(type, oa)) | set(map(type, ob))):
-            for owners, names, specs in ((oa, na, sa), (ob, nb, sb)):
-                for k in [k for k, o in enumerate(owners) if isinstance(o, Model)]:
-                    r = _resolve(PortRef(owners[k], names[k]))
-                    owners[k], names[k], specs[k] = r.owner, r.name, r.spec
-        ia, ib = leaf_index(model, oa, na, sa).tolist(), leaf_index(model, ob, nb, sb).tolist()
-        ka, kb = list(map(kind_of, sa)), list(map(kind_of, sb))
-        links = sorted(set(_positions(ka, "signal")) | set(_positions(kb, "signal")))
+        (ia, fa), (ib, fb) = leaf_index(oa), leaf_index(ob)
+        if not (fa.all() and fb.all()):
+            ends = ((oa, na, sa, fa), (ob, nb, sb, fb))
+            # ends at a word model's exposed port: the leaf port behind it
+            for owners, names, specs, found in ends:
+                for k in np.flatnonzero(~found).tolist():
+                    if isinstance(owners[k], Model):
+                        r = _resolve(PortRef(owners[k], names[k]))
+                        owners[k], names[k], specs[k] = r.owner, r.name, r.spec
+            (ia, fa), (ib, fb) = leaf_index(oa), leaf_index(ob)
+            for (owners, names, specs, _), found in zip(ends, (fa, fb)):
+                if not found.all():
+                    k = int(np.flatnonzero(~found)[0])
+                    ref = PortRef(owners[k], names[k], specs[k])
+                    raise ModelError(f"model {model.path or model.name or 'root'}: port {ref.path} belongs to "
+                                     f"{ref.owner!r}, which was never added to the model (use model.add)")
+        ia, ib = ia.tolist(), ib.tolist()
+        links = model._links  # connect() checked their kinds and directions
         if links:
             for k in links:
-                ra, rb = PortRef(oa[k], na[k], sa[k]), PortRef(ob[k], nb[k], sb[k])
-                if ka[k] == "power":
-                    raise ModelError(f"cannot bond power port {ra.path} to signal port {rb.path}")
-                if kb[k] != "signal":
-                    raise ModelError(f"cannot link signal port {ra.path} to power port {rb.path}")
-                if sa[k].direction != "out" or sb[k].direction != "in":
-                    raise ModelError(f"a signal goes from an output to an input: {ra.path} is an "
-                                     f"{sa[k].direction}put, {rb.path} an {sb[k].direction}put")
                 key = (ib[k], nb[k])
                 if key in flat.signal_src:
-                    raise ModelError(f"signal input {rb.path} is linked twice")
+                    raise ModelError(f"signal input {PortRef(ob[k], nb[k], sb[k]).path} is linked twice")
                 flat.signal_src[key] = (ia[k], na[k])
             keep = [True] * len(ia)
             for k in links:

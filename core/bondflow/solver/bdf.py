@@ -347,7 +347,9 @@ class BDF:
                 cs[:, j] = c
                 ds[:, j] = d
         ph = self.phi[: kk + 1]
-        return cs @ ph, ds @ ph
+        if self._small:
+            return cs @ ph, ds @ ph
+        return np.einsum("mj,ji->mi", cs, ph), np.einsum("mj,ji->mi", ds, ph)
 
     # --- one step ---------------------------------------------------------------
     def step(self) -> int:
@@ -459,7 +461,10 @@ class BDF:
                 z = np.zeros((3, n))
                 y, yp, e = z[0], z[1], z[2]
                 np.add.reduce(heads, axis=0, out=y)  # np.sum without its wrapper
-                np.dot(g, tails, out=yp)
+                if self._small:
+                    np.dot(g, tails, out=yp)
+                else:  # not BLAS: its threads spin on a second core and crawl on a loaded machine
+                    np.einsum("j,ji->i", g, tails, out=yp)
                 status = self._correct(t_new, z, y, yp, cj)
                 if status == 1 and self.jcalc == 1:
                     self.jcalc = -1  # stale matrix: redo the step with a fresh one

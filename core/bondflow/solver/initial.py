@@ -340,9 +340,10 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
 
     rec.projected = diff(y_start, y, dvar, "y")
     rec.changes = rec.projected + diff(y_start, y, ycols, "y") + diff(yp_start, yp, dvar, "y'")
-    w_all = weights(y)
-    pos = {nm: i for i, nm in enumerate(names)}
-    rec.changes.sort(key=lambda c: -abs(c.delta) * w_all[pos[c.name]])
+    if len(rec.changes) > 1:
+        w_all = weights(y)
+        pos = {nm: i for i, nm in enumerate(names)}
+        rec.changes.sort(key=lambda c: -abs(c.delta) * w_all[pos[c.name]])
     return y, yp, rec
 
 

@@ -86,7 +86,7 @@ class Results:
     def success(self) -> bool:
         return self.status == "success"
 
-    def _signed_index(self, name: str) -> tuple[int, int]:
+    def _find(self, name: str) -> tuple[int, int] | None:
         pos = self.__dict__.get("_pos")
         if pos is None:
             pos = self.__dict__["_pos"] = {nm: i for i, nm in enumerate(self.names)}
@@ -97,21 +97,27 @@ class Results:
                 return self.lookup(name)
             except KeyError:
                 pass
-        close = [n for n in self.names if name.split(".")[-1] in n][:5]
-        hint = f"; similar: {', '.join(close)}" if close else ""
-        raise KeyError(f"no variable named {name!r} in the results ({len(self.names)} variables{hint})")
+        return None
+
+    def _signed_index(self, name: str) -> tuple[int, int]:
+        found = self._find(name)
+        if found is None:
+            close = [n for n in self.names if name.split(".")[-1] in n][:5]
+            hint = f"; similar: {', '.join(close)}" if close else ""
+            raise KeyError(f"no variable named {name!r} in the results ({len(self.names)} variables{hint})")
+        return found
 
     def index(self, name: str) -> int:
         return self._signed_index(name)[0]
 
     def __getitem__(self, name: str) -> np.ndarray:
         """The column (m,) of variable ``name`` (any alias of it: ``tf.p2.f`` is ``-J2.port.f``)."""
-        try:
-            i, sign = self._signed_index(name)
-        except KeyError:
+        found = self._find(name)
+        if found is None:
             if self.derive is None:
-                raise
+                self._signed_index(name)  # raises, with similar names
             return self.derive(name, self.y)
+        i, sign = found
         return self.y[:, i] if sign == 1 else sign * self.y[:, i]
 
     def unit(self, name: str) -> str:
