@@ -19,6 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..components import Component, ModelError
+from ..junctions import Junction
 from ..models import Model
 from ..units import fill_placeholders, simplify_unit
 from .aliases import eliminate as eliminate_aliases
@@ -109,7 +110,8 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     jp_pid_a = np.flatnonzero(is_j_a[pid_leaf_a]) if len(pid_leaf_a) else np.zeros(0, dtype=np.int64)
     jp_junc_a = junction_of_leaf[pid_leaf_a[jp_pid_a]]
     e_start_a = bond_base[pid_bond]
-    j_kind = np.array([0 if leaves[i].kind == "0" else 1 for i in junctions], dtype=np.int64)
+    kind_of_type = {t: 0 if t.kind == "0" else 1 for t in set(flat.types) if issubclass(t, Junction)}
+    j_kind = np.array([kind_of_type[flat.types[i]] for i in junctions], dtype=np.int64)
     j_first = np.zeros(len(junctions), dtype=np.int64)
     if len(jp_junc_a):
         _, first_idx = np.unique(jp_junc_a, return_index=True)

@@ -474,8 +474,11 @@ class ReducedDAE:
 
 
 def _jy(dae: CompiledDAE) -> sp.csr_matrix:
-    jy, _ = dae.jacobians(dae.t0, dae.y0, dae.yp0)
-    return jy.tocsr()
+    """dF/dy at the start values, CSR, duplicates summed (by scipy's conversion: the model's own CSC
+    pattern is not needed for it)."""
+    vy, _ = dae._jac_values(dae.t0, dae.y0, dae.yp0)
+    (ry, cy), _ = dae.coo_patterns()
+    return sp.csr_matrix((vy, (ry, cy)), shape=(dae.n, dae.n))
 
 
 def eliminate_explicit(dae: CompiledDAE) -> CompiledDAE | ReducedDAE:

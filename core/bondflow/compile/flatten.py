@@ -50,6 +50,7 @@ class Flat:
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
     pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
     is_junction: list[bool] = field(default_factory=list)
+    types: list[type] = field(default_factory=list)  # the class of each leaf
     signal_outputs: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)  # (leaf, output names)
 
     def domain_of(self, pid: int) -> Domain:
@@ -113,7 +114,7 @@ def flatten(root: Model) -> Flat:
     id_order = np.argsort(leaf_ids)
     sorted_ids = leaf_ids[id_order]
     pid_name, pid_spec = flat.pid_name, flat.pid_spec
-    types = list(map(type, leaves))
+    flat.types = types = list(map(type, leaves))
     junction_types = {t for t in set(types) if issubclass(t, Junction)}
     flat.is_junction = is_j = [t in junction_types for t in types]
     flat.specs = specs_of = _port_specs(leaves, types)
