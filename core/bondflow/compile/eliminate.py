@@ -146,13 +146,16 @@ class _Plan:
         # a row of E over MAX_FILL keeps its variable (its pivot row stays an equation): the earliest
         # round's first, as later rows may be over only through it
         for it in range(MAX_ROUNDS + 1):
-            acc = self._sum(jy, piv_r, piv_v, structural=True)
+            T_ee, T_ek = self._terms(jy, piv_r, piv_v)
+            acc = self._sum(_ones(T_ee), _ones(T_ek))
             over = np.diff(acc.indptr) > MAX_FILL
             if not over.any() or it == MAX_ROUNDS:
                 break
             drop = over if it == MAX_ROUNDS - 1 else over & (piv_k == piv_k[over].min())
             piv_r, piv_v, piv_k = piv_r[~drop], piv_v[~drop], piv_k[~drop]
         self.piv_r, self.piv_v, self.piv_k = piv_r, piv_v, piv_k
+        # the terms at this jy, for its values (asked for next, by the reduced model)
+        self._terms_at: tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix] | None = (jy, T_ee, T_ek)
         is_elim = np.zeros(n, dtype=bool)
         is_elim[piv_v] = True
         self.kept = np.flatnonzero(~is_elim)  # full index of each reduced unknown
@@ -162,26 +165,39 @@ class _Plan:
         self.E_indptr, self.E_full_indices = E_pat.indptr, E_pat.indices.astype(np.int64)
         self.E_keys = np.repeat(np.arange(n), np.diff(E_pat.indptr)).astype(np.int64) * n + self.E_full_indices
 
-    def _sum(self, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, structural: bool) -> sp.csr_matrix:
-        """Rows (len(piv_v), n) of E for the eliminated variables, in full-column space."""
+    def _terms(self, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, check: bool = False
+               ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """T_ee (m, m) and T_ek (m, n): the pivot rows solved for their variables, x = T_ee x + T_ek y
+        (T_ek in full-column space); ``check``: refuse a pivot that a parameter made (nearly) zero."""
         n, m = self.n, len(piv_v)
         sub = jy[piv_r]
         sub.sum_duplicates()
         er = np.repeat(np.arange(m), np.diff(sub.indptr))
         ec = sub.indices.astype(np.int64)
         is_piv = ec == piv_v[er]
-        if structural:
-            vals = np.ones(int((~is_piv).sum()))
-        else:
-            a = np.zeros(m)
-            a[er[is_piv]] = sub.data[is_piv]
-            vals = -sub.data[~is_piv] / a[er[~is_piv]]
+        a = np.zeros(m)
+        a[er[is_piv]] = sub.data[is_piv]
+        if check:
+            rowmax = np.zeros(m)
+            np.maximum.at(rowmax, er, np.abs(sub.data))
+            tiny = np.abs(a) <= PIVOT_TOL * rowmax
+            if tiny.any():
+                raise ModelError(f"{int(tiny.sum())} eliminated variable(s) lost their pivot (a parameter made "
+                                 f"the coefficient zero); compile again (Model.compile(eliminate=True)) or with "
+                                 f"eliminate=False")
+        vals = -sub.data[~is_piv] / a[er[~is_piv]]
         r, c = er[~is_piv], ec[~is_piv]
         pos = -np.ones(n, dtype=np.int64)
         pos[piv_v] = np.arange(m)
         e = pos[c] >= 0
         T_ee = sp.csr_matrix((vals[e], (r[e], pos[c[e]])), shape=(m, m))
-        X = acc = sp.csr_matrix((vals[~e], (r[~e], c[~e])), shape=(m, n))
+        T_ek = sp.csr_matrix((vals[~e], (r[~e], c[~e])), shape=(m, n))
+        return T_ee, T_ek
+
+    @staticmethod
+    def _sum(T_ee: sp.csr_matrix, T_ek: sp.csr_matrix) -> sp.csr_matrix:
+        """Rows (m, n) of E for the eliminated variables, in full-column space: sum of T_ee^k T_ek."""
+        X = acc = T_ek
         for _ in range(MAX_ROUNDS):
             if not T_ee.nnz:
                 break
@@ -208,16 +224,12 @@ class _Plan:
     def values(self, jy: sp.csr_matrix) -> np.ndarray:
         """E's values on its fixed pattern from the (exact) coefficients of the pivot rows in ``jy``."""
         n = self.n
-        a = jy[self.piv_r]
-        a.sum_duplicates()
-        er = np.repeat(np.arange(len(self.piv_r)), np.diff(a.indptr))
-        pv = a.data[a.indices == self.piv_v[er]]
-        tiny = np.abs(pv) <= PIVOT_TOL * np.abs(a).max(axis=1).toarray().ravel()
-        if tiny.any():
-            raise ModelError(f"{int(tiny.sum())} eliminated variable(s) lost their pivot (a parameter made the "
-                             f"coefficient zero); compile again (Model.compile(eliminate=True)) or with "
-                             f"eliminate=False")
-        E = self._assemble(self._sum(jy, self.piv_r, self.piv_v, structural=False))
+        made, self._terms_at = self._terms_at, None
+        if made is not None and made[0] is jy:  # the jy the pivots were chosen at: checked then
+            T_ee, T_ek = made[1], made[2]
+        else:
+            T_ee, T_ek = self._terms(jy, self.piv_r, self.piv_v, check=True)
+        E = self._assemble(self._sum(T_ee, T_ek))
         keys = np.repeat(np.arange(n), np.diff(E.indptr)).astype(np.int64) * n + E.indices
         out = np.zeros(len(self.E_keys))
         pos = np.searchsorted(self.E_keys, keys)
@@ -225,6 +237,11 @@ class _Plan:
             raise AssertionError("internal: a substitution coefficient falls outside its fixed pattern")
         out[pos] = E.data
         return out
+
+
+def _ones(M: sp.csr_matrix) -> sp.csr_matrix:
+    """M's pattern with every stored value 1 (no cancellation in sums of products)."""
+    return sp.csr_matrix((np.ones(M.nnz), M.indices, M.indptr), shape=M.shape)
 
 
 class ReducedDAE:
