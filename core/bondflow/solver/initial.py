@@ -253,6 +253,8 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     if not np.all(np.isfinite(f)):
         raise InitError(f"t = {t:.6g}: residual is not finite at the initial values")
     for it in range(MAX_ITERS):
+        if scaled_norm(f) == 0.0:
+            break  # consistent as given (a model at rest): no Newton step to take
         # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
         # linear in y' and taken as independent of y (quasi-Newton there).
         if n <= DENSE_MAX_N:
