@@ -268,7 +268,7 @@ class Component:
                 self.active_effects = fast[1]
                 self.values = values
                 settable = fast[2]
-                if not values or (settable is not None and values.keys() <= settable):
+                if not values or (settable is not None and settable.issuperset(values)):
                     return
         self._domains = self._domain_override(domain) if domain is not None else _NO_DOMAINS
         defaults = self.default_effects

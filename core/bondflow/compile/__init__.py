@@ -194,6 +194,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         if plain:
             shared[(cls, id(effects), id(specs_i))] = members
     by_type: dict[Any, list[int]] = {}
+    merged = set()  # types that gather more than one list (only those can be out of model order)
     for (cls, effects, options, _), members in by_decl.items():
         specs = specs_of[members[0]]
         m_a = np.asarray(members, dtype=np.int64)
@@ -210,12 +211,13 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         for u, row_u in enumerate(rows_u.tolist()):
             it = iter(row_u)
             sizes = tuple([next(it) if s_.kind == "power" else 1 for s_ in specs])
-            by_type.setdefault((cls, effects, sizes, options), []).extend(
-                m_a[inv == u].tolist() if len(rows_u) > 1 else members)
+            key = (cls, effects, sizes, options)
+            if key in by_type:
+                merged.add(key)
+            by_type.setdefault(key, []).extend(m_a[inv == u].tolist() if len(rows_u) > 1 else members)
     # instances in model order, types in the order of their first instance (as before this grouping)
-    for members in by_type.values():
-        if any(a > b for a, b in zip(members, members[1:])):
-            members.sort()
+    for key in merged:
+        by_type[key].sort()
     by_type = dict(sorted(by_type.items(), key=lambda kv: kv[1][0]))
 
     groups: list[Group] = []

@@ -108,8 +108,11 @@ def choose_pivots(jy: sp.csr_matrix, lin_rows: np.ndarray, candidate: np.ndarray
             ok = np.abs(c) > PIVOT_TOL * rowmax[r]
             pending[r[~ok]] = False  # numerically no pivot: the row stays, its variable may be pivoted elsewhere
             r, v = r[ok], v[ok]
-            v, first = np.unique(v, return_index=True)  # one row per variable; the others stay pending
-            r = r[first]
+            # one row per variable, its first; the others stay pending (np.unique without its sort)
+            first_at = np.full(n, len(v), dtype=np.int64)
+            np.minimum.at(first_at, v, np.arange(len(v)))
+            v = np.flatnonzero(first_at < len(v))
+            r = r[first_at[v]]
             unresolved[v] = False
             pending[r] = False
             piv_r.append(lin_rows[r])
