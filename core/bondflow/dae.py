@@ -34,6 +34,10 @@ less. What a solver may rely on:
    instant, the functions of *other* components that the action made cross
    zero (a cascade); a component's own functions may jump as its mode
    changes and are left to it. Without it, every unfired function counts.
+10. Optional: ``constant_jacobian`` True when F is affine in (y, y') with
+   dF/dy and dF/dy' that do not change during a run (a linear time-invariant
+   model): a Newton step with an iteration matrix made at the current c then
+   solves the corrector exactly, and a solver may stop after it.
 
 A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
 defaults.

@@ -330,6 +330,7 @@ class ReducedDAE:
         self.event_owners = full.event_owners
         self.max_order = full.max_order
         self.error_filter = full.error_filter
+        self.constant_jacobian = full.constant_jacobian  # E is fixed by the parameters too
         self.leaves, self.paths, self.groups = full.leaves, full.paths, full.groups
         self.kinds = np.zeros(self.n, dtype=np.int8)
         self.eq_kinds = np.zeros(self.n, dtype=np.int8)

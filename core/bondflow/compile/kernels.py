@@ -76,7 +76,8 @@ class Kernel:
     (names), ``jac_y`` / ``jac_yp`` ((equation, local unknown) pairs of the
     nonzero partial derivatives), ``equations`` (the residuals as text) and
     ``n_events`` with ``event_directions``; ``linear`` (per equation: homogeneous and linear in the
-    local unknowns with coefficients that depend on parameters only).
+    local unknowns with coefficients that depend on parameters only); ``constant_jacobian`` (every
+    partial derivative depends on parameters only).
 
     Calls, with V of shape (m, N), D (k, N), P (len(params), N), M (len(modes), N):
     ``residual(t, V, D, P, M, N)`` -> (n_eq, N); ``jacobian(...)`` ->
@@ -141,6 +142,10 @@ class Kernel:
                     jyp.append((i, self.state_local[k]))
                     jexprs.append(d)
         self.jac_y, self.jac_yp = tuple(jy), tuple(jyp)
+        # every Jacobian entry a function of the parameters only (no unknowns, t or modes): the residual
+        # is affine in (y, y') with a constant Jacobian, and Newton with an iteration matrix at the
+        # current c is exact in one iteration
+        self.constant_jacobian = all(d.free_symbols <= set(s.params) for d in jexprs)
         # rows sum_j a_j(P) v_j = 0: homogeneous, linear in the local unknowns, coefficients of parameters
         # only (no t, modes or derivatives); the compiler may solve them for one unknown (eliminate.py)
         params_set, locals_ = set(s.params), list(s.local)

@@ -101,6 +101,9 @@ class CompiledDAE:
         self.kinds = kinds if kinds is not None else np.zeros(n, dtype=np.int8)
         self.eq_kinds = eq_kinds if eq_kinds is not None else np.zeros(n, dtype=np.int8)
         self.index = index
+        #: F affine in (y, y') with dF/dy, dF/dy' fixed by the parameters (every kernel's are; junction
+        #: rows always): a solver's Newton step with a matrix at the current c is then exact
+        self.constant_jacobian = all(getattr(g.kernel, "constant_jacobian", False) for g in groups)
         caps = [type(leaves[g.leaves[0]]).max_order for g in groups]
         #: the highest BDF order the components allow (see Component.max_order); solvers honour it
         self.max_order = min([c for c in caps if c is not None], default=None)

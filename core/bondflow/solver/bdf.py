@@ -198,6 +198,9 @@ class BDF:
         self._residual = dae.residual
         #: below this size a dot product is a BLAS call (see _sumsq)
         self._small = n < 2000
+        #: F affine with a constant Jacobian (dae.py, item 10): one Newton step with a matrix made at
+        #: the current cj solves the corrector
+        self._exact_newton = bool(getattr(dae, "constant_jacobian", False))
         #: 0-d scratch scalars (the step's scale factor; cj): at small n a ufunc with a 0-d array
         #: operand costs ~0.5 us less than with a Python float, which it converts on every call
         self._sc = np.zeros(())
@@ -641,6 +644,7 @@ class BDF:
         sc = self._sc
         sc[()] = scale
         stol = 100.0 * UROUND * pnorm
+        exact = self._exact_newton and scale == 1.0
         m = 0
         oldnrm = 1.0
         while True:
@@ -668,8 +672,8 @@ class BDF:
                     self._newton_why = "Newton correction not finite"
                     self.dominant = self._dominant(delta, iw)
                 return 1
-            if delnrm <= stol:
-                return 0
+            if delnrm <= stol or exact:
+                return 0  # (exact: the corrector's equations are linear and the matrix is theirs)
             if m == 0:
                 oldnrm = delnrm
             else:
