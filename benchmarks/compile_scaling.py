@@ -48,7 +48,11 @@ def floor_time(N: int) -> float:
     def run():
         sol = solve_ivp(ode.fun, (0.0, 10.0), ode.z0, method="BDF", jac=ode.jac, rtol=RTOL, atol=ATOL)
         assert sol.success
-    return statistics.median(timed(lambda: (RCLadder(N).ode_form(), run()))[0] for _ in range(3))
+    times = []
+    for _ in range(3):
+        gc.collect()  # as before each bondflow run
+        times.append(timed(lambda: (RCLadder(N).ode_form(), run()))[0])
+    return statistics.median(times)
 
 
 def _solve_and_read(dae):
