@@ -706,7 +706,7 @@ class BDF:
         rows, e = self._rows, self.e
         kp1 = k + 1
         kdiff = k - self.kold
-        kold = self.kold = k
+        self.kold = k
         self.hold = h
         self.nst += 1
         if self._i2_relax > 0:
