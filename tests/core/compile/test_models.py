@@ -298,3 +298,44 @@ def test_two_flanges_joined_directly_meet_at_a_point():
         res = solve(m.compile(), 1.0)
         assert res.status == "success", res.message
         assert np.allclose(res["a.v"], 1.0) and np.allclose(res["b.v"], sign)
+
+
+def test_signals_through_word_models_exposed_ports_link_both_ways():
+    """A constant inside one word model drives, through exposed signal ports on both sides (one of them
+    nested), the effort source inside another; the RC it charges follows q = C E (1 - exp(-t / RC))."""
+    from bondflow.elements import MSE
+    from bondflow.signals import Constant
+    from bondflow.solver import solve
+
+    class Setpoint(Model):
+        def __init__(self, name=None, /):
+            super().__init__(name)
+            self.add("k", Constant(k=2.0))
+            self.expose("out", self.k.y)
+
+    class Outer(Model):  # the exposed output is itself an exposed port of a word model inside
+        def __init__(self, name=None, /):
+            super().__init__(name)
+            self.add("inner", Setpoint())
+            self.expose("out", self.inner.out)
+
+    class Drive(Model):
+        def __init__(self, name=None, /):
+            super().__init__(name)
+            self.add("src", MSE(domain="electrical"))
+            self.expose("u", self.src.u)
+            self.expose("port", self.src.port)
+
+    m = Model("rc")
+    m.add("set", Outer())
+    m.add("drive", Drive())
+    m.connect(m.set.out, m.drive.u)
+    s = m.add("s", One())
+    m.connect(m.drive.port, s)
+    m.connect(s, m.add("r", R(R=0.5)).port)
+    m.connect(s, m.add("c", C(C=2.0)).port)
+    res = solve(m.compile(), 3.0, rtol=1e-8, atol=1e-10, t_eval=[1.0, 3.0])
+    assert res.success, res.message
+    expected = 2.0 * 2.0 * (1.0 - np.exp(-np.array([1.0, 3.0]) / (0.5 * 2.0)))
+    np.testing.assert_allclose(res["c.q"], expected, rtol=1e-6)
+    assert res["drive.src.u"][-1] == pytest.approx(2.0)
