@@ -35,3 +35,11 @@ def test_a_model_is_constant_when_every_kernel_is_and_a_reduced_model_follows():
     m.connect(node, s)
     m.connect(s, m.add("orifice", NonlinearR(law="a*f*Abs(f)", a=1.0)).port)
     assert not m.compile().constant_jacobian
+
+
+def test_the_flag_survives_the_disk_cache_form():
+    from bondflow.compile.kernels import Kernel
+
+    for comp in (R(R=2.0), NonlinearR(law="a*f*Abs(f)", a=1.0)):
+        k = _kernel(comp)
+        assert Kernel.from_json(k.to_json()).constant_jacobian is k.constant_jacobian
