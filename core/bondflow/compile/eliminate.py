@@ -30,7 +30,7 @@ volts is six orders of magnitude too loose).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 import scipy.sparse as sp
@@ -313,7 +313,7 @@ class ReducedDAE:
         self._E_cols = plan.red_of[plan.E_full_indices]
         # per evaluated group: its kept rows (positions in its residual block, reduced rows) and its
         # states' derivatives as positions in z' (an eliminated variable has none)
-        self._evaluated: list[tuple[Any, np.ndarray | None, np.ndarray, np.ndarray]] = []
+        self._evaluated: list[tuple[Any, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray | None]] = []
         for g, need in zip(full.groups, self._need):
             if not need:
                 continue
@@ -350,7 +350,7 @@ class ReducedDAE:
             self._G.append(rows)
         self._AE = (self._A_kept @ self.E).tocsr()
 
-    def _locals(self, z: np.ndarray, zp: np.ndarray) -> Any:
+    def _locals(self, z: np.ndarray, zp: np.ndarray) -> Iterator[tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray]]:
         """(group, kept rows, reduced rows, V, D) of each evaluated group: its local unknowns and
         states' derivatives."""
         for (g, take, out, dz, sd), G in zip(self._evaluated, self._G):
