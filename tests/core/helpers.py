@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bondflow import Model, One
+from bondflow import Component, Model, One, Power, State
 from bondflow.elements import C, GY, I, R, SE
 
 
@@ -48,4 +48,36 @@ def dc_motor(V=12.0, Ra=1.0, La=0.01, K=0.05, J=0.002, b=1e-4) -> Model:
     m.connect(m.gy.p2, mech)
     m.connect(mech, m.J.port)
     m.connect(mech, m.b.port)
+    return m
+
+
+class Mass2D(Component):
+    """A planar point with momentum (px, py) of mass 2 and angular momentum h of inertia 0.5."""
+
+    ports = (Power("port", "planar"),)
+    states = (State("px"), State("py"), State("h"))
+
+    def equations(self, s):
+        e, f = s.port.e, s.port.f
+        return [s.der(s.px) - e[0], s.der(s.py) - e[1], s.der(s.h) - e[2],
+                f[0] - s.px / 2.0, f[1] - s.py / 2.0, f[2] - s.h / 0.5]
+
+
+class Push(Component):
+    """A constant planar effort (1 N, -2 N, 0.5 N m)."""
+
+    ports = (Power("port", "planar"),)
+
+    def equations(self, s):
+        return [s.port.e[0] - 1.0, s.port.e[1] + 2.0, s.port.e[2] - 0.5]
+
+
+def planar_push() -> Model:
+    """A Push driving a Mass2D through a 1-junction: vector bonds of the planar domain."""
+    m = Model("planar")
+    j = m.add("j", One())
+    m.add("push", Push())
+    m.add("body", Mass2D())
+    m.connect(m.push.port, j)
+    m.connect(j, m.body.port)
     return m

@@ -8,7 +8,7 @@ from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
 from bondflow.elements import C, I, R, SE, SF, TF
 from bondflow.testing import jacobian_error
 
-from ..helpers import dc_motor, series_rlc, set_value, values
+from ..helpers import dc_motor, planar_push, series_rlc, set_value, values
 
 
 def random_point(dae, rng):
@@ -211,29 +211,7 @@ def test_nested_word_model_used_twice(rng):
 
 
 def test_vector_bonds_act_componentwise(rng):
-    from bondflow import Component, Power, State
-
-    class Mass2D(Component):
-        ports = (Power("port", "planar"),)
-        states = (State("px"), State("py"), State("h"))
-
-        def equations(self, s):
-            e, f = s.port.e, s.port.f
-            return [s.der(s.px) - e[0], s.der(s.py) - e[1], s.der(s.h) - e[2],
-                    f[0] - s.px / 2.0, f[1] - s.py / 2.0, f[2] - s.h / 0.5]
-
-    class Push(Component):
-        ports = (Power("port", "planar"),)
-
-        def equations(self, s):
-            return [s.port.e[0] - 1.0, s.port.e[1] + 2.0, s.port.e[2] - 0.5]
-
-    m = Model("planar")
-    j = m.add("j", One())
-    m.add("push", Push())
-    m.add("body", Mass2D())
-    m.connect(m.push.port, j)
-    m.connect(j, m.body.port)
+    m = planar_push()
     dae = m.compile()
     assert "body.port.Fx" in dae.alias and "body.port.w" in dae.alias
     assert dae.units[dae.names.index(dae.names[dae.lookup("body.port.M")[0]])] == "N*m"

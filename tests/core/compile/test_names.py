@@ -5,12 +5,13 @@ model asks for) agree with the list of all (a large model's map and list take a 
 import numpy as np
 import pytest
 
-from bondflow import Component, Power, State
 from bondflow.elements import C, MSE, R
 from bondflow.junctions import One, Zero
 from bondflow.models import Model
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.signals import Sine
+
+from ..helpers import planar_push
 
 
 class Stage(Model):
@@ -37,32 +38,7 @@ def _word_models() -> Model:
     return m
 
 
-def _planar() -> Model:
-    class Mass2D(Component):
-        ports = (Power("port", "planar"),)
-        states = (State("px"), State("py"), State("h"))
-
-        def equations(self, s):
-            e, f = s.port.e, s.port.f
-            return [s.der(s.px) - e[0], s.der(s.py) - e[1], s.der(s.h) - e[2],
-                    f[0] - s.px / 2.0, f[1] - s.py / 2.0, f[2] - s.h / 0.5]
-
-    class Push(Component):
-        ports = (Power("port", "planar"),)
-
-        def equations(self, s):
-            return [s.port.e[0] - 1.0, s.port.e[1] + 2.0, s.port.e[2] - 0.5]
-
-    m = Model("planar")
-    j = m.add("j", One())
-    m.add("push", Push())
-    m.add("body", Mass2D())
-    m.connect(m.push.port, j)
-    m.connect(j, m.body.port)
-    return m
-
-
-@pytest.mark.parametrize("make", [lambda: rc_ladder_model(4), _word_models, _planar])
+@pytest.mark.parametrize("make", [lambda: rc_ladder_model(4), _word_models, planar_push])
 @pytest.mark.parametrize("eliminate", [False, True])
 def test_each_name_looked_up_alone_reads_what_the_alias_map_reads(make, eliminate):
     full = make().compile(eliminate=eliminate)
@@ -80,7 +56,7 @@ def test_unknown_names_still_fail_with_a_suggestion():
         dae.lookup("nowhere.q")
 
 
-@pytest.mark.parametrize("make", [lambda: rc_ladder_model(4), _word_models, _planar])
+@pytest.mark.parametrize("make", [lambda: rc_ladder_model(4), _word_models, planar_push])
 def test_names_of_some_unknowns_are_those_of_the_list_of_all(make):
     dae = make().compile()
     some = np.random.default_rng(3).choice(dae.n, size=dae.n // 2, replace=False)
