@@ -307,7 +307,6 @@ class ReducedDAE:
         self._vy[oy:] = full._A_data
         self._vp = np.zeros(op)
         jk = self.rows[self.rows >= full.jrow0]
-        self._j_rows = jk
         self._j_out = new_row[jk]
         self._A_kept = full.A[jk - full.jrow0].tocsr()
         self._E_cols = plan.red_of[plan.E_full_indices]
