@@ -6,11 +6,12 @@ problem states, :func:`benchmarks.peers.default_atol`). Each run is scored at
 the reference time by scd and mescd (shared/REFERENCES.md) and its counters
 are kept: steps, failed steps, residual evaluations (nre), Jacobian
 evaluations (nje), LU factorisations (nlu). Time is the median of repeated
-runs (:func:`repeats_for`): the solve only; CasADi's symbolic build and code
+runs (:func:`repeats_for`), the solvers' runs of a problem interleaved tolerance by
+tolerance (:func:`sweep_problem`): the solve only; CasADi's symbolic build and code
 generation is reported apart (``build``).
 
 A run that fails is a result: it is kept with its message and marked as a
-failure. The sweep of one (problem, solver) pair stops tightening the
+failure. A solver's sweep of a problem stops tightening the
 tolerance when a run took longer than :data:`RUN_BUDGET` seconds (the rows
 not run say so), which keeps the whole sweep within a quarter of an hour.
 
@@ -183,50 +184,70 @@ def _finite(v: Any) -> Any:
     return v if math.isfinite(v) else (None if math.isnan(v) else (1e300 if v > 0 else -1e300))
 
 
+def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tuple[float, ...] = TOLERANCES, *,
+                  budget: float = RUN_BUDGET, max_repeats: int = 5,
+                  log: Callable[[str], Any] | None = print) -> list[dict[str, Any]]:
+    """All tolerances of one problem for several solvers, loosest first, the solvers' runs interleaved.
+
+    At each tolerance every solver runs once, then the repeats (:func:`repeats_for` of its first run)
+    follow in rounds, one run of each solver a round, the order rotated from round to round. A load
+    that changes while the sweep runs then weighs on every solver alike: run one after another, a
+    change between two solvers' sweeps moved a time ratio by 10-20 %. A solver whose first run at a
+    tolerance took longer than ``budget`` [s] is not run at the tighter ones (its rows say so).
+    """
+    rows: list[dict[str, Any]] = []
+    stop_reason = {sol.key: "" for sol in solvers}
+    for rtol in tolerances:
+        active = [sol for sol in solvers if not stop_reason[sol.key]]
+        for sol in solvers:
+            if stop_reason[sol.key]:
+                rows.append({"problem": spec.key, "solver": sol.key, "label": sol.label, "rtol": rtol,
+                             "status": "not run", "success": False, "message": stop_reason[sol.key]})
+        atol = default_atol(spec.make(), rtol)
+        runs = {sol.key: [sol.run(spec.make(), rtol, atol)] for sol in active}
+        wanted = {sol.key: min(max_repeats, repeats_for(runs[sol.key][0].wall)) for sol in active}
+        for round_ in range(1, max(wanted.values(), default=1)):
+            shift = round_ % len(active)
+            for sol in active[shift:] + active[:shift]:
+                if len(runs[sol.key]) < wanted[sol.key]:
+                    runs[sol.key].append(sol.run(spec.make(), rtol, atol))
+        for sol in active:
+            row = _record(spec, sol, rtol, runs[sol.key])
+            rows.append(row)
+            if log:
+                sc = row["scd"]
+                log(f"{spec.key:13s} {sol.key:18s} rtol {rtol:8.1e}  {row['status']:6s} steps {row['steps']!s:>7s} "
+                    f"nlu {row['nlu']!s:>6s} scd {('%.2f' % sc) if sc is not None else '-':>6s} "
+                    f"time {row['wall']:.4f} s x{len(runs[sol.key])}"
+                    + ("" if row["success"] else f"  [{row['message'][:70]}]"))
+            first = runs[sol.key][0]
+            if first.wall > budget:
+                stop_reason[sol.key] = (f"not run: the run at rtol {rtol:.1e} took {first.wall:.1f} s, over the "
+                                        f"{budget:.0f} s budget per run of the sweep")
+    return rows
+
+
 def sweep_pair(spec: ProblemSpec, solver: SolverSpec, tolerances: tuple[float, ...] = TOLERANCES, *,
                budget: float = RUN_BUDGET, max_repeats: int = 5,
                log: Callable[[str], Any] | None = print) -> list[dict[str, Any]]:
-    """All tolerances of one (problem, solver) pair, loosest first."""
-    rows: list[dict[str, Any]] = []
-    stop_reason = ""
-    for rtol in tolerances:
-        if stop_reason:
-            rows.append({"problem": spec.key, "solver": solver.key, "label": solver.label, "rtol": rtol,
-                         "status": "not run", "success": False, "message": stop_reason})
-            continue
-        prob = spec.make()
-        atol = default_atol(prob, rtol)
-        first = solver.run(prob, rtol, atol)
-        runs = [first]
-        for _ in range(min(max_repeats, repeats_for(first.wall)) - 1):
-            runs.append(solver.run(spec.make(), rtol, atol))
-        row = _record(spec, solver, rtol, runs)
-        rows.append(row)
-        if log:
-            sc = row["scd"]
-            log(f"{spec.key:13s} {solver.key:18s} rtol {rtol:8.1e}  {row['status']:6s} steps {row['steps']!s:>7s} "
-                f"nlu {row['nlu']!s:>6s} scd {('%.2f' % sc) if sc is not None else '-':>6s} "
-                f"time {row['wall']:.4f} s x{len(runs)}" + ("" if row["success"] else f"  [{row['message'][:70]}]"))
-        if first.wall > budget:
-            stop_reason = (f"not run: the run at rtol {rtol:.1e} took {first.wall:.1f} s, over the "
-                           f"{budget:.0f} s budget per run of the sweep")
-    return rows
+    """All tolerances of one (problem, solver) pair, loosest first (:func:`sweep_problem` of one solver)."""
+    return sweep_problem(spec, [solver], tolerances, budget=budget, max_repeats=max_repeats, log=log)
 
 
 def sweep(problems: list[str], solvers: list[str], tolerances: tuple[float, ...] = TOLERANCES, *,
           budget: float = RUN_BUDGET, max_repeats: int = 5, log: Callable[[str], Any] | None = print,
           sink: Callable[[list[dict[str, Any]]], Any] | None = None) -> list[dict[str, Any]]:
-    """The whole sweep; ``sink(rows_so_far)`` is called after each pair (to save progress)."""
+    """The whole sweep, problem by problem, each problem's solvers interleaved (:func:`sweep_problem`);
+    ``sink(rows_so_far)`` is called after each problem (to save progress)."""
     rows: list[dict[str, Any]] = []
     for pk in problems:
         spec = PROBLEMS[pk]
-        for sk in solvers:
-            sol = SOLVERS[sk]
-            if not sol.applies(spec):
-                continue
-            rows.extend(sweep_pair(spec, sol, tolerances, budget=budget, max_repeats=max_repeats, log=log))
-            if sink:
-                sink(rows)
+        sols = [SOLVERS[sk] for sk in solvers if SOLVERS[sk].applies(spec)]
+        if not sols:
+            continue
+        rows.extend(sweep_problem(spec, sols, tolerances, budget=budget, max_repeats=max_repeats, log=log))
+        if sink:
+            sink(rows)
     return rows
 
 
@@ -270,4 +291,4 @@ def machine() -> dict[str, Any]:
 
 
 __all__ = ["PROBLEMS", "SOLVERS", "TOLERANCES", "ProblemSpec", "SolverSpec", "machine", "run_bondflow",
-           "run_bondflow_compiled_ladder", "sweep", "sweep_pair"]
+           "run_bondflow_compiled_ladder", "sweep", "sweep_pair", "sweep_problem"]

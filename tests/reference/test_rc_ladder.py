@@ -52,3 +52,18 @@ def test_floor_is_fast_at_n_10000():
     ode = p.ode_form()
     sol = solve_ivp(ode.fun, (0.0, 10.0), ode.z0, method="BDF", jac=ode.jac, rtol=1e-6, atol=1e-8)
     assert sol.success and time.perf_counter() - t0 < 5.0
+
+
+def test_declares_a_constant_jacobian_truthfully():
+    """``constant_jacobian`` (protocol item 10): F is affine in (v, v') at any t, with the same dF/dv and
+    dF/dv' everywhere."""
+    p = RCLadder(12)
+    assert p.constant_jacobian
+    rng = np.random.default_rng(3)
+    jy0, jyp0 = (m.toarray() for m in p.jacobians(0.0, p.y0, p.yp0))
+    for t in (0.7, 3.1):
+        y, yp = rng.normal(size=p.n), rng.normal(size=p.n)
+        jy, jyp = (m.toarray() for m in p.jacobians(t, y, yp))
+        assert np.array_equal(jy, jy0) and np.array_equal(jyp, jyp0)
+        affine = p.residual(t, np.zeros(p.n), np.zeros(p.n)) + jy @ y + jyp @ yp
+        assert np.allclose(p.residual(t, y, yp), affine, rtol=0, atol=1e-12)

@@ -39,6 +39,8 @@ class RCLadder(ReferenceProblem):
     """
 
     title = "RC ladder (hand-written minimal ODE)"
+    #: linear time-invariant (bondflow.dae item 10): F is affine in (v, v') with constant dF/dv, dF/dv'
+    constant_jacobian = True
 
     def __init__(self, N: int = 10, *, R: float = 1.0, C: float = 1.0, amplitude: float = 1.0,
                  frequency: float = 0.05) -> None:
