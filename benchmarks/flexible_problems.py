@@ -253,8 +253,9 @@ def tolerances(key: str) -> tuple[float, ...]:
 
 def run_sweep(problems: list[str], solvers: list[str], *, budget: float = 60.0, max_repeats: int = 3,
               records: Path = RECORDS_JSON, log: Any = print) -> dict[str, Any]:
-    """Sweep the pairs and merge them into ``records`` (other pairs kept)."""
-    from .workprecision import machine, sweep_pair  # noqa: PLC0415
+    """Sweep the problems, each problem's solvers interleaved tolerance by tolerance
+    (:func:`benchmarks.workprecision.sweep_problem`), and merge them into ``records`` (other pairs kept)."""
+    from .workprecision import machine, sweep_problem  # noqa: PLC0415
 
     for key in problems:
         if load_reference(key) is None:
@@ -263,14 +264,13 @@ def run_sweep(problems: list[str], solvers: list[str], *, budget: float = 60.0, 
     data = json.loads(records.read_text()) if records.exists() else {"rows": []}
     for pk in problems:
         _compiled(pk)  # compile outside the timed runs
-        for sk in solvers:
-            rows = sweep_pair(pspecs[pk], sspecs[sk], tolerances(pk), budget=budget, max_repeats=max_repeats,
-                              log=log)
-            data["rows"] = [r for r in data["rows"] if (r["problem"], r["solver"]) != (pk, sk)] + rows
-            data.update(machine=machine(), budget=budget, max_repeats=max_repeats,
-                        finished=time.strftime("%Y-%m-%d %H:%M", time.gmtime()))
-            records.parent.mkdir(parents=True, exist_ok=True)
-            records.write_text(json.dumps(data, indent=1, default=float) + "\n")
+        rows = sweep_problem(pspecs[pk], [sspecs[sk] for sk in solvers], tolerances(pk), budget=budget,
+                             max_repeats=max_repeats, log=log)
+        data["rows"] = [r for r in data["rows"] if not (r["problem"] == pk and r["solver"] in solvers)] + rows
+        data.update(machine=machine(), budget=budget, max_repeats=max_repeats,
+                    finished=time.strftime("%Y-%m-%d %H:%M", time.gmtime()))
+        records.parent.mkdir(parents=True, exist_ok=True)
+        records.write_text(json.dumps(data, indent=1, default=float) + "\n")
     return data
 
 

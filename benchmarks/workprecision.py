@@ -227,13 +227,6 @@ def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tupl
     return rows
 
 
-def sweep_pair(spec: ProblemSpec, solver: SolverSpec, tolerances: tuple[float, ...] = TOLERANCES, *,
-               budget: float = RUN_BUDGET, max_repeats: int = 5,
-               log: Callable[[str], Any] | None = print) -> list[dict[str, Any]]:
-    """All tolerances of one (problem, solver) pair, loosest first (:func:`sweep_problem` of one solver)."""
-    return sweep_problem(spec, [solver], tolerances, budget=budget, max_repeats=max_repeats, log=log)
-
-
 def sweep(problems: list[str], solvers: list[str], tolerances: tuple[float, ...] = TOLERANCES, *,
           budget: float = RUN_BUDGET, max_repeats: int = 5, log: Callable[[str], Any] | None = print,
           sink: Callable[[list[dict[str, Any]]], Any] | None = None) -> list[dict[str, Any]]:
@@ -291,4 +284,4 @@ def machine() -> dict[str, Any]:
 
 
 __all__ = ["PROBLEMS", "SOLVERS", "TOLERANCES", "ProblemSpec", "SolverSpec", "machine", "run_bondflow",
-           "run_bondflow_compiled_ladder", "sweep", "sweep_pair", "sweep_problem"]
+           "run_bondflow_compiled_ladder", "sweep", "sweep_problem"]
