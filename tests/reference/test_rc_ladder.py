@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -44,14 +42,17 @@ def test_scipy_reproduces_reference(N, method):
     assert scd(p.reference.select(sol.y[:, -1]), p.reference.y) > 8.0
 
 
-def test_floor_is_fast_at_n_10000():
-    """Build plus solve, scipy BDF with the sparse Jacobian, rtol 1e-6: the
-    published floor is 0.14 s on one machine; allow a generous 5 s here."""
-    t0 = time.perf_counter()
+def test_floor_at_n_10000_uses_its_sparse_jacobian_and_agrees_with_the_long_ladder():
+    """The scaling benchmark's floor (scipy BDF with the sparse Jacobian, rtol 1e-6; its time is in
+    benchmarks/reports/scaling.json): one Jacobian, a few dozen LUs, and the first two stages' voltages
+    at t = 10 agree with the N = 1000 reference (a ladder's first stages do not see its far end) to
+    1e-4 (1.5e-5 when written)."""
     p = RCLadder(10_000)
     ode = p.ode_form()
     sol = solve_ivp(ode.fun, (0.0, 10.0), ode.z0, method="BDF", jac=ode.jac, rtol=1e-6, atol=1e-8)
-    assert sol.success and time.perf_counter() - t0 < 5.0
+    assert sol.success and sol.njev == 1 and sol.nlu < 50
+    ref = RCLadder(1000).reference
+    assert np.allclose(sol.y[ref.indices, -1], ref.y, rtol=1e-4, atol=0)
 
 
 def test_declares_a_constant_jacobian_truthfully():

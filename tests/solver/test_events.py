@@ -1,8 +1,6 @@
 """Events: a bouncing ball with restitution against its analytic impact times,
 and the chattering guard on its Zeno limit."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -59,15 +57,14 @@ def test_event_stop():
 
 def test_chattering_guard_stops_zeno_ball():
     """With e = 0.8 the impacts accumulate at t = 9 t1 = 4.066 s: the run
-    must stop there with a clear error, quickly, not crawl."""
+    must stop there with a clear error, after a bounded amount of work, not crawl
+    (1,328 steps and 78 events when written; a crawl takes the default max_steps)."""
     ball = Ball(h0=1.0, e=0.8)
     t_zeno = 9 * np.sqrt(2 / 9.81)
-    clock = time.perf_counter()
     r = solve(ball, 10.0, rtol=1e-6, atol=1e-8)
-    elapsed = time.perf_counter() - clock
     assert r.status == "failed"
     assert "chattering" in r.message
-    assert elapsed < 20
+    assert r.stats["steps"] < 5_000 and r.stats["events"] < 200
     assert abs(r.t[-1] - t_zeno) < 1e-3
     assert len(r.t) > 10  # results up to the failure are kept
 
