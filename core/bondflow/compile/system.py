@@ -162,19 +162,37 @@ class CompiledDAE:
     def _local(self, g: Group, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return y[g.L] * g.S, yp[g.Ld] * g.Sd
 
+    def _locals(self, y: np.ndarray, yp: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Every group's (V, D) of :meth:`_local`, from one gather and one product for all groups (two per
+        group cost ~9 us a group at small N: a flexible beam's residual spent 8 % of its time there)."""
+        plan = self.__dict__.get("_gather")
+        if plan is None:
+            gs = self.groups
+            cut_v = np.cumsum([0] + [g.L.size for g in gs])
+            cut_d = np.cumsum([0] + [g.Ld.size for g in gs])
+            views = [(slice(cut_v[i], cut_v[i + 1]), g.L.shape, slice(cut_d[i], cut_d[i + 1]), g.Ld.shape)
+                     for i, g in enumerate(gs)]
+
+            def cat(arrs: list[np.ndarray]) -> np.ndarray:
+                return np.concatenate([a.ravel() for a in arrs]) if arrs else np.zeros(0)
+
+            plan = self._gather = (cat([g.L for g in gs]).astype(np.int64), cat([g.S for g in gs]),
+                                   cat([g.Ld for g in gs]).astype(np.int64), cat([g.Sd for g in gs]), views)
+        L, S, Ld, Sd, views = plan
+        v, d = y[L] * S, yp[Ld] * Sd
+        return [(v[a].reshape(sa), d[b].reshape(sb)) for a, sa, b, sb in views]
+
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F(t, y, y'), shape (n,)."""
         F = np.empty(self.n)
-        for g in self.groups:
-            V, D = self._local(g, y, yp)
+        for g, (V, D) in zip(self.groups, self._locals(y, yp)):
             F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(t, V, D, g.P, g.M, g.N).ravel()
         F[self.jrow0:] = self.A @ y
         return F
 
     def _jac_values(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vy, vp = [], []
-        for g in self.groups:
-            V, D = self._local(g, y, yp)
+        for g, (V, D) in zip(self.groups, self._locals(y, yp)):
             J = g.kernel.jacobian(t, V, D, g.P, g.M, g.N)
             ny = len(g.kernel.jac_y)
             vy.append((J[:ny] * g.sign_y).ravel())
