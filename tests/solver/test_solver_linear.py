@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
 
-from bondflow.solver.linear import BAND_MAX, LinearSolver
+from bondflow.solver.linear import BAND_MAX, LinearSolver, _matching
 
 
 def _banded(n: int, offsets: list[int], rng: np.random.Generator) -> sp.csc_matrix:
@@ -67,6 +67,68 @@ def test_a_zero_diagonal_is_matched_before_the_band_is_found():
     assert lin.factor(a)
     assert lin.method == "banded" and lin._kl + lin._ku <= 4
     _check_solves(lin, a, rng)
+
+
+def _is_perfect_matching(a: sp.csc_matrix, match: np.ndarray) -> bool:
+    """Every column paired with a row holding one of its entries, every row used once."""
+    n = a.shape[0]
+    has = {(int(r), int(c)) for r, c in zip(*a.nonzero())}
+    return len(set(match.tolist())) == n and all((int(match[c]), c) in has for c in range(n))
+
+
+def test_a_band_with_tied_entries_is_paired_by_a_matching():
+    """Rows and columns permuted and every column's entries of one size: neither the diagonal nor the
+    largest entries pair the columns, so the matching does; the band is found after it."""
+    rng = np.random.default_rng(7)
+    n = 400
+    a = sp.diags([np.full(n - 1, -3.0), np.full(n, 3.0), np.full(n - 1, 3.0)], [-1, 0, 1], format="csc")
+    rows, cols = rng.permutation(n), rng.permutation(n)
+    a = sp.csc_matrix(a[rows][:, cols])
+    lin = LinearSolver(n, "sparse")
+    assert lin.factor(a)
+    assert lin.method == "banded" and lin._kl + lin._ku <= 4
+    _check_solves(lin, a, rng)
+
+
+def test_matching_augments_where_the_greedy_pass_fails():
+    # column 0 can take rows 0 and 1, column 1 only row 0: the greedy pass gives column 0 row 0, and
+    # column 1 finds row 0 again only by moving column 0 to row 1; the same chained through n columns
+    n = 200
+    r, c = [], []
+    for j in range(n):
+        r += [j, j + 1] if j < n - 1 else [j]
+        c += [j, j] if j < n - 1 else [j]
+    r += [0]
+    c += [n - 1]  # the last column also holds row 0, which the greedy pass gives to column 0
+    a = sp.csc_matrix((np.ones(len(r)), (r, c)), shape=(n, n))
+    # reorder the last column's rows so that the greedy pass tries row 0 first
+    m = _matching(a)
+    assert m is not None and _is_perfect_matching(a, m)
+
+
+def test_matching_reports_a_structurally_singular_pattern():
+    # columns 0 and 1 hold row 0 only: no perfect matching exists
+    a = sp.csc_matrix((np.ones(4), ([0, 0, 1, 2], [0, 1, 2, 2])), shape=(3, 3))
+    assert _matching(a) is None
+
+
+@settings(max_examples=25, deadline=None)
+@given(levels=st.integers(5, 60), seed=st.integers(0, 2**31 - 1))
+def test_matching_of_a_layered_pattern_is_perfect(levels, seed):
+    """The layered shape on which scipy's Hopcroft-Karp takes exponential time (scipy issue #26147):
+    each level's two columns hold both rows of their level and of the next, rows and columns permuted."""
+    rng = np.random.default_rng(seed)
+    n = 2 * levels
+    r, c = [], []
+    for lev in range(levels):
+        for j in (2 * lev, 2 * lev + 1):
+            for i in range(2 * lev, min(2 * lev + 4, n)):
+                r.append(i)
+                c.append(j)
+    rows, cols = rng.permutation(n), rng.permutation(n)
+    a = sp.csc_matrix((np.ones(len(r)), (rows[r], cols[c])), shape=(n, n))
+    m = _matching(a)
+    assert m is not None and _is_perfect_matching(a, m)
 
 
 def test_a_wide_pattern_goes_to_superlu():

@@ -14,7 +14,7 @@ from scipy.linalg.lapack import (dgbtrf as _gbtrf, dgbtrs as _gbtrs, dgetrf as _
                                  dgttrf as _gttrf, dgttrs as _gttrs)
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import maximum_bipartite_matching, reverse_cuthill_mckee
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 #: Default bound between dense and sparse LU, number of unknowns (bondflow:
 #: below this a dense LAPACK factorisation is faster than SuperLU).
@@ -27,6 +27,9 @@ DENSE_MAX_N = 150
 #: reduced to a tridiagonal matrix: SuperLU factors in 4.8 ms and solves in
 #: 0.22 ms; gttrf/gttrs take 0.12 and 0.16 ms, gbtrf/gbtrs 0.47 and 0.40 ms).
 BAND_MAX = 24
+#: Edge visits per stored entry that the matching of :func:`_matching` may spend before it gives up
+#: (the pattern then goes to SuperLU, which needs no pairing)
+MATCHING_EFFORT = 20
 
 
 class LinearSolver:
@@ -94,7 +97,7 @@ class LinearSolver:
     def _plan(self, csc: sp.csc_matrix) -> None:
         """Choose banded or SuperLU for this pattern: pair each column with a row holding an entry (a
         DAE's equations and unknowns come in no common order): as given when the diagonal is full, by
-        each column's largest entry when those rows differ, and by a maximum bipartite matching; order
+        each column's largest entry when those rows differ, else by a perfect matching; order
         rows and columns by reverse Cuthill-McKee on each paired pattern, and keep the narrowest band,
         if it is at most :data:`BAND_MAX` wide."""
         n = csc.shape[0]
@@ -103,9 +106,12 @@ class LinearSolver:
         if n < 3:
             return  # (a sparse solver forced on a tiny system)
         coo, csr = csc.tocoo(), csc.tocsr()
+        # the pattern with ones: reverse_cuthill_mckee(symmetric_mode=False) orders A + A^T, in which
+        # entries of opposite sign cancel (a bond graph's junction rows are +-1) and their edges are lost
+        ones = sp.csr_matrix((np.ones(csr.nnz), csr.indices, csr.indptr), shape=csr.shape)
         best = None
         for match in _pairings(csc, coo, csr):
-            cols = reverse_cuthill_mckee(csr[match], symmetric_mode=False).astype(np.int64)
+            cols = reverse_cuthill_mckee(ones[match], symmetric_mode=False).astype(np.int64)
             rows = match[cols]
             rinv, cinv = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
             rinv[rows] = cinv[cols] = np.arange(n)
@@ -173,11 +179,13 @@ class LinearSolver:
 
 def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix, csr: sp.csr_matrix) -> Iterator[np.ndarray]:
     """Candidate pairings of columns with rows (the row paired with each column), best guesses first:
-    the given one when the diagonal is full, each column's largest entry when those rows differ, a
-    maximum bipartite matching."""
+    the given one when the diagonal is full, each column's largest entry when those rows differ, and
+    only when neither exists a perfect matching (:func:`_matching`)."""
     n = csc.shape[0]
+    found = False
     on = coo.row == coo.col
     if np.count_nonzero(np.bincount(coo.row[on], minlength=n)) == n:
+        found = True
         yield np.arange(n)
     counts = np.diff(csc.indptr)
     if (counts > 0).all():
@@ -187,10 +195,69 @@ def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix, csr: sp.csr_matrix) -> Ite
         _, first = np.unique(col[top], return_index=True)
         largest = csc.indices[np.flatnonzero(top)[first]].astype(np.int64)
         if len(np.unique(largest)) == n:
+            found = True
             yield largest
-    match = maximum_bipartite_matching(csr, perm_type="row")
-    if len(match) == n and (match >= 0).all():
-        yield np.asarray(match, dtype=np.int64)
+    if not found:
+        match = _matching(csc)
+        if match is not None:
+            yield match
+
+
+def _matching(csc: sp.csc_matrix) -> np.ndarray | None:
+    """A perfect matching of the pattern's columns with rows (the row of each column), or None when there
+    is none or finding it would take more than :data:`MATCHING_EFFORT` edge visits per stored entry.
+
+    A greedy pass, then one augmenting-path search per column left over (Kuhn's method), each row
+    visited at most once a search. Not scipy's ``maximum_bipartite_matching``: its Hopcroft-Karp
+    search never marks dead ends and takes exponential time on chain-like patterns (scipy issue
+    #26147, open in scipy 1.17), which banded DAE matrices are; it hung this module's tests on a
+    permuted band of 300 unknowns."""
+    n = csc.shape[0]
+    indptr, indices = csc.indptr.tolist(), csc.indices.tolist()
+    row_of, col_of = [-1] * n, [-1] * n  # column -> row, row -> column
+    for c in range(n):
+        for k in range(indptr[c], indptr[c + 1]):
+            r = indices[k]
+            if col_of[r] < 0:
+                row_of[c], col_of[r] = r, c
+                break
+    budget = MATCHING_EFFORT * max(len(indices), 1)
+    seen, stamp = [0] * n, 0
+    for c0 in range(n):
+        if row_of[c0] >= 0:
+            continue
+        stamp += 1
+        # depth-first along alternating paths: cols[i] reaches cols[i + 1] through the row via[i]
+        cols, pos, via = [c0], [indptr[c0]], []
+        while cols:
+            c, k = cols[-1], pos[-1]
+            end, nxt = indptr[c + 1], -1
+            while k < end:
+                r = indices[k]
+                k += 1
+                if seen[r] != stamp:
+                    seen[r], nxt = stamp, r
+                    break
+            budget -= k - pos[-1]
+            pos[-1] = k
+            if budget < 0:
+                return None
+            if nxt < 0:  # a dead end: its rows stay seen for this search
+                cols.pop()
+                pos.pop()
+                if via:
+                    via.pop()
+                continue
+            via.append(nxt)
+            if col_of[nxt] < 0:  # a free row: shift the matching along the path
+                for cc, rr in zip(cols, via):
+                    row_of[cc], col_of[rr] = rr, cc
+                break
+            cols.append(col_of[nxt])
+            pos.append(indptr[col_of[nxt]])
+        else:
+            return None  # no augmenting path: the pattern is structurally singular
+    return np.array(row_of, dtype=np.int64)
 
 
 class _TridiagonalLU:
