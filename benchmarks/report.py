@@ -240,7 +240,8 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
                   "- scd = -log10 of the largest relative error at the end time over the reference components; "
                   "mescd with the weights atol/rtol (shared/REFERENCES.md).",
                   "- time: the integration only (wall clock, median of the repeated runs; the run count is in the "
-                  "table). CasADi's symbolic build and code generation are excluded (see `build` in the JSON). "
+                  "table; a problem's solvers run interleaved, every solver once at each tolerance and the repeats "
+                  "in rounds, so that a change of load weighs on all of them). CasADi's symbolic build and code generation are excluded (see `build` in the JSON). "
                   "IDA through scikit-sundae and bondflow call the same Python residual and analytic Jacobian of "
                   "the reference problem; CasADi IDAS evaluates compiled SX expressions; scipy BDF/Radau run the "
                   "problem's explicit ODE form where it has one (a different, smaller system).",
