@@ -211,7 +211,7 @@ def _matching(csc: sp.csc_matrix) -> np.ndarray | None:
     visited at most once a search. Not scipy's ``maximum_bipartite_matching``: its Hopcroft-Karp
     search never marks dead ends and takes exponential time on chain-like patterns (scipy issue
     #26147, open in scipy 1.17), which banded DAE matrices are; it hung this module's tests on a
-    permuted band of 300 unknowns."""
+    permuted band of a few hundred unknowns (n in 160..600)."""
     n = csc.shape[0]
     indptr, indices = csc.indptr.tolist(), csc.indices.tolist()
     row_of, col_of = [-1] * n, [-1] * n  # column -> row, row -> column
