@@ -110,7 +110,7 @@ class LinearSolver:
         # entries of opposite sign cancel (a bond graph's junction rows are +-1) and their edges are lost
         ones = sp.csr_matrix((np.ones(csr.nnz), csr.indices, csr.indptr), shape=csr.shape)
         best = None
-        for match in _pairings(csc, coo, csr):
+        for match in _pairings(csc, coo):
             cols = reverse_cuthill_mckee(ones[match], symmetric_mode=False).astype(np.int64)
             rows = match[cols]
             rinv, cinv = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
@@ -177,7 +177,7 @@ class LinearSolver:
         return self._lu.solve(b)
 
 
-def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix, csr: sp.csr_matrix) -> Iterator[np.ndarray]:
+def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix) -> Iterator[np.ndarray]:
     """Candidate pairings of columns with rows (the row paired with each column), best guesses first:
     the given one when the diagonal is full, each column's largest entry when those rows differ, and
     only when neither exists a perfect matching (:func:`_matching`)."""
