@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from bondflow.dae import DIFFERENTIAL, DAEBase
+from bondflow.dae import DIFFERENTIAL, INDEX2, DAEBase
 from bondflow.reference import CarAxis, Pendulum, Robertson, SliderCrank, Transistor
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
@@ -86,6 +86,10 @@ def test_dense_and_sparse_lu_runs_agree(make, t_end):
     assert dense.success and sparse.success
     assert dense.stats["linear_solver"] == "dense" and sparse.stats["linear_solver"] == "sparse"
     # the same method on the same matrices: the LUs differ only in pivoting/roundoff
+    i2 = make().kinds == INDEX2
     scale = np.maximum(np.abs(sparse.y[-1]), 1e-3)
-    assert np.max(np.abs(dense.y[-1] - sparse.y[-1]) / scale) < 1e-4
+    assert np.max((np.abs(dense.y[-1] - sparse.y[-1]) / scale)[~i2]) < 1e-4
+    # index-2 variables are out of the error test: the car axis's multipliers are ~2e-11 at t = 0.5 and
+    # both runs carry 1e-8..1e-7 of roundoff in them (numpy 2.4 / 2.5), so they agree to 1e4 atol
+    assert np.max(np.abs(dense.y[-1] - sparse.y[-1])[i2], initial=0.0) < 1e-5
     assert abs(dense.stats["steps"] - sparse.stats["steps"]) <= 0.1 * sparse.stats["steps"]
