@@ -91,19 +91,16 @@ def test_a_band_with_tied_entries_is_paired_by_a_matching():
 
 
 def test_matching_augments_where_the_greedy_pass_fails():
-    # column 0 can take rows 0 and 1, column 1 only row 0: the greedy pass gives column 0 row 0, and
-    # column 1 finds row 0 again only by moving column 0 to row 1; the same chained through n columns
+    """Column j < n - 1 holds rows j and j + 1, the last column row 0 only. The greedy pass gives each
+    column j its row j and leaves the last one without a row; the only perfect matching (column j ->
+    row j + 1, the last column -> row 0) takes one augmenting path through all n columns."""
     n = 200
-    r, c = [], []
-    for j in range(n):
-        r += [j, j + 1] if j < n - 1 else [j]
-        c += [j, j] if j < n - 1 else [j]
-    r += [0]
-    c += [n - 1]  # the last column also holds row 0, which the greedy pass gives to column 0
+    r = [i for j in range(n - 1) for i in (j, j + 1)] + [0]
+    c = [j for j in range(n - 1) for _ in (0, 1)] + [n - 1]
     a = sp.csc_matrix((np.ones(len(r)), (r, c)), shape=(n, n))
-    # reorder the last column's rows so that the greedy pass tries row 0 first
     m = _matching(a)
     assert m is not None and _is_perfect_matching(a, m)
+    assert m.tolist() == list(range(1, n)) + [0]
 
 
 def test_matching_reports_a_structurally_singular_pattern():
