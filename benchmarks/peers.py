@@ -35,6 +35,7 @@ except ImportError:  # pragma: no cover
 
 from bondflow.dae import DIFFERENTIAL, INDEX2
 from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor, mescd, scd
+from bondflow.solver.linear import DenseIterationMatrix
 
 #: IDA: use the sparse direct solver (SuperLU_MT) from this many unknowns on;
 #: below it, dense LU is much faster (measured: Robertson 0.6 s sparse, 0.04 s dense).
@@ -134,7 +135,11 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
     ``jacobian``: "analytic" (the problem's ``jacobian(t, y, yp, c)``) or "fd"
     (IDA's difference quotients). ``exclude_index2``: give INDEX2 variables
     atol = EXCLUDED_ATOL (scikit-sundae exposes no IDASetSuppressAlg).
-    Steps are counted by stepping with IDA_ONE_STEP; scikit-sundae reports
+    One ``solve`` over [t0, t_end] (scikit-sundae then steps with IDA_ONE_STEP in
+    its compiled loop and keeps every step, so the outputs count the steps;
+    a Python loop of ``step`` calls would add ~14 us a step to IDA's time);
+    the dense Jacobian is assembled as bondflow's dense LU assembles it
+    (:class:`bondflow.solver.linear.DenseIterationMatrix`); scikit-sundae reports
     nfev (IDAGetNumResEvals) and njev; IDA factors the matrix at every
     Jacobian evaluation, so nlu = njev; failed steps are not exposed.
     """
@@ -163,9 +168,10 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
                 JJ[:] = problem.jacobian(t, y, yp, cj).data
         else:
             opts["linsolver"] = "dense"
+            dense = DenseIterationMatrix(problem)  # the same assembly as bondflow's dense LU
 
             def jacfn(t, y, yp, res, cj, JJ):  # noqa: ANN001
-                JJ[:, :] = problem.jacobian(t, y, yp, cj).toarray()
+                JJ[:, :] = dense(t, y, yp, cj)
         opts["jacfn"] = jacfn
     elif jacobian == "fd":
         opts["linsolver"] = "dense"
@@ -178,22 +184,11 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         solver = sksundae.ida.IDA(resfn, **opts)
-    solver.init_step(problem.t0, np.asarray(problem.y0, float), np.asarray(problem.yp0, float))
-    steps = 0
     ok, msg, r = True, "", None
     try:
-        while True:
-            r = solver.step(tf, method="onestep", tstop=tf)
-            if not r.success:
-                ok, msg = False, str(r.message)
-                break
-            steps += 1
-            if r.t >= tf or steps >= max_steps:
-                if r.t < tf:
-                    ok, msg = False, f"stopped after max_steps = {max_steps}"
-                else:
-                    msg = str(r.message)
-                break
+        # tspan of two points: IDA_ONE_STEP in scikit-sundae's compiled loop, which keeps every step
+        r = solver.solve([problem.t0, tf], np.asarray(problem.y0, float), np.asarray(problem.yp0, float))
+        ok, msg = bool(r.success), str(r.message)
     except Exception as exc:  # noqa: BLE001 - a peer failure is a result
         ok, msg = False, f"{type(exc).__name__}: {exc}"
     wall = time.perf_counter() - t0
@@ -205,7 +200,7 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
         res.y = np.array(r.y, dtype=float).reshape(-1, n)[-1]
         res.nre, res.nje = int(r.nfev), int(r.njev)
         res.nlu = res.nje
-    res.steps = steps
+        res.steps = len(np.atleast_1d(r.t)) - 1  # one output per accepted step after t0
     return _score(problem, res, rtol, atol)
 
 

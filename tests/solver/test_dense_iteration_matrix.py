@@ -39,7 +39,7 @@ def test_compiled_model_builds_its_dense_matrix_without_scipy_sparse():
     assert a.flags.f_contiguous and not sp.issparse(a)
     assert np.array_equal(a, dae.jacobian(0.0, y, yp, 12.5).toarray())
     solver = BDF(dae, dae.t0, dae.y0, dae.yp0, 1.0)
-    assert solver.lin.kind == "dense" and solver._dense_fn is not None
+    assert solver.lin.kind == "dense" and solver._dense.own is not None
 
 
 class _ChangingPattern(DAEBase):

@@ -23,7 +23,7 @@ import scipy.sparse as sp
 
 from bondflow.dae import DAE, INDEX2
 
-from .linear import LinearSolver
+from .linear import DenseIterationMatrix, LinearSolver
 
 # --- constants of the method --------------------------------------------------
 #: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
@@ -148,9 +148,7 @@ class BDF:
         self.has_i2 = bool(self.i2.any())
         self.names = list(dae.names)
         self.lin = LinearSolver(n, linear_solver)
-        #: optional protocol extension: the iteration matrix as a dense array (compiled models)
-        self._dense_fn = getattr(dae, "iteration_matrix_dense", None) if self.lin.kind == "dense" else None
-        self._scatter_cache: tuple | None = None
+        self._dense = DenseIterationMatrix(dae) if self.lin.kind == "dense" else None
         self.nst = self.netf = self.ncfn = self.nre = self.nje = self.nlu = self.nni = 0
         self.message = ""
         self.dominant: list[tuple[str, float]] = []
@@ -188,10 +186,10 @@ class BDF:
         self._exclude_i2 = self.has_i2 and index2 == "exclude"
         self._keep = (~self.i2).astype(float)
         self._iw_err_cur = self.iw
-        #: predictor coefficients gamma_1..gamma_k of y'
-        self._cpred = np.zeros(MAX_ORDER + 1)
-        #: per order k, the views the predictor reads: phi_0..phi_k, phi_1..phi_k, gamma_1..gamma_k
-        self._pred_views = [(self.phi[:k + 1], self.phi[1:k + 1], self._cpred[:k]) for k in range(MAX_ORDER + 1)]
+        #: per order k, the predictor (2, k+1): y = sum_j phi_j (row 0, ones) and y' = sum_j gamma_j phi_j
+        #: (row 1, gamma_0 = 0), one matrix product with phi_0..phi_k (the views of _pred_views)
+        self._cpred = [np.vstack([np.ones(k + 1), np.zeros(k + 1)]) for k in range(MAX_ORDER + 1)]
+        self._pred_views = [self.phi[:k + 1] for k in range(MAX_ORDER + 1)]
         #: alpha_0 and the error constant ck of the current coefficients, and the order they were made for
         self._alpha0 = self._ck = 0.0
         self._coef_k = -1
@@ -265,42 +263,11 @@ class BDF:
         self.phase = 1
 
     def _iteration_matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> Any:
-        """dF/dy + cj dF/dy'.
-
-        For the dense LU the matrix is built dense, without a sparse
-        iteration matrix (scipy.sparse construction and ``toarray`` cost more
-        than the whole LU at small n): from the DAE's optional
-        ``iteration_matrix_dense(t, y, yp, c)`` (a compiled model scatters its
-        kernels' values straight into an array), else from the two CSC
-        Jacobians of ``jacobians`` scattered by their (fixed) patterns into
-        one array (the protocol's ``jacobian`` is their sum by definition).
-        A dense result is Fortran-ordered and owned (LAPACK factors it in
-        place)."""
-        if self.lin.kind == "dense":
-            dense = self._dense_fn
-            if dense is not None:
-                return dense(t, y, yp, cj)
-            jy, jyp = self.dae.jacobians(t, y, yp)
-            return self._scatter(jy, jyp, cj)
+        """dF/dy + cj dF/dy': a dense Fortran-ordered array for the dense LU
+        (:class:`DenseIterationMatrix`), else the DAE's sparse ``jacobian``."""
+        if self._dense is not None:
+            return self._dense(t, y, yp, cj)
         return self.dae.jacobian(t, y, yp, cj)
-
-    def _scatter(self, jy: Any, jyp: Any, cj: float) -> np.ndarray:
-        """jy + cj jyp as a dense Fortran-ordered (n, n) array."""
-        n = self.n
-        if type(jy) is sp.csc_matrix and type(jyp) is sp.csc_matrix:
-            key = (jy.indptr.tobytes(), jy.indices.tobytes(), jyp.indptr.tobytes(), jyp.indices.tobytes())
-            cache = self._scatter_cache
-            if cache is None or cache[0] != key:
-                def flat(m: sp.csc_matrix) -> np.ndarray:  # column-major position of every stored entry
-                    cols = np.repeat(np.arange(n, dtype=np.int64), np.diff(m.indptr))
-                    return cols * n + m.indices
-                cache = self._scatter_cache = (key, np.concatenate([flat(jy), flat(jyp)]))
-            # bincount sums duplicate entries, as toarray() does
-            vals = np.concatenate((jy.data, cj * jyp.data))
-            return np.bincount(cache[1], weights=vals, minlength=n * n).reshape((n, n), order="F")
-        a = jy.toarray(order="F") if sp.issparse(jy) else np.array(jy, dtype=float, order="F")
-        a += cj * (jyp.toarray() if sp.issparse(jyp) else np.asarray(jyp, dtype=float))
-        return a
 
     def _set_weights(self, y: np.ndarray) -> None:
         b = np.abs(y, out=self._buf)
@@ -412,7 +379,7 @@ class BDF:
                     sigma[i] = i * sigma[i - 1] * alpha[i]
                     gamma[i] = gamma[i - 1] + alpha[i - 1] / h
                 psi[k] = temp1
-                cpred[:k] = gamma[1:kp1]
+                cpred[k][1, 1:] = gamma[1:kp1]
             alphas = _ALPHAS[k]
             if kp1 >= ns or k != self._coef_k:
                 # (alpha changes only with the coefficients above)
@@ -456,18 +423,14 @@ class BDF:
                 self._iw_newton = self.iw
             # --- predict and correct (blocks 300-375) ---
             # rows of z: y = sum_j phi_j, y' = sum_j gamma_j phi_j, the correction e = 0
-            # (a single matrix product would be one call less but rounds
-            # differently, and the step sequence of a stiff problem follows
-            # its last bits)
-            heads, tails, g = self._pred_views[k]  # phi_0..phi_k, phi_1..phi_k, gamma_1..gamma_k
+            heads, cp = self._pred_views[k], cpred[k]
             while True:
                 z = np.zeros((3, n))
                 y, yp, e = z[0], z[1], z[2]
-                np.add.reduce(heads, axis=0, out=y)  # np.sum without its wrapper
-                if self._small:
-                    np.dot(g, tails, out=yp)
+                if small:
+                    np.dot(cp, heads, out=z[:2])
                 else:  # not BLAS: its threads spin on a second core and crawl on a loaded machine
-                    np.einsum("j,ji->i", g, tails, out=yp)
+                    np.einsum("kj,ji->ki", cp, heads, out=z[:2])
                 status = self._correct(t_new, z, y, yp, cj)
                 if status == 1 and self.jcalc == 1:
                     self.jcalc = -1  # stale matrix: redo the step with a fresh one
@@ -606,7 +569,7 @@ class BDF:
                 jy, jyp = self.dae.jacobians(t, y, yp)
                 # dense LU: dF/dy' as a (transposed, C-ordered) array, so the filter's products are
                 # one BLAS call instead of a scipy.sparse product (~30 us each at small n)
-                mat = self._scatter(jy, jyp, cj) if self.lin.kind == "dense" else sp.csc_matrix(jy + cj * jyp)
+                mat = self._dense.scatter(jy, jyp, cj) if self._dense is not None else sp.csc_matrix(jy + cj * jyp)
                 if self.lin.kind == "dense":
                     self._jyp = np.asarray(jyp.toarray() if sp.issparse(jyp) else jyp, dtype=float).T.copy()
                 else:

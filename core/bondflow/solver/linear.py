@@ -32,6 +32,51 @@ BAND_MAX = 24
 MATCHING_EFFORT = 20
 
 
+class DenseIterationMatrix:
+    """dF/dy + c dF/dy' of a DAE as a dense Fortran-ordered, owned (n, n)
+    array (LAPACK factors it in place), without scipy.sparse construction or
+    ``toarray``, which cost more than the whole LU at small n.
+
+    From the DAE's optional ``iteration_matrix_dense(t, y, yp, c)`` (a
+    compiled model scatters its kernels' values straight into an array), else
+    from the two CSC Jacobians of ``jacobians`` scattered by their patterns
+    (kept while the patterns stay; the protocol's ``jacobian`` is their sum
+    by definition). Used by the solver and by the benchmarks' IDA adapter, so
+    that both assemble the same matrix at the same cost.
+    """
+
+    def __init__(self, dae: Any) -> None:
+        self.dae = dae
+        self.n = int(dae.n)
+        #: the DAE's own dense assembly, or None
+        self.own = getattr(dae, "iteration_matrix_dense", None)
+        self._cache: tuple | None = None
+
+    def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
+        if self.own is not None:
+            return self.own(t, y, yp, c)
+        jy, jyp = self.dae.jacobians(t, y, yp)
+        return self.scatter(jy, jyp, c)
+
+    def scatter(self, jy: Any, jyp: Any, c: float) -> np.ndarray:
+        """jy + c jyp (CSC, or anything ``np.asarray`` takes) as a dense array."""
+        n = self.n
+        if type(jy) is sp.csc_matrix and type(jyp) is sp.csc_matrix:
+            key = (jy.indptr.tobytes(), jy.indices.tobytes(), jyp.indptr.tobytes(), jyp.indices.tobytes())
+            cache = self._cache
+            if cache is None or cache[0] != key:
+                def flat(m: sp.csc_matrix) -> np.ndarray:  # column-major position of every stored entry
+                    cols = np.repeat(np.arange(n, dtype=np.int64), np.diff(m.indptr))
+                    return cols * n + m.indices
+                cache = self._cache = (key, np.concatenate([flat(jy), flat(jyp)]))
+            # bincount sums duplicate entries, as toarray() does
+            vals = np.concatenate((jy.data, c * jyp.data))
+            return np.bincount(cache[1], weights=vals, minlength=n * n).reshape((n, n), order="F")
+        a = jy.toarray(order="F") if sp.issparse(jy) else np.array(jy, dtype=float, order="F")
+        a += c * (jyp.toarray() if sp.issparse(jyp) else np.asarray(jyp, dtype=float))
+        return a
+
+
 class LinearSolver:
     """LU of the iteration matrix: dense (LAPACK getrf), or sparse, as a band
     (LAPACK gbtrf after a reverse Cuthill-McKee reordering) when the pattern
