@@ -242,8 +242,9 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
                   "- time: the integration only (wall clock, median of the repeated runs; the run count is in the "
                   "table; a problem's solvers run interleaved, every solver once at each tolerance and the repeats "
                   "in rounds, so that a change of load weighs on all of them). CasADi's symbolic build and code generation are excluded (see `build` in the JSON). "
-                  "IDA through scikit-sundae and bondflow call the same Python residual and analytic Jacobian of "
-                  "the reference problem; CasADi IDAS evaluates compiled SX expressions; scipy BDF/Radau run the "
+                  "IDA through scikit-sundae and bondflow call the same Python residual and analytic Jacobians of "
+                  "the reference problem, assembled into the same dense matrix below 100 unknowns; IDA runs as one "
+                  "scikit-sundae `solve` (its compiled one-step loop, not a Python loop of steps); CasADi IDAS evaluates compiled SX expressions; scipy BDF/Radau run the "
                   "problem's explicit ODE form where it has one (a different, smaller system).",
                   "- IDA (scikit-sundae 1.2) has no IDASetSuppressAlg: index-2 variables get atol = 1e10, which "
                   "excludes them from its error test; CasADi IDAS runs with suppress_algebraic on index-2 forms.",
