@@ -14,6 +14,11 @@
    with the constraints differentiated once (Pantelides 1988 stops after one
    differentiation); failing that, the index exceeds two and the constraints
    that still fail are reported.
+
+A square system whose highest derivatives match perfectly passes 1 and 2 at
+once (that matching is one of the whole incidence), so it is tried first.
+Matchings are :mod:`.matching`'s, not scipy's (exponential on chain-like
+patterns, scipy issue #26147).
 """
 
 from __future__ import annotations
@@ -22,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from ..dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
+from .matching import maximum_matching
 
 
 class StructuralError(ValueError):
@@ -50,10 +55,11 @@ def _graph(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> sp.csr
 
 
 def _match(g: sp.csr_matrix) -> np.ndarray:
-    """For each row the matched column, or -1."""
+    """For each row the matched column, or -1: a maximum matching (:mod:`.matching`; not scipy's, which
+    takes exponential time on chain-like patterns, scipy issue #26147)."""
     if g.shape[0] == 0 or g.shape[1] == 0:
         return -np.ones(g.shape[0], dtype=np.int64)
-    return np.asarray(maximum_bipartite_matching(g, perm_type="column"), dtype=np.int64)
+    return maximum_matching(g.indptr, g.indices, g.shape[1])
 
 
 def _alternating(g: sp.spmatrix, back: np.ndarray, start: np.ndarray) -> tuple[set, set]:
@@ -96,6 +102,19 @@ def analyse(n_eq: int, n_var: int, jy: tuple[np.ndarray, np.ndarray], jyp: tuple
     """Classify the variables and equations of a DAE from the (row, col) patterns of dF/dy and dF/dy'."""
     ry, cy = jy
     rp, cp = jyp
+    n = n_var
+    if n_eq == n_var:
+        is_diff = np.zeros(n, dtype=bool)
+        is_diff[cp] = True
+        diff_eq = np.zeros(n, dtype=bool)
+        diff_eq[rp] = True
+        kinds = np.where(is_diff, DIFFERENTIAL, ALGEBRAIC).astype(np.int8)
+        eq_kinds = np.where(diff_eq, DIFFERENTIAL, ALGEBRAIC).astype(np.int8)
+        alg_y = ~is_diff[cy]
+        g1 = _graph(np.concatenate([rp, ry[alg_y]]), np.concatenate([cp, cy[alg_y]]), (n, n))
+        if (_match(g1) >= 0).all():
+            # (a perfect matching of the highest derivatives is one of the whole incidence, which holds them)
+            return Structure(kinds, eq_kinds, 1 if (~is_diff).any() else 0)
     both = _graph(np.concatenate([ry, rp]), np.concatenate([cy, cp]), (n_eq, n_var))
     m = _match(both)
     if n_eq != n_var or (m < 0).any():
@@ -103,17 +122,6 @@ def analyse(n_eq: int, n_var: int, jy: tuple[np.ndarray, np.ndarray], jyp: tuple
         raise StructuralError(
             f"structurally singular: {n_eq} equations for {n_var} unknowns", o_r + u_r, o_c + u_c,
             "singular")
-    n = n_var
-    is_diff = np.zeros(n, dtype=bool)
-    is_diff[cp] = True
-    diff_eq = np.zeros(n, dtype=bool)
-    diff_eq[rp] = True
-    kinds = np.where(is_diff, DIFFERENTIAL, ALGEBRAIC).astype(np.int8)
-    eq_kinds = np.where(diff_eq, DIFFERENTIAL, ALGEBRAIC).astype(np.int8)
-    alg_y = ~is_diff[cy]
-    g1 = _graph(np.concatenate([rp, ry[alg_y]]), np.concatenate([cp, cy[alg_y]]), (n, n))
-    if (_match(g1) >= 0).all():
-        return Structure(kinds, eq_kinds, 1 if (~is_diff).any() else 0)
 
     # algebraic subsystem: algebraic equations x algebraic variables
     a_rows = np.flatnonzero(~diff_eq)
