@@ -83,3 +83,43 @@ def test_filtered_run_is_as_accurate_on_a_resolved_oscillation(error_filter):
     assert res.success, res.message
     assert res.stats["error_filter"] is error_filter
     assert np.abs(res.y - dae.exact(res.t)).max() < 1e-4
+
+
+# --- error_filter="auto" (the default where the model does not ask): on once error-test failures come at
+# more than one a step in two (bdf.AUTO_FILTER_RATE)
+
+@pytest.mark.parametrize("rtol, max_steps", [(1e-2, 1000), (1e-10, 20_000)])
+def test_auto_filter_breaks_the_transistors_failure_cycle(rtol, max_steps):
+    # unfiltered, the transistor amplifier fails every other step at 1e-2 (1,346 steps, 698 failed) and
+    # falls into an order-1 cycle at 1e-10 (a grown step's estimate ~60x what its order predicts, then a
+    # failure, then the step shrinks again: 213,367 steps and 400,363 LUs in the 21:05 sweep); "auto"
+    # switches the filter on in the cycle: 589 and 11,068 steps
+    from bondflow.reference import Transistor, scd
+
+    p = Transistor()
+    res = solve(p, 0.2, rtol=rtol, atol=rtol, t_eval=[0.2], max_steps=max_steps)
+    assert res.success, res.message
+    assert res.stats["error_filter"] and res.stats["error_filter_from"] is not None
+    assert res.stats["failed_steps"] < 0.2 * res.stats["steps"]
+    # as accurate as the tolerance asks (the reference is Radau at rtol 1e-13)
+    ref = p.reference
+    assert scd(ref.select(res.y[-1]), ref.y) > -np.log10(rtol) - 1.5
+
+
+@pytest.mark.parametrize("rtol", [1e-4, 1e-8])
+def test_auto_filter_stays_off_where_the_error_test_passes(rtol):
+    from bondflow.reference import Pendulum, Robertson
+
+    for make in (Robertson, Pendulum):
+        auto = solve(make(), 2.0, rtol=rtol, atol=rtol, t_eval=[2.0])
+        off = solve(make(), 2.0, rtol=rtol, atol=rtol, t_eval=[2.0], error_filter=False)
+        assert auto.stats["error_filter"] is False and auto.stats["error_filter_from"] is None
+        for key in ("steps", "failed_steps", "nre", "nlu"):
+            assert auto.stats[key] == off.stats[key]
+        np.testing.assert_array_equal(auto.y[-1], off.y[-1])
+
+
+def test_error_filter_takes_only_true_false_or_auto():
+    dae = Oscillator(w=1.0, with_energy=False)
+    with pytest.raises(ValueError, match="error_filter must be True, False or 'auto', got 'on'"):
+        BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, error_filter="on")

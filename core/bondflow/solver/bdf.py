@@ -63,6 +63,19 @@ GROW_MAX, SHRINK_MIN, SHRINK_MAX = 2.0, 0.5, 0.9
 NEWTON_I2_SCALE = True
 I2_RELAX_STEPS = 20
 UROUND = float(np.finfo(float).eps)
+#: ``error_filter="auto"``: the filter is switched on for the rest of the run once the moving share of
+#: accepted steps that failed their error test first (weight AUTO_FILTER_GAIN for the newest step: a
+#: window of about ten steps) exceeds AUTO_FILTER_RATE after AUTO_FILTER_AFTER steps (bondflow). That
+#: is the cycle in which an accepted step with a small error estimate grows, the grown step's estimate,
+#: led by a stiff component, is tens of times larger than the step's order predicts, it fails, and the
+#: step shrinks again: with h never constant the order cannot rise either (the transistor amplifier
+#: at rtol 1e-10: 213,367 steps and 400,363 LUs unfiltered, 10,612 steps filtered). The filter damps
+#: exactly those components' estimates.
+AUTO_FILTER_GAIN = 0.1
+AUTO_FILTER_RATE = 0.5
+#: (not during the first steps, whose failures are the search for a first step size; the slider crank's
+#: start at rtol 1e-9 fails one step in two for over 50 steps)
+AUTO_FILTER_AFTER = 100
 #: the cj-ratio window of XRATE
 _CJ_LO = (1.0 - XRATE) / (1.0 + XRATE)
 _CJ_HI = 1.0 / _CJ_LO
@@ -124,9 +137,15 @@ class BDF:
     def __init__(self, dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, t_stop: float, *,
                  rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8,
                  max_order: int = MAX_ORDER, max_step: float = math.inf, h0: float | None = None,
-                 index2: str = "exclude", linear_solver: str = "auto", error_filter: bool = False) -> None:
+                 index2: str = "exclude", linear_solver: str = "auto", error_filter: bool | str = False) -> None:
         self.dae = dae
-        self.error_filter = bool(error_filter)
+        if error_filter not in (True, False, "auto"):
+            raise ValueError(f"error_filter must be True, False or 'auto', got {error_filter!r}")
+        self.error_filter = error_filter is True
+        self._filter_auto = error_filter == "auto"
+        self._etf_avg = 0.0
+        #: with error_filter="auto": the time at which the filter was switched on, or None
+        self.filter_from: float | None = None
         self._jyp: Any = None
         n = self.n = int(dae.n)
         if not 1 <= max_order <= MAX_ORDER:
@@ -473,6 +492,11 @@ class BDF:
                 self._e_est = e
                 if err <= 1.0 or self.fixed_step:
                     self._accept(t_new, y, yp, h, k, knew, est, terk, terkm1)
+                    if self._filter_auto and not self.error_filter:
+                        self._etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - self._etf_avg)
+                        if self._etf_avg > AUTO_FILTER_RATE and self.nst > AUTO_FILTER_AFTER:
+                            # from the next step on; its matrix is made afresh, with dF/dy' for the filter
+                            self.error_filter, self.filter_from, self.jcalc = True, t_new, -1
                     return OK
             # --- failure: restore the history (block 600) ---
             self.phase = 1

@@ -217,7 +217,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
           max_steps: int = 500_000, progress: Callable[[float, float], Any] | None = None,
           on_step: Callable[[float, np.ndarray], Any] | None = None, dense_output: bool = False,
           chatter_count: int = CHATTER_COUNT, chatter_window: float | None = None,
-          initialize: bool = True, error_filter: bool | None = None) -> Results:
+          initialize: bool = True, error_filter: bool | str | None = None) -> Results:
     """Integrate the DAE from ``dae.t0`` to ``t_end`` [s].
 
     ``rtol``/``atol``: scalars or arrays (n,) (atol in the variables' units).
@@ -234,9 +234,13 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     "failed". ``initialize``: compute consistent values first (and after
     every event). ``error_filter``: filter the local error estimate by the
     iteration matrix (Shampine 1980; see :meth:`bondflow.solver.bdf.BDF._filtered`),
-    so that stiff components the step damps do not shrink it; None: as the
-    model asks (``dae.error_filter``, set by components such as flexible beam
-    elements whose undamped high-frequency modes need not be resolved).
+    so that stiff components the step damps do not shrink it: True, False,
+    or "auto" (off until more than one step in two fails its error test,
+    then on for the rest of the run: :data:`bondflow.solver.bdf.AUTO_FILTER_RATE`;
+    ``stats["error_filter_from"]`` says when); None (the default): True where
+    the model asks (``dae.error_filter``, set by components such as flexible
+    beam elements whose undamped high-frequency modes need not be resolved),
+    else "auto" for a model without event functions and False for one with.
 
     Never raises for a failing integration: the status and message of the
     returned :class:`Results` say what happened.
@@ -279,7 +283,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
              "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
              "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
              "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "", "max_order": max_order,
-             "error_filter": bool(error_filter)}
+             "error_filter": s.error_filter if s else error_filter is True,
+             "error_filter_from": s.filter_from if s else None}
         return d
 
     def emit_teval(t_hi: float) -> None:
@@ -323,7 +328,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         if model_cap is not None and model_cap < max_order:
             max_order = int(model_cap)
         if error_filter is None:
-            error_filter = bool(getattr(dae, "error_filter", False))
+            # (not "auto" with event functions: filtered, the stiff components an event function reads go
+            # out of the error control, and an ideal-diode bridge's switching times moved by 4e-6 s)
+            error_filter = True if getattr(dae, "error_filter", False) else ("auto" if not n_ev else False)
         solver = _bdf.BDF(dae, t0, y, yp, t_end, rtol=rtol_a, atol=atol_a, max_order=max_order,
                           max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver,
                           error_filter=error_filter)
