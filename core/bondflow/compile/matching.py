@@ -1,5 +1,8 @@
 """Maximum-cardinality bipartite matching of equations (rows) against unknowns (columns).
 
+Used by the structural analysis (:mod:`.structure`) and by the sparse LU's planning
+(:mod:`bondflow.solver.linear`, which pairs the columns of an iteration matrix with rows).
+
 Not scipy's ``maximum_bipartite_matching``: its Hopcroft-Karp depth-first phase never marks dead ends
 and takes time exponential in the depth of layered, chain-like patterns (scipy issue #26147, open in
 scipy 1.17), the patterns of beam and line-segment chains and RC ladders. Here, for large patterns,

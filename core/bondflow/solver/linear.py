@@ -16,6 +16,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from ..compile.matching import maximum_matching
+
 #: Default bound between dense and sparse LU, number of unknowns (bondflow:
 #: below this a dense LAPACK factorisation is faster than SuperLU).
 DENSE_MAX_N = 150
@@ -27,9 +29,6 @@ DENSE_MAX_N = 150
 #: reduced to a tridiagonal matrix: SuperLU factors in 4.8 ms and solves in
 #: 0.22 ms; gttrf/gttrs take 0.12 and 0.16 ms, gbtrf/gbtrs 0.47 and 0.40 ms).
 BAND_MAX = 24
-#: Edge visits per stored entry that the matching of :func:`_matching` may spend before it gives up
-#: (the pattern then goes to SuperLU, which needs no pairing)
-MATCHING_EFFORT = 20
 
 
 class DenseIterationMatrix:
@@ -250,59 +249,12 @@ def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix) -> Iterator[np.ndarray]:
 
 def _matching(csc: sp.csc_matrix) -> np.ndarray | None:
     """A perfect matching of the pattern's columns with rows (the row of each column), or None when there
-    is none or finding it would take more than :data:`MATCHING_EFFORT` edge visits per stored entry.
-
-    A greedy pass, then one augmenting-path search per column left over (Kuhn's method), each row
-    visited at most once a search. Not scipy's ``maximum_bipartite_matching``: its Hopcroft-Karp
-    search never marks dead ends and takes exponential time on chain-like patterns (scipy issue
-    #26147, open in scipy 1.17), which banded DAE matrices are; it hung this module's tests on a
-    permuted band of a few hundred unknowns (n in 160..600)."""
-    n = csc.shape[0]
-    indptr, indices = csc.indptr.tolist(), csc.indices.tolist()
-    row_of, col_of = [-1] * n, [-1] * n  # column -> row, row -> column
-    for c in range(n):
-        for k in range(indptr[c], indptr[c + 1]):
-            r = indices[k]
-            if col_of[r] < 0:
-                row_of[c], col_of[r] = r, c
-                break
-    budget = MATCHING_EFFORT * max(len(indices), 1)
-    seen, stamp = [0] * n, 0
-    for c0 in range(n):
-        if row_of[c0] >= 0:
-            continue
-        stamp += 1
-        # depth-first along alternating paths: cols[i] reaches cols[i + 1] through the row via[i]
-        cols, pos, via = [c0], [indptr[c0]], []
-        while cols:
-            c, k = cols[-1], pos[-1]
-            end, nxt = indptr[c + 1], -1
-            while k < end:
-                r = indices[k]
-                k += 1
-                if seen[r] != stamp:
-                    seen[r], nxt = stamp, r
-                    break
-            budget -= k - pos[-1]
-            pos[-1] = k
-            if budget < 0:
-                return None
-            if nxt < 0:  # a dead end: its rows stay seen for this search
-                cols.pop()
-                pos.pop()
-                if via:
-                    via.pop()
-                continue
-            via.append(nxt)
-            if col_of[nxt] < 0:  # a free row: shift the matching along the path
-                for cc, rr in zip(cols, via):
-                    row_of[cc], col_of[rr] = rr, cc
-                break
-            cols.append(col_of[nxt])
-            pos.append(indptr[col_of[nxt]])
-        else:
-            return None  # no augmenting path: the pattern is structurally singular
-    return np.array(row_of, dtype=np.int64)
+    is none: the compiler's maximum matching (:func:`bondflow.compile.matching.maximum_matching`, on the
+    columns), not scipy's ``maximum_bipartite_matching``, whose Hopcroft-Karp search never marks dead ends
+    and takes exponential time on chain-like patterns (scipy issue #26147), which banded DAE matrices are;
+    it hung this module's tests on a permuted band of a few hundred unknowns."""
+    row_of = maximum_matching(csc.indptr, csc.indices, csc.shape[0])
+    return row_of if (row_of >= 0).all() else None
 
 
 class _TridiagonalLU:
