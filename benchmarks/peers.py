@@ -129,15 +129,19 @@ def _t_end(problem: Any, t_end: float | None) -> float:
 # ---------------------------------------------------------------------------------------
 def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float | None = None,
             jacobian: str = "analytic", linsolver: str = "auto", exclude_index2: bool = True,
-            max_steps: int = 500_000, max_order: int = 5) -> PeerResult:
+            max_steps: int | None = None, max_order: int = 5) -> PeerResult:
     """SUNDIALS IDA (scikit-sundae) on ``problem``'s own residual.
 
     ``jacobian``: "analytic" (the problem's ``jacobian(t, y, yp, c)``) or "fd"
     (IDA's difference quotients). ``exclude_index2``: give INDEX2 variables
     atol = EXCLUDED_ATOL (scikit-sundae exposes no IDASetSuppressAlg).
-    One ``solve`` over [t0, t_end] (scikit-sundae then steps with IDA_ONE_STEP in
-    its compiled loop and keeps every step, so the outputs count the steps;
-    a Python loop of ``step`` calls would add ~14 us a step to IDA's time);
+    Without ``max_steps``: one ``solve`` over [t0, t_end] (scikit-sundae then
+    steps with IDA_ONE_STEP in its compiled loop and keeps every step, so the
+    outputs count the steps; a Python loop of ``step`` calls adds ~14 us a step
+    to IDA's time, 20 % on Robertson). With ``max_steps``: that Python loop,
+    stopped after max_steps steps (IDA's own max_num_steps counts per call,
+    and every call of the compiled loop is one step, so it caps nothing); for
+    runs expected to crawl, whose steps cost milliseconds;
     the dense Jacobian is assembled as bondflow's dense LU assembles it
     (:class:`bondflow.solver.linear.DenseIterationMatrix`); scikit-sundae reports
     nfev (IDAGetNumResEvals) and njev; IDA factors the matrix at every
@@ -152,7 +156,7 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
     if exclude_index2:
         atol_v[problem.kinds == INDEX2] = EXCLUDED_ATOL
     alg = [int(i) for i in np.flatnonzero(problem.kinds != DIFFERENTIAL)]
-    opts: dict[str, Any] = dict(rtol=rtol, atol=atol_v, max_num_steps=max_steps, max_order=max_order)
+    opts: dict[str, Any] = dict(rtol=rtol, atol=atol_v, max_num_steps=max_steps or 500_000, max_order=max_order)
     if alg:
         opts["algebraic_idx"] = alg
     sparse = linsolver == "sparse" or (linsolver == "auto" and n >= SPARSE_FROM)
@@ -184,11 +188,28 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         solver = sksundae.ida.IDA(resfn, **opts)
-    ok, msg, r = True, "", None
+    ok, msg, r, steps = True, "", None, None
+    y0, yp0 = np.asarray(problem.y0, float), np.asarray(problem.yp0, float)
     try:
-        # tspan of two points: IDA_ONE_STEP in scikit-sundae's compiled loop, which keeps every step
-        r = solver.solve([problem.t0, tf], np.asarray(problem.y0, float), np.asarray(problem.yp0, float))
-        ok, msg = bool(r.success), str(r.message)
+        if max_steps is None:
+            # tspan of two points: IDA_ONE_STEP in scikit-sundae's compiled loop, which keeps every step
+            r = solver.solve([problem.t0, tf], y0, yp0)
+            ok, msg = bool(r.success), str(r.message)
+        else:
+            solver.init_step(problem.t0, y0, yp0)
+            steps = 0
+            while True:
+                r = solver.step(tf, method="onestep", tstop=tf)
+                if not r.success:
+                    ok, msg = False, str(r.message)
+                    break
+                steps += 1
+                if r.t >= tf:
+                    msg = str(r.message)
+                    break
+                if steps >= max_steps:
+                    ok, msg = False, f"stopped after max_steps = {max_steps}"
+                    break
     except Exception as exc:  # noqa: BLE001 - a peer failure is a result
         ok, msg = False, f"{type(exc).__name__}: {exc}"
     wall = time.perf_counter() - t0
@@ -200,7 +221,7 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
         res.y = np.array(r.y, dtype=float).reshape(-1, n)[-1]
         res.nre, res.nje = int(r.nfev), int(r.njev)
         res.nlu = res.nje
-        res.steps = len(np.atleast_1d(r.t)) - 1  # one output per accepted step after t0
+        res.steps = len(np.atleast_1d(r.t)) - 1 if steps is None else steps  # (solve: one output a step)
     return _score(problem, res, rtol, atol)
 
 
