@@ -88,18 +88,21 @@ def test_filtered_run_is_as_accurate_on_a_resolved_oscillation(error_filter):
 # --- error_filter="auto" (the default where the model does not ask): on once error-test failures come at
 # more than one a step in two (bdf.AUTO_FILTER_RATE)
 
-@pytest.mark.parametrize("rtol, max_steps", [(1e-2, 1000), (1e-10, 20_000)])
-def test_auto_filter_breaks_the_transistors_failure_cycle(rtol, max_steps):
-    # unfiltered, the transistor amplifier fails every other step at 1e-2 (1,346 steps, 698 failed) and
-    # falls into an order-1 cycle at 1e-10 (a grown step's estimate ~60x what its order predicts, then a
-    # failure, then the step shrinks again: 213,367 steps and 400,363 LUs in the 21:05 sweep); "auto"
-    # switches the filter on in the cycle: 589 and 11,068 steps
+@pytest.mark.parametrize("rtol, max_steps, filter_needed", [(1e-2, 1000, True), (1e-10, 20_000, False)])
+def test_auto_filter_breaks_the_transistors_failure_cycle(rtol, max_steps, filter_needed):
+    # unfiltered, the transistor amplifier fails every other step at 1e-2 (1,346 steps, 698 failed): "auto"
+    # switches the filter on there (597 steps). At 1e-10 it can fall into an order-1 cycle (a grown step's
+    # estimate ~60x what its order predicts, a failure, the step shrinks again: 213,367 steps and 400,363
+    # LUs in the 21:05 sweep, numpy 2.4); whether it does follows the last bits (numpy 2.5 / scipy 1.18
+    # run it without), so there the test asks only that the run is cheap and accurate, as "auto" makes it
+    # (11,047 steps with numpy 2.4, the filter on from t = 0.024 s)
     from bondflow.reference import Transistor, scd
 
     p = Transistor()
     res = solve(p, 0.2, rtol=rtol, atol=rtol, t_eval=[0.2], max_steps=max_steps)
     assert res.success, res.message
-    assert res.stats["error_filter"] and res.stats["error_filter_from"] is not None
+    if filter_needed:
+        assert res.stats["error_filter"] and res.stats["error_filter_from"] is not None
     assert res.stats["failed_steps"] < 0.2 * res.stats["steps"]
     # as accurate as the tolerance asks (the reference is Radau at rtol 1e-13)
     ref = p.reference
