@@ -1,4 +1,5 @@
-"""The linear algebra of the Newton iteration: LU of the iteration matrix.
+"""The linear algebra of the Newton iteration: the iteration matrix assembled
+dense for small systems (:class:`DenseIterationMatrix`) and its LU.
 
 Dense (LAPACK getrf/getrs) for small systems, sparse for large, chosen by
 the number of unknowns; a sparse matrix is factored as a band (LAPACK
