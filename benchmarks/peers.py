@@ -132,8 +132,9 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
             max_steps: int | None = None, max_order: int = 5) -> PeerResult:
     """SUNDIALS IDA (scikit-sundae) on ``problem``'s own residual.
 
-    ``jacobian``: "analytic" (the problem's ``jacobian(t, y, yp, c)``) or "fd"
-    (IDA's difference quotients). ``exclude_index2``: give INDEX2 variables
+    ``jacobian``: "analytic" (the problem's own Jacobians: dense below
+    SPARSE_FROM unknowns, see below; else its sparse ``jacobian(t, y, yp, c)``)
+    or "fd" (IDA's difference quotients). ``exclude_index2``: give INDEX2 variables
     atol = EXCLUDED_ATOL (scikit-sundae exposes no IDASetSuppressAlg).
     Without ``max_steps``: one ``solve`` over [t0, t_end] (scikit-sundae then
     steps with IDA_ONE_STEP in its compiled loop and keeps every step, so the
