@@ -255,7 +255,7 @@ def _random_inputs(k: Any, comp: Any, rng: np.random.Generator, n: int):
             rows.append(base * rng.uniform(0.5, 2.0, n))
         else:
             rows.append(rng.uniform(0.5, 2.0, n))
-    P = np.array(rows).reshape(len(k.params), n)
+    P = k.prepare(np.array(rows).reshape(len(k.params), n))  # with the derived parameters the calls take
     M = np.array([[comp.values.get(m.name, m.initial)] * n for m in comp.modes], dtype=float).reshape(-1, n)
     V = rng.normal(0.0, 1.0, (len(k.local), n))
     D = rng.normal(0.0, 1.0, (len(k.state_local), n))
@@ -341,7 +341,10 @@ def _project(k: Any, data, iters: int = 50):
             r = k.residual(t, V, D, P, M, n)
             J = _dense_jac(k, t, V, D, P, M, n)
             size = 1.0 + np.abs(V).max(axis=0, initial=0) + np.abs(D).max(axis=0, initial=0)
-            conv = np.isfinite(r).all(axis=0) & (np.abs(r).max(axis=0, initial=0) < 1e-11 * size)
+            # or down to the rounding of the equation's own terms (|dF/dz| |z|; a pipe's friction
+            # term is 1e8 Pa at 1 m**3/s), below which no projection gets
+            terms = np.einsum("ijn,jn->in", np.abs(J), np.abs(np.vstack([V, D])))
+            conv = np.isfinite(r).all(axis=0) & (np.abs(r) < 1e-11 * size + 1e-13 * terms).all(axis=0)
             if conv.all():
                 break
             for c in np.flatnonzero(~conv):
@@ -407,7 +410,7 @@ def _check_energy(k: Any, comp: Any, sizes, data, e_fn: Callable | None, d_fn: C
         return "fail", "could not find any point where all residuals vanish (projection did not converge)"
     with np.errstate(all="ignore"):
         vals = [np.broadcast_to(np.asarray(x, dtype=float), (V.shape[1],))
-                for x in f(t, *V, *D, *P, *M)]
+                for x in f(t, *V, *D, *P[:len(k.params)], *M)]
     de, di, pw, sz = (v[conv] for v in vals)
     gap = np.abs(de + di - pw)
     scale = sz + 1e-300
