@@ -123,8 +123,9 @@ class BDF:
        weighs INDEX2 variables by h for ``I2_RELAX_STEPS`` steps.
     6. Iteration matrix reuse (DASSL): a new dF/dy + cj dF/dy' and LU when
        cj/cjold leaves [0.6, 1.667] and after any convergence failure (with
-       a stale matrix the step is first retried with a fresh one); a
-       Newton step with a stale matrix is scaled by 2/(1 + cj/cjold).
+       a matrix from an earlier step or made for another cj the step is
+       first retried with a fresh one); a Newton step with a matrix made for
+       another cj is scaled by 2/(1 + cj/cjold).
     7. Counters: ``nst`` steps, ``netf`` error-test failures, ``ncfn``
        convergence failures (singular matrices included), ``nre`` residual
        evaluations, ``nje`` Jacobian (iteration matrix) evaluations, ``nlu``
@@ -451,8 +452,13 @@ class BDF:
                 else:  # not BLAS: its threads spin on a second core and crawl on a loaded machine
                     np.einsum("kj,ji->ki", cp, heads, out=z[:2])
                 status = self._correct(t_new, z, y, yp, cj)
-                if status == 1 and self.jcalc == 1:
-                    self.jcalc = -1  # stale matrix: redo the step with a fresh one
+                if status == 1 and (self.jcalc == 1 or (self.jcalc == 0 and cj != self.cjold)):
+                    # a matrix from an earlier step, or made at this point for the cj of an attempt
+                    # that failed its error test: redo the step with a fresh one before cutting h
+                    # (bondflow; DASSL cuts h by 4 here, and the scale 2/(1 + cj/cjold) does not
+                    # rescale an index-2 block: the flexible four-bar at rtol 10^-3.5 and 10^-5.5
+                    # fell from such a cut into a cascade of tiny steps, 239 and 544 steps -> 26, 208)
+                    self.jcalc = -1
                     continue
                 break
             self.e = e
