@@ -19,6 +19,7 @@ so editing a component's package derives its kernels again.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -72,7 +73,7 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
                       ) -> tuple[list[sympy.Expr], list[sympy.Symbol], list[sympy.Expr]]:
     """Take the parameter-only parts out of ``exprs``: every largest subexpression of parameters
     and numbers alone (at least one operation on at least one parameter), and in a sum or product
-    the group of its parameter-only terms or factors, becomes a symbol ``_q<i>``. Returns the
+    the group of its parameter-only terms or factors, becomes a new symbol. Returns the
     rewritten expressions, the symbols and what each stands for. These parts are the same at every
     call for given parameter values; evaluated once per value (:meth:`Kernel.prepare`), they left
     the flexible four-bar's residual 9 % faster (360 -> 327 us; its Jacobians 932 -> 890 us)."""
@@ -81,7 +82,8 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
     def symbol_for(e: sympy.Expr) -> sympy.Symbol:
         q = found.get(e)
         if q is None:
-            q = found[e] = sympy.Symbol(f"_q{len(found)}", real=True)
+            # a Dummy: no name a component declares (a state "_q0") can be taken for it
+            q = found[e] = sympy.Dummy(f"q{len(found)}", real=True)
         return q
 
     def fixed(e: sympy.Expr) -> bool:  # numbers and parameters only
@@ -226,7 +228,7 @@ class Kernel:
         self._build()
 
     def _build(self) -> None:
-        namespace: dict[str, Any] = {"numpy": np}
+        namespace: dict[str, Any] = {"numpy": np, "functools": functools}  # (Min, Max print as functools.reduce)
         exec(compile(self.source, f"<kernel {self.type_name}>", "exec"), namespace)
         self.residual: Callable[..., np.ndarray] = namespace["residual"]
         self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]

@@ -81,3 +81,27 @@ def test_set_param_remakes_the_derived_rows():
     assert (dae.jacobian(0.0, y, yp, 2.0) != fresh.jacobian(0.0, y, yp, 2.0)).nnz == 0
     dae.set_param("d.b", 3.0)
     assert not np.array_equal(dae.residual(0.0, y, yp), fresh.residual(0.0, y, yp))
+
+
+class Clash(Component):
+    """Own names that look like generated ones, and a Max of parameters.
+
+    Ports: port (electrical). Parameters: a, b, _q0. States: _q1.
+    Equations: _q1' = f; e = 2 a b _q1 + Max(a, _q0) f.
+    """
+
+    ports = (Power("port"),)
+    parameters = (Param("a", "", 2.0), Param("b", "", 3.0), Param("_q0", "", 5.0))
+    states = (State("_q1", "", 0.0),)
+
+    def equations(self, s):
+        q = getattr(s, "_q1")
+        return [s.der(q) - s.port.f, s.port.e - 2 * s.a * s.b * q - sympy.Max(s.a, getattr(s, "_q0")) * s.port.f]
+
+
+def test_derived_symbols_do_not_take_a_components_own_names():
+    k = kernel_for(Clash(), (1,))
+    P = np.array([[2.0], [3.0], [5.0]])
+    V = np.array([[0.3], [1.5], [0.8]])  # port.e, port.f, _q1
+    r = k.residual(0.0, V, np.array([[1.5]]), k.prepare(P), np.zeros((0, 1)), 1)
+    assert r[1, 0] == pytest.approx(0.3 - 12.0 * 0.8 - 5.0 * 1.5, rel=1e-14)
