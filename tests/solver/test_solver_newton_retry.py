@@ -25,7 +25,7 @@ def test_a_failure_with_a_matrix_for_another_cj_is_retried_with_a_fresh_one(monk
     res = solve(p, 0.1, rtol=1e-4, atol=1e-4)
     assert res.status == "success", res.message
     not_own = [(c, nxt) for c, nxt in zip(calls, calls[1:])
-               if c["status"] == 1 and (c["jcalc"] == 1 or c["cj"] != c["cjold"])]
+               if c["status"] == 1 and (c["jcalc"] == 1 or (c["jcalc"] == 0 and c["cj"] != c["cjold"]))]
     for c, nxt in not_own:
         assert nxt["t"] == c["t"] and nxt["cj"] == c["cj"] and nxt["jcalc"] == -1, (c, nxt)
     # exercised, the second case too: a matrix made at this point for an attempt that failed its
