@@ -48,9 +48,14 @@ class LocalVar:
 
 
 class _Printer(NumPyPrinter):
-    def _print_Heaviside(self, expr):  # H(0) = the second argument, 1 unless given
+    def _print_Heaviside(self, expr):  # H(0) = the second argument, 1/2 unless given (sympy's)
         h0 = expr.args[1] if len(expr.args) > 1 else sympy.Rational(1, 2)
         return f"numpy.heaviside({self._print(expr.args[0])}, {self._print(h0)})"
+
+    def _print_DiracDelta(self, expr):
+        # the derivative of a step, in a Jacobian: zero wherever it is defined, which is what the
+        # Newton matrix can use (a switch's law e H(e) has the partial derivative H(e) there)
+        return f"numpy.zeros_like({self._print(expr.args[0])})"
 
 
 def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list[str]) -> str:
@@ -175,7 +180,13 @@ class Kernel:
             unp = [u for u in unpack if u.split(" = ")[0] in {str(x) for x in used}]
             return _codegen(name, args, exprs, unp)
 
-        self.source = gen("residual", eqs) + gen("jacobian", jexprs) + gen("events", [e for e, _ in evs])
+        try:
+            self.source = gen("residual", eqs) + gen("jacobian", jexprs) + gen("events", [e for e, _ in evs])
+        except NotImplementedError as exc:  # (sympy's PrintMethodNotImplementedError)
+            what = str(exc).split("\n")[0].rsplit(": ", 1)[-1]
+            raise ModelError(f"{self.type_name}: its equations (or their derivatives) use {what}, which bondflow "
+                             f"cannot evaluate with numpy; write the law with functions numpy has (exp, log, "
+                             f"sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, Piecewise, ...)") from exc
         self._build()
 
     def _build(self) -> None:
