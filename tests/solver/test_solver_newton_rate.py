@@ -30,7 +30,8 @@ def _record_calls(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
         entry = {"jcalc": self.jcalc, "fresh": self._s_fresh, "s_in": self.s, "cj_same": cj == self.cj,
                  "nni": self.nni}
         status = original(self, t, *args)
-        entry.update(status=status, iters=self.nni - entry["nni"], s_out=self.s, measured=self._s_fresh)
+        entry.update(status=status, iters=self.nni - entry["nni"], s_out=self.s, measured=self._s_fresh,
+                     why=self._newton_why)
         calls.append(entry)
         return status
 
@@ -64,3 +65,21 @@ def test_index2_keeps_a_rate_for_one_step_only(monkeypatch):
             assert not c["measured"]
     # the rule is exercised (a few hundred such steps on this run)
     assert carried > 50, carried
+
+
+@pytest.mark.parametrize("problem, rtol", [(Pendulum, 1e-6), (Robertson, 1e-6)])
+def test_a_matrix_from_an_earlier_step_must_converge_fast(monkeypatch, problem, rtol):
+    """With a matrix from an earlier step a Newton iteration is accepted on a measured rate only if
+    the rate is at most STALE_MAX_RATE (0.5: S = rate / (1 - rate) <= 1); a slower one is refused,
+    and the step is redone with a fresh matrix."""
+    calls = _record_calls(monkeypatch)
+    p = problem()
+    res = solve(p, 10.0 if problem is Pendulum else 4e5, rtol=rtol, atol=1e-6 if problem is Pendulum
+                else [1e-10, 1e-14, 1e-10])
+    assert res.status == "success", res.message
+    stale = [c for c in calls if c["jcalc"] == 1 and c["status"] == 0 and c["measured"]]
+    assert stale and all(c["s_out"] <= 1.0 for c in stale), [c for c in stale if c["s_out"] > 1.0][:3]
+    refused = [c for c in calls if c["why"].startswith("slow with a matrix from an earlier step")]
+    assert all(c["status"] == 1 and c["jcalc"] == 1 for c in refused)
+    if problem is Pendulum:  # the rule is exercised on the index-2 pendulum (it never fires on Robertson)
+        assert len(refused) >= 3, len(refused)

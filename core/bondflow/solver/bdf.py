@@ -34,6 +34,13 @@ MAX_NEWTON = 4
 NEWTON_TOL = 0.33
 #: Newton rate above which the iteration is declared divergent (DASSL, 0.9).
 MAX_RATE = 0.9
+#: With a matrix from an earlier step, a Newton rate above this is taken as a sign that the matrix no
+#: longer fits the Jacobian (bondflow): the step is redone with a fresh one. A rate estimated from
+#: the whole correction can be low while one weakly held component barely contracts: in a Shockley
+#: bridge with floating nodes, accepted steps at rates 0.74-0.85 left node b 1e4 error weights off
+#: its solution (diode-current residuals of 2e-9 A), and the fresh matrix of a later step then
+#: failed the error test down to steps of 2.4e-11 s.
+STALE_MAX_RATE = 0.5
 #: With a matrix made at the current point, Newton corrections that stop shrinking while both are at
 #: most this (in the error weights: 1/33 of the 0.33 convergence bound) are roundoff, and the iteration
 #: is converged (bondflow; DASSL and IDA declare divergence).
@@ -124,8 +131,9 @@ class BDF:
     6. Iteration matrix reuse (DASSL): a new dF/dy + cj dF/dy' and LU when
        cj/cjold leaves [0.6, 1.667] and after any convergence failure (with
        a matrix from an earlier step or made for another cj the step is
-       first retried with a fresh one); a Newton step with a matrix made for
-       another cj is scaled by 2/(1 + cj/cjold).
+       first retried with a fresh one, as it is when a matrix from an
+       earlier step converges at a rate above ``STALE_MAX_RATE``); a Newton
+       step with a matrix made for another cj is scaled by 2/(1 + cj/cjold).
     7. Counters: ``nst`` steps, ``netf`` error-test failures, ``ncfn``
        convergence failures (singular matrices included), ``nre`` residual
        evaluations, ``nje`` Jacobian (iteration matrix) evaluations, ``nlu``
@@ -677,6 +685,10 @@ class BDF:
                     # difference of large ones, e.g. a bridge current near zero, carries roundoff of
                     # eps times the large ones, above a tight atol; the iteration has converged)
                     return 0
+                if self.jcalc == 1 and rate > STALE_MAX_RATE:
+                    self._newton_why = f"slow with a matrix from an earlier step, rate {rate:.2f}"
+                    self.dominant = self._dominant(delta, iw)
+                    return 1  # (the step loop redoes the step with a fresh matrix)
                 if rate > MAX_RATE:
                     self._newton_why = f"diverging, rate {rate:.2f}"
                     self.dominant = self._dominant(delta, iw)
