@@ -67,19 +67,19 @@ def test_index2_keeps_a_rate_for_one_step_only(monkeypatch):
     assert carried > 50, carried
 
 
-@pytest.mark.parametrize("problem, rtol", [(Pendulum, 1e-6), (Robertson, 1e-6)])
-def test_a_matrix_from_an_earlier_step_must_converge_fast(monkeypatch, problem, rtol):
+@pytest.mark.parametrize("problem, t_end, atol", [(Pendulum, 10.0, 1e-6), (Robertson, 4e5, [1e-10, 1e-14, 1e-10])])
+def test_a_matrix_from_an_earlier_step_must_converge_fast(monkeypatch, problem, t_end, atol):
     """With a matrix from an earlier step a Newton iteration is accepted on a measured rate only if
     the rate is at most STALE_MAX_RATE (0.5: S = rate / (1 - rate) <= 1); a slower one is refused,
-    and the step is redone with a fresh matrix."""
+    and the next corrector call redoes the step with a fresh matrix."""
     calls = _record_calls(monkeypatch)
-    p = problem()
-    res = solve(p, 10.0 if problem is Pendulum else 4e5, rtol=rtol, atol=1e-6 if problem is Pendulum
-                else [1e-10, 1e-14, 1e-10])
+    res = solve(problem(), t_end, rtol=1e-6, atol=atol)
     assert res.status == "success", res.message
     stale = [c for c in calls if c["jcalc"] == 1 and c["status"] == 0 and c["measured"]]
     assert stale and all(c["s_out"] <= 1.0 for c in stale), [c for c in stale if c["s_out"] > 1.0][:3]
-    refused = [c for c in calls if c["why"].startswith("slow with a matrix from an earlier step")]
-    assert all(c["status"] == 1 and c["jcalc"] == 1 for c in refused)
+    refused = [(c, nxt) for c, nxt in zip(calls, calls[1:])
+               if c["why"].startswith("slow with a matrix from an earlier step")]
+    for c, nxt in refused:
+        assert c["status"] == 1 and c["jcalc"] == 1 and nxt["jcalc"] == -1, (c, nxt)
     if problem is Pendulum:  # the rule is exercised on the index-2 pendulum (it never fires on Robertson)
         assert len(refused) >= 3, len(refused)
