@@ -38,6 +38,11 @@ less. What a solver may rely on:
    dF/dy and dF/dy' that do not change during a run (a linear time-invariant
    model): a Newton step with an iteration matrix made at the current c then
    solves the corrector exactly, and a solver may stop after it.
+11. Optional, for a solver's dense LU of small systems (each saves the
+   ~40 us a scipy.sparse matrix costs to build): ``iteration_matrix_dense(t,
+   y, yp, c)``, dF/dy + c dF/dy' as a fresh dense (n, n) array (compiled
+   models), or ``jacobians_dense(t, y, yp)``, (dF/dy, dF/dy') as fresh dense
+   (n, n) arrays (the reference problems); each equal to its CSC counterpart.
 
 A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
 defaults.

@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 from bondflow.dae import DIFFERENTIAL, INDEX2, DAEBase
-from bondflow.reference import CarAxis, Pendulum, Robertson, SliderCrank, Transistor
+from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
 from bondflow.solver.bdf import BDF
@@ -20,7 +20,7 @@ def _point(dae, seed=0):
     return dae.y0 + 0.1 * rng.standard_normal(dae.n), dae.yp0 + 0.1 * rng.standard_normal(dae.n)
 
 
-@pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, SliderCrank, CarAxis, Oscillator])
+@pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, SliderCrank, CarAxis, RCLadder, Oscillator])
 def test_scattered_matrix_equals_the_sparse_iteration_matrix(make):
     dae = make()
     solver = BDF(dae, dae.t0, dae.y0, dae.yp0, 1.0, linear_solver="dense")
@@ -30,6 +30,22 @@ def test_scattered_matrix_equals_the_sparse_iteration_matrix(make):
         assert isinstance(a, np.ndarray) and a.flags.f_contiguous and a.shape == (dae.n, dae.n)
         # the protocol's iteration matrix, bit for bit (same additions in the same order)
         assert np.array_equal(a, dae.jacobian(0.0, y, yp, cj).toarray())
+
+
+@pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, SliderCrank, CarAxis, RCLadder])
+def test_dense_jacobians_of_the_reference_problems_equal_their_csc_ones(make):
+    """The reference problems' jacobians_dense (the small-system path, no scipy.sparse) and their
+    protocol Jacobians hold the same values: dense dF/dy is zero outside its pattern."""
+    dae = make()
+    for seed in (0, 1):
+        y, yp = _point(dae, seed)
+        jy, jyp = dae.jacobians_dense(0.0, y, yp)
+        cy, cyp = dae.jacobians(0.0, y, yp)
+        assert isinstance(jy, np.ndarray) and isinstance(jyp, np.ndarray)
+        assert np.array_equal(jy, cy.toarray()) and np.array_equal(jyp, cyp.toarray())
+        # fresh arrays: a caller may overwrite them
+        jy[:] = jyp[:] = np.nan
+        assert not np.isnan(dae.jacobians_dense(0.0, y, yp)[1]).any()
 
 
 def test_compiled_model_builds_its_dense_matrix_without_scipy_sparse():

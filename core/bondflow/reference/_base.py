@@ -129,6 +129,36 @@ class ReferenceProblem(DAEBase):
     yp0: np.ndarray
     reference: Reference
 
+    # -- the Jacobians --------------------------------------------------------
+    # A problem defines ``_dfdy(t, y)``, dF/dy as a fresh dense (n, n) array that is zero outside its
+    # fixed pattern, and calls ``_set_patterns`` with that pattern and its constant dF/dy'. The CSC
+    # Jacobians of the protocol and the dense ones of the small-system path (``jacobians_dense``,
+    # without scipy.sparse construction, which costs ~40 us a matrix) then hold the same values.
+    _jy: PatternMatrix
+    _jy_rows: np.ndarray
+    _jy_cols: np.ndarray
+    _jyp_dense: np.ndarray
+    _jyp_csc: sp.csc_matrix
+
+    def _set_patterns(self, rows: Sequence[int], cols: Sequence[int], jyp: np.ndarray) -> None:
+        """dF/dy's fixed pattern (rows, cols) and the constant dF/dy' (n, n) (its nonzeros are its pattern)."""
+        self._jy_rows, self._jy_cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+        self._jy = PatternMatrix(self.n, self._jy_rows, self._jy_cols)
+        self._jyp_dense = np.array(jyp, dtype=float)
+        self._jyp_csc = sp.csc_matrix(self._jyp_dense)
+
+    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """(dF/dy, dF/dy'), CSC (n, n), fixed patterns."""
+        J = self._dfdy(t, np.asarray(y, dtype=float))
+        return self._jy.fill(J[self._jy_rows, self._jy_cols]), self._jyp_csc.copy()
+
+    def jacobians_dense(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dF/dy, dF/dy') as fresh dense (n, n) arrays, equal to :meth:`jacobians`."""
+        return self._dfdy(t, np.asarray(y, dtype=float)), self._jyp_dense.copy()
+
     def _check(self) -> None:
         n = self.n
         for attr in ("names", "units", "kinds", "eq_kinds", "y0", "yp0"):

@@ -45,11 +45,10 @@ u'(0) = (0, -g, 0, -g) (the springs are at rest length), which ``yp0`` holds.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from bondflow.dae import CONSTRAINT, DIFFERENTIAL, INDEX2
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem, _math_for
+from ._base import ODEForm, Reference, ReferenceProblem, _math_for
 
 #: Reference at t = 3 (shared/REFERENCES.md; test set 2.4), order xl, yl, xr, yr, u (4), lambda (2).
 CAR_REFERENCE_VALUES = np.array([
@@ -124,10 +123,7 @@ class CarAxis(ReferenceProblem):
             block(10, 0, 2, 8)     # d(G u + g_t)/d(x, u)
         else:
             block(8, 0, 2, 8)
-        self._rows, self._cols = np.array(rows), np.array(cols)
-        self._jy = PatternMatrix(n, rows, cols)
-        d = np.r_[np.ones(4), np.full(4, self.k)]
-        self._jyp = sp.csc_matrix((d, (np.arange(8), np.arange(8))), shape=(n, n))
+        self._set_patterns(rows, cols, np.diag(np.r_[np.ones(4), np.full(4, self.k), np.zeros(n - 8)]))
         self._check()
 
     # -- the model ------------------------------------------------------------
@@ -221,7 +217,7 @@ class CarAxis(ReferenceProblem):
         out += h
         return out
 
-    def _dense_dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
+    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         x, u, lam = y[:4], y[4:8], y[8:10]
         n = self.n
         J = np.zeros((n, n))
@@ -242,11 +238,6 @@ class CarAxis(ReferenceProblem):
             J[8:10, 0:4] = hx
             J[8:10, 4:8] = G
         return J
-
-    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-        """(dF/dy, dF/dy'), CSC (n, n), fixed patterns."""
-        J = self._dense_dfdy(t, np.asarray(y, dtype=float))
-        return self._jy.fill(J[self._rows, self._cols]), self._jyp.copy()
 
     def position_drift(self, t: float, y: np.ndarray) -> float:
         """max |g(t, x)| [m^2]: zero for the GGL form up to the Newton tolerance."""

@@ -27,11 +27,10 @@ Initial values y0 = (L, 0, 0, 0, 0), yp0 = (0, 0, 0, -g, 0) are consistent
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from bondflow.dae import CONSTRAINT, DIFFERENTIAL, INDEX2
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem
+from ._base import ODEForm, Reference, ReferenceProblem
 
 #: Published values at t = 10 for x (index 0) and lambda (index 4), m = L = 1, g = 9.81.
 PENDULUM_REFERENCE = Reference(
@@ -69,27 +68,30 @@ class Pendulum(ReferenceProblem):
         self.y0 = np.array([self.L, 0.0, 0.0, 0.0, 0.0])
         self.yp0 = np.array([0.0, 0.0, 0.0, -self.g, 0.0])
         self.reference = PENDULUM_REFERENCE
-        self._jy = PatternMatrix(5, [0, 1, 2, 2, 3, 3, 4, 4, 4, 4], [2, 3, 0, 4, 1, 4, 0, 1, 2, 3])
-        self._jyp = sp.csc_matrix((np.array([1.0, 1.0, self.m, self.m]), ([0, 1, 2, 3], [0, 1, 2, 3])), shape=(5, 5))
+        self._set_patterns([0, 1, 2, 2, 3, 3, 4, 4, 4, 4], [2, 3, 0, 4, 1, 4, 0, 1, 2, 3],
+                           np.diag([1.0, 1.0, self.m, self.m, 0.0]))
         self._check()
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F (5,) for y = (x, y, u, v, lambda), yp its time derivative."""
-        x, yy, u, v, lam = y
+        # on Python floats: unpacking an array and numpy-scalar arithmetic cost ~5x as much
+        x, yy, u, v, lam = np.asarray(y, dtype=float).tolist()
+        p0, p1, p2, p3, _ = np.asarray(yp, dtype=float).tolist()
         m, g = self.m, self.g
         return np.array([
-            yp[0] - u,
-            yp[1] - v,
-            m * yp[2] + lam * x,
-            m * yp[3] + lam * yy + m * g,
+            p0 - u,
+            p1 - v,
+            m * p2 + lam * x,
+            m * p3 + lam * yy + m * g,
             x * u + yy * v,
         ])
 
-    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-        """(dF/dy, dF/dy'), CSC (5, 5), fixed patterns."""
-        x, yy, u, v, lam = y
-        jy = self._jy.fill([-1.0, -1.0, lam, x, lam, yy, u, v, x, yy])
-        return jy, self._jyp.copy()
+    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dF/dy (5, 5), dense."""
+        x, yy, u, v, lam = y.tolist()
+        J = np.zeros((5, 5))
+        J[self._jy_rows, self._jy_cols] = [-1.0, -1.0, lam, x, lam, yy, u, v, x, yy]
+        return J
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of 5 expressions, generic in the number type."""

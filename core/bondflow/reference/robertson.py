@@ -16,11 +16,10 @@ Concentrations are dimensionless, t in seconds.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from bondflow.dae import ALGEBRAIC, DIFFERENTIAL
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem
+from ._base import ODEForm, Reference, ReferenceProblem
 
 K1, K2, K3 = 0.04, 1.0e4, 3.0e7
 
@@ -63,27 +62,27 @@ class Robertson(ReferenceProblem):
         self.y0 = np.array([1.0, 0.0, 0.0])
         self.yp0 = np.array([-K1, K1, 0.0])
         self.reference = ROBERTSON_REFERENCE
-        # dF/dy: rows 0,1 depend on y1, y2, y3; row 2 on all three.
-        self._jy = PatternMatrix(3, [0, 0, 0, 1, 1, 1, 2, 2, 2], [0, 1, 2, 0, 1, 2, 0, 1, 2])
-        self._jyp = sp.csc_matrix(([1.0, 1.0], ([0, 1], [0, 1])), shape=(3, 3))
+        # dF/dy: every entry structural (rows 0, 1 depend on y1, y2, y3; row 2 on all three)
+        self._set_patterns([0, 0, 0, 1, 1, 1, 2, 2, 2], [0, 1, 2, 0, 1, 2, 0, 1, 2], np.diag([1.0, 1.0, 0.0]))
         self._check()
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F (3,) at time t [s], state y (3,), derivative yp (3,) [1/s]."""
-        y1, y2, y3 = y
+        # on Python floats: unpacking an array and numpy-scalar arithmetic cost ~5x as much
+        y1, y2, y3 = np.asarray(y, dtype=float).tolist()
+        p1, p2, _ = np.asarray(yp, dtype=float).tolist()
         return np.array([
-            yp[0] + K1 * y1 - K2 * y2 * y3,
-            yp[1] - K1 * y1 + K2 * y2 * y3 + K3 * y2 * y2,
+            p1 + K1 * y1 - K2 * y2 * y3,
+            p2 - K1 * y1 + K2 * y2 * y3 + K3 * y2 * y2,
             y1 + y2 + y3 - 1.0,
         ])
 
-    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-        """(dF/dy, dF/dy'), each CSC (3, 3) with a fixed pattern."""
-        _, y2, y3 = y
-        jy = self._jy.fill([K1, -K2 * y3, -K2 * y2,
-                            -K1, K2 * y3 + 2 * K3 * y2, K2 * y2,
-                            1.0, 1.0, 1.0])
-        return jy, self._jyp.copy()
+    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dF/dy (3, 3), dense."""
+        _, y2, y3 = y.tolist()
+        return np.array([[K1, -K2 * y3, -K2 * y2],
+                         [-K1, K2 * y3 + 2 * K3 * y2, K2 * y2],
+                         [1.0, 1.0, 1.0]])
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of 3 expressions, generic in the number type."""

@@ -52,11 +52,10 @@ gives the test set's second set. ``yp0`` = (y[7:21], 0) as the test set sets it.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem, _math_for
+from ._base import ODEForm, Reference, ReferenceProblem, _math_for
 
 #: The test set's value of pi in RESMBS (single-precision digits, kept on purpose).
 PI_TESTSET = 3.1415927
@@ -153,9 +152,7 @@ class SliderCrank(ReferenceProblem):
         for i in range(21, 24):
             rows += [i] * len(con_cols)
             cols += con_cols
-        self._rows, self._cols = np.array(rows), np.array(cols)
-        self._jy = PatternMatrix(24, rows, cols)
-        self._jyp = sp.csc_matrix((np.ones(14), (np.arange(14), np.arange(14))), shape=(24, 24))
+        self._set_patterns(rows, cols, np.diag(np.r_[np.ones(14), np.zeros(10)]))
         self._check()
 
     # -- finite-element data of RESMBS (NQ = 4, KU = 4, KV = 0) -----------------
@@ -358,7 +355,7 @@ class SliderCrank(ReferenceProblem):
             out.append(sum(G[k][j] * vel[j] for j in range(7)) - (self.omega if k == 2 else 0.0))
         return out
 
-    def _dense_dfdy(self, y: np.ndarray) -> np.ndarray:
+    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy, dense (24, 24), derived by hand from the terms above."""
         rho, l1, l2, m2, g = self.rho, self.l1, self.l2, self.m2, self.grav
         p1, p2 = y[0], y[1]
@@ -441,11 +438,6 @@ class SliderCrank(ReferenceProblem):
         J[21, 6] = cp2 * v2
         J[22, 6] = sp2 * v2
         return J
-
-    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-        """(dF/dy, dF/dy'), CSC (24, 24), fixed patterns (dF/dy: 14 + 7*22 + 3*10 entries)."""
-        J = self._dense_dfdy(np.asarray(y, dtype=float))
-        return self._jy.fill(J[self._rows, self._cols]), self._jyp.copy()
 
     # -- an ODE form (acceleration level) ------------------------------------------------
     def accelerations(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -59,7 +59,7 @@ import scipy.sparse as sp
 
 from bondflow.dae import DIFFERENTIAL
 
-from ._base import ODEForm, PatternMatrix, Reference, ReferenceProblem, _math_for
+from ._base import ODEForm, Reference, ReferenceProblem, _math_for
 
 # pi as the test set's Fortran parameter (3.1415926535897931086244d0 is pi in double).
 PI = np.pi
@@ -123,7 +123,7 @@ class Transistor(ReferenceProblem):
         # dF/dy = -df/dy: pattern (row, col) in the order used by _dfdy_values
         self._jy_rows = [0, 1, 1, 2, 2, 3, 3, 3, 4, 4, 5, 5, 6, 6, 6, 7]
         self._jy_cols = [0, 1, 2, 1, 2, 1, 2, 3, 4, 5, 4, 5, 4, 5, 6, 7]
-        self._jy = PatternMatrix(8, self._jy_rows, self._jy_cols)
+        self._set_patterns(self._jy_rows, self._jy_cols, self.mass.toarray())
         self.yp0 = self.consistent_yp(0.0, self.y0)
         self._check()
 
@@ -134,9 +134,11 @@ class Transistor(ReferenceProblem):
 
     def f(self, t: float, y: np.ndarray) -> np.ndarray:
         """Right-hand side f(t, U) (8,) [A] of M U' = f."""
-        r, ub, uf, a, b = self.r, self.ub, self.uf, self.alpha, self.beta
-        g1 = b * (np.exp((y[1] - y[2]) / uf) - 1.0)
-        g2 = b * (np.exp((y[4] - y[5]) / uf) - 1.0)
+        # on Python floats (numpy-scalar arithmetic costs ~5x as much); np.exp for its bits
+        r, ub, uf, a, b = self.r.tolist(), self.ub, self.uf, self.alpha, self.beta
+        y = np.asarray(y, dtype=float).tolist()
+        g1 = b * (float(np.exp((y[1] - y[2]) / uf)) - 1.0)
+        g2 = b * (float(np.exp((y[4] - y[5]) / uf)) - 1.0)
         return np.array([
             (y[0] - self.ue(t)) / r[0],
             y[1] / r[1] + (y[1] - ub) / r[2] + (1.0 - a) * g1,
@@ -149,9 +151,10 @@ class Transistor(ReferenceProblem):
         ])
 
     def _dfdy_values(self, y: np.ndarray) -> np.ndarray:
-        r, uf, a, b = self.r, self.uf, self.alpha, self.beta
-        g1p = b * np.exp((y[1] - y[2]) / uf) / uf
-        g2p = b * np.exp((y[4] - y[5]) / uf) / uf
+        r, uf, a, b = self.r.tolist(), self.uf, self.alpha, self.beta
+        y = np.asarray(y, dtype=float).tolist()
+        g1p = b * float(np.exp((y[1] - y[2]) / uf)) / uf
+        g2p = b * float(np.exp((y[4] - y[5]) / uf)) / uf
         return np.array([
             1.0 / r[0],
             1.0 / r[1] + 1.0 / r[2] + (1.0 - a) * g1p, -(1.0 - a) * g1p,
@@ -169,11 +172,19 @@ class Transistor(ReferenceProblem):
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F = M U' - f(t, U), shape (8,) [A]."""
-        return self.mass @ yp - self.f(t, y)
+        # M U' written out on floats, in the order of a CSC product (the same bits): a scipy.sparse
+        # product costs ~13 us, twice the rest of the residual
+        c1, c2, c3, c4, c5 = self.c.tolist()
+        p0, p1, p2, p3, p4, p5, p6, p7 = np.asarray(yp, dtype=float).tolist()
+        mu = np.array([-c1 * p0 + c1 * p1, c1 * p0 - c1 * p1, -c2 * p2, -c3 * p3 + c3 * p4,
+                       c3 * p3 - c3 * p4, -c4 * p5, -c5 * p6 + c5 * p7, c5 * p6 - c5 * p7])
+        return mu - self.f(t, y)
 
-    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-        """(dF/dy = -df/dy, dF/dy' = M), CSC (8, 8), fixed patterns."""
-        return self._jy.fill(-self._dfdy_values(y)), self.mass.copy()
+    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dF/dy = -df/dy (8, 8), dense."""
+        J = np.zeros((8, 8))
+        J[self._jy_rows, self._jy_cols] = -self._dfdy_values(y)
+        return J
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of 8 expressions, generic in the number type."""

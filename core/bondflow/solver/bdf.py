@@ -604,7 +604,7 @@ class BDF:
                 return 1
             self.nje += 1
             if self.error_filter:
-                jy, jyp = self.dae.jacobians(t, y, yp)
+                jy, jyp = self._dense.jacobians(t, y, yp) if self._dense is not None else self.dae.jacobians(t, y, yp)
                 # dense LU: dF/dy' as a (transposed, C-ordered) array, so the filter's products are
                 # one BLAS call instead of a scipy.sparse product (~30 us each at small n)
                 mat = self._dense.scatter(jy, jyp, cj) if self._dense is not None else sp.csc_matrix(jy + cj * jyp)

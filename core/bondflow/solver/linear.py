@@ -39,9 +39,10 @@ class DenseIterationMatrix:
 
     From the DAE's optional ``iteration_matrix_dense(t, y, yp, c)`` (a
     compiled model scatters its kernels' values straight into an array), else
-    from the two CSC Jacobians of ``jacobians`` scattered by their patterns
-    (kept while the patterns stay; the protocol's ``jacobian`` is their sum
-    by definition). Used by the solver and by the benchmarks' IDA adapter, so
+    from its optional ``jacobians_dense(t, y, yp)`` (dF/dy and dF/dy' as dense
+    (n, n) arrays: the reference problems), else from the two CSC Jacobians of
+    ``jacobians`` scattered by their patterns (kept while the patterns stay;
+    the protocol's ``jacobian`` is their sum by definition). Used by the solver and by the benchmarks' IDA adapter, so
     that both assemble the same matrix at the same cost.
     """
 
@@ -50,12 +51,14 @@ class DenseIterationMatrix:
         self.n = int(dae.n)
         #: the DAE's own dense assembly, or None
         self.own = getattr(dae, "iteration_matrix_dense", None)
+        #: the DAE's dense Jacobians, else its CSC ones
+        self.jacobians = getattr(dae, "jacobians_dense", None) or dae.jacobians
         self._cache: tuple | None = None
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
         if self.own is not None:
             return self.own(t, y, yp, c)
-        jy, jyp = self.dae.jacobians(t, y, yp)
+        jy, jyp = self.jacobians(t, y, yp)
         return self.scatter(jy, jyp, c)
 
     def scatter(self, jy: Any, jyp: Any, c: float) -> np.ndarray:
