@@ -255,7 +255,7 @@ def _random_inputs(k: Any, comp: Any, rng: np.random.Generator, n: int):
             rows.append(base * rng.uniform(0.5, 2.0, n))
         else:
             rows.append(rng.uniform(0.5, 2.0, n))
-    P = np.array(rows).reshape(len(k.params), n)
+    P = k.prepare(np.array(rows).reshape(len(k.params), n))  # with the derived parameters the calls take
     M = np.array([[comp.values.get(m.name, m.initial)] * n for m in comp.modes], dtype=float).reshape(-1, n)
     V = rng.normal(0.0, 1.0, (len(k.local), n))
     D = rng.normal(0.0, 1.0, (len(k.state_local), n))
@@ -410,7 +410,7 @@ def _check_energy(k: Any, comp: Any, sizes, data, e_fn: Callable | None, d_fn: C
         return "fail", "could not find any point where all residuals vanish (projection did not converge)"
     with np.errstate(all="ignore"):
         vals = [np.broadcast_to(np.asarray(x, dtype=float), (V.shape[1],))
-                for x in f(t, *V, *D, *P, *M)]
+                for x in f(t, *V, *D, *P[:len(k.params)], *M)]
     de, di, pw, sz = (v[conv] for v in vals)
     gap = np.abs(de + di - pw)
     scale = sz + 1e-300

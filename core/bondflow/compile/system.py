@@ -24,7 +24,9 @@ class Group:
 
     L, S: (m, N) global variable index and sign of each local unknown
     (local value = S * y[L]); Ld, Sd: (k, N) for the states' derivatives;
-    P: (n_params, N) SI parameter values; M: (n_modes, N) modes; rows
+    P: (n_params, N) SI parameter values; PX: P with the kernel's derived
+    parameters appended (:meth:`Kernel.prepare`), what the kernel calls take,
+    made again by :meth:`refresh` when P changes; M: (n_modes, N) modes; rows
     row0 .. row0 + n_eq * N (equation i of instance j is row0 + i * N + j).
     """
 
@@ -41,6 +43,14 @@ class Group:
     sign_y: np.ndarray = field(default=None)  # (nnz_y, N)
     sign_yp: np.ndarray = field(default=None)
     port_domains: dict = field(default_factory=dict)  # power port -> domain of each instance
+    PX: np.ndarray = field(default=None)
+
+    def __post_init__(self) -> None:
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Make PX again from P."""
+        self.PX = self.kernel.prepare(self.P)
 
     @property
     def N(self) -> int:
@@ -186,14 +196,14 @@ class CompiledDAE:
         """F(t, y, y'), shape (n,)."""
         F = np.empty(self.n)
         for g, (V, D) in zip(self.groups, self._locals(y, yp)):
-            F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(t, V, D, g.P, g.M, g.N).ravel()
+            F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(t, V, D, g.PX, g.M, g.N).ravel()
         F[self.jrow0:] = self.A @ y
         return F
 
     def _jac_values(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vy, vp = [], []
         for g, (V, D) in zip(self.groups, self._locals(y, yp)):
-            J = g.kernel.jacobian(t, V, D, g.P, g.M, g.N)
+            J = g.kernel.jacobian(t, V, D, g.PX, g.M, g.N)
             ny = len(g.kernel.jac_y)
             vy.append((J[:ny] * g.sign_y).ravel())
             vp.append((J[ny:] * g.sign_yp).ravel())
@@ -229,7 +239,7 @@ class CompiledDAE:
         return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
 
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        out = [g.kernel.events(t, *self._local(g, y, yp), g.P, g.M, g.N).ravel()
+        out = [g.kernel.events(t, *self._local(g, y, yp), g.PX, g.M, g.N).ravel()
                for g in self.groups if g.kernel.n_events]
         return np.concatenate(out) if out else np.zeros(0)
 
@@ -329,6 +339,7 @@ class CompiledDAE:
         unit = fill_placeholders(decl.unit, {name: (ds[j].effort_units[0], ds[j].flow_units[0])
                                              for name, ds in g.port_domains.items()})
         g.P[i, j] = to_si(value, unit, f"{path}")
+        g.refresh()
 
     def equation_owner(self, row: int) -> str:
         """'component path: equation' for a row of F."""

@@ -27,7 +27,7 @@ def test_min_and_max_print_through_functools_and_evaluate():
     f = np.array([-2.0, 0.5, 4.0])
     V = np.vstack([np.zeros(3), f])  # port.e, port.f
     P = np.tile([[2.0], [-1.0], [3.0]], (1, 3))
-    r = k.residual(0.0, V, np.zeros((0, 3)), P, np.zeros((0, 3)), 3)
+    r = k.residual(0.0, V, np.zeros((0, 3)), k.prepare(P), np.zeros((0, 3)), 3)
     assert r[0] == pytest.approx(-np.clip(2.0 * f, -1.0, 3.0), abs=0)
 
 
@@ -52,14 +52,14 @@ def test_the_derivative_of_a_step_is_zero_where_it_is_defined():
     e = np.array([-1.5, -1e-3, 2e-3, 0.7])
     V = np.vstack([e, np.zeros(4)])
     P = np.full((1, 4), 2.0)
-    J = k.jacobian(0.0, V, np.zeros((0, 4)), P, np.zeros((0, 4)), 4)
+    J = k.jacobian(0.0, V, np.zeros((0, 4)), k.prepare(P), np.zeros((0, 4)), 4)
     d_de = J[[i for i, (_, j) in enumerate(k.jac_y) if j == 0][0]]
     h = 1e-7
     up, dn = V.copy(), V.copy()
     up[0] += h
     dn[0] -= h
-    fd = (k.residual(0.0, up, np.zeros((0, 4)), P, np.zeros((0, 4)), 4)
-          - k.residual(0.0, dn, np.zeros((0, 4)), P, np.zeros((0, 4)), 4))[0] / (2 * h)
+    fd = (k.residual(0.0, up, np.zeros((0, 4)), k.prepare(P), np.zeros((0, 4)), 4)
+          - k.residual(0.0, dn, np.zeros((0, 4)), k.prepare(P), np.zeros((0, 4)), 4))[0] / (2 * h)
     assert d_de == pytest.approx(fd, rel=1e-6) and d_de == pytest.approx(-2.0 * (e > 0), abs=0)
 
 
