@@ -154,9 +154,12 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
     scene.write_text(RC.replace('t_end = "5 ms"', 't_end = "1 s"').replace("points = 51", 'max_step = "1 us"')
                      + OUTPUTS, encoding="utf-8")
     out = tmp_path / "out"
-    proc = subprocess.Popen([PY, "-c", "import sys; from bondflow.cli import main; sys.exit(main(sys.argv[1:]))",
-                             "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=subprocess_env())
+    # (Python's SIGINT handler set explicitly: a child inherits an ignored SIGINT from a test run started in
+    # the background of a non-interactive shell, and Python then installs none)
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from bondflow.cli import main; sys.exit(main(sys.argv[1:]))")
+    proc = subprocess.Popen([PY, "-c", code, "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=subprocess_env())
     csv_path = out / "long.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
