@@ -133,7 +133,8 @@ class ReferenceProblem(DAEBase):
     # A problem defines ``_dfdy(t, y)``, dF/dy as a fresh dense (n, n) array that is zero outside its
     # fixed pattern, and calls ``_set_patterns`` with that pattern and its constant dF/dy'. The CSC
     # Jacobians of the protocol and the dense ones of the small-system path (``jacobians_dense``,
-    # without scipy.sparse construction, which costs ~40 us a matrix) then hold the same values.
+    # without scipy.sparse construction, which costs ~40 us a matrix) then hold the same values. A
+    # problem may instead define its own ``jacobians`` (CSC), which ``jacobians_dense`` then expands.
     _jy: PatternMatrix
     _jy_rows: np.ndarray
     _jy_cols: np.ndarray
@@ -148,7 +149,7 @@ class ReferenceProblem(DAEBase):
         self._jyp_csc = sp.csc_matrix(self._jyp_dense)
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        raise NotImplementedError(f"{type(self).__name__} defines neither _dfdy nor its own jacobians")
 
     def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """(dF/dy, dF/dy'), CSC (n, n), fixed patterns."""
@@ -157,6 +158,9 @@ class ReferenceProblem(DAEBase):
 
     def jacobians_dense(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dF/dy, dF/dy') as fresh dense (n, n) arrays, equal to :meth:`jacobians`."""
+        if "_jyp_dense" not in self.__dict__:  # a problem with its own CSC jacobians
+            jy, jyp = self.jacobians(t, y, yp)
+            return jy.toarray(), jyp.toarray()
         return self._dfdy(t, np.asarray(y, dtype=float)), self._jyp_dense.copy()
 
     def _check(self) -> None:

@@ -101,10 +101,6 @@ class RCLadder(ReferenceProblem):
         """(dF/dv, dF/dv') CSC (N, N): the constant conductance matrix and C I."""
         return self._jy.copy(), self._jyp.copy()
 
-    def jacobians_dense(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(dF/dv, dF/dv') as dense (N, N) arrays (the small-system path)."""
-        return self._jy.toarray(), self._jyp.toarray()
-
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual, generic in the number type: numpy array (N,) for
         floats, a CasADi column for SX/MX symbols (vectorised, no loop)."""
