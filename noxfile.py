@@ -25,12 +25,16 @@ nox.options.sessions = ["tests"]
 nox.options.error_on_missing_interpreters = False
 
 
-def local_dependencies(name: str) -> list[str]:
-    """The shipped plugins that plugin ``name`` depends on (``bondflow-<x>`` with ``plugins/<x>``), recursively:
-    installed from the tree, since they are not on a package index."""
+def local_dependencies(name: str, extras: tuple[str, ...] = ()) -> list[str]:
+    """The shipped plugins that plugin ``name`` depends on (``bondflow-<x>`` with ``plugins/<x>``), recursively,
+    with those of its optional ``extras`` (e.g. "test": the hydraulic tests drive mechanical loads): installed
+    from the tree, since they are not on a package index."""
     meta = tomllib.loads((ROOT / "plugins" / name / "pyproject.toml").read_text())
+    project = meta.get("project", {})
+    deps = [*project.get("dependencies", []),
+            *(d for e in extras for d in project.get("optional-dependencies", {}).get(e, []))]
     out: list[str] = []
-    for dep in meta.get("project", {}).get("dependencies", []):
+    for dep in deps:
         dist = re.split(r"[<>=!~;\[ (]", dep, maxsplit=1)[0].strip().lower().replace("_", "-")
         sub = dist.removeprefix("bondflow-")
         if dist.startswith("bondflow-") and sub in PLUGINS and sub not in out:
@@ -57,7 +61,7 @@ def core(session: nox.Session) -> None:
 def _plugin_session(name: str):
     @nox.session(name=f"plugin-{name}")
     def run(session: nox.Session) -> None:
-        deps = [a for d in local_dependencies(name) for a in ("-e", f"plugins/{d}")]
+        deps = [a for d in local_dependencies(name, extras=("test",)) for a in ("-e", f"plugins/{d}")]
         session.install("-e", ".[test]", "-e", f"plugins/{name}", *deps)
         session.run("pytest", "-q", f"plugins/{name}/tests", *session.posargs)
 
