@@ -81,7 +81,7 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
     the group of its parameter-only terms or factors, becomes a new symbol. Returns the
     rewritten expressions, the symbols and what each stands for. These parts are the same at every
     call for given parameter values; evaluated once per value (:meth:`Kernel.prepare`), they left
-    the flexible four-bar's residual 9 % faster (360 -> 327 us; its Jacobians 932 -> 890 us)."""
+    the flexible four-bar's residual 7 % faster (361 -> 336 us; its Jacobians 930 -> 887 us)."""
     found: dict[sympy.Expr, sympy.Symbol] = {}
 
     def symbol_for(e: sympy.Expr) -> sympy.Symbol:
