@@ -57,7 +57,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="rebuild docs/benchmarks.md from the saved JSON")
     ap.add_argument("--records", type=Path, default=WP_JSON,
                     help="JSON file of the sweep records (merged into, pair by pair)")
-    ap.add_argument("--shared-note", default="", help="a sentence on the load of the machine, for the report")
+    ap.add_argument("--shared-note", default="", help="a sentence on the load of the machine, for the report "
+                    "(with --report-only: replaces the one saved with the records)")
     args = ap.parse_args(argv)
 
     if not args.report_only and not args.skip_workprecision:
@@ -82,7 +83,12 @@ def main(argv: list[str] | None = None) -> int:
                  sink=sink)
     if not args.report_only and not args.skip_scaling:
         _save(SCALING_JSON, scaling.run(log=print))
-    out = report.write(_load(args.records), _load(SCALING_JSON))
+    records = _load(args.records)
+    if args.report_only and args.shared_note and records is not None:
+        # (a note written after the runs, e.g. once several partial sweeps are merged)
+        records["shared_note"] = args.shared_note
+        _save(args.records, records)
+    out = report.write(records, _load(SCALING_JSON))
     print(f"wrote {out}")
     return 0
 
