@@ -171,21 +171,10 @@ class CarAxis(ReferenceProblem):
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F (n,) of the chosen index-2 form (module doc)."""
-        x, u, lam = y[:4], y[4:8], y[8:10]
-        G = self.constraint_matrix(t, x)
-        fe, _ = self._springs(t, x)
-        F = np.empty(self.n)
-        F[:4] = yp[:4] - u
-        if self.ggl:
-            F[:4] -= G.T @ y[10:12]
-        F[4:8] = self.k * yp[4:8] - fe - G.T @ lam + self.k * self.g * np.array([0.0, 1.0, 0.0, 1.0])
-        h = self._vel_constraint(t, x, u)[0]
-        if self.ggl:
-            F[8:10] = self.constraints(t, x)
-            F[10:12] = h
-        else:
-            F[8:10] = h
-        return F
+        # the generic expressions on Python floats: 18 us a call, against 120 us for the same terms
+        # as numpy operations on arrays of 2 and 4
+        return np.array(self.casadi_residual(float(t), np.asarray(y, dtype=float).tolist(),
+                                             np.asarray(yp, dtype=float).tolist()))
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of n expressions, generic in the number type."""
