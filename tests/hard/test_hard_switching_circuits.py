@@ -98,6 +98,7 @@ def test_full_wave_bridge_rectifies_both_half_waves(diode, params, drop):
 
 
 @pytest.mark.parametrize("diode", [elec.ShockleyDiode, elec.IdealDiode])
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # (trial iterates overflow the diode's exp: not the user's warning)
 def test_bridge_with_floating_nodes_is_solved_or_rejected_clearly(diode):
     """Without an off-state conductance (Gmin = 0 / Goff = 0) the blocked bridge
     leaves nodes a and b floating: the ideal-diode model is singular, the Shockley

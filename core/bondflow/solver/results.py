@@ -211,6 +211,10 @@ class _Out:
         return self.t[: self.m].copy(), self.y[: self.m].copy(), self.yp[: self.m].copy()
 
 
+#: Floating-point warnings are not raised while a run steps: a trial Newton iterate may overflow (an
+#: exponential diode law far from its solution), and the solver handles a non-finite residual itself
+#: (the step is retried smaller; a run it ends names the non-finite equations in its message).
+@np.errstate(over="ignore", divide="ignore", invalid="ignore")
 def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8,
           t_eval: Sequence[float] | np.ndarray | None = None, max_order: int = 5, max_step: float = math.inf,
           h0: float | None = None, index2: str = "exclude", linear_solver: str = "auto",
@@ -243,7 +247,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     else "auto" for a model without event functions and False for one with.
 
     Never raises for a failing integration: the status and message of the
-    returned :class:`Results` say what happened.
+    returned :class:`Results` say what happened. numpy's floating-point
+    warnings (overflow, division by zero, invalid) are off during the run,
+    callbacks included: a non-finite value is the solver's to handle.
     """
     clock = _time.perf_counter()
     n = int(dae.n)
