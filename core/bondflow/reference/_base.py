@@ -16,7 +16,7 @@ Jacobians of fixed sparsity pattern. A problem may also offer
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import ModuleType
+from types import SimpleNamespace
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -64,15 +64,32 @@ class ODEForm:
     note: str = ""
 
 
-def _math_for(*xs: Any) -> ModuleType:
-    """numpy for floats and arrays; casadi when any argument is a CasADi
-    symbol (SX/MX/DM). casadi is imported only in that case."""
-    for x in xs:
-        if type(x).__module__.startswith("casadi"):
-            import casadi  # noqa: PLC0415 - optional, benchmarks only
+def _on_floats(f: Callable[[Any], Any]) -> Callable[[float], float]:
+    return lambda x: float(f(x))
 
-            return casadi
-    return np
+
+#: numpy's exp, sin, cos and sqrt returning Python floats, for the generic residuals evaluated on
+#: floats: arithmetic on the numpy scalars they return costs ~5x a float's (the transistor's
+#: residual: 8.7 -> 5.3 us), and math's functions raise where numpy's give inf or nan (an
+#: overflowing trial Newton iterate, which the solver rejects). The same bits as numpy's.
+FLOAT_MATH = SimpleNamespace(**{name: _on_floats(getattr(np, name)) for name in ("exp", "sin", "cos", "sqrt")})
+
+
+def _math_for(*xs: Any) -> Any:
+    """The math functions for the arguments' number type: casadi when any
+    argument is a CasADi symbol (SX/MX/DM; casadi is imported only in that
+    case), :data:`FLOAT_MATH` when all are Python floats or lists, else numpy
+    (arrays, numpy scalars)."""
+    mth = FLOAT_MATH
+    for x in xs:
+        module = type(x).__module__
+        if module != "builtins":
+            if module.startswith("casadi"):
+                import casadi  # noqa: PLC0415 - optional, benchmarks only
+
+                return casadi
+            mth = np
+    return mth
 
 
 def csc_from_pattern(n: int, rows: np.ndarray, cols: np.ndarray) -> tuple[sp.csc_matrix, np.ndarray]:

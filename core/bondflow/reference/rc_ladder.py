@@ -20,7 +20,7 @@ import scipy.sparse as sp
 
 from bondflow.dae import DIFFERENTIAL
 
-from ._base import ODEForm, Reference, ReferenceProblem, _math_for
+from ._base import FLOAT_MATH, ODEForm, Reference, ReferenceProblem, _math_for
 
 #: Published references at t = 10 (Radau and BDF at rtol 1e-12 agree to 1e-11):
 #: {N: (indices, values)}.
@@ -105,9 +105,9 @@ class RCLadder(ReferenceProblem):
         """The residual, generic in the number type: numpy array (N,) for
         floats, a CasADi column for SX/MX symbols (vectorised, no loop)."""
         mth = _math_for(t, y, yp)
+        if mth is np or mth is FLOAT_MATH:
+            return self.residual(t, np.asarray(y, dtype=float), np.asarray(yp, dtype=float))
         vs = self.amplitude * mth.sin(2.0 * np.pi * self.frequency * t)
-        if mth is np:
-            return self.residual(t, np.asarray(y), np.asarray(yp))
         N = self.N
         vprev = mth.vertcat(vs, y[0:N - 1]) if N > 1 else vs
         i = (vprev - y) / self.R

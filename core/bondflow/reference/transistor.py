@@ -63,6 +63,8 @@ from ._base import ODEForm, Reference, ReferenceProblem, _math_for
 
 # pi as the test set's Fortran parameter (3.1415926535897931086244d0 is pi in double).
 PI = np.pi
+#: U' = 0: F(t, U, 0) = -f(t, U)
+_ZEROS8 = np.zeros(8)
 
 #: Reference at t = 0.2 (test set: PSIDE on a Cray C90, rtol = atol = 1e-14).
 TRANSISTOR_REFERENCE = Reference(
@@ -97,6 +99,7 @@ class Transistor(ReferenceProblem):
         self.c = np.arange(1, 6) * 1e-6 if c is None else np.asarray(c, dtype=float)
         if self.r.shape != (10,) or self.c.shape != (5,):
             raise ValueError(f"r must have shape (10,) and c shape (5,), got {self.r.shape} and {self.c.shape}")
+        self._r, self._c = self.r.tolist(), self.c.tolist()  # (floats: numpy scalars cost ~5x in arithmetic)
         self.n = 8
         self.names = [f"U{i}" for i in range(1, 9)]
         self.units = ["V"] * 8
@@ -128,30 +131,12 @@ class Transistor(ReferenceProblem):
         self._check()
 
     # -- the model -----------------------------------------------------------
-    def ue(self, t: float) -> float:
-        """Input voltage U_e(t) = 0.1 sin(200 pi t) [V]."""
-        return 0.1 * np.sin(200.0 * PI * t)
-
     def f(self, t: float, y: np.ndarray) -> np.ndarray:
-        """Right-hand side f(t, U) (8,) [A] of M U' = f."""
-        # on Python floats (numpy-scalar arithmetic costs ~5x as much); np.exp for its bits
-        r, ub, uf, a, b = self.r.tolist(), self.ub, self.uf, self.alpha, self.beta
-        y = np.asarray(y, dtype=float).tolist()
-        g1 = b * (float(np.exp((y[1] - y[2]) / uf)) - 1.0)
-        g2 = b * (float(np.exp((y[4] - y[5]) / uf)) - 1.0)
-        return np.array([
-            (y[0] - self.ue(t)) / r[0],
-            y[1] / r[1] + (y[1] - ub) / r[2] + (1.0 - a) * g1,
-            y[2] / r[3] - g1,
-            (y[3] - ub) / r[4] + a * g1,
-            y[4] / r[5] + (y[4] - ub) / r[6] + (1.0 - a) * g2,
-            y[5] / r[7] - g2,
-            (y[6] - ub) / r[8] + a * g2,
-            y[7] / r[9],
-        ])
+        """Right-hand side f(t, U) (8,) [A] of M U' = f: -F(t, U, 0)."""
+        return -self.residual(t, y, _ZEROS8)
 
     def _dfdy_values(self, y: np.ndarray) -> np.ndarray:
-        r, uf, a, b = self.r.tolist(), self.uf, self.alpha, self.beta
+        r, uf, a, b = self._r, self.uf, self.alpha, self.beta
         y = np.asarray(y, dtype=float).tolist()
         g1p = b * float(np.exp((y[1] - y[2]) / uf)) / uf
         g2p = b * float(np.exp((y[4] - y[5]) / uf)) / uf
@@ -171,14 +156,9 @@ class Transistor(ReferenceProblem):
         return self._jy.fill(self._dfdy_values(y))
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """F = M U' - f(t, U), shape (8,) [A]."""
-        # M U' written out on floats, in the order of a CSC product (the same bits): a scipy.sparse
-        # product costs ~13 us, twice the rest of the residual
-        c1, c2, c3, c4, c5 = self.c.tolist()
-        p0, p1, p2, p3, p4, p5, p6, p7 = np.asarray(yp, dtype=float).tolist()
-        mu = np.array([-c1 * p0 + c1 * p1, c1 * p0 - c1 * p1, -c2 * p2, -c3 * p3 + c3 * p4,
-                       c3 * p3 - c3 * p4, -c4 * p5, -c5 * p6 + c5 * p7, c5 * p6 - c5 * p7])
-        return mu - self.f(t, y)
+        """F = M U' - f(t, U), shape (8,) [A]: the generic expressions on Python floats."""
+        return np.array(self.casadi_residual(float(t), np.asarray(y, dtype=float).tolist(),
+                                             np.asarray(yp, dtype=float).tolist()))
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy = -df/dy (8, 8), dense."""
@@ -189,11 +169,11 @@ class Transistor(ReferenceProblem):
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of 8 expressions, generic in the number type."""
         mth = _math_for(t, y, yp)
-        r, ub, uf, a, b = self.r, self.ub, self.uf, self.alpha, self.beta
-        c1, c2, c3, c4, c5 = self.c
+        r, ub, uf, a, b = self._r, self.ub, self.uf, self.alpha, self.beta
+        c1, c2, c3, c4, c5 = self._c
         g1 = b * (mth.exp((y[1] - y[2]) / uf) - 1.0)
         g2 = b * (mth.exp((y[4] - y[5]) / uf) - 1.0)
-        ue = 0.1 * mth.sin(200.0 * PI * t)
+        ue = 0.1 * mth.sin(200.0 * PI * t)  # the input voltage U_e(t) [V]
         return [
             -c1 * yp[0] + c1 * yp[1] - (y[0] - ue) / r[0],
             c1 * yp[0] - c1 * yp[1] - (y[1] / r[1] + (y[1] - ub) / r[2] + (1.0 - a) * g1),
