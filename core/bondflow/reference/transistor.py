@@ -59,12 +59,10 @@ import scipy.sparse as sp
 
 from bondflow.dae import DIFFERENTIAL
 
-from ._base import ODEForm, Reference, ReferenceProblem, _math_for
+from ._base import FLOAT_MATH, ODEForm, Reference, ReferenceProblem, _math_for
 
 # pi as the test set's Fortran parameter (3.1415926535897931086244d0 is pi in double).
 PI = np.pi
-#: U' = 0: F(t, U, 0) = -f(t, U)
-_ZEROS8 = np.zeros(8)
 
 #: Reference at t = 0.2 (test set: PSIDE on a Cray C90, rtol = atol = 1e-14).
 TRANSISTOR_REFERENCE = Reference(
@@ -112,17 +110,8 @@ class Transistor(ReferenceProblem):
         self.y0 = np.array([0.0, u2, u2, self.ub, u5, u5, self.ub, 0.0])
         self.reference = TRANSISTOR_REFERENCE
 
-        c1, c2, c3, c4, c5 = self.c
-        self.mass = sp.csc_matrix(np.array([
-            [-c1, c1, 0, 0, 0, 0, 0, 0],
-            [c1, -c1, 0, 0, 0, 0, 0, 0],
-            [0, 0, -c2, 0, 0, 0, 0, 0],
-            [0, 0, 0, -c3, c3, 0, 0, 0],
-            [0, 0, 0, c3, -c3, 0, 0, 0],
-            [0, 0, 0, 0, 0, -c4, 0, 0],
-            [0, 0, 0, 0, 0, 0, -c5, c5],
-            [0, 0, 0, 0, 0, 0, c5, -c5],
-        ]))
+        # M from its product, column by column (U' = e_j): one statement of the capacitances
+        self.mass = sp.csc_matrix(np.array([self._mass_times_minus(e.tolist(), [0.0] * 8) for e in np.eye(8)]).T)
         # dF/dy = -df/dy: pattern (row, col) in the order used by _dfdy_values
         self._jy_rows = [0, 1, 1, 2, 2, 3, 3, 3, 4, 4, 5, 5, 6, 6, 6, 7]
         self._jy_cols = [0, 1, 2, 1, 2, 1, 2, 3, 4, 5, 4, 5, 4, 5, 6, 7]
@@ -132,8 +121,8 @@ class Transistor(ReferenceProblem):
 
     # -- the model -----------------------------------------------------------
     def f(self, t: float, y: np.ndarray) -> np.ndarray:
-        """Right-hand side f(t, U) (8,) [A] of M U' = f: -F(t, U, 0)."""
-        return -self.residual(t, y, _ZEROS8)
+        """Right-hand side f(t, U) (8,) [A] of M U' = f."""
+        return np.array(self._currents(float(t), np.asarray(y, dtype=float).tolist(), FLOAT_MATH))
 
     def _dfdy_values(self, y: np.ndarray) -> np.ndarray:
         r, uf, a, b = self._r, self.uf, self.alpha, self.beta
@@ -157,8 +146,8 @@ class Transistor(ReferenceProblem):
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F = M U' - f(t, U), shape (8,) [A]: the generic expressions on Python floats."""
-        return np.array(self.casadi_residual(float(t), np.asarray(y, dtype=float).tolist(),
-                                             np.asarray(yp, dtype=float).tolist()))
+        i = self._currents(float(t), np.asarray(y, dtype=float).tolist(), FLOAT_MATH)
+        return np.array(self._mass_times_minus(np.asarray(yp, dtype=float).tolist(), i))
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy = -df/dy (8, 8), dense."""
@@ -167,22 +156,31 @@ class Transistor(ReferenceProblem):
         return J
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
-        """The residual as a list of 8 expressions, generic in the number type."""
-        mth = _math_for(t, y, yp)
-        r, ub, uf, a, b = self._r, self.ub, self.uf, self.alpha, self.beta
+        """The residual M U' - f(t, U) as a list of 8 expressions, generic in the number type."""
+        return self._mass_times_minus(yp, self._currents(t, y, _math_for(t, y, yp)))
+
+    def _mass_times_minus(self, v, i):  # noqa: ANN001, ANN202 - generic
+        """M v - i (8 expressions), M v written out in the order of a CSC product (the same bits)."""
         c1, c2, c3, c4, c5 = self._c
+        return [-c1 * v[0] + c1 * v[1] - i[0], c1 * v[0] - c1 * v[1] - i[1], -c2 * v[2] - i[2],
+                -c3 * v[3] + c3 * v[4] - i[3], c3 * v[3] - c3 * v[4] - i[4], -c4 * v[5] - i[5],
+                -c5 * v[6] + c5 * v[7] - i[6], c5 * v[6] - c5 * v[7] - i[7]]
+
+    def _currents(self, t, y, mth):  # noqa: ANN001, ANN202 - generic
+        """f(t, U) (8 expressions) [A], with the math functions ``mth`` of the number type."""
+        r, ub, uf, a, b = self._r, self.ub, self.uf, self.alpha, self.beta
         g1 = b * (mth.exp((y[1] - y[2]) / uf) - 1.0)
         g2 = b * (mth.exp((y[4] - y[5]) / uf) - 1.0)
         ue = 0.1 * mth.sin(200.0 * PI * t)  # the input voltage U_e(t) [V]
         return [
-            -c1 * yp[0] + c1 * yp[1] - (y[0] - ue) / r[0],
-            c1 * yp[0] - c1 * yp[1] - (y[1] / r[1] + (y[1] - ub) / r[2] + (1.0 - a) * g1),
-            -c2 * yp[2] - (y[2] / r[3] - g1),
-            -c3 * yp[3] + c3 * yp[4] - ((y[3] - ub) / r[4] + a * g1),
-            c3 * yp[3] - c3 * yp[4] - (y[4] / r[5] + (y[4] - ub) / r[6] + (1.0 - a) * g2),
-            -c4 * yp[5] - (y[5] / r[7] - g2),
-            -c5 * yp[6] + c5 * yp[7] - ((y[6] - ub) / r[8] + a * g2),
-            c5 * yp[6] - c5 * yp[7] - y[7] / r[9],
+            (y[0] - ue) / r[0],
+            y[1] / r[1] + (y[1] - ub) / r[2] + (1.0 - a) * g1,
+            y[2] / r[3] - g1,
+            (y[3] - ub) / r[4] + a * g1,
+            y[4] / r[5] + (y[4] - ub) / r[6] + (1.0 - a) * g2,
+            y[5] / r[7] - g2,
+            (y[6] - ub) / r[8] + a * g2,
+            y[7] / r[9],
         ]
 
     # -- consistent derivatives and the underlying ODE -------------------------
