@@ -14,9 +14,9 @@ def test_a_failure_with_a_matrix_for_another_cj_is_retried_with_a_fresh_one(monk
     calls: list[dict] = []
     original = bdf_mod.BDF._correct
 
-    def wrapped(self, t, z, y, yp, cj):  # noqa: ANN001, ANN202
+    def wrapped(self, t, cj):  # noqa: ANN001, ANN202
         entry = {"t": t, "cj": cj, "jcalc": self.jcalc, "cjold": self.cjold}
-        entry["status"] = original(self, t, z, y, yp, cj)
+        entry["status"] = original(self, t, cj)
         calls.append(entry)
         return entry["status"]
 

@@ -182,16 +182,6 @@ class BDF:
         self.dominant: list[tuple[str, float]] = []
         #: diagnostic mode (order tests): keep h and k, skip the error test
         self.fixed_step = False
-        # work arrays, allocated once
-        self.phi = np.zeros((MAX_ORDER + 2, n))
-        #: the rows of phi as views, so that a row update is one ufunc call (``phi[j] += x`` also
-        #: indexes phi twice and assigns the row back onto itself: ~1.5 us more at small n)
-        self._rows = list(self.phi)
-        #: phi_j .. phi_0 (reversed views) for the suffix sums of _accept: one accumulate over them
-        #: costs ~2 us up to n ~ 64 against ~1 us a row, but walks the rows column by column, which
-        #: is slower than row by row above that (n = 10,000: 285 against 19 us)
-        self._rev_views = [self.phi[j::-1] for j in range(MAX_ORDER + 2)]
-        self._accumulate = n <= 64
         # method coefficients as Python lists: they are used one scalar at a
         # time, where numpy scalars cost ~10x a float
         self.psi = [0.0] * (MAX_ORDER + 1)
@@ -199,25 +189,11 @@ class BDF:
         self.beta = [0.0] * (MAX_ORDER + 1)
         self.gamma = [0.0] * (MAX_ORDER + 1)
         self.sigma = [0.0] * (MAX_ORDER + 1)
-        self.e = np.zeros(n)
-        self.iw = np.zeros(n)
-        self.iw_err = np.zeros(n)
-        self.iw_newton = np.zeros(n)
-        self._iw_newton = self.iw
         self._i2_relax = 0
-        self._buf = np.zeros(n)
-        self._w = np.zeros(n)
-        self._d = np.zeros(n)
-        self._tmp3 = np.zeros((3, n))
-        self._tmp1 = self._tmp3[1]
         #: INDEX2 excluded from the error test: iw_err = iw * _keep, updated with iw
         self._exclude_i2 = self.has_i2 and index2 == "exclude"
         self._keep = (~self.i2).astype(float)
-        self._iw_err_cur = self.iw
-        #: per order k, the predictor (2, k+1): y = sum_j phi_j (row 0, ones) and y' = sum_j gamma_j phi_j
-        #: (row 1, gamma_0 = 0), one matrix product with phi_0..phi_k (the views of _pred_views)
-        self._cpred = [np.vstack([np.ones(k + 1), np.zeros(k + 1)]) for k in range(MAX_ORDER + 1)]
-        self._pred_views = [self.phi[:k + 1] for k in range(MAX_ORDER + 1)]
+        self._v_alloc(n)
         #: alpha_0 and the error constant ck of the current coefficients, and the order they were made for
         self._alpha0 = self._ck = 0.0
         self._coef_k = -1
@@ -227,24 +203,48 @@ class BDF:
         #: F affine with a constant Jacobian (dae.py, item 10): one Newton step with a matrix made at
         #: the current cj solves the corrector
         self._exact_newton = bool(getattr(dae, "constant_jacobian", False))
+        self.restart(t, y, yp, h0)
+
+    # --- bookkeeping ------------------------------------------------------------
+    def _v_alloc(self, n: int) -> None:
+        """The work arrays, allocated once."""
+        self.phi = np.zeros((MAX_ORDER + 2, n))
+        #: the rows of phi as views, so that a row update is one ufunc call (``phi[j] += x`` also
+        #: indexes phi twice and assigns the row back onto itself: ~1.5 us more at small n)
+        self._rows = list(self.phi)
+        #: phi_j .. phi_0 (reversed views) for the suffix sums of _accept: one accumulate over them
+        #: costs ~2 us up to n ~ 64 against ~1 us a row, but walks the rows column by column, which
+        #: is slower than row by row above that (n = 10,000: 285 against 19 us)
+        self._rev_views = [self.phi[j::-1] for j in range(MAX_ORDER + 2)]
+        self._accumulate = n <= 64
+        self.e = np.zeros(n)
+        self.iw = np.zeros(n)
+        self.iw_err = np.zeros(n)
+        self.iw_newton = np.zeros(n)
+        self._iw_newton = self.iw
+        self._buf = np.zeros(n)
+        self._w = np.zeros(n)
+        self._d = np.zeros(n)
+        self._tmp3 = np.zeros((3, n))
+        self._tmp1 = self._tmp3[1]
+        self._iw_err_cur = self.iw
+        #: per order k, the predictor (2, k+1): y = sum_j phi_j (row 0, ones) and y' = sum_j gamma_j phi_j
+        #: (row 1, gamma_0 = 0), one matrix product with phi_0..phi_k (the views of _pred_views)
+        self._cpred = [np.vstack([np.ones(k + 1), np.zeros(k + 1)]) for k in range(MAX_ORDER + 1)]
+        self._pred_views = [self.phi[:k + 1] for k in range(MAX_ORDER + 1)]
         #: 0-d scratch scalars (the step's scale factor; cj): at small n a ufunc with a 0-d array
         #: operand costs ~0.5 us less than with a Python float, which it converts on every call
         self._sc = np.zeros(())
         self._cjs = np.zeros(())
-        self.restart(t, y, yp, h0)
 
-    # --- bookkeeping ------------------------------------------------------------
     def restart(self, t: float, y: np.ndarray, yp: np.ndarray, h0: float | None = None) -> None:
         """Start (again) at order 1 from consistent (t, y, yp)."""
         self.t = float(t)
-        self.y = np.array(y, dtype=float)
-        self.yp = np.array(yp, dtype=float)
-        self._set_weights(self.y)
+        ypnorm = self._v_restart(y, yp)
         tdist = self.t_stop - self.t
         if h0 is None:
             # DASSL's initial step: 0.001 of the span, or 0.5/||y'|| if smaller.
             h = 1e-3 * abs(tdist) if tdist != 0 else 1e-6
-            ypnorm = self._wrms(self.yp, self.iw)
             if ypnorm > 0.5 / h:
                 h = 0.5 / ypnorm
         else:
@@ -262,8 +262,6 @@ class BDF:
         self.s = 100.0
         #: s was measured in the last corrector call (index-2 systems keep it for one step)
         self._s_fresh = False
-        self.phi[:] = 0.0
-        self.phi[0] = self.y
         self.psi[:] = [0.0] * (MAX_ORDER + 1)
         self._coef_k = -1
         self.h_used = 0.0
@@ -281,14 +279,29 @@ class BDF:
         k = ys.shape[0] - 1
         self.restart(t, ys[0], np.zeros(self.n), h)
         d = ys.copy()
+        rows = []
         for j in range(k + 1):
-            self.phi[j] = d[0]
+            rows.append(d[0])
             d = d[:-1] - d[1:]
+        self._v_set_history(np.array(rows))
         self.psi[: k + 1] = [h * (i + 1) for i in range(k + 1)]
         self.k = self.kold = k
         self.hold = self.h = h
         self.ns = 0
         self.phase = 1
+
+    def _v_restart(self, y: np.ndarray, yp: np.ndarray) -> float:
+        """The state (y, y') (n,), its weights and phi_0 = y (phi_j = 0 above); returns ||y'||."""
+        self.y = np.array(y, dtype=float)
+        self.yp = np.array(yp, dtype=float)
+        self._set_weights(self.y)
+        self.phi[:] = 0.0
+        self.phi[0] = self.y
+        return self._wrms(self.yp, self.iw)
+
+    def _v_set_history(self, rows: np.ndarray) -> None:
+        """phi_j = rows[j] for j < len(rows)."""
+        self.phi[: len(rows)] = rows
 
     def _iteration_matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> Any:
         """dF/dy + cj dF/dy': a dense Fortran-ordered array for the dense LU
@@ -353,22 +366,18 @@ class BDF:
     def step(self) -> int:
         """Take one step (retrying as needed); return OK or a FAIL_* code.
 
-        The hot loop of a run: on small systems numpy's per-call overhead
-        (about 1 us) dominates, so the code keeps the number of array
-        operations low (y, y' and the correction are rows of one array that
-        one subtraction moves by a Newton correction; rows of phi are
-        updated through kept views), does the coefficient recurrences on
-        Python floats and reads attributes into locals once
-        (docs/solver.md, "Hot loop").
+        The rules of DASSL's DDASTP on Python floats; every operation on vectors is one of the
+        ``_v_*`` methods (the numpy versions below; :mod:`bondflow.solver.unrolled` has them for
+        small systems as straight-line code on Python floats). On small systems numpy's per-call
+        overhead (about 1 us) dominates, so the numpy versions keep the number of array operations
+        low (y, y' and the correction are rows of one array that one subtraction moves by a Newton
+        correction; rows of phi are updated through kept views) and the coefficient recurrences run
+        on Python floats (docs/solver.md, "Hot loop").
         """
         ncf = nef = nsf = 0
-        phi, psi, alpha, beta, gamma, sigma = self.phi, self.psi, self.alpha, self.beta, self.gamma, self.sigma
-        rows = self._rows
-        cpred = self._cpred
+        psi, alpha, beta, gamma, sigma = self.psi, self.alpha, self.beta, self.gamma, self.sigma
         hmax, t_stop, kold = self.hmax, self.t_stop, self.kold
         has_i2 = self.has_i2
-        small = self._small
-        n = self.n
         # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
         # may be far away; IDA only asks that t + h != t)
         hmin = max(4.0 * UROUND * abs(self.t), 1e-280)
@@ -385,7 +394,7 @@ class BDF:
                 return FAIL_HMIN
             if kold == 0:
                 # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
-                np.multiply(self.yp, h, out=phi[1])
+                self._v_first(h)
                 psi[0] = h
             self.h = h
             k = self.k
@@ -407,7 +416,7 @@ class BDF:
                     sigma[i] = i * sigma[i - 1] * alpha[i]
                     gamma[i] = gamma[i - 1] + alpha[i - 1] / h
                 psi[k] = temp1
-                cpred[k][1, 1:] = gamma[1:kp1]
+                self._v_gamma(k)
             alphas = _ALPHAS[k]
             if kp1 >= ns or k != self._coef_k:
                 # (alpha changes only with the coefficients above)
@@ -424,42 +433,19 @@ class BDF:
             ratio = cj / self.cjold
             if ratio < _CJ_LO or ratio > _CJ_HI:
                 self.jcalc = -1
-            sc = self._sc
-            for i in range(ns, kp1):
-                sc[()] = beta[i]
-                np.multiply(rows[i], sc, out=rows[i])
+            if ns < kp1:
+                self._v_scale(ns, kp1)
             t_new = t + h
-            # error-test weights: INDEX2 variables excluded (weights kept by
-            # _set_weights) or scaled by h
             if has_i2:
-                iw_err = self.iw_err
-                if not self._exclude_i2:
-                    iw_err[:] = self.iw
-                    iw_err[self.i2] = self.iw[self.i2] * abs(h)
-            else:
-                iw_err = self.iw
-            self._iw_err_cur = iw_err
-            if has_i2 and NEWTON_I2_SCALE and self._i2_relax > 0:
-                # Newton test: an index-2 variable's correction d moves the
-                # differential ones by about h d (its Newton correction grows
-                # like 1/h while theirs does not), so it is weighed times h
-                iw_n = self.iw_newton
-                iw_n[:] = self.iw
-                iw_n[self.i2] *= min(abs(h), 1.0)
-                self._iw_newton = iw_n
-            else:
-                self._iw_newton = self.iw
+                # error-test weights: INDEX2 variables excluded (weights kept by _set_weights) or
+                # scaled by h; Newton-test weights: an index-2 variable's correction d moves the
+                # differential ones by about h d (its Newton correction grows like 1/h while theirs
+                # does not), so after a Newton failure it dominated it is weighed times h
+                self._v_i2_weights(h, NEWTON_I2_SCALE and self._i2_relax > 0)
             # --- predict and correct (blocks 300-375) ---
-            # rows of z: y = sum_j phi_j, y' = sum_j gamma_j phi_j, the correction e = 0
-            heads, cp = self._pred_views[k], cpred[k]
             while True:
-                z = np.zeros((3, n))
-                y, yp, e = z[0], z[1], z[2]
-                if small:
-                    np.dot(cp, heads, out=z[:2])
-                else:  # not BLAS: its threads spin on a second core and crawl on a loaded machine
-                    np.einsum("kj,ji->ki", cp, heads, out=z[:2])
-                status = self._correct(t_new, z, y, yp, cj)
+                self._v_predict(k)
+                status = self._correct(t_new, cj)
                 if status == 1 and (self.jcalc == 1 or (self.jcalc == 0 and cj != self.cjold)):
                     # a matrix from an earlier step, or made at this point for the cj of an attempt
                     # that failed its error test: redo the step with a fresh one before cutting h
@@ -469,17 +455,9 @@ class BDF:
                     self.jcalc = -1
                     continue
                 break
-            self.e = e
             if status == 0:
                 # --- error estimates at orders k, k-1, k-2 (block 400) ---
-                w = self._w
-                if self.error_filter:
-                    e, fphi = self._filtered(e, k)
-                    ephi = fphi
-                else:
-                    ephi = rows
-                np.multiply(e, iw_err, out=w)
-                enorm = math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
+                enorm, enorm1 = self._v_error_norms(k)
                 erk = sigma[k] * enorm
                 terk = (k + 1) * erk
                 est = erk
@@ -487,25 +465,20 @@ class BDF:
                 terkm1 = 0.0
                 erkm1 = 0.0
                 if k > 1:
-                    delta = np.add(ephi[k], e, out=self._d)
-                    np.multiply(delta, iw_err, out=w)
-                    erkm1 = sigma[k - 1] * math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
+                    erkm1 = sigma[k - 1] * enorm1
                     terkm1 = k * erkm1
                     if k > 2:
                         # (terkm2 matters only when terkm1 <= terk)
                         if terkm1 <= terk:
-                            delta += ephi[k - 1]
-                            np.multiply(delta, iw_err, out=w)
-                            erkm2 = sigma[k - 2] * math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
+                            erkm2 = sigma[k - 2] * self._v_error_norm2(k)
                             terkm2 = (k - 1) * erkm2
                             if max(terkm1, terkm2) <= terk:
                                 knew, est = k - 1, erkm1
                     elif terkm1 <= 0.5 * terk:
                         knew, est = k - 1, erkm1
                 err = ck * enorm
-                self._e_est = e
                 if err <= 1.0 or self.fixed_step:
-                    self._accept(t_new, y, yp, h, k, knew, est, terk, terkm1)
+                    self._accept(t_new, h, k, knew, est, terk, terkm1)
                     if self._filter_auto and not self.error_filter:
                         self._etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - self._etf_avg)
                         if self._etf_avg > AUTO_FILTER_RATE and self.nst > AUTO_FILTER_AFTER:
@@ -514,15 +487,15 @@ class BDF:
                     return OK
             # --- failure: restore the history (block 600) ---
             self.phase = 1
-            for i in range(ns, kp1):
-                np.divide(rows[i], beta[i], out=rows[i])
+            if ns < kp1:
+                self._v_unscale(ns, kp1)
             for i in range(1, kp1):
                 psi[i - 1] = psi[i] - h
             if status == 0:
                 # error-test failure
                 self.netf += 1
                 nef += 1
-                self.dominant = self._dominant(self._e_est, iw_err)
+                self.dominant = self._v_dominant_error()
                 if nef == 1:
                     self.k = knew
                     r = ETF_SAFETY * (2.0 * est + 1e-4) ** (-1.0 / (knew + 1))
@@ -561,64 +534,26 @@ class BDF:
                     self.message = why + (f" ({self._newton_why})" if self._newton_why else "")
                     return FAIL_CONVERGENCE
 
-    def _filtered(self, e: np.ndarray, k: int) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-        """The error estimate filtered by P = (dF/dy + cj dF/dy')^-1 cj dF/dy' (Shampine,
-        "Implementation of implicit formulas for the solution of ODEs", SIAM J. Sci. Stat. Comput. 1,
-        1980; as in RADAU5, Hairer & Wanner II, IV.8): for y' = lambda y it is e / (1 - h lambda /
-        alpha_s), e itself where h |lambda| is small and e / (h |lambda|) for stiff components, which
-        the step damps and need not resolve. Returns P e and P phi_j for the j the order selection
-        reads (k-1, k, k+1), all from one multi-right-hand-side solve with the current LU (the matrix
-        and dF/dy' of its last evaluation, the cj it was made with)."""
-        js = [j for j in (k - 1, k, k + 1) if 1 <= j <= MAX_ORDER + 1]
-        v = np.vstack([e[None, :], self.phi[js]])  # (1 + len(js), n)
-        if self.lin.kind == "dense":
-            # rows of v times (dF/dy')^T: the right-hand sides as rows, i.e. a Fortran-ordered (n, m) array
-            rhs = (v @ self._jyp) * self.cjold  # self._jyp holds (dF/dy')^T here
-            out = self.lin.solve(rhs.T).T
-        else:
-            out = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
-        self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
-        return np.ascontiguousarray(out[0]), self._fphi
-
-    def _correct(self, t: float, z: np.ndarray, y: np.ndarray, yp: np.ndarray, cj: float) -> int:
-        """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred).
-
-        ``z`` (3, n): the predicted y and y' and a zero correction e; updated
-        in place (e accumulates the corrections); ``y``, ``yp``: its first two
-        rows. Returns 0 converged, 1 not converged, 2 singular matrix.
-        """
+    def _correct(self, t: float, cj: float) -> int:
+        """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred), from the
+        prediction that ``_v_predict`` made. Returns 0 converged, 1 not converged, 2 singular matrix."""
         self._newton_why = ""
-        residual = self._residual
-        n = self.n
-        buf = self._buf
-        small = self._small
-        b = np.multiply(y, self.iw, out=buf)
-        pnorm = math.sqrt((float(b.dot(b)) if small else _sumsq(b)) / n)
+        pnorm = self._v_norm_predicted()
         self.nre += 1
-        res = np.asarray(residual(t, y, yp), dtype=float)
+        self._v_residual(t)
         if self.jcalc == -1:
             # (otherwise a non-finite residual shows up as a non-finite correction norm)
-            if not np.isfinite(res).all():
+            bad = self._v_residual_not_finite()
+            if bad:
                 self._newton_why = "residual not finite"
-                self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(~np.isfinite(res))[:3]]
+                self.dominant = [(name, math.inf) for name in bad]
                 return 1
             self.nje += 1
-            if self.error_filter:
-                jy, jyp = self._dense.jacobians(t, y, yp) if self._dense is not None else self.dae.jacobians(t, y, yp)
-                # dense LU: dF/dy' as a (transposed, C-ordered) array, so the filter's products are
-                # one BLAS call instead of a scipy.sparse product (~30 us each at small n)
-                mat = self._dense.scatter(jy, jyp, cj) if self._dense is not None else sp.csc_matrix(jy + cj * jyp)
-                if self.lin.kind == "dense":
-                    self._jyp = np.asarray(jyp.toarray() if sp.issparse(jyp) else jyp, dtype=float).T.copy()
-                else:
-                    self._jyp = jyp
-            else:
-                mat = self._iteration_matrix(t, y, yp, cj)
             self.nlu += 1
             self.jcalc = 0
             self.cjold = cj
             self.s = 100.0
-            if not self.lin.factor(mat, owned=True):
+            if not self._v_new_matrix(t, cj):
                 self._newton_why = "singular iteration matrix"
                 return 2
         elif self.jcalc == 1 and not (self.has_i2 and self._s_fresh):
@@ -632,46 +567,21 @@ class BDF:
             self.s = 100.0
         self._s_fresh = False
         scale = 2.0 / (1.0 + cj / self.cjold)
-        iw = self._iw_newton
-        dense = self.lin.kind == "dense"
-        if dense:
-            lu, piv = self.lin._lu
-        else:
-            lsolve = self.lin._lu.solve
-        tmp = self._tmp3  # rows: how a correction moves y, y' and e
-        tmp1 = self._tmp1
-        cjs = self._cjs
-        cjs[()] = cj
-        sc = self._sc
-        sc[()] = scale
         stol = 100.0 * UROUND * pnorm
         exact = self._exact_newton and scale == 1.0
         m = 0
         oldnrm = 1.0
         while True:
             self.nni += 1
-            if dense:
-                delta = _getrs(lu, piv, res)[0]
-            else:
-                delta = lsolve(res)
-            if scale != 1.0:
-                np.multiply(delta, sc, out=delta)
-            # y -= delta, y' -= cj delta, e -= delta (a broadcast assignment and one product are
-            # cheaper than a (3, 1) x (n,) broadcast product)
-            tmp[:] = delta
-            np.multiply(tmp1, cjs, out=tmp1)
-            z -= tmp
-            b = np.multiply(delta, iw, out=buf)
-            # not b @ b at large n: a threaded BLAS dot is slow on a loaded 2-core machine
-            delnrm = math.sqrt((float(b.dot(b)) if small else _sumsq(b)) / n)
+            delnrm = self._v_newton(scale, cj)
             if not math.isfinite(delnrm):
-                bad = ~np.isfinite(res)
-                if bad.any():
+                bad = self._v_residual_not_finite()
+                if bad:
                     self._newton_why = "residual not finite"
-                    self.dominant = [(self.names[i], math.inf) for i in np.flatnonzero(bad)[:3]]
+                    self.dominant = [(name, math.inf) for name in bad]
                 else:
                     self._newton_why = "Newton correction not finite"
-                    self.dominant = self._dominant(delta, iw)
+                    self.dominant = self._v_dominant_correction()
                 return 1
             if delnrm <= stol or exact:
                 return 0  # (exact: the corrector's equations are linear and the matrix is theirs)
@@ -687,11 +597,11 @@ class BDF:
                     return 0
                 if self.jcalc == 1 and rate > STALE_MAX_RATE:
                     self._newton_why = f"slow with a matrix from an earlier step, rate {rate:.2f}"
-                    self.dominant = self._dominant(delta, iw)
+                    self.dominant = self._v_dominant_correction()
                     return 1  # (the step loop redoes the step with a fresh matrix)
                 if rate > MAX_RATE:
                     self._newton_why = f"diverging, rate {rate:.2f}"
-                    self.dominant = self._dominant(delta, iw)
+                    self.dominant = self._v_dominant_correction()
                     return 1
                 self.s = rate / (1.0 - rate)
                 self._s_fresh = True
@@ -700,15 +610,13 @@ class BDF:
             m += 1
             if m >= MAX_NEWTON:
                 self._newton_why = f"no convergence in {MAX_NEWTON} iterations"
-                self.dominant = self._dominant(delta, iw)
+                self.dominant = self._v_dominant_correction()
                 return 1
             self.nre += 1
-            res = np.asarray(residual(t, y, yp), dtype=float)
+            self._v_residual(t)
 
-    def _accept(self, t_new: float, y: np.ndarray, yp: np.ndarray, h: float, k: int, knew: int,
-                est: float, terk: float, terkm1: float) -> None:
+    def _accept(self, t_new: float, h: float, k: int, knew: int, est: float, terk: float, terkm1: float) -> None:
         """Blocks 500-595 of DDASTP: order and step for the next step, update phi."""
-        rows, e = self._rows, self.e
         kp1 = k + 1
         kdiff = k - self.kold
         self.kold = k
@@ -730,11 +638,7 @@ class BDF:
             if knew == k - 1:
                 newk = k - 1  # est is already erkm1
             elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
-                if self.error_filter:
-                    delta = np.subtract(self._e_est, self._fphi[kp1], out=self._d)
-                else:
-                    delta = np.subtract(e, rows[kp1], out=self._d)
-                erkp1 = self._wrms(delta, self._iw_err_cur) / (k + 2)
+                erkp1 = self._v_error_norm_up(kp1) / (k + 2)
                 terkp1 = (k + 2) * erkp1
                 if k == 1:
                     if terkp1 < 0.5 * terk:
@@ -752,18 +656,182 @@ class BDF:
         if self.fixed_step:
             self.k, hnew = k, h
         self.h = hnew
-        # phi_{k+1} = e (read at the next step if the order rises; at k = max_order a scratch row
-        # that nothing reads), then phi_j += phi_{j+1} for j = k .. 0: suffix sums, in the same
-        # order either way
-        rows[kp1][:] = e
+        self.t = t_new
+        self.h_used = h
+        self.k_used = k
+        self._v_accept(k)
+
+    # --- the vector operations, on numpy arrays ----------------------------------------------
+    def _v_first(self, h: float) -> None:
+        """phi_1 = h y'."""
+        np.multiply(self.yp, h, out=self.phi[1])
+
+    def _v_gamma(self, k: int) -> None:
+        """The predictor's y' row for order k after new coefficients."""
+        self._cpred[k][1, 1:] = self.gamma[1:k + 1]
+
+    def _v_scale(self, lo: int, hi: int) -> None:
+        """phi_i *= beta_i for i in [lo, hi) (and :meth:`_v_unscale` undoes it after a failed step)."""
+        rows, sc, beta = self._rows, self._sc, self.beta
+        for i in range(lo, hi):
+            sc[()] = beta[i]
+            np.multiply(rows[i], sc, out=rows[i])
+
+    def _v_unscale(self, lo: int, hi: int) -> None:
+        rows, beta = self._rows, self.beta
+        for i in range(lo, hi):
+            np.divide(rows[i], beta[i], out=rows[i])
+
+    def _v_i2_weights(self, h: float, relax: bool) -> None:
+        """This step's error-test weights (INDEX2 scaled by |h| unless excluded) and Newton-test
+        weights (INDEX2 times min(|h|, 1) when ``relax``)."""
+        iw_err = self.iw_err
+        if not self._exclude_i2:
+            iw_err[:] = self.iw
+            iw_err[self.i2] = self.iw[self.i2] * abs(h)
+        self._iw_err_cur = iw_err
+        if relax:
+            iw_n = self.iw_newton
+            iw_n[:] = self.iw
+            iw_n[self.i2] *= min(abs(h), 1.0)
+            self._iw_newton = iw_n
+        else:
+            self._iw_newton = self.iw
+
+    def _v_predict(self, k: int) -> None:
+        """Rows of z: y = sum_j phi_j, y' = sum_j gamma_j phi_j and the correction e = 0."""
+        z = self._z = np.zeros((3, self.n))
+        self._zy, self._zyp, self.e = z[0], z[1], z[2]
+        if self._small:
+            np.dot(self._cpred[k], self._pred_views[k], out=z[:2])
+        else:  # not BLAS: its threads spin on a second core and crawl on a loaded machine
+            np.einsum("kj,ji->ki", self._cpred[k], self._pred_views[k], out=z[:2])
+
+    def _v_norm_predicted(self) -> float:
+        b = np.multiply(self._zy, self.iw, out=self._buf)
+        return math.sqrt((float(b.dot(b)) if self._small else _sumsq(b)) / self.n)
+
+    def _v_residual(self, t: float) -> None:
+        self._res = np.asarray(self._residual(t, self._zy, self._zyp), dtype=float)
+
+    def _v_residual_not_finite(self) -> list[str]:
+        """The names of up to three equations whose residual is not finite."""
+        bad = ~np.isfinite(self._res)
+        return [self.names[i] for i in np.flatnonzero(bad)[:3]] if bad.any() else []
+
+    def _v_new_matrix(self, t: float, cj: float) -> bool:
+        """dF/dy + cj dF/dy' at the prediction, factored; False when singular."""
+        return self._factor_at(t, self._zy, self._zyp, cj)
+
+    def _factor_at(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> bool:
+        """Make and factor the iteration matrix at (t, y, yp) (n,); with the filter on, keep dF/dy'."""
+        if self.error_filter:
+            jy, jyp = self._dense.jacobians(t, y, yp) if self._dense is not None else self.dae.jacobians(t, y, yp)
+            # dense LU: dF/dy' as a (transposed, C-ordered) array, so the filter's products are
+            # one BLAS call instead of a scipy.sparse product (~30 us each at small n)
+            mat = self._dense.scatter(jy, jyp, cj) if self._dense is not None else sp.csc_matrix(jy + cj * jyp)
+            if self.lin.kind == "dense":
+                self._jyp = np.asarray(jyp.toarray() if sp.issparse(jyp) else jyp, dtype=float).T.copy()
+            else:
+                self._jyp = jyp
+        else:
+            mat = self._iteration_matrix(t, y, yp, cj)
+        return self.lin.factor(mat, owned=True)
+
+    def _v_newton(self, scale: float, cj: float) -> float:
+        """One Newton correction delta from the last residual (times ``scale``): y -= delta,
+        y' -= cj delta, e -= delta; returns its norm in the Newton weights."""
+        if self.lin.kind == "dense":
+            lu, piv = self.lin._lu
+            delta = _getrs(lu, piv, self._res)[0]
+        else:
+            delta = self.lin._lu.solve(self._res)
+        if scale != 1.0:
+            sc = self._sc
+            sc[()] = scale
+            np.multiply(delta, sc, out=delta)
+        self._delta = delta
+        # (a broadcast assignment and one product are cheaper than a (3, 1) x (n,) broadcast product)
+        tmp, tmp1, cjs = self._tmp3, self._tmp1, self._cjs
+        tmp[:] = delta
+        cjs[()] = cj
+        np.multiply(tmp1, cjs, out=tmp1)
+        self._z -= tmp
+        b = np.multiply(delta, self._iw_newton, out=self._buf)
+        # not b @ b at large n: a threaded BLAS dot is slow on a loaded 2-core machine
+        return math.sqrt((float(b.dot(b)) if self._small else _sumsq(b)) / self.n)
+
+    def _v_dominant_correction(self) -> list[tuple[str, float]]:
+        return self._dominant(self._delta, self._iw_newton)
+
+    def _v_error_norms(self, k: int) -> tuple[float, float]:
+        """||e|| and (k > 1) ||e + phi_k|| in this step's error weights, e and phi filtered when the
+        filter is on (the estimates of orders k and k - 1 before their constants)."""
+        e = self.e
+        if self.error_filter:
+            e, ephi = self._filtered(e, k)
+        else:
+            ephi = self._rows
+        self._e_est, self._ephi = e, ephi
+        w, iw_err, n = self._w, self._iw_err_cur, self.n
+        small = self._small
+        np.multiply(e, iw_err, out=w)
+        enorm = math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
+        if k <= 1:
+            return enorm, 0.0
+        delta = np.add(ephi[k], e, out=self._d)
+        np.multiply(delta, iw_err, out=w)
+        return enorm, math.sqrt((float(w.dot(w)) if small else _sumsq(w)) / n)
+
+    def _v_error_norm2(self, k: int) -> float:
+        """||e + phi_k + phi_{k-1}|| (after :meth:`_v_error_norms`)."""
+        delta, w = self._d, self._w
+        delta += self._ephi[k - 1]
+        np.multiply(delta, self._iw_err_cur, out=w)
+        return math.sqrt((float(w.dot(w)) if self._small else _sumsq(w)) / self.n)
+
+    def _v_error_norm_up(self, kp1: int) -> float:
+        """||e - phi_{k+1}|| (the estimate of order k + 1 before its constant)."""
+        if self.error_filter:
+            delta = np.subtract(self._e_est, self._fphi[kp1], out=self._d)
+        else:
+            delta = np.subtract(self.e, self._rows[kp1], out=self._d)
+        return self._wrms(delta, self._iw_err_cur)
+
+    def _v_dominant_error(self) -> list[tuple[str, float]]:
+        return self._dominant(self._e_est, self._iw_err_cur)
+
+    def _v_accept(self, k: int) -> None:
+        """The corrected y, y' become the state; phi_{k+1} = e (read at the next step if the order
+        rises; at k = max_order a scratch row that nothing reads), then phi_j += phi_{j+1} for
+        j = k .. 0: suffix sums, in the same order either way; new weights."""
+        rows = self._rows
+        kp1 = k + 1
+        rows[kp1][:] = self.e
         if self._accumulate:
             np.add.accumulate(self._rev_views[kp1], axis=0, out=self._rev_views[kp1])
         else:
             for j in range(k, -1, -1):
                 np.add(rows[j], rows[j + 1], out=rows[j])
-        self.t = t_new
-        self.y = y
-        self.yp = yp
-        self.h_used = h
-        self.k_used = k
-        self._set_weights(y)
+        self.y = self._zy
+        self.yp = self._zyp
+        self._set_weights(self.y)
+
+    def _filtered(self, e: np.ndarray, k: int) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+        """The error estimate filtered by P = (dF/dy + cj dF/dy')^-1 cj dF/dy' (Shampine,
+        "Implementation of implicit formulas for the solution of ODEs", SIAM J. Sci. Stat. Comput. 1,
+        1980; as in RADAU5, Hairer & Wanner II, IV.8): for y' = lambda y it is e / (1 - h lambda /
+        alpha_s), e itself where h |lambda| is small and e / (h |lambda|) for stiff components, which
+        the step damps and need not resolve. Returns P e and P phi_j for the j the order selection
+        reads (k-1, k, k+1), all from one multi-right-hand-side solve with the current LU (the matrix
+        and dF/dy' of its last evaluation, the cj it was made with)."""
+        js = [j for j in (k - 1, k, k + 1) if 1 <= j <= MAX_ORDER + 1]
+        v = np.vstack([e[None, :], self.phi[js]])  # (1 + len(js), n)
+        if self.lin.kind == "dense":
+            # rows of v times (dF/dy')^T: the right-hand sides as rows, i.e. a Fortran-ordered (n, m) array
+            rhs = (v @ self._jyp) * self.cjold  # self._jyp holds (dF/dy')^T here
+            out = self.lin.solve(rhs.T).T
+        else:
+            out = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
+        self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
+        return np.ascontiguousarray(out[0]), self._fphi

@@ -19,6 +19,8 @@ import numpy as np
 from bondflow.dae import DAE, EventAction
 
 from . import bdf as _bdf
+from .linear import DENSE_MAX_N
+from .unrolled import UNROLLED_MAX_N, _Unrolled, unrolled_bdf
 from .events import ChatterGuard, crossings, departing_zero, locate_root, root_tolerance, simultaneous
 from .initial import InitError, InitRecord, consistent_init
 
@@ -57,7 +59,9 @@ class Results:
     ``message``; ``stats``: steps, failed_steps, error_test_failures,
     convergence_failures, nre, nje, nlu, newton_iters, events, init_nre,
     init_nje, time_s, linear_solver ("dense" or "sparse"), lu ("dense",
-    "banded" or "superlu": what factored the last matrix); ``events``: list
+    "banded" or "superlu": what factored the last matrix), stepper ("unrolled":
+    the generated float code of small systems, :mod:`bondflow.solver.unrolled`,
+    or "numpy"); ``events``: list
     of :class:`EventRecord`; ``initial``:
     list of :class:`InitRecord` (the start, then one per event restart);
     ``exception``: the exception text if one ended the run.
@@ -211,6 +215,13 @@ class _Out:
         return self.t[: self.m].copy(), self.y[: self.m].copy(), self.yp[: self.m].copy()
 
 
+def _stepper(n: int, linear_solver: str) -> type:
+    """The stepper class for n unknowns: the generated float code up to UNROLLED_MAX_N unknowns
+    with a dense LU (its substitutions are written out), else the numpy one; the same rules."""
+    dense = linear_solver == "dense" or (linear_solver == "auto" and n <= DENSE_MAX_N)
+    return unrolled_bdf(n) if dense and n <= UNROLLED_MAX_N else _bdf.BDF
+
+
 #: Floating-point warnings are not raised while a run steps: a trial Newton iterate may overflow (an
 #: exponential diode law far from its solution), and the solver handles a non-finite residual itself
 #: (the step is retried smaller; a run it ends names the non-finite equations in its message).
@@ -288,7 +299,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
              "nre": (s.nre if s else 0) + init_nre, "nje": (s.nje if s else 0) + init_nje,
              "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
              "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
-             "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "", "max_order": max_order,
+             "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "",
+             "stepper": ("unrolled" if isinstance(s, _Unrolled) else "numpy") if s else "", "max_order": max_order,
              "error_filter": s.error_filter if s else error_filter is True,
              "error_filter_from": s.filter_from if s else None}
         return d
@@ -337,9 +349,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
             # (not "auto" with event functions: filtered, the stiff components an event function reads go
             # out of the error control, and an ideal-diode bridge's switching times moved by 4e-6 s)
             error_filter = True if getattr(dae, "error_filter", False) else ("auto" if not n_ev else False)
-        solver = _bdf.BDF(dae, t0, y, yp, t_end, rtol=rtol_a, atol=atol_a, max_order=max_order,
-                          max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver,
-                          error_filter=error_filter)
+        solver = _stepper(n, linear_solver)(dae, t0, y, yp, t_end, rtol=rtol_a, atol=atol_a, max_order=max_order,
+                                            max_step=max_step, h0=h0, index2=index2, linear_solver=linear_solver,
+                                            error_filter=error_filter)
         if t_eval is None or (len(t_eval) and t_eval[0] == t0):
             out.add(np.array([t0]), y, yp)
             if t_eval is not None:

@@ -1,0 +1,266 @@
+"""The BDF stepper for small systems: :class:`bondflow.solver.bdf.BDF`'s rules with its vector
+operations (the ``_v_*`` methods) as straight-line code on Python floats, generated for each size n.
+
+At small n a numpy call costs ~1 us whatever it does, and a step makes about 30 of them; a list
+comprehension costs as much (Python 3.11). Straight-line float code, one statement per component,
+costs ~0.05 us a component: Robertson (n = 3) steps at ~40 us instead of ~70 us with the same
+steps, residuals and LU factorisations (benchmarks/reports/analysis.md). The rules (step size,
+order, Newton tests, matrix reuse) are BDF's own, inherited; only the vector operations differ, and
+their results equal numpy's to roundoff (sums may run in another order).
+
+The history phi is a list of MAX_ORDER + 2 lists of n floats; y, y', phi, e are offered as arrays
+(properties, made on request) for dense output, events and diagnostics. The iteration matrix is
+assembled and factored as in BDF (dense LAPACK getrf); its LU is then also kept as lists for the
+substitutions. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
+call either way).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .bdf import BDF, MAX_ORDER
+
+#: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code; its
+#: substitutions grow like n^2 statements (bondflow, a step against the numpy stepper's, same
+#: rules: Robertson n = 3 0.56x, pendulum n = 5 0.65x, transistor n = 8 0.76-0.85x, car axis
+#: n = 12 0.85x, slider crank n = 24 1.09x).
+UNROLLED_MAX_N = 12
+
+_CLASSES: dict[int, type] = {}
+
+
+def unrolled_bdf(n: int) -> type:
+    """The BDF subclass for systems of n unknowns (made once per n)."""
+    if n not in _CLASSES:
+        _CLASSES[n] = _make(n)
+    return _CLASSES[n]
+
+
+def _vec(fmt: str, n: int) -> str:
+    """'[' + fmt with {i} for each component + ']'."""
+    return "[" + ", ".join(fmt.format(i=i) for i in range(n)) + "]"
+
+
+def _sumsq(fmt: str, n: int) -> str:
+    """The sum of squares of the n terms fmt (each computed once into b{i})."""
+    return "; ".join(f"b{i} = {fmt.format(i=i)}" for i in range(n)), " + ".join(f"b{i} * b{i}" for i in range(n))
+
+
+def _source(n: int) -> str:
+    """The generated methods' source for size n."""
+    rn = range(n)
+    dn = ", ".join(f"d{i}" for i in rn)
+    lines: list[str] = []
+    add = lines.append
+
+    def norm(fmt: str, into: str, indent: str = "    ") -> None:
+        pre, ssq = _sumsq(fmt, n)
+        add(f"{indent}{pre}")
+        add(f"{indent}{into} = _sqrt(({ssq}) / {n})")
+
+    # weights 1 / (rtol |y| + atol); error-test weights with INDEX2 excluded
+    add("def _set_weights(self, y):")
+    add("    r = self._rtl; a = self._atl")
+    add("    " + "; ".join(f"v{i} = abs(y[{i}]) * r[{i}] + a[{i}]" for i in rn))
+    # (a zero weight denominator, y = atol = 0, gives an infinite weight as numpy's 1 / 0 does)
+    add(f"    iw = self._iwl = {_vec('1.0 / v{i} if v{i} else _inf', n)}")
+    add("    if self._exclude_i2:")
+    add("        m = self._keepl")
+    add(f"        self._iwe = {_vec('iw[{i}] * m[{i}]', n)}")
+    add("    else:")
+    add("        self._iwe = iw")
+    add("    self._iwn = iw")
+    add("")
+    add("def _v_first(self, h):")
+    add("    v = self._ypl")
+    add(f"    self._p[1] = {_vec('v[{i}] * h', n)}")
+    add("")
+    add("def _v_scale(self, lo, hi):")
+    add("    p = self._p; beta = self.beta")
+    add("    for j in range(lo, hi):")
+    add("        c = beta[j]; r = p[j]")
+    add(f"        p[j] = {_vec('r[{i}] * c', n)}")
+    add("")
+    add("def _v_unscale(self, lo, hi):")
+    add("    p = self._p; beta = self.beta")
+    add("    for j in range(lo, hi):")
+    add("        c = beta[j]; r = p[j]")
+    add(f"        p[j] = {_vec('r[{i}] / c', n)}")
+    add("")
+    add("def _v_predict(self, k):")
+    add("    p = self._p; g = self.gamma")
+    add("    r = p[0]")
+    add("    " + "; ".join(f"y{i} = r[{i}]" for i in rn))
+    add("    r = p[1]; c = g[1]")
+    add("    " + "; ".join(f"q{i} = c * r[{i}]" for i in rn))
+    add("    " + "; ".join(f"y{i} += r[{i}]" for i in rn))
+    add("    for j in range(2, k + 1):")
+    add("        r = p[j]; c = g[j]")
+    add("        " + "; ".join(f"y{i} += r[{i}]; q{i} += c * r[{i}]" for i in rn))
+    add(f"    self._zy = {_vec('y{i}', n)}")
+    add(f"    self._zyp = {_vec('q{i}', n)}")
+    add(f"    self._ze = [0.0] * {n}")
+    add("")
+    add("def _v_norm_predicted(self):")
+    add("    y = self._zy; w = self._iwl")
+    norm("y[{i}] * w[{i}]", "out")
+    add("    return out")
+    add("")
+    add("def _v_newton(self, scale, cj):")
+    add("    L = self._lul")
+    add("    b = list(self._res)")
+    add("    piv = self._pivl")
+    for i in range(n - 1):
+        add(f"    j = piv[{i}]")
+        add(f"    if j != {i}:")
+        add(f"        b[{i}], b[j] = b[j], b[{i}]")
+    add("    " + ", ".join(f"b{i}" for i in rn) + (", = b" if n == 1 else " = b"))
+    for i in range(1, n):  # forward: L unit lower triangular
+        add(f"    r = L[{i}]; b{i} -= " + " + ".join(f"r[{j}] * b{j}" for j in range(i)))
+    for i in reversed(rn):  # back: U upper triangular
+        rest = " - ".join([f"b{i}"] + [f"r[{j}] * d{j}" for j in range(i + 1, n)])
+        add(f"    r = L[{i}]; d{i} = ({rest}) / r[{i}]")
+    add("    if scale != 1.0:")
+    add("        " + "; ".join(f"d{i} *= scale" for i in rn))
+    add(f"    self._delta = [{dn}]")
+    add("    y = self._zy; v = self._zyp; e = self._ze")
+    add(f"    self._zy = {_vec('y[{i}] - d{i}', n)}")
+    add(f"    self._zyp = {_vec('v[{i}] - d{i} * cj', n)}")
+    add(f"    self._ze = {_vec('e[{i}] - d{i}', n)}")
+    add("    w = self._iwn")
+    norm("d{i} * w[{i}]", "out")
+    add("    return out")
+    add("")
+    add("def _v_error_norms(self, k):")
+    add("    if self.error_filter:")
+    add("        ef, fphi = self._filtered(np.array(self._ze), k)")
+    add("        e = ef.tolist(); ephi = {j: v.tolist() for j, v in fphi.items()}")
+    add("        self._fphil = ephi")
+    add("    else:")
+    add("        e = self._ze; ephi = self._p")
+    add("    self._e_est = e; self._ephi = ephi")
+    add("    w = self._iwe")
+    norm("e[{i}] * w[{i}]", "enorm")
+    add("    if k <= 1:")
+    add("        return enorm, 0.0")
+    add("    r = ephi[k]")
+    add("    " + "; ".join(f"d{i} = r[{i}] + e[{i}]" for i in rn))
+    add(f"    self._dl = [{dn}]")
+    norm("d{i} * w[{i}]", "out")
+    add("    return enorm, out")
+    add("")
+    add("def _v_error_norm2(self, k):")
+    add("    r = self._ephi[k - 1]; d = self._dl; w = self._iwe")
+    norm("(d[{i}] + r[{i}]) * w[{i}]", "out")
+    add("    return out")
+    add("")
+    add("def _v_error_norm_up(self, kp1):")
+    add("    if self.error_filter:")
+    add("        e = self._e_est; r = self._fphil[kp1]")
+    add("    else:")
+    add("        e = self._ze; r = self._p[kp1]")
+    add("    w = self._iwe")
+    norm("(e[{i}] - r[{i}]) * w[{i}]", "out")
+    add("    return out")
+    add("")
+    add("def _v_accept(self, k):")
+    add("    p = self._p")
+    add("    nxt = p[k + 1] = self._ze")
+    add("    for j in range(k, -1, -1):")
+    add("        r = p[j]")
+    add(f"        nxt = p[j] = {_vec('r[{i}] + nxt[{i}]', n)}")
+    add("    self._yl = self._zy")
+    add("    self._ypl = self._zyp")
+    add("    self._set_weights(self._yl)")
+    return "\n".join(lines) + "\n"
+
+
+class _AsArray:
+    """An attribute kept as (lists of) Python floats, read as a new array and set from anything
+    array-like."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, owner: Any = None) -> Any:
+        return self if obj is None else np.array(getattr(obj, self.name))
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        setattr(obj, self.name, np.asarray(value, dtype=float).tolist())
+
+
+class _Unrolled(BDF):
+    """The methods shared by every size; :func:`_make` adds the generated ones."""
+
+    # --- the state as arrays, for the driver, dense output and diagnostics -------------------
+    y = _AsArray("_yl")
+    yp = _AsArray("_ypl")
+    #: (MAX_ORDER + 2, n): a copy of the history
+    phi = _AsArray("_p")
+    e = _AsArray("_ze")
+    iw = _AsArray("_iwl")
+
+    # --- the operations that are not per component -----------------------------------------
+    def _v_alloc(self, n: int) -> None:
+        pass  # (the lists are made by _v_restart)
+
+    def _v_restart(self, y: np.ndarray, yp: np.ndarray) -> float:
+        self._rtl, self._atl = self.rtol.tolist(), self.atol.tolist()
+        self._keepl = self._keep.tolist()
+        self._i2l = self.i2.tolist()
+        self._yl = np.asarray(y, dtype=float).tolist()
+        self._ypl = np.asarray(yp, dtype=float).tolist()
+        self._set_weights(self._yl)
+        self._p = [[0.0] * self.n for _ in range(MAX_ORDER + 2)]
+        self._p[0] = list(self._yl)
+        self._ze = [0.0] * self.n
+        return math.sqrt(sum(a * b * (a * b) for a, b in zip(self._ypl, self._iwl)) / self.n)
+
+    def _v_set_history(self, rows: np.ndarray) -> None:
+        for j, r in enumerate(np.asarray(rows, dtype=float)):
+            self._p[j] = r.tolist()
+
+    def _v_gamma(self, k: int) -> None:
+        pass  # (the predictor reads gamma itself)
+
+    def _v_i2_weights(self, h: float, relax: bool) -> None:
+        iw, i2 = self._iwl, self._i2l
+        if not self._exclude_i2:
+            ah = abs(h)
+            self._iwe = [w * ah if m else w for w, m in zip(iw, i2)]
+        if relax:
+            c = min(abs(h), 1.0)
+            self._iwn = [w * c if m else w for w, m in zip(iw, i2)]
+        else:
+            self._iwn = iw
+
+    def _v_residual(self, t: float) -> None:
+        self._res = np.asarray(self._residual(t, np.array(self._zy), np.array(self._zyp)), dtype=float).tolist()
+
+    def _v_residual_not_finite(self) -> list[str]:
+        return [self.names[i] for i, r in enumerate(self._res) if not math.isfinite(r)][:3]
+
+    def _v_new_matrix(self, t: float, cj: float) -> bool:
+        if not self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj):
+            return False
+        lu, piv = self.lin._lu
+        self._lul, self._pivl = lu.tolist(), piv.tolist()
+        return True
+
+    def _v_dominant_correction(self) -> list[tuple[str, float]]:
+        return self._dominant(np.array(self._delta), np.array(self._iwn))
+
+    def _v_dominant_error(self) -> list[tuple[str, float]]:
+        return self._dominant(np.array(self._e_est), np.array(self._iwe))
+
+
+def _make(n: int) -> type:
+    ns: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np}
+    exec(compile(_source(n), f"<bondflow unrolled BDF n={n}>", "exec"), ns)  # noqa: S102 - generated here
+    methods = {k: v for k, v in ns.items() if callable(v) and k.startswith("_") and not k.startswith("__")
+               and k not in ("_sqrt",)}
+    return type(f"UnrolledBDF{n}", (_Unrolled,), {**methods, "__doc__": f"BDF for n = {n} (generated)."})

@@ -1,0 +1,99 @@
+"""The generated stepper of small systems (bondflow.solver.unrolled) against the numpy one.
+
+Both run BDF's rules; only the vector operations differ (straight-line float code against numpy
+calls), so on problems whose step sequence does not hinge on the last bits the two take the same
+steps, residuals, matrices and LUs and reach the same values to roundoff. Checked on an index-1
+oscillator, the index-2 pendulum (INDEX2 excluded and h-scaled), the error filter, the transistor
+amplifier (n = 8) and a scalar decay; and that solve() picks the generated stepper for small dense
+systems only."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bondflow.dae import INDEX2
+from bondflow.reference import Pendulum, Transistor
+from bondflow.solver import BDF, solve
+from bondflow.solver.unrolled import UNROLLED_MAX_N, unrolled_bdf
+
+from .problems import Oscillator
+
+
+def _run(cls, dae, t_end, **kw):
+    s = cls(dae, dae.t0, dae.y0, dae.yp0, t_end, **kw)
+    while s.t < t_end:
+        assert s.step() == 0, s.message
+    return s
+
+
+def _counters(s):
+    return s.nst, s.nre, s.nje, s.nlu, s.netf, s.ncfn, s.nni
+
+
+CASES = {
+    "oscillator": (lambda: Oscillator(w=2.0), 10.0, {"rtol": 1e-6, "atol": 1e-8}),
+    "pendulum, INDEX2 excluded": (Pendulum, 3.0, {"rtol": 1e-5, "atol": 1e-6}),
+    "pendulum, INDEX2 scaled by h": (Pendulum, 3.0, {"rtol": 1e-5, "atol": 1e-6, "index2": "scale"}),
+    "oscillator, filtered estimate": (lambda: Oscillator(w=2.0), 10.0, {"rtol": 1e-6, "atol": 1e-8,
+                                                                       "error_filter": True}),
+    "transistor (n = 8)": (Transistor, 0.01, {"rtol": 1e-5, "atol": 1e-6}),
+    "oscillator, order <= 2, max step": (lambda: Oscillator(w=1.0, with_energy=False), 5.0,
+                                         {"rtol": 1e-5, "atol": 1e-7, "max_order": 2, "max_step": 0.05}),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_same_steps_and_values_as_the_numpy_stepper(case):
+    make, t_end, kw = CASES[case]
+    dae = make()
+    a = _run(BDF, dae, t_end, **kw)
+    b = _run(unrolled_bdf(dae.n), make(), t_end, **kw)
+    assert type(b).__name__ == f"UnrolledBDF{dae.n}"
+    assert _counters(b) == _counters(a)
+    # values to roundoff; an INDEX2 variable (outside the error control) and every y' to roundoff
+    # amplified by the conditioning (~1/h for index 2)
+    keep = np.asarray(dae.kinds) != INDEX2
+    assert np.all(np.abs(b.y - a.y)[keep] <= 1e-9 * np.abs(a.y[keep]) + 1e-12)
+    assert np.all(np.abs(b.y - a.y)[~keep] <= 1e-6 * np.abs(a.y[~keep]) + 1e-9)
+    assert np.all(np.abs(b.yp - a.yp)[keep] <= 1e-8 * np.abs(a.yp[keep]) + 1e-10)
+    # the history and the dense output match too
+    assert b.phi.shape == a.phi.shape
+    ts = np.linspace(a.t - a.h_used, a.t, 5)
+    (ya, _), (yb, _) = a.interpolate(ts), b.interpolate(ts)
+    assert np.allclose(yb[:, keep], ya[:, keep], rtol=1e-9, atol=1e-12)
+    assert np.allclose(yb[:, ~keep], ya[:, ~keep], rtol=1e-6, atol=1e-9)
+
+
+def test_fixed_order_history_is_the_numpy_steppers():
+    """set_history and fixed steps (the order tests' diagnostics) on the generated stepper."""
+    dae = Oscillator(with_energy=False)
+    h, k = 0.01, 3
+    ts = -h * np.arange(k + 1)
+    past = np.stack([np.cos(ts), -np.sin(ts)], axis=1)
+    runs = []
+    for cls in (BDF, unrolled_bdf(2)):
+        s = cls(dae, 0.0, past[0], [0.0, -1.0], 1.0, rtol=1e-12, atol=1e-12, max_order=k)
+        s.set_history(0.0, h, past)
+        s.fixed_step = True
+        for _ in range(50):
+            assert s.step() == 0 and s.k_used == k
+        runs.append(s.y)
+    assert np.allclose(runs[0], runs[1], rtol=1e-12, atol=1e-14)
+    assert abs(runs[1][0] - np.cos(0.5)) < 1e-6  # (BDF3 at h = 0.01: ~1e-7)
+
+
+def test_a_zero_weight_denominator_gives_an_infinite_weight_as_numpy_does():
+    dae = Oscillator(with_energy=False)  # v(0) = 0 with atol 0: rtol |v| + atol = 0
+    with np.errstate(divide="ignore"):
+        a = BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, rtol=1e-6, atol=0.0)
+    b = unrolled_bdf(2)(dae, 0.0, dae.y0, dae.yp0, 1.0, rtol=1e-6, atol=0.0)
+    assert np.array_equal(a.iw, b.iw) and np.isinf(b.iw[1])
+
+
+def test_solve_picks_the_generated_stepper_for_small_dense_systems():
+    assert solve(Oscillator(), 1.0).stats["stepper"] == "unrolled"
+    assert solve(Oscillator(), 1.0, linear_solver="sparse").stats["stepper"] == "numpy"
+    big = Transistor()
+    assert big.n <= UNROLLED_MAX_N
+    assert solve(big, 1e-3, rtol=1e-4, atol=1e-6).stats["stepper"] == "unrolled"
