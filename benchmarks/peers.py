@@ -162,8 +162,13 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
         opts["algebraic_idx"] = alg
     sparse = linsolver == "sparse" or (linsolver == "auto" and n >= SPARSE_FROM)
 
-    def resfn(t, y, yp, res):  # noqa: ANN001
-        res[:] = problem.residual(t, y, yp)
+    on_floats = getattr(problem, "residual_floats", None)  # (DAE protocol item 12: cheaper where offered)
+    if on_floats is None:
+        def resfn(t, y, yp, res):  # noqa: ANN001
+            res[:] = problem.residual(t, y, yp)
+    else:
+        def resfn(t, y, yp, res):  # noqa: ANN001
+            res[:] = on_floats(float(t), y.tolist(), yp.tolist())
 
     if jacobian == "analytic":
         if sparse:

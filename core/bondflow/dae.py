@@ -43,6 +43,12 @@ less. What a solver may rely on:
    y, yp, c)``, dF/dy + c dF/dy' as a fresh dense (n, n) array (compiled
    models), or ``jacobians_dense(t, y, yp)``, (dF/dy, dF/dy') as fresh dense
    (n, n) arrays (the reference problems); each equal to its CSC counterpart.
+12. Optional, for the solver's generated stepper of small systems
+   (:mod:`bondflow.solver.unrolled`, whose state is Python floats):
+   ``residual_floats(t, y, yp)`` with t a float and y, yp lists of n floats
+   (not to be modified), returning F as a sequence of n floats equal to
+   ``residual``; it spares two arrays made and one taken apart per call
+   (~1.5 us, against a small model's ~2 us residual).
 
 A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
 defaults.

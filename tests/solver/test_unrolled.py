@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from bondflow.dae import INDEX2
-from bondflow.reference import Pendulum, Transistor
+from bondflow.reference import CarAxis, Pendulum, Robertson, Transistor
 from bondflow.solver import BDF, solve
 from bondflow.solver.unrolled import UNROLLED_MAX_N, unrolled_bdf
 
@@ -97,3 +97,29 @@ def test_solve_picks_the_generated_stepper_for_small_dense_systems():
     big = Transistor()
     assert big.n <= UNROLLED_MAX_N
     assert solve(big, 1e-3, rtol=1e-4, atol=1e-6).stats["stepper"] == "unrolled"
+
+
+class _ArraysOnly:
+    """A DAE seen without its optional residual on floats (DAE protocol item 12)."""
+
+    def __init__(self, dae):
+        self._dae = dae
+
+    def __getattr__(self, name):
+        if name == "residual_floats":
+            raise AttributeError(name)
+        return getattr(self._dae, name)
+
+
+@pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, CarAxis])
+def test_the_residual_on_floats_is_the_residual_and_the_stepper_uses_it(make):
+    dae = make()
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        y, yp = dae.y0 + rng.normal(size=dae.n) * 0.1, dae.yp0 + rng.normal(size=dae.n)
+        assert np.array_equal(np.array(dae.residual_floats(0.37, y.tolist(), yp.tolist())), dae.residual(0.37, y, yp))
+    t_end = min(float(dae.reference.t_end), {"Robertson": 40.0}.get(make.__name__, 1e9))
+    a = _run(unrolled_bdf(dae.n), dae, t_end, rtol=1e-5, atol=1e-7)
+    b = _run(unrolled_bdf(dae.n), _ArraysOnly(make()), t_end, rtol=1e-5, atol=1e-7)
+    assert a._on_floats is not None and b._on_floats is None
+    assert _counters(a) == _counters(b) and np.array_equal(a.y, b.y)

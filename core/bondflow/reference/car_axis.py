@@ -206,6 +206,8 @@ class CarAxis(ReferenceProblem):
         out += h
         return out
 
+    residual_floats = casadi_residual  # (DAE protocol item 12)
+
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         x, u, lam = y[:4], y[4:8], y[8:10]
         n = self.n

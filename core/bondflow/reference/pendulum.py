@@ -75,16 +75,8 @@ class Pendulum(ReferenceProblem):
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F (5,) for y = (x, y, u, v, lambda), yp its time derivative."""
         # on Python floats: unpacking an array and numpy-scalar arithmetic cost ~5x as much
-        x, yy, u, v, lam = np.asarray(y, dtype=float).tolist()
-        p0, p1, p2, p3, _ = np.asarray(yp, dtype=float).tolist()
-        m, g = self.m, self.g
-        return np.array([
-            p0 - u,
-            p1 - v,
-            m * p2 + lam * x,
-            m * p3 + lam * yy + m * g,
-            x * u + yy * v,
-        ])
+        return np.array(self.casadi_residual(t, np.asarray(y, dtype=float).tolist(),
+                                             np.asarray(yp, dtype=float).tolist()))
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy (5, 5), dense."""
@@ -98,6 +90,8 @@ class Pendulum(ReferenceProblem):
         m, g = self.m, self.g
         return [yp[0] - y[2], yp[1] - y[3], m * yp[2] + y[4] * y[0],
                 m * yp[3] + y[4] * y[1] + m * g, y[0] * y[2] + y[1] * y[3]]
+
+    residual_floats = casadi_residual  # (DAE protocol item 12)
 
     def drift(self, y: np.ndarray) -> float:
         """|x^2 + y^2 - L^2| [m^2]: the position-level constraint's drift."""

@@ -69,13 +69,8 @@ class Robertson(ReferenceProblem):
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F (3,) at time t [s], state y (3,), derivative yp (3,) [1/s]."""
         # on Python floats: unpacking an array and numpy-scalar arithmetic cost ~5x as much
-        y1, y2, y3 = np.asarray(y, dtype=float).tolist()
-        p1, p2, _ = np.asarray(yp, dtype=float).tolist()
-        return np.array([
-            p1 + K1 * y1 - K2 * y2 * y3,
-            p2 - K1 * y1 + K2 * y2 * y3 + K3 * y2 * y2,
-            y1 + y2 + y3 - 1.0,
-        ])
+        return np.array(self.casadi_residual(t, np.asarray(y, dtype=float).tolist(),
+                                             np.asarray(yp, dtype=float).tolist()))
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy (3, 3), dense."""
@@ -89,6 +84,8 @@ class Robertson(ReferenceProblem):
         return [yp[0] + K1 * y[0] - K2 * y[1] * y[2],
                 yp[1] - K1 * y[0] + K2 * y[1] * y[2] + K3 * y[1] * y[1],
                 y[0] + y[1] + y[2] - 1.0]
+
+    residual_floats = casadi_residual  # (DAE protocol item 12)
 
     def ode_form(self) -> ODEForm:
         """The reduced ODE in (y1, y2) with y3 = 1 - y1 - y2 eliminated."""

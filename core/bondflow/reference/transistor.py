@@ -159,6 +159,8 @@ class Transistor(ReferenceProblem):
         """The residual M U' - f(t, U) as a list of 8 expressions, generic in the number type."""
         return self._mass_times_minus(yp, self._currents(t, y, _math_for(t, y, yp)))
 
+    residual_floats = casadi_residual  # (DAE protocol item 12)
+
     def _mass_times_minus(self, v, i):  # noqa: ANN001, ANN202 - generic
         """M v - i (8 expressions), M v written out in the order of a CSC product (the same bits)."""
         c1, c2, c3, c4, c5 = self._c

@@ -206,7 +206,8 @@ class _Unrolled(BDF):
 
     # --- the operations that are not per component -----------------------------------------
     def _v_alloc(self, n: int) -> None:
-        pass  # (the lists are made by _v_restart)
+        # (the lists are made by _v_restart)
+        self._on_floats = getattr(self.dae, "residual_floats", None)
 
     def _v_restart(self, y: np.ndarray, yp: np.ndarray) -> float:
         self._rtl, self._atl = self.rtol.tolist(), self.atol.tolist()
@@ -239,7 +240,10 @@ class _Unrolled(BDF):
             self._iwn = iw
 
     def _v_residual(self, t: float) -> None:
-        self._res = np.asarray(self._residual(t, np.array(self._zy), np.array(self._zyp)), dtype=float).tolist()
+        if self._on_floats is not None:  # (DAE protocol item 12)
+            self._res = self._on_floats(t, self._zy, self._zyp)
+        else:
+            self._res = np.asarray(self._residual(t, np.array(self._zy), np.array(self._zyp)), dtype=float).tolist()
 
     def _v_residual_not_finite(self) -> list[str]:
         return [self.names[i] for i, r in enumerate(self._res) if not math.isfinite(r)][:3]
