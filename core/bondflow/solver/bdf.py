@@ -141,6 +141,9 @@ class BDF:
     8. Diagnostics: ``set_history`` starts from exact past values at a
        constant step and ``fixed_step = True`` keeps step and order and
        skips the error test (for order-of-convergence tests).
+    9. Every operation on vectors is a ``_v_*`` method (numpy arrays here);
+       :func:`bondflow.solver.unrolled.unrolled_bdf` overrides them with
+       generated float code for small n and keeps these rules.
     """
 
     def __init__(self, dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, t_stop: float, *,
