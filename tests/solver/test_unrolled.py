@@ -4,8 +4,8 @@ Both run BDF's rules; only the vector operations differ (straight-line float cod
 calls), so on problems whose step sequence does not hinge on the last bits the two take the same
 steps, residuals, matrices and LUs and reach the same values to roundoff. Checked on an index-1
 oscillator, the index-2 pendulum (INDEX2 excluded and h-scaled), the error filter, the transistor
-amplifier (n = 8) and a scalar decay; and that solve() picks the generated stepper for small dense
-systems only."""
+amplifier (n = 8, the largest with written-out substitutions), the car axis (n = 12) and fixed
+steps; and that solve() picks the generated stepper for small dense systems only."""
 
 from __future__ import annotations
 
@@ -38,6 +38,7 @@ CASES = {
     "oscillator, filtered estimate": (lambda: Oscillator(w=2.0), 10.0, {"rtol": 1e-6, "atol": 1e-8,
                                                                        "error_filter": True}),
     "transistor (n = 8)": (Transistor, 0.01, {"rtol": 1e-5, "atol": 1e-6}),
+    "car axis (n = 12: LAPACK's substitutions)": (CarAxis, 0.5, {"rtol": 1e-5, "atol": 1e-6}),
     "oscillator, order <= 2, max step": (lambda: Oscillator(w=1.0, with_energy=False), 5.0,
                                          {"rtol": 1e-5, "atol": 1e-7, "max_order": 2, "max_step": 0.05}),
 }

@@ -3,16 +3,16 @@ operations (the ``_v_*`` methods) as straight-line code on Python floats, genera
 
 At small n a numpy call costs ~1 us whatever it does, and a step makes about 30 of them; a list
 comprehension costs as much (Python 3.11). Straight-line float code, one statement per component,
-costs ~0.05 us a component: Robertson (n = 3) steps at ~40 us instead of ~70 us with the same
+costs ~0.05 us a component: Robertson (n = 3) steps at ~33 us instead of ~73 us with the same
 steps, residuals and LU factorisations (benchmarks/reports/analysis.md). The rules (step size,
 order, Newton tests, matrix reuse) are BDF's own, inherited; only the vector operations differ, and
 their results equal numpy's to roundoff (sums may run in another order).
 
 The history phi is a list of MAX_ORDER + 2 lists of n floats; y, y', phi, e are offered as arrays
 (properties, made on request) for dense output, events and diagnostics. The iteration matrix is
-assembled and factored as in BDF (dense LAPACK getrf); its LU is then also kept as lists for the
-substitutions. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
-call either way).
+assembled and factored as in BDF (dense LAPACK getrf); up to SUBSTITUTE_MAX_N unknowns its LU is
+then also kept as lists for written-out substitutions. The error filter, when on, runs on arrays
+made from the lists (its solve is a LAPACK call either way).
 """
 
 from __future__ import annotations
@@ -21,14 +21,20 @@ import math
 from typing import Any
 
 import numpy as np
+from scipy.linalg.lapack import dgetrs as _getrs
 
 from .bdf import BDF, MAX_ORDER
 
-#: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code; its
-#: substitutions grow like n^2 statements (bondflow, a step against the numpy stepper's, same
-#: rules: Robertson n = 3 0.56x, pendulum n = 5 0.65x, transistor n = 8 0.76-0.85x, car axis
-#: n = 12 0.85x, slider crank n = 24 1.09x).
+#: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code (bondflow,
+#: a step against the numpy stepper's at rtol 1e-6, same rules, the residual on floats where the
+#: problem offers it: Robertson n = 3 0.45x, pendulum n = 5 0.52x, transistor n = 8 0.80x, car axis
+#: n = 12 0.70x; the slider crank, n = 24, 1.00x).
 UNROLLED_MAX_N = 12
+
+#: Up to this many unknowns the LU's substitutions are written out too; above, LAPACK's getrs
+#: solves on an array made from the residual (bondflow, a step with getrs against written-out
+#: substitutions: pendulum n = 5 1.10x, transistor n = 8 1.00-1.02x, car axis n = 12 0.96x).
+SUBSTITUTE_MAX_N = 8
 
 _CLASSES: dict[int, type] = {}
 
@@ -111,19 +117,23 @@ def _source(n: int) -> str:
     add("    return out")
     add("")
     add("def _v_newton(self, scale, cj):")
-    add("    L = self._lul")
-    add("    b = list(self._res)")
-    add("    piv = self._pivl")
-    for i in range(n - 1):
-        add(f"    j = piv[{i}]")
-        add(f"    if j != {i}:")
-        add(f"        b[{i}], b[j] = b[j], b[{i}]")
-    add("    " + ", ".join(f"b{i}" for i in rn) + (", = b" if n == 1 else " = b"))
-    for i in range(1, n):  # forward: L unit lower triangular
-        add(f"    r = L[{i}]; b{i} -= " + " + ".join(f"r[{j}] * b{j}" for j in range(i)))
-    for i in reversed(rn):  # back: U upper triangular
-        rest = " - ".join([f"b{i}"] + [f"r[{j}] * d{j}" for j in range(i + 1, n)])
-        add(f"    r = L[{i}]; d{i} = ({rest}) / r[{i}]")
+    if n > SUBSTITUTE_MAX_N:  # LAPACK's substitutions on an array made from the residual
+        add("    lu, piv = self.lin._lu")
+        add(f"    {dn}, = _getrs(lu, piv, np.array(self._res))[0].tolist()")
+    else:
+        add("    L = self._lul")
+        add("    b = list(self._res)")
+        add("    piv = self._pivl")
+        for i in range(n - 1):
+            add(f"    j = piv[{i}]")
+            add(f"    if j != {i}:")
+            add(f"        b[{i}], b[j] = b[j], b[{i}]")
+        add("    " + ", ".join(f"b{i}" for i in rn) + (", = b" if n == 1 else " = b"))
+        for i in range(1, n):  # forward: L unit lower triangular
+            add(f"    r = L[{i}]; b{i} -= " + " + ".join(f"r[{j}] * b{j}" for j in range(i)))
+        for i in reversed(rn):  # back: U upper triangular
+            rest = " - ".join([f"b{i}"] + [f"r[{j}] * d{j}" for j in range(i + 1, n)])
+            add(f"    r = L[{i}]; d{i} = ({rest}) / r[{i}]")
     add("    if scale != 1.0:")
     add("        " + "; ".join(f"d{i} *= scale" for i in rn))
     add(f"    self._delta = [{dn}]")
@@ -263,7 +273,7 @@ class _Unrolled(BDF):
 
 
 def _make(n: int) -> type:
-    ns: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np}
+    ns: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs}
     exec(compile(_source(n), f"<bondflow unrolled BDF n={n}>", "exec"), ns)  # noqa: S102 - generated here
     methods = {k: v for k, v in ns.items() if callable(v) and k.startswith("_") and not k.startswith("__")
                and k not in ("_sqrt",)}
