@@ -273,8 +273,8 @@ class _Unrolled(BDF):
 
 
 def _make(n: int) -> type:
-    ns: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs}
+    env: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs}
+    ns = dict(env)
     exec(compile(_source(n), f"<bondflow unrolled BDF n={n}>", "exec"), ns)  # noqa: S102 - generated here
-    methods = {k: v for k, v in ns.items() if callable(v) and k.startswith("_") and not k.startswith("__")
-               and k not in ("_sqrt",)}
+    methods = {k: v for k, v in ns.items() if k not in env and k != "__builtins__"}
     return type(f"UnrolledBDF{n}", (_Unrolled,), {**methods, "__doc__": f"BDF for n = {n} (generated)."})
