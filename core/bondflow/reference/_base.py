@@ -168,6 +168,13 @@ class ReferenceProblem(DAEBase):
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         raise NotImplementedError(f"{type(self).__name__} defines neither _dfdy nor its own jacobians")
 
+    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        """F (n,): the problem's ``residual_floats`` (DAE protocol item 12) on Python floats, where
+        unpacking arrays and numpy-scalar arithmetic cost ~5x as much (a problem without it defines
+        its own ``residual``)."""
+        return np.array(self.residual_floats(float(t), np.asarray(y, dtype=float).tolist(),
+                                             np.asarray(yp, dtype=float).tolist()))
+
     def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """(dF/dy, dF/dy'), CSC (n, n), fixed patterns."""
         J = self._dfdy(t, np.asarray(y, dtype=float))

@@ -169,13 +169,6 @@ class CarAxis(ReferenceProblem):
         ht = np.array([xbd * u[0] + ybd * u[1] + xbdd * x[0] + ybdd * x[1], 0.0])
         return h, hx, ht
 
-    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """F (n,) of the chosen index-2 form (module doc)."""
-        # the generic expressions on Python floats: 18 us a call, against 120 us for the same terms
-        # as numpy operations on arrays of 2 and 4
-        return np.array(self.casadi_residual(float(t), np.asarray(y, dtype=float).tolist(),
-                                             np.asarray(yp, dtype=float).tolist()))
-
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of n expressions, generic in the number type."""
         mth = _math_for(t, y, yp)
@@ -206,7 +199,9 @@ class CarAxis(ReferenceProblem):
         out += h
         return out
 
-    residual_floats = casadi_residual  # (DAE protocol item 12)
+    # (DAE protocol item 12; the residual is this on floats: 14 us a call, against 120 us for the same
+    # terms as numpy operations on arrays of 2 and 4)
+    residual_floats = casadi_residual
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         x, u, lam = y[:4], y[4:8], y[8:10]

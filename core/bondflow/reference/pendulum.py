@@ -72,12 +72,6 @@ class Pendulum(ReferenceProblem):
                            np.diag([1.0, 1.0, self.m, self.m, 0.0]))
         self._check()
 
-    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """F (5,) for y = (x, y, u, v, lambda), yp its time derivative."""
-        # on Python floats: unpacking an array and numpy-scalar arithmetic cost ~5x as much
-        return np.array(self.casadi_residual(t, np.asarray(y, dtype=float).tolist(),
-                                             np.asarray(yp, dtype=float).tolist()))
-
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy (5, 5), dense."""
         x, yy, u, v, lam = y.tolist()

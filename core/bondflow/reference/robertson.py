@@ -66,12 +66,6 @@ class Robertson(ReferenceProblem):
         self._set_patterns([0, 0, 0, 1, 1, 1, 2, 2, 2], [0, 1, 2, 0, 1, 2, 0, 1, 2], np.diag([1.0, 1.0, 0.0]))
         self._check()
 
-    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """F (3,) at time t [s], state y (3,), derivative yp (3,) [1/s]."""
-        # on Python floats: unpacking an array and numpy-scalar arithmetic cost ~5x as much
-        return np.array(self.casadi_residual(t, np.asarray(y, dtype=float).tolist(),
-                                             np.asarray(yp, dtype=float).tolist()))
-
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy (3, 3), dense."""
         _, y2, y3 = y.tolist()

@@ -144,11 +144,6 @@ class Transistor(ReferenceProblem):
         """df/dy, CSC (8, 8) [A/V], fixed pattern."""
         return self._jy.fill(self._dfdy_values(y))
 
-    def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """F = M U' - f(t, U), shape (8,) [A]: the generic expressions on Python floats."""
-        i = self._currents(float(t), np.asarray(y, dtype=float).tolist(), FLOAT_MATH)
-        return np.array(self._mass_times_minus(np.asarray(yp, dtype=float).tolist(), i))
-
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
         """dF/dy = -df/dy (8, 8), dense."""
         J = np.zeros((8, 8))
@@ -159,7 +154,9 @@ class Transistor(ReferenceProblem):
         """The residual M U' - f(t, U) as a list of 8 expressions, generic in the number type."""
         return self._mass_times_minus(yp, self._currents(t, y, _math_for(t, y, yp)))
 
-    residual_floats = casadi_residual  # (DAE protocol item 12)
+    def residual_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
+        """F = M U' - f(t, U) (8 floats) [A] on Python floats (DAE protocol item 12)."""
+        return self._mass_times_minus(yp, self._currents(t, y, FLOAT_MATH))
 
     def _mass_times_minus(self, v, i):  # noqa: ANN001, ANN202 - generic
         """M v - i (8 expressions), M v written out in the order of a CSC product (the same bits)."""

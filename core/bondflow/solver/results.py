@@ -19,10 +19,10 @@ import numpy as np
 from bondflow.dae import DAE, EventAction
 
 from . import bdf as _bdf
-from .linear import DENSE_MAX_N
-from .unrolled import UNROLLED_MAX_N, _Unrolled, unrolled_bdf
 from .events import ChatterGuard, crossings, departing_zero, locate_root, root_tolerance, simultaneous
 from .initial import InitError, InitRecord, consistent_init
+from .linear import DENSE_MAX_N
+from .unrolled import UNROLLED_MAX_N, _Unrolled, unrolled_bdf
 
 #: Events fired at one instant in a cascade (one action making other event functions cross), at most.
 MAX_CASCADE = 20
@@ -217,7 +217,7 @@ class _Out:
 
 def _stepper(n: int, linear_solver: str) -> type:
     """The stepper class for n unknowns: the generated float code up to UNROLLED_MAX_N unknowns
-    with a dense LU (its substitutions are written out), else the numpy one; the same rules."""
+    with a dense LU, else the numpy one; the same rules."""
     dense = linear_solver == "dense" or (linear_solver == "auto" and n <= DENSE_MAX_N)
     return unrolled_bdf(n) if dense and n <= UNROLLED_MAX_N else _bdf.BDF
 
