@@ -374,7 +374,7 @@ class ReducedDAE:
         """F of the kept equations at (E z, z'), shape (n,)."""
         F = np.empty(self.n)
         for g, take, out, V, D in self._locals(z, zp):
-            Fg = g.kernel.residual(t, V, D, g.PX, g.M, g.N).ravel()
+            Fg = g.evaluate("residual", t, V, D).ravel()
             F[out] = Fg if take is None else Fg[take]
         if len(self._j_out):
             F[self._j_out] = self._AE @ z
@@ -384,7 +384,7 @@ class ReducedDAE:
         vy, vp = self._vy, self._vp
         offsets = [(oy, op) for need, oy, op in zip(self._need, self._off_y, self._off_yp) if need]
         for (g, _, _, V, D), (oy, op) in zip(self._locals(z, zp), offsets):
-            J = g.kernel.jacobian(t, V, D, g.PX, g.M, g.N)
+            J = g.evaluate("jacobian", t, V, D)
             ny = len(g.kernel.jac_y)
             vy[oy:oy + ny * g.N] = (J[:ny] * g.sign_y).ravel()
             vp[op:op + (len(J) - ny) * g.N] = (J[ny:] * g.sign_yp).ravel()

@@ -5,7 +5,8 @@ options. Its residuals are derived symbolically once, with their partial
 derivatives with respect to the local unknowns and to the state
 derivatives; the nonzero ones are turned into Python source (sympy's NumPy
 printer after common-subexpression elimination) that evaluates all N
-instances at once on arrays of shape (m, N). The source is kept, so a kernel
+instances at once on arrays of shape (m, N); the same source also runs on one instance's Python
+floats, which is faster for a few instances (Kernel.on_floats). The source is kept, so a kernel
 pickles by its text and rebuilds in a worker process.
 
 Derived kernels are also kept on disk between processes (the derivation of a
@@ -19,14 +20,19 @@ so editing a component's package derives its kernels again.
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import json
+import math
+import operator
 import os
+import re
 import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
@@ -113,6 +119,87 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
     return out, list(found.values()), list(found)
 
 
+def _heaviside(x: float, h0: float) -> float:
+    return 1.0 if x > 0 else 0.0 if x < 0 else h0 if x == 0 else x
+
+
+def _sign(x: float) -> float:
+    return 1.0 if x > 0 else -1.0 if x < 0 else x  # (0 -> 0, nan -> nan, as numpy's)
+
+
+def _minimum(a: float, b: float) -> float:
+    return a if a <= b or a != a else b  # (nan if either is, as numpy's)
+
+
+def _maximum(a: float, b: float) -> float:
+    return a if a >= b or a != a else b
+
+
+def _square(x: float) -> float:
+    return x * x
+
+
+def _select(conditions: list[Any], choices: list[Any], default: float = math.nan) -> Any:
+    return next((v for c, v in zip(conditions, choices) if c), default)
+
+
+#: What the kernels' source calls as ``numpy.*``, on Python floats (:attr:`Kernel.on_floats`). Where
+#: math raises (a domain error, an overflow, a division by zero, where numpy gives inf or nan) the
+#: caller evaluates with numpy instead (:meth:`bondflow.compile.system.Group.evaluate`).
+FLOAT_NUMPY = SimpleNamespace(
+    empty=lambda shape: [0.0] * shape[0], zeros_like=lambda x: 0.0,
+    sin=math.sin, cos=math.cos, tan=math.tan, arcsin=math.asin, arccos=math.acos, arctan=math.atan,
+    arctan2=math.atan2, sinh=math.sinh, cosh=math.cosh, tanh=math.tanh, arcsinh=math.asinh,
+    arccosh=math.acosh, arctanh=math.atanh, exp=math.exp, log=math.log,
+    sqrt=math.sqrt, heaviside=_heaviside, sign=_sign, minimum=_minimum, maximum=_maximum,
+    select=_select, greater=operator.gt, greater_equal=operator.ge, less=operator.lt,
+    less_equal=operator.le, equal=operator.eq, not_equal=operator.ne,
+    logical_and=SimpleNamespace(reduce=all), logical_or=SimpleNamespace(reduce=any),
+    logical_not=operator.not_, pi=math.pi, e=math.e, nan=math.nan, inf=math.inf)
+
+
+class _NumpyPowers(ast.NodeTransformer):
+    """x ** 2 -> x * x, x ** -1 -> 1.0 / x, x ** 0.5 -> sqrt(x): numpy's own fast paths for these
+    exponents, so that the float code rounds as numpy does (C's pow differs from x * x and 1 / x in
+    the last bit for about 1 argument in 1,000)."""
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        power = node.right
+        if isinstance(power, ast.UnaryOp) and isinstance(power.op, ast.USub) and \
+                isinstance(power.operand, ast.Constant):
+            power = ast.Constant(-power.operand.value)
+        if not (isinstance(node.op, ast.Pow) and isinstance(power, ast.Constant)):
+            return node
+        x = node.left
+        if power.value == 2 and isinstance(x, ast.Name):
+            return ast.BinOp(x, ast.Mult(), ast.Name(x.id, ast.Load()))
+        if power.value == 2:
+            return ast.Call(ast.Name("_square", ast.Load()), [x], [])
+        if power.value == -1:
+            return ast.BinOp(ast.Constant(1.0), ast.Div(), x)
+        if power.value == 0.5:
+            return ast.Call(ast.Attribute(ast.Name("numpy", ast.Load()), "sqrt", ast.Load()), [x], [])
+        return node
+
+
+def _numpy_powers(tree: ast.Module) -> ast.Module:
+    return ast.fix_missing_locations(_NumpyPowers().visit(tree))
+
+
+def _float_max_n(fn: ast.FunctionDef) -> int:
+    """The most instances for which evaluating a generated function one instance at a time on floats
+    is estimated to cost less than one vectorised numpy call. numpy costs about a fixed 1 us per
+    operation at small N, floats 0.03 us an operation per instance (plus 3 us a call, 1.2 us an
+    instance, converting); fitted to the kernels of the rotating beam (bondflow, Python 3.11, numpy 2:
+    a beam element's residual, 252 operations, 245 us vectorised at N = 10 against 113 us on floats;
+    a ground's, 1 operation, 2.7 against 4.4 us at N = 1)."""
+    ops = sum(isinstance(x, (ast.BinOp, ast.UnaryOp, ast.Call, ast.Compare)) for x in ast.walk(fn))
+    assigns = sum(isinstance(x, ast.Assign) for x in ast.walk(fn))
+    vectorised = 1.5 + 0.95 * ops + 0.15 * assigns
+    return max(0, int((vectorised - 3.0) // (1.2 + 0.03 * ops + 0.01 * assigns)))
+
+
 class Kernel:
     """The compiled equations of one component type.
 
@@ -130,7 +217,9 @@ class Kernel:
     Calls, with V of shape (m, N), D (k, N), P = ``prepare(params (len(params), N))``
     (len(params) + n_derived, N), M (len(modes), N):
     ``residual(t, V, D, P, M, N)`` -> (n_eq, N); ``jacobian(...)`` ->
-    (len(jac_y) + len(jac_yp), N); ``events(...)`` -> (n_events, N).
+    (len(jac_y) + len(jac_yp), N); ``events(...)`` -> (n_events, N). ``on_floats[name]``: the same
+    calls on one instance, V, D, P, M lists of its values and N = 1, returning a list, with the most
+    instances for which that is estimated to be faster than the vectorised call.
     """
 
     def __init__(self, proto: Component, sizes: tuple[int, ...]):
@@ -245,6 +334,17 @@ class Kernel:
         self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]
         self.events: Callable[..., np.ndarray] = namespace["events"]
         self._derived: Callable[..., np.ndarray] = namespace["derived"]
+        #: call name -> (the same source on one instance's Python floats, the most instances for which
+        #: that is estimated to be faster than the vectorised call: :func:`_float_max_n`); empty where the
+        #: source calls a numpy function that FLOAT_NUMPY lacks
+        self.on_floats: dict[str, tuple[Callable[..., list[float]], int]] = {}
+        if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)):
+            floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "functools": functools, "_square": _square}
+            exec(compile(_numpy_powers(ast.parse(self.source)), f"<kernel {self.type_name} on floats>", "exec"),
+                 floats)  # noqa: S102
+            for node in ast.parse(self.source).body:
+                if isinstance(node, ast.FunctionDef) and node.name != "derived":
+                    self.on_floats[node.name] = (floats[node.name], _float_max_n(node))
 
     def prepare(self, P: np.ndarray) -> np.ndarray:
         """The parameter array the other calls take: ``P`` (len(params), N) with the derived
@@ -263,7 +363,7 @@ class Kernel:
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        for k in ("residual", "jacobian", "events", "_derived", "_symbolic"):
+        for k in ("residual", "jacobian", "events", "_derived", "_symbolic", "on_floats"):
             state.pop(k, None)
         return state
 

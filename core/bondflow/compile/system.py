@@ -51,6 +51,22 @@ class Group:
     def refresh(self) -> None:
         """Make PX again from P."""
         self.PX = self.kernel.prepare(self.P)
+        self._PXt = self.PX.T.tolist()
+
+    def evaluate(self, name: str, t: float, V: np.ndarray, D: np.ndarray) -> np.ndarray:
+        """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
+        unknowns V (m, N) and states' derivatives D (k, N): (outputs, N). Few instances are evaluated
+        one at a time on Python floats (:attr:`Kernel.on_floats`: the beam element's residual at
+        N = 10, 245 -> 113 us), more with numpy on all at once; the values are the same but for the
+        last bits of the transcendental functions."""
+        one = self.kernel.on_floats.get(name)
+        if one is not None and self.N <= one[1]:
+            try:
+                return np.array([one[0](t, v, d, p, m, 1) for v, d, p, m in
+                                 zip(V.T.tolist(), D.T.tolist(), self._PXt, self.M.T.tolist())], dtype=float).T
+            except (ArithmeticError, ValueError, TypeError):
+                pass  # (math's domain error or overflow, or a complex power: numpy gives inf or nan)
+        return getattr(self.kernel, name)(t, V, D, self.PX, self.M, self.N)
 
     @property
     def N(self) -> int:
@@ -196,14 +212,14 @@ class CompiledDAE:
         """F(t, y, y'), shape (n,)."""
         F = np.empty(self.n)
         for g, (V, D) in zip(self.groups, self._locals(y, yp)):
-            F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.kernel.residual(t, V, D, g.PX, g.M, g.N).ravel()
+            F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.evaluate("residual", t, V, D).ravel()
         F[self.jrow0:] = self.A @ y
         return F
 
     def _jac_values(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vy, vp = [], []
         for g, (V, D) in zip(self.groups, self._locals(y, yp)):
-            J = g.kernel.jacobian(t, V, D, g.PX, g.M, g.N)
+            J = g.evaluate("jacobian", t, V, D)
             ny = len(g.kernel.jac_y)
             vy.append((J[:ny] * g.sign_y).ravel())
             vp.append((J[ny:] * g.sign_yp).ravel())
@@ -239,7 +255,7 @@ class CompiledDAE:
         return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
 
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        out = [g.kernel.events(t, *self._local(g, y, yp), g.PX, g.M, g.N).ravel()
+        out = [g.evaluate("events", t, *self._local(g, y, yp)).ravel()
                for g in self.groups if g.kernel.n_events]
         return np.concatenate(out) if out else np.zeros(0)
 

@@ -1,0 +1,174 @@
+"""A kernel's source evaluated one instance at a time on Python floats (Kernel.on_floats) gives
+numpy's values, and a group falls back to numpy where math raises."""
+
+import ast
+import math
+
+import numpy as np
+import pytest
+import sympy
+
+from bondflow import Component, Model, Param, Power, State
+from bondflow.compile.kernels import _float_max_n, kernel_for
+from bondflow.elements import SF
+
+
+
+class Everything(Component):
+    """A one-port whose law calls every kind of function the kernels print.
+
+    Ports: port (electrical). Parameters: a, b. States: x.
+    Equations: x' = f; e = a sin(x) cos(f) + tan(f/9) + atan2(f, a) + exp(-f^2) + log(1 + f^2)
+    + sqrt(1 + x^2) + tanh(f) + asinh(f) + |x| + Min(x, b) + Max(f, 0) + H(f) + sign(x)
+    + (1 + f^2)^1.5 + Piecewise(f^2 if x > 0 and f > 0, b otherwise) + pi E / b. One event: x - b.
+    """
+
+    ports = (Power("port"),)
+    parameters = (Param("a", "", 2.0), Param("b", "", 0.5))
+    states = (State("x"),)
+
+    def equations(self, s):
+        e, f, x = s.port.e, s.port.f, s.x
+        law = (s.a * sympy.sin(x) * sympy.cos(f) + sympy.tan(f / 9) + sympy.atan2(f, s.a)
+               + sympy.exp(-f ** 2) + sympy.log(1 + f ** 2) + sympy.sqrt(1 + x ** 2) + sympy.tanh(f)
+               + sympy.asinh(f) + sympy.Abs(x) + sympy.Min(x, s.b) + sympy.Max(f, 0) + sympy.Heaviside(f) + sympy.sign(x)
+               + (1 + f ** 2) ** sympy.Rational(3, 2)
+               + sympy.Piecewise((f ** 2, sympy.And(x > 0, f > 0)), (s.b, True)) + sympy.pi * sympy.E / s.b)
+        return [s.der(x) - f, e - law]
+
+    def events(self, s):
+        return [(s.x - s.b, 0)]
+
+
+def per_instance(k, name, V, D, P, M):
+    fn, _ = k.on_floats[name]
+    return np.array([fn(0.3, v, d, p, m, 1) for v, d, p, m in
+                     zip(V.T.tolist(), D.T.tolist(), P.T.tolist(), M.T.tolist())]).T
+
+
+def test_every_printed_function_on_floats_gives_numpys_values(rng):
+    k = kernel_for(Everything(), (1,))
+    assert set(k.on_floats) == {"residual", "jacobian", "events"}
+    N = 40
+    V = rng.normal(size=(len(k.local), N))
+    V[:, :4] = 0.0  # H(0), sign(0), Piecewise's and Min's ties
+    D = rng.normal(size=(1, N))
+    P = k.prepare(np.tile([[2.0], [0.5]], (1, N)))
+    M = np.zeros((0, N))
+    for name in ("residual", "jacobian", "events"):
+        vec = getattr(k, name)(0.3, V, D, P, M, N)
+        assert per_instance(k, name, V, D, P, M) == pytest.approx(vec, rel=4e-16, abs=4e-16), name
+
+
+class Root(Component):
+    """A one-port e = sqrt(f) + exp(f) + 1/f + f^1.5: undefined or overflowing for some flows.
+
+    Ports: port (electrical).
+    """
+
+    ports = (Power("port"),)
+
+    def equations(self, s):
+        f = s.port.f
+        return [s.port.e - (sympy.sqrt(f) + sympy.exp(f) + 1 / f + f ** sympy.Rational(3, 2))]
+
+
+@pytest.mark.parametrize("flow, expect", [(-1.0, "nan"), (0.0, "inf"), (800.0, "inf"), (4.0, "finite")])
+def test_a_group_evaluates_with_numpy_where_math_raises(flow, expect):
+    """math.sqrt(-1) and math.exp(800) raise, 1 / 0.0 raises and (-1.0) ** 1.5 is complex on
+    floats; numpy gives nan or inf, which the solver handles (it retries the step)."""
+    m = Model("m")
+    m.add("src", SF(F=flow, domain="electrical"))
+    m.add("root", Root())
+    m.connect(m.src.port, m.root.port)
+    dae = m.compile()
+    y = np.zeros(dae.n)
+    idx, sign = dae.lookup("root.port.f")
+    y[idx] = sign * flow
+    with np.errstate(all="ignore"):
+        F = dae.residual(0.0, y, np.zeros(dae.n))
+    root = dae.groups[[g.kernel.type_name for g in dae.groups].index("Root")]
+    law = F[root.row0]  # e - (...) at e = 0
+    assert {"nan": np.isnan(law), "inf": np.isinf(law), "finite": np.isfinite(law)}[expect]
+    if expect == "finite":
+        assert -law == pytest.approx(2 + math.exp(4) + 0.25 + 8, rel=1e-14)
+
+
+class Sinc(Component):
+    """e = sinc(f) = sin(f) / f: numpy's sinc has no float version here.
+
+    Ports: port (electrical).
+    """
+
+    ports = (Power("port"),)
+
+    def equations(self, s):
+        return [s.port.e - sympy.sinc(s.port.f)]
+
+
+def test_a_kernel_calling_a_function_without_a_float_version_stays_vectorised():
+    k = kernel_for(Sinc(), (1,))
+    assert k.on_floats == {}
+    V = np.array([[0.0, 0.0], [1.5, -0.5]])
+    r = k.residual(0.0, V, np.zeros((0, 2)), k.prepare(np.zeros((0, 2))), np.zeros((0, 2)), 2)
+    assert r[0] == pytest.approx(-np.sin(V[1]) / V[1], rel=1e-15)
+
+
+def test_the_float_path_is_chosen_for_few_instances_of_costly_kernels_only():
+    def fn(n_ops):
+        body = " + ".join(f"v{i} * v{i}" for i in range(n_ops // 2 + 1))
+        return ast.parse(f"def residual(t, V, D, P, M, N):\n    out = {body}\n").body[0]
+
+    assert _float_max_n(fn(0)) == 0  # one product: numpy's one call is as cheap as converting
+    assert _float_max_n(fn(250)) >= 20  # a beam element's size
+    assert _float_max_n(fn(50)) < _float_max_n(fn(250))
+
+
+def test_models_evaluate_alike_with_and_without_the_float_path(rng):
+    """Two flow sources driving one Everything each (N = 2 of both): the same residual, Jacobian and
+    event functions with every kernel's float path removed."""
+    m = Model("m")
+    for i in (1, 2):
+        m.add(f"src{i}", SF(F=0.5 * i, domain="electrical"))
+        m.add(f"load{i}", Everything())
+        m.connect(m[f"src{i}"].port, m[f"load{i}"].port)
+    dae = m.compile()
+    g = dae.groups[[g.kernel.type_name for g in dae.groups].index("Everything")]
+    assert g.N == 2 and g.N <= g.kernel.on_floats["residual"][1]  # (the float path runs)
+    y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
+    got = dae.residual(0.1, y, yp), dae.jacobian(0.1, y, yp, 3.0).toarray(), dae.events(0.1, y, yp)
+    saved = [g.kernel.on_floats for g in dae.groups]
+    try:
+        for g in dae.groups:
+            g.kernel.on_floats = {}
+        vec = dae.residual(0.1, y, yp), dae.jacobian(0.1, y, yp, 3.0).toarray(), dae.events(0.1, y, yp)
+    finally:
+        for g, s in zip(dae.groups, saved):
+            g.kernel.on_floats = s
+    for a, b in zip(got, vec):
+        assert a == pytest.approx(b, rel=4e-16, abs=4e-16)
+
+
+class Powers(Component):
+    """e = f^2 + (f + 1)^2 + 1/f + f^(1/2) + f^(3/2) + f^-2.
+
+    Ports: port (electrical).
+    """
+
+    ports = (Power("port"),)
+
+    def equations(self, s):
+        f = s.port.f
+        return [s.port.e - (f ** 2 + (f + 1) ** 2 + 1 / f + sympy.sqrt(f) + f ** sympy.Rational(3, 2) + f ** -2)]
+
+
+def test_powers_on_floats_round_as_numpys_do(rng):
+    """numpy computes x**2 as x*x, x**-1 as 1/x and x**0.5 as sqrt(x); C's pow, which Python's **
+    calls, differs from those in the last bit for about one argument in a thousand."""
+    k = kernel_for(Powers(), (1,))
+    N = 3000
+    V = np.vstack([np.zeros(N), rng.uniform(0.1, 10.0, N)])
+    empty = np.zeros((0, N))
+    for name in ("residual", "jacobian"):
+        vec = getattr(k, name)(0.0, V, empty, k.prepare(empty), empty, N)
+        assert np.array_equal(per_instance(k, name, V, empty, k.prepare(empty), empty), vec), name
