@@ -159,9 +159,22 @@ FLOAT_NUMPY = SimpleNamespace(
 
 
 class _NumpyPowers(ast.NodeTransformer):
-    """x ** 2 -> x * x, x ** -1 -> 1.0 / x, x ** 0.5 -> sqrt(x): numpy's own fast paths for these
-    exponents, so that the float code rounds as numpy does (C's pow differs from x * x and 1 / x in
-    the last bit for about 1 argument in 1,000)."""
+    """x ** 2 -> x * x, x ** -1 -> 1.0 / x, x ** 0.5 -> sqrt(x) where x is an array in the vectorised
+    call: numpy's own fast paths for these exponents on arrays, so that the float code rounds as
+    numpy does (C's pow, which Python's ** and numpy's scalars call, differs from x * x and 1 / x in
+    the last bit for about 1 argument in 1,000). A power of t and numbers alone stays a pow, as it is
+    in the vectorised call."""
+
+    def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
+        self.arrays = {"V", "D", "P", "M"}  # (and every name assigned from one of them)
+        for stmt in node.body:
+            self.visit(stmt)
+            if isinstance(stmt, ast.Assign) and self._is_array(stmt.value):
+                self.arrays.update(t.id for t in stmt.targets if isinstance(t, ast.Name))
+        return node
+
+    def _is_array(self, e: ast.AST) -> bool:
+        return any(isinstance(x, ast.Name) and x.id in self.arrays for x in ast.walk(e))
 
     def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
         self.generic_visit(node)
@@ -169,7 +182,7 @@ class _NumpyPowers(ast.NodeTransformer):
         if isinstance(power, ast.UnaryOp) and isinstance(power.op, ast.USub) and \
                 isinstance(power.operand, ast.Constant):
             power = ast.Constant(-power.operand.value)
-        if not (isinstance(node.op, ast.Pow) and isinstance(power, ast.Constant)):
+        if not (isinstance(node.op, ast.Pow) and isinstance(power, ast.Constant) and self._is_array(node.left)):
             return node
         x = node.left
         if power.value == 2 and isinstance(x, ast.Name):

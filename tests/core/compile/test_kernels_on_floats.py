@@ -172,3 +172,28 @@ def test_powers_on_floats_round_as_numpys_do(rng):
     for name in ("residual", "jacobian"):
         vec = getattr(k, name)(0.0, V, empty, k.prepare(empty), empty, N)
         assert np.array_equal(per_instance(k, name, V, empty, k.prepare(empty), empty), vec), name
+
+
+class TimeLaw(Component):
+    """e = exp(-t^2) + f (t + f)^2: a power of t alone is C's pow in the vectorised call too.
+
+    Ports: port (electrical).
+    """
+
+    ports = (Power("port"),)
+
+    def equations(self, s):
+        return [s.port.e - (sympy.exp(-s.t ** 2) + s.port.f * (s.t + s.port.f) ** 2)]
+
+
+def test_powers_of_time_alone_round_as_in_the_vectorised_call(rng):
+    """At times where C's pow(t, 2) and t * t differ in the last bit (about 1 in 1,000)."""
+    k = kernel_for(TimeLaw(), (1,))
+    empty = np.zeros((0, 1))
+    times = [t for t in rng.uniform(0.0, 3.0, 100_000).tolist() if t ** 2 != t * t][:30]
+    assert len(times) == 30
+    fn, _ = k.on_floats["residual"]
+    for t in times:
+        V = np.array([[0.0], [rng.uniform(-1.0, 1.0)]])
+        vec = k.residual(t, V, empty, k.prepare(empty), empty, 1)
+        assert fn(t, V[:, 0].tolist(), [], [], [], 1) == vec[:, 0].tolist(), t
