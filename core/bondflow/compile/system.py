@@ -51,7 +51,7 @@ class Group:
     def refresh(self) -> None:
         """Make PX again from P."""
         self.PX = self.kernel.prepare(self.P)
-        self._PXt = self.PX.T.tolist()
+        self._PXt: list[list[float]] | None = None  # (PX by instance, as floats: made when first used)
 
     def evaluate(self, name: str, t: float, V: np.ndarray, D: np.ndarray) -> np.ndarray:
         """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
@@ -61,6 +61,8 @@ class Group:
         last bits of the transcendental functions."""
         one = self.kernel.on_floats.get(name)
         if one is not None and self.N <= one[1]:
+            if self._PXt is None:
+                self._PXt = self.PX.T.tolist()
             try:
                 return np.array([one[0](t, v, d, p, m, 1) for v, d, p, m in
                                  zip(V.T.tolist(), D.T.tolist(), self._PXt, self.M.T.tolist())], dtype=float).T
