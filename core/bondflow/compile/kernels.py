@@ -36,6 +36,7 @@ from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
+import scipy.special
 import sympy
 from sympy.printing.numpy import NumPyPrinter
 
@@ -62,6 +63,13 @@ class _Printer(NumPyPrinter):
         # the derivative of a step, in a Jacobian: zero wherever it is defined, which is what the
         # Newton matrix can use (a switch's law e H(e) has the partial derivative H(e) there)
         return f"numpy.zeros_like({self._print(expr.args[0])})"
+
+    # (sympy's NumPy printer writes these through math, which takes no arrays)
+    def _print_erf(self, expr):
+        return f"scipy.special.erf({self._print(expr.args[0])})"
+
+    def _print_erfc(self, expr):
+        return f"scipy.special.erfc({self._print(expr.args[0])})"
 
 
 def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list[str]) -> str:
@@ -156,6 +164,7 @@ FLOAT_NUMPY = SimpleNamespace(
     less_equal=operator.le, equal=operator.eq, not_equal=operator.ne,
     logical_and=SimpleNamespace(reduce=all), logical_or=SimpleNamespace(reduce=any),
     logical_not=operator.not_, pi=math.pi, e=math.e, nan=math.nan, inf=math.inf)
+FLOAT_SCIPY = SimpleNamespace(special=SimpleNamespace(erf=math.erf, erfc=math.erfc))
 
 
 class _NumpyPowers(ast.NodeTransformer):
@@ -341,7 +350,8 @@ class Kernel:
         self._build()
 
     def _build(self) -> None:
-        namespace: dict[str, Any] = {"numpy": np, "functools": functools}  # (Min, Max print as functools.reduce)
+        # (Min, Max print as functools.reduce; erf, erfc as scipy.special's)
+        namespace: dict[str, Any] = {"numpy": np, "functools": functools, "scipy": scipy}
         exec(compile(self.source, f"<kernel {self.type_name}>", "exec"), namespace)
         self.residual: Callable[..., np.ndarray] = namespace["residual"]
         self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]
@@ -351,8 +361,10 @@ class Kernel:
         #: that is estimated to be faster than the vectorised call: :func:`_float_max_n`); empty where the
         #: source calls a numpy function that FLOAT_NUMPY lacks
         self.on_floats: dict[str, tuple[Callable[..., list[float]], int]] = {}
-        if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)):
-            floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "functools": functools, "_square": _square}
+        if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)) and \
+                set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= set(vars(FLOAT_SCIPY.special)):
+            floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "scipy": FLOAT_SCIPY, "functools": functools,
+                                      "_square": _square}
             exec(compile(_numpy_powers(ast.parse(self.source)), f"<kernel {self.type_name} on floats>", "exec"),
                  floats)  # noqa: S102
             for node in ast.parse(self.source).body:

@@ -19,7 +19,7 @@ class Everything(Component):
 
     Ports: port (electrical). Parameters: a, b. States: x.
     Equations: x' = f; e = a sin(x) cos(f) + tan(f/9) + atan2(f, a) + exp(-f^2) + log(1 + f^2)
-    + sqrt(1 + x^2) + tanh(f) + asinh(f) + |x| + Min(x, b) + Max(f, 0) + H(f) + sign(x)
+    + erf(f) + erfc(x) + sqrt(1 + x^2) + tanh(f) + asinh(f) + |x| + Min(x, b) + Max(f, 0) + H(f) + sign(x)
     + (1 + f^2)^1.5 + Piecewise(f^2 if x > 0 and f > 0, b otherwise) + pi E / b. One event: x - b.
     """
 
@@ -30,8 +30,9 @@ class Everything(Component):
     def equations(self, s):
         e, f, x = s.port.e, s.port.f, s.x
         law = (s.a * sympy.sin(x) * sympy.cos(f) + sympy.tan(f / 9) + sympy.atan2(f, s.a)
-               + sympy.exp(-f ** 2) + sympy.log(1 + f ** 2) + sympy.sqrt(1 + x ** 2) + sympy.tanh(f)
-               + sympy.asinh(f) + sympy.Abs(x) + sympy.Min(x, s.b) + sympy.Max(f, 0) + sympy.Heaviside(f) + sympy.sign(x)
+               + sympy.exp(-f ** 2) + sympy.log(1 + f ** 2) + sympy.erf(f) + sympy.erfc(x)
+               + sympy.sqrt(1 + x ** 2) + sympy.tanh(f) + sympy.asinh(f) + sympy.Abs(x) + sympy.Min(x, s.b)
+               + sympy.Max(f, 0) + sympy.Heaviside(f) + sympy.sign(x)
                + (1 + f ** 2) ** sympy.Rational(3, 2)
                + sympy.Piecewise((f ** 2, sympy.And(x > 0, f > 0)), (s.b, True)) + sympy.pi * sympy.E / s.b)
         return [s.der(x) - f, e - law]
@@ -47,6 +48,8 @@ def per_instance(k, name, V, D, P, M):
 
 
 def test_every_printed_function_on_floats_gives_numpys_values(rng):
+    """(erf and erfc: scipy.special's, vectorised; sympy's NumPy printer writes them through math,
+    which takes no arrays.)"""
     k = kernel_for(Everything(), (1,))
     assert set(k.on_floats) == {"residual", "jacobian", "events"}
     N = 40
