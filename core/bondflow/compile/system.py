@@ -57,8 +57,8 @@ class Group:
         """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
         unknowns V (m, N) and states' derivatives D (k, N): (outputs, N). Few instances are evaluated
         one at a time on Python floats (:attr:`Kernel.on_floats`: the beam element's residual at
-        N = 10, 245 -> 113 us), more with numpy on all at once; the values are the same but for the
-        last bits of the transcendental functions."""
+        N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values, but for the
+        last bit of a few functions whose numpy and math versions differ (tanh; erf, scipy's)."""
         one = self.kernel.on_floats.get(name)
         if one is not None and self.N <= one[1]:
             if self._PXt is None:
