@@ -365,11 +365,11 @@ class Kernel:
                 set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= set(vars(FLOAT_SCIPY.special)):
             floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "scipy": FLOAT_SCIPY, "functools": functools,
                                       "_square": _square}
-            exec(compile(_numpy_powers(ast.parse(self.source)), f"<kernel {self.type_name} on floats>", "exec"),
-                 floats)  # noqa: S102
-            for node in ast.parse(self.source).body:
-                if isinstance(node, ast.FunctionDef) and node.name != "derived":
-                    self.on_floats[node.name] = (floats[node.name], _float_max_n(node))
+            tree = ast.parse(self.source)
+            most = {f.name: _float_max_n(f) for f in tree.body  # (counted before the powers are rewritten)
+                    if isinstance(f, ast.FunctionDef) and f.name != "derived"}
+            exec(compile(_numpy_powers(tree), f"<kernel {self.type_name} on floats>", "exec"), floats)  # noqa: S102
+            self.on_floats = {name: (floats[name], n) for name, n in most.items()}
 
     def prepare(self, P: np.ndarray) -> np.ndarray:
         """The parameter array the other calls take: ``P`` (len(params), N) with the derived
