@@ -209,17 +209,16 @@ def _numpy_powers(tree: ast.Module) -> ast.Module:
     return ast.fix_missing_locations(_NumpyPowers().visit(tree))
 
 
-def _float_max_n(fn: ast.FunctionDef) -> int:
-    """The most instances for which evaluating a generated function one instance at a time on floats
-    is estimated to cost less than one vectorised numpy call. numpy costs about a fixed 1 us per
-    operation at small N, floats 0.03 us an operation per instance (plus 3 us a call, 1.2 us an
-    instance, converting); fitted to the kernels of the rotating beam (bondflow, Python 3.11, numpy 2:
-    a beam element's residual, 252 operations, 245 us vectorised at N = 10 against 113 us on floats;
-    a ground's, 1 operation, 2.7 against 4.4 us at N = 1)."""
+def _float_costs(fn: ast.FunctionDef) -> tuple[float, float]:
+    """Estimated cost [us] of a generated function vectorised with numpy (at small N, whatever N) and
+    on one instance's floats. numpy costs about 1 us an operation, floats 0.03 us an operation (plus
+    1.2 us an instance converting, and 3 us a call: :meth:`bondflow.compile.system.Group.evaluate`);
+    fitted to the kernels of the rotating beam (bondflow, Python 3.11, numpy 2: a beam element's
+    residual, 252 operations, 245 us vectorised at N = 10 against 113 us on floats; a ground's, 1
+    operation, 2.7 against 4.4 us at N = 1)."""
     ops = sum(isinstance(x, (ast.BinOp, ast.UnaryOp, ast.Call, ast.Compare)) for x in ast.walk(fn))
     assigns = sum(isinstance(x, ast.Assign) for x in ast.walk(fn))
-    vectorised = 1.5 + 0.95 * ops + 0.15 * assigns
-    return max(0, int((vectorised - 3.0) // (1.2 + 0.03 * ops + 0.01 * assigns)))
+    return 1.5 + 0.95 * ops + 0.15 * assigns, 1.2 + 0.03 * ops + 0.01 * assigns
 
 
 class Kernel:
@@ -240,8 +239,8 @@ class Kernel:
     (len(params) + n_derived, N), M (len(modes), N):
     ``residual(t, V, D, P, M, N)`` -> (n_eq, N); ``jacobian(...)`` ->
     (len(jac_y) + len(jac_yp), N); ``events(...)`` -> (n_events, N). ``on_floats[name]``: the same
-    calls on one instance, V, D, P, M lists of its values and N = 1, returning a list, with the most
-    instances for which that is estimated to be faster than the vectorised call.
+    calls on one instance, V, D, P, M lists of its values and N = 1, returning a list, with the
+    estimated costs of a vectorised call and of one instance on floats.
     """
 
     def __init__(self, proto: Component, sizes: tuple[int, ...]):
@@ -357,19 +356,19 @@ class Kernel:
         self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]
         self.events: Callable[..., np.ndarray] = namespace["events"]
         self._derived: Callable[..., np.ndarray] = namespace["derived"]
-        #: call name -> (the same source on one instance's Python floats, the most instances for which
-        #: that is estimated to be faster than the vectorised call: :func:`_float_max_n`); empty where the
-        #: source calls a numpy function that FLOAT_NUMPY lacks
-        self.on_floats: dict[str, tuple[Callable[..., list[float]], int]] = {}
+        #: call name -> (the same source on one instance's Python floats, the estimated cost [us] of a
+        #: vectorised call and of one instance on floats: :func:`_float_costs`); empty where the source
+        #: calls a numpy function that FLOAT_NUMPY lacks
+        self.on_floats: dict[str, tuple[Callable[..., list[float]], float, float]] = {}
         if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)) and \
                 set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= set(vars(FLOAT_SCIPY.special)):
             floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "scipy": FLOAT_SCIPY, "functools": functools,
                                       "_square": _square}
             tree = ast.parse(self.source)
-            most = {f.name: _float_max_n(f) for f in tree.body  # (counted before the powers are rewritten)
-                    if isinstance(f, ast.FunctionDef) and f.name != "derived"}
+            costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
+                     if isinstance(f, ast.FunctionDef) and f.name != "derived"}
             exec(compile(_numpy_powers(tree), f"<kernel {self.type_name} on floats>", "exec"), floats)  # noqa: S102
-            self.on_floats = {name: (floats[name], n) for name, n in most.items()}
+            self.on_floats = {name: (floats[name], *c) for name, c in costs.items()}
 
     def prepare(self, P: np.ndarray) -> np.ndarray:
         """The parameter array the other calls take: ``P`` (len(params), N) with the derived

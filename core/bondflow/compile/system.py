@@ -18,6 +18,17 @@ from ..dae import EventAction, KIND_NAMES
 from .kernels import Kernel
 
 
+#: Estimated fixed costs [us] (bondflow, Python 3.11, numpy 2): of one group's call on floats in
+#: :meth:`Group.evaluate` (converting to lists and back), and of the vectorised residual's gathers
+#: and junction product beyond its kernels' calls (a 6-unknown mass-spring-damper: 47 us vectorised,
+#: 16 us on floats).
+FLOAT_CALL_US = 3.0
+SYSTEM_VECTORISED_US = 20.0
+#: What an instance saves [us] when the whole residual runs on floats (one gather and one scatter for
+#: all instances) against its group's call on floats.
+FLOAT_INSTANCE_SAVED_US = 0.5
+
+
 @dataclass
 class Group:
     """All instances of one component type: the kernel and its index arrays.
@@ -60,7 +71,7 @@ class Group:
         N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values, but for the
         last bit of a few functions whose numpy and math versions differ (tanh; erf, scipy's)."""
         one = self.kernel.on_floats.get(name)
-        if one is not None and self.N <= one[1]:
+        if one is not None and FLOAT_CALL_US + self.N * one[2] < one[1]:
             if self._PXt is None:
                 self._PXt = self.PX.T.tolist()
             try:
@@ -212,9 +223,67 @@ class CompiledDAE:
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F(t, y, y'), shape (n,)."""
+        if self._float_plan() is not None:
+            return self._residual_on_floats(t, y, yp)
+        return self._residual_grouped(t, y, yp)
+
+    def _residual_grouped(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         F = np.empty(self.n)
         for g, (V, D) in zip(self.groups, self._locals(y, yp)):
             F[g.row0:g.row0 + g.kernel.n_eq * g.N] = g.evaluate("residual", t, V, D).ravel()
+        F[self.jrow0:] = self.A @ y
+        return F
+
+    def _float_plan(self) -> tuple[Any, ...] | None:
+        """How :meth:`residual` evaluates every instance on floats: the local unknowns of all instances
+        from one gather (instance-major indices and signs, for y and for y'), per group (the group, its
+        kernel's residual on floats, each instance's slices of those), and the rows of F the outputs
+        fill, in the same order. None where a kernel has no float code, or where the groups' own
+        calls (:meth:`Group.evaluate`, each vectorised or on floats) are estimated to cost less. Made
+        once."""
+        if "_plan" not in self.__dict__:
+            self._plan = None
+            grouped = alone = SYSTEM_VECTORISED_US
+            for g in self.groups:
+                one = g.kernel.on_floats.get("residual")
+                if one is None:
+                    return None
+                _, vectorised, per = one
+                grouped += min(vectorised, FLOAT_CALL_US + g.N * per)
+                alone += g.N * (per - FLOAT_INSTANCE_SAVED_US)
+            if alone >= grouped:
+                return None
+            iv, sv, idd, sd, rows, groups = [], [], [], [], [], []
+            nv = nd = 0
+            for g in self.groups:
+                slices = []
+                for j in range(g.N):
+                    iv.append(g.L[:, j]), sv.append(g.S[:, j]), idd.append(g.Ld[:, j]), sd.append(g.Sd[:, j])
+                    slices.append((nv, nv + g.L.shape[0], nd, nd + g.Ld.shape[0]))
+                    nv, nd = nv + g.L.shape[0], nd + g.Ld.shape[0]
+                    rows.append(g.row0 + np.arange(g.kernel.n_eq) * g.N + j)
+                groups.append((g, g.kernel.on_floats["residual"][0], slices))
+            cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dtype=dt)  # noqa: E731
+            self._plan = (cat(iv, np.int64), cat(sv, float), cat(idd, np.int64), cat(sd, float),
+                          cat(rows, np.int64), groups)
+        return self._plan
+
+    def _residual_on_floats(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        """:meth:`residual` with every instance on floats (the same values: the kernels' float code
+        rounds as numpy's); where math raises, the groups' own calls."""
+        iv, sv, idd, sd, rows, groups = self._plan
+        v, d = (y[iv] * sv).tolist(), (yp[idd] * sd).tolist()
+        out: list[float] = []
+        try:
+            for g, fn, slices in groups:
+                if g._PXt is None:
+                    g._PXt = g.PX.T.tolist()
+                for (a, b, c, e), p, m in zip(slices, g._PXt, g.M.T.tolist()):
+                    out += fn(t, v[a:b], d[c:e], p, m, 1)
+        except (ArithmeticError, ValueError, TypeError):
+            return self._residual_grouped(t, y, yp)  # (math's domain error or overflow, or a complex power)
+        F = np.empty(self.n)
+        F[rows] = out
         F[self.jrow0:] = self.A @ y
         return F
 

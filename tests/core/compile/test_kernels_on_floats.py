@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import sympy
 
-from bondflow import Component, Model, Param, Power, State
-from bondflow.compile.kernels import _float_max_n, kernel_for
-from bondflow.elements import SF
+from bondflow import Component, Model, Param, Power, State, Zero
+from bondflow.compile.kernels import _float_costs, kernel_for
+from bondflow.compile.system import FLOAT_CALL_US
+from bondflow.elements import R, SE, SF
 
 
 
@@ -42,7 +43,7 @@ class Everything(Component):
 
 
 def per_instance(k, name, V, D, P, M):
-    fn, _ = k.on_floats[name]
+    fn = k.on_floats[name][0]
     return np.array([fn(0.3, v, d, p, m, 1) for v, d, p, m in
                      zip(V.T.tolist(), D.T.tolist(), P.T.tolist(), M.T.tolist())]).T
 
@@ -117,39 +118,65 @@ def test_a_kernel_calling_a_function_without_a_float_version_stays_vectorised():
     assert r[0] == pytest.approx(-np.sin(V[1]) / V[1], rel=1e-15)
 
 
-def test_the_float_path_is_chosen_for_few_instances_of_costly_kernels_only():
+def test_the_cost_estimates_favour_floats_for_few_instances_of_costly_kernels():
     def fn(n_ops):
         body = " + ".join(f"v{i} * v{i}" for i in range(n_ops // 2 + 1))
         return ast.parse(f"def residual(t, V, D, P, M, N):\n    out = {body}\n").body[0]
 
-    assert _float_max_n(fn(0)) == 0  # one product: numpy's one call is as cheap as converting
-    assert _float_max_n(fn(250)) >= 20  # a beam element's size
-    assert _float_max_n(fn(50)) < _float_max_n(fn(250))
+    def most(n_ops):  # the most instances for which floats are estimated to be cheaper
+        vectorised, per = _float_costs(fn(n_ops))
+        return max(0, int((vectorised - FLOAT_CALL_US) // per))
+
+    assert most(0) == 0  # one product: numpy's one call is as cheap as converting
+    assert most(250) >= 20  # a beam element's size
+    assert most(50) < most(250)
 
 
 def test_models_evaluate_alike_with_and_without_the_float_path(rng):
-    """Two flow sources driving one Everything each (N = 2 of both): the same residual, Jacobian and
-    event functions with every kernel's float path removed."""
+    """Two flow sources driving one Everything each (N = 2 of both): the residual with every instance
+    on floats (the model's plan), with each group's own call, and vectorised (every kernel's float
+    code removed) are the same, as are the Jacobian and the event functions."""
     m = Model("m")
     for i in (1, 2):
         m.add(f"src{i}", SF(F=0.5 * i, domain="electrical"))
         m.add(f"load{i}", Everything())
         m.connect(m[f"src{i}"].port, m[f"load{i}"].port)
     dae = m.compile()
+    assert dae._float_plan() is not None
     g = dae.groups[[g.kernel.type_name for g in dae.groups].index("Everything")]
-    assert g.N == 2 and g.N <= g.kernel.on_floats["residual"][1]  # (the float path runs)
+    assert g.N == 2 and FLOAT_CALL_US + g.N * g.kernel.on_floats["residual"][2] < g.kernel.on_floats["residual"][1]
     y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
-    got = dae.residual(0.1, y, yp), dae.jacobian(0.1, y, yp, 3.0).toarray(), dae.events(0.1, y, yp)
+    planned = dae.residual(0.1, y, yp)
+    got = dae._residual_grouped(0.1, y, yp), dae.jacobian(0.1, y, yp, 3.0).toarray(), dae.events(0.1, y, yp)
     saved = [g.kernel.on_floats for g in dae.groups]
     try:
         for g in dae.groups:
             g.kernel.on_floats = {}
-        vec = dae.residual(0.1, y, yp), dae.jacobian(0.1, y, yp, 3.0).toarray(), dae.events(0.1, y, yp)
+        vec = dae._residual_grouped(0.1, y, yp), dae.jacobian(0.1, y, yp, 3.0).toarray(), dae.events(0.1, y, yp)
     finally:
         for g, s in zip(dae.groups, saved):
             g.kernel.on_floats = s
+    assert np.array_equal(planned, got[0])
     for a, b in zip(got, vec):
         assert a == pytest.approx(b, rel=4e-16, abs=4e-16)
+
+
+def test_many_instances_of_a_cheap_kernel_stay_vectorised(rng):
+    """300 resistors on one junction: numpy's one call per kernel beats 300 calls on floats."""
+    m = Model("m")
+    m.add("j", Zero())
+    m.add("src", SE(E=1.0, domain="electrical"))
+    m.connect(m.src.port, m.j)
+    for i in range(300):
+        m.add(f"r{i}", R(R=1.0 + i))
+        m.connect(m.j, m[f"r{i}"].port)
+    dae = m.compile()
+    assert dae._float_plan() is None
+    y = rng.normal(size=dae.n)
+    F = dae.residual(0.0, y, np.zeros(dae.n))
+    for i in (0, 150, 299):
+        (ie, se), (jf, sf) = dae.lookup(f"r{i}.port.e"), dae.lookup(f"r{i}.port.f")
+        assert se * y[ie] - (1.0 + i) * sf * y[jf] in F  # (the resistor's row: e - R f)
 
 
 class Powers(Component):
@@ -195,7 +222,7 @@ def test_powers_of_time_alone_round_as_in_the_vectorised_call(rng):
     empty = np.zeros((0, 1))
     times = [t for t in rng.uniform(0.0, 3.0, 100_000).tolist() if t ** 2 != t * t][:30]
     assert len(times) == 30
-    fn, _ = k.on_floats["residual"]
+    fn = k.on_floats["residual"][0]
     for t in times:
         V = np.array([[0.0], [rng.uniform(-1.0, 1.0)]])
         vec = k.residual(t, V, empty, k.prepare(empty), empty, 1)
