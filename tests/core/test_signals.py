@@ -9,10 +9,10 @@ from bondflow.signals import Ramp, Step
 from bondflow.solver import solve
 
 
-def test_step_is_located_and_the_rc_charges_after_it():
-    m = Model("rc")
+def stepped_rc() -> Model:
     from bondflow import One
 
+    m = Model("rc")
     j = m.add("j", One(domain="electrical"))
     m.add("src", MSE())
     m.add("drive", Step(height=2.0, t0=0.3))
@@ -22,12 +22,26 @@ def test_step_is_located_and_the_rc_charges_after_it():
     m.connect(m.src.port, j)
     m.connect(j, m.r.port)
     m.connect(j, m.c.port)
-    res = solve(m.compile(), 2.0, rtol=1e-9, atol=1e-12)
+    return m
+
+
+def test_step_is_located_and_the_rc_charges_after_it():
+    res = solve(stepped_rc().compile(), 2.0, rtol=1e-9, atol=1e-12)
     assert res.status == "success", res.message
     assert len(res.events) == 1 and res.events[0].t == pytest.approx(0.3, abs=1e-10)
     tau = 0.5
     v = np.where(res.t < 0.3, 0.0, 2.0 * (1 - np.exp(-(res.t - 0.3) / tau)))
     assert np.abs(res["c.port.e"] - v).max() < 1e-6
+
+
+def test_solving_the_same_model_again_gives_the_same_run():
+    """The step's mode is on when the first run ends; the second run starts off again, as the
+    model does (the solver puts the modes back as they were before a run)."""
+    dae = stepped_rc().compile()
+    first, second = (solve(dae, 2.0, rtol=1e-9, atol=1e-12) for _ in range(2))
+    assert len(second.events) == 1 and second.events[0].t == pytest.approx(0.3, abs=1e-10)
+    assert second.stats["steps"] == first.stats["steps"]
+    np.testing.assert_array_equal(second.y, first.y)
 
 
 def test_ramp_corner_is_an_event():

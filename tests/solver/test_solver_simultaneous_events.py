@@ -122,7 +122,7 @@ def test_function_brought_to_zero_by_an_action_and_departing_fires_in_the_cascad
     res = solve(dae, 1.0, rtol=1e-8, atol=1e-10, t_eval=[0.25, 1.0])
     assert res.status == "success", res.message
     assert [(round(e.t, 12), e.which) for e in res.events] == [(0.5, [0]), (0.5, [1])]
-    assert dae.m.tolist() == [1.0, 1.0]
+    assert res.modes.tolist() == [1.0, 1.0]
     assert res["x"][0] == 0.0 and res["x"][1] == pytest.approx(0.5, rel=1e-9)
 
 

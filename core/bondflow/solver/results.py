@@ -64,7 +64,8 @@ class Results:
     or "numpy"); ``events``: list
     of :class:`EventRecord`; ``initial``:
     list of :class:`InitRecord` (the start, then one per event restart);
-    ``exception``: the exception text if one ended the run.
+    ``exception``: the exception text if one ended the run; ``modes``: the
+    DAE's ``mode_state()`` where the run ended.
     ``result["a.b"]`` is the column (m,) of the variable named "a.b".
     """
 
@@ -85,6 +86,9 @@ class Results:
     #: name, y (m, n) -> column (m,) of a variable that is not a column of y (one the compiler
     #: eliminated by substitution: ReducedDAE.derive), or None
     derive: Callable[[str, np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+    #: the DAE's ``mode_state()`` where the run ended (the DAE itself is put back as it was before
+    #: the run), or None for a DAE without modes
+    modes: Any = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
@@ -258,7 +262,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     else "auto" for a model without event functions and False for one with.
 
     Never raises for a failing integration: the status and message of the
-    returned :class:`Results` say what happened. numpy's floating-point
+    returned :class:`Results` say what happened. The DAE's modes
+    (``mode_state``), which events switch during the run, are as they were
+    before it when it returns, so that solving again gives the same run. numpy's floating-point
     warnings (overflow, division by zero, invalid) are off during the run,
     callbacks included: a non-finite value is the solver's to handle.
     """
@@ -335,6 +341,8 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                          max(CHATTER_WINDOW * span, 1000 * root_tolerance(t_end, 0.0)))
     y = np.array(dae.y0, dtype=float)
     yp = np.array(dae.yp0, dtype=float)
+    modes_of = getattr(dae, "mode_state", None)
+    modes0 = modes_of() if modes_of is not None else None
     try:
         try:
             y, yp = do_init(t0, y, yp)
@@ -519,11 +527,15 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
         tt = solver.t if solver else t0
         message = f"at t = {tt:.10g}: {type(exc).__name__} raised: {exc}"
         exc_text = traceback.format_exc()
+    modes_end = None
+    if modes0 is not None:
+        modes_end = modes_of()
+        dae.set_mode_state(modes0)  # (so that the next run starts as this one did)
     if status == "success":
         message = f"reached t_end = {t_end:.10g}"
     tt, yy, yyp = out.arrays()
     res = Results(tt, yy, yyp, names, units, status, message, stats(), event_log, init_log, exc_text, dense,
-                  getattr(dae, "lookup", None), getattr(dae, "derive", None))
+                  getattr(dae, "lookup", None), getattr(dae, "derive", None), modes_end)
     return res
 
 
