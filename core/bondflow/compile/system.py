@@ -21,7 +21,7 @@ from .kernels import Kernel
 #: Estimated fixed costs [us] (bondflow, Python 3.11, numpy 2): of one group's call on floats in
 #: :meth:`Group.evaluate` (converting to lists and back), and of the vectorised residual's gathers
 #: and junction product beyond its kernels' calls (a 6-unknown mass-spring-damper: 47 us vectorised,
-#: 16 us on floats).
+#: 23 us on floats).
 FLOAT_CALL_US = 3.0
 SYSTEM_VECTORISED_US = 20.0
 #: What an instance saves [us] when the whole residual runs on floats (one gather and one scatter for
