@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -106,6 +107,11 @@ def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np
 
 
 
+def _array(a: Any) -> np.ndarray:
+    """A matrix as a dense float array (scipy.sparse or array-like)."""
+    return a.toarray() if sp.issparse(a) else np.asarray(a, dtype=float)
+
+
 def _project_dense(jd: np.ndarray, ja: np.ndarray, r: np.ndarray, wd: np.ndarray, wa: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
     """The step of phase A: min ||W_d dy_d|| subject to J_d dy_d + J_a dy_a = -r, dy_a unpenalised.
@@ -168,9 +174,17 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         rec.nre += 1
         return np.asarray(dae.residual(tt, yy, yyp), dtype=float)
 
-    def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+    # small systems work on dense arrays throughout (a scipy.sparse conversion, slice or product
+    # costs 20-100 us at any size: a re-initialisation after an event took ~5 ms at n = 9)
+    dense = n <= DENSE_MAX_N
+    pattern: list[Any] = [None]  # (dF/dy of the last jacs call as given: its stored entries)
+
+    def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[Any, Any]:
         rec.nje += 1
         jy, jyp = dae.jacobians(t, yy, yyp)
+        pattern[0] = jy
+        if dense:
+            return _array(jy), _array(jyp)
         return sp.csc_matrix(jy), sp.csc_matrix(jyp)
 
     # ---- phase A: project the differential variables onto g = 0, F_alg = 0 ----
@@ -196,7 +210,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             # conditioned where a KKT matrix with W^2 in it is not
             try:
                 if nd + na <= LSTSQ_DENSE_MAX:
-                    dyd, dya = _project_dense(jd.toarray(), ja.toarray(), r, wd, wa)
+                    dyd, dya = _project_dense(_array(jd), _array(ja), r, wd, wa)
                 else:
                     m_s = sp.hstack([jd @ sp.diags(1.0 / wd), ja @ sp.diags(ALG_FREEDOM / wa)], format="csc")
                     z = spla.lsqr(m_s, -r, atol=1e-14, btol=1e-14, iter_lim=10 * m_s.shape[1])[0]
@@ -219,7 +233,9 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # is an unknown of the differentiated constraints, like y' of the
     # differential variables.
     if len(crow):
-        jy0 = sp.csr_matrix(jacs(y, yp)[0][crow])
+        jacs(y, yp)
+        # (the stored entries, as the pattern: a partial derivative that happens to be 0 here counts)
+        jy0 = sp.csr_matrix(pattern[0])[crow]
         in_con = np.zeros(n, dtype=bool)
         in_con[jy0.indices] = True
         bvar = avar[in_con[avar]]
@@ -257,9 +273,8 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             break  # consistent as given (a model at rest): no Newton step to take
         # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
         # linear in y' and taken as independent of y (quasi-Newton there).
-        if n <= DENSE_MAX_N:
-            # small systems: dense arrays (scipy sparse slicing costs ~50 us a call)
-            jyd, jypd = jy.toarray(), jyp.toarray()
+        if dense:
+            jyd, jypd = jy, jyp
             mat = np.empty((n, nd + ny))
             mat[:, :nd] = np.where(is_c[:, None], jyd[:, ypcols], jypd[:, ypcols])
             mat[:, nd:] = jyd[:, ycols]
@@ -322,7 +337,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             fa = res(t, y, yp)
             fat = (res(t + dt, y, yp)[arow] - fa[arow]) / dt
             jy, _ = jacs(y, yp)
-            jya = jy.toarray()[arow] if n <= DENSE_MAX_N else jy[arow]
+            jya = jy[arow]
             ja = jya[:, avar]
             rhs = -(fat + jya[:, dvar] @ yp[dvar] + jya[:, ivar] @ yp[ivar])
             ypa = _lin_solve(ja, rhs)
