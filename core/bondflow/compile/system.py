@@ -62,7 +62,14 @@ class Group:
     def refresh(self) -> None:
         """Make PX again from P."""
         self.PX = self.kernel.prepare(self.P)
-        self._PXt: list[list[float]] | None = None  # (PX by instance, as floats: made when first used)
+        self._PXt: list[list[float]] | None = None
+
+    @property
+    def PXt(self) -> list[list[float]]:
+        """PX by instance, as lists of floats (made when first asked for; a large group never is)."""
+        if self._PXt is None:
+            self._PXt = self.PX.T.tolist()
+        return self._PXt
 
     def evaluate(self, name: str, t: float, V: np.ndarray, D: np.ndarray) -> np.ndarray:
         """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
@@ -72,11 +79,9 @@ class Group:
         last bit of a few functions whose numpy and math versions differ (tanh; erf, scipy's)."""
         one = self.kernel.on_floats.get(name)
         if one is not None and FLOAT_CALL_US + self.N * one[2] < one[1]:
-            if self._PXt is None:
-                self._PXt = self.PX.T.tolist()
             try:
                 return np.array([one[0](t, v, d, p, m, 1) for v, d, p, m in
-                                 zip(V.T.tolist(), D.T.tolist(), self._PXt, self.M.T.tolist())], dtype=float).T
+                                 zip(V.T.tolist(), D.T.tolist(), self.PXt, self.M.T.tolist())], dtype=float).T
             except (ArithmeticError, ValueError, TypeError):
                 pass  # (math's domain error or overflow, or a complex power: numpy gives inf or nan)
         return getattr(self.kernel, name)(t, V, D, self.PX, self.M, self.N)
@@ -276,9 +281,7 @@ class CompiledDAE:
         out: list[float] = []
         try:
             for g, fn, slices in groups:
-                if g._PXt is None:
-                    g._PXt = g.PX.T.tolist()
-                for (a, b, c, e), p, m in zip(slices, g._PXt, g.M.T.tolist()):
+                for (a, b, c, e), p, m in zip(slices, g.PXt, g.M.T.tolist()):
                     out += fn(t, v[a:b], d[c:e], p, m, 1)
         except (ArithmeticError, ValueError, TypeError):
             return self._residual_grouped(t, y, yp)  # (math's domain error or overflow, or a complex power)

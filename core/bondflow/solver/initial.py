@@ -177,12 +177,10 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # small systems work on dense arrays throughout (a scipy.sparse conversion, slice or product
     # costs 20-100 us at any size: a re-initialisation after an event took ~5 ms at n = 9)
     dense = n <= DENSE_MAX_N
-    pattern: list[Any] = [None]  # (dF/dy of the last jacs call as given: its stored entries)
 
     def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[Any, Any]:
         rec.nje += 1
         jy, jyp = dae.jacobians(t, yy, yyp)
-        pattern[0] = jy
         if dense:
             return _array(jy), _array(jyp)
         return sp.csc_matrix(jy), sp.csc_matrix(jyp)
@@ -233,9 +231,9 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # is an unknown of the differentiated constraints, like y' of the
     # differential variables.
     if len(crow):
-        jacs(y, yp)
-        # (the stored entries, as the pattern: a partial derivative that happens to be 0 here counts)
-        jy0 = sp.csr_matrix(pattern[0])[crow]
+        # the stored entries, as the pattern (a partial derivative that happens to be 0 here counts)
+        rec.nje += 1
+        jy0 = sp.csr_matrix(dae.jacobians(t, y, yp)[0])[crow]
         in_con = np.zeros(n, dtype=bool)
         in_con[jy0.indices] = True
         bvar = avar[in_con[avar]]
@@ -274,10 +272,9 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
         # linear in y' and taken as independent of y (quasi-Newton there).
         if dense:
-            jyd, jypd = jy, jyp
             mat = np.empty((n, nd + ny))
-            mat[:, :nd] = np.where(is_c[:, None], jyd[:, ypcols], jypd[:, ypcols])
-            mat[:, nd:] = jyd[:, ycols]
+            mat[:, :nd] = np.where(is_c[:, None], jy[:, ypcols], jyp[:, ypcols])
+            mat[:, nd:] = jy[:, ycols]
             mat[is_c, nd:] = 0.0
         else:
             m_d = pn @ jyp[:, ypcols] + pc @ jy[:, ypcols]
