@@ -15,6 +15,7 @@ import scipy.sparse as sp
 
 from ..components import Component, EventContext, ModelError, did_you_mean
 from ..dae import EventAction, KIND_NAMES
+from .flat import FLOAT_ERRORS, as_matrix, flat_function
 from .kernels import Kernel
 
 
@@ -27,6 +28,9 @@ SYSTEM_VECTORISED_US = 20.0
 #: What an instance saves [us] when the whole residual runs on floats (one gather and one scatter for
 #: all instances) against its group's call on floats.
 FLOAT_INSTANCE_SAVED_US = 0.5
+#: Up to this many unknowns the dense iteration matrix is generated code too (the solver's dense LU
+#: goes up to bondflow.solver.linear.DENSE_MAX_N = 150 unknowns).
+FLAT_MATRIX_MAX_N = 150
 
 
 @dataclass
@@ -228,9 +232,24 @@ class CompiledDAE:
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F(t, y, y'), shape (n,)."""
-        if self._float_plan() is not None:
-            return self._residual_on_floats(t, y, yp)
+        fn = self._flat("residual")
+        if fn is not None:
+            try:
+                return np.array(fn(t, y.tolist(), yp.tolist()), dtype=float)
+            except FLOAT_ERRORS:
+                pass
         return self._residual_grouped(t, y, yp)
+
+    def residual_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
+        """F(t, y, y') on lists of n floats (DAE protocol item 12): the generated float code where
+        :meth:`_on_floats`, else :meth:`residual` on arrays made from the lists."""
+        fn = self._flat("residual")
+        if fn is not None:
+            try:
+                return fn(t, y, yp)
+            except FLOAT_ERRORS:
+                pass
+        return self._residual_grouped(t, np.array(y, dtype=float), np.array(yp, dtype=float)).tolist()
 
     def _residual_grouped(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         F = np.empty(self.n)
@@ -239,56 +258,33 @@ class CompiledDAE:
         F[self.jrow0:] = self.A @ y
         return F
 
-    def _float_plan(self) -> tuple[Any, ...] | None:
-        """How :meth:`residual` evaluates every instance on floats: the local unknowns of all instances
-        from one gather (instance-major indices and signs, for y and for y'), per group (the group, its
-        kernel's residual on floats, each instance's slices of those), and the rows of F the outputs
-        fill, in the same order. None where a kernel has no float code, or where the groups' own
-        calls (:meth:`Group.evaluate`, each vectorised or on floats) are estimated to cost less. Made
+    def _on_floats(self) -> bool:
+        """Whether the residual, the event functions and the dense iteration matrix are evaluated by
+        generated straight-line code on floats (:mod:`bondflow.compile.flat`), every instance one call
+        of its kernel's float code, rather than group by group (:meth:`Group.evaluate`, each vectorised
+        or on floats): where every kernel has float code and the estimated costs favour it. Decided
         once."""
-        if "_plan" not in self.__dict__:
-            self._plan = None
+        if "_floats" not in self.__dict__:
             grouped = alone = SYSTEM_VECTORISED_US
+            ok = True
             for g in self.groups:
                 one = g.kernel.on_floats.get("residual")
                 if one is None:
-                    return None
+                    ok = False
+                    break
                 _, vectorised, per = one
                 grouped += min(vectorised, FLOAT_CALL_US + g.N * per)
                 alone += g.N * (per - FLOAT_INSTANCE_SAVED_US)
-            if alone >= grouped:
-                return None
-            iv, sv, idd, sd, rows, groups = [], [], [], [], [], []
-            nv = nd = 0
-            for g in self.groups:
-                slices = []
-                for j in range(g.N):
-                    iv.append(g.L[:, j]), sv.append(g.S[:, j]), idd.append(g.Ld[:, j]), sd.append(g.Sd[:, j])
-                    slices.append((nv, nv + g.L.shape[0], nd, nd + g.Ld.shape[0]))
-                    nv, nd = nv + g.L.shape[0], nd + g.Ld.shape[0]
-                    rows.append(g.row0 + np.arange(g.kernel.n_eq) * g.N + j)
-                groups.append((g, g.kernel.on_floats["residual"][0], slices))
-            cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dtype=dt)  # noqa: E731
-            self._plan = (cat(iv, np.int64), cat(sv, float), cat(idd, np.int64), cat(sd, float),
-                          cat(rows, np.int64), groups)
-        return self._plan
+            self._floats = ok and alone < grouped
+        return self._floats
 
-    def _residual_on_floats(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """:meth:`residual` with every instance on floats (the same values: the kernels' float code
-        rounds as numpy's); where math raises, the groups' own calls."""
-        iv, sv, idd, sd, rows, groups = self._plan
-        v, d = (y[iv] * sv).tolist(), (yp[idd] * sd).tolist()
-        out: list[float] = []
-        try:
-            for g, fn, slices in groups:
-                for (a, b, c, e), p, m in zip(slices, g.PXt, g.M.T.tolist()):
-                    out += fn(t, v[a:b], d[c:e], p, m, 1)
-        except (ArithmeticError, ValueError, TypeError):
-            return self._residual_grouped(t, y, yp)  # (math's domain error or overflow, or a complex power)
-        F = np.empty(self.n)
-        F[rows] = out
-        F[self.jrow0:] = self.A @ y
-        return F
+    def _flat(self, what: str) -> Any:
+        """The generated function ``what`` ("residual", "events", "matrix") where :meth:`_on_floats`,
+        else None; made when first asked for."""
+        fns = self.__dict__.setdefault("_flat_fns", {})
+        if what not in fns:
+            fns[what] = flat_function(self, what) if self._on_floats() else None
+        return fns[what]
 
     def _jac_values(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vy, vp = [], []
@@ -320,8 +316,14 @@ class CompiledDAE:
         """dF/dy + c dF/dy' as a dense (n, n) Fortran-ordered array, the kernels' values scattered
         straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
         ``jacobian(t, y, yp, c).toarray()``, duplicates summed in the same order."""
-        vy, vp = self._jac_values(t, y, yp)
         n = self.n
+        fn = self._flat("matrix") if n <= FLAT_MATRIX_MAX_N else None
+        if fn is not None:
+            try:
+                return as_matrix(fn, fn(t, y.tolist(), yp.tolist(), c), n)
+            except FLOAT_ERRORS:
+                pass
+        vy, vp = self._jac_values(t, y, yp)
         flat = self.__dict__.get("_dense_flat")
         if flat is None:
             (ry, cy), (rp, cp) = self.coo_patterns()
@@ -329,6 +331,12 @@ class CompiledDAE:
         return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
 
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        fn = self._flat("events") if self.n_events else None
+        if fn is not None:
+            try:
+                return np.array(fn(t, y.tolist(), yp.tolist()), dtype=float)
+            except FLOAT_ERRORS:
+                pass
         out = [g.evaluate("events", t, *self._local(g, y, yp)).ravel()
                for g in self.groups if g.kernel.n_events]
         return np.concatenate(out) if out else np.zeros(0)
@@ -479,4 +487,5 @@ class CompiledDAE:
         state["_alias"] = self.alias
         state["_names"], state["_units"] = self.names, self.units
         state["_alias_builder"] = state["_resolver"] = state["_names_of"] = None
+        state.pop("_flat_fns", None)  # (generated code: made again when asked for)
         return state

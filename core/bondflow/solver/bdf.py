@@ -70,6 +70,9 @@ GROW_MAX, SHRINK_MIN, SHRINK_MAX = 2.0, 0.5, 0.9
 NEWTON_I2_SCALE = True
 I2_RELAX_STEPS = 20
 UROUND = float(np.finfo(float).eps)
+#: Dense output at up to this many times per call computes its coefficients on Python floats
+#: (bondflow: a point at a time is the usual call, from output times or root finding)
+INTERPOLATE_FLOATS_MAX = 8
 #: ``error_filter="auto"``: the filter is switched on for the rest of the run once the moving share of
 #: accepted steps that failed their error test first (weight AUTO_FILTER_GAIN for the newest step: a
 #: window of about ten steps) exceeds AUTO_FILTER_RATE after AUTO_FILTER_AFTER steps (bondflow). That
@@ -345,25 +348,48 @@ class BDF:
         ts = np.atleast_1d(np.asarray(ts, dtype=float))
         m = ts.shape[0]
         kk = self.kold
-        dt = ts - self.t
-        c = np.ones(m)
-        d = np.zeros(m)
-        cs = np.zeros((m, kk + 1))
-        ds = np.zeros((m, kk + 1))
-        cs[:, 0] = 1.0
-        if kk > 0:
-            psi = self.psi
-            gam = dt / psi[0]
-            for j in range(1, kk + 1):
-                d = d * gam + c / psi[j - 1]
-                c = c * gam
-                gam = (dt + psi[j - 1]) / psi[j]
-                cs[:, j] = c
-                ds[:, j] = d
-        ph = self.phi[: kk + 1]
+        psi = self.psi
+        if m <= INTERPOLATE_FLOATS_MAX:
+            # the coefficients on floats: the same operations as the arrays' below, a few us less a point
+            crows, drows = [], []
+            for tt in ts.tolist():
+                dt = tt - self.t
+                c, d = 1.0, 0.0
+                crow, drow = [1.0], [0.0]
+                if kk > 0:
+                    gam = dt / psi[0]
+                    for j in range(1, kk + 1):
+                        d = d * gam + c / psi[j - 1]
+                        c = c * gam
+                        gam = (dt + psi[j - 1]) / psi[j]
+                        crow.append(c)
+                        drow.append(d)
+                crows.append(crow)
+                drows.append(drow)
+            cs, ds = np.array(crows), np.array(drows)
+        else:
+            dt = ts - self.t
+            c = np.ones(m)
+            d = np.zeros(m)
+            cs = np.zeros((m, kk + 1))
+            ds = np.zeros((m, kk + 1))
+            cs[:, 0] = 1.0
+            if kk > 0:
+                gam = dt / psi[0]
+                for j in range(1, kk + 1):
+                    d = d * gam + c / psi[j - 1]
+                    c = c * gam
+                    gam = (dt + psi[j - 1]) / psi[j]
+                    cs[:, j] = c
+                    ds[:, j] = d
+        ph = self._v_history(kk)
         if self._small:
             return cs @ ph, ds @ ph
         return np.einsum("mj,ji->mi", cs, ph), np.einsum("mj,ji->mi", ds, ph)
+
+    def _v_history(self, k: int) -> np.ndarray:
+        """phi_0 .. phi_k, (k + 1, n) (a view)."""
+        return self.phi[: k + 1]
 
     # --- one step ---------------------------------------------------------------
     def step(self) -> int:

@@ -231,6 +231,9 @@ class _Unrolled(BDF):
         self._ze = [0.0] * self.n
         return math.sqrt(sum(a * b * (a * b) for a, b in zip(self._ypl, self._iwl)) / self.n)
 
+    def _v_history(self, k: int) -> np.ndarray:
+        return np.array(self._p[: k + 1])
+
     def _v_set_history(self, rows: np.ndarray) -> None:
         for j, r in enumerate(np.asarray(rows, dtype=float)):
             self._p[j] = r.tolist()

@@ -142,7 +142,7 @@ def test_models_evaluate_alike_with_and_without_the_float_path(rng):
         m.add(f"load{i}", Everything())
         m.connect(m[f"src{i}"].port, m[f"load{i}"].port)
     dae = m.compile()
-    assert dae._float_plan() is not None
+    assert dae._on_floats()
     g = dae.groups[[g.kernel.type_name for g in dae.groups].index("Everything")]
     assert g.N == 2 and FLOAT_CALL_US + g.N * g.kernel.on_floats["residual"][2] < g.kernel.on_floats["residual"][1]
     y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
@@ -171,7 +171,7 @@ def test_many_instances_of_a_cheap_kernel_stay_vectorised(rng):
         m.add(f"r{i}", R(R=1.0 + i))
         m.connect(m.j, m[f"r{i}"].port)
     dae = m.compile()
-    assert dae._float_plan() is None
+    assert not dae._on_floats()
     y = rng.normal(size=dae.n)
     F = dae.residual(0.0, y, np.zeros(dae.n))
     for i in (0, 150, 299):

@@ -1,0 +1,171 @@
+"""A small compiled model as straight-line Python on floats: its residual, its event functions and its
+dense iteration matrix, one generated function each.
+
+A :class:`~bondflow.compile.system.CompiledDAE` evaluates each component type's kernel over index
+arrays. For the few instances of most mechatronic models, numpy's fixed cost of about 1 us a call
+dominates, and gathering the local unknowns, scattering the outputs and the junction product cost
+more than the kernels themselves (a 6-unknown mass-spring-damper: 25 us a residual). The functions
+here name every instance's local unknowns as list items (``[y[3], -y[4]]``), call its kernel's float
+code (:attr:`bondflow.compile.kernels.Kernel.on_floats`) and write out the junction balances and the
+matrix entries as sums, in the order numpy sums them, so that they give the same bits as the
+vectorised calls.
+
+Parameters and modes are read from the groups at every call (``Group.PXt``, ``Group.M``): a changed
+parameter or a switched mode needs no new code. Where math raises (a domain error or an overflow,
+where numpy gives inf or nan), the caller evaluates with numpy instead.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Callable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .system import CompiledDAE, Group
+
+#: The errors on which a caller falls back to numpy (math's domain error or overflow, a complex power).
+FLOAT_ERRORS = (ArithmeticError, ValueError, TypeError)
+
+
+def _signed(s: float, x: str) -> str:
+    """s * x, written as numpy's product rounds (a sign is exact)."""
+    return x if s == 1 else f"-{x}" if s == -1 else f"{x} * {float(s)!r}"
+
+
+def _term(s: float, x: str) -> str:
+    """'+ s * x' as a term of a sum (a - b is a + (-b) bit for bit)."""
+    return f"+ {x}" if s == 1 else f"- {x}" if s == -1 else f"+ {x} * {float(s)!r}"
+
+
+def _call(gi: int, g: Group, j: int, call: str) -> str:
+    """The call of group gi's kernel on floats for its instance j."""
+    v = ", ".join(_signed(g.S[a, j], f"y[{g.L[a, j]}]") for a in range(g.L.shape[0]))
+    d = ", ".join(_signed(g.Sd[a, j], f"yp[{g.Ld[a, j]}]") for a in range(g.Ld.shape[0]))
+    m = f"m{gi}[{j}]" if g.M.shape[0] else "_NONE"
+    return f"{call}{gi}(t, [{v}], [{d}], p{gi}[{j}], {m}, 1)"
+
+
+def _reads(gi: int, g: Group) -> list[str]:
+    """The group's parameters and modes by instance, read at the call."""
+    out = [f"    p{gi} = G{gi}.PXt"]
+    if g.M.shape[0]:
+        out.append(f"    m{gi} = G{gi}.M.T.tolist()")
+    return out
+
+
+def _outputs(name: str, count: int) -> str:
+    return "".join(f"{name}_{e}, " for e in range(count))
+
+
+def residual_source(dae: CompiledDAE) -> str:
+    """``residual(t, y, yp)`` -> F as a list (n,), from y, yp lists (n,)."""
+    rows: list[str | None] = [None] * dae.n
+    lines = ["def residual(t, y, yp):"]
+    for gi, g in enumerate(dae.groups):
+        lines += _reads(gi, g)
+        k = g.kernel
+        for j in range(g.N if k.n_eq else 0):
+            lines.append(f"    {_outputs(f'r{gi}_{j}', k.n_eq)}= {_call(gi, g, j, 'res')}")
+            for i in range(k.n_eq):
+                rows[g.row0 + i * g.N + j] = f"r{gi}_{j}_{i}"
+    A = dae.A.tocsr()
+    for r in range(A.shape[0]):
+        # scipy's product sums each row from 0.0 in the stored order
+        terms = " ".join(_term(a, f"y[{c}]") for a, c in zip(A.data[A.indptr[r]:A.indptr[r + 1]],
+                                                              A.indices[A.indptr[r]:A.indptr[r + 1]]))
+        rows[dae.jrow0 + r] = f"0.0 {terms}"
+    if any(r is None for r in rows):
+        raise ValueError("internal: the groups and junctions do not cover every row")
+    lines.append("    return [" + ", ".join(rows) + "]")  # type: ignore[arg-type]
+    return "\n".join(lines) + "\n"
+
+
+def events_source(dae: CompiledDAE) -> str:
+    """``events(t, y, yp)`` -> the event functions as a list (n_events,)."""
+    out: list[str | None] = [None] * dae.n_events
+    lines = ["def events(t, y, yp):"]
+    for gi, g in enumerate(dae.groups):
+        k = g.kernel
+        if not k.n_events:
+            continue
+        lines += _reads(gi, g)
+        for j in range(g.N):
+            lines.append(f"    {_outputs(f'g{gi}_{j}', k.n_events)}= {_call(gi, g, j, 'ev')}")
+            for i in range(k.n_events):
+                out[g.ev0 + i * g.N + j] = f"g{gi}_{j}_{i}"
+    lines.append("    return [" + ", ".join(out) + "]")  # type: ignore[arg-type]
+    return "\n".join(lines) + "\n"
+
+
+def matrix_source(dae: CompiledDAE) -> tuple[str, np.ndarray]:
+    """``matrix(t, y, yp, c)`` -> the entries of dF/dy + c dF/dy' that can be nonzero, as a list, and
+    their column-major positions in the (n, n) matrix (ascending). Each entry sums its
+    terms from 0.0 in the order of :meth:`CompiledDAE.iteration_matrix_dense` (every dF/dy value, the
+    junctions' coefficients, then c times every dF/dy' value), as its bincount does."""
+    n = dae.n
+    terms: dict[int, list[str]] = {}
+    lines = ["def matrix(t, y, yp, c):"]
+    names: list[list[list[str]]] = []
+    for gi, g in enumerate(dae.groups):
+        k = g.kernel
+        nj = len(k.jac_y) + len(k.jac_yp)
+        names.append([[f"j{gi}_{j}_{e}" for e in range(nj)] for j in range(g.N)])
+        if not nj:
+            continue
+        lines += _reads(gi, g)
+        for j in range(g.N):
+            lines.append(f"    {_outputs(f'j{gi}_{j}', nj)}= {_call(gi, g, j, 'jac')}")
+    for gi, g in enumerate(dae.groups):
+        for e, (i, a) in enumerate(g.kernel.jac_y):
+            for j in range(g.N):
+                pos = int(g.L[a, j]) * n + g.row0 + i * g.N + j
+                terms.setdefault(pos, []).append(_term(g.S[a, j], names[gi][j][e]))
+    A = dae.A.tocoo()
+    for r, col, a in zip(A.row, A.col, A.data):
+        terms.setdefault(int(col) * n + dae.jrow0 + int(r), []).append(f"+ {float(a)!r}")
+    for gi, g in enumerate(dae.groups):
+        ny = len(g.kernel.jac_y)
+        for e, (i, a) in enumerate(g.kernel.jac_yp):
+            for j in range(g.N):
+                pos = int(g.L[a, j]) * n + g.row0 + i * g.N + j
+                x = names[gi][j][ny + e]
+                s = g.S[a, j]
+                # c * (x * s): c * (-x) is -(c * x) bit for bit
+                terms.setdefault(pos, []).append(f"+ c * {x}" if s == 1 else f"- c * {x}" if s == -1
+                                                 else f"+ c * ({x} * {float(s)!r})")
+    lines.append("    return [" + ", ".join("0.0 " + " ".join(terms[pos]) for pos in sorted(terms)) + "]")
+    return "\n".join(lines) + "\n", np.array(sorted(terms), dtype=np.int64)
+
+
+_SOURCES = {"residual": (residual_source, "res", "residual"), "events": (events_source, "ev", "events"),
+            "matrix": (matrix_source, "jac", "jacobian")}
+
+
+def flat_function(dae: CompiledDAE, what: str) -> Callable[..., list[float]] | None:
+    """The generated ``what`` ("residual", "events" or "matrix") of dae, or None where a kernel it
+    calls has no float code."""
+    make, prefix, call = _SOURCES[what]
+    env: dict[str, Any] = {"_NONE": []}
+    for gi, g in enumerate(dae.groups):
+        if what == "events" and not g.kernel.n_events:
+            continue
+        one = g.kernel.on_floats.get(call)
+        if one is None:
+            return None
+        env[f"{prefix}{gi}"], env[f"G{gi}"] = one[0], g
+    source = make(dae)
+    if what == "matrix":
+        source, env["positions"] = source
+    exec(compile(source, f"<bondflow flat {what} n={dae.n}>", "exec"), env)  # noqa: S102 - generated here
+    fn = env[what]
+    if what == "matrix":
+        fn.positions = env["positions"]
+    return fn
+
+
+def as_matrix(fn: Any, values: list[float], n: int) -> np.ndarray:
+    """The entries ``values`` of the generated ``matrix`` fn as a Fortran-ordered (n, n) array."""
+    out = np.zeros(n * n)
+    out[fn.positions] = values
+    return out.reshape((n, n), order="F")
