@@ -17,9 +17,14 @@ where numpy gives inf or nan), the caller evaluates with numpy instead.
 
 from __future__ import annotations
 
+import ast
+import copy
+import functools
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
+
+from .kernels import FLOAT_NUMPY, FLOAT_SCIPY, _square
 
 if TYPE_CHECKING:
     from .system import CompiledDAE, Group
@@ -46,6 +51,74 @@ def _call(gi: int, g: Group, j: int, call: str) -> str:
     return f"{call}{gi}(t, [{v}], [{d}], p{gi}[{j}], {m}, 1)"
 
 
+class _Rename(ast.NodeTransformer):
+    """An instance's copy of a kernel's expressions: its locals suffixed, N = 1, numpy.f -> _np_f."""
+
+    def __init__(self, local: set[str], suffix: str):
+        self.local, self.suffix = local, suffix
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id in self.local:
+            return ast.Name(node.id + self.suffix, node.ctx)
+        if node.id == "N":
+            return ast.Constant(1)
+        return node
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        if isinstance(node.value, ast.Name) and node.value.id == "numpy":
+            return ast.Name(f"_np_{node.attr}", ast.Load())
+        return self.generic_visit(node)
+
+
+def _inline(fn: ast.FunctionDef, gi: int, g: Group, j: int, out: str) -> list[str] | None:
+    """The statements of a kernel's float function ``fn`` for instance j of group gi, its output i
+    assigned to ``{out}_{i}``; None where the function is not of the form the kernel printer writes
+    (loads of V, D, P, M items, assignments, ``out = numpy.empty(...)``, ``out[i] = ...``, return)."""
+    suffix = f"_{gi}_{j}"
+    local = {t.id for st in fn.body if isinstance(st, ast.Assign) for t in st.targets if isinstance(t, ast.Name)}
+    local.discard("out")
+    rename = _Rename(local, suffix)
+    lines = []
+    for st in fn.body:
+        if isinstance(st, ast.Return):
+            continue
+        if not (isinstance(st, ast.Assign) and len(st.targets) == 1):
+            return None
+        target, value = st.targets[0], st.value
+        if isinstance(target, ast.Name) and target.id == "out":
+            continue  # (numpy.empty: the outputs are names)
+        if isinstance(target, ast.Subscript):
+            if not (isinstance(target.value, ast.Name) and target.value.id == "out"
+                    and isinstance(target.slice, ast.Constant)):
+                return None
+            lines.append(f"    {out}_{target.slice.value} = {ast.unparse(rename.visit(copy.deepcopy(value)))}")
+            continue
+        if not isinstance(target, ast.Name):
+            return None
+        name = target.id + suffix
+        if isinstance(value, ast.Subscript) and isinstance(value.value, ast.Name) and \
+                value.value.id in ("V", "D", "P", "M") and isinstance(value.slice, ast.Constant):
+            a = value.slice.value
+            arr = value.value.id
+            src = (_signed(g.S[a, j], f"y[{g.L[a, j]}]") if arr == "V" else
+                   _signed(g.Sd[a, j], f"yp[{g.Ld[a, j]}]") if arr == "D" else
+                   f"p{gi}[{j}][{a}]" if arr == "P" else f"m{gi}[{j}][{a}]")
+            lines.append(f"    {name} = {src}")
+            continue
+        lines.append(f"    {name} = {ast.unparse(rename.visit(copy.deepcopy(value)))}")
+    return lines
+
+
+def _instance(gi: int, g: Group, j: int, call: str, prefix: str, out: str, count: int) -> list[str]:
+    """Instance j of group gi: its kernel's call written out (or, where it cannot be, called), its
+    outputs assigned to ``{out}_{i}`` for i < count."""
+    fn = g.kernel.float_defs.get(call)
+    lines = _inline(fn, gi, g, j, out) if fn is not None else None
+    if lines is None:
+        lines = [f"    {_outputs(out, count)}= {_call(gi, g, j, prefix)}"]
+    return lines
+
+
 def _reads(gi: int, g: Group) -> list[str]:
     """The group's parameters and modes by instance, read at the call."""
     out = [f"    p{gi} = G{gi}.PXt"]
@@ -66,7 +139,7 @@ def residual_source(dae: CompiledDAE) -> str:
         lines += _reads(gi, g)
         k = g.kernel
         for j in range(g.N if k.n_eq else 0):
-            lines.append(f"    {_outputs(f'r{gi}_{j}', k.n_eq)}= {_call(gi, g, j, 'res')}")
+            lines += _instance(gi, g, j, "residual", "res", f"r{gi}_{j}", k.n_eq)
             for i in range(k.n_eq):
                 rows[g.row0 + i * g.N + j] = f"r{gi}_{j}_{i}"
     A = dae.A.tocsr()
@@ -91,7 +164,7 @@ def events_source(dae: CompiledDAE) -> str:
             continue
         lines += _reads(gi, g)
         for j in range(g.N):
-            lines.append(f"    {_outputs(f'g{gi}_{j}', k.n_events)}= {_call(gi, g, j, 'ev')}")
+            lines += _instance(gi, g, j, "events", "ev", f"g{gi}_{j}", k.n_events)
             for i in range(k.n_events):
                 out[g.ev0 + i * g.N + j] = f"g{gi}_{j}_{i}"
     lines.append("    return [" + ", ".join(out) + "]")  # type: ignore[arg-type]
@@ -115,7 +188,7 @@ def matrix_source(dae: CompiledDAE) -> tuple[str, np.ndarray]:
             continue
         lines += _reads(gi, g)
         for j in range(g.N):
-            lines.append(f"    {_outputs(f'j{gi}_{j}', nj)}= {_call(gi, g, j, 'jac')}")
+            lines += _instance(gi, g, j, "jacobian", "jac", f"j{gi}_{j}", nj)
     for gi, g in enumerate(dae.groups):
         for e, (i, a) in enumerate(g.kernel.jac_y):
             for j in range(g.N):
@@ -146,7 +219,8 @@ def flat_function(dae: CompiledDAE, what: str) -> Callable[..., list[float]] | N
     """The generated ``what`` ("residual", "events" or "matrix") of dae, or None where a kernel it
     calls has no float code."""
     make, prefix, call = _SOURCES[what]
-    env: dict[str, Any] = {"_NONE": []}
+    env: dict[str, Any] = {"_NONE": [], "functools": functools, "scipy": FLOAT_SCIPY, "_square": _square,
+                           **{f"_np_{k}": v for k, v in vars(FLOAT_NUMPY).items()}}
     for gi, g in enumerate(dae.groups):
         if what == "events" and not g.kernel.n_events:
             continue

@@ -360,6 +360,7 @@ class Kernel:
         #: vectorised call and of one instance on floats: :func:`_float_costs`); empty where the source
         #: calls a numpy function that FLOAT_NUMPY lacks
         self.on_floats: dict[str, tuple[Callable[..., list[float]], float, float]] = {}
+        self.float_defs: dict[str, ast.FunctionDef] = {}
         if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)) and \
                 set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= set(vars(FLOAT_SCIPY.special)):
             floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "scipy": FLOAT_SCIPY, "functools": functools,
@@ -367,8 +368,12 @@ class Kernel:
             tree = ast.parse(self.source)
             costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
                      if isinstance(f, ast.FunctionDef) and f.name != "derived"}
-            exec(compile(_numpy_powers(tree), f"<kernel {self.type_name} on floats>", "exec"), floats)  # noqa: S102
+            tree = _numpy_powers(tree)
+            exec(compile(tree, f"<kernel {self.type_name} on floats>", "exec"), floats)  # noqa: S102
             self.on_floats = {name: (floats[name], *c) for name, c in costs.items()}
+            #: the float code's functions as syntax trees (what :mod:`bondflow.compile.flat` writes out
+            #: instance by instance)
+            self.float_defs = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name in costs}
 
     def prepare(self, P: np.ndarray) -> np.ndarray:
         """The parameter array the other calls take: ``P`` (len(params), N) with the derived
@@ -387,7 +392,7 @@ class Kernel:
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        for k in ("residual", "jacobian", "events", "_derived", "_symbolic", "on_floats"):
+        for k in ("residual", "jacobian", "events", "_derived", "_symbolic", "on_floats", "float_defs"):
             state.pop(k, None)
         return state
 

@@ -140,3 +140,23 @@ def test_where_math_raises_the_vectorised_call_answers(flow):
         lst = dae.residual_floats(0.0, y.tolist(), [0.0] * dae.n)
     assert np.array_equal(F, np.array(lst), equal_nan=True)
     assert np.isnan(F).any() == (flow < 0)
+
+
+def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng):
+    """The kernel printer's form is copied instance by instance (no calls); a float function of
+    another form (here with an if) is called instead, with the same values."""
+    import ast
+
+    dae = drive_train().compile()
+    assert "res" not in "".join(ln.split("=")[-1] for ln in residual_source(dae).splitlines()[1:])
+    g = dae.groups[[g.kernel.type_name for g in dae.groups].index("R")]
+    y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
+    F = dae.residual(0.4, y, yp)
+    tree = g.kernel.float_defs["residual"]
+    odd = ast.parse(ast.unparse(tree))
+    odd.body[0].body.insert(0, ast.parse("if N != 1:\n    raise ValueError").body[0])
+    g.kernel.float_defs = {**g.kernel.float_defs, "residual": odd.body[0]}
+    src = residual_source(dae)
+    assert src.count("res") == g.N + 1  # (the def line's name, and one call per resistor)
+    dae._flat_fns = {}
+    np.testing.assert_array_equal(dae.residual(0.4, y, yp), F)
