@@ -41,8 +41,10 @@ less. What a solver may rely on:
 11. Optional, for a solver's dense LU of small systems (each saves the
    ~40 us a scipy.sparse matrix costs to build): ``iteration_matrix_dense(t,
    y, yp, c)``, dF/dy + c dF/dy' as a fresh dense (n, n) array (compiled
-   models), or ``jacobians_dense(t, y, yp)``, (dF/dy, dF/dy') as fresh dense
-   (n, n) arrays (the reference problems); each equal to its CSC counterpart.
+   models), and/or ``jacobians_dense(t, y, yp)``, (dF/dy, dF/dy') as fresh
+   dense (n, n) arrays (the reference problems and compiled models; the
+   error filter and the consistent initialisation use them); each equal to
+   its CSC counterpart.
 12. Optional, for the solver's generated stepper of small systems
    (:mod:`bondflow.solver.unrolled`, whose state is Python floats):
    ``residual_floats(t, y, yp)`` with t a float and y, yp lists of n floats

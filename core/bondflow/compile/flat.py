@@ -171,14 +171,12 @@ def events_source(dae: CompiledDAE) -> str:
     return "\n".join(lines) + "\n"
 
 
-def matrix_source(dae: CompiledDAE) -> tuple[str, np.ndarray]:
-    """``matrix(t, y, yp, c)`` -> the entries of dF/dy + c dF/dy' that can be nonzero, as a list, and
-    their column-major positions in the (n, n) matrix (ascending). Each entry sums its
-    terms from 0.0 in the order of :meth:`CompiledDAE.iteration_matrix_dense` (every dF/dy value, the
-    junctions' coefficients, then c times every dF/dy' value), as its bincount does."""
+def _jacobian_terms(dae: CompiledDAE) -> tuple[list[str], dict[int, list[str]], dict[int, list[tuple[float, str]]]]:
+    """Every instance's partial derivatives written out (the statements), and the terms of each
+    column-major position (n * n) of dF/dy (signed, the junctions' coefficients after the kernels'
+    values) and of dF/dy' ((sign, name)), in the order of the compiled model's value arrays."""
     n = dae.n
-    terms: dict[int, list[str]] = {}
-    lines = ["def matrix(t, y, yp, c):"]
+    lines: list[str] = []
     names: list[list[list[str]]] = []
     for gi, g in enumerate(dae.groups):
         k = g.kernel
@@ -189,35 +187,66 @@ def matrix_source(dae: CompiledDAE) -> tuple[str, np.ndarray]:
         lines += _reads(gi, g)
         for j in range(g.N):
             lines += _instance(gi, g, j, "jacobian", "jac", f"j{gi}_{j}", nj)
+    ty: dict[int, list[str]] = {}
+    tp: dict[int, list[tuple[float, str]]] = {}
     for gi, g in enumerate(dae.groups):
         for e, (i, a) in enumerate(g.kernel.jac_y):
             for j in range(g.N):
-                pos = int(g.L[a, j]) * n + g.row0 + i * g.N + j
-                terms.setdefault(pos, []).append(_term(g.S[a, j], names[gi][j][e]))
+                ty.setdefault(int(g.L[a, j]) * n + g.row0 + i * g.N + j, []).append(_term(g.S[a, j], names[gi][j][e]))
     A = dae.A.tocoo()
     for r, col, a in zip(A.row, A.col, A.data):
-        terms.setdefault(int(col) * n + dae.jrow0 + int(r), []).append(f"+ {float(a)!r}")
+        ty.setdefault(int(col) * n + dae.jrow0 + int(r), []).append(f"+ {float(a)!r}")
     for gi, g in enumerate(dae.groups):
         ny = len(g.kernel.jac_y)
         for e, (i, a) in enumerate(g.kernel.jac_yp):
             for j in range(g.N):
-                pos = int(g.L[a, j]) * n + g.row0 + i * g.N + j
-                x = names[gi][j][ny + e]
-                s = g.S[a, j]
-                # c * (x * s): c * (-x) is -(c * x) bit for bit
-                terms.setdefault(pos, []).append(f"+ c * {x}" if s == 1 else f"- c * {x}" if s == -1
-                                                 else f"+ c * ({x} * {float(s)!r})")
-    lines.append("    return [" + ", ".join("0.0 " + " ".join(terms[pos]) for pos in sorted(terms)) + "]")
-    return "\n".join(lines) + "\n", np.array(sorted(terms), dtype=np.int64)
+                tp.setdefault(int(g.L[a, j]) * n + g.row0 + i * g.N + j, []).append((g.S[a, j], names[gi][j][ny + e]))
+    return lines, ty, tp
+
+
+def _sum(terms: list[str]) -> str:
+    """A sum from 0.0, as numpy's bincount adds (0.0 + -0.0 is 0.0)."""
+    return "0.0 " + " ".join(terms)
+
+
+def matrix_source(dae: CompiledDAE) -> tuple[str, np.ndarray]:
+    """``matrix(t, y, yp, c)`` -> the entries of dF/dy + c dF/dy' that can be nonzero, as a list, and
+    their column-major positions in the (n, n) matrix (ascending). Each entry sums its terms from 0.0
+    in the order of :meth:`CompiledDAE.iteration_matrix_dense` (every dF/dy value, the junctions'
+    coefficients, then c times every dF/dy' value), as its bincount does."""
+    lines, ty, tp = _jacobian_terms(dae)
+    terms = {pos: list(v) for pos, v in ty.items()}
+    for pos, v in tp.items():
+        # c * (x * s): c * (-x) is -(c * x) bit for bit
+        terms.setdefault(pos, []).extend(f"+ c * {x}" if s == 1 else f"- c * {x}" if s == -1
+                                         else f"+ c * ({x} * {float(s)!r})" for s, x in v)
+    order = sorted(terms)
+    body = ["def matrix(t, y, yp, c):", *lines, "    return [" + ", ".join(_sum(terms[p]) for p in order) + "]"]
+    return "\n".join(body) + "\n", np.array(order, dtype=np.int64)
+
+
+def jacobians_source(dae: CompiledDAE) -> tuple[str, tuple[np.ndarray, np.ndarray]]:
+    """``jacobians(t, y, yp)`` -> (the entries of dF/dy, those of dF/dy') that can be nonzero, as
+    lists, and their row-major positions (ascending); each summed as the CSC Jacobians'
+    duplicates are (:class:`bondflow.compile.system.Pattern`)."""
+    lines, ty, tp = _jacobian_terms(dae)
+    n = dae.n
+    row_major = lambda p: (p % n) * n + p // n  # noqa: E731
+    oy, op = sorted(ty, key=row_major), sorted(tp, key=row_major)
+    ys = ", ".join(_sum(ty[p]) for p in oy)
+    ps = ", ".join(_sum([_term(s, x) for s, x in tp[p]]) for p in op)
+    body = ["def jacobians(t, y, yp):", *lines, f"    return [{ys}], [{ps}]"]
+    return "\n".join(body) + "\n", (np.array([row_major(p) for p in oy], dtype=np.int64),
+                                     np.array([row_major(p) for p in op], dtype=np.int64))
 
 
 _SOURCES = {"residual": (residual_source, "res", "residual"), "events": (events_source, "ev", "events"),
-            "matrix": (matrix_source, "jac", "jacobian")}
+            "matrix": (matrix_source, "jac", "jacobian"), "jacobians": (jacobians_source, "jac", "jacobian")}
 
 
 def flat_function(dae: CompiledDAE, what: str) -> Callable[..., list[float]] | None:
-    """The generated ``what`` ("residual", "events" or "matrix") of dae, or None where a kernel it
-    calls has no float code."""
+    """The generated ``what`` ("residual", "events", "matrix" or "jacobians") of dae, or None where a
+    kernel it calls has no float code."""
     make, prefix, call = _SOURCES[what]
     env: dict[str, Any] = {"_NONE": [], "functools": functools, "scipy": FLOAT_SCIPY, "_square": _square,
                            **{f"_np_{k}": v for k, v in vars(FLOAT_NUMPY).items()}}
@@ -229,17 +258,18 @@ def flat_function(dae: CompiledDAE, what: str) -> Callable[..., list[float]] | N
             return None
         env[f"{prefix}{gi}"], env[f"G{gi}"] = one[0], g
     source = make(dae)
-    if what == "matrix":
+    if what in ("matrix", "jacobians"):
         source, env["positions"] = source
     exec(compile(source, f"<bondflow flat {what} n={dae.n}>", "exec"), env)  # noqa: S102 - generated here
     fn = env[what]
-    if what == "matrix":
+    if what in ("matrix", "jacobians"):
         fn.positions = env["positions"]
     return fn
 
 
-def as_matrix(fn: Any, values: list[float], n: int) -> np.ndarray:
-    """The entries ``values`` of the generated ``matrix`` fn as a Fortran-ordered (n, n) array."""
+def as_matrix(positions: np.ndarray, values: list[float], n: int, order: str = "F") -> np.ndarray:
+    """Entries at ``positions`` (column-major for order "F", row-major for "C") as an (n, n) array
+    of that order."""
     out = np.zeros(n * n)
-    out[fn.positions] = values
-    return out.reshape((n, n), order="F")
+    out[positions] = values
+    return out.reshape((n, n), order=order)

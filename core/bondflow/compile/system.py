@@ -279,7 +279,7 @@ class CompiledDAE:
         return self._floats
 
     def _flat(self, what: str) -> Any:
-        """The generated function ``what`` ("residual", "events", "matrix") where :meth:`_on_floats`,
+        """The generated function ``what`` ("residual", "events", "matrix", "jacobians") where :meth:`_on_floats`,
         else None; made when first asked for."""
         fns = self.__dict__.setdefault("_flat_fns", {})
         if what not in fns:
@@ -312,6 +312,20 @@ class CompiledDAE:
             self._pat_iter = Pattern(self.n, np.concatenate([ry, rp]), np.concatenate([cy, cp]))
         return self._pat_iter.matrix(np.concatenate([vy, c * vp]))
 
+    def jacobians_dense(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dF/dy, dF/dy') as dense (n, n) arrays (for small systems: the solver's error filter and
+        consistent initialisation); equal to ``jacobians(t, y, yp)`` as arrays (``toarray()``)."""
+        n = self.n
+        fn = self._flat("jacobians") if n <= FLAT_MATRIX_MAX_N else None
+        if fn is not None:
+            try:
+                vy, vp = fn(t, y.tolist(), yp.tolist())
+                return as_matrix(fn.positions[0], vy, n, "C"), as_matrix(fn.positions[1], vp, n, "C")
+            except FLOAT_ERRORS:
+                pass
+        jy, jyp = self.jacobians(t, y, yp)
+        return jy.toarray(), jyp.toarray()
+
     def iteration_matrix_dense(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
         """dF/dy + c dF/dy' as a dense (n, n) Fortran-ordered array, the kernels' values scattered
         straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
@@ -320,7 +334,7 @@ class CompiledDAE:
         fn = self._flat("matrix") if n <= FLAT_MATRIX_MAX_N else None
         if fn is not None:
             try:
-                return as_matrix(fn, fn(t, y.tolist(), yp.tolist(), c), n)
+                return as_matrix(fn.positions, fn(t, y.tolist(), yp.tolist(), c), n)
             except FLOAT_ERRORS:
                 pass
         vy, vp = self._jac_values(t, y, yp)

@@ -178,8 +178,12 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # costs 20-100 us at any size: a re-initialisation after an event took ~5 ms at n = 9)
     dense = n <= DENSE_MAX_N
 
+    dense_jacobians = getattr(dae, "jacobians_dense", None) if dense else None  # (DAE protocol item 11)
+
     def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[Any, Any]:
         rec.nje += 1
+        if dense_jacobians is not None:
+            return dense_jacobians(t, yy, yyp)
         jy, jyp = dae.jacobians(t, yy, yyp)
         if dense:
             return _array(jy), _array(jyp)

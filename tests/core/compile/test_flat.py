@@ -160,3 +160,15 @@ def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng):
     assert src.count("res") == g.N + 1  # (the def line's name, and one call per resistor)
     dae._flat_fns = {}
     np.testing.assert_array_equal(dae.residual(0.4, y, yp), F)
+
+
+def test_the_dense_jacobians_are_the_sparse_ones(rng):
+    dae = drive_train().compile()
+    assert dae._flat("jacobians") is not None
+    y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
+    for dense, sparse in zip(dae.jacobians_dense(0.4, y, yp), dae.jacobians(0.4, y, yp)):
+        assert dense.flags.c_contiguous
+        np.testing.assert_array_equal(dense, sparse.toarray())
+    dae._flat_fns = {"jacobians": None}
+    for dense, sparse in zip(dae.jacobians_dense(0.4, y, yp), dae.jacobians(0.4, y, yp)):
+        np.testing.assert_array_equal(dense, sparse.toarray())
