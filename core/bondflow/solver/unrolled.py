@@ -28,8 +28,10 @@ from .bdf import BDF, MAX_ORDER
 #: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code (bondflow,
 #: a step against the numpy stepper's at rtol 1e-6, same rules, the residual on floats where the
 #: problem offers it: Robertson n = 3 0.45x, pendulum n = 5 0.52x, transistor n = 8 0.80x, car axis
-#: n = 12 0.70x; the slider crank, n = 24, 1.00x).
-UNROLLED_MAX_N = 12
+#: n = 12 0.70x; the slider crank, n = 24, 1.00x; compiled RLC ladders, whose residual is generated
+#: float code: n = 14 0.78x, 21 0.89x, 28 0.98x, 35 1.14x; the half-wave rectifier scene, n = 14,
+#: 0.86x, the stick-slip belt, n = 13, 0.90x).
+UNROLLED_MAX_N = 20
 
 #: Up to this many unknowns the LU's substitutions are written out too; above, LAPACK's getrs
 #: solves on an array made from the residual (bondflow, a step with getrs against written-out
