@@ -79,3 +79,21 @@ def test_a_function_numpy_cannot_evaluate_is_named_with_its_component():
     with pytest.raises(ModelError, match=r"Unprintable: its equations .*use zeta, which bondflow cannot "
                                          r"evaluate with numpy"):
         kernel_for(Unprintable(), (1,))
+
+
+class Floored(Component):
+    """e = floor(f): a law sympy cannot differentiate in closed form.
+
+    Ports: port (electrical).
+    """
+
+    ports = (Power("port"),)
+
+    def equations(self, s):
+        return [s.port.e - sympy.floor(s.port.f)]
+
+
+def test_a_law_without_a_closed_form_derivative_names_the_function_and_the_variable():
+    with pytest.raises(ModelError, match=r"Floored: the derivative of floor\(port\.f\) with respect to port\.f, "
+                                         r"which the iteration matrix needs, has no closed form"):
+        kernel_for(Floored(), (1,))
