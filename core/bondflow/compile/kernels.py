@@ -301,17 +301,6 @@ class Kernel:
                     jyp.append((i, self.state_local[k]))
                     jexprs.append(d)
         self.jac_y, self.jac_yp = tuple(jy), tuple(jyp)
-        for d in jexprs:
-            left = sorted(d.atoms(sympy.Derivative), key=str)
-            if left:  # (sympy leaves a function it cannot differentiate as Derivative(f(x), x))
-                shown = {sym: sympy.Symbol(lv.name) for sym, lv in zip(s.local, self.local)}
-                shown.update({dv: sympy.Symbol(f"der({lv.name})") for dv, lv in
-                              zip(s.derivatives, (self.local[i] for i in self.state_local))})
-                f, x = (e.xreplace(shown) for e in (left[0].expr, left[0].variables[0]))
-                raise ModelError(f"{self.type_name}: the derivative of {f} with respect to {x}, which the "
-                                 f"iteration matrix needs, has no closed form; "
-                                 f"write the law with differentiable functions (exp, log, sqrt, sin, atan2, tanh, "
-                                 f"Abs, Min, Max, Heaviside, Piecewise, ...), a step as a mode switched by an event")
         # every Jacobian entry a function of the parameters only (no unknowns, t or modes): the residual
         # is affine in (y, y') with a constant Jacobian, and Newton with an iteration matrix at the
         # current c is exact in one iteration
@@ -354,6 +343,16 @@ class Kernel:
                            + gen("events", body[ne + nj:]) + gen("derived", qexprs))
         except NotImplementedError as exc:  # (sympy's PrintMethodNotImplementedError)
             what = str(exc).split("\n")[0].rsplit(": ", 1)[-1]
+            left = sorted(set().union(*(d.atoms(sympy.Derivative) for d in jexprs)), key=str)
+            if "Derivative" in what and left:  # (a function sympy cannot differentiate: Derivative(f(x), x))
+                shown = {sym: sympy.Symbol(lv.name) for sym, lv in zip(s.local, self.local)}
+                shown.update({dv: sympy.Symbol(f"der({lv.name})") for dv, lv in
+                              zip(s.derivatives, (self.local[i] for i in self.state_local))})
+                f, x = (e.xreplace(shown) for e in (left[0].expr, left[0].variables[0]))
+                raise ModelError(f"{self.type_name}: the derivative of {f} with respect to {x}, which the "
+                                 f"iteration matrix needs, has no closed form; write the law with differentiable "
+                                 f"functions (exp, log, sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, "
+                                 f"Piecewise, ...), a step as a mode switched by an event") from exc
             raise ModelError(f"{self.type_name}: its equations (or their derivatives) use {what}, which bondflow "
                              f"cannot evaluate with numpy; write the law with functions numpy has (exp, log, "
                              f"sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, Piecewise, ...)") from exc
