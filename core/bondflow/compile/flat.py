@@ -51,15 +51,19 @@ def _call(gi: int, g: Group, j: int, call: str) -> str:
     return f"{call}{gi}(t, [{v}], [{d}], p{gi}[{j}], {m}, 1)"
 
 
-class _Rename(ast.NodeTransformer):
-    """An instance's copy of a kernel's expressions: its locals suffixed, N = 1, numpy.f -> _np_f."""
+#: What stands for an instance's suffix in a kernel's template (no printed name contains it)
+_MARK = "__i"
 
-    def __init__(self, local: set[str], suffix: str):
-        self.local, self.suffix = local, suffix
+
+class _Rename(ast.NodeTransformer):
+    """A kernel function's statements as a template: its locals marked, N = 1, numpy.f -> _np_f."""
+
+    def __init__(self, local: set[str]):
+        self.local = local
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
         if node.id in self.local:
-            return ast.Name(node.id + self.suffix, node.ctx)
+            return ast.Name(node.id + _MARK, node.ctx)
         if node.id == "N":
             return ast.Constant(1)
         return node
@@ -70,15 +74,19 @@ class _Rename(ast.NodeTransformer):
         return self.generic_visit(node)
 
 
-def _inline(fn: ast.FunctionDef, gi: int, g: Group, j: int, out: str) -> list[str] | None:
-    """The statements of a kernel's float function ``fn`` for instance j of group gi, its output i
-    assigned to ``{out}_{i}``; None where the function is not of the form the kernel printer writes
-    (loads of V, D, P, M items, assignments, ``out = numpy.empty(...)``, ``out[i] = ...``, return)."""
-    suffix = f"_{gi}_{j}"
+#: a template's items: ("load", name, array, index) of a V, D, P or M item; ("out", i, expr);
+#: ("set", name, expr), names and expressions with _MARK for the instance's suffix
+_Item = tuple[str, Any, Any, Any]
+
+
+def _template(fn: ast.FunctionDef) -> list[_Item] | None:
+    """A kernel float function's statements as a template for its instances; None where the
+    function is not of the form the kernel printer writes (loads of V, D, P, M items, assignments,
+    ``out = numpy.empty(...)``, ``out[i] = ...``, return)."""
     local = {t.id for st in fn.body if isinstance(st, ast.Assign) for t in st.targets if isinstance(t, ast.Name)}
     local.discard("out")
-    rename = _Rename(local, suffix)
-    lines = []
+    rename = _Rename(local)
+    items: list[_Item] = []
     for st in fn.body:
         if isinstance(st, ast.Return):
             continue
@@ -91,32 +99,44 @@ def _inline(fn: ast.FunctionDef, gi: int, g: Group, j: int, out: str) -> list[st
             if not (isinstance(target.value, ast.Name) and target.value.id == "out"
                     and isinstance(target.slice, ast.Constant)):
                 return None
-            lines.append(f"    {out}_{target.slice.value} = {ast.unparse(rename.visit(copy.deepcopy(value)))}")
+            items.append(("out", target.slice.value, ast.unparse(rename.visit(copy.deepcopy(value))), None))
             continue
         if not isinstance(target, ast.Name):
             return None
-        name = target.id + suffix
         if isinstance(value, ast.Subscript) and isinstance(value.value, ast.Name) and \
                 value.value.id in ("V", "D", "P", "M") and isinstance(value.slice, ast.Constant):
-            a = value.slice.value
-            arr = value.value.id
-            src = (_signed(g.S[a, j], f"y[{g.L[a, j]}]") if arr == "V" else
-                   _signed(g.Sd[a, j], f"yp[{g.Ld[a, j]}]") if arr == "D" else
-                   f"p{gi}[{j}][{a}]" if arr == "P" else f"m{gi}[{j}][{a}]")
-            lines.append(f"    {name} = {src}")
+            items.append(("load", target.id + _MARK, value.value.id, value.slice.value))
             continue
-        lines.append(f"    {name} = {ast.unparse(rename.visit(copy.deepcopy(value)))}")
+        items.append(("set", target.id + _MARK, ast.unparse(rename.visit(copy.deepcopy(value))), None))
+    return items
+
+
+def _instance(gi: int, g: Group, j: int, template: list[_Item] | None, prefix: str, out: str,
+              count: int) -> list[str]:
+    """Instance j of group gi: its kernel's float function written out from its template (or, where
+    there is none, called), its outputs assigned to ``{out}_{i}`` for i < count."""
+    if template is None:
+        return [f"    {_outputs(out, count)}= {_call(gi, g, j, prefix)}"]
+    suffix = f"_{gi}_{j}"
+    lines = []
+    for kind, a, b, c in template:
+        if kind == "load":
+            src = (_signed(g.S[c, j], f"y[{g.L[c, j]}]") if b == "V" else
+                   _signed(g.Sd[c, j], f"yp[{g.Ld[c, j]}]") if b == "D" else
+                   f"p{gi}[{j}][{c}]" if b == "P" else f"m{gi}[{j}][{c}]")
+            lines.append(f"    {a.replace(_MARK, suffix)} = {src}")
+        elif kind == "out":
+            lines.append(f"    {out}_{a} = {b.replace(_MARK, suffix)}")
+        else:
+            lines.append(f"    {a.replace(_MARK, suffix)} = {b.replace(_MARK, suffix)}")
     return lines
 
 
-def _instance(gi: int, g: Group, j: int, call: str, prefix: str, out: str, count: int) -> list[str]:
-    """Instance j of group gi: its kernel's call written out (or, where it cannot be, called), its
-    outputs assigned to ``{out}_{i}`` for i < count."""
+def _instances(gi: int, g: Group, call: str, prefix: str, out: str, count: int) -> list[str]:
+    """Every instance of group gi (``{out}`` with {j} for the instance)."""
     fn = g.kernel.float_defs.get(call)
-    lines = _inline(fn, gi, g, j, out) if fn is not None else None
-    if lines is None:
-        lines = [f"    {_outputs(out, count)}= {_call(gi, g, j, prefix)}"]
-    return lines
+    template = _template(fn) if fn is not None else None
+    return [ln for j in range(g.N) for ln in _instance(gi, g, j, template, prefix, out.format(j=j), count)]
 
 
 def _reads(gi: int, g: Group) -> list[str]:
@@ -138,8 +158,10 @@ def residual_source(dae: CompiledDAE) -> str:
     for gi, g in enumerate(dae.groups):
         lines += _reads(gi, g)
         k = g.kernel
-        for j in range(g.N if k.n_eq else 0):
-            lines += _instance(gi, g, j, "residual", "res", f"r{gi}_{j}", k.n_eq)
+        if not k.n_eq:
+            continue
+        lines += _instances(gi, g, "residual", "res", f"r{gi}_{{j}}", k.n_eq)
+        for j in range(g.N):
             for i in range(k.n_eq):
                 rows[g.row0 + i * g.N + j] = f"r{gi}_{j}_{i}"
     A = dae.A.tocsr()
@@ -163,8 +185,8 @@ def events_source(dae: CompiledDAE) -> str:
         if not k.n_events:
             continue
         lines += _reads(gi, g)
+        lines += _instances(gi, g, "events", "ev", f"g{gi}_{{j}}", k.n_events)
         for j in range(g.N):
-            lines += _instance(gi, g, j, "events", "ev", f"g{gi}_{j}", k.n_events)
             for i in range(k.n_events):
                 out[g.ev0 + i * g.N + j] = f"g{gi}_{j}_{i}"
     lines.append("    return [" + ", ".join(out) + "]")  # type: ignore[arg-type]
@@ -185,8 +207,7 @@ def _jacobian_terms(dae: CompiledDAE) -> tuple[list[str], dict[int, list[str]], 
         if not nj:
             continue
         lines += _reads(gi, g)
-        for j in range(g.N):
-            lines += _instance(gi, g, j, "jacobian", "jac", f"j{gi}_{j}", nj)
+        lines += _instances(gi, g, "jacobian", "jac", f"j{gi}_{{j}}", nj)
     ty: dict[int, list[str]] = {}
     tp: dict[int, list[tuple[float, str]]] = {}
     for gi, g in enumerate(dae.groups):
