@@ -18,9 +18,12 @@ and the partial file.
 from __future__ import annotations
 
 import ast
+import contextlib
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +37,25 @@ from .schema import SceneError, SceneSpec
 
 FLUSH_ROWS = 2000
 FLUSH_SECONDS = 0.5
+
+
+@contextlib.contextmanager
+def _interrupt_after() -> Any:
+    """A Ctrl-C (SIGINT) during the block is raised as KeyboardInterrupt when it ends, so that a flush
+    writes a block to every file or to none (a SIGINT in the middle of one left the CSV 2,000 rows
+    short of the .npz). Only in the main thread, where Python delivers signals."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+    caught: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        if caught:
+            raise KeyboardInterrupt
 _NPY_HEADER = 128  # bytes, including the magic string: room for any shape
 
 
@@ -146,6 +168,10 @@ class Recorder:
     def flush(self) -> None:
         if not self._t:
             return
+        with _interrupt_after():
+            self._flush()
+
+    def _flush(self) -> None:
         t = np.array(self._t)
         rows = np.array(self._rows).reshape(len(t), len(self.plan.needed))
         self._t, self._rows = [], []

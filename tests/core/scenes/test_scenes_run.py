@@ -207,3 +207,33 @@ def test_an_internal_error_is_reported_without_a_traceback(write, capsys, monkey
     assert main(["check", str(write(RC, "rc.toml"))]) == 3
     err = capsys.readouterr().err
     assert "internal error in bondflow" in err and "RuntimeError: kaboom" in err and "Traceback" not in err
+
+
+def test_a_sigint_during_a_flush_is_raised_after_it(tmp_path):
+    """The CSV and the .npz get every flushed block, however a Ctrl-C falls (here: in the middle of
+    writing a block to the CSV)."""
+    import os
+    import signal
+    import types
+
+    plan = types.SimpleNamespace(names=["x"], units=["m"], needed=np.array([0]),
+                                 columns_of=lambda t, rows: rows)
+    rec = scene_run.Recorder(plan, tmp_path, "s")
+    for i in range(5):
+        rec(0.1 * i, np.array([float(i)]))
+    write = rec._csv.write
+
+    def interrupted_write(text):
+        os.kill(os.getpid(), signal.SIGINT)  # (delivered at once, in the middle of the flush)
+        return write(text)
+
+    rec._csv.write = interrupted_write
+    with pytest.raises(KeyboardInterrupt):
+        rec.flush()
+    rec._csv.write = write
+    rec(0.5, np.array([5.0]))
+    rec.close("interrupted", "test")
+    _, data = read_csv(tmp_path / "s.csv")
+    z = np.load(tmp_path / "s.npz")
+    assert len(data) == len(z["t"]) == 6
+    np.testing.assert_array_equal(data[:, 1], z["x"])
