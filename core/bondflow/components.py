@@ -358,8 +358,10 @@ class Component:
         """The residuals, each = 0 (see the class docstring for the count)."""
         raise NotImplementedError(f"{type(self).__name__} defines no equations")
 
-    def events(self, s: Symbols) -> list[tuple[sympy.Expr, int]]:
-        """Zero-crossing functions with their direction (-1 falling, +1 rising, 0 both)."""
+    def events(self, s: Symbols) -> list[tuple[sympy.Expr, int] | tuple[sympy.Expr, int, str]]:
+        """Zero-crossing functions with their direction (-1 falling, +1 rising, 0 both), and optionally
+        what each detects (a short phrase: "the gap closes"), which the results' event log shows as
+        "path: phrase" (without one, "path: event i")."""
         return []
 
     def on_event(self, which: int, ctx: EventContext) -> None:

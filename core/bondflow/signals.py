@@ -38,7 +38,7 @@ class _Switched(Component):
     modes = (Mode("on", 0.0, "0 before t0, 1 after"),)
 
     def events(self, s):
-        return [(s.t - s.t0, 1)]
+        return [(s.t - s.t0, 1, "switches on at t0")]
 
     def on_event(self, which, ctx):
         ctx.modes["on"] = 1.0

@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_SCENE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: how many events `bondflow run` lists (the rest are in the results)
+EVENTS_SHOWN = 4
 
 
 def add_parser(subparsers: Any) -> None:
@@ -167,6 +169,10 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"{st.get('nre', 0)} residuals, {st.get('nje', 0)} Jacobians, {st.get('nlu', 0)} LU, "
               f"{st.get('newton_iters', 0)} Newton iterations, {st.get('events', 0)} events"
               + (f", {st.get('lu') or st['linear_solver']} LU" if st.get("linear_solver") else ""))
+        if res.events:
+            shown = "; ".join(f"{', '.join(e.names)} at {e.t:.6g} s" for e in res.events[:EVENTS_SHOWN])
+            more = f"; ... {len(res.events) - EVENTS_SHOWN} more (Results.events)" if len(res.events) > EVENTS_SHOWN else ""
+            print(f"events: {shown}{more}")
         for f in result.files:
             extra = f" ({len(result.t)} rows x {1 + len(result.names)} columns)" if f.suffix == ".csv" else ""
             print(f"wrote {f}{extra}")

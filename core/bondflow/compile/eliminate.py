@@ -327,6 +327,7 @@ class ReducedDAE:
         self.n_events = full.n_events
         self.event_directions = full.event_directions
         self.event_owners = full.event_owners
+        self.event_names = full.event_names
         self.max_order = full.max_order
         self.error_filter = full.error_filter
         self.constant_jacobian = full.constant_jacobian  # E is fixed by the parameters too

@@ -314,10 +314,16 @@ class Kernel:
             and all(sympy.diff(e, v).free_symbols <= params_set for v in locals_ if e.has(v))
             and sympy.expand(e.xreplace(zero)) == 0
             for e in eqs)
-        evs = proto.events(s)
+        evs = list(proto.events(s))
+        for i, ev in enumerate(evs):
+            if not (isinstance(ev, (tuple, list)) and len(ev) in (2, 3) and ev[1] in (-1, 0, 1)):
+                raise ModelError(f"{self.type_name}: events() must return (expression, direction) or (expression, "
+                                 f"direction, name) with direction -1, 0 or 1; item {i} is {ev!r}")
         self.n_events = len(evs)
-        self.event_directions = tuple(int(d) for _, d in evs)
-        body = [*eqs, *jexprs, *(e for e, _ in evs)]
+        self.event_directions = tuple(int(ev[1]) for ev in evs)
+        #: what each event function detects (the optional third item of events(), else "event i")
+        self.event_labels = tuple(str(ev[2]) if len(ev) == 3 else f"event {i}" for i, ev in enumerate(evs))
+        body = [*eqs, *jexprs, *(ev[0] for ev in evs)]
         body, qsyms, qexprs = _hoist_parameters(body, set(s.params))
         self.n_derived = len(qsyms)
         # rename to positional identifiers for the generated source; the derived parameters are rows
@@ -423,7 +429,7 @@ class Kernel:
         if state.pop("format", None) != _FORMAT:
             raise ValueError("another kernel format")
         state["local"] = tuple(LocalVar(*x) for x in state["local"])
-        for key in ("state_local", "params", "modes", "linear", "event_directions"):
+        for key in ("state_local", "params", "modes", "linear", "event_directions", "event_labels"):
             state[key] = tuple(state[key])
         for key in ("jac_y", "jac_yp"):
             state[key] = tuple(tuple(x) for x in state[key])
@@ -450,7 +456,7 @@ def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
 
 
 #: bumped whenever the derivation or the stored fields change
-_FORMAT = 2
+_FORMAT = 3
 _FINGERPRINTS: dict[str, tuple[tuple, str]] = {}  # top-level package -> (files' sizes and times, hash)
 
 

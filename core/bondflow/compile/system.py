@@ -163,6 +163,9 @@ class CompiledDAE:
         owners = [np.tile(np.asarray(g.leaves, dtype=np.int64), g.kernel.n_events) for g in groups if g.kernel.n_events]
         #: the leaf component of each event function (its kernel output is event-major over instances)
         self.event_owners = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
+        #: each event function as "component path: what it detects" (Component.events' names)
+        self.event_names = [f"{paths[leaves_j]}: {label}" for g in groups for label in g.kernel.event_labels
+                            for leaves_j in g.leaves]
         self._patterns()
 
     # ----- sparsity -------------------------------------------------------------------------

@@ -371,21 +371,26 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
 
         def fire(t_r: float, y_ev: np.ndarray, yp_ev: np.ndarray, fired: np.ndarray, quiet: np.ndarray,
                  g_before: np.ndarray, scale: np.ndarray,
-                 h_ref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+                 h_ref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
             """Handle the events ``fired`` at t_r and the cascade they set off; return (y, y', which
-            functions acted (bool, n_events)) after it, or None when the run ends there (status and
-            message set). ``quiet``: fired functions that
+            functions acted, which of those acted without changing a mode or a value (both bool,
+            n_events)) after it, or None when the run ends there (status and message set). ``quiet``: fired functions that
             merely sit at zero; an action of theirs that changes nothing is not an event. ``scale``
             (n_events,): each function's size over the step, for what counts as sitting at zero."""
             nonlocal status, message, n_events
             done = np.zeros(n_ev, dtype=bool)
+            inert = np.zeros(n_ev, dtype=bool)
             tried = fired.copy()
             y_new, yp_new = y_ev, yp_ev
             for _cascade in range(MAX_CASCADE):
+                before = modes_of() if modes_of is not None else None
                 action, which = _act(dae, t_r, y_ev, yp_ev, fired, quiet)
                 if not which:
                     break  # only functions at zero whose actions change nothing: already consistent
                 done[which] = True
+                if before is not None and _same_state(before, modes_of()) and np.array_equal(action.y, y_ev) \
+                        and np.array_equal(action.yp, yp_ev) and not action.stop:
+                    inert[which] = True  # (a monitor: its action changes no mode and no value)
                 n_events += 1
                 event_log.append(EventRecord(t_r, which, [ev_names[i] for i in which], action.message,
                                              action.stop))
@@ -427,7 +432,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     break
                 tried |= fired
                 g_before, y_ev, yp_ev = g_after, y_new, yp_new
-            return y_new, yp_new, done
+            return y_new, yp_new, done, inert
 
         if n_ev:
             # a directed event function exactly at zero at the start that moves to its firing side
@@ -442,7 +447,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                 if after0 is None:
                     raise _Stop
                 if len(event_log) > n_logged:
-                    y, yp, _ = after0
+                    y, yp, _, _ = after0
                     if t_eval is None:
                         out.add(np.array([t0]), y, yp)
                     solver.restart(t0, y, yp, None)
@@ -491,7 +496,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                                  np.maximum(np.abs(g_lo), np.abs(g_hi)), solver.h_used)
                     if after is None:
                         break
-                    y_new, yp_new, done = after
+                    y_new, yp_new, done, inert = after
                     if t_eval is None:
                         out.add(np.array([t_r]), y_new, yp_new)
                     # restart at order 1 with a small step: no larger than the last step
@@ -500,10 +505,14 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     solver.restart(t_r, y_new, yp_new, None)
                     solver.h = math.copysign(min(abs(solver.h), h_last), solver.h)
                     g_new = _g_after_restart(dae, t_r, y_new, yp_new, solver.h)
-                    # a function that fired with the root before its own zero, a hair later (still on
-                    # its starting side at the root, and left there by its action), must not fire
-                    # again at that zero: it is taken as crossed
-                    ahead = done & (np.sign(g_r) == np.sign(g_lo)) & (np.sign(g_new) == np.sign(g_lo)) & (
+                    # a function that fired and sits within roundoff of zero on its starting side after
+                    # the restart must not fire again at that zero: it is taken as crossed, where it fired
+                    # with the root before its own zero, a hair later (still on its starting side at the
+                    # root, and left there by its action), or where its action changed nothing and the
+                    # re-initialisation moved it back by roundoff (a threshold on an algebraic current,
+                    # 5.6e-16 A back, fired a second time 1.1e-14 s later). An action that itself puts the
+                    # state back before the zero is left to cross again (and the chattering guard to judge)
+                    ahead = done & ((np.sign(g_r) == np.sign(g_lo)) | inert) & (np.sign(g_new) == np.sign(g_lo)) & (
                         np.abs(g_new) <= rtol_min * np.maximum(np.abs(g_lo), np.abs(g_hi)))
                     g_new[ahead] = -g_new[ahead]
                     g_lo = g_new

@@ -52,7 +52,8 @@ class IdealDiode(TwoPin):
 
     def events(self, s):
         v, i = s.p.e - s.n.e, s.p.f
-        return [(s.on * i + (1 - s.on), -1), ((1 - s.on) * (v - s.Vknee) - s.on, 1), (s.t, 1)]
+        return [(s.on * i + (1 - s.on), -1, "turns off"), ((1 - s.on) * (v - s.Vknee) - s.on, 1, "turns on"),
+                (s.t, 1, "start check")]
 
     def on_event(self, which, ctx):
         if which < 2:

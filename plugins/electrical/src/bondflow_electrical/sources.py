@@ -67,7 +67,7 @@ class _Started:
     modes = (Mode("on", 0.0, "0 before start, 1 after"),)
 
     def events(self, s):
-        return [(s.t - s.start, 1)]
+        return [(s.t - s.start, 1, "starts")]
 
     def on_event(self, which, ctx):
         ctx.modes["on"] = 1.0
@@ -111,8 +111,8 @@ class _Pulse:
         return s.offset + getattr(s, _KIND[self.kind][0]) * s.high
 
     def events(self, s):
-        return [(_gated_sine(s.t, s.start, s.period), 1),
-                (_gated_sine(s.t, s.start + s.width, s.period), 1)]
+        return [(_gated_sine(s.t, s.start, s.period), 1, "rising edge"),
+                (_gated_sine(s.t, s.start + s.width, s.period), 1, "falling edge")]
 
     def on_event(self, which, ctx):
         ctx.modes["high"] = 1.0 if which == 0 else 0.0
@@ -166,7 +166,7 @@ class _PWL:
         return sympy.Piecewise(*pieces)
 
     def events(self, s):
-        return [(s.t - tk, 1) for tk in self.times]
+        return [(s.t - tk, 1, f"breakpoint t = {tk:g} s") for tk in self.times]
 
     def on_event(self, which, ctx):
         ctx.modes["segment"] = max(ctx.modes["segment"], float(which + 1))

@@ -43,7 +43,7 @@ class IdealSwitch(TwoPin):
         # each crossing is armed only in the mode it leaves, so a restart right at the
         # threshold cannot fire the same switch twice
         level = s.control - s.threshold
-        return [((1 - s.closed) * level - s.closed, 1), (s.closed * level + (1 - s.closed), -1)]
+        return [((1 - s.closed) * level - s.closed, 1, "closes"), (s.closed * level + (1 - s.closed), -1, "opens")]
 
     def on_event(self, which, ctx):
         ctx.modes["closed"] = 1.0 if which == 0 else 0.0
@@ -81,7 +81,7 @@ class TimedSwitch(TwoPin):
         return _switch_law(s, v, i)
 
     def events(self, s):
-        return [(s.t - s.t_close, 1), (s.t - s.t_open, 1)]
+        return [(s.t - s.t_close, 1, "closes"), (s.t - s.t_open, 1, "opens")]
 
     def on_event(self, which, ctx):
         ctx.modes["closed"] = 1.0 if which == 0 else 0.0

@@ -228,8 +228,8 @@ class _PressureValve(TwoPort):
     def events(self, s):
         po = getattr(s, self._p_open)
         dp = s.a.e - s.b.e
-        return [((1 - s.open) * (dp - po) - s.open * po, 1),  # closed: dp reaches the opening pressure
-                (s.open * (dp - po) + (1 - s.open) * po, -1)]  # open: the flow G (dp - p_open) falls to 0
+        return [((1 - s.open) * (dp - po) - s.open * po, 1, "opens"),  # closed: dp reaches the opening pressure
+                (s.open * (dp - po) + (1 - s.open) * po, -1, "closes")]  # open: the flow G (dp - p_open) falls to 0
 
     def on_event(self, which: int, ctx: EventContext) -> None:
         ctx.modes["open"] = 1.0 if which == 0 else 0.0

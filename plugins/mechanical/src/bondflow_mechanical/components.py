@@ -204,8 +204,8 @@ class _StickSlip:
         st = s.stuck
         v = s.b.f - s.a.f
         armed = sympy.Heaviside(s.t_stick + s.t_arm - s.t, 0)  # 1 during the first t_arm of a stick
-        return [((1 - st) * s.dir * v + st, -1),  # slipping: the relative velocity reaches zero
-                (st * (sympy.Abs(s.lam) - s.Fs - armed * (sympy.Abs(s.lam) + s.Fs)) - (1 - st), 1)]  # breakaway
+        return [((1 - st) * s.dir * v + st, -1, "sticks"),  # slipping: the relative velocity reaches zero
+                (st * (sympy.Abs(s.lam) - s.Fs - armed * (sympy.Abs(s.lam) + s.Fs)) - (1 - st), 1, "breaks away")]
 
     def on_event(self, which: int, ctx: EventContext) -> None:
         if which == 0:
@@ -320,12 +320,12 @@ class HardStop(TwoFlange):
         sg = self._sign
         pen = sg * (s.s_limit - s.s)
         if "impact" not in s.effects:
-            return [(pen, 1), (pen, -1)] if "stiff" in s.effects else []
+            return [(pen, 1, "contact begins"), (pen, -1, "contact ends")] if "stiff" in s.effects else []
         b = self._bounce(s)
         bounce, rest = s.hold * b, s.hold * (1 - b)
-        return [((1 - s.hold) * (-pen) + s.hold, -1),  # the gap closes
-                (bounce * (s.t - s.t_hold - s.t_arm) - (1 - bounce), 1),  # rebound released
-                (rest * sg * s.lam - (1 - rest), 1)]  # resting: the contact force would pull
+        return [((1 - s.hold) * (-pen) + s.hold, -1, "impact"),  # the gap closes
+                (bounce * (s.t - s.t_hold - s.t_arm) - (1 - bounce), 1, "rebound"),  # rebound released
+                (rest * sg * s.lam - (1 - rest), 1, "lifts off")]  # resting: the contact force would pull
 
     def on_event(self, which: int, ctx: EventContext) -> None:
         if "impact" not in self.active_effects:
