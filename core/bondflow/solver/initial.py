@@ -235,11 +235,16 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # is an unknown of the differentiated constraints, like y' of the
     # differential variables.
     if len(crow):
-        # the stored entries, as the pattern (a partial derivative that happens to be 0 here counts)
-        rec.nje += 1
-        jy0 = sp.csr_matrix(dae.jacobians(t, y, yp)[0])[crow]
+        # the stored entries, as the pattern (a partial derivative that happens to be 0 here counts):
+        # a compiled model's fixed pattern, else those of a Jacobian made here
         in_con = np.zeros(n, dtype=bool)
-        in_con[jy0.indices] = True
+        patterns = getattr(dae, "coo_patterns", None)
+        if patterns is not None:
+            ry, cy = patterns()[0]
+            in_con[cy[np.isin(ry, crow)]] = True
+        else:
+            rec.nje += 1
+            in_con[sp.csr_matrix(dae.jacobians(t, y, yp)[0])[crow].indices] = True
         bvar = avar[in_con[avar]]
         avar_y = avar[~in_con[avar]]
     else:
