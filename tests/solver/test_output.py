@@ -73,3 +73,24 @@ def test_auto_picks_sparse_for_large_systems():
     assert small.stats["linear_solver"] == "dense"
     ref = RCLadder(N=10).reference
     assert np.max(np.abs(small.y[-1, ref.indices] - ref.y)) < 1e-4
+
+
+@pytest.mark.parametrize("stepper", ["numpy", "unrolled"])
+def test_dense_output_at_few_times_equals_that_at_many(stepper):
+    """A few output times take the interpolant's coefficients on floats, many on arrays: the same
+    operations, so the same bits; and the interpolant passes through the step's end point."""
+    from bondflow.solver import bdf
+    from bondflow.solver.unrolled import unrolled_bdf
+
+    dae = Oscillator()
+    cls = bdf.BDF if stepper == "numpy" else unrolled_bdf(dae.n)
+    s = cls(dae, 0.0, dae.y0, dae.yp0, 10.0, rtol=1e-8, atol=1e-10)
+    while s.kold < 3:
+        assert s.step() == bdf.OK and s.nst < 200
+    many = np.linspace(s.t - s.h_used, s.t, 4 * bdf.INTERPOLATE_FLOATS_MAX)
+    few = many[[0, 5, 17, -1]]
+    y_many, yp_many = s.interpolate(many)
+    y_few, yp_few = s.interpolate(few)
+    np.testing.assert_array_equal(y_few, y_many[[0, 5, 17, -1]])
+    np.testing.assert_array_equal(yp_few, yp_many[[0, 5, 17, -1]])
+    assert y_few[-1] == pytest.approx(s.y, rel=1e-13, abs=1e-15)

@@ -105,6 +105,21 @@ def _sumsq(b: np.ndarray) -> float:
     return float(b.dot(b)) if len(b) < 2000 else float(np.einsum("i,i->", b, b))
 
 
+def _interpolation_coefficients(dt: Any, c: Any, d: Any, k: int, psi: list[float]) -> tuple[list[Any], list[Any]]:
+    """DASSL's DDATRP coefficients of phi_0 .. phi_k in y(t) and y'(t), at dt = t - t_n (a float, or an
+    array with c = ones, d = zeros of its shape)."""
+    cs, ds = [c], [d]
+    if k > 0:
+        gam = dt / psi[0]
+        for j in range(1, k + 1):
+            d = d * gam + c / psi[j - 1]
+            c = c * gam
+            gam = (dt + psi[j - 1]) / psi[j]
+            cs.append(c)
+            ds.append(d)
+    return cs, ds
+
+
 class BDF:
     """One-step-at-a-time variable-coefficient BDF for a :class:`bondflow.dae.DAE`.
 
@@ -350,38 +365,12 @@ class BDF:
         kk = self.kold
         psi = self.psi
         if m <= INTERPOLATE_FLOATS_MAX:
-            # the coefficients on floats: the same operations as the arrays' below, a few us less a point
-            crows, drows = [], []
-            for tt in ts.tolist():
-                dt = tt - self.t
-                c, d = 1.0, 0.0
-                crow, drow = [1.0], [0.0]
-                if kk > 0:
-                    gam = dt / psi[0]
-                    for j in range(1, kk + 1):
-                        d = d * gam + c / psi[j - 1]
-                        c = c * gam
-                        gam = (dt + psi[j - 1]) / psi[j]
-                        crow.append(c)
-                        drow.append(d)
-                crows.append(crow)
-                drows.append(drow)
-            cs, ds = np.array(crows), np.array(drows)
+            # the coefficients on floats: the same operations as on arrays, a few us less a point
+            rows = [_interpolation_coefficients(tt - self.t, 1.0, 0.0, kk, psi) for tt in ts.tolist()]
+            cs, ds = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
         else:
-            dt = ts - self.t
-            c = np.ones(m)
-            d = np.zeros(m)
-            cs = np.zeros((m, kk + 1))
-            ds = np.zeros((m, kk + 1))
-            cs[:, 0] = 1.0
-            if kk > 0:
-                gam = dt / psi[0]
-                for j in range(1, kk + 1):
-                    d = d * gam + c / psi[j - 1]
-                    c = c * gam
-                    gam = (dt + psi[j - 1]) / psi[j]
-                    cs[:, j] = c
-                    ds[:, j] = d
+            c, d = _interpolation_coefficients(ts - self.t, np.ones(m), np.zeros(m), kk, psi)
+            cs, ds = np.column_stack(c), np.column_stack(d)
         ph = self._v_history(kk)
         if self._small:
             return cs @ ph, ds @ ph
