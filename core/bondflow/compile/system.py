@@ -20,14 +20,19 @@ from .kernels import Kernel
 
 
 #: Estimated fixed costs [us] (bondflow, Python 3.11, numpy 2): of one group's call on floats in
-#: :meth:`Group.evaluate` (converting to lists and back), and of the vectorised residual's gathers
-#: and junction product beyond its kernels' calls (a 6-unknown mass-spring-damper: 47 us vectorised,
-#: 23 us on floats).
+#: :meth:`Group.evaluate` (converting to lists and back); of the residual evaluated group by group,
+#: beyond its kernels' calls: the gathers and the junction product, and per group (RLC ladders of
+#: 5-160 stages, 3 groups: 56-69 us).
 FLOAT_CALL_US = 3.0
 SYSTEM_VECTORISED_US = 20.0
-#: What an instance saves [us] when the whole residual runs on floats (one gather and one scatter for
-#: all instances) against its group's call on floats.
-FLOAT_INSTANCE_SAVED_US = 0.5
+GROUP_US = 7.0
+#: The generated straight-line residual (:mod:`bondflow.compile.flat`), per instance: FLAT_OP_SCALE
+#: times the float code's own estimated cost beyond the 1.2 us of a call (Kernel.on_floats), plus
+#: FLAT_INSTANCE_US (its junction rows, its loads); fitted to RLC ladders of 5-160 stages (0.37 us a
+#: stage's R, L or C) and rotating beams of 10-80 elements (12-13.5 us an element): the estimate picks
+#: the faster way for every one of them (ladders up to 40 stages and beams up to 20 elements generated).
+FLAT_OP_SCALE = 1.38
+FLAT_INSTANCE_US = 0.19
 #: Up to this many unknowns the dense iteration matrix is generated code too (the solver's dense LU
 #: goes up to bondflow.solver.linear.DENSE_MAX_N = 150 unknowns).
 FLAT_MATRIX_MAX_N = 150
@@ -268,7 +273,7 @@ class CompiledDAE:
         or on floats): where every kernel has float code and the estimated costs favour it. Decided
         once."""
         if "_floats" not in self.__dict__:
-            grouped = alone = SYSTEM_VECTORISED_US
+            grouped, flat = SYSTEM_VECTORISED_US, 0.0
             ok = True
             for g in self.groups:
                 one = g.kernel.on_floats.get("residual")
@@ -276,9 +281,9 @@ class CompiledDAE:
                     ok = False
                     break
                 _, vectorised, per = one
-                grouped += min(vectorised, FLOAT_CALL_US + g.N * per)
-                alone += g.N * (per - FLOAT_INSTANCE_SAVED_US)
-            self._floats = ok and alone < grouped
+                grouped += GROUP_US + min(vectorised, FLOAT_CALL_US + g.N * per)
+                flat += g.N * (FLAT_OP_SCALE * max(per - 1.2, 0.0) + FLAT_INSTANCE_US)
+            self._floats = ok and flat < grouped
         return self._floats
 
     def _flat(self, what: str) -> Any:
