@@ -5,10 +5,11 @@ A :class:`~bondflow.compile.system.CompiledDAE` evaluates each component type's 
 arrays. For the few instances of most mechatronic models, numpy's fixed cost of about 1 us a call
 dominates, and gathering the local unknowns, scattering the outputs and the junction product cost
 more than the kernels themselves (a 6-unknown mass-spring-damper: 25 us a residual). The functions
-here name every instance's local unknowns as list items (``[y[3], -y[4]]``), call its kernel's float
-code (:attr:`bondflow.compile.kernels.Kernel.on_floats`) and write out the junction balances and the
-matrix entries as sums, in the order numpy sums them, so that they give the same bits as the
-vectorised calls.
+here write out every instance's kernel float code (:attr:`bondflow.compile.kernels.Kernel.float_defs`,
+its locals renamed for the instance, its local unknowns read straight from y and y': ``v0_2_1 =
+-y[4]``), and the junction balances and the matrix entries as sums, in the order numpy sums them, so
+that they give the same bits as the vectorised calls (2.1 us for that residual). A float function of
+another form than the kernel printer's is called instead, with lists made for the instance.
 
 Parameters and modes are read from the groups at every call (``Group.PXt``, ``Group.M``): a changed
 parameter or a switched mode needs no new code. Where math raises (a domain error or an overflow,
@@ -108,6 +109,10 @@ def _template(fn: ast.FunctionDef) -> list[_Item] | None:
             items.append(("load", target.id + _MARK, value.value.id, value.slice.value))
             continue
         items.append(("set", target.id + _MARK, ast.unparse(rename.visit(copy.deepcopy(value))), None))
+    arrays = {"V", "D", "P", "M"}
+    if any(isinstance(x, ast.Name) and x.id in arrays for kind, _, expr, _ in items if kind != "load"
+           for x in ast.walk(ast.parse(expr))):
+        return None  # (an array read inside an expression: no name to give it)
     return items
 
 

@@ -142,9 +142,11 @@ def test_where_math_raises_the_vectorised_call_answers(flow):
     assert np.isnan(F).any() == (flow < 0)
 
 
-def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng):
+@pytest.mark.parametrize("odd", ["if N != 1:\n    raise ValueError", "_x = V[0] * 1.0"])
+def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng, odd):
     """The kernel printer's form is copied instance by instance (no calls); a float function of
-    another form (here with an if) is called instead, with the same values."""
+    another form (with an if; reading an array inside an expression) is called instead, with the
+    same values."""
     import ast
 
     dae = drive_train().compile()
@@ -153,13 +155,17 @@ def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng):
     y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
     F = dae.residual(0.4, y, yp)
     tree = g.kernel.float_defs["residual"]
-    odd = ast.parse(ast.unparse(tree))
-    odd.body[0].body.insert(0, ast.parse("if N != 1:\n    raise ValueError").body[0])
-    g.kernel.float_defs = {**g.kernel.float_defs, "residual": odd.body[0]}
-    src = residual_source(dae)
-    assert src.count("res") == g.N + 1  # (the def line's name, and one call per resistor)
-    dae._flat_fns = {}
-    np.testing.assert_array_equal(dae.residual(0.4, y, yp), F)
+    changed = ast.parse(ast.unparse(tree))
+    changed.body[0].body.insert(0, ast.parse(odd).body[0])
+    kept = g.kernel.float_defs
+    g.kernel.float_defs = {**kept, "residual": changed.body[0]}
+    try:  # (the kernel is the process's one for resistors: put it back)
+        src = residual_source(dae)
+        assert src.count("res") == g.N + 1  # (the def line's name, and one call per resistor)
+        dae._flat_fns = {}
+        np.testing.assert_array_equal(dae.residual(0.4, y, yp), F)
+    finally:
+        g.kernel.float_defs = kept
 
 
 def test_the_dense_jacobians_are_the_sparse_ones(rng):
