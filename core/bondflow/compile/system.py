@@ -240,24 +240,15 @@ class CompiledDAE:
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F(t, y, y'), shape (n,)."""
-        fn = self._flat("residual")
-        if fn is not None:
-            try:
-                return np.array(fn(t, y.tolist(), yp.tolist()), dtype=float)
-            except FLOAT_ERRORS:
-                pass
-        return self._residual_grouped(t, y, yp)
+        F = self._generated("residual", t, y.tolist(), yp.tolist()) if self._on_floats() else None
+        return np.array(F, dtype=float) if F is not None else self._residual_grouped(t, y, yp)
 
     def residual_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
         """F(t, y, y') on lists of n floats (DAE protocol item 12): the generated float code where
         :meth:`_on_floats`, else :meth:`residual` on arrays made from the lists."""
-        fn = self._flat("residual")
-        if fn is not None:
-            try:
-                return fn(t, y, yp)
-            except FLOAT_ERRORS:
-                pass
-        return self._residual_grouped(t, np.array(y, dtype=float), np.array(yp, dtype=float)).tolist()
+        F = self._generated("residual", t, y, yp)
+        return F if F is not None else self._residual_grouped(t, np.array(y, dtype=float),
+                                                               np.array(yp, dtype=float)).tolist()
 
     def _residual_grouped(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         F = np.empty(self.n)
@@ -267,11 +258,10 @@ class CompiledDAE:
         return F
 
     def _on_floats(self) -> bool:
-        """Whether the residual, the event functions and the dense iteration matrix are evaluated by
-        generated straight-line code on floats (:mod:`bondflow.compile.flat`), every instance one call
-        of its kernel's float code, rather than group by group (:meth:`Group.evaluate`, each vectorised
-        or on floats): where every kernel has float code and the estimated costs favour it. Decided
-        once."""
+        """Whether the residual, the event functions and the dense Jacobians are evaluated by generated
+        straight-line code on floats (:mod:`bondflow.compile.flat`: every instance's kernel float code
+        written out), rather than group by group (:meth:`Group.evaluate`, each vectorised or on floats):
+        where every kernel has float code and the estimated costs favour it. Decided once."""
         if "_floats" not in self.__dict__:
             grouped, flat = SYSTEM_VECTORISED_US, 0.0
             ok = True
@@ -287,12 +277,23 @@ class CompiledDAE:
         return self._floats
 
     def _flat(self, what: str) -> Any:
-        """The generated function ``what`` ("residual", "events", "matrix", "jacobians") where :meth:`_on_floats`,
-        else None; made when first asked for."""
+        """The generated function ``what`` ("residual", "events", "matrix", "jacobians") where
+        :meth:`_on_floats`, else None; made when first asked for."""
         fns = self.__dict__.setdefault("_flat_fns", {})
         if what not in fns:
             fns[what] = flat_function(self, what) if self._on_floats() else None
         return fns[what]
+
+    def _generated(self, what: str, *args: Any) -> Any:
+        """The generated function ``what`` at ``args`` (lists of floats), or None where there is none
+        or where math raised (its callers then evaluate with numpy, which gives inf or nan)."""
+        fn = self._flat(what)
+        if fn is None:
+            return None
+        try:
+            return fn(*args)
+        except FLOAT_ERRORS:
+            return None
 
     def _jac_values(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vy, vp = [], []
@@ -324,13 +325,11 @@ class CompiledDAE:
         """(dF/dy, dF/dy') as dense (n, n) arrays (for small systems: the solver's error filter and
         consistent initialisation); equal to ``jacobians(t, y, yp)`` as arrays (``toarray()``)."""
         n = self.n
-        fn = self._flat("jacobians") if n <= FLAT_MATRIX_MAX_N else None
-        if fn is not None:
-            try:
-                vy, vp = fn(t, y.tolist(), yp.tolist())
-                return as_matrix(fn.positions[0], vy, n, "C"), as_matrix(fn.positions[1], vp, n, "C")
-            except FLOAT_ERRORS:
-                pass
+        small = n <= FLAT_MATRIX_MAX_N and self._on_floats()
+        values = self._generated("jacobians", t, y.tolist(), yp.tolist()) if small else None
+        if values is not None:
+            at_y, at_yp = self._flat("jacobians").positions
+            return as_matrix(at_y, values[0], n, "C"), as_matrix(at_yp, values[1], n, "C")
         jy, jyp = self.jacobians(t, y, yp)
         return jy.toarray(), jyp.toarray()
 
@@ -339,12 +338,10 @@ class CompiledDAE:
         straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
         ``jacobian(t, y, yp, c).toarray()``, duplicates summed in the same order."""
         n = self.n
-        fn = self._flat("matrix") if n <= FLAT_MATRIX_MAX_N else None
-        if fn is not None:
-            try:
-                return as_matrix(fn.positions, fn(t, y.tolist(), yp.tolist(), c), n)
-            except FLOAT_ERRORS:
-                pass
+        small = n <= FLAT_MATRIX_MAX_N and self._on_floats()
+        values = self._generated("matrix", t, y.tolist(), yp.tolist(), c) if small else None
+        if values is not None:
+            return as_matrix(self._flat("matrix").positions, values, n)
         vy, vp = self._jac_values(t, y, yp)
         flat = self.__dict__.get("_dense_flat")
         if flat is None:
@@ -353,12 +350,10 @@ class CompiledDAE:
         return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
 
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        fn = self._flat("events") if self.n_events else None
-        if fn is not None:
-            try:
-                return np.array(fn(t, y.tolist(), yp.tolist()), dtype=float)
-            except FLOAT_ERRORS:
-                pass
+        on_floats = self.n_events and self._on_floats()
+        g_values = self._generated("events", t, y.tolist(), yp.tolist()) if on_floats else None
+        if g_values is not None:
+            return np.array(g_values, dtype=float)
         out = [g.evaluate("events", t, *self._local(g, y, yp)).ravel()
                for g in self.groups if g.kernel.n_events]
         return np.concatenate(out) if out else np.zeros(0)
