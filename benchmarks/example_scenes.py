@@ -71,8 +71,8 @@ def run() -> list[dict]:
                      "solve_generated_s": t_gen, "solve_grouped_s": t_grp,
                      "same_run": bool(res_grp.stats["steps"] == st["steps"] and np.array_equal(res_grp.y, res.y))})
         r = rows[-1]
-        print(f"{r['scene']:55s} n={r['n']:3d} steps {r['steps']:5d} {t_gen * 1e3:8.1f} ms ({t_gen / r['steps'] * 1e6:5.0f}"
-              f" us/step) grouped {t_grp * 1e3:8.1f} ms same={r['same_run']}", flush=True)
+        print(f"{r['scene']:55s} n={r['n']:3d} steps {r['steps']:5d} {t_gen * 1e3:8.1f} ms "
+              f"({t_gen / r['steps'] * 1e6:5.0f} us/step) grouped {t_grp * 1e3:8.1f} ms same={r['same_run']}", flush=True)
     return rows
 
 

@@ -171,7 +171,8 @@ def cmd_run(args: argparse.Namespace) -> int:
               + (f", {st.get('lu') or st['linear_solver']} LU" if st.get("linear_solver") else ""))
         if res.events:
             shown = "; ".join(f"{', '.join(e.names)} at {e.t:.6g} s" for e in res.events[:EVENTS_SHOWN])
-            more = f"; ... {len(res.events) - EVENTS_SHOWN} more (Results.events)" if len(res.events) > EVENTS_SHOWN else ""
+            left = len(res.events) - EVENTS_SHOWN
+            more = f"; ... {left} more (Results.events)" if left > 0 else ""
             print(f"events: {shown}{more}")
         for f in result.files:
             extra = f" ({len(result.t)} rows x {1 + len(result.names)} columns)" if f.suffix == ".csv" else ""

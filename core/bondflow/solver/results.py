@@ -374,9 +374,10 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                  h_ref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
             """Handle the events ``fired`` at t_r and the cascade they set off; return (y, y', which
             functions acted, which of those acted without changing a mode or a value (both bool,
-            n_events)) after it, or None when the run ends there (status and message set). ``quiet``: fired functions that
-            merely sit at zero; an action of theirs that changes nothing is not an event. ``scale``
-            (n_events,): each function's size over the step, for what counts as sitting at zero."""
+            n_events)) after it, or None when the run ends there (status and message set).
+            ``quiet``: fired functions that merely sit at zero; an action of theirs that changes
+            nothing is not an event. ``scale`` (n_events,): each function's size over the step, for
+            what counts as sitting at zero."""
             nonlocal status, message, n_events
             done = np.zeros(n_ev, dtype=bool)
             inert = np.zeros(n_ev, dtype=bool)
