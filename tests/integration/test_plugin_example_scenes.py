@@ -31,3 +31,14 @@ def test_plugin_example_scenes_check(path, capsys):
     assert not missing, f"the plugin providing {', '.join(missing)} is not installed"
     code = main(["check", str(path)])
     assert code == 0, capsys.readouterr().err
+
+
+def test_run_lists_the_first_events_by_name(tmp_path, capsys):
+    """The bouncing ball (e = 0.8, dropped from 1 m): its first impact at sqrt(2 h / g) = 0.4516 s,
+    named by the stop and what it detects."""
+    code = main(["run", str(ROOT / "plugins/mechanical/examples/bouncing_ball.toml"), "-o", str(tmp_path), "--no-plot"])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    line = next(ln for ln in out.splitlines() if ln.startswith("events: "))
+    assert line.startswith("events: stop: impact at 0.4516")
+    assert "more (Results.events)" in line
