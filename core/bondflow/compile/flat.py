@@ -20,12 +20,11 @@ from __future__ import annotations
 
 import ast
 import copy
-import functools
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from .kernels import FLOAT_NUMPY, FLOAT_SCIPY, _square
+from .kernels import FLOAT_GLOBALS, FLOAT_NUMPY
 
 if TYPE_CHECKING:
     from .system import CompiledDAE, Group
@@ -274,8 +273,7 @@ def flat_function(dae: CompiledDAE, what: str) -> Callable[..., list[float]] | N
     """The generated ``what`` ("residual", "events", "matrix" or "jacobians") of dae, or None where a
     kernel it calls has no float code."""
     make, prefix, call = _SOURCES[what]
-    env: dict[str, Any] = {"_NONE": [], "functools": functools, "scipy": FLOAT_SCIPY, "_square": _square,
-                           **{f"_np_{k}": v for k, v in vars(FLOAT_NUMPY).items()}}
+    env: dict[str, Any] = {"_NONE": [], **FLOAT_GLOBALS, **{f"_np_{k}": v for k, v in vars(FLOAT_NUMPY).items()}}
     for gi, g in enumerate(dae.groups):
         if what == "events" and not g.kernel.n_events:
             continue

@@ -167,6 +167,10 @@ FLOAT_NUMPY = SimpleNamespace(
 FLOAT_SCIPY = SimpleNamespace(special=SimpleNamespace(erf=math.erf, erfc=math.erfc))
 
 
+#: The other names the float code reads (beside ``numpy``, which is FLOAT_NUMPY there)
+FLOAT_GLOBALS: dict[str, Any] = {"scipy": FLOAT_SCIPY, "functools": functools, "_square": _square}
+
+
 class _NumpyPowers(ast.NodeTransformer):
     """x ** 2 -> x * x, x ** -1 -> 1.0 / x, x ** 0.5 -> sqrt(x) where x is an array in the vectorised
     call: numpy's own fast paths for these exponents on arrays, so that the float code rounds as
@@ -379,8 +383,7 @@ class Kernel:
         self.float_defs: dict[str, ast.FunctionDef] = {}
         if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)) and \
                 set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= set(vars(FLOAT_SCIPY.special)):
-            floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, "scipy": FLOAT_SCIPY, "functools": functools,
-                                      "_square": _square}
+            floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, **FLOAT_GLOBALS}
             tree = ast.parse(self.source)
             costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
                      if isinstance(f, ast.FunctionDef) and f.name != "derived"}
