@@ -151,32 +151,91 @@ def _select(conditions: list[Any], choices: list[Any], default: float = math.nan
     return next((v for c, v in zip(conditions, choices) if c), default)
 
 
-#: What the kernels' source calls as ``numpy.*``, on Python floats (:attr:`Kernel.on_floats`). Where
-#: math raises (a domain error, an overflow, a division by zero, where numpy gives inf or nan) the
-#: caller evaluates with numpy instead (:meth:`bondflow.compile.system.Group.evaluate`).
+def _numpy_on_floats(f: Callable[..., Any]) -> Callable[..., float]:
+    """numpy's ufunc f on Python floats, returning a float; like math, it raises where the result is
+    not finite from finite arguments (the caller then evaluates with numpy: see FLOAT_NUMPY)."""
+
+    def on_floats(*args: float) -> float:
+        with np.errstate(all="ignore"):
+            v = float(f(*args))
+        if not math.isfinite(v) and all(math.isfinite(a) for a in args):
+            raise ArithmeticError(f"{f.__name__}{args} is not finite")
+        return v
+
+    on_floats.__name__ = f.__name__
+    return on_floats
+
+
+#: (math's function, numpy's, the argument ranges probed): :func:`_rounding_as_numpy`
+_PROBED: dict[str, tuple[Callable[..., float], Callable[..., Any], tuple[tuple[float, float], ...]]] = {
+    "sin": (math.sin, np.sin, ((-10.0, 10.0),)), "cos": (math.cos, np.cos, ((-10.0, 10.0),)),
+    "tan": (math.tan, np.tan, ((-1.5, 1.5),)), "arcsin": (math.asin, np.arcsin, ((-1.0, 1.0),)),
+    "arccos": (math.acos, np.arccos, ((-1.0, 1.0),)), "arctan": (math.atan, np.arctan, ((-10.0, 10.0),)),
+    "arctan2": (math.atan2, np.arctan2, ((-10.0, 10.0), (-10.0, 10.0))),
+    "sinh": (math.sinh, np.sinh, ((-20.0, 20.0),)), "cosh": (math.cosh, np.cosh, ((-20.0, 20.0),)),
+    "tanh": (math.tanh, np.tanh, ((-5.0, 5.0),)), "arcsinh": (math.asinh, np.arcsinh, ((-10.0, 10.0),)),
+    "arccosh": (math.acosh, np.arccosh, ((1.0, 10.0),)), "arctanh": (math.atanh, np.arctanh, ((-0.99, 0.99),)),
+    "exp": (math.exp, np.exp, ((-50.0, 50.0),)), "log": (math.log, np.log, ((1e-3, 1e3),)),
+    "sqrt": (math.sqrt, np.sqrt, ((0.0, 1e3),)),
+}
+#: the powers probed for ** (beside the exponents that _NumpyPowers writes out)
+_PROBED_EXPONENTS = (3.0, 4.0, -2.0, 1.5, 2.5, -0.5, 1.0 / 3.0, 0.25)
+
+
+def _rounding_as_numpy(f: Callable[..., float], g: Callable[..., Any], ranges: tuple[tuple[float, float], ...],
+                       n: int = 2000) -> bool:
+    """Whether f on floats gives numpy's array results g to the bit on n seeded arguments in
+    ``ranges``. With SIMD loops (AVX-512), numpy's exp, tanh, pow and others differ from the C
+    library's in the last bit for up to one argument in four (numpy 2.4); elsewhere they agree."""
+    rng = np.random.default_rng(12345)
+    cols = [rng.uniform(lo, hi, n) for lo, hi in ranges]
+    ref = g(*cols)
+    got = [f(*a) for a in zip(*(c.tolist() for c in cols))]
+    return bool(np.array_equal(np.array(got), ref))
+
+
+def _float_function(name: str) -> Callable[..., float]:
+    f, g, ranges = _PROBED[name]
+    return f if _rounding_as_numpy(f, g, ranges) else _numpy_on_floats(g)
+
+
+def _float_pow() -> Callable[[float, float], float]:
+    ok = all(_rounding_as_numpy(lambda x, c=c: x ** c, lambda x, c=c: x ** c, ((0.01, 100.0),))
+             for c in _PROBED_EXPONENTS)
+    return operator.pow if ok else _numpy_on_floats(np.power)
+
+
+#: What the kernels' source calls as ``numpy.*``, on Python floats (:attr:`Kernel.on_floats`): math's
+#: functions where they round as numpy's do on arrays on this machine, else numpy's own on floats, so
+#: that the float code gives the vectorised call's values to the bit. Where math raises (a domain
+#: error, an overflow, a division by zero, where numpy gives inf or nan) the caller evaluates with
+#: numpy instead (:meth:`bondflow.compile.system.Group.evaluate`).
 FLOAT_NUMPY = SimpleNamespace(
     empty=lambda shape: [0.0] * shape[0], zeros_like=lambda x: 0.0,
-    sin=math.sin, cos=math.cos, tan=math.tan, arcsin=math.asin, arccos=math.acos, arctan=math.atan,
-    arctan2=math.atan2, sinh=math.sinh, cosh=math.cosh, tanh=math.tanh, arcsinh=math.asinh,
-    arccosh=math.acosh, arctanh=math.atanh, exp=math.exp, log=math.log,
-    sqrt=math.sqrt, heaviside=_heaviside, sign=_sign, minimum=_minimum, maximum=_maximum,
+    **{name: _float_function(name) for name in list(_PROBED)},
+    heaviside=_heaviside, sign=_sign, minimum=_minimum, maximum=_maximum,
     select=_select, greater=operator.gt, greater_equal=operator.ge, less=operator.lt,
     less_equal=operator.le, equal=operator.eq, not_equal=operator.ne,
     logical_and=SimpleNamespace(reduce=all), logical_or=SimpleNamespace(reduce=any),
     logical_not=operator.not_, pi=math.pi, e=math.e, nan=math.nan, inf=math.inf)
-FLOAT_SCIPY = SimpleNamespace(special=SimpleNamespace(erf=math.erf, erfc=math.erfc))
+_PROBED.update({"erf": (math.erf, scipy.special.erf, ((-4.0, 4.0),)),
+                "erfc": (math.erfc, scipy.special.erfc, ((-4.0, 8.0),))})
+FLOAT_SCIPY = SimpleNamespace(special=SimpleNamespace(erf=_float_function("erf"), erfc=_float_function("erfc")))
 
 
-#: The other names the float code reads (beside ``numpy``, which is FLOAT_NUMPY there)
-FLOAT_GLOBALS: dict[str, Any] = {"scipy": FLOAT_SCIPY, "functools": functools, "_square": _square}
+#: The other names the float code reads (beside ``numpy``, which is FLOAT_NUMPY there); ``_pow`` is
+#: x ** c for a constant c other than 2, -1 and 1/2, rounded as numpy's pow on arrays
+FLOAT_GLOBALS: dict[str, Any] = {"scipy": FLOAT_SCIPY, "functools": functools, "_square": _square,
+                                 "_pow": _float_pow()}
 
 
 class _NumpyPowers(ast.NodeTransformer):
     """x ** 2 -> x * x, x ** -1 -> 1.0 / x, x ** 0.5 -> sqrt(x) where x is an array in the vectorised
     call: numpy's own fast paths for these exponents on arrays, so that the float code rounds as
-    numpy does (C's pow, which Python's ** and numpy's scalars call, differs from x * x and 1 / x in
-    the last bit for about 1 argument in 1,000). A power of t and numbers alone stays a pow, as it is
-    in the vectorised call."""
+    numpy does (C's pow, which Python's ** calls, differs from x * x and 1 / x in the last bit for
+    about 1 argument in 1,000). Any other power with an array operand becomes ``_pow(x, c)``, which
+    rounds as numpy's pow on arrays (FLOAT_GLOBALS). A power of t and numbers alone stays a pow, as
+    it is in the vectorised call."""
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         self.arrays = {"V", "D", "P", "M"}  # (and every name assigned from one of them)
@@ -195,8 +254,10 @@ class _NumpyPowers(ast.NodeTransformer):
         if isinstance(power, ast.UnaryOp) and isinstance(power.op, ast.USub) and \
                 isinstance(power.operand, ast.Constant):
             power = ast.Constant(-power.operand.value)
-        if not (isinstance(node.op, ast.Pow) and isinstance(power, ast.Constant) and self._is_array(node.left)):
+        if not (isinstance(node.op, ast.Pow) and (self._is_array(node.left) or self._is_array(node.right))):
             return node
+        if not (isinstance(power, ast.Constant) and self._is_array(node.left)):
+            return ast.Call(ast.Name("_pow", ast.Load()), [node.left, node.right], [])
         x = node.left
         if power.value == 2 and isinstance(x, ast.Name):
             return ast.BinOp(x, ast.Mult(), ast.Name(x.id, ast.Load()))
@@ -206,7 +267,7 @@ class _NumpyPowers(ast.NodeTransformer):
             return ast.BinOp(ast.Constant(1.0), ast.Div(), x)
         if power.value == 0.5:
             return ast.Call(ast.Attribute(ast.Name("numpy", ast.Load()), "sqrt", ast.Load()), [x], [])
-        return node
+        return ast.Call(ast.Name("_pow", ast.Load()), [x, node.right], [])
 
 
 def _numpy_powers(tree: ast.Module) -> ast.Module:
@@ -459,7 +520,7 @@ def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
 
 
 #: bumped whenever the derivation or the stored fields change
-_FORMAT = 3
+_FORMAT = 4
 _FINGERPRINTS: dict[str, tuple[tuple, str]] = {}  # top-level package -> (files' sizes and times, hash)
 
 

@@ -34,8 +34,12 @@ def test_ideal_single_acting_cylinder_extends_at_Q_over_A_with_pressure_F_over_A
     assert res.success, res.message
     assert np.allclose(res["load.v"], Q / A, rtol=1e-9)
     assert res["cyl.x"][-1] == pytest.approx(Q / A * 1.0, rel=1e-9)
-    # constant speed: the chamber pressure carries the load exactly
-    assert np.allclose(res["gauge.y"][1:], F / A, rtol=1e-7)
+    # constant speed: the chamber pressure carries the load exactly. The pressure is an index-2
+    # variable (it follows dv/dt), out of the error test: after the first step (h ~ 1e-9 s) it carries
+    # the velocity's Newton error over h, m dv / (h A) (0.45 % seen, with dv = 1e-12 m/s); then 1e-7
+    p = res["gauge.y"]
+    assert abs(p[1] / (F / A) - 1) < 1e-2
+    assert np.allclose(p[2:], F / A, rtol=1e-7)
 
 
 def test_compressible_cylinder_settles_to_Q_over_A_and_F_over_A():

@@ -196,7 +196,8 @@ class Venv:
         outer = [p for p in [*site.getsitepackages(), site.getusersitepackages()]
                  if p and Path(p).is_dir() and Path(p).resolve() != self.site.resolve()]
         (self.site / "_bondflow_outer_env.pth").write_text(
-            f"import site; [site.addsitedir(p) for p in {list(dict.fromkeys(outer))!r}]\n")
+            # (no comprehension: a .pth line runs in exec, where a comprehension does not see ``site``)
+            f"import site; list(map(site.addsitedir, {list(dict.fromkeys(outer))!r}))\n")
 
     def env(self, **extra: str) -> dict[str, str]:
         env = {k: v for k, v in os.environ.items() if not k.startswith("BONDFLOW_")}
