@@ -8,8 +8,9 @@ rate estimate S that the solver can vouch for:
 - systems with index-2 variables: on the rate measured in the corrector call just before (same
   matrix, same cj), for one step only; otherwise S = 100 as above.
 
-The checks wrap ``BDF._correct`` and read S, the Newton iteration count and the flag of a fresh rate
-around each call, on Robertson (index 1) and the index-2 pendulum (bondflow.reference).
+The checks read the stepper's corrector trace (``BDF.corrector_trace``: S, the Newton iteration
+count and the flag of a fresh rate before and after each call), on Robertson (index 1) and the
+index-2 pendulum (bondflow.reference).
 """
 
 from __future__ import annotations
@@ -23,19 +24,7 @@ from bondflow.solver import solve
 
 def _record_calls(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
     calls: list[dict] = []
-    original = bdf_mod.BDF._correct
-
-    def wrapped(self, t, *args):  # noqa: ANN001, ANN002, ANN202
-        cj = args[-1]
-        entry = {"jcalc": self.jcalc, "fresh": self._s_fresh, "s_in": self.s, "cj_same": cj == self.cj,
-                 "nni": self.nni}
-        status = original(self, t, *args)
-        entry.update(status=status, iters=self.nni - entry["nni"], s_out=self.s, measured=self._s_fresh,
-                     why=self._newton_why)
-        calls.append(entry)
-        return status
-
-    monkeypatch.setattr(bdf_mod.BDF, "_correct", wrapped)
+    monkeypatch.setattr(bdf_mod.BDF, "corrector_trace", calls)
     return calls
 
 
@@ -59,7 +48,7 @@ def test_index2_keeps_a_rate_for_one_step_only(monkeypatch):
         if c["jcalc"] == 1 and c["status"] == 0 and c["iters"] == 1 and c["s_out"] != 100.0:
             carried += 1
             # the S it used was measured by the call just before, with the same cj
-            assert prev["measured"] and c["fresh"] and c["cj_same"], (prev, c)
+            assert prev["measured"] and c["fresh"] and c["cj"] == prev["cj"], (prev, c)
             assert c["s_out"] == prev["s_out"]
             # and is not passed on: the next call must measure its own rate or start at 100
             assert not c["measured"]

@@ -12,15 +12,7 @@ from bondflow.solver import solve
 
 def test_a_failure_with_a_matrix_for_another_cj_is_retried_with_a_fresh_one(monkeypatch):
     calls: list[dict] = []
-    original = bdf_mod.BDF._correct
-
-    def wrapped(self, t, cj):  # noqa: ANN001, ANN202
-        entry = {"t": t, "cj": cj, "jcalc": self.jcalc, "cjold": self.cjold}
-        entry["status"] = original(self, t, cj)
-        calls.append(entry)
-        return entry["status"]
-
-    monkeypatch.setattr(bdf_mod.BDF, "_correct", wrapped)
+    monkeypatch.setattr(bdf_mod.BDF, "corrector_trace", calls)
     p = SliderCrank()
     res = solve(p, 0.1, rtol=1e-4, atol=1e-4)
     assert res.status == "success", res.message

@@ -122,5 +122,6 @@ def test_the_residual_on_floats_is_the_residual_and_the_stepper_uses_it(make):
     t_end = min(float(dae.reference.t_end), {"Robertson": 40.0}.get(make.__name__, 1e9))
     a = _run(unrolled_bdf(dae.n), dae, t_end, rtol=1e-5, atol=1e-7)
     b = _run(unrolled_bdf(dae.n), _ArraysOnly(make()), t_end, rtol=1e-5, atol=1e-7)
-    assert a._on_floats is not None and b._on_floats is None
+    # (a calls the DAE's own; b, a wrapper of the residual on arrays, a plain function)
+    assert a._res_floats == dae.residual_floats and getattr(b._res_floats, "__self__", None) is None
     assert _counters(a) == _counters(b) and np.array_equal(a.y, b.y)

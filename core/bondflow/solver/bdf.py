@@ -24,6 +24,7 @@ import scipy.sparse as sp
 from bondflow.dae import DAE, INDEX2
 
 from .linear import DenseIterationMatrix, LinearSolver
+from .stepping import expand
 
 # --- constants of the method --------------------------------------------------
 #: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
@@ -381,303 +382,30 @@ class BDF:
         return self.phi[: k + 1]
 
     # --- one step ---------------------------------------------------------------
+    #: a list to which every corrector call appends a record (its t, cj, jcalc, cjold, the rate
+    #: estimate s before and after, Newton iterations, status, why it failed), or None: for tests and
+    #: diagnostics (set on the class or an instance)
+    corrector_trace: list[dict[str, Any]] | None = None
+
     def step(self) -> int:
         """Take one step (retrying as needed); return OK or a FAIL_* code.
 
-        The rules of DASSL's DDASTP on Python floats; every operation on vectors is one of the
-        ``_v_*`` methods (the numpy versions below; :mod:`bondflow.solver.unrolled` has them for
-        small systems as straight-line code on Python floats). On small systems numpy's per-call
-        overhead (about 1 us) dominates, so the numpy versions keep the number of array operations
-        low (y, y' and the correction are rows of one array that one subtraction moves by a Newton
-        correction; rows of phi are updated through kept views) and the coefficient recurrences run
-        on Python floats (docs/solver.md, "Hot loop").
+        The rules of DASSL's DDASTP on Python floats, in :data:`bondflow.solver.stepping.TEMPLATE`;
+        every operation on vectors is one of the ``_v_*`` methods (the numpy versions below;
+        :mod:`bondflow.solver.unrolled` writes them out as straight-line code on Python floats for
+        small systems). On small systems numpy's per-call overhead (about 1 us) dominates, so the
+        numpy versions keep the number of array operations low (y, y' and the correction are rows of
+        one array that one subtraction moves by a Newton correction; rows of phi are updated through
+        kept views) and the coefficient recurrences run on Python floats (docs/solver.md, "Hot loop").
         """
-        ncf = nef = nsf = 0
-        psi, alpha, beta, gamma, sigma = self.psi, self.alpha, self.beta, self.gamma, self.sigma
-        hmax, t_stop, kold = self.hmax, self.t_stop, self.kold
-        has_i2 = self.has_i2
-        # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
-        # may be far away; IDA only asks that t + h != t)
-        hmin = max(4.0 * UROUND * abs(self.t), 1e-280)
-        while True:
-            t = self.t
-            # keep within max_step and do not pass t_stop
-            h = self.h
-            if abs(h) > hmax:
-                h = math.copysign(hmax, h)
-            if (t + h - t_stop) * h > 0 or abs(t_stop - t - h) <= 4 * UROUND * abs(t_stop):
-                h = t_stop - t
-            if abs(h) < hmin:
-                self.message = f"step size {abs(h):.3g} fell below the minimum {hmin:.3g}"
-                return FAIL_HMIN
-            if kold == 0:
-                # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
-                self._v_first(h)
-                psi[0] = h
-            self.h = h
-            k = self.k
-            kp1 = k + 1
-            # --- coefficients (DDASTP block 200) ---
-            if h != self.hold or k != kold:
-                self.ns = 0
-            self.ns = ns = min(self.ns + 1, kold + 2)
-            if kp1 >= ns:
-                beta[0] = alpha[0] = sigma[0] = 1.0
-                gamma[0] = 0.0
-                temp1 = h
-                for i in range(1, kp1):
-                    temp2 = psi[i - 1]
-                    psi[i - 1] = temp1
-                    beta[i] = beta[i - 1] * psi[i - 1] / temp2
-                    temp1 = temp2 + h
-                    alpha[i] = h / temp1
-                    sigma[i] = i * sigma[i - 1] * alpha[i]
-                    gamma[i] = gamma[i - 1] + alpha[i - 1] / h
-                psi[k] = temp1
-                self._v_gamma(k)
-            alphas = _ALPHAS[k]
-            if kp1 >= ns or k != self._coef_k:
-                # (alpha changes only with the coefficients above)
-                alpha0 = -sum(alpha[:k])
-                ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
-                self._alpha0, self._ck, self._coef_k = alpha0, ck, k
-            else:
-                alpha0, ck = self._alpha0, self._ck
-            cj = -alphas / h
-            # DASSL: a rate estimate is only trusted for the cj it was made with
-            if cj != self.cj:
-                self.s = 100.0
-            self.cj = cj
-            ratio = cj / self.cjold
-            if ratio < _CJ_LO or ratio > _CJ_HI:
-                self.jcalc = -1
-            if ns < kp1:
-                self._v_scale(ns, kp1)
-            t_new = t + h
-            if has_i2:
-                # error-test weights: INDEX2 variables excluded (weights kept by _set_weights) or
-                # scaled by h; Newton-test weights: an index-2 variable's correction d moves the
-                # differential ones by about h d (its Newton correction grows like 1/h while theirs
-                # does not), so after a Newton failure it dominated it is weighed times h
-                self._v_i2_weights(h, NEWTON_I2_SCALE and self._i2_relax > 0)
-            # --- predict and correct (blocks 300-375) ---
-            while True:
-                self._v_predict(k)
-                status = self._correct(t_new, cj)
-                if status == 1 and (self.jcalc == 1 or (self.jcalc == 0 and cj != self.cjold)):
-                    # a matrix from an earlier step, or made at this point for the cj of an attempt
-                    # that failed its error test: redo the step with a fresh one before cutting h
-                    # (bondflow; DASSL cuts h by 4 here, and the scale 2/(1 + cj/cjold) does not
-                    # rescale an index-2 block: the flexible four-bar at rtol 10^-3.5 and 10^-5.5
-                    # fell from such a cut into a cascade of tiny steps, 239 and 544 steps -> 26, 208)
-                    self.jcalc = -1
-                    continue
-                break
-            if status == 0:
-                # --- error estimates at orders k, k-1, k-2 (block 400) ---
-                enorm, enorm1 = self._v_error_norms(k)
-                erk = sigma[k] * enorm
-                terk = (k + 1) * erk
-                est = erk
-                knew = k
-                terkm1 = 0.0
-                erkm1 = 0.0
-                if k > 1:
-                    erkm1 = sigma[k - 1] * enorm1
-                    terkm1 = k * erkm1
-                    if k > 2:
-                        # (terkm2 matters only when terkm1 <= terk)
-                        if terkm1 <= terk:
-                            erkm2 = sigma[k - 2] * self._v_error_norm2(k)
-                            terkm2 = (k - 1) * erkm2
-                            if max(terkm1, terkm2) <= terk:
-                                knew, est = k - 1, erkm1
-                    elif terkm1 <= 0.5 * terk:
-                        knew, est = k - 1, erkm1
-                err = ck * enorm
-                if err <= 1.0 or self.fixed_step:
-                    self._accept(t_new, h, k, knew, est, terk, terkm1)
-                    if self._filter_auto and not self.error_filter:
-                        self._etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - self._etf_avg)
-                        if self._etf_avg > AUTO_FILTER_RATE and self.nst > AUTO_FILTER_AFTER:
-                            # from the next step on; its matrix is made afresh, with dF/dy' for the filter
-                            self.error_filter, self.filter_from, self.jcalc = True, t_new, -1
-                    return OK
-            # --- failure: restore the history (block 600) ---
-            self.phase = 1
-            if ns < kp1:
-                self._v_unscale(ns, kp1)
-            for i in range(1, kp1):
-                psi[i - 1] = psi[i] - h
-            if status == 0:
-                # error-test failure
-                self.netf += 1
-                nef += 1
-                self.dominant = self._v_dominant_error()
-                if nef == 1:
-                    self.k = knew
-                    r = ETF_SAFETY * (2.0 * est + 1e-4) ** (-1.0 / (knew + 1))
-                    r = max(ETF_MIN, min(ETF_MAX, r))
-                elif nef == 2:
-                    self.k = knew
-                    r = 0.25
-                else:
-                    self.k = 1
-                    r = 0.25
-                self.h = h * r
-                if abs(self.h) < hmin:
-                    self.message = (f"error test failed repeatedly (weighted error {err:.3g}) and the step size "
-                                    f"{abs(self.h):.3g} fell below the minimum {hmin:.3g}")
-                    return FAIL_ERROR_TEST
-            elif status == 2:
-                nsf += 1
-                self.ncfn += 1
-                self.h = h * 0.25
-                self.jcalc = -1
-                if nsf >= MAX_SINGULAR or abs(self.h) < hmin:
-                    self.message = f"the iteration matrix dF/dy + {cj:.3g} dF/dy' is singular"
-                    return FAIL_SINGULAR
-            else:
-                ncf += 1
-                self.ncfn += 1
-                if has_i2 and self.dominant and self._i2_relax == 0 and \
-                        self.i2[self.names.index(self.dominant[0][0])]:
-                    self._i2_relax = I2_RELAX_STEPS
-                self.h = h * CONV_FAIL_FACTOR
-                self.jcalc = -1
-                if ncf >= MAX_CONV_FAILS or abs(self.h) < hmin:
-                    why = "the Newton iteration failed to converge" + (
-                        f" {ncf} times" if ncf > 1 else "") + (
-                        "" if abs(self.h) >= hmin else f" and the step size fell below the minimum {hmin:.3g}")
-                    self.message = why + (f" ({self._newton_why})" if self._newton_why else "")
-                    return FAIL_CONVERGENCE
+        return self._steps(math.inf, 1)
 
-    def _correct(self, t: float, cj: float) -> int:
-        """Modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred), from the
-        prediction that ``_v_predict`` made. Returns 0 converged, 1 not converged, 2 singular matrix."""
-        self._newton_why = ""
-        pnorm = self._v_norm_predicted()
-        self.nre += 1
-        self._v_residual(t)
-        if self.jcalc == -1:
-            # (otherwise a non-finite residual shows up as a non-finite correction norm)
-            bad = self._v_residual_not_finite()
-            if bad:
-                self._newton_why = "residual not finite"
-                self.dominant = [(name, math.inf) for name in bad]
-                return 1
-            self.nje += 1
-            self.nlu += 1
-            self.jcalc = 0
-            self.cjold = cj
-            self.s = 100.0
-            if not self._v_new_matrix(t, cj):
-                self._newton_why = "singular iteration matrix"
-                return 2
-        elif self.jcalc == 1 and not (self.has_i2 and self._s_fresh):
-            # a matrix from an earlier step: the rate estimate s it left is not trusted for a
-            # first-iteration acceptance (bondflow; docs/solver.md): where the Jacobian has changed
-            # since (an exponential diode or transistor law), the old matrix gives small corrections
-            # that a carried-over small s accepted although the residual was not solved. With
-            # index-2 variables, a rate measured on the step just before (same matrix, same cj) is
-            # kept for this one step: there a stale matrix often diverges on the second iteration
-            # where the first correction was good, and each such failure costs a new LU
-            self.s = 100.0
-        self._s_fresh = False
-        scale = 2.0 / (1.0 + cj / self.cjold)
-        stol = 100.0 * UROUND * pnorm
-        exact = self._exact_newton and scale == 1.0
-        m = 0
-        oldnrm = 1.0
-        while True:
-            self.nni += 1
-            delnrm = self._v_newton(scale, cj)
-            if not math.isfinite(delnrm):
-                bad = self._v_residual_not_finite()
-                if bad:
-                    self._newton_why = "residual not finite"
-                    self.dominant = [(name, math.inf) for name in bad]
-                else:
-                    self._newton_why = "Newton correction not finite"
-                    self.dominant = self._v_dominant_correction()
-                return 1
-            if delnrm <= stol or exact:
-                return 0  # (exact: the corrector's equations are linear and the matrix is theirs)
-            if m == 0:
-                oldnrm = delnrm
-            else:
-                rate = (delnrm / oldnrm) ** (1.0 / m)
-                if rate > MAX_RATE and self.jcalc == 0 and max(delnrm, oldnrm) <= ROUNDOFF_NEWTON:
-                    # corrections that stop shrinking far below the tolerance, with a matrix made at
-                    # this very point: roundoff, not divergence (bondflow; a variable that is a small
-                    # difference of large ones, e.g. a bridge current near zero, carries roundoff of
-                    # eps times the large ones, above a tight atol; the iteration has converged)
-                    return 0
-                if self.jcalc == 1 and rate > STALE_MAX_RATE:
-                    self._newton_why = f"slow with a matrix from an earlier step, rate {rate:.2f}"
-                    self.dominant = self._v_dominant_correction()
-                    return 1  # (the step loop redoes the step with a fresh matrix)
-                if rate > MAX_RATE:
-                    self._newton_why = f"diverging, rate {rate:.2f}"
-                    self.dominant = self._v_dominant_correction()
-                    return 1
-                self.s = rate / (1.0 - rate)
-                self._s_fresh = True
-            if self.s * delnrm <= NEWTON_TOL:
-                return 0
-            m += 1
-            if m >= MAX_NEWTON:
-                self._newton_why = f"no convergence in {MAX_NEWTON} iterations"
-                self.dominant = self._v_dominant_correction()
-                return 1
-            self.nre += 1
-            self._v_residual(t)
-
-    def _accept(self, t_new: float, h: float, k: int, knew: int, est: float, terk: float, terkm1: float) -> None:
-        """Blocks 500-595 of DDASTP: order and step for the next step, update phi."""
-        kp1 = k + 1
-        kdiff = k - self.kold
-        self.kold = k
-        self.hold = h
-        self.nst += 1
-        if self._i2_relax > 0:
-            self._i2_relax -= 1
-        self.jcalc = 1 if self.jcalc == 0 else self.jcalc
-        maxord = self.max_order
-        hnew = h
-        if knew == k - 1 or k == maxord:
-            self.phase = 1
-        if self.phase == 0:
-            # start-up: raise the order and double the step
-            self.k = kp1
-            hnew = 2.0 * h
-        else:
-            newk = k
-            if knew == k - 1:
-                newk = k - 1  # est is already erkm1
-            elif k != maxord and not (kp1 >= self.ns or kdiff == 1):
-                erkp1 = self._v_error_norm_up(kp1) / (k + 2)
-                terkp1 = (k + 2) * erkp1
-                if k == 1:
-                    if terkp1 < 0.5 * terk:
-                        newk, est = kp1, erkp1
-                elif terkm1 <= min(terk, terkp1):
-                    newk, est = k - 1, terkm1 / k
-                elif not (terkp1 >= terk or k == maxord):
-                    newk, est = kp1, erkp1
-            self.k = newk
-            r = (2.0 * est + 1e-4) ** (-1.0 / (newk + 1))
-            if r >= GROW_MAX:
-                hnew = 2.0 * h
-            elif r <= 1.0:
-                hnew = h * max(SHRINK_MIN, min(SHRINK_MAX, r))
-        if self.fixed_step:
-            self.k, hnew = k, h
-        self.h = hnew
-        self.t = t_new
-        self.h_used = h
-        self.k_used = k
-        self._v_accept(k)
+    def advance(self, t_out: float, count: int) -> int:
+        """Take up to ``count`` steps (>= 1), stopping after the first that reaches ``t_out``; return
+        OK or the FAIL_* code of the step that failed (the state is then its last accepted point).
+        For a driver with nothing to do between steps (no event functions, no output or callback at
+        every step)."""
+        return self._steps(t_out, count)
 
     # --- the vector operations, on numpy arrays ----------------------------------------------
     def _v_first(self, h: float) -> None:
@@ -853,3 +581,37 @@ class BDF:
             out = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
         self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
         return np.ascontiguousarray(out[0]), self._fphi
+
+
+#: The numpy stepper's vector operations in :data:`bondflow.solver.stepping.TEMPLATE`: calls of the
+#: ``_v_*`` methods, which keep their vectors in attributes.
+NUMPY_OPS = {
+    "load": lambda: [], "store": lambda: [], "weights": lambda: [], "filter_changed": lambda: [],
+    "gamma": lambda k: [f"self._v_gamma({k})"],
+    "predict": lambda k: [f"self._v_predict({k})", "pnorm = self._v_norm_predicted()"],
+    "residual": lambda t: [f"self._v_residual({t})"],
+    "not_finite": lambda bad: [f"{bad} = self._v_residual_not_finite()"],
+    "new_matrix": lambda ok, t, cj: [f"{ok} = self._v_new_matrix({t}, {cj})"],
+    "newton": lambda out, scale, cj: [f"{out} = self._v_newton({scale}, {cj})"],
+    "dominant_correction": lambda: ["self.dominant = self._v_dominant_correction()"],
+    "error_norms": lambda out, out1, k: [f"{out}, {out1} = self._v_error_norms({k})"],
+    "error_norm2": lambda out, k: [f"{out} = self._v_error_norm2({k})"],
+    "error_norm_up": lambda out, kp1: [f"{out} = self._v_error_norm_up({kp1})"],
+    "dominant_error": lambda: ["self.dominant = self._v_dominant_error()"],
+    "accept": lambda k: [f"self._v_accept({k})"],
+}
+
+#: The names the step's template reads besides the stepper's attributes.
+STEP_GLOBALS = {**{k: v for k, v in globals().items() if k.isupper()},
+                "copysign": math.copysign, "inf": math.inf, "isfinite": math.isfinite, "sqrt": math.sqrt,
+                "ALPHAS": _ALPHAS, "CJ_LO": _CJ_LO, "CJ_HI": _CJ_HI}
+
+
+def compile_steps(ops: dict[str, Any], label: str, extra: dict[str, Any] | None = None) -> Any:
+    """The step function of the template with the vector operations ``ops``."""
+    ns = {**STEP_GLOBALS, **(extra or {})}
+    exec(compile(expand(ops), f"<bondflow BDF steps: {label}>", "exec"), ns)  # noqa: S102 - generated here
+    return ns["_steps"]
+
+
+BDF._steps = compile_steps(NUMPY_OPS, "numpy")

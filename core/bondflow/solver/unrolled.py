@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg.lapack import dgetrs as _getrs
 
-from .bdf import BDF, MAX_ORDER
+from .bdf import BDF, MAX_ORDER, compile_steps
 
 #: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code (bondflow,
 #: a step against the numpy stepper's at rtol 1e-6, same rules, the residual on floats where the
@@ -99,62 +99,11 @@ def _source(n: int) -> str:
     add("        c = beta[j]; r = p[j]")
     add(f"        p[j] = {_vec('r[{i}] / c', n)}")
     add("")
-    add("def _v_predict(self, k):")
-    add("    p = self._p; g = self.gamma")
-    add("    r = p[0]")
-    add("    " + "; ".join(f"y{i} = r[{i}]" for i in rn))
-    add("    r = p[1]; c = g[1]")
-    add("    " + "; ".join(f"q{i} = c * r[{i}]" for i in rn))
-    add("    " + "; ".join(f"y{i} += r[{i}]" for i in rn))
-    add("    for j in range(2, k + 1):")
-    add("        r = p[j]; c = g[j]")
-    add("        " + "; ".join(f"y{i} += r[{i}]; q{i} += c * r[{i}]" for i in rn))
-    add(f"    self._zy = {_vec('y{i}', n)}")
-    add(f"    self._zyp = {_vec('q{i}', n)}")
-    add(f"    self._ze = [0.0] * {n}")
-    add("")
-    add("def _v_norm_predicted(self):")
-    add("    y = self._zy; w = self._iwl")
-    norm("y[{i}] * w[{i}]", "out")
-    add("    return out")
-    add("")
-    add("def _v_newton(self, scale, cj):")
-    if n > SUBSTITUTE_MAX_N:  # LAPACK's substitutions on an array made from the residual
-        add("    lu, piv = self.lin._lu")
-        add(f"    {dn}, = _getrs(lu, piv, np.array(self._res))[0].tolist()")
-    else:
-        add("    L = self._lul")
-        add("    b = list(self._res)")
-        add("    piv = self._pivl")
-        for i in range(n - 1):
-            add(f"    j = piv[{i}]")
-            add(f"    if j != {i}:")
-            add(f"        b[{i}], b[j] = b[j], b[{i}]")
-        add("    " + ", ".join(f"b{i}" for i in rn) + (", = b" if n == 1 else " = b"))
-        for i in range(1, n):  # forward: L unit lower triangular
-            add(f"    r = L[{i}]; b{i} -= " + " + ".join(f"r[{j}] * b{j}" for j in range(i)))
-        for i in reversed(rn):  # back: U upper triangular
-            rest = " - ".join([f"b{i}"] + [f"r[{j}] * d{j}" for j in range(i + 1, n)])
-            add(f"    r = L[{i}]; d{i} = ({rest}) / r[{i}]")
-    add("    if scale != 1.0:")
-    add("        " + "; ".join(f"d{i} *= scale" for i in rn))
-    add(f"    self._delta = [{dn}]")
-    add("    y = self._zy; v = self._zyp; e = self._ze")
-    add(f"    self._zy = {_vec('y[{i}] - d{i}', n)}")
-    add(f"    self._zyp = {_vec('v[{i}] - d{i} * cj', n)}")
-    add(f"    self._ze = {_vec('e[{i}] - d{i}', n)}")
-    add("    w = self._iwn")
-    norm("d{i} * w[{i}]", "out")
-    add("    return out")
-    add("")
+    # (the error norms with the filter on; off, the step's own code has them)
     add("def _v_error_norms(self, k):")
-    add("    if self.error_filter:")
-    add("        ef, fphi = self._filtered(np.array(self._ze), k)")
-    add("        e = ef.tolist(); ephi = {j: v.tolist() for j, v in fphi.items()}")
-    add("        self._fphil = ephi")
-    add("    else:")
-    add("        e = self._ze; ephi = self._p")
-    add("    self._e_est = e; self._ephi = ephi")
+    add("    ef, fphi = self._filtered(np.array(self._ze), k)")
+    add("    e = self._e_est = ef.tolist()")
+    add("    ephi = self._ephi = self._fphil = {j: v.tolist() for j, v in fphi.items()}")
     add("    w = self._iwe")
     norm("e[{i}] * w[{i}]", "enorm")
     add("    if k <= 1:")
@@ -171,24 +120,95 @@ def _source(n: int) -> str:
     add("    return out")
     add("")
     add("def _v_error_norm_up(self, kp1):")
-    add("    if self.error_filter:")
-    add("        e = self._e_est; r = self._fphil[kp1]")
-    add("    else:")
-    add("        e = self._ze; r = self._p[kp1]")
-    add("    w = self._iwe")
+    add("    e = self._e_est; r = self._fphil[kp1]; w = self._iwe")
     norm("(e[{i}] - r[{i}]) * w[{i}]", "out")
     add("    return out")
     add("")
-    add("def _v_accept(self, k):")
-    add("    p = self._p")
-    add("    nxt = p[k + 1] = self._ze")
-    add("    for j in range(k, -1, -1):")
-    add("        r = p[j]")
-    add(f"        nxt = p[j] = {_vec('r[{i}] + nxt[{i}]', n)}")
-    add("    self._yl = self._zy")
-    add("    self._ypl = self._zyp")
-    add("    self._set_weights(self._yl)")
     return "\n".join(lines) + "\n"
+
+
+def _ops(n: int) -> dict[str, Any]:
+    """The vector operations of the step's template (:mod:`bondflow.solver.stepping`) for size n:
+    straight-line code on local floats y{i}, q{i} (y'), e{i} (the correction), d{i} (a Newton
+    correction), with the history p (phi, a list of lists) and the weights iwl, iwe, iwn (lists)."""
+    rn = range(n)
+
+    def vec(fmt: str) -> str:
+        return _vec(fmt, n)
+
+    def each(fmt: str) -> str:
+        return "; ".join(fmt.format(i=i) for i in rn)
+
+    def norm(fmt: str, into: str) -> list[str]:
+        pre, ssq = _sumsq(fmt, n)
+        return [pre, f"{into} = _sqrt(({ssq}) / {n})"]
+
+    ys, qs = vec("y{i}"), vec("q{i}")
+
+    def newton(out: str, scale: str, cj: str) -> list[str]:
+        if n > SUBSTITUTE_MAX_N:  # LAPACK's substitutions on an array made from the residual
+            lines = ["lu, pv = self.lin._lu",
+                     ", ".join(f"d{i}" for i in rn) + ", = _getrs(lu, pv, np.array(F))[0].tolist()"]
+        else:
+            lines = ["b = list(F)"]
+            for i in range(n - 1):
+                lines += [f"j = piv[{i}]", f"if j != {i}:", f"    b[{i}], b[j] = b[j], b[{i}]"]
+            lines.append(", ".join(f"b{i}" for i in rn) + (", = b" if n == 1 else " = b"))
+            for i in range(1, n):  # forward: L unit lower triangular
+                lines.append(f"r = L[{i}]; b{i} -= " + " + ".join(f"r[{j}] * b{j}" for j in range(i)))
+            for i in reversed(rn):  # back: U upper triangular
+                rest = " - ".join([f"b{i}"] + [f"r[{j}] * d{j}" for j in range(i + 1, n)])
+                lines.append(f"r = L[{i}]; d{i} = ({rest}) / r[{i}]")
+        return lines + [f"if {scale} != 1.0:", "    " + each(f"d{{i}} *= {scale}"),
+                        each("y{i} -= d{i}"), each(f"q{{i}} -= d{{i}} * {cj}"), each("e{i} -= d{i}"),
+                        *norm("d{i} * iwn[{i}]", out)]
+
+    def error_norms(out: str, out1: str, k: str) -> list[str]:
+        return ["if filt:", f"    self._ze = {vec('e{i}')}", f"    {out}, {out1} = self._v_error_norms({k})",
+                "else:", *["    " + x for x in norm("e{i} * iwe[{i}]", out)],
+                f"    if {k} <= 1:", f"        {out1} = 0.0",
+                "    else:", f"        r = p[{k}]; " + each("dl{i} = r[{i}] + e{i}"),
+                *["        " + x for x in norm("dl{i} * iwe[{i}]", out1)]]
+
+    def error_norm2(out: str, k: str) -> list[str]:
+        return ["if filt:", f"    {out} = self._v_error_norm2({k})",
+                "else:", f"    r = p[{k} - 1]", *["    " + x for x in norm("(dl{i} + r[{i}]) * iwe[{i}]", out)]]
+
+    def error_norm_up(out: str, kp1: str) -> list[str]:
+        return ["if filt:", f"    {out} = self._v_error_norm_up({kp1})",
+                "else:", f"    r = p[{kp1}]", *["    " + x for x in norm("(e{i} - r[{i}]) * iwe[{i}]", out)]]
+
+    def accept(k: str) -> list[str]:
+        # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0; the new point and its weights
+        return [f"nxt = p[{k} + 1] = {vec('e{i}')}", f"for j in range({k}, -1, -1):",
+                "    r = p[j]", f"    nxt = p[j] = {vec('r[{i}] + nxt[{i}]')}",
+                f"self._yl = yl = {ys}", f"self._ypl = {qs}", "self._set_weights(yl)"]
+
+    return {
+        "load": lambda: ["p = self._p; res = self._res_floats; names = self.names; filt = self.error_filter",
+                         "L = self._lul; piv = self._pivl"],
+        "store": lambda: [],
+        "weights": lambda: ["iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
+        "filter_changed": lambda: ["filt = True"],
+        "gamma": lambda k: [],
+        "predict": lambda k: ["r = p[0]", each("y{i} = r[{i}]"), "r = p[1]; c = gamma[1]", each("q{i} = c * r[{i}]"),
+                              each("y{i} += r[{i}]"), f"for j in range(2, {k} + 1):", "    r = p[j]; c = gamma[j]",
+                              "    " + each("y{i} += r[{i}]; q{i} += c * r[{i}]"),
+                              " = ".join(f"e{i}" for i in rn) + " = 0.0", *norm("y{i} * iwl[{i}]", "pnorm")],
+        "residual": lambda t: [f"F = res({t}, {ys}, {qs})"],
+        "not_finite": lambda bad: [f"{bad} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3]"],
+        "new_matrix": lambda ok, t, cj: [f"self._zy = {ys}; self._zyp = {qs}", f"{ok} = self._v_new_matrix({t}, {cj})",
+                                         "L = self._lul; piv = self._pivl"],
+        "newton": newton,
+        "dominant_correction": lambda: [f"self._delta = {vec('d{i}')}",
+                                        "self.dominant = self._v_dominant_correction()"],
+        "error_norms": error_norms,
+        "error_norm2": error_norm2,
+        "error_norm_up": error_norm_up,
+        "dominant_error": lambda: ["if not filt:", f"    self._e_est = {vec('e{i}')}",
+                                   "self.dominant = self._v_dominant_error()"],
+        "accept": accept,
+    }
 
 
 class _AsArray:
@@ -219,7 +239,13 @@ class _Unrolled(BDF):
     # --- the operations that are not per component -----------------------------------------
     def _v_alloc(self, n: int) -> None:
         # (the lists are made by _v_restart)
-        self._on_floats = getattr(self.dae, "residual_floats", None)
+        on_floats = getattr(self.dae, "residual_floats", None)  # (DAE protocol item 12)
+        if on_floats is None:
+            def on_floats(t: float, y: list[float], yp: list[float]) -> list[float]:
+                return np.asarray(self._residual(t, np.array(y), np.array(yp)), dtype=float).tolist()
+        #: F(t, y, y') on lists of floats
+        self._res_floats = on_floats
+        self._lul = self._pivl = None
 
     def _v_restart(self, y: np.ndarray, yp: np.ndarray) -> float:
         self._rtl, self._atl = self.rtol.tolist(), self.atol.tolist()
@@ -254,15 +280,6 @@ class _Unrolled(BDF):
         else:
             self._iwn = iw
 
-    def _v_residual(self, t: float) -> None:
-        if self._on_floats is not None:  # (DAE protocol item 12)
-            self._res = self._on_floats(t, self._zy, self._zyp)
-        else:
-            self._res = np.asarray(self._residual(t, np.array(self._zy), np.array(self._zyp)), dtype=float).tolist()
-
-    def _v_residual_not_finite(self) -> list[str]:
-        return [self.names[i] for i, r in enumerate(self._res) if not math.isfinite(r)][:3]
-
     def _v_new_matrix(self, t: float, cj: float) -> bool:
         if not self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj):
             return False
@@ -282,4 +299,5 @@ def _make(n: int) -> type:
     ns = dict(env)
     exec(compile(_source(n), f"<bondflow unrolled BDF n={n}>", "exec"), ns)  # noqa: S102 - generated here
     methods = {k: v for k, v in ns.items() if k not in env and k != "__builtins__"}
+    methods["_steps"] = compile_steps(_ops(n), f"unrolled n={n}", env)
     return type(f"UnrolledBDF{n}", (_Unrolled,), {**methods, "__doc__": f"BDF for n = {n} (generated)."})
