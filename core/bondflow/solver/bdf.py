@@ -588,6 +588,8 @@ class BDF:
 NUMPY_OPS = {
     "load": lambda: [], "store": lambda: [], "weights": lambda: [], "filter_changed": lambda: [],
     "gamma": lambda k: [f"self._v_gamma({k})"],
+    "scale": lambda lo, hi: [f"self._v_scale({lo}, {hi})"],
+    "unscale": lambda lo, hi: [f"self._v_unscale({lo}, {hi})"],
     "predict": lambda k: [f"self._v_predict({k})", "pnorm = self._v_norm_predicted()"],
     "residual": lambda t: [f"self._v_residual({t})"],
     "not_finite": lambda bad: [f"{bad} = self._v_residual_not_finite()"],

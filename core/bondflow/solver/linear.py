@@ -64,6 +64,8 @@ class DenseIterationMatrix:
     def scatter(self, jy: Any, jyp: Any, c: float) -> np.ndarray:
         """jy + c jyp (CSC, or anything ``np.asarray`` takes) as a dense array."""
         n = self.n
+        if type(jy) is np.ndarray and type(jyp) is np.ndarray:
+            return np.add(jy, c * jyp, order="F")
         if type(jy) is sp.csc_matrix and type(jyp) is sp.csc_matrix:
             key = (jy.indptr.tobytes(), jy.indices.tobytes(), jyp.indptr.tobytes(), jyp.indices.tobytes())
             cache = self._cache
@@ -113,13 +115,15 @@ class LinearSolver:
         dense ``mat`` is the caller's scratch and may be overwritten (no copy
         when it is Fortran-ordered float64)."""
         if self.kind == "dense":
-            if sp.issparse(mat):
+            if type(mat) is np.ndarray and owned:
+                a = mat
+            elif sp.issparse(mat):
                 a = mat.toarray(order="F")
             elif owned:
                 a = np.asarray(mat, dtype=float, order="F")
             else:
                 a = np.array(mat, dtype=float, order="F")
-        # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
+            # LAPACK getrf/getrs directly: scipy.linalg.lu_factor/lu_solve add
             # ~20 us of argument checking per call, more than the work at small n
             lu, piv, info = _getrf(a, overwrite_a=True)
             if info != 0 or not np.isfinite(lu.diagonal()).all():

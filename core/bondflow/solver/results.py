@@ -453,6 +453,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                         out.add(np.array([t0]), y, yp)
                     solver.restart(t0, y, yp, None)
         g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
+        # nothing to do between steps (no event functions, no output or callback at every step): the
+        # stepper runs on to the next output time in one call
+        run_on = not n_ev and dense is None and t_eval is not None and progress is None
         while solver.t < t_end:
             if solver.nst >= max_steps:
                 status = "failed"
@@ -460,7 +463,7 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                            "raise max_steps or check the model for fast dynamics or chattering")
                 break
             t_old = solver.t
-            code = solver.step()
+            code = solver.advance(next_te, max_steps - solver.nst) if run_on else solver.step()
             if code != _bdf.OK:
                 status = "failed"
                 dom = ", ".join(f"{nm} ({w:.3g})" for nm, w in solver.dominant)

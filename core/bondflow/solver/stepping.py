@@ -89,7 +89,7 @@ def _steps(self, t_out, count):
             if ratio < CJ_LO or ratio > CJ_HI:
                 jcalc = -1
             if ns < kp1:
-                self._v_scale(ns, kp1)
+                @scale ns kp1
             t_new = t + h
             if has_i2:
                 # error-test weights: INDEX2 variables excluded (weights kept by _set_weights) or
@@ -97,7 +97,7 @@ def _steps(self, t_out, count):
                 # differential ones by about h d (its Newton correction grows like 1/h while theirs
                 # does not), so after a Newton failure it dominated it is weighed times h
                 self._v_i2_weights(h, NEWTON_I2_SCALE and i2_relax > 0)
-            @weights
+                @weights
             # --- predict and correct (blocks 300-375) ---
             while True:
                 @predict k
@@ -283,7 +283,7 @@ def _steps(self, t_out, count):
             # --- failure: restore the history (block 600) ---
             phase = 1
             if ns < kp1:
-                self._v_unscale(ns, kp1)
+                @unscale ns kp1
             for i in range(1, kp1):
                 psi[i - 1] = psi[i] - h
             if status == 0:

@@ -127,6 +127,14 @@ def _source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _lu_names(n: int) -> list[str]:
+    """The locals of the step's code that hold an LU (n <= SUBSTITUTE_MAX_N): the row order P{i}
+    (LAPACK's interchanges applied in turn), then L's entries l{i}_{j} below the diagonal and U's
+    u{i}_{j}, row by row."""
+    return ([f"P{i}" for i in range(n)] + [f"l{i}_{j}" for i in range(n) for j in range(i)]
+            + [f"u{i}_{j}" for i in range(n) for j in range(i, n)])
+
+
 def _ops(n: int) -> dict[str, Any]:
     """The vector operations of the step's template (:mod:`bondflow.solver.stepping`) for size n:
     straight-line code on local floats y{i}, q{i} (y'), e{i} (the correction), d{i} (a Newton
@@ -149,16 +157,13 @@ def _ops(n: int) -> dict[str, Any]:
         if n > SUBSTITUTE_MAX_N:  # LAPACK's substitutions on an array made from the residual
             lines = ["lu, pv = self.lin._lu",
                      ", ".join(f"d{i}" for i in rn) + ", = _getrs(lu, pv, np.array(F))[0].tolist()"]
-        else:
-            lines = ["b = list(F)"]
-            for i in range(n - 1):
-                lines += [f"j = piv[{i}]", f"if j != {i}:", f"    b[{i}], b[j] = b[j], b[{i}]"]
-            lines.append(", ".join(f"b{i}" for i in rn) + (", = b" if n == 1 else " = b"))
+        else:  # the LU's entries and row order in locals (_lu_names)
+            lines = [each("b{i} = F[P{i}]")]
             for i in range(1, n):  # forward: L unit lower triangular
-                lines.append(f"r = L[{i}]; b{i} -= " + " + ".join(f"r[{j}] * b{j}" for j in range(i)))
+                lines.append(f"b{i} -= " + " + ".join(f"l{i}_{j} * b{j}" for j in range(i)))
             for i in reversed(rn):  # back: U upper triangular
-                rest = " - ".join([f"b{i}"] + [f"r[{j}] * d{j}" for j in range(i + 1, n)])
-                lines.append(f"r = L[{i}]; d{i} = ({rest}) / r[{i}]")
+                rest = " - ".join([f"b{i}"] + [f"u{i}_{j} * d{j}" for j in range(i + 1, n)])
+                lines.append(f"d{i} = ({rest}) / u{i}_{i}")
         return lines + [f"if {scale} != 1.0:", "    " + each(f"d{{i}} *= {scale}"),
                         each("y{i} -= d{i}"), each(f"q{{i}} -= d{{i}} * {cj}"), each("e{i} -= d{i}"),
                         *norm("d{i} * iwn[{i}]", out)]
@@ -180,13 +185,26 @@ def _ops(n: int) -> dict[str, Any]:
 
     def accept(k: str) -> list[str]:
         # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0; the new point and its weights
+        # (the weights as _set_weights makes them)
         return [f"nxt = p[{k} + 1] = {vec('e{i}')}", f"for j in range({k}, -1, -1):",
                 "    r = p[j]", f"    nxt = p[j] = {vec('r[{i}] + nxt[{i}]')}",
-                f"self._yl = yl = {ys}", f"self._ypl = {qs}", "self._set_weights(yl)"]
+                f"self._yl = {ys}", f"self._ypl = {qs}",
+                each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
+                f"self._iwl = self._iwn = iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
+                f"self._iwe = iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
 
+    def scale(lo: str, hi: str, op: str = "*") -> list[str]:
+        return [f"for j in range({lo}, {hi}):", "    c = beta[j]; r = p[j]", f"    p[j] = {vec(f'r[{{i}}] {op} c')}"]
+
+    lu_load = [] if n > SUBSTITUTE_MAX_N else [f"{', '.join(_lu_names(n))}, = self._lu_entries"]
     return {
         "load": lambda: ["p = self._p; res = self._res_floats; names = self.names; filt = self.error_filter",
-                         "L = self._lul; piv = self._pivl"],
+                         "rtl = self._rtl; atl = self._atl",
+                         *(["if self._lu_entries is not None:", "    " + lu_load[0]] if lu_load else []),
+                         "keep = self._keepl; exclude_i2 = self._exclude_i2",
+                         "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
+        "scale": scale,
+        "unscale": lambda lo, hi: scale(lo, hi, "/"),
         "store": lambda: [],
         "weights": lambda: ["iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
         "filter_changed": lambda: ["filt = True"],
@@ -198,7 +216,7 @@ def _ops(n: int) -> dict[str, Any]:
         "residual": lambda t: [f"F = res({t}, {ys}, {qs})"],
         "not_finite": lambda bad: [f"{bad} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3]"],
         "new_matrix": lambda ok, t, cj: [f"self._zy = {ys}; self._zyp = {qs}", f"{ok} = self._v_new_matrix({t}, {cj})",
-                                         "L = self._lul; piv = self._pivl"],
+                                         *([f"if {ok}:", "    " + lu_load[0]] if lu_load else [])],
         "newton": newton,
         "dominant_correction": lambda: [f"self._delta = {vec('d{i}')}",
                                         "self.dominant = self._v_dominant_correction()"],
@@ -245,7 +263,8 @@ class _Unrolled(BDF):
                 return np.asarray(self._residual(t, np.array(y), np.array(yp)), dtype=float).tolist()
         #: F(t, y, y') on lists of floats
         self._res_floats = on_floats
-        self._lul = self._pivl = None
+        #: the LU as the step's code reads it (:func:`_lu_names`), or None
+        self._lu_entries: list[Any] | None = None
 
     def _v_restart(self, y: np.ndarray, yp: np.ndarray) -> float:
         self._rtl, self._atl = self.rtol.tolist(), self.atol.tolist()
@@ -283,8 +302,14 @@ class _Unrolled(BDF):
     def _v_new_matrix(self, t: float, cj: float) -> bool:
         if not self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj):
             return False
-        lu, piv = self.lin._lu
-        self._lul, self._pivl = lu.tolist(), piv.tolist()
+        if self.n <= SUBSTITUTE_MAX_N:
+            lu, piv = self.lin._lu
+            rows = lu.tolist()
+            order = list(range(self.n))
+            for i, j in enumerate(piv.tolist()):
+                order[i], order[j] = order[j], order[i]
+            self._lu_entries = (order + [x for i, r in enumerate(rows) for x in r[:i]]
+                                + [x for i, r in enumerate(rows) for x in r[i:]])
         return True
 
     def _v_dominant_correction(self) -> list[tuple[str, float]]:
