@@ -600,6 +600,8 @@ NUMPY_OPS = {
     "error_norm2": lambda out, k: [f"{out} = self._v_error_norm2({k})"],
     "error_norm_up": lambda out, kp1: [f"{out} = self._v_error_norm_up({kp1})"],
     "dominant_error": lambda: ["self.dominant = self._v_dominant_error()"],
+    "dominant_now": lambda: [],
+    "dominant_names": lambda bad: [f"self.dominant = [(name, inf) for name in {bad}]"],
     "accept": lambda k: [f"self._v_accept({k})"],
 }
 

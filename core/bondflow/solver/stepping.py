@@ -115,7 +115,7 @@ def _steps(self, t_out, count):
                     @not_finite bad
                     if bad:
                         why = "residual not finite"
-                        self.dominant = [(name, inf) for name in bad]
+                        @dominant_names bad
                         status = 1
                     else:
                         nje += 1
@@ -152,7 +152,7 @@ def _steps(self, t_out, count):
                             @not_finite bad
                             if bad:
                                 why = "residual not finite"
-                                self.dominant = [(name, inf) for name in bad]
+                                @dominant_names bad
                             else:
                                 why = "Newton correction not finite"
                             @dominant_correction
@@ -319,6 +319,7 @@ def _steps(self, t_out, count):
             else:
                 ncf += 1
                 ncfn += 1
+                @dominant_now
                 if has_i2 and self.dominant and i2_relax == 0 and \\
                         self.i2[self.names.index(self.dominant[0][0])]:
                     i2_relax = I2_RELAX_STEPS
@@ -333,6 +334,7 @@ def _steps(self, t_out, count):
                     break
         if code:
             break
+    @dominant_now
     @store
     self.t = t; self.h = h; self.k = k; self.kold = kold; self.hold = hold; self.ns = ns
     self.phase = phase; self.jcalc = jcalc; self.cj = cj_now; self.cjold = cjold; self.s = s

@@ -18,6 +18,7 @@ made from the lists (its solve is a LAPACK call either way).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -114,6 +115,15 @@ def _source(n: int) -> str:
     norm("d{i} * w[{i}]", "out")
     add("    return enorm, out")
     add("")
+    if n <= SUBSTITUTE_MAX_N:
+        # the LU's row order (LAPACK's interchanges applied in turn) and entries, as _lu_names lists them
+        add("def _lu_locals(self, rows, piv):")
+        add(f"    o = {list(rn)}")
+        for i in range(n - 1):
+            add(f"    j = piv[{i}]; o[{i}], o[j] = o[j], o[{i}]")
+        entries = [f"rows[{i}][{j}]" for i in rn for j in range(i)] + [f"rows[{i}][{j}]" for i in rn for j in range(i, n)]
+        add(f"    return o + [{', '.join(entries)}]")
+        add("")
     add("def _v_error_norm2(self, k):")
     add("    r = self._ephi[k - 1]; d = self._dl; w = self._iwe")
     norm("(d[{i}] + r[{i}]) * w[{i}]", "out")
@@ -183,11 +193,31 @@ def _ops(n: int) -> dict[str, Any]:
         return ["if filt:", f"    {out} = self._v_error_norm_up({kp1})",
                 "else:", f"    r = p[{kp1}]", *["    " + x for x in norm("(e{i} - r[{i}]) * iwe[{i}]", out)]]
 
+    def by_order(k: str, branch: Callable[[int], list[str]]) -> list[str]:
+        """One branch of straight-line code for each order 1..MAX_ORDER."""
+        out: list[str] = []
+        for kk in range(1, MAX_ORDER + 1):
+            out += [f"{'if' if kk == 1 else 'elif'} {k} == {kk}:", *("    " + x for x in branch(kk))]
+        return out
+
+    def predict(k: str) -> list[str]:
+        # y = phi_0 + ... + phi_k and y' = gamma_1 phi_1 + ... + gamma_k phi_k, summed in that order
+        def branch(kk: int) -> list[str]:
+            rows = range(kk + 1)
+            return ["; ".join(f"ph{j} = p[{j}]" for j in rows), "; ".join(f"gm{j} = gamma[{j}]" for j in rows[1:]),
+                    *(f"y{i} = " + " + ".join(f"ph{j}[{i}]" for j in rows) for i in rn),
+                    *(f"q{i} = " + " + ".join(f"gm{j} * ph{j}[{i}]" for j in rows[1:]) for i in rn)]
+        return [*by_order(k, branch), " = ".join(f"e{i}" for i in rn) + " = 0.0", *norm("y{i} * iwl[{i}]", "pnorm")]
+
     def accept(k: str) -> list[str]:
-        # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0; the new point and its weights
-        # (the weights as _set_weights makes them)
-        return [f"nxt = p[{k} + 1] = {vec('e{i}')}", f"for j in range({k}, -1, -1):",
-                "    r = p[j]", f"    nxt = p[j] = {vec('r[{i}] + nxt[{i}]')}",
+        # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0 (the sums a{i} carried down); the new
+        # point and its weights (as _set_weights makes them)
+        def branch(kk: int) -> list[str]:
+            out = [f"p[{kk + 1}] = {vec('e{i}')}", each("a{i} = e{i}")]
+            for j in range(kk, -1, -1):
+                out += [f"ph0 = p[{j}]; " + each("a{i} = ph0[{i}] + a{i}"), f"p[{j}] = {vec('a{i}')}"]
+            return out
+        return [*by_order(k, branch),
                 f"self._yl = {ys}", f"self._ypl = {qs}",
                 each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
                 f"self._iwl = self._iwn = iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
@@ -209,22 +239,23 @@ def _ops(n: int) -> dict[str, Any]:
         "weights": lambda: ["iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
         "filter_changed": lambda: ["filt = True"],
         "gamma": lambda k: [],
-        "predict": lambda k: ["r = p[0]", each("y{i} = r[{i}]"), "r = p[1]; c = gamma[1]", each("q{i} = c * r[{i}]"),
-                              each("y{i} += r[{i}]"), f"for j in range(2, {k} + 1):", "    r = p[j]; c = gamma[j]",
-                              "    " + each("y{i} += r[{i}]; q{i} += c * r[{i}]"),
-                              " = ".join(f"e{i}" for i in rn) + " = 0.0", *norm("y{i} * iwl[{i}]", "pnorm")],
+        "predict": predict,
         "residual": lambda t: [f"F = res({t}, {ys}, {qs})"],
         "not_finite": lambda bad: [f"{bad} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3]"],
         "new_matrix": lambda ok, t, cj: [f"self._zy = {ys}; self._zyp = {qs}", f"{ok} = self._v_new_matrix({t}, {cj})",
                                          *([f"if {ok}:", "    " + lu_load[0]] if lu_load else [])],
         "newton": newton,
-        "dominant_correction": lambda: [f"self._delta = {vec('d{i}')}",
-                                        "self.dominant = self._v_dominant_correction()"],
+        # (the variables that dominate a failing correction or error estimate are named only where a
+        # rule or a message reads them: dominant_now)
+        "dominant_correction": lambda: [f"self._dom = ({vec('d{i}')}, iwn)"],
         "error_norms": error_norms,
         "error_norm2": error_norm2,
         "error_norm_up": error_norm_up,
-        "dominant_error": lambda: ["if not filt:", f"    self._e_est = {vec('e{i}')}",
-                                   "self.dominant = self._v_dominant_error()"],
+        "dominant_error": lambda: [f"self._dom = (self._e_est if filt else {vec('e{i}')}, iwe)"],
+        "dominant_names": lambda bad: [f"self.dominant = [(name, inf) for name in {bad}]", "self._dom = None"],
+        "dominant_now": lambda: ["if self._dom is not None:",
+                                 "    self.dominant = self._dominant(np.array(self._dom[0]), np.array(self._dom[1]))",
+                                 "    self._dom = None"],
         "accept": accept,
     }
 
@@ -263,6 +294,8 @@ class _Unrolled(BDF):
                 return np.asarray(self._residual(t, np.array(y), np.array(yp)), dtype=float).tolist()
         #: F(t, y, y') on lists of floats
         self._res_floats = on_floats
+        #: (vector, weights) of the last failure, whose dominant variables are not named yet
+        self._dom: tuple[list[float], list[float]] | None = None
         #: the LU as the step's code reads it (:func:`_lu_names`), or None
         self._lu_entries: list[Any] | None = None
 
@@ -304,19 +337,9 @@ class _Unrolled(BDF):
             return False
         if self.n <= SUBSTITUTE_MAX_N:
             lu, piv = self.lin._lu
-            rows = lu.tolist()
-            order = list(range(self.n))
-            for i, j in enumerate(piv.tolist()):
-                order[i], order[j] = order[j], order[i]
-            self._lu_entries = (order + [x for i, r in enumerate(rows) for x in r[:i]]
-                                + [x for i, r in enumerate(rows) for x in r[i:]])
+            self._lu_entries = self._lu_locals(lu.tolist(), piv.tolist())
         return True
 
-    def _v_dominant_correction(self) -> list[tuple[str, float]]:
-        return self._dominant(np.array(self._delta), np.array(self._iwn))
-
-    def _v_dominant_error(self) -> list[tuple[str, float]]:
-        return self._dominant(np.array(self._e_est), np.array(self._iwe))
 
 
 def _make(n: int) -> type:
