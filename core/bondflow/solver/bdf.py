@@ -160,9 +160,10 @@ class BDF:
     8. Diagnostics: ``set_history`` starts from exact past values at a
        constant step and ``fixed_step = True`` keeps step and order and
        skips the error test (for order-of-convergence tests).
-    9. Every operation on vectors is a ``_v_*`` method (numpy arrays here);
-       :func:`bondflow.solver.unrolled.unrolled_bdf` overrides them with
-       generated float code for small n and keeps these rules.
+    9. The rules are :data:`bondflow.solver.stepping.TEMPLATE`, whose vector
+       operations this class expands into calls of its ``_v_*`` methods (numpy
+       arrays) and :func:`bondflow.solver.unrolled.unrolled_bdf` into generated
+       float code for small n.
     """
 
     def __init__(self, dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, t_stop: float, *,
@@ -234,7 +235,7 @@ class BDF:
         #: the rows of phi as views, so that a row update is one ufunc call (``phi[j] += x`` also
         #: indexes phi twice and assigns the row back onto itself: ~1.5 us more at small n)
         self._rows = list(self.phi)
-        #: phi_j .. phi_0 (reversed views) for the suffix sums of _accept: one accumulate over them
+        #: phi_j .. phi_0 (reversed views) for the suffix sums of _v_accept: one accumulate over them
         #: costs ~2 us up to n ~ 64 against ~1 us a row, but walks the rows column by column, which
         #: is slower than row by row above that (n = 10,000: 285 against 19 us)
         self._rev_views = [self.phi[j::-1] for j in range(MAX_ORDER + 2)]
@@ -571,16 +572,23 @@ class BDF:
         the step damps and need not resolve. Returns P e and P phi_j for the j the order selection
         reads (k-1, k, k+1), all from one multi-right-hand-side solve with the current LU (the matrix
         and dF/dy' of its last evaluation, the cj it was made with)."""
-        js = [j for j in (k - 1, k, k + 1) if 1 <= j <= MAX_ORDER + 1]
-        v = np.vstack([e[None, :], self.phi[js]])  # (1 + len(js), n)
+        js = _filtered_rows(k)
+        out = self._filter(np.vstack([e[None, :], self.phi[js]]))
+        self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
+        return np.ascontiguousarray(out[0]), self._fphi
+
+    def _filter(self, v: np.ndarray) -> np.ndarray:
+        """P v for the rows of v (m, n)."""
         if self.lin.kind == "dense":
             # rows of v times (dF/dy')^T: the right-hand sides as rows, i.e. a Fortran-ordered (n, m) array
             rhs = (v @ self._jyp) * self.cjold  # self._jyp holds (dF/dy')^T here
-            out = self.lin.solve(rhs.T).T
-        else:
-            out = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
-        self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
-        return np.ascontiguousarray(out[0]), self._fphi
+            return self.lin.solve(rhs.T).T
+        return np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self.cjold)).T
+
+
+def _filtered_rows(k: int) -> list[int]:
+    """The rows of phi that the order selection reads filtered at order k (k-1, k, k+1)."""
+    return [j for j in (k - 1, k, k + 1) if 1 <= j <= MAX_ORDER + 1]
 
 
 #: The numpy stepper's vector operations in :data:`bondflow.solver.stepping.TEMPLATE`: calls of the

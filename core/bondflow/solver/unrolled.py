@@ -1,17 +1,19 @@
-"""The BDF stepper for small systems: :class:`bondflow.solver.bdf.BDF`'s rules with its vector
-operations (the ``_v_*`` methods) as straight-line code on Python floats, generated for each size n.
+"""The BDF stepper for small systems: the step's rules (:mod:`bondflow.solver.stepping`) expanded for
+each size n with their vector operations as straight-line code on Python floats.
 
-At small n a numpy call costs ~1 us whatever it does, and a step makes about 30 of them; a list
+At small n a numpy call costs ~1 us whatever it does, and a step made about 30 of them; a list
 comprehension costs as much (Python 3.11). Straight-line float code, one statement per component,
-costs ~0.05 us a component: Robertson (n = 3) steps at ~33 us instead of ~73 us with the same
-steps, residuals and LU factorisations (benchmarks/reports/analysis.md). The rules (step size,
-order, Newton tests, matrix reuse) are BDF's own, inherited; only the vector operations differ, and
-their results equal numpy's to roundoff (sums may run in another order).
+costs ~0.05 us a component, and local variables cost less than attributes: y, y', the correction
+and the Newton correction are locals y0.., q0.., e0.., d0.. of the generated ``_steps``, the
+predictor and the history update are written out for each order, and up to SUBSTITUTE_MAX_N
+unknowns the LU's row order and entries are locals too (Robertson, n = 3: ~10 us a step where the
+numpy stepper takes ~70 us, with the same steps, residuals and LU factorisations). The rules are
+the template's, the same text as the numpy stepper's; their results equal numpy's to roundoff (sums
+may run in another order).
 
 The history phi is a list of MAX_ORDER + 2 lists of n floats; y, y', phi, e are offered as arrays
 (properties, made on request) for dense output, events and diagnostics. The iteration matrix is
-assembled and factored as in BDF (dense LAPACK getrf); up to SUBSTITUTE_MAX_N unknowns its LU is
-then also kept as lists for written-out substitutions. The error filter, when on, runs on arrays
+assembled and factored as in BDF (dense LAPACK getrf). The error filter, when on, runs on arrays
 made from the lists (its solve is a LAPACK call either way).
 """
 
@@ -24,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg.lapack import dgetrs as _getrs
 
-from .bdf import BDF, MAX_ORDER, compile_steps
+from .bdf import BDF, MAX_ORDER, _filtered_rows, compile_steps
 
 #: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code (bondflow,
 #: a step against the numpy stepper's at rtol 1e-6, same rules, the residual on floats where the
@@ -88,23 +90,12 @@ def _source(n: int) -> str:
     add("    v = self._ypl")
     add(f"    self._p[1] = {_vec('v[{i}] * h', n)}")
     add("")
-    add("def _v_scale(self, lo, hi):")
-    add("    p = self._p; beta = self.beta")
-    add("    for j in range(lo, hi):")
-    add("        c = beta[j]; r = p[j]")
-    add(f"        p[j] = {_vec('r[{i}] * c', n)}")
-    add("")
-    add("def _v_unscale(self, lo, hi):")
-    add("    p = self._p; beta = self.beta")
-    add("    for j in range(lo, hi):")
-    add("        c = beta[j]; r = p[j]")
-    add(f"        p[j] = {_vec('r[{i}] / c', n)}")
-    add("")
     # (the error norms with the filter on; off, the step's own code has them)
     add("def _v_error_norms(self, k):")
-    add("    ef, fphi = self._filtered(np.array(self._ze), k)")
-    add("    e = self._e_est = ef.tolist()")
-    add("    ephi = self._ephi = self._fphil = {j: v.tolist() for j, v in fphi.items()}")
+    add("    js = _filtered_rows(k); p = self._p")
+    add("    e, *rows = self._filter(np.array([self._ze, *[p[j] for j in js]])).tolist()")
+    add("    self._e_est = e")
+    add("    ephi = self._ephi = self._fphil = dict(zip(js, rows))")
     add("    w = self._iwe")
     norm("e[{i}] * w[{i}]", "enorm")
     add("    if k <= 1:")
@@ -213,7 +204,7 @@ def _ops(n: int) -> dict[str, Any]:
         # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0 (the sums a{i} carried down); the new
         # point and its weights (as _set_weights makes them)
         def branch(kk: int) -> list[str]:
-            out = [f"p[{kk + 1}] = {vec('e{i}')}", each("a{i} = e{i}")]
+            out = [f"p[{kk + 1}] = self._ze = {vec('e{i}')}", each("a{i} = e{i}")]
             for j in range(kk, -1, -1):
                 out += [f"ph0 = p[{j}]; " + each("a{i} = ph0[{i}] + a{i}"), f"p[{j}] = {vec('a{i}')}"]
             return out
@@ -318,9 +309,6 @@ class _Unrolled(BDF):
         for j, r in enumerate(np.asarray(rows, dtype=float)):
             self._p[j] = r.tolist()
 
-    def _v_gamma(self, k: int) -> None:
-        pass  # (the predictor reads gamma itself)
-
     def _v_i2_weights(self, h: float, relax: bool) -> None:
         iw, i2 = self._iwl, self._i2l
         if not self._exclude_i2:
@@ -343,7 +331,8 @@ class _Unrolled(BDF):
 
 
 def _make(n: int) -> type:
-    env: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs}
+    env: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs,
+                           "_filtered_rows": _filtered_rows}
     ns = dict(env)
     exec(compile(_source(n), f"<bondflow unrolled BDF n={n}>", "exec"), ns)  # noqa: S102 - generated here
     methods = {k: v for k, v in ns.items() if k not in env and k != "__builtins__"}
