@@ -96,8 +96,7 @@ def _steps(self, t_out, count):
                 # scaled by h; Newton-test weights: an index-2 variable's correction d moves the
                 # differential ones by about h d (its Newton correction grows like 1/h while theirs
                 # does not), so after a Newton failure it dominated it is weighed times h
-                self._v_i2_weights(h, NEWTON_I2_SCALE and i2_relax > 0)
-                @weights
+                @i2_weights h NEWTON_I2_SCALE and i2_relax > 0
             # --- predict and correct (blocks 300-375) ---
             while True:
                 @predict k

@@ -214,6 +214,15 @@ def _ops(n: int) -> dict[str, Any]:
                 f"self._iwl = self._iwn = iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
                 f"self._iwe = iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
 
+    def i2_weights(h: str, *relax: str) -> list[str]:
+        # as BDF._v_i2_weights: error-test weights of INDEX2 variables times |h| (unless excluded),
+        # Newton-test weights times min(|h|, 1) when relaxed
+        return ["if not exclude_i2:", f"    c = abs({h})",
+                f"    self._iwe = iwe = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
+                f"if {' '.join(relax)}:", f"    c = min(abs({h}), 1.0)",
+                f"    self._iwn = iwn = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
+                "else:", "    self._iwn = iwn = iwl"]
+
     def scale(lo: str, hi: str, op: str = "*") -> list[str]:
         return [f"for j in range({lo}, {hi}):", "    c = beta[j]; r = p[j]", f"    p[j] = {vec(f'r[{{i}}] {op} c')}"]
 
@@ -223,11 +232,12 @@ def _ops(n: int) -> dict[str, Any]:
                          "rtl = self._rtl; atl = self._atl",
                          *(["if self._lu_entries is not None:", "    " + lu_load[0]] if lu_load else []),
                          "keep = self._keepl; exclude_i2 = self._exclude_i2",
+                         f"{', '.join(f'm{i}' for i in rn)}, = self._i2l",
                          "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
         "scale": scale,
         "unscale": lambda lo, hi: scale(lo, hi, "/"),
         "store": lambda: [],
-        "weights": lambda: ["iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
+        "i2_weights": i2_weights,
         "filter_changed": lambda: ["filt = True"],
         "gamma": lambda k: [],
         "predict": predict,
@@ -308,17 +318,6 @@ class _Unrolled(BDF):
     def _v_set_history(self, rows: np.ndarray) -> None:
         for j, r in enumerate(np.asarray(rows, dtype=float)):
             self._p[j] = r.tolist()
-
-    def _v_i2_weights(self, h: float, relax: bool) -> None:
-        iw, i2 = self._iwl, self._i2l
-        if not self._exclude_i2:
-            ah = abs(h)
-            self._iwe = [w * ah if m else w for w, m in zip(iw, i2)]
-        if relax:
-            c = min(abs(h), 1.0)
-            self._iwn = [w * c if m else w for w, m in zip(iw, i2)]
-        else:
-            self._iwn = iw
 
     def _v_new_matrix(self, t: float, cj: float) -> bool:
         if not self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj):
