@@ -9,7 +9,7 @@ Every scene of examples/*.toml and plugins/*/examples/*.toml is compiled once an
   group (:meth:`bondflow.compile.system.Group.evaluate`, itself vectorised or on floats).
 
 Both give the same values to the last bit, so the runs take the same steps (the table says so per
-scene). Times are the medians of REPEATS solves in one process, after one warm-up solve (the generated
+scene). Times are the best of REPEATS solves in one process, after one warm-up solve (the generated
 stepper's class and code are made once per process). The per-step time is the solve time over the
 accepted steps.
 
@@ -34,7 +34,9 @@ import bondflow.scenes as scenes
 from bondflow.solver import solve
 
 ROOT = Path(__file__).resolve().parents[1]
-REPEATS = 5
+#: (the best of them: on a shared 2-core VM a median of 5 moved by up to 1.4x between two runs of the
+#: same code, the best by a few per cent)
+REPEATS = 15
 OFF = {"residual": None, "events": None, "matrix": None, "jacobians": None}
 
 
@@ -49,7 +51,7 @@ def timed(dae, t_end: float, kw: dict) -> tuple[float, object]:
         t0 = time.perf_counter()
         res = solve(dae, t_end, **kw)
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), res
+    return min(times), res
 
 
 def run() -> list[dict]:
@@ -82,7 +84,7 @@ def report(rows: list[dict], started: str, baseline: dict | None = None) -> str:
     lines = ["# The bundled example scenes: solve time with the generated float code and without it", "",
              f"Written by benchmarks/example_scenes.py (see its docstring), {started} UTC, Python "
              f"{platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} CPUs, 1-minute load at the "
-             f"end {load:.2f}. Medians of {REPEATS} solves after a warm-up; \"generated\" is how bondflow runs "
+             f"end {load:.2f}. Best of {REPEATS} solves after a warm-up; \"generated\" is how bondflow runs "
              "them, \"grouped\" the same model with the generated code switched off."]
     if baseline:
         lines += ["", f"\"before\": {baseline.get('label', 'an earlier run')} ({baseline['started']} UTC), the same "
