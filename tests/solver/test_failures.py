@@ -56,6 +56,20 @@ def test_keyboard_interrupt_returns_what_was_computed():
     assert np.allclose(r["osc.x"], np.cos(r.t), atol=1e-4)
 
 
+
+def test_keyboard_interrupt_between_output_times_keeps_the_last_step():
+    """With output at given times only, solve() runs many steps in one call of the stepper
+    (BDF.advance); an interrupt in the middle of them still leaves the last accepted step's time and
+    the counters for the results: the output points before it, and the message's time."""
+    r = solve(Interrupting(Oscillator(), after=300), 100.0, t_eval=[0.0, 1.0, 2.0, 100.0])
+    assert r.status == "interrupted"
+    assert list(r.t) == [0.0, 1.0, 2.0]
+    assert np.allclose(r["osc.x"], np.cos(r.t), atol=1e-4)
+    # the same run with output at every step, one step a call, interrupted at the same residual call
+    every = solve(Interrupting(Oscillator(), after=300), 100.0)
+    assert every.status == "interrupted" and every.t[-1] > 5.0
+    assert r.message == every.message and r.stats["steps"] == every.stats["steps"]
+
 def test_model_exception_keeps_results():
     class Raising(Oscillator):
         def residual(self, t, y, yp):

@@ -35,314 +35,318 @@ def _steps(self, t_out, count):
     why = ""
     trace = self.corrector_trace
     @load
-    while count > 0 and t < t_out:
-        count -= 1
-        ncf = nef = nsf = 0
-        # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
-        # may be far away; IDA only asks that t + h != t)
-        hmin = max(4.0 * UROUND * abs(t), 1e-280)
-        while True:
-            # keep within max_step and do not pass t_stop
-            if abs(h) > hmax:
-                h = copysign(hmax, h)
-            if (t + h - t_stop) * h > 0 or abs(t_stop - t - h) <= 4 * UROUND * abs(t_stop):
-                h = t_stop - t
-            if abs(h) < hmin:
-                self.message = f"step size {abs(h):.3g} fell below the minimum {hmin:.3g}"
-                code = FAIL_HMIN
-                break
-            if kold == 0:
-                # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
-                self._v_first(h)
-                psi[0] = h
-            kp1 = k + 1
-            # --- coefficients (DDASTP block 200) ---
-            if h != hold or k != kold:
-                ns = 0
-            ns = min(ns + 1, kold + 2)
-            if kp1 >= ns:
-                beta[0] = alpha[0] = sigma[0] = 1.0
-                gamma[0] = 0.0
-                temp1 = h
-                for i in range(1, kp1):
-                    temp2 = psi[i - 1]
-                    psi[i - 1] = temp1
-                    beta[i] = beta[i - 1] * psi[i - 1] / temp2
-                    temp1 = temp2 + h
-                    alpha[i] = h / temp1
-                    sigma[i] = i * sigma[i - 1] * alpha[i]
-                    gamma[i] = gamma[i - 1] + alpha[i - 1] / h
-                psi[k] = temp1
-                @gamma k
-            alphas = ALPHAS[k]
-            if kp1 >= ns or k != coef_k:
-                # (alpha changes only with the coefficients above)
-                alpha0 = -sum(alpha[:k])
-                ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
-                coef_k = k
-            cj = -alphas / h
-            # DASSL: a rate estimate is only trusted for the cj it was made with
-            if cj != cj_now:
-                s = 100.0
-            cj_now = cj
-            ratio = cj / cjold
-            if ratio < CJ_LO or ratio > CJ_HI:
-                jcalc = -1
-            if ns < kp1:
-                @scale ns kp1
-            t_new = t + h
-            if has_i2:
-                # error-test weights: INDEX2 variables excluded (weights kept by _set_weights) or
-                # scaled by h; Newton-test weights: an index-2 variable's correction d moves the
-                # differential ones by about h d (its Newton correction grows like 1/h while theirs
-                # does not), so after a Newton failure it dominated it is weighed times h
-                @i2_weights h NEWTON_I2_SCALE and i2_relax > 0
-            # --- predict and correct (blocks 300-375) ---
+    # (finally: an interrupt or an exception from the model leaves the state of the last accepted
+    # step and the counters in the attributes, for the results and their message)
+    try:
+        while count > 0 and t < t_out:
+            count -= 1
+            ncf = nef = nsf = 0
+            # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
+            # may be far away; IDA only asks that t + h != t)
+            hmin = max(4.0 * UROUND * abs(t), 1e-280)
             while True:
-                @predict k
-                # modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred);
-                # status 0 converged, 1 not converged, 2 singular matrix
-                why = ""
-                status = 0
-                if trace is not None:
-                    entry = {"t": t_new, "cj": cj, "jcalc": jcalc, "cjold": cjold, "s_in": s, "fresh": s_fresh,
-                             "nni": nni}
-                nre += 1
-                @residual t_new
-                if jcalc == -1:
-                    # (otherwise a non-finite residual shows up as a non-finite correction norm)
-                    @not_finite bad
-                    if bad:
-                        why = "residual not finite"
-                        @dominant_names bad
-                        status = 1
-                    else:
-                        nje += 1
-                        nlu += 1
-                        jcalc = 0
-                        cjold = self.cjold = cj
-                        s = 100.0
-                        @new_matrix ok t_new cj
-                        if not ok:
-                            why = "singular iteration matrix"
-                            status = 2
-                elif jcalc == 1 and not (has_i2 and s_fresh):
-                    # a matrix from an earlier step: the rate estimate s it left is not trusted for
-                    # a first-iteration acceptance (bondflow; docs/solver.md): where the Jacobian has
-                    # changed since (an exponential diode or transistor law), the old matrix gives
-                    # small corrections that a carried-over small s accepted although the residual
-                    # was not solved. With index-2 variables, a rate measured on the step just before
-                    # (same matrix, same cj) is kept for this one step: there a stale matrix often
-                    # diverges on the second iteration where the first correction was good, and each
-                    # such failure costs a new LU
-                    s = 100.0
-                if status == 0:
-                    s_fresh = False
-                    scale = 2.0 / (1.0 + cj / cjold)
-                    stol = 100.0 * UROUND * pnorm
-                    # (exact: the corrector's equations are linear and the matrix is theirs)
-                    exact_now = exact and scale == 1.0
-                    m = 0
-                    oldnrm = 1.0
-                    while True:
-                        nni += 1
-                        @newton delnrm scale cj
-                        if not isfinite(delnrm):
-                            @not_finite bad
-                            if bad:
-                                why = "residual not finite"
-                                @dominant_names bad
-                            else:
-                                why = "Newton correction not finite"
-                            @dominant_correction
-                            status = 1
-                            break
-                        if delnrm <= stol or exact_now:
-                            break
-                        if m == 0:
-                            oldnrm = delnrm
-                        else:
-                            rate = (delnrm / oldnrm) ** (1.0 / m)
-                            if rate > MAX_RATE and jcalc == 0 and max(delnrm, oldnrm) <= ROUNDOFF_NEWTON:
-                                # corrections that stop shrinking far below the tolerance, with a
-                                # matrix made at this very point: roundoff, not divergence (bondflow;
-                                # a variable that is a small difference of large ones, e.g. a bridge
-                                # current near zero, carries roundoff of eps times the large ones,
-                                # above a tight atol; the iteration has converged)
-                                break
-                            if jcalc == 1 and rate > STALE_MAX_RATE:
-                                why = f"slow with a matrix from an earlier step, rate {rate:.2f}"
-                                @dominant_correction
-                                status = 1
-                                break  # (the step loop redoes the step with a fresh matrix)
-                            if rate > MAX_RATE:
-                                why = f"diverging, rate {rate:.2f}"
-                                @dominant_correction
-                                status = 1
-                                break
-                            s = rate / (1.0 - rate)
-                            s_fresh = True
-                        if s * delnrm <= NEWTON_TOL:
-                            break
-                        m += 1
-                        if m >= MAX_NEWTON:
-                            why = f"no convergence in {MAX_NEWTON} iterations"
-                            @dominant_correction
-                            status = 1
-                            break
-                        nre += 1
-                        @residual t_new
-                if trace is not None:
-                    entry.update(status=status, iters=nni - entry["nni"], s_out=s, measured=s_fresh, why=why)
-                    trace.append(entry)
-                if status == 1 and (jcalc == 1 or (jcalc == 0 and cj != cjold)):
-                    # a matrix from an earlier step, or made at this point for the cj of an attempt
-                    # that failed its error test: redo the step with a fresh one before cutting h
-                    # (bondflow; DASSL cuts h by 4 here, and the scale 2/(1 + cj/cjold) does not
-                    # rescale an index-2 block: the flexible four-bar at rtol 10^-3.5 and 10^-5.5
-                    # fell from such a cut into a cascade of tiny steps, 239 and 544 steps -> 26, 208)
-                    jcalc = -1
-                    continue
-                break
-            if status == 0:
-                # --- error estimates at orders k, k-1, k-2 (block 400) ---
-                @error_norms enorm enorm1 k
-                erk = sigma[k] * enorm
-                terk = (k + 1) * erk
-                est = erk
-                knew = k
-                terkm1 = 0.0
-                erkm1 = 0.0
-                if k > 1:
-                    erkm1 = sigma[k - 1] * enorm1
-                    terkm1 = k * erkm1
-                    if k > 2:
-                        # (terkm2 matters only when terkm1 <= terk)
-                        if terkm1 <= terk:
-                            @error_norm2 enorm2 k
-                            erkm2 = sigma[k - 2] * enorm2
-                            terkm2 = (k - 1) * erkm2
-                            if max(terkm1, terkm2) <= terk:
-                                knew, est = k - 1, erkm1
-                    elif terkm1 <= 0.5 * terk:
-                        knew, est = k - 1, erkm1
-                err = ck * enorm
-                if err <= 1.0 or fixed:
-                    # --- accept: order and step for the next step, update phi (blocks 500-595) ---
-                    kdiff = k - kold
-                    kold = k
-                    hold = h
-                    nst += 1
-                    if i2_relax > 0:
-                        i2_relax -= 1
-                    if jcalc == 0:
-                        jcalc = 1
-                    hnew = h
-                    if knew == k - 1 or k == maxord:
-                        phase = 1
-                    if phase == 0:
-                        # start-up: raise the order and double the step
-                        k = kp1
-                        hnew = 2.0 * h
-                    else:
-                        newk = k
-                        if knew == k - 1:
-                            newk = k - 1  # est is already erkm1
-                        elif k != maxord and not (kp1 >= ns or kdiff == 1):
-                            @error_norm_up enormp1 kp1
-                            erkp1 = enormp1 / (k + 2)
-                            terkp1 = (k + 2) * erkp1
-                            if k == 1:
-                                if terkp1 < 0.5 * terk:
-                                    newk, est = kp1, erkp1
-                            elif terkm1 <= min(terk, terkp1):
-                                newk, est = k - 1, terkm1 / k
-                            elif not (terkp1 >= terk or k == maxord):
-                                newk, est = kp1, erkp1
-                        k = newk
-                        r = (2.0 * est + 1e-4) ** (-1.0 / (newk + 1))
-                        if r >= GROW_MAX:
-                            hnew = 2.0 * h
-                        elif r <= 1.0:
-                            hnew = h * max(SHRINK_MIN, min(SHRINK_MAX, r))
-                    if fixed:
-                        k, hnew = kold, h
-                    h = hnew
-                    t = t_new
-                    h_used = hold
-                    k_used = kold
-                    @accept kold
-                    if filter_auto and not self.error_filter:
-                        self._etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - self._etf_avg)
-                        if self._etf_avg > AUTO_FILTER_RATE and nst > AUTO_FILTER_AFTER:
-                            # from the next step on; its matrix is made afresh, with dF/dy' for the filter
-                            self.error_filter, self.filter_from, jcalc = True, t_new, -1
-                            @filter_changed
-                    break
-            # --- failure: restore the history (block 600) ---
-            phase = 1
-            if ns < kp1:
-                @unscale ns kp1
-            for i in range(1, kp1):
-                psi[i - 1] = psi[i] - h
-            if status == 0:
-                # error-test failure
-                netf += 1
-                nef += 1
-                @dominant_error
-                if nef == 1:
-                    k = knew
-                    r = ETF_SAFETY * (2.0 * est + 1e-4) ** (-1.0 / (knew + 1))
-                    r = max(ETF_MIN, min(ETF_MAX, r))
-                elif nef == 2:
-                    k = knew
-                    r = 0.25
-                else:
-                    k = 1
-                    r = 0.25
-                h = h * r
+                # keep within max_step and do not pass t_stop
+                if abs(h) > hmax:
+                    h = copysign(hmax, h)
+                if (t + h - t_stop) * h > 0 or abs(t_stop - t - h) <= 4 * UROUND * abs(t_stop):
+                    h = t_stop - t
                 if abs(h) < hmin:
-                    self.message = (f"error test failed repeatedly (weighted error {err:.3g}) and the step size "
-                                    f"{abs(h):.3g} fell below the minimum {hmin:.3g}")
-                    code = FAIL_ERROR_TEST
+                    self.message = f"step size {abs(h):.3g} fell below the minimum {hmin:.3g}"
+                    code = FAIL_HMIN
                     break
-            elif status == 2:
-                nsf += 1
-                ncfn += 1
-                h = h * 0.25
-                jcalc = -1
-                if nsf >= MAX_SINGULAR or abs(h) < hmin:
-                    self.message = f"the iteration matrix dF/dy + {cj:.3g} dF/dy' is singular"
-                    code = FAIL_SINGULAR
+                if kold == 0:
+                    # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
+                    self._v_first(h)
+                    psi[0] = h
+                kp1 = k + 1
+                # --- coefficients (DDASTP block 200) ---
+                if h != hold or k != kold:
+                    ns = 0
+                ns = min(ns + 1, kold + 2)
+                if kp1 >= ns:
+                    beta[0] = alpha[0] = sigma[0] = 1.0
+                    gamma[0] = 0.0
+                    temp1 = h
+                    for i in range(1, kp1):
+                        temp2 = psi[i - 1]
+                        psi[i - 1] = temp1
+                        beta[i] = beta[i - 1] * psi[i - 1] / temp2
+                        temp1 = temp2 + h
+                        alpha[i] = h / temp1
+                        sigma[i] = i * sigma[i - 1] * alpha[i]
+                        gamma[i] = gamma[i - 1] + alpha[i - 1] / h
+                    psi[k] = temp1
+                    @gamma k
+                alphas = ALPHAS[k]
+                if kp1 >= ns or k != coef_k:
+                    # (alpha changes only with the coefficients above)
+                    alpha0 = -sum(alpha[:k])
+                    ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
+                    coef_k = k
+                cj = -alphas / h
+                # DASSL: a rate estimate is only trusted for the cj it was made with
+                if cj != cj_now:
+                    s = 100.0
+                cj_now = cj
+                ratio = cj / cjold
+                if ratio < CJ_LO or ratio > CJ_HI:
+                    jcalc = -1
+                if ns < kp1:
+                    @scale ns kp1
+                t_new = t + h
+                if has_i2:
+                    # error-test weights: INDEX2 variables excluded (weights kept by _set_weights) or
+                    # scaled by h; Newton-test weights: an index-2 variable's correction d moves the
+                    # differential ones by about h d (its Newton correction grows like 1/h while theirs
+                    # does not), so after a Newton failure it dominated it is weighed times h
+                    @i2_weights h NEWTON_I2_SCALE and i2_relax > 0
+                # --- predict and correct (blocks 300-375) ---
+                while True:
+                    @predict k
+                    # modified Newton on F(t, y, yp) = 0 with yp = yp_pred + cj (y - y_pred);
+                    # status 0 converged, 1 not converged, 2 singular matrix
+                    why = ""
+                    status = 0
+                    if trace is not None:
+                        entry = {"t": t_new, "cj": cj, "jcalc": jcalc, "cjold": cjold, "s_in": s, "fresh": s_fresh,
+                                 "nni": nni}
+                    nre += 1
+                    @residual t_new
+                    if jcalc == -1:
+                        # (otherwise a non-finite residual shows up as a non-finite correction norm)
+                        @not_finite bad
+                        if bad:
+                            why = "residual not finite"
+                            @dominant_names bad
+                            status = 1
+                        else:
+                            nje += 1
+                            nlu += 1
+                            jcalc = 0
+                            cjold = self.cjold = cj
+                            s = 100.0
+                            @new_matrix ok t_new cj
+                            if not ok:
+                                why = "singular iteration matrix"
+                                status = 2
+                    elif jcalc == 1 and not (has_i2 and s_fresh):
+                        # a matrix from an earlier step: the rate estimate s it left is not trusted for
+                        # a first-iteration acceptance (bondflow; docs/solver.md): where the Jacobian has
+                        # changed since (an exponential diode or transistor law), the old matrix gives
+                        # small corrections that a carried-over small s accepted although the residual
+                        # was not solved. With index-2 variables, a rate measured on the step just before
+                        # (same matrix, same cj) is kept for this one step: there a stale matrix often
+                        # diverges on the second iteration where the first correction was good, and each
+                        # such failure costs a new LU
+                        s = 100.0
+                    if status == 0:
+                        s_fresh = False
+                        scale = 2.0 / (1.0 + cj / cjold)
+                        stol = 100.0 * UROUND * pnorm
+                        # (exact: the corrector's equations are linear and the matrix is theirs)
+                        exact_now = exact and scale == 1.0
+                        m = 0
+                        oldnrm = 1.0
+                        while True:
+                            nni += 1
+                            @newton delnrm scale cj
+                            if not isfinite(delnrm):
+                                @not_finite bad
+                                if bad:
+                                    why = "residual not finite"
+                                    @dominant_names bad
+                                else:
+                                    why = "Newton correction not finite"
+                                @dominant_correction
+                                status = 1
+                                break
+                            if delnrm <= stol or exact_now:
+                                break
+                            if m == 0:
+                                oldnrm = delnrm
+                            else:
+                                rate = (delnrm / oldnrm) ** (1.0 / m)
+                                if rate > MAX_RATE and jcalc == 0 and max(delnrm, oldnrm) <= ROUNDOFF_NEWTON:
+                                    # corrections that stop shrinking far below the tolerance, with a
+                                    # matrix made at this very point: roundoff, not divergence (bondflow;
+                                    # a variable that is a small difference of large ones, e.g. a bridge
+                                    # current near zero, carries roundoff of eps times the large ones,
+                                    # above a tight atol; the iteration has converged)
+                                    break
+                                if jcalc == 1 and rate > STALE_MAX_RATE:
+                                    why = f"slow with a matrix from an earlier step, rate {rate:.2f}"
+                                    @dominant_correction
+                                    status = 1
+                                    break  # (the step loop redoes the step with a fresh matrix)
+                                if rate > MAX_RATE:
+                                    why = f"diverging, rate {rate:.2f}"
+                                    @dominant_correction
+                                    status = 1
+                                    break
+                                s = rate / (1.0 - rate)
+                                s_fresh = True
+                            if s * delnrm <= NEWTON_TOL:
+                                break
+                            m += 1
+                            if m >= MAX_NEWTON:
+                                why = f"no convergence in {MAX_NEWTON} iterations"
+                                @dominant_correction
+                                status = 1
+                                break
+                            nre += 1
+                            @residual t_new
+                    if trace is not None:
+                        entry.update(status=status, iters=nni - entry["nni"], s_out=s, measured=s_fresh, why=why)
+                        trace.append(entry)
+                    if status == 1 and (jcalc == 1 or (jcalc == 0 and cj != cjold)):
+                        # a matrix from an earlier step, or made at this point for the cj of an attempt
+                        # that failed its error test: redo the step with a fresh one before cutting h
+                        # (bondflow; DASSL cuts h by 4 here, and the scale 2/(1 + cj/cjold) does not
+                        # rescale an index-2 block: the flexible four-bar at rtol 10^-3.5 and 10^-5.5
+                        # fell from such a cut into a cascade of tiny steps, 239 and 544 steps -> 26, 208)
+                        jcalc = -1
+                        continue
                     break
-            else:
-                ncf += 1
-                ncfn += 1
-                @dominant_now
-                if has_i2 and self.dominant and i2_relax == 0 and \\
-                        self.i2[self.names.index(self.dominant[0][0])]:
-                    i2_relax = I2_RELAX_STEPS
-                h = h * CONV_FAIL_FACTOR
-                jcalc = -1
-                if ncf >= MAX_CONV_FAILS or abs(h) < hmin:
-                    reason = "the Newton iteration failed to converge" + (
-                        f" {ncf} times" if ncf > 1 else "") + (
-                        "" if abs(h) >= hmin else f" and the step size fell below the minimum {hmin:.3g}")
-                    self.message = reason + (f" ({why})" if why else "")
-                    code = FAIL_CONVERGENCE
-                    break
-        if code:
-            break
-    @dominant_now
-    @store
-    self.t = t; self.h = h; self.k = k; self.kold = kold; self.hold = hold; self.ns = ns
-    self.phase = phase; self.jcalc = jcalc; self.cj = cj_now; self.cjold = cjold; self.s = s
-    self._s_fresh = s_fresh; self._i2_relax = i2_relax
-    self._alpha0, self._ck, self._coef_k = alpha0, ck, coef_k
-    self.nst = nst; self.nre = nre; self.nni = nni; self.netf = netf; self.ncfn = ncfn
-    self.nje = nje; self.nlu = nlu
-    self.h_used = h_used; self.k_used = k_used
-    self._newton_why = why
+                if status == 0:
+                    # --- error estimates at orders k, k-1, k-2 (block 400) ---
+                    @error_norms enorm enorm1 k
+                    erk = sigma[k] * enorm
+                    terk = (k + 1) * erk
+                    est = erk
+                    knew = k
+                    terkm1 = 0.0
+                    erkm1 = 0.0
+                    if k > 1:
+                        erkm1 = sigma[k - 1] * enorm1
+                        terkm1 = k * erkm1
+                        if k > 2:
+                            # (terkm2 matters only when terkm1 <= terk)
+                            if terkm1 <= terk:
+                                @error_norm2 enorm2 k
+                                erkm2 = sigma[k - 2] * enorm2
+                                terkm2 = (k - 1) * erkm2
+                                if max(terkm1, terkm2) <= terk:
+                                    knew, est = k - 1, erkm1
+                        elif terkm1 <= 0.5 * terk:
+                            knew, est = k - 1, erkm1
+                    err = ck * enorm
+                    if err <= 1.0 or fixed:
+                        # --- accept: order and step for the next step, update phi (blocks 500-595) ---
+                        kdiff = k - kold
+                        kold = k
+                        hold = h
+                        nst += 1
+                        if i2_relax > 0:
+                            i2_relax -= 1
+                        if jcalc == 0:
+                            jcalc = 1
+                        hnew = h
+                        if knew == k - 1 or k == maxord:
+                            phase = 1
+                        if phase == 0:
+                            # start-up: raise the order and double the step
+                            k = kp1
+                            hnew = 2.0 * h
+                        else:
+                            newk = k
+                            if knew == k - 1:
+                                newk = k - 1  # est is already erkm1
+                            elif k != maxord and not (kp1 >= ns or kdiff == 1):
+                                @error_norm_up enormp1 kp1
+                                erkp1 = enormp1 / (k + 2)
+                                terkp1 = (k + 2) * erkp1
+                                if k == 1:
+                                    if terkp1 < 0.5 * terk:
+                                        newk, est = kp1, erkp1
+                                elif terkm1 <= min(terk, terkp1):
+                                    newk, est = k - 1, terkm1 / k
+                                elif not (terkp1 >= terk or k == maxord):
+                                    newk, est = kp1, erkp1
+                            k = newk
+                            r = (2.0 * est + 1e-4) ** (-1.0 / (newk + 1))
+                            if r >= GROW_MAX:
+                                hnew = 2.0 * h
+                            elif r <= 1.0:
+                                hnew = h * max(SHRINK_MIN, min(SHRINK_MAX, r))
+                        if fixed:
+                            k, hnew = kold, h
+                        h = hnew
+                        t = t_new
+                        h_used = hold
+                        k_used = kold
+                        @accept kold
+                        if filter_auto and not self.error_filter:
+                            self._etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - self._etf_avg)
+                            if self._etf_avg > AUTO_FILTER_RATE and nst > AUTO_FILTER_AFTER:
+                                # from the next step on; its matrix is made afresh, with dF/dy' for the filter
+                                self.error_filter, self.filter_from, jcalc = True, t_new, -1
+                                @filter_changed
+                        break
+                # --- failure: restore the history (block 600) ---
+                phase = 1
+                if ns < kp1:
+                    @unscale ns kp1
+                for i in range(1, kp1):
+                    psi[i - 1] = psi[i] - h
+                if status == 0:
+                    # error-test failure
+                    netf += 1
+                    nef += 1
+                    @dominant_error
+                    if nef == 1:
+                        k = knew
+                        r = ETF_SAFETY * (2.0 * est + 1e-4) ** (-1.0 / (knew + 1))
+                        r = max(ETF_MIN, min(ETF_MAX, r))
+                    elif nef == 2:
+                        k = knew
+                        r = 0.25
+                    else:
+                        k = 1
+                        r = 0.25
+                    h = h * r
+                    if abs(h) < hmin:
+                        self.message = (f"error test failed repeatedly (weighted error {err:.3g}) and the step size "
+                                        f"{abs(h):.3g} fell below the minimum {hmin:.3g}")
+                        code = FAIL_ERROR_TEST
+                        break
+                elif status == 2:
+                    nsf += 1
+                    ncfn += 1
+                    h = h * 0.25
+                    jcalc = -1
+                    if nsf >= MAX_SINGULAR or abs(h) < hmin:
+                        self.message = f"the iteration matrix dF/dy + {cj:.3g} dF/dy' is singular"
+                        code = FAIL_SINGULAR
+                        break
+                else:
+                    ncf += 1
+                    ncfn += 1
+                    @dominant_now
+                    if has_i2 and self.dominant and i2_relax == 0 and \\
+                            self.i2[self.names.index(self.dominant[0][0])]:
+                        i2_relax = I2_RELAX_STEPS
+                    h = h * CONV_FAIL_FACTOR
+                    jcalc = -1
+                    if ncf >= MAX_CONV_FAILS or abs(h) < hmin:
+                        reason = "the Newton iteration failed to converge" + (
+                            f" {ncf} times" if ncf > 1 else "") + (
+                            "" if abs(h) >= hmin else f" and the step size fell below the minimum {hmin:.3g}")
+                        self.message = reason + (f" ({why})" if why else "")
+                        code = FAIL_CONVERGENCE
+                        break
+            if code:
+                break
+    finally:
+        @dominant_now
+        @store
+        self.t = t; self.h = h; self.k = k; self.kold = kold; self.hold = hold; self.ns = ns
+        self.phase = phase; self.jcalc = jcalc; self.cj = cj_now; self.cjold = cjold; self.s = s
+        self._s_fresh = s_fresh; self._i2_relax = i2_relax
+        self._alpha0, self._ck, self._coef_k = alpha0, ck, coef_k
+        self.nst = nst; self.nre = nre; self.nni = nni; self.netf = netf; self.ncfn = ncfn
+        self.nje = nje; self.nlu = nlu
+        self.h_used = h_used; self.k_used = k_used
+        self._newton_why = why
     return code
 '''
 

@@ -112,8 +112,9 @@ def _source(n: int) -> str:
         add(f"    o = {list(rn)}")
         for i in range(n - 1):
             add(f"    j = piv[{i}]; o[{i}], o[j] = o[j], o[{i}]")
-        entries = [f"rows[{i}][{j}]" for i in rn for j in range(i)] + [f"rows[{i}][{j}]" for i in rn for j in range(i, n)]
-        add(f"    return o + [{', '.join(entries)}]")
+        lower = [f"rows[{i}][{j}]" for i in rn for j in range(i)]
+        upper = [f"rows[{i}][{j}]" for i in rn for j in range(i, n)]
+        add(f"    return o + [{', '.join(lower + upper)}]")
         add("")
     add("def _v_error_norm2(self, k):")
     add("    r = self._ephi[k - 1]; d = self._dl; w = self._iwe")
