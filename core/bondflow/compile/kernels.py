@@ -151,19 +151,23 @@ def _select(conditions: list[Any], choices: list[Any], default: float = math.nan
     return next((v for c, v in zip(conditions, choices) if c), default)
 
 
-def _numpy_on_floats(f: Callable[..., Any]) -> Callable[..., float]:
-    """numpy's ufunc f on Python floats, returning a float; like math, it raises where the result is
-    not finite from finite arguments (the caller then evaluates with numpy: see FLOAT_NUMPY)."""
+def _numpy_on_floats(g: Callable[..., Any], f: Callable[..., float]) -> Callable[..., float]:
+    """numpy's ufunc g on Python floats, returning a float, where math's f (called first, ~0.05 us)
+    does not raise; where it raises (a domain error, an overflow), so does this, and the caller
+    evaluates with numpy (see FLOAT_NUMPY), as it does for math's functions. (No np.errstate: it
+    would cost 1.2 us a call, and within math's domain numpy warns of nothing.) ~0.7 us a call."""
 
     def on_floats(*args: float) -> float:
-        with np.errstate(all="ignore"):
-            v = float(f(*args))
-        if not math.isfinite(v) and all(math.isfinite(a) for a in args):
-            raise ArithmeticError(f"{f.__name__}{args} is not finite")
-        return v
+        f(*args)
+        return float(g(*args))
 
-    on_floats.__name__ = f.__name__
+    on_floats.__name__ = g.__name__
     return on_floats
+
+
+#: The estimated cost [us] of a call of numpy's function on floats (:func:`_numpy_on_floats`), beyond
+#: the 0.03 us of an operation that :func:`_float_costs` counts for it (Python 3.11, numpy 2.4)
+ON_NUMPY_US = 0.7
 
 
 #: (math's function, numpy's, the argument ranges probed): :func:`_rounding_as_numpy`
@@ -194,15 +198,25 @@ def _rounding_as_numpy(f: Callable[..., float], g: Callable[..., Any], ranges: t
     return bool(np.array_equal(np.array(got), ref))
 
 
+#: the names of the float code's functions that are numpy's own here (made below)
+ON_NUMPY: set[str] = set()
+
+
 def _float_function(name: str) -> Callable[..., float]:
     f, g, ranges = _PROBED[name]
-    return f if _rounding_as_numpy(f, g, ranges) else _numpy_on_floats(g)
+    if _rounding_as_numpy(f, g, ranges):
+        return f
+    ON_NUMPY.add(name)
+    return _numpy_on_floats(g, f)
 
 
 def _float_pow() -> Callable[[float, float], float]:
     ok = all(_rounding_as_numpy(lambda x, c=c: x ** c, lambda x, c=c: x ** c, ((0.01, 100.0),))
              for c in _PROBED_EXPONENTS)
-    return operator.pow if ok else _numpy_on_floats(np.power)
+    if ok:
+        return operator.pow
+    ON_NUMPY.add("_pow")
+    return _numpy_on_floats(np.power, math.pow)
 
 
 #: What the kernels' source calls as ``numpy.*``, on Python floats (:attr:`Kernel.on_floats`): math's
@@ -283,7 +297,22 @@ def _float_costs(fn: ast.FunctionDef) -> tuple[float, float]:
     operation, 2.7 against 4.4 us at N = 1)."""
     ops = sum(isinstance(x, (ast.BinOp, ast.UnaryOp, ast.Call, ast.Compare)) for x in ast.walk(fn))
     assigns = sum(isinstance(x, ast.Assign) for x in ast.walk(fn))
-    return 1.5 + 0.95 * ops + 0.15 * assigns, 1.2 + 0.03 * ops + 0.01 * assigns
+    slow = sum(_on_numpy_call(x) for x in ast.walk(fn))
+    return 1.5 + 0.95 * ops + 0.15 * assigns, 1.2 + 0.03 * ops + 0.01 * assigns + ON_NUMPY_US * slow
+
+
+def _on_numpy_call(x: ast.AST) -> bool:
+    """Whether x is, in the float code, a call of numpy's own function on floats (ON_NUMPY): a
+    ``numpy.f(...)`` or ``scipy.special.f(...)`` call, or a power other than those _NumpyPowers writes
+    out (x ** 2, x ** -1, x ** 0.5)."""
+    if isinstance(x, ast.Call) and isinstance(x.func, ast.Attribute):
+        return x.func.attr in ON_NUMPY
+    if isinstance(x, ast.BinOp) and isinstance(x.op, ast.Pow) and "_pow" in ON_NUMPY:
+        c = x.right
+        if isinstance(c, ast.UnaryOp) and isinstance(c.op, ast.USub) and isinstance(c.operand, ast.Constant):
+            c = ast.Constant(-c.operand.value)
+        return not (isinstance(c, ast.Constant) and c.value in (2, -1, 0.5))
+    return False
 
 
 class Kernel:
