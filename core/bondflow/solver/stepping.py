@@ -338,7 +338,6 @@ def _steps(self, t_out, count):
                 break
     finally:
         @dominant_now
-        @store
         self.t = t; self.h = h; self.k = k; self.kold = kold; self.hold = hold; self.ns = ns
         self.phase = phase; self.jcalc = jcalc; self.cj = cj_now; self.cjold = cjold; self.s = s
         self._s_fresh = s_fresh; self._i2_relax = i2_relax

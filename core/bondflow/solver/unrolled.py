@@ -237,7 +237,6 @@ def _ops(n: int) -> dict[str, Any]:
                          "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
         "scale": scale,
         "unscale": lambda lo, hi: scale(lo, hi, "/"),
-        "store": lambda: [],
         "i2_weights": i2_weights,
         "filter_changed": lambda: ["filt = True"],
         "gamma": lambda k: [],
