@@ -50,7 +50,9 @@ less. What a solver may rely on:
    ``residual_floats(t, y, yp)`` with t a float and y, yp lists of n floats
    (not to be modified), returning F as a sequence of n floats equal to
    ``residual``; it spares two arrays made and one taken apart per call
-   (~1.5 us, against a small model's ~2 us residual).
+   (~1.5 us, against a small model's ~2 us residual). Likewise
+   ``iteration_matrix_floats(t, y, yp, c)``, the matrix of item 11 as a fresh
+   Fortran-ordered (n, n) array from lists of floats.
 
 A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
 defaults.

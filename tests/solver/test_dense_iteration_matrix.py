@@ -48,6 +48,20 @@ def test_dense_jacobians_of_the_reference_problems_equal_their_csc_ones(make):
         assert not np.isnan(dae.jacobians_dense(0.0, y, yp)[1]).any()
 
 
+@pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, SliderCrank, CarAxis, RCLadder])
+def test_the_matrix_from_floats_is_the_iteration_matrix(make):
+    """iteration_matrix_floats (DAE protocol item 12: the small-system stepper's matrix, from its
+    lists of floats) is the protocol's iteration matrix bit for bit, Fortran-ordered and fresh."""
+    dae = make()
+    for seed, cj in ((0, 1.0), (1, 37.5), (2, 1e6)):
+        y, yp = _point(dae, seed)
+        a = dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), cj)
+        assert isinstance(a, np.ndarray) and a.flags.f_contiguous and a.shape == (dae.n, dae.n)
+        assert np.array_equal(a, dae.jacobian(0.0, y, yp, cj).toarray())
+        a[:] = np.nan
+        assert not np.isnan(dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), cj)).any()
+
+
 def test_compiled_model_builds_its_dense_matrix_without_scipy_sparse():
     dae = rc_ladder_model(3).compile()
     y, yp = _point(dae)
@@ -56,6 +70,8 @@ def test_compiled_model_builds_its_dense_matrix_without_scipy_sparse():
     assert np.array_equal(a, dae.jacobian(0.0, y, yp, 12.5).toarray())
     solver = BDF(dae, dae.t0, dae.y0, dae.yp0, 1.0)
     assert solver.lin.kind == "dense" and solver._dense.own is not None
+    # and from lists of floats, the same
+    assert np.array_equal(dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), 12.5), a)
 
 
 class _ChangingPattern(DAEBase):

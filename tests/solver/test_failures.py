@@ -39,6 +39,25 @@ def test_nan_residual_fails_with_message():
     assert "osc.v" in r.message and "finite" in r.message
 
 
+def test_a_jacobian_that_turns_nan_is_a_singular_matrix_and_keeps_the_results():
+    """A non-finite Jacobian entry makes the iteration matrix singular (the small-system stepper
+    judges the pivots on its floats): the step is cut and retried with new matrices, then the run
+    fails saying so, with the solution up to there."""
+    class NaNJacobianAfter(Oscillator):
+        def jacobians(self, t, y, yp):
+            jy, jyp = super().jacobians(t, y, yp)
+            if t > 0.5:
+                jy.data[:] = np.nan
+            return jy, jyp
+
+    r = solve(NaNJacobianAfter(), 2.0)
+    assert r.stats["stepper"] == "unrolled"
+    assert r.status == "failed" and "singular" in r.message
+    # (a matrix made before t = 0.5 serves a few steps past it)
+    assert 0.5 < r.t[-1] < 0.6
+    assert np.allclose(r["osc.x"], np.cos(r.t), atol=1e-4)
+
+
 def test_too_many_steps():
     r = solve(Robertson(), 4e10, rtol=1e-6, atol=1e-10, max_steps=50)
     assert r.status == "failed"

@@ -338,16 +338,28 @@ class CompiledDAE:
         straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
         ``jacobian(t, y, yp, c).toarray()``, duplicates summed in the same order."""
         n = self.n
-        small = n <= FLAT_MATRIX_MAX_N and self._on_floats()
-        values = self._generated("matrix", t, y.tolist(), yp.tolist(), c) if small else None
-        if values is not None:
-            return as_matrix(self._flat("matrix").positions, values, n)
+        if n <= FLAT_MATRIX_MAX_N and self._on_floats():
+            out = self._matrix_generated(t, y.tolist(), yp.tolist(), c)
+            if out is not None:
+                return out
         vy, vp = self._jac_values(t, y, yp)
         flat = self.__dict__.get("_dense_flat")
         if flat is None:
             (ry, cy), (rp, cp) = self.coo_patterns()
             flat = self._dense_flat = np.concatenate([cy * n + ry, cp * n + rp])
         return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
+
+    def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray:
+        """:meth:`iteration_matrix_dense` at y, yp given as lists of n floats (DAE protocol item 12)."""
+        if self.n <= FLAT_MATRIX_MAX_N and self._on_floats():
+            out = self._matrix_generated(t, y, yp, c)
+            if out is not None:
+                return out
+        return self.iteration_matrix_dense(t, np.array(y, dtype=float), np.array(yp, dtype=float), c)
+
+    def _matrix_generated(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray | None:
+        values = self._generated("matrix", t, y, yp, c)
+        return None if values is None else as_matrix(self._flat("matrix").positions, values, self.n)
 
     def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         on_floats = self.n_events and self._on_floats()

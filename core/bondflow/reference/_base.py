@@ -148,7 +148,9 @@ class ReferenceProblem(DAEBase):
 
     # -- the Jacobians --------------------------------------------------------
     # A problem defines ``_dfdy(t, y)``, dF/dy as a fresh dense (n, n) array that is zero outside its
-    # fixed pattern, and calls ``_set_patterns`` with that pattern and its constant dF/dy'. The CSC
+    # fixed pattern, or ``_dfdy_floats(t, y)``, its values on the pattern (a list, y a list of floats,
+    # from which the small-system stepper's matrix is made without numpy: ~1 us where _dfdy and the
+    # sum with c dF/dy' cost ~4), and calls ``_set_patterns`` with that pattern and its constant dF/dy'. The CSC
     # Jacobians of the protocol and the dense ones of the small-system path (``jacobians_dense``,
     # without scipy.sparse construction, which costs ~40 us a matrix) then hold the same values. A
     # problem may instead define its own ``jacobians`` (CSC), which ``jacobians_dense`` then expands.
@@ -164,9 +166,28 @@ class ReferenceProblem(DAEBase):
         self._jy = PatternMatrix(self.n, self._jy_rows, self._jy_cols)
         self._jyp_dense = np.array(jyp, dtype=float)
         self._jyp_csc = sp.csc_matrix(self._jyp_dense)
+        self._matrix_of_values = _matrix_code(self.n, self._jy_rows, self._jy_cols, self._jyp_dense)
+
+    @property
+    def coo_patterns(self) -> Callable[[], tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]]:
+        """() -> ((rows, cols) of dF/dy, (rows, cols) of dF/dy'): the fixed patterns, as a compiled
+        model offers them (consistent initialisation reads them); absent for a problem with its own
+        ``jacobians``."""
+        if "_jy_rows" not in self.__dict__:
+            raise AttributeError(f"{type(self).__name__} has no fixed Jacobian patterns")
+        return self._fixed_patterns
+
+    def _fixed_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        return (self._jy_rows, self._jy_cols), np.nonzero(self._jyp_dense)
+
+    _dfdy_floats: Callable[[float, list[float]], list[float]] | None = None
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
-        raise NotImplementedError(f"{type(self).__name__} defines neither _dfdy nor its own jacobians")
+        if self._dfdy_floats is None:
+            raise NotImplementedError(f"{type(self).__name__} defines neither _dfdy nor its own jacobians")
+        J = np.zeros((self.n, self.n))
+        J[self._jy_rows, self._jy_cols] = self._dfdy_floats(t, y.tolist())
+        return J
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """F (n,): the problem's ``residual_floats`` (DAE protocol item 12) on Python floats, where
@@ -186,6 +207,19 @@ class ReferenceProblem(DAEBase):
             jy, jyp = self.jacobians(t, y, yp)
             return jy.toarray(), jyp.toarray()
         return self._dfdy(t, np.asarray(y, dtype=float)), self._jyp_dense.copy()
+
+    def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray:
+        """dF/dy + c dF/dy' (n, n), Fortran-ordered, at y, yp given as lists of floats (DAE protocol
+        item 12), equal to :meth:`jacobians_dense`'s jy + c jyp."""
+        if "_jyp_dense" not in self.__dict__:  # a problem with its own CSC jacobians
+            jy, jyp = self.jacobians_dense(t, np.array(y), np.array(yp))
+            return np.add(jy, c * jyp, order="F")
+        n = self.n
+        if self._dfdy_floats is None:
+            a = self._dfdy(t, np.array(y))
+            a += c * self._jyp_dense
+            return np.asfortranarray(a)
+        return np.array(self._matrix_of_values(self._dfdy_floats(t, y), c)).reshape((n, n), order="F")
 
     def _check(self) -> None:
         n = self.n
@@ -241,3 +275,18 @@ class ReferenceProblem(DAEBase):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n={self.n})"
+
+
+def _matrix_code(n: int, rows: np.ndarray, cols: np.ndarray, jyp: np.ndarray) -> Callable[[list[float], float], list[float]]:
+    """A function (values of dF/dy on its pattern (rows, cols), c) -> the n * n entries of
+    dF/dy + c dF/dy' column by column, written out (each entry jy + c jyp as numpy sums them; a
+    pattern position given twice takes the last value, as an array assignment does)."""
+    at = {(int(r), int(c)): k for k, (r, c) in enumerate(zip(rows.tolist(), cols.tolist()))}
+    terms = []
+    for j in range(n):
+        for i in range(n):
+            parts = ([f"v[{at[i, j]}]"] if (i, j) in at else []) + ([f"c * {float(jyp[i, j])!r}"] if jyp[i, j] else [])
+            terms.append(" + ".join(parts) or "0.0")
+    ns: dict[str, Any] = {}
+    exec(compile(f"def matrix(v, c):\n    return [{', '.join(terms)}]\n", "<reference iteration matrix>", "exec"), ns)  # noqa: S102
+    return ns["matrix"]

@@ -72,12 +72,10 @@ class Pendulum(ReferenceProblem):
                            np.diag([1.0, 1.0, self.m, self.m, 0.0]))
         self._check()
 
-    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
-        """dF/dy (5, 5), dense."""
-        x, yy, u, v, lam = y.tolist()
-        J = np.zeros((5, 5))
-        J[self._jy_rows, self._jy_cols] = [-1.0, -1.0, lam, x, lam, yy, u, v, x, yy]
-        return J
+    def _dfdy_floats(self, t: float, y: list[float]) -> list[float]:
+        """dF/dy on its pattern."""
+        x, yy, u, v, lam = y
+        return [-1.0, -1.0, lam, x, lam, yy, u, v, x, yy]
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of 5 expressions, generic in the number type."""

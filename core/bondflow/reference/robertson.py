@@ -66,12 +66,10 @@ class Robertson(ReferenceProblem):
         self._set_patterns([0, 0, 0, 1, 1, 1, 2, 2, 2], [0, 1, 2, 0, 1, 2, 0, 1, 2], np.diag([1.0, 1.0, 0.0]))
         self._check()
 
-    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
-        """dF/dy (3, 3), dense."""
-        _, y2, y3 = y.tolist()
-        return np.array([[K1, -K2 * y3, -K2 * y2],
-                         [-K1, K2 * y3 + 2 * K3 * y2, K2 * y2],
-                         [1.0, 1.0, 1.0]])
+    def _dfdy_floats(self, t: float, y: list[float]) -> list[float]:
+        """dF/dy on its pattern (row by row, all 9 entries)."""
+        _, y2, y3 = y
+        return [K1, -K2 * y3, -K2 * y2, -K1, K2 * y3 + 2 * K3 * y2, K2 * y2, 1.0, 1.0, 1.0]
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual as a list of 3 expressions, generic in the number type."""

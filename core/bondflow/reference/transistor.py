@@ -144,11 +144,9 @@ class Transistor(ReferenceProblem):
         """df/dy, CSC (8, 8) [A/V], fixed pattern."""
         return self._jy.fill(self._dfdy_values(y))
 
-    def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:
-        """dF/dy = -df/dy (8, 8), dense."""
-        J = np.zeros((8, 8))
-        J[self._jy_rows, self._jy_cols] = -self._dfdy_values(y)
-        return J
+    def _dfdy_floats(self, t: float, y: list[float]) -> list[float]:
+        """dF/dy = -df/dy on its pattern."""
+        return (-self._dfdy_values(y)).tolist()
 
     def casadi_residual(self, t, y, yp):  # noqa: ANN001, ANN201 - generic (float or SX)
         """The residual M U' - f(t, U) as a list of 8 expressions, generic in the number type."""

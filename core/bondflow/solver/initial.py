@@ -102,9 +102,17 @@ def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np
         ad = a.toarray() if sp.issparse(a) else a
         if least_squares:
             return sla.lstsq(ad, b, check_finite=False)[0]
-        return sla.solve(ad, b, check_finite=False)
+        # (LAPACK gesv as scipy.linalg.solve's getrf + getrs, without its ~100 us of checks and
+        # condition estimate; singular: LinAlgError)
+        return np.linalg.solve(ad, b)
     return spla.splu(sp.csc_matrix(a)).solve(b)
 
+
+
+def _per_variable(v: float | np.ndarray, n: int) -> np.ndarray:
+    """A tolerance as an array (n,) (a scalar repeated)."""
+    a = np.asarray(v, dtype=float)
+    return np.full(n, float(a)) if a.ndim == 0 else np.broadcast_to(a, (n,))
 
 
 def _array(a: Any) -> np.ndarray:
@@ -152,8 +160,8 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     kinds = np.asarray(dae.kinds)
     eqk = np.asarray(dae.eq_kinds)
     names = list(dae.names)
-    rtol_a = np.broadcast_to(np.asarray(rtol, dtype=float), (n,))
-    atol_a = np.broadcast_to(np.asarray(atol, dtype=float), (n,))
+    rtol_a = _per_variable(rtol, n)
+    atol_a = _per_variable(atol, n)
     rec = InitRecord(t=float(t))
     y_start, yp_start = y.copy(), yp.copy()
 
@@ -198,8 +206,10 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
             r = res(t, y, yp)[rows]
             if not np.all(np.isfinite(r)):
                 raise InitError(f"t = {t:.6g}: residual is not finite at the initial values (rows {rows[~np.isfinite(r)][:5].tolist()})")
-            if it and np.max(np.abs(r)) <= 100 * UROUND * (1.0 + np.max(np.abs(y))):
-                break  # satisfied to roundoff: the update test can be too strict when atol is tiny
+            if np.max(np.abs(r), initial=0.0) <= 100 * UROUND * (1.0 + np.max(np.abs(y))):
+                # satisfied to roundoff (the update test can be too strict when atol is tiny), or
+                # consistent as given: the minimum-norm step would be roundoff
+                break
             jy, _ = jacs(y, yp)
             jr = jy[rows]
             jd = jr[:, cols_d]

@@ -37,8 +37,10 @@ class DenseIterationMatrix:
     array (LAPACK factors it in place), without scipy.sparse construction or
     ``toarray``, which cost more than the whole LU at small n.
 
-    From the DAE's optional ``iteration_matrix_dense(t, y, yp, c)`` (a
-    compiled model scatters its kernels' values straight into an array), else
+    From the DAE's optional ``iteration_matrix_dense(t, y, yp, c)`` (a compiled model scatters
+    its kernels' values straight into an array), else its optional
+    ``iteration_matrix_floats(t, y, yp, c)`` on lists of floats (DAE protocol item 12; the
+    reference problems; :meth:`from_floats` prefers it), else
     from its optional ``jacobians_dense(t, y, yp)`` (dF/dy and dF/dy' as dense
     (n, n) arrays: the reference problems), else from the two CSC Jacobians of
     ``jacobians`` scattered by their patterns (kept while the patterns stay;
@@ -51,6 +53,8 @@ class DenseIterationMatrix:
         self.n = int(dae.n)
         #: the DAE's own dense assembly, or None
         self.own = getattr(dae, "iteration_matrix_dense", None)
+        #: the DAE's assembly from lists of floats, or None
+        self.on_floats = getattr(dae, "iteration_matrix_floats", None)
         #: the DAE's dense Jacobians, else its CSC ones
         self.jacobians = getattr(dae, "jacobians_dense", None) or dae.jacobians
         self._cache: tuple | None = None
@@ -58,8 +62,16 @@ class DenseIterationMatrix:
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
         if self.own is not None:
             return self.own(t, y, yp, c)
+        if self.on_floats is not None:
+            return self.on_floats(t, y.tolist(), yp.tolist(), c)
         jy, jyp = self.jacobians(t, y, yp)
         return self.scatter(jy, jyp, c)
+
+    def from_floats(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray:
+        """The same matrix at y, yp given as lists of n floats."""
+        if self.on_floats is not None:
+            return self.on_floats(t, y, yp, c)
+        return self(t, np.array(y), np.array(yp), c)
 
     def scatter(self, jy: Any, jyp: Any, c: float) -> np.ndarray:
         """jy + c jyp (CSC, or anything ``np.asarray`` takes) as a dense array."""

@@ -24,6 +24,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from scipy.linalg.lapack import dgetrf as _getrf
 from scipy.linalg.lapack import dgetrs as _getrs
 
 from .bdf import BDF, MAX_ORDER, _filtered_rows, compile_steps
@@ -109,6 +110,9 @@ def _source(n: int) -> str:
     if n <= SUBSTITUTE_MAX_N:
         # the LU's row order (LAPACK's interchanges applied in turn) and entries, as _lu_names lists them
         add("def _lu_locals(self, rows, piv):")
+        # (None where a pivot is not finite: a non-finite Jacobian entry, as LinearSolver.factor judges)
+        add("    if not (" + " and ".join(f"isfinite(rows[{i}][{i}])" for i in rn) + "):")
+        add("        return None")
         add(f"    o = {list(rn)}")
         for i in range(n - 1):
             add(f"    j = piv[{i}]; o[{i}], o[j] = o[j], o[{i}]")
@@ -320,17 +324,29 @@ class _Unrolled(BDF):
             self._p[j] = r.tolist()
 
     def _v_new_matrix(self, t: float, cj: float) -> bool:
-        if not self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj):
-            return False
-        if self.n <= SUBSTITUTE_MAX_N:
+        if self.n > SUBSTITUTE_MAX_N:
+            return self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj)
+        if self.error_filter:  # (which keeps dF/dy' too)
+            if not self._factor_at(t, np.array(self._zy), np.array(self._zyp), cj):
+                return False
             lu, piv = self.lin._lu
-            self._lu_entries = self._lu_locals(lu.tolist(), piv.tolist())
+            entries = self._lu_locals(lu.tolist(), piv.tolist())
+        else:
+            # LinearSolver.factor's dense LU, the matrix made from the lists and the pivots judged
+            # on the floats the step's code reads (~5 us less a matrix at n = 3..5)
+            lu, piv, info = _getrf(self._dense.from_floats(t, self._zy, self._zyp, cj), overwrite_a=True)
+            entries = self._lu_locals(lu.tolist(), piv.tolist()) if info == 0 else None
+        if entries is None:
+            self.lin._lu = None
+            return False
+        self.lin._lu = (lu, piv)
+        self._lu_entries = entries
         return True
 
 
 
 def _make(n: int) -> type:
-    env: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs,
+    env: dict[str, Any] = {"_sqrt": math.sqrt, "_inf": math.inf, "np": np, "_getrs": _getrs, "isfinite": math.isfinite,
                            "_filtered_rows": _filtered_rows}
     ns = dict(env)
     exec(compile(_source(n), f"<bondflow unrolled BDF n={n}>", "exec"), ns)  # noqa: S102 - generated here
