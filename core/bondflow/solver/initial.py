@@ -111,6 +111,8 @@ def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np
 
 def _per_variable(v: float | np.ndarray, n: int) -> np.ndarray:
     """A tolerance as an array (n,) (a scalar repeated)."""
+    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == float:
+        return v  # (read only here)
     a = np.asarray(v, dtype=float)
     return np.full(n, float(a)) if a.ndim == 0 else np.broadcast_to(a, (n,))
 
@@ -371,8 +373,9 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         moved = idx[np.abs(w - o) > 1e-12 * np.maximum(np.maximum(np.abs(o), np.abs(w)), 1e-300) + 1e-300]
         return [Change(names[i], what, float(old[i]), float(new[i])) for i in moved.tolist()]
 
-    rec.projected = diff(y_start, y, dvar, "y")
-    rec.changes = rec.projected + diff(y_start, y, ycols, "y") + diff(yp_start, yp, dvar, "y'")
+    if not (np.array_equal(y, y_start) and np.array_equal(yp, yp_start)):
+        rec.projected = diff(y_start, y, dvar, "y")
+        rec.changes = rec.projected + diff(y_start, y, ycols, "y") + diff(yp_start, yp, dvar, "y'")
     if len(rec.changes) > 1:
         w_all = weights(y)
         pos = {nm: i for i, nm in enumerate(names)}

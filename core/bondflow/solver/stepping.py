@@ -29,7 +29,8 @@ def _steps(self, t_out, count):
     alpha0, ck, coef_k = self._alpha0, self._ck, self._coef_k
     nst = self.nst; nre = self.nre; nni = self.nni; netf = self.netf; ncfn = self.ncfn
     nje = self.nje; nlu = self.nlu
-    filter_auto = self._filter_auto
+    filter_auto = self._filter_auto; etf_avg = self._etf_avg
+    stop_tol = 4 * UROUND * abs(t_stop)
     h_used = self.h_used; k_used = self.k_used
     code = 0
     why = ""
@@ -48,7 +49,7 @@ def _steps(self, t_out, count):
                 # keep within max_step and do not pass t_stop
                 if abs(h) > hmax:
                     h = copysign(hmax, h)
-                if (t + h - t_stop) * h > 0 or abs(t_stop - t - h) <= 4 * UROUND * abs(t_stop):
+                if (t + h - t_stop) * h > 0 or abs(t_stop - t - h) <= stop_tol:
                     h = t_stop - t
                 if abs(h) < hmin:
                     self.message = f"step size {abs(h):.3g} fell below the minimum {hmin:.3g}"
@@ -165,7 +166,7 @@ def _steps(self, t_out, count):
                             if m == 0:
                                 oldnrm = delnrm
                             else:
-                                rate = (delnrm / oldnrm) ** (1.0 / m)
+                                rate = delnrm / oldnrm if m == 1 else (delnrm / oldnrm) ** (1.0 / m)
                                 if rate > MAX_RATE and jcalc == 0 and max(delnrm, oldnrm) <= ROUNDOFF_NEWTON:
                                     # corrections that stop shrinking far below the tolerance, with a
                                     # matrix made at this very point: roundoff, not divergence (bondflow;
@@ -276,8 +277,8 @@ def _steps(self, t_out, count):
                         k_used = kold
                         @accept kold
                         if filter_auto and not self.error_filter:
-                            self._etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - self._etf_avg)
-                            if self._etf_avg > AUTO_FILTER_RATE and nst > AUTO_FILTER_AFTER:
+                            etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - etf_avg)
+                            if etf_avg > AUTO_FILTER_RATE and nst > AUTO_FILTER_AFTER:
                                 # from the next step on; its matrix is made afresh, with dF/dy' for the filter
                                 self.error_filter, self.filter_from, jcalc = True, t_new, -1
                                 @filter_changed
@@ -346,6 +347,7 @@ def _steps(self, t_out, count):
         self.nje = nje; self.nlu = nlu
         self.h_used = h_used; self.k_used = k_used
         self._newton_why = why
+        self._etf_avg = etf_avg
     return code
 '''
 
