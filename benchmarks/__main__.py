@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
             others = [r for r in disk["rows"] if (r["problem"], r["solver"]) not in pairs]
             _save(args.records, {**data, "rows": others + rows})
 
-        wp.sweep(args.problems, args.solvers, tols, budget=args.budget, max_repeats=1 if args.quick else 5,
+        wp.sweep(args.problems, args.solvers, tols, budget=args.budget, max_repeats=1 if args.quick else 11,
                  sink=sink)
     if not args.report_only and not args.skip_scaling:
         _save(SCALING_JSON, scaling.run(log=print))

@@ -154,7 +154,10 @@ SOLVERS: dict[str, SolverSpec] = {
 
 def repeats_for(first_wall: float) -> int:
     """How many timed runs in all, from the first run's time [s]: more for quick runs
-    (their median is worth it), one for runs over 5 s."""
+    (their median is worth it: on a shared 2-core VM the speed of the same code moves by 10-40 %
+    from second to second, and a run under 50 ms samples little of it), one for runs over 5 s."""
+    if first_wall < 0.05:
+        return 11
     if first_wall < 0.3:
         return 5
     if first_wall < 1.5:
@@ -185,7 +188,7 @@ def _finite(v: Any) -> Any:
 
 
 def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tuple[float, ...] = TOLERANCES, *,
-                  budget: float = RUN_BUDGET, max_repeats: int = 5,
+                  budget: float = RUN_BUDGET, max_repeats: int = 11,
                   log: Callable[[str], Any] | None = print) -> list[dict[str, Any]]:
     """All tolerances of one problem for several solvers, loosest first, the solvers' runs interleaved.
 
@@ -228,7 +231,7 @@ def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tupl
 
 
 def sweep(problems: list[str], solvers: list[str], tolerances: tuple[float, ...] = TOLERANCES, *,
-          budget: float = RUN_BUDGET, max_repeats: int = 5, log: Callable[[str], Any] | None = print,
+          budget: float = RUN_BUDGET, max_repeats: int = 11, log: Callable[[str], Any] | None = print,
           sink: Callable[[list[dict[str, Any]]], Any] | None = None) -> list[dict[str, Any]]:
     """The whole sweep, problem by problem, each problem's solvers interleaved (:func:`sweep_problem`);
     ``sink(rows_so_far)`` is called after each problem (to save progress)."""
