@@ -13,8 +13,9 @@ may run in another order).
 
 The history phi is a list of MAX_ORDER + 2 lists of n floats; y, y', phi, e are offered as arrays
 (properties, made on request) for dense output, events and diagnostics. The iteration matrix is
-assembled and factored as in BDF (dense LAPACK getrf). The error filter, when on, runs on arrays
-made from the lists (its solve is a LAPACK call either way).
+the one BDF assembles (from the lists where the DAE offers ``iteration_matrix_floats``), factored by
+LAPACK getrf. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
+call either way).
 """
 
 from __future__ import annotations
