@@ -57,3 +57,36 @@ def test_consistent_values_are_left_alone():
     y, yp, rec = consistent_init(d, 0.0, d.y0, d.yp0)
     assert rec.changes == [] and rec.projected == []
     assert np.array_equal(y, d.y0)
+
+
+def test_a_start_on_the_constraints_is_not_projected_and_reads_the_fixed_patterns(monkeypatch):
+    """A start that holds the constraint rows to roundoff takes no projection step (it would be roundoff),
+    and the constraint rows' pattern comes from the DAE's fixed patterns (coo_patterns), not from a sparse
+    Jacobian made for it."""
+    from bondflow.solver import initial
+
+    d = Pendulum()
+    # on the circle, moving along it (x u + y v = 0 to roundoff), lambda and y' consistent
+    phi, w = 0.3, 0.7
+    x, yy = np.cos(phi), np.sin(phi)
+    u, v = -w * yy, w * x
+    lam = (u * u + v * v - d.g * yy) / (x * x + yy * yy)
+    y0 = np.array([x, yy, u, v, lam])
+    yp0 = np.array([u, v, -lam * x, -lam * yy - d.g, 0.0])
+    assert abs(x * u + yy * v) < 1e-16
+    projections, csc = [], []
+    project = initial._project_dense
+    monkeypatch.setattr(initial, "_project_dense", lambda *a: projections.append(a) or project(*a))
+    monkeypatch.setattr(d, "jacobians", lambda *a: csc.append(a) or Pendulum.jacobians(d, *a))
+    y, yp, rec = consistent_init(d, 0.0, y0, yp0)
+    assert projections == [] and csc == []
+    assert np.array_equal(y, y0) and rec.projected == []
+    assert yp == pytest.approx(yp0, abs=1e-12)
+    # off the constraint, the projection runs
+    consistent_init(d, 0.0, y0 + np.array([0.0, 0.0, 1e-3, 0.0, 0.0]), yp0)
+    assert projections
+    # the fixed patterns are those of the CSC Jacobians (at a point where no entry happens to be 0)
+    (ry, cy), (rp, cp) = d.coo_patterns()
+    jy, jyp = Pendulum.jacobians(d, 0.0, y0, yp0)
+    assert set(zip(ry.tolist(), cy.tolist())) == set(zip(*(a.tolist() for a in jy.nonzero())))
+    assert set(zip(rp.tolist(), cp.tolist())) == set(zip(*(a.tolist() for a in jyp.nonzero())))
