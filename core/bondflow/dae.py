@@ -52,7 +52,9 @@ less. What a solver may rely on:
    ``residual``; it spares two arrays made and one taken apart per call
    (~1.5 us, against a small model's ~2 us residual). Likewise
    ``iteration_matrix_floats(t, y, yp, c)``, the matrix of item 11 as a fresh
-   Fortran-ordered (n, n) array from lists of floats.
+   Fortran-ordered (n, n) array from lists of floats, and ``events_floats(t,
+   y, yp)``, the event functions as a sequence of floats, which the solver
+   reads after every step of a model with events.
 
 A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
 defaults.

@@ -3,9 +3,12 @@ and the chattering guard on its Zeno limit."""
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from bondflow.dae import EventAction
 from bondflow.solver import solve
+from bondflow.solver.events import any_crossing, crossings
 
 from .problems import Ball
 
@@ -116,3 +119,18 @@ def test_event_directions_are_honoured():
     assert r["ball.h"][-1] < 0  # fell through: no event was asked for
     b = solve(Both(), 0.6)
     assert [round(ev.t, 8) for ev in b.events] == [round(float(np.sqrt(2 / 9.81)), 8)]
+
+
+@given(st.lists(st.tuples(st.sampled_from([-1.0, -0.0, 0.0, 1e-300, -2.5, 3.0, float("nan"), float("inf")]),
+                          st.sampled_from([-1.0, -0.0, 0.0, 1e-300, -2.5, 3.0, float("nan"), float("-inf")]),
+                          st.sampled_from([-1, 0, 1])), min_size=0, max_size=6))
+def test_the_per_step_screen_on_lists_agrees_with_crossings(cases):
+    """any_crossing (lists, the per-step test) is crossings(...).any() (arrays) for every sign,
+    zero, NaN and infinity and every direction."""
+    glo = [c[0] for c in cases]
+    ghi = [c[1] for c in cases]
+    dirs = [c[2] for c in cases]
+    expected = bool(crossings(np.array(glo, dtype=float), np.array(ghi, dtype=float),
+                              np.array(dirs, dtype=int)).any()) if cases else False
+    assert any_crossing(glo, ghi, dirs) is expected
+

@@ -370,6 +370,11 @@ class CompiledDAE:
                for g in self.groups if g.kernel.n_events]
         return np.concatenate(out) if out else np.zeros(0)
 
+    def events_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
+        """:meth:`events` at y, yp given as lists of n floats, as a list (DAE protocol item 12)."""
+        g = self._generated("events", t, y, yp) if self.n_events and self._on_floats() else None
+        return g if g is not None else self.events(t, np.array(y, dtype=float), np.array(yp, dtype=float)).tolist()
+
     def on_event(self, t: float, y: np.ndarray, yp: np.ndarray, fired: np.ndarray) -> EventAction:
         y_new = y.copy()
         stop, messages = False, []

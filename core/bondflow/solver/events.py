@@ -51,6 +51,15 @@ def crossings(glo: np.ndarray, ghi: np.ndarray, directions: np.ndarray) -> np.nd
     return np.where(directions > 0, rising, np.where(directions < 0, falling, rising | falling))
 
 
+def any_crossing(glo: list[float], ghi: list[float], directions: list[int]) -> bool:
+    """Whether :func:`crossings` has any True, on lists (the per-step test: a few numpy calls on
+    arrays of a few event functions cost ~10 us, this ~0.3 us a function)."""
+    for a, b, d in zip(glo, ghi, directions):
+        if (a < 0.0 <= b and d >= 0) or (a > 0.0 >= b and d <= 0):
+            return True
+    return False
+
+
 def simultaneous(glo: np.ndarray, ghi: np.ndarray, g_root: np.ndarray, directions: np.ndarray,
                  rtol: float) -> np.ndarray:
     """Bool (n_events,): the functions that cross zero in the step [glo -> ghi]

@@ -19,7 +19,7 @@ import numpy as np
 from bondflow.dae import DAE, EventAction
 
 from . import bdf as _bdf
-from .events import ChatterGuard, crossings, departing_zero, locate_root, root_tolerance, simultaneous
+from .events import ChatterGuard, any_crossing, crossings, departing_zero, locate_root, root_tolerance, simultaneous
 from .initial import InitError, InitRecord, consistent_init
 from .linear import DENSE_MAX_N
 from .unrolled import UNROLLED_MAX_N, _Unrolled, unrolled_bdf
@@ -202,10 +202,10 @@ class _Out:
             for i in range(k):
                 self.on_step(float(t[i]), y[i].copy())
 
-    def add1(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
-        """One point (the per-step path)."""
+    def add1(self, t: float, y: Sequence[float], yp: Sequence[float]) -> None:
+        """One point (the per-step path); y, yp arrays (n,) or lists of n floats."""
         if self.m == self.cap:
-            self.add(np.array([t]), y, yp)
+            self.add(np.array([t]), np.asarray(y, dtype=float), np.asarray(yp, dtype=float))
             return
         m = self.m
         self.t[m] = t
@@ -213,7 +213,7 @@ class _Out:
         self.yp[m] = yp
         self.m = m + 1
         if self.on_step is not None:
-            self.on_step(float(t), y.copy())
+            self.on_step(float(t), np.array(y, dtype=float))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.t[: self.m].copy(), self.y[: self.m].copy(), self.yp[: self.m].copy()
@@ -452,7 +452,18 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     if t_eval is None:
                         out.add(np.array([t0]), y, yp)
                     solver.restart(t0, y, yp, None)
-        g_lo = _g_after_restart(dae, t0, y, yp, solver.h) if n_ev else None
+        # (after every step the event functions are read and screened for a sign change on lists of floats;
+        # arrays are made only where one changes sign)
+        g_lo_l = _g_after_restart(dae, t0, y, yp, solver.h).tolist() if n_ev else None
+        dir_l = directions.tolist()
+        on_lists = isinstance(solver, _Unrolled)  # (its state is lists of floats)
+        events_floats = getattr(dae, "events_floats", None) if on_lists else None  # (DAE protocol item 12)
+
+        def events_now(tt: float) -> list[float]:
+            """The event functions at the last accepted step, as a list."""
+            if events_floats is not None:
+                return events_floats(tt, *solver.state_lists())
+            return np.asarray(dae.events(tt, solver.y, solver.yp), dtype=float).tolist()
         # nothing to do between steps (no event functions, no output or callback at every step): the
         # stepper runs on to the next output time in one call
         run_on = not n_ev and dense is None and t_eval is not None and progress is None
@@ -477,9 +488,10 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                               solver.phi[: solver.kold + 1].copy()))
             handled = False
             if n_ev:
-                g_hi = np.asarray(dae.events(t_new, solver.y, solver.yp), dtype=float)
-                if crossings(g_lo, g_hi, directions).any():
+                g_hi_l = events_now(t_new)
+                if any_crossing(g_lo_l, g_hi_l, dir_l):
                     handled = True
+                    g_lo, g_hi = np.array(g_lo_l, dtype=float), np.array(g_hi_l, dtype=float)
 
                     def g_of(tt: float) -> np.ndarray:
                         yy, yyp = solver.interpolate(tt)
@@ -519,12 +531,12 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
                     ahead = done & ((np.sign(g_r) == np.sign(g_lo)) | inert) & (np.sign(g_new) == np.sign(g_lo)) & (
                         np.abs(g_new) <= rtol_min * np.maximum(np.abs(g_lo), np.abs(g_hi)))
                     g_new[ahead] = -g_new[ahead]
-                    g_lo = g_new
+                    g_lo_l = g_new.tolist()
                 else:
-                    g_lo = g_hi
+                    g_lo_l = g_hi_l
             if not handled:
                 if t_eval is None:
-                    out.add1(t_new, solver.y, solver.yp)
+                    out.add1(t_new, *(solver.state_lists() if on_lists else (solver.y, solver.yp)))
                 elif t_new >= next_te:
                     emit_teval(t_new)
             if progress is not None:

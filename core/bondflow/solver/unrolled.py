@@ -291,6 +291,9 @@ class _Unrolled(BDF):
     e = _AsArray("_ze")
     iw = _AsArray("_iwl")
 
+    def state_lists(self) -> tuple[list[float], list[float]]:
+        return self._yl, self._ypl
+
     # --- the operations that are not per component -----------------------------------------
     def _v_alloc(self, n: int) -> None:
         # (the lists are made by _v_restart)
