@@ -15,12 +15,17 @@ accepted steps.
 
 Run: ``python benchmarks/example_scenes.py`` (writes benchmarks/reports/example_scenes.md and .json).
 ``--baseline FILE``: the .json of an earlier run (e.g. of an earlier commit, with ``--json-only FILE``)
-whose "generated" times the report shows beside this run's.
+whose "generated" times the report shows beside this run's. ``--against DIR --label TEXT``: another
+checkout's core folder (``git worktree add /tmp/old <commit>``, then ``/tmp/old/core``), timed scene by
+scene in ``--rounds`` rounds alternating with this code's, the best of each side kept: on a VM whose speed
+drifts by 10-40 %, two passes minutes apart compare badly (one pass each had shown 0.59-1.49x for code
+that changes a scene's time by a few per cent).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import statistics
@@ -30,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+import bondflow
 import bondflow.scenes as scenes
 from bondflow.solver import solve
 
@@ -54,7 +60,22 @@ def timed(dae, t_end: float, kw: dict) -> tuple[float, object]:
     return min(times), res
 
 
-def run() -> list[dict]:
+def baseline_time(core: Path, path: Path) -> tuple[float, int]:
+    """(best solve time [s], steps) of a scene with the core in ``core`` (the folder that holds the
+    bondflow package), in a subprocess of this script."""
+    import subprocess  # noqa: PLC0415
+
+    env = dict(os.environ, PYTHONPATH=str(core))
+    out = subprocess.run([sys.executable, __file__, "--one-scene", str(path)], env=env, capture_output=True,
+                         text=True, check=True)
+    t, steps = json.loads(out.stdout.strip().splitlines()[-1])
+    return float(t), int(steps)
+
+
+def run(against: Path | None = None, rounds: int = 3) -> list[dict]:
+    """Every scene's row. ``against``: another checkout's core, timed scene by scene in ``rounds``
+    rounds alternating with this code's (on a VM whose speed drifts, runs of the two far apart in time
+    compare badly); each side keeps its best."""
     rows = []
     for path in scene_files():
         scene = scenes.load(path)
@@ -63,6 +84,15 @@ def run() -> list[dict]:
         dae = scene.compile()
         with np.errstate(all="ignore"):
             t_gen, res = timed(dae, t_end, kw)
+            before = None
+            if against is not None:
+                # (both sides in fresh processes: one that has run many solves before is slower)
+                mine = Path(bondflow.__file__).resolve().parents[1]
+                runs, t_gen = [], math.inf
+                for _ in range(rounds):
+                    runs.append(baseline_time(against, path))
+                    t_gen = min(t_gen, baseline_time(mine, path)[0])
+                before = {"solve_generated_s": min(r[0] for r in runs), "steps": runs[-1][1]}
             generated = getattr(dae, "_on_floats", lambda: False)()  # (an earlier bondflow has no such code)
             dae._flat_fns = dict(OFF)
             t_grp, res_grp = timed(dae, t_end, kw)
@@ -71,7 +101,8 @@ def run() -> list[dict]:
                      "stepper": st["stepper"], "steps": st["steps"], "failed": st["failed_steps"],
                      "nre": st["nre"], "nlu": st["nlu"], "events": st["events"], "status": res.status,
                      "solve_generated_s": t_gen, "solve_grouped_s": t_grp,
-                     "same_run": bool(res_grp.stats["steps"] == st["steps"] and np.array_equal(res_grp.y, res.y))})
+                     "same_run": bool(res_grp.stats["steps"] == st["steps"] and np.array_equal(res_grp.y, res.y)),
+                     **({"before": before} if before else {})})
         r = rows[-1]
         print(f"{r['scene']:55s} n={r['n']:3d} steps {r['steps']:5d} {t_gen * 1e3:8.1f} ms "
               f"({t_gen / r['steps'] * 1e6:5.0f} us/step) grouped {t_grp * 1e3:8.1f} ms same={r['same_run']}", flush=True)
@@ -80,6 +111,9 @@ def run() -> list[dict]:
 
 def report(rows: list[dict], started: str, baseline: dict | None = None) -> str:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    if baseline is None and any("before" in r for r in rows):
+        baseline = {"label": rows[0].get("against", "another checkout"), "started": started,
+                    "rows": [{"scene": r["scene"], **r["before"]} for r in rows if "before" in r]}
     before = {r["scene"]: r for r in baseline["rows"]} if baseline else {}
     lines = ["# The bundled example scenes: solve time with the generated float code and without it", "",
              f"Written by benchmarks/example_scenes.py (see its docstring), {started} UTC, Python "
@@ -121,9 +155,24 @@ def main() -> None:
     ap.add_argument("--baseline", type=Path, help="the .json of an earlier run, shown beside this one")
     ap.add_argument("--json-only", type=Path, help="write only this .json (e.g. a baseline), no report")
     ap.add_argument("--label", default="", help="what the run is (kept in the .json: 'the code of 19151c2')")
+    ap.add_argument("--against", type=Path, help="another checkout's core folder (e.g. a git worktree's core/), "
+                    "timed scene by scene alternating with this code's; --label says what it is")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of each side per scene with --against")
+    ap.add_argument("--one-scene", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.one_scene:  # (a subprocess of --against: best time and steps of one scene, as JSON)
+        sc = scenes.load(args.one_scene)
+        kw = sc.settings()
+        t_end = kw.pop("t_end")
+        with np.errstate(all="ignore"):
+            t, res = timed(sc.compile(), t_end, kw)
+        print(json.dumps([t, res.stats["steps"]]))
+        return
     started = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
-    rows = run()
+    rows = run(args.against, args.rounds)
+    if args.against:
+        for r in rows:
+            r["against"] = f"{args.label or args.against}, timed alternately with this run, best of {args.rounds} rounds"
     data = {"started": started, "label": args.label, "rows": rows}
     if args.json_only:
         args.json_only.write_text(json.dumps(data, indent=1) + "\n")
