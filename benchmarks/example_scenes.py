@@ -86,13 +86,14 @@ def run(against: Path | None = None, rounds: int = 3) -> list[dict]:
             t_gen, res = timed(dae, t_end, kw)
             before = None
             if against is not None:
-                # (both sides in fresh processes: one that has run many solves before is slower)
+                # (both sides in fresh processes: one that has run many solves before is slower; the
+                # generated / grouped columns stay this process's, the two measured alike)
                 mine = Path(bondflow.__file__).resolve().parents[1]
-                runs, t_gen = [], math.inf
+                runs, t_now = [], math.inf
                 for _ in range(rounds):
                     runs.append(baseline_time(against, path))
-                    t_gen = min(t_gen, baseline_time(mine, path)[0])
-                before = {"solve_generated_s": min(r[0] for r in runs), "steps": runs[-1][1]}
+                    t_now = min(t_now, baseline_time(mine, path)[0])
+                before = {"solve_generated_s": min(r[0] for r in runs), "steps": runs[-1][1], "now_s": t_now}
             generated = getattr(dae, "_on_floats", lambda: False)()  # (an earlier bondflow has no such code)
             dae._flat_fns = dict(OFF)
             t_grp, res_grp = timed(dae, t_end, kw)
@@ -109,6 +110,11 @@ def run(against: Path | None = None, rounds: int = 3) -> list[dict]:
     return rows
 
 
+def _now(row: dict) -> float:
+    """This code's time for the now / before column: with --against, its fresh-process best."""
+    return row.get("before", {}).get("now_s", row["solve_generated_s"])
+
+
 def report(rows: list[dict], started: str, baseline: dict | None = None) -> str:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     if baseline is None and any("before" in r for r in rows):
@@ -122,7 +128,9 @@ def report(rows: list[dict], started: str, baseline: dict | None = None) -> str:
              "them, \"grouped\" the same model with the generated code switched off."]
     if baseline:
         lines += ["", f"\"before\": {baseline.get('label', 'an earlier run')} ({baseline['started']} UTC), the same "
-                      "script; \"same steps\" compares its step count with this run's."]
+                      "script; \"same steps\" compares its step count with this run's."
+                      + (" \"now / before\" takes this code's time from the same fresh-process rounds."
+                         if any("before" in r for r in rows) else "")]
     head = ("| scene | n | stepper | steps | failed | residuals | LU | events | solve, generated [ms] | per step [us] "
             "| solve, grouped [ms] | generated / grouped | same run |")
     if baseline:
@@ -135,13 +143,13 @@ def report(rows: list[dict], started: str, baseline: dict | None = None) -> str:
                 f"{r['solve_generated_s'] / r['solve_grouped_s']:.2f} | {'yes' if r['same_run'] else 'NO'} |")
         b = before.get(r["scene"])
         if baseline:
-            line += (f" {b['solve_generated_s'] * 1e3:.1f} | {r['solve_generated_s'] / b['solve_generated_s']:.2f} | "
+            line += (f" {b['solve_generated_s'] * 1e3:.1f} | {_now(r) / b['solve_generated_s']:.2f} | "
                      f"{'yes' if b['steps'] == r['steps'] else 'no'} |" if b else " - | - | - |")
         lines.append(line)
     ratios = [r["solve_generated_s"] / r["solve_grouped_s"] for r in rows]
     lines += ["", f"generated / grouped: median {statistics.median(ratios):.2f}, range {min(ratios):.2f}-"
               f"{max(ratios):.2f} over {len(rows)} scenes."]
-    now = [r["solve_generated_s"] / before[r["scene"]]["solve_generated_s"] for r in rows if r["scene"] in before]
+    now = [_now(r) / before[r["scene"]]["solve_generated_s"] for r in rows if r["scene"] in before]
     if now:
         lines.append(f"now / before: median {statistics.median(now):.2f}, range {min(now):.2f}-{max(now):.2f} "
                      f"over {len(now)} scenes.")

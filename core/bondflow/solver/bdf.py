@@ -388,10 +388,6 @@ class BDF:
     #: diagnostics (set on the class or an instance)
     corrector_trace: list[dict[str, Any]] | None = None
 
-    def state_lists(self) -> tuple[list[float], list[float]]:
-        """(y, y') at the last accepted step as lists of n floats (not to be modified)."""
-        return self.y.tolist(), self.yp.tolist()
-
     def step(self) -> int:
         """Take one step (retrying as needed); return OK or a FAIL_* code.
 

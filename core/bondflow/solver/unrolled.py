@@ -292,6 +292,7 @@ class _Unrolled(BDF):
     iw = _AsArray("_iwl")
 
     def state_lists(self) -> tuple[list[float], list[float]]:
+        """(y, y') at the last accepted step: the stepper's own lists of n floats (not to be modified)."""
         return self._yl, self._ypl
 
     # --- the operations that are not per component -----------------------------------------
