@@ -594,7 +594,8 @@ def _filtered_rows(k: int) -> list[int]:
 #: The numpy stepper's vector operations in :data:`bondflow.solver.stepping.TEMPLATE`: calls of the
 #: ``_v_*`` methods, which keep their vectors in attributes.
 NUMPY_OPS = {
-    "load": lambda: [], "filter_changed": lambda: [],
+    "load": lambda: [], "store": lambda: [], "filter_changed": lambda: [],
+    "first": lambda h: [f"self._v_first({h})"],
     "i2_weights": lambda h, *relax: [f"self._v_i2_weights({h}, {' '.join(relax)})"],
     "gamma": lambda k: [f"self._v_gamma({k})"],
     "scale": lambda lo, hi: [f"self._v_scale({lo}, {hi})"],

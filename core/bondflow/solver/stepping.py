@@ -44,7 +44,11 @@ def _steps(self, t_out, count):
             ncf = nef = nsf = 0
             # DASSL: 4 uround max(|t|, |tout|); relative to t alone here (t_stop
             # may be far away; IDA only asks that t + h != t)
-            hmin = max(4.0 * UROUND * abs(t), 1e-280)
+            # (comparisons written out where min() and max() would be called: a call of either costs
+            # ~0.1 us, as much as five lines of the rules; each line picks what the call would)
+            hmin = 4.0 * UROUND * abs(t)
+            if 1e-280 > hmin:
+                hmin = 1e-280
             while True:
                 # keep within max_step and do not pass t_stop
                 if abs(h) > hmax:
@@ -57,13 +61,15 @@ def _steps(self, t_out, count):
                     break
                 if kold == 0:
                     # first step: phi_1 = h y' and psi_1 = h follow every change of h (DASSL)
-                    self._v_first(h)
+                    @first h
                     psi[0] = h
                 kp1 = k + 1
                 # --- coefficients (DDASTP block 200) ---
                 if h != hold or k != kold:
                     ns = 0
-                ns = min(ns + 1, kold + 2)
+                ns += 1
+                if kold + 2 < ns:
+                    ns = kold + 2
                 if kp1 >= ns:
                     beta[0] = alpha[0] = sigma[0] = 1.0
                     gamma[0] = 0.0
@@ -82,7 +88,9 @@ def _steps(self, t_out, count):
                 if kp1 >= ns or k != coef_k:
                     # (alpha changes only with the coefficients above)
                     alpha0 = -sum(alpha[:k])
-                    ck = max(abs(alpha[k] + alphas - alpha0), alpha[k])
+                    ck = abs(alpha[k] + alphas - alpha0)
+                    if alpha[k] > ck:
+                        ck = alpha[k]
                     coef_k = k
                 cj = -alphas / h
                 # DASSL: a rate estimate is only trusted for the cj it was made with
@@ -151,7 +159,7 @@ def _steps(self, t_out, count):
                         while True:
                             nni += 1
                             @newton delnrm scale cj
-                            if not isfinite(delnrm):
+                            if not delnrm < inf:  # (delnrm >= 0: not finite)
                                 @not_finite bad
                                 if bad:
                                     why = "residual not finite"
@@ -226,7 +234,7 @@ def _steps(self, t_out, count):
                                 @error_norm2 enorm2 k
                                 erkm2 = sigma[k - 2] * enorm2
                                 terkm2 = (k - 1) * erkm2
-                                if max(terkm1, terkm2) <= terk:
+                                if not terkm2 > terk:  # (max(terkm1, terkm2) <= terk, as terkm1 <= terk)
                                     knew, est = k - 1, erkm1
                         elif terkm1 <= 0.5 * terk:
                             knew, est = k - 1, erkm1
@@ -259,7 +267,7 @@ def _steps(self, t_out, count):
                                 if k == 1:
                                     if terkp1 < 0.5 * terk:
                                         newk, est = kp1, erkp1
-                                elif terkm1 <= min(terk, terkp1):
+                                elif terkm1 <= (terkp1 if terkp1 < terk else terk):
                                     newk, est = k - 1, terkm1 / k
                                 elif not (terkp1 >= terk or k == maxord):
                                     newk, est = kp1, erkp1
@@ -268,7 +276,8 @@ def _steps(self, t_out, count):
                             if r >= GROW_MAX:
                                 hnew = 2.0 * h
                             elif r <= 1.0:
-                                hnew = h * max(SHRINK_MIN, min(SHRINK_MAX, r))
+                                r = r if r < SHRINK_MAX else SHRINK_MAX
+                                hnew = h * (r if r > SHRINK_MIN else SHRINK_MIN)
                         if fixed:
                             k, hnew = kold, h
                         h = hnew
@@ -277,7 +286,7 @@ def _steps(self, t_out, count):
                         k_used = kold
                         @accept kold
                         if filter_auto and not self.error_filter:
-                            etf_avg += AUTO_FILTER_GAIN * (min(nef, 1) - etf_avg)
+                            etf_avg += AUTO_FILTER_GAIN * ((nef if nef < 1 else 1) - etf_avg)
                             if etf_avg > AUTO_FILTER_RATE and nst > AUTO_FILTER_AFTER:
                                 # from the next step on; its matrix is made afresh, with dF/dy' for the filter
                                 self.error_filter, self.filter_from, jcalc = True, t_new, -1
@@ -338,6 +347,7 @@ def _steps(self, t_out, count):
             if code:
                 break
     finally:
+        @store
         @dominant_now
         self.t = t; self.h = h; self.k = k; self.kold = kold; self.hold = hold; self.ns = ns
         self.phase = phase; self.jcalc = jcalc; self.cj = cj_now; self.cjold = cjold; self.s = s

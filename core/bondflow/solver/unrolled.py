@@ -11,8 +11,10 @@ numpy stepper takes ~70 us, with the same steps, residuals and LU factorisations
 the template's, the same text as the numpy stepper's; their results equal numpy's to roundoff (sums
 may run in another order).
 
-The history phi is a list of MAX_ORDER + 2 lists of n floats; y, y', phi, e are offered as arrays
-(properties, made on request) for dense output, events and diagnostics. The iteration matrix is
+The history phi is a list of MAX_ORDER + 2 lists of n floats; while ``_steps`` runs it lives in
+locals z{j}_{i} (and y, y', e of the last accepted step in one tuple), written back when it returns
+(Robertson, pendulum: 0.95x the time a step). y, y', phi, e are offered as arrays (properties, made
+on request) for dense output, events and diagnostics. The iteration matrix is
 the one BDF assembles (from the lists where the DAE offers ``iteration_matrix_floats``), factored by
 LAPACK getrf. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
 call either way).
@@ -87,10 +89,6 @@ def _source(n: int) -> str:
     add("    else:")
     add("        self._iwe = iw")
     add("    self._iwn = iw")
-    add("")
-    add("def _v_first(self, h):")
-    add("    v = self._ypl")
-    add(f"    self._p[1] = {_vec('v[{i}] * h', n)}")
     add("")
     # (the error norms with the filter on; off, the step's own code has them)
     add("def _v_error_norms(self, k):")
@@ -175,47 +173,68 @@ def _ops(n: int) -> dict[str, Any]:
                         each("y{i} -= d{i}"), each(f"q{{i}} -= d{{i}} * {cj}"), each("e{i} -= d{i}"),
                         *norm("d{i} * iwn[{i}]", out)]
 
+    rows = range(MAX_ORDER + 2)
+
+    def row(j: int) -> str:
+        """History row j as the locals z{j}_{i}."""
+        return ", ".join(f"z{j}_{i}" for i in rn)
+
+    def by_row(j: str, js: range, branch: Callable[[int], list[str]]) -> list[str]:
+        """Straight-line code for the history row j, one branch for each value in js."""
+        out: list[str] = []
+        for jj in js:
+            out += [f"{'if' if jj == js[0] else 'elif'} {j} == {jj}:", *("    " + x for x in branch(jj))]
+        return out
+
+    # (while _steps runs, the history phi lives in the locals z{j}_{i}, and y, y' and e of the last
+    # accepted step in the tuple acc; store writes them back to the attributes)
+    each_name = [f"{v}{i}" for v in "yqe" for i in rn]
+    store = [f"p[{j}] = [{row(j)}]" for j in rows]
+    store_acc = ["if acc is not None:",
+                 f"    self._yl = list(acc[:{n}]); self._ypl = list(acc[{n}:{2 * n}]); self._ze = list(acc[{2 * n}:])"]
+
     def error_norms(out: str, out1: str, k: str) -> list[str]:
-        return ["if filt:", f"    self._ze = {vec('e{i}')}", f"    {out}, {out1} = self._v_error_norms({k})",
+        return ["if filt:", *("    " + x for x in store), f"    self._ze = {vec('e{i}')}",
+                f"    {out}, {out1} = self._v_error_norms({k})",
                 "else:", *["    " + x for x in norm("e{i} * iwe[{i}]", out)],
                 f"    if {k} <= 1:", f"        {out1} = 0.0",
-                "    else:", f"        r = p[{k}]; " + each("dl{i} = r[{i}] + e{i}"),
+                "    else:",
+                *("        " + x for x in by_row(k, range(2, MAX_ORDER + 1),
+                                                lambda j: [each(f"dl{{i}} = z{j}_{{i}} + e{{i}}")])),
                 *["        " + x for x in norm("dl{i} * iwe[{i}]", out1)]]
 
     def error_norm2(out: str, k: str) -> list[str]:
         return ["if filt:", f"    {out} = self._v_error_norm2({k})",
-                "else:", f"    r = p[{k} - 1]", *["    " + x for x in norm("(dl{i} + r[{i}]) * iwe[{i}]", out)]]
+                "else:", *("    " + x for x in by_row(k, range(3, MAX_ORDER + 1), lambda kk: norm(
+                    f"(dl{{i}} + z{kk - 1}_{{i}}) * iwe[{{i}}]", out)))]
 
     def error_norm_up(out: str, kp1: str) -> list[str]:
         return ["if filt:", f"    {out} = self._v_error_norm_up({kp1})",
-                "else:", f"    r = p[{kp1}]", *["    " + x for x in norm("(e{i} - r[{i}]) * iwe[{i}]", out)]]
+                "else:", *("    " + x for x in by_row(kp1, range(2, MAX_ORDER + 2), lambda j: norm(
+                    f"(e{{i}} - z{j}_{{i}}) * iwe[{{i}}]", out)))]
 
     def by_order(k: str, branch: Callable[[int], list[str]]) -> list[str]:
         """One branch of straight-line code for each order 1..MAX_ORDER."""
-        out: list[str] = []
-        for kk in range(1, MAX_ORDER + 1):
-            out += [f"{'if' if kk == 1 else 'elif'} {k} == {kk}:", *("    " + x for x in branch(kk))]
-        return out
+        return by_row(k, range(1, MAX_ORDER + 1), branch)
 
     def predict(k: str) -> list[str]:
         # y = phi_0 + ... + phi_k and y' = gamma_1 phi_1 + ... + gamma_k phi_k, summed in that order
         def branch(kk: int) -> list[str]:
-            rows = range(kk + 1)
-            return ["; ".join(f"ph{j} = p[{j}]" for j in rows), "; ".join(f"gm{j} = gamma[{j}]" for j in rows[1:]),
-                    *(f"y{i} = " + " + ".join(f"ph{j}[{i}]" for j in rows) for i in rn),
-                    *(f"q{i} = " + " + ".join(f"gm{j} * ph{j}[{i}]" for j in rows[1:]) for i in rn)]
+            js = range(kk + 1)
+            return ["; ".join(f"gm{j} = gamma[{j}]" for j in js[1:]),
+                    *(f"y{i} = " + " + ".join(f"z{j}_{i}" for j in js) for i in rn),
+                    *(f"q{i} = " + " + ".join(f"gm{j} * z{j}_{i}" for j in js[1:]) for i in rn)]
         return [*by_order(k, branch), " = ".join(f"e{i}" for i in rn) + " = 0.0", *norm("y{i} * iwl[{i}]", "pnorm")]
 
     def accept(k: str) -> list[str]:
-        # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0 (the sums a{i} carried down); the new
-        # point and its weights (as _set_weights makes them)
+        # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0; the new point and its weights (as
+        # _set_weights makes them)
         def branch(kk: int) -> list[str]:
-            out = [f"p[{kk + 1}] = self._ze = {vec('e{i}')}", each("a{i} = e{i}")]
+            out = [each(f"z{kk + 1}_{{i}} = e{{i}}")]
             for j in range(kk, -1, -1):
-                out += [f"ph0 = p[{j}]; " + each("a{i} = ph0[{i}] + a{i}"), f"p[{j}] = {vec('a{i}')}"]
+                out.append(each(f"z{j}_{{i}} = z{j}_{{i}} + z{j + 1}_{{i}}"))
             return out
-        return [*by_order(k, branch),
-                f"self._yl = {ys}", f"self._ypl = {qs}",
+        return [*by_order(k, branch), f"acc = ({', '.join(each_name) })",
                 each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
                 f"self._iwl = self._iwn = iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
                 f"self._iwe = iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
@@ -230,7 +249,9 @@ def _ops(n: int) -> dict[str, Any]:
                 "else:", "    self._iwn = iwn = iwl"]
 
     def scale(lo: str, hi: str, op: str = "*") -> list[str]:
-        return [f"for j in range({lo}, {hi}):", "    c = beta[j]; r = p[j]", f"    p[j] = {vec(f'r[{{i}}] {op} c')}"]
+        # phi_j times (or over) beta_j for lo <= j < hi (lo >= 1, hi <= MAX_ORDER + 1)
+        return [line for j in range(1, MAX_ORDER + 1)
+                for line in (f"if {lo} <= {j} < {hi}:", f"    c = beta[{j}]; " + each(f"z{j}_{{i}} {op}= c"))]
 
     lu_load = [] if n > SUBSTITUTE_MAX_N else [f"{', '.join(_lu_names(n))}, = self._lu_entries"]
     return {
@@ -239,7 +260,10 @@ def _ops(n: int) -> dict[str, Any]:
                          *(["if self._lu_entries is not None:", "    " + lu_load[0]] if lu_load else []),
                          "keep = self._keepl; exclude_i2 = self._exclude_i2",
                          f"{', '.join(f'm{i}' for i in rn)}, = self._i2l",
-                         "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn"],
+                         "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn",
+                         *(f"{row(j)}, = p[{j}]" for j in rows), "acc = None"],
+        "store": lambda: store + store_acc,
+        "first": lambda h: ["v = self._ypl; " + each(f"z1_{{i}} = v[{{i}}] * {h}")],
         "scale": scale,
         "unscale": lambda lo, hi: scale(lo, hi, "/"),
         "i2_weights": i2_weights,
