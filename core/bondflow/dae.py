@@ -51,8 +51,9 @@ less. What a solver may rely on:
    (not to be modified), returning F as a sequence of n floats equal to
    ``residual``; it spares two arrays made and one taken apart per call
    (~1.5 us, against a small model's ~2 us residual). Likewise
-   ``iteration_matrix_floats(t, y, yp, c)``, the matrix of item 11 as a fresh
-   Fortran-ordered (n, n) array from lists of floats, and ``events_floats(t,
+   ``iteration_matrix_floats(t, y, yp, c)``, the n * n entries of the matrix
+   of item 11, column by column, as a fresh list of floats (the stepper
+   factors matrices of up to 5 unknowns in float code), and ``events_floats(t,
    y, yp)``, the event functions as a sequence of floats, which the solver
    reads after every step of a model with events.
 

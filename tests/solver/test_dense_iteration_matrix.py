@@ -51,14 +51,16 @@ def test_dense_jacobians_of_the_reference_problems_equal_their_csc_ones(make):
 @pytest.mark.parametrize("make", [Robertson, Pendulum, Transistor, SliderCrank, CarAxis, RCLadder])
 def test_the_matrix_from_floats_is_the_iteration_matrix(make):
     """iteration_matrix_floats (DAE protocol item 12: the small-system stepper's matrix, from its
-    lists of floats) is the protocol's iteration matrix bit for bit, Fortran-ordered and fresh."""
+    lists of floats) holds the protocol's iteration matrix bit for bit, column by column, in a fresh
+    list of floats."""
     dae = make()
+    n = dae.n
     for seed, cj in ((0, 1.0), (1, 37.5), (2, 1e6)):
         y, yp = _point(dae, seed)
         a = dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), cj)
-        assert isinstance(a, np.ndarray) and a.flags.f_contiguous and a.shape == (dae.n, dae.n)
-        assert np.array_equal(a, dae.jacobian(0.0, y, yp, cj).toarray())
-        a[:] = np.nan
+        assert type(a) is list and len(a) == n * n and all(type(v) is float for v in a)
+        assert np.array_equal(np.array(a).reshape((n, n), order="F"), dae.jacobian(0.0, y, yp, cj).toarray())
+        a[:] = [np.nan] * (n * n)
         assert not np.isnan(dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), cj)).any()
 
 
@@ -70,8 +72,8 @@ def test_compiled_model_builds_its_dense_matrix_without_scipy_sparse():
     assert np.array_equal(a, dae.jacobian(0.0, y, yp, 12.5).toarray())
     solver = BDF(dae, dae.t0, dae.y0, dae.yp0, 1.0)
     assert solver.lin.kind == "dense" and solver._dense.own is not None
-    # and from lists of floats, the same
-    assert np.array_equal(dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), 12.5), a)
+    # and from lists of floats, the same entries column by column
+    assert dae.iteration_matrix_floats(0.0, y.tolist(), yp.tolist(), 12.5) == a.ravel(order="F").tolist()
 
 
 class _ChangingPattern(DAEBase):

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from bondflow.dae import INDEX2
 from bondflow.reference import CarAxis, Pendulum, Robertson, Transistor
 from bondflow.solver import BDF, solve
-from bondflow.solver.unrolled import UNROLLED_MAX_N, unrolled_bdf
+from bondflow.solver.unrolled import LU_FLOATS_MAX_N, UNROLLED_MAX_N, unrolled_bdf
 
 from .problems import Oscillator
 
@@ -125,3 +127,68 @@ def test_the_residual_on_floats_is_the_residual_and_the_stepper_uses_it(make):
     # (a calls the DAE's own; b, a wrapper of the residual on arrays, a plain function)
     assert a._res_floats == dae.residual_floats and getattr(b._res_floats, "__self__", None) is None
     assert _counters(a) == _counters(b) and np.array_equal(a.y, b.y)
+
+
+# --- the LU of small matrices in float code (LU_FLOATS_MAX_N) ---------------------------------
+def _lu_of(a: np.ndarray):
+    n = a.shape[0]
+    return unrolled_bdf(n)._lu_floats(None, a.ravel(order="F").tolist())
+
+
+def _factors(entries: list, n: int):
+    """(row order, L, U) from the LU's entries as the step's code reads them (_lu_names)."""
+    order, rest = entries[:n], entries[n:]
+    low, up = rest[: n * (n - 1) // 2], rest[n * (n - 1) // 2:]
+    L, U = np.eye(n), np.zeros((n, n))
+    k = 0
+    for i in range(n):
+        for j in range(i):
+            L[i, j] = low[k]
+            k += 1
+    k = 0
+    for i in range(n):
+        for j in range(i, n):
+            U[i, j] = up[k]
+            k += 1
+    return order, L, U
+
+
+@given(st.integers(1, LU_FLOATS_MAX_N).flatmap(lambda n: st.lists(
+    st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False), min_size=n * n, max_size=n * n)))
+def test_the_float_lu_factors_with_partial_pivoting(values):
+    n = int(round(len(values) ** 0.5))
+    a = np.array(values).reshape((n, n), order="F")
+    entries = _lu_of(a)
+    if entries is None:  # a zero pivot: only a singular (or numerically singular) matrix
+        assert np.linalg.matrix_rank(a) < n or np.linalg.cond(a) > 1e12
+        return
+    order, L, U = _factors(entries, n)
+    assert sorted(order) == list(range(n))
+    # P A = L U to roundoff, and partial pivoting's multipliers are at most 1 in magnitude
+    assert np.allclose(a[order], L @ U, rtol=0, atol=1e-12 * max(1.0, np.abs(a).max()) * n)
+    assert np.all(np.abs(L) <= 1.0)
+
+
+def test_the_float_lu_pivots_as_lapack_and_refuses_singular_or_non_finite_matrices():
+    from scipy.linalg.lapack import dgetrf
+
+    rng = np.random.default_rng(7)
+    for n in range(1, LU_FLOATS_MAX_N + 1):
+        for _ in range(20):
+            a = rng.standard_normal((n, n))
+            order, L, U = _factors(_lu_of(a), n)
+            lu, piv, _ = dgetrf(a)
+            o = list(range(n))
+            for i, j in enumerate(piv[: n - 1]):
+                o[i], o[j] = o[j], o[i]
+            assert order == o
+            assert np.allclose(np.tril(lu, -1) + np.eye(n), L, rtol=1e-12, atol=1e-14)
+            assert np.allclose(np.triu(lu), U, rtol=1e-12, atol=1e-14)
+    # of two rows with equal |pivot| the first stays (as idamax picks it)
+    assert _factors(_lu_of(np.array([[2.0, 1.0], [-2.0, 3.0]])), 2)[0] == [0, 1]
+    assert _lu_of(np.array([[1.0, 2.0], [2.0, 4.0]])) is None  # singular
+    assert _lu_of(np.array([[0.0, 1.0, 0.0], [0.0, 2.0, 1.0], [0.0, 0.0, 3.0]])) is None  # zero column
+    for bad in (np.nan, np.inf):
+        a = rng.standard_normal((4, 4))
+        a[3, 1] = bad
+        assert _lu_of(a) is None

@@ -288,6 +288,8 @@ def flat_function(dae: CompiledDAE, what: str) -> Callable[..., list[float]] | N
     fn = env[what]
     if what in ("matrix", "jacobians"):
         fn.positions = env["positions"]
+    if what == "matrix":
+        fn.position_list = env["positions"].tolist()
     return fn
 
 

@@ -349,13 +349,19 @@ class CompiledDAE:
             flat = self._dense_flat = np.concatenate([cy * n + ry, cp * n + rp])
         return np.bincount(flat, weights=np.concatenate([vy, c * vp]), minlength=n * n).reshape((n, n), order="F")
 
-    def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray:
-        """:meth:`iteration_matrix_dense` at y, yp given as lists of n floats (DAE protocol item 12)."""
-        if self.n <= FLAT_MATRIX_MAX_N and self._on_floats():
-            out = self._matrix_generated(t, y, yp, c)
-            if out is not None:
+    def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> list[float]:
+        """:meth:`iteration_matrix_dense` at y, yp given as lists of n floats, as its n * n entries
+        column by column (DAE protocol item 12)."""
+        n = self.n
+        if n <= FLAT_MATRIX_MAX_N and self._on_floats():
+            values = self._generated("matrix", t, y, yp, c)
+            if values is not None:
+                out = [0.0] * (n * n)
+                for at, v in zip(self._flat("matrix").position_list, values):
+                    out[at] = v
                 return out
-        return self.iteration_matrix_dense(t, np.array(y, dtype=float), np.array(yp, dtype=float), c)
+        return self.iteration_matrix_dense(t, np.array(y, dtype=float), np.array(yp, dtype=float), c
+                                           ).ravel(order="F").tolist()
 
     def _matrix_generated(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray | None:
         values = self._generated("matrix", t, y, yp, c)

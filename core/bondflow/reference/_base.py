@@ -208,18 +208,17 @@ class ReferenceProblem(DAEBase):
             return jy.toarray(), jyp.toarray()
         return self._dfdy(t, np.asarray(y, dtype=float)), self._jyp_dense.copy()
 
-    def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray:
-        """dF/dy + c dF/dy' (n, n), Fortran-ordered, at y, yp given as lists of floats (DAE protocol
-        item 12), equal to :meth:`jacobians_dense`'s jy + c jyp."""
+    def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> list[float]:
+        """The n * n entries of dF/dy + c dF/dy', column by column, at y, yp given as lists of floats
+        (DAE protocol item 12), equal to :meth:`jacobians_dense`'s jy + c jyp."""
         if "_jyp_dense" not in self.__dict__:  # a problem with its own CSC jacobians
             jy, jyp = self.jacobians_dense(t, np.array(y), np.array(yp))
-            return np.add(jy, c * jyp, order="F")
-        n = self.n
+            return np.add(jy, c * jyp, order="F").ravel(order="F").tolist()
         if self._dfdy_floats is None:
             a = self._dfdy(t, np.array(y))
             a += c * self._jyp_dense
-            return np.asfortranarray(a)
-        return np.array(self._matrix_of_values(self._dfdy_floats(t, y), c)).reshape((n, n), order="F")
+            return a.ravel(order="F").tolist()
+        return self._matrix_of_values(self._dfdy_floats(t, y), c)
 
     def _check(self) -> None:
         n = self.n

@@ -40,7 +40,7 @@ class DenseIterationMatrix:
     From the DAE's optional ``iteration_matrix_dense(t, y, yp, c)`` (a compiled model scatters
     its kernels' values straight into an array), else its optional
     ``iteration_matrix_floats(t, y, yp, c)`` on lists of floats (DAE protocol item 12; the
-    reference problems; :meth:`from_floats` prefers it), else
+    reference problems; :meth:`entries` prefers it), else
     from its optional ``jacobians_dense(t, y, yp)`` (dF/dy and dF/dy' as dense
     (n, n) arrays: the reference problems), else from the two CSC Jacobians of
     ``jacobians`` scattered by their patterns (kept while the patterns stay;
@@ -63,15 +63,16 @@ class DenseIterationMatrix:
         if self.own is not None:
             return self.own(t, y, yp, c)
         if self.on_floats is not None:
-            return self.on_floats(t, y.tolist(), yp.tolist(), c)
+            return np.array(self.on_floats(t, y.tolist(), yp.tolist(), c)).reshape((self.n, self.n), order="F")
         jy, jyp = self.jacobians(t, y, yp)
         return self.scatter(jy, jyp, c)
 
-    def from_floats(self, t: float, y: list[float], yp: list[float], c: float) -> np.ndarray:
-        """The same matrix at y, yp given as lists of n floats."""
+    def entries(self, t: float, y: list[float], yp: list[float], c: float) -> list[float]:
+        """The same matrix at y, yp given as lists of n floats, as its n * n entries column by
+        column (a fresh list)."""
         if self.on_floats is not None:
             return self.on_floats(t, y, yp, c)
-        return self(t, np.array(y), np.array(yp), c)
+        return self(t, np.array(y), np.array(yp), c).ravel(order="F").tolist()
 
     def scatter(self, jy: Any, jyp: Any, c: float) -> np.ndarray:
         """jy + c jyp (CSC, or anything ``np.asarray`` takes) as a dense array."""

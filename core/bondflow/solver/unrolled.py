@@ -16,7 +16,7 @@ locals z{j}_{i} (and y, y', e of the last accepted step in one tuple), written b
 (Robertson, pendulum: 0.95x the time a step). y, y', phi, e are offered as arrays (properties, made
 on request) for dense output, events and diagnostics. The iteration matrix is
 the one BDF assembles (from the lists where the DAE offers ``iteration_matrix_floats``), factored by
-LAPACK getrf. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
+generated float code up to LU_FLOATS_MAX_N unknowns, else by LAPACK getrf. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
 call either way).
 """
 
@@ -44,6 +44,14 @@ UNROLLED_MAX_N = 20
 #: solves on an array made from the residual (bondflow, a step with getrs against written-out
 #: substitutions: pendulum n = 5 1.10x, transistor n = 8 1.00-1.02x, car axis n = 12 0.96x).
 SUBSTITUTE_MAX_N = 8
+
+#: Up to this many unknowns the stepper factors the iteration matrix itself, in generated float code
+#: (Gaussian elimination with partial pivoting, as LAPACK's getrf: the largest |entry| of a column,
+#: the first of equals, is its pivot), from the list the DAE's ``iteration_matrix_floats`` gives; above,
+#: LAPACK's getrf on an array made from it (bondflow, a new matrix and its LU: Robertson n = 3 5.3 ->
+#: 1.7 us; at n = 5 the elimination takes 2.4 us against getrf's 2.8 us and its entries' 1 us, at n = 8
+#: 18 against 7 us).
+LU_FLOATS_MAX_N = 5
 
 _CLASSES: dict[int, type] = {}
 
@@ -119,6 +127,9 @@ def _source(n: int) -> str:
         upper = [f"rows[{i}][{j}]" for i in rn for j in range(i, n)]
         add(f"    return o + [{', '.join(lower + upper)}]")
         add("")
+    if n <= LU_FLOATS_MAX_N:
+        lines.extend(_lu_source(n))
+        add("")
     add("def _v_error_norm2(self, k):")
     add("    r = self._ephi[k - 1]; d = self._dl; w = self._iwe")
     norm("(d[{i}] + r[{i}]) * w[{i}]", "out")
@@ -130,6 +141,41 @@ def _source(n: int) -> str:
     add("    return out")
     add("")
     return "\n".join(lines) + "\n"
+
+
+def _lu_source(n: int) -> list[str]:
+    """``_lu_floats(a)``: the LU of the (n, n) matrix whose entries, column by column, are the list a,
+    as :func:`_lu_names` lists it, or None where a pivot is zero or not finite. The entries live in
+    locals a{i}_{k} (the row now in place i, column k); a row interchange swaps two rows' locals."""
+    rn = range(n)
+
+    def row(i: int) -> list[str]:
+        return [f"a{i}_{k}" for k in rn]
+
+    out = ["def _lu_floats(self, a):"]
+    out += [f"    {', '.join(row(i))} = {', '.join(f'a[{k * n + i}]' for k in rn)}" for i in rn]
+    out.append(f"    {', '.join(f'o{i}' for i in rn)} = {', '.join(str(i) for i in rn)}")
+    for j in rn:
+        pivot = f"a{j}_{j}"
+        if j < n - 1:
+            # (|x| written out; the first of equal magnitudes stays the pivot, as idamax picks it)
+            out.append(f"    m = {j}; big = {pivot} if {pivot} >= 0.0 else -{pivot}")
+            for i in range(j + 1, n):
+                out += [f"    v = a{i}_{j} if a{i}_{j} >= 0.0 else -a{i}_{j}", f"    if v > big: big = v; m = {i}"]
+            for i in range(j + 1, n):
+                lhs = ", ".join([*row(j), *row(i), f"o{j}", f"o{i}"])
+                rhs = ", ".join([*row(i), *row(j), f"o{i}", f"o{j}"])
+                out.append(f"    {'if' if i == j + 1 else 'elif'} m == {i}: {lhs} = {rhs}")
+        out.append(f"    if not ({pivot} != 0.0 and -_inf < {pivot} < _inf):")
+        out.append("        return None")
+        for i in range(j + 1, n):
+            out.append(f"    l = a{i}_{j} = a{i}_{j} / {pivot}")
+            if j + 1 < n:
+                out.append("    " + "; ".join(f"a{i}_{k} -= l * a{j}_{k}" for k in range(j + 1, n)))
+    lower = [f"a{i}_{j}" for i in rn for j in range(i)]
+    upper = [f"a{i}_{j}" for i in rn for j in range(i, n)]
+    out.append(f"    return [{', '.join([*(f'o{i}' for i in rn), *lower, *upper])}]")
+    return out
 
 
 def _lu_names(n: int) -> list[str]:
@@ -271,7 +317,10 @@ def _ops(n: int) -> dict[str, Any]:
         "gamma": lambda k: [],
         "predict": predict,
         "residual": lambda t: [f"F = res({t}, {ys}, {qs})"],
-        "not_finite": lambda bad: [f"{bad} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3]"],
+        # (the sum is finite where every entry is; a sum that overflows sends it to the list)
+        "not_finite": lambda bad: ["fs = " + " + ".join(f"F[{i}]" for i in rn),
+                                   f"{bad} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3] "
+                                   "if fs - fs != 0.0 else ()"],
         "new_matrix": lambda ok, t, cj: [f"self._zy = {ys}; self._zyp = {qs}", f"{ok} = self._v_new_matrix({t}, {cj})",
                                          *([f"if {ok}:", "    " + lu_load[0]] if lu_load else [])],
         "newton": newton,
@@ -360,10 +409,19 @@ class _Unrolled(BDF):
                 return False
             lu, piv = self.lin._lu
             entries = self._lu_locals(lu.tolist(), piv.tolist())
+        elif self.n <= LU_FLOATS_MAX_N:
+            entries = self._lu_floats(self._dense.entries(t, self._zy, self._zyp, cj))
+            self.lin._lu = None  # (the step's code holds the LU)
+            if entries is None:
+                return False
+            self._lu_entries = entries
+            return True
         else:
             # LinearSolver.factor's dense LU, the matrix made from the lists and the pivots judged
             # on the floats the step's code reads (~5 us less a matrix at n = 3..5)
-            lu, piv, info = _getrf(self._dense.from_floats(t, self._zy, self._zyp, cj), overwrite_a=True)
+            n = self.n
+            a = np.array(self._dense.entries(t, self._zy, self._zyp, cj)).reshape((n, n), order="F")
+            lu, piv, info = _getrf(a, overwrite_a=True)
             entries = self._lu_locals(lu.tolist(), piv.tolist()) if info == 0 else None
         if entries is None:
             self.lin._lu = None

@@ -64,6 +64,8 @@ def check_alike(dae, rng):
     M = dae.iteration_matrix_dense(0.4, y, yp, 7.25)
     assert M.flags.f_contiguous
     np.testing.assert_array_equal(M, dae.jacobian(0.4, y, yp, 7.25).toarray())
+    # and its entries column by column from lists of floats (DAE protocol item 12)
+    assert dae.iteration_matrix_floats(0.4, y.tolist(), yp.tolist(), 7.25) == M.ravel(order="F").tolist()
 
 
 def test_the_generated_calls_equal_the_vectorised_ones(rng):
