@@ -232,15 +232,15 @@ def _ops(n: int) -> dict[str, Any]:
             out += [f"{'if' if jj == js[0] else 'elif'} {j} == {jj}:", *("    " + x for x in branch(jj))]
         return out
 
-    # (while _steps runs, the history phi lives in the locals z{j}_{i}, and y, y' and e of the last
-    # accepted step in the tuple acc; store writes them back to the attributes)
+    # (while _steps runs, the history phi lives in the locals z{j}_{i}, y, y' and e of the last
+    # accepted step in the tuple acc, and the weights in iwl, iwe, iwn; store writes them back)
     each_name = [f"{v}{i}" for v in "yqe" for i in rn]
     store = [f"p[{j}] = [{row(j)}]" for j in rows]
-    store_acc = ["if acc is not None:",
+    store_acc = ["self._iwl = iwl; self._iwe = iwe; self._iwn = iwn", "if acc is not None:",
                  f"    self._yl = list(acc[:{n}]); self._ypl = list(acc[{n}:{2 * n}]); self._ze = list(acc[{2 * n}:])"]
 
     def error_norms(out: str, out1: str, k: str) -> list[str]:
-        return ["if filt:", *("    " + x for x in store), f"    self._ze = {vec('e{i}')}",
+        return ["if filt:", *("    " + x for x in store), f"    self._ze = {vec('e{i}')}", "    self._iwe = iwe",
                 f"    {out}, {out1} = self._v_error_norms({k})",
                 "else:", *["    " + x for x in norm("e{i} * iwe[{i}]", out)],
                 f"    if {k} <= 1:", f"        {out1} = 0.0",
@@ -282,17 +282,17 @@ def _ops(n: int) -> dict[str, Any]:
             return out
         return [*by_order(k, branch), f"acc = ({', '.join(each_name) })",
                 each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
-                f"self._iwl = self._iwn = iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
-                f"self._iwe = iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
+                f"iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
+                f"iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
 
     def i2_weights(h: str, *relax: str) -> list[str]:
         # as BDF._v_i2_weights: error-test weights of INDEX2 variables times |h| (unless excluded),
         # Newton-test weights times min(|h|, 1) when relaxed
         return ["if not exclude_i2:", f"    c = abs({h})",
-                f"    self._iwe = iwe = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
+                f"    iwe = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
                 f"if {' '.join(relax)}:", f"    c = min(abs({h}), 1.0)",
-                f"    self._iwn = iwn = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
-                "else:", "    self._iwn = iwn = iwl"]
+                f"    iwn = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
+                "else:", "    iwn = iwl"]
 
     def scale(lo: str, hi: str, op: str = "*") -> list[str]:
         # phi_j times (or over) beta_j for lo <= j < hi (lo >= 1, hi <= MAX_ORDER + 1)
@@ -325,16 +325,14 @@ def _ops(n: int) -> dict[str, Any]:
                                          *([f"if {ok}:", "    " + lu_load[0]] if lu_load else [])],
         "newton": newton,
         # (the variables that dominate a failing correction or error estimate are named only where a
-        # rule or a message reads them: dominant_now)
+        # rule or a message reads them: the property dominant)
         "dominant_correction": lambda: [f"self._dom = ({vec('d{i}')}, iwn)"],
         "error_norms": error_norms,
         "error_norm2": error_norm2,
         "error_norm_up": error_norm_up,
         "dominant_error": lambda: [f"self._dom = (self._e_est if filt else {vec('e{i}')}, iwe)"],
-        "dominant_names": lambda bad: [f"self.dominant = [(name, inf) for name in {bad}]", "self._dom = None"],
-        "dominant_now": lambda: ["if self._dom is not None:",
-                                 "    self.dominant = self._dominant(np.array(self._dom[0]), np.array(self._dom[1]))",
-                                 "    self._dom = None"],
+        "dominant_names": lambda bad: [f"self.dominant = [(name, inf) for name in {bad}]"],
+        "dominant_now": lambda: [],  # (the property dominant names them when read)
         "accept": accept,
     }
 
@@ -363,6 +361,20 @@ class _Unrolled(BDF):
     phi = _AsArray("_p")
     e = _AsArray("_ze")
     iw = _AsArray("_iwl")
+
+    @property
+    def dominant(self) -> list[tuple[str, float]]:
+        """(name, weighted value) of the variables that dominated the last failing correction or
+        error estimate (named when first read: ~20 us, which a run that recovers never needs)."""
+        if self._dom is not None:
+            self._dominant_names = self._dominant(np.array(self._dom[0]), np.array(self._dom[1]))
+            self._dom = None
+        return self._dominant_names
+
+    @dominant.setter
+    def dominant(self, value: list[tuple[str, float]]) -> None:
+        self._dominant_names = value
+        self._dom = None
 
     def state_lists(self) -> tuple[list[float], list[float]]:
         """(y, y') at the last accepted step: the stepper's own lists of n floats (not to be modified)."""
