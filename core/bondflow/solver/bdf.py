@@ -121,6 +121,14 @@ def _interpolation_coefficients(dt: Any, c: Any, d: Any, k: int, psi: list[float
     return cs, ds
 
 
+def per_variable(v: float | np.ndarray, n: int) -> np.ndarray:
+    """A tolerance, a scalar or (n,), as a fresh array (n,) (np.broadcast_to costs ~5 us)."""
+    a = np.asarray(v, dtype=float)
+    if a.ndim == 0:
+        return np.full(n, float(a))
+    return a.copy() if a.shape == (n,) else np.broadcast_to(a, (n,)).copy()
+
+
 class BDF:
     """One-step-at-a-time variable-coefficient BDF for a :class:`bondflow.dae.DAE`.
 
@@ -190,9 +198,9 @@ class BDF:
             raise ValueError(f"max_step must be > 0, got {max_step}")
         self.t_stop = float(t_stop)
         self.span = abs(self.t_stop - float(t))
-        self.rtol = np.broadcast_to(np.asarray(rtol, dtype=float), (n,)).copy()
-        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
-        if np.any(self.rtol < 0) or np.any(self.atol < 0) or np.any(self.rtol + self.atol <= 0):
+        self.rtol = per_variable(rtol, n)
+        self.atol = per_variable(atol, n)
+        if (self.rtol < 0).any() or (self.atol < 0).any() or (self.rtol + self.atol <= 0).any():
             raise ValueError("rtol and atol must be >= 0 and not both 0 for any variable")
         self.index2 = index2
         self.i2 = np.asarray(dae.kinds) == INDEX2

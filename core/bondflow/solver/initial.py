@@ -36,6 +36,7 @@ import scipy.sparse.linalg as spla
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
 
+from .bdf import per_variable
 from .linear import DENSE_MAX_N
 
 #: Newton iterations allowed in each phase (IDA's ``maxnit`` is 4 per Jacobian,
@@ -109,14 +110,6 @@ def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np
 
 
 
-def _per_variable(v: float | np.ndarray, n: int) -> np.ndarray:
-    """A tolerance as an array (n,) (a scalar repeated)."""
-    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == float:
-        return v  # (read only here)
-    a = np.asarray(v, dtype=float)
-    return np.full(n, float(a)) if a.ndim == 0 else np.broadcast_to(a, (n,))
-
-
 def _array(a: Any) -> np.ndarray:
     """A matrix as a dense float array (scipy.sparse or array-like)."""
     return a.toarray() if sp.issparse(a) else np.asarray(a, dtype=float)
@@ -162,8 +155,8 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     kinds = np.asarray(dae.kinds)
     eqk = np.asarray(dae.eq_kinds)
     names = list(dae.names)
-    rtol_a = _per_variable(rtol, n)
-    atol_a = _per_variable(atol, n)
+    rtol_a = per_variable(rtol, n)
+    atol_a = per_variable(atol, n)
     rec = InitRecord(t=float(t))
     y_start, yp_start = y.copy(), yp.copy()
 

@@ -274,13 +274,13 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     t_end = float(t_end)
     if not t_end > t0:
         raise ValueError(f"t_end ({t_end}) must be greater than the DAE's t0 ({t0})")
-    rtol_a = np.broadcast_to(np.asarray(rtol, dtype=float), (n,)).copy()
-    atol_a = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+    rtol_a = _bdf.per_variable(rtol, n)
+    atol_a = _bdf.per_variable(atol, n)
     names = list(dae.names)
     units = list(getattr(dae, "units", [""] * n))
     if t_eval is not None:
         t_eval = np.asarray(t_eval, dtype=float).ravel()
-        if np.any(np.diff(t_eval) < 0):
+        if (t_eval[1:] < t_eval[:-1]).any():
             raise ValueError("t_eval must be ascending")
         if len(t_eval) and (t_eval[0] < t0 or t_eval[-1] > t_end):
             raise ValueError(f"t_eval must lie within [t0, t_end] = [{t0}, {t_end}]")
