@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from bondflow.dae import DAE, INDEX2
 
 from .linear import DenseIterationMatrix, LinearSolver
-from .stepping import expand
+from .stepping import COEFFICIENTS, expand
 
 # --- constants of the method --------------------------------------------------
 #: Highest BDF order (BDF6 and above are not zero-stable; BCP 1996 sec. 5.1).
@@ -603,6 +603,7 @@ def _filtered_rows(k: int) -> list[int]:
 #: ``_v_*`` methods, which keep their vectors in attributes.
 NUMPY_OPS = {
     "load": lambda: [], "store": lambda: [], "filter_changed": lambda: [],
+    "coefficients": lambda k: COEFFICIENTS.splitlines(),  # (the template's order is k)
     "first": lambda h: [f"self._v_first({h})"],
     "i2_weights": lambda h, *relax: [f"self._v_i2_weights({h}, {' '.join(relax)})"],
     "gamma": lambda k: [f"self._v_gamma({k})"],

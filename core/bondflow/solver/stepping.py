@@ -73,16 +73,7 @@ def _steps(self, t_out, count):
                 if kp1 >= ns:
                     beta[0] = alpha[0] = sigma[0] = 1.0
                     gamma[0] = 0.0
-                    temp1 = h
-                    for i in range(1, kp1):
-                        temp2 = psi[i - 1]
-                        psi[i - 1] = temp1
-                        beta[i] = beta[i - 1] * psi[i - 1] / temp2
-                        temp1 = temp2 + h
-                        alpha[i] = h / temp1
-                        sigma[i] = i * sigma[i - 1] * alpha[i]
-                        gamma[i] = gamma[i - 1] + alpha[i - 1] / h
-                    psi[k] = temp1
+                    @coefficients k
                     @gamma k
                 alphas = ALPHAS[k]
                 if kp1 >= ns or k != coef_k:
@@ -360,6 +351,35 @@ def _steps(self, t_out, count):
         self._etf_avg = etf_avg
     return code
 '''
+
+
+#: DDASTP block 200 for i = 1..k: psi, beta, alpha, sigma, gamma of the new step (h, the order k);
+#: the numpy stepper's ``@coefficients k`` (the stepper for small systems writes it out for each order,
+#: the same operations in the same order: ~0.1 us less for each i)
+COEFFICIENTS = """temp1 = h
+for i in range(1, k + 1):
+    temp2 = psi[i - 1]
+    psi[i - 1] = temp1
+    beta[i] = beta[i - 1] * psi[i - 1] / temp2
+    temp1 = temp2 + h
+    alpha[i] = h / temp1
+    sigma[i] = i * sigma[i - 1] * alpha[i]
+    gamma[i] = gamma[i - 1] + alpha[i - 1] / h
+psi[k] = temp1"""
+
+
+def coefficients_written_out(k: int) -> list[str]:
+    """:data:`COEFFICIENTS` for order k as straight-line code (the chain in locals)."""
+    out = ["temp1 = h"]
+    for i in range(1, k + 1):
+        prev = lambda name, first: first if i == 1 else f"{name}{i - 1}"  # noqa: E731
+        out += [f"temp2 = psi[{i - 1}]; psi[{i - 1}] = temp1",
+                f"be{i} = beta[{i}] = {prev('be', '1.0')} * temp1 / temp2",
+                "temp1 = temp2 + h",
+                f"al{i} = alpha[{i}] = h / temp1",
+                f"si{i} = sigma[{i}] = {i} * {prev('si', '1.0')} * al{i}",
+                f"gamma[{i}] = ga{i} = {prev('ga', '0.0')} + {prev('al', '1.0')} / h"]
+    return [*out, f"psi[{k}] = temp1"]
 
 
 def expand(ops: dict[str, Callable[..., list[str]]]) -> str:

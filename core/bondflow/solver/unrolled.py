@@ -31,6 +31,7 @@ from scipy.linalg.lapack import dgetrf as _getrf
 from scipy.linalg.lapack import dgetrs as _getrs
 
 from .bdf import BDF, MAX_ORDER, _filtered_rows, compile_steps
+from .stepping import coefficients_written_out
 
 #: Up to this many unknowns :func:`bondflow.solver.solve` steps with the generated code (bondflow,
 #: a step against the numpy stepper's at rtol 1e-6, same rules, the residual on floats where the
@@ -315,6 +316,7 @@ def _ops(n: int) -> dict[str, Any]:
         "i2_weights": i2_weights,
         "filter_changed": lambda: ["filt = True"],
         "gamma": lambda k: [],
+        "coefficients": lambda k: by_order(k, coefficients_written_out),
         "predict": predict,
         "residual": lambda t: [f"F = res({t}, {ys}, {qs})"],
         # (the sum is finite where every entry is; a sum that overflows sends it to the list)
