@@ -15,6 +15,8 @@ Jacobians of fixed sparsity pattern. A problem may also offer
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, Callable, Sequence
@@ -64,15 +66,26 @@ class ODEForm:
     note: str = ""
 
 
-def _on_floats(f: Callable[[Any], Any]) -> Callable[[float], float]:
-    return lambda x: float(f(x))
+def _on_floats(name: str) -> Callable[[float], float]:
+    f, g = getattr(math, name), getattr(np, name)
+
+    def on_floats(x: float) -> float:
+        try:
+            return f(x)
+        except (OverflowError, ValueError):  # (numpy's inf or nan, with its warning)
+            return float(g(x))
+
+    on_floats.__name__ = name
+    return on_floats
 
 
-#: numpy's exp, sin, cos and sqrt returning Python floats, for the generic residuals evaluated on
-#: floats: arithmetic on the numpy scalars they return costs ~5x a float's (the transistor's
-#: residual: 8.7 -> 5.3 us), and math's functions raise where numpy's give inf or nan (an
-#: overflowing trial Newton iterate, which the solver rejects). The same bits as numpy's.
-FLOAT_MATH = SimpleNamespace(**{name: _on_floats(getattr(np, name)) for name in ("exp", "sin", "cos", "sqrt")})
+#: exp, sin, cos and sqrt for the generic residuals evaluated on Python floats: math's (~0.1 us a
+#: call with the guard, against ~0.8 us for numpy's on a float, whose numpy scalar result costs
+#: ~5x a float in arithmetic), numpy's where math's raises (an overflowing trial Newton iterate
+#: gives inf, which the solver rejects, as numpy's arrays would). math's may differ from numpy's
+#: vectorised functions in the last bit (numpy's AVX-512 loops round differently); a problem's
+#: residual on arrays evaluates these same floats, so its two residuals stay equal.
+FLOAT_MATH = SimpleNamespace(**{name: _on_floats(name) for name in ("exp", "sin", "cos", "sqrt")})
 
 
 def _math_for(*xs: Any) -> Any:
