@@ -234,11 +234,18 @@ def _ops(n: int) -> dict[str, Any]:
         return out
 
     # (while _steps runs, the history phi lives in the locals z{j}_{i}, y, y' and e of the last
-    # accepted step in the tuple acc, and the weights in iwl, iwe, iwn; store writes them back)
+    # accepted step in the tuple acc, and the weights in iwl, iwe, iwn; store writes them back: the
+    # rows 0..kold+1 of phi, the only ones a later step reads before it writes them (the predictor,
+    # the rescaling and the error estimates read rows up to k + 1 <= kold + 2 only where k <= kold),
+    # which matters where _steps takes one step a call: output at every step, events)
     each_name = [f"{v}{i}" for v in "yqe" for i in rn]
     store = [f"p[{j}] = [{row(j)}]" for j in rows]
+    store_live = by_row("kold", range(MAX_ORDER + 1), lambda kk: store[: kk + 2])
+    acc_names = [f"ac{i}" for i in range(3 * n)]
     store_acc = ["self._iwl = iwl; self._iwe = iwe; self._iwn = iwn", "if acc is not None:",
-                 f"    self._yl = list(acc[:{n}]); self._ypl = list(acc[{n}:{2 * n}]); self._ze = list(acc[{2 * n}:])"]
+                 f"    {', '.join(acc_names)}, = acc",
+                 f"    self._yl = [{', '.join(acc_names[:n])}]; self._ypl = [{', '.join(acc_names[n:2 * n])}]",
+                 f"    self._ze = [{', '.join(acc_names[2 * n:])}]"]
 
     def error_norms(out: str, out1: str, k: str) -> list[str]:
         return ["if filt:", *("    " + x for x in store), f"    self._ze = {vec('e{i}')}", "    self._iwe = iwe",
@@ -309,7 +316,7 @@ def _ops(n: int) -> dict[str, Any]:
                          f"{', '.join(f'm{i}' for i in rn)}, = self._i2l",
                          "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn",
                          *(f"{row(j)}, = p[{j}]" for j in rows), "acc = None"],
-        "store": lambda: store + store_acc,
+        "store": lambda: store_live + store_acc,
         "first": lambda h: ["v = self._ypl; " + each(f"z1_{{i}} = v[{{i}}] * {h}")],
         "scale": scale,
         "unscale": lambda lo, hi: scale(lo, hi, "/"),
