@@ -5,7 +5,8 @@ calls), so on problems whose step sequence does not hinge on the last bits the t
 steps, residuals, matrices and LUs and reach the same values to roundoff. Checked on an index-1
 oscillator, the index-2 pendulum (INDEX2 excluded and h-scaled), the error filter, the transistor
 amplifier (n = 8, the largest with written-out substitutions), the car axis (n = 12) and fixed
-steps; and that solve() picks the generated stepper for small dense systems only."""
+steps; and that solve() picks the generated stepper for small dense systems only. The LU that it
+writes out for up to LU_FLOATS_MAX_N unknowns factors with partial pivoting as LAPACK's getrf does."""
 
 from __future__ import annotations
 

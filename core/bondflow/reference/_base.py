@@ -16,7 +16,6 @@ Jacobians of fixed sparsity pattern. A problem may also offer
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, Callable, Sequence

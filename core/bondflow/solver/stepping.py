@@ -378,7 +378,7 @@ def coefficients_written_out(k: int) -> list[str]:
                 "temp1 = temp2 + h",
                 f"al{i} = alpha[{i}] = h / temp1",
                 f"si{i} = sigma[{i}] = {i} * {prev('si', '1.0')} * al{i}",
-                f"gamma[{i}] = ga{i} = {prev('ga', '0.0')} + {prev('al', '1.0')} / h"]
+                f"ga{i} = gamma[{i}] = {prev('ga', '0.0')} + {prev('al', '1.0')} / h"]
     return [*out, f"psi[{k}] = temp1"]
 
 

@@ -14,10 +14,10 @@ may run in another order).
 The history phi is a list of MAX_ORDER + 2 lists of n floats; while ``_steps`` runs it lives in
 locals z{j}_{i} (and y, y', e of the last accepted step in one tuple), written back when it returns
 (Robertson, pendulum: 0.95x the time a step). y, y', phi, e are offered as arrays (properties, made
-on request) for dense output, events and diagnostics. The iteration matrix is
-the one BDF assembles (from the lists where the DAE offers ``iteration_matrix_floats``), factored by
-generated float code up to LU_FLOATS_MAX_N unknowns, else by LAPACK getrf. The error filter, when on, runs on arrays made from the lists (its solve is a LAPACK
-call either way).
+on request) for dense output, events and diagnostics. The iteration matrix is the one BDF assembles
+(from the lists where the DAE offers ``iteration_matrix_floats``), factored by generated float code up
+to LU_FLOATS_MAX_N unknowns, else by LAPACK getrf. The error filter, when on, runs on arrays made from
+the lists (its solve is a LAPACK call either way).
 """
 
 from __future__ import annotations
@@ -288,7 +288,7 @@ def _ops(n: int) -> dict[str, Any]:
             for j in range(kk, -1, -1):
                 out.append(each(f"z{j}_{{i}} = z{j}_{{i}} + z{j + 1}_{{i}}"))
             return out
-        return [*by_order(k, branch), f"acc = ({', '.join(each_name) })",
+        return [*by_order(k, branch), f"acc = ({', '.join(each_name)})",
                 each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
                 f"iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
                 f"iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
@@ -438,8 +438,8 @@ class _Unrolled(BDF):
             self._lu_entries = entries
             return True
         else:
-            # LinearSolver.factor's dense LU, the matrix made from the lists and the pivots judged
-            # on the floats the step's code reads (~5 us less a matrix at n = 3..5)
+            # LinearSolver.factor's dense LU (n = 6..8), the matrix made from the lists and the pivots
+            # judged on the floats the step's code reads (~5 us less a matrix than through it)
             n = self.n
             a = np.array(self._dense.entries(t, self._zy, self._zyp, cj)).reshape((n, n), order="F")
             lu, piv, info = _getrf(a, overwrite_a=True)
