@@ -228,8 +228,14 @@ def test_a_sigint_during_a_flush_is_raised_after_it(tmp_path):
         return write(text)
 
     rec._csv.write = interrupted_write
-    with pytest.raises(KeyboardInterrupt):
-        rec.flush()
+    # (Python's own Ctrl-C handler, as in an interactive run: a test run started in the background of
+    # a non-interactive shell inherits an ignored SIGINT, and the signal would do nothing)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            rec.flush()
+    finally:
+        signal.signal(signal.SIGINT, before)
     rec._csv.write = write
     rec(0.5, np.array([5.0]))
     rec.close("interrupted", "test")
