@@ -80,7 +80,9 @@ def test_a_start_on_the_constraints_is_not_projected_and_reads_the_fixed_pattern
     monkeypatch.setattr(d, "jacobians", lambda *a: csc.append(a) or Pendulum.jacobians(d, *a))
     y, yp, rec = consistent_init(d, 0.0, y0, yp0)
     assert projections == [] and csc == []
-    assert np.array_equal(y, y0) and rec.projected == []
+    # the Newton solve for lambda and y' may move y's index-2 entry by roundoff (the BLAS kernel's)
+    assert rec.projected == [] and rec.changes == []
+    np.testing.assert_allclose(y, y0, rtol=1e-13, atol=1e-13)
     assert yp == pytest.approx(yp0, abs=1e-12)
     # off the constraint, the projection runs
     consistent_init(d, 0.0, y0 + np.array([0.0, 0.0, 1e-3, 0.0, 0.0]), yp0)
