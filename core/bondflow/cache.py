@@ -24,6 +24,7 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
@@ -66,6 +67,7 @@ def write_atomically(path: Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -81,32 +83,40 @@ def generated_module(stem: str, source: str, header: str = "") -> ModuleType:
     """
     text = header + source
     digest = hashlib.sha256(text.encode()).hexdigest()[:20]
+    return keyed_module(stem, digest, lambda: text)
+
+
+def keyed_module(stem: str, key: str, make_text: Callable[[], str]) -> ModuleType:
+    """The module in the file ``<stem>_<key>.py`` of the cache's ``generated/`` folder, imported once per
+    process; ``make_text()`` writes the file where it is absent. ``key`` must change whenever the text
+    would (a hash of what the text is made from), so that a file found is current without making it."""
     folder = cache_folder("generated")
-    path = (folder if folder is not None else _temporary_folder()) / f"{stem}_{digest}.py"
-    key = str(path)
-    module = _MODULES.get(key)
+    path = (folder if folder is not None else _temporary_folder()) / f"{stem}_{key}.py"
+    module = _MODULES.get(str(path))
     if module is not None:
         return module
     try:
-        current = path.read_text(encoding="utf-8") == text
+        text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError):
-        current = False
-    if not current:
+        text = make_text()
         try:
             write_atomically(path, text)
         except OSError:
             # a read-only or full cache: this process's temporary folder instead
             path = _temporary_folder() / path.name
             write_atomically(path, text)
-            key = str(path)
+    return _import(path, text)
+
+
+def _import(path: Path, text: str) -> ModuleType:
+    key = str(path)
     name = f"bondflow_generated.{path.stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     # the lines stay readable in tracebacks even if the file is removed later (a cleared cache)
-    lines = text.splitlines(keepends=True)
-    linecache.cache[key] = (len(text), None, lines, key)
+    linecache.cache[key] = (len(text), None, text.splitlines(keepends=True), key)
     sys.modules.setdefault(name, module)
     _MODULES[key] = module
     return module

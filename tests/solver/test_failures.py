@@ -51,7 +51,7 @@ def test_a_jacobian_that_turns_nan_is_a_singular_matrix_and_keeps_the_results():
             return jy, jyp
 
     r = solve(NaNJacobianAfter(), 2.0)
-    assert r.stats["stepper"] == "unrolled"
+    assert r.stats["stepper"] == "specialised"
     assert r.status == "failed" and "singular" in r.message
     # (a matrix made before t = 0.5 serves a few steps past it)
     assert 0.5 < r.t[-1] < 0.6

@@ -75,19 +75,20 @@ def test_auto_picks_sparse_for_large_systems():
     assert np.max(np.abs(small.y[-1, ref.indices] - ref.y)) < 1e-4
 
 
-@pytest.mark.parametrize("stepper", ["numpy", "unrolled"])
+@pytest.mark.parametrize("stepper", ["numpy", "specialised"])
 def test_dense_output_at_few_times_equals_that_at_many(stepper):
     """A few output times take the interpolant's coefficients on floats, many on arrays: the same
     operations, so the same bits; and the interpolant passes through the step's end point."""
     from bondflow.solver import bdf
-    from bondflow.solver.unrolled import unrolled_bdf
+    from bondflow.solver.specialise import specialised_stepper
+    from bondflow.solver.vectors import INTERPOLATE_FLOATS_MAX
 
     dae = Oscillator()
-    cls = bdf.BDF if stepper == "numpy" else unrolled_bdf(dae.n)
+    cls = bdf.BDF if stepper == "numpy" else specialised_stepper(dae.n)
     s = cls(dae, 0.0, dae.y0, dae.yp0, 10.0, rtol=1e-8, atol=1e-10)
     while s.kold < 3:
         assert s.step() == bdf.OK and s.nst < 200
-    many = np.linspace(s.t - s.h_used, s.t, 4 * bdf.INTERPOLATE_FLOATS_MAX)
+    many = np.linspace(s.t - s.h_used, s.t, 4 * INTERPOLATE_FLOATS_MAX)
     few = many[[0, 5, 17, -1]]
     y_many, yp_many = s.interpolate(many)
     y_few, yp_few = s.interpolate(few)

@@ -26,8 +26,9 @@ same instant:
 
 from __future__ import annotations
 
+import math
 from collections import deque
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -152,3 +153,16 @@ class ChatterGuard:
                         f"up to t = {t:.10g}; the mode switches faster than the model can be integrated "
                         "(a Zeno or chattering switch; add hysteresis or a resting mode)")
         return None
+
+
+def functions_at_restart(dae: Any, t: float, y: np.ndarray, yp: np.ndarray, h: float) -> np.ndarray:
+    """Event functions at a (re)start (n_events,). A function exactly at zero takes the sign it has just
+    after t (at t + 100 uround (|t| + |h|), from y + dt y'), as IDA's IDARcheck1 does, so that a
+    crossing right after a restart at a zero (a ball leaving the ground) is not missed."""
+    g = np.asarray(dae.events(t, y, yp), dtype=float).copy()
+    zero = g == 0.0
+    if zero.any():
+        dt = math.copysign(root_tolerance(t, h), h)
+        g1 = np.asarray(dae.events(t + dt, y + dt * yp, yp), dtype=float)
+        g[zero] = g1[zero]
+    return g
