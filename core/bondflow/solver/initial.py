@@ -37,6 +37,7 @@ import scipy.sparse.linalg as spla
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
 
 from .bdf import per_variable
+from .differences import complete
 from .linear import DENSE_MAX_N
 
 #: Newton iterations allowed in each phase (IDA's ``maxnit`` is 4 per Jacobian,
@@ -147,8 +148,12 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
 
     ``y``, ``yp``: arrays (n,), not modified. ``rtol``/``atol``: the error
     weights (scalar or (n,)) used to measure changes and convergence.
-    Returns (y, yp, record). Raises :class:`InitError` when a phase fails.
+    Returns (y, yp, record). Raises :class:`InitError` when a phase fails. A DAE with only a
+    residual gets difference-quotient Jacobians (:func:`bondflow.solver.differences.complete`;
+    their residual evaluations count in ``record.nre``).
     """
+    given, dae = dae, complete(dae, atol, rtol)
+    dq = getattr(dae, "differences", None) if dae is not given else None
     n = dae.n
     y = np.array(y, dtype=float)
     yp = np.array(yp, dtype=float)
@@ -359,6 +364,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
 
     fin = res(t, y, yp)
     rec.residual = float(np.max(np.abs(fin))) if n else 0.0
+    rec.nre += dq.nre if dq is not None else 0
 
     def diff(old: np.ndarray, new: np.ndarray, idx: np.ndarray, what: str) -> list[Change]:
         idx = np.asarray(idx, dtype=np.int64)

@@ -19,6 +19,7 @@ import numpy as np
 from bondflow.dae import DAE, EventAction
 
 from . import bdf as _bdf
+from .differences import complete, jacobian_stats
 from .events import ChatterGuard, any_crossing, crossings, departing_zero, locate_root, root_tolerance, simultaneous
 from .initial import InitError, InitRecord, consistent_init
 from .linear import DENSE_MAX_N
@@ -57,8 +58,10 @@ class Results:
     second for yp); ``names``/``units`` (n,); ``status``: "success",
     "failed", "interrupted" or "stopped" (an event asked to stop);
     ``message``; ``stats``: steps, failed_steps, error_test_failures,
-    convergence_failures, nre, nje, nlu, newton_iters, events, init_nre,
-    init_nje, time_s, linear_solver ("dense" or "sparse"), lu ("dense",
+    convergence_failures, nre (difference quotients included), nje, nlu,
+    newton_iters, events, init_nre, init_nje, jacobian ("analytic", or how
+    difference quotients made them: :mod:`bondflow.solver.differences`),
+    nre_jacobian (the residual evaluations those took), time_s, linear_solver ("dense" or "sparse"), lu ("dense",
     "banded" or "superlu": what factored the last matrix), stepper ("unrolled":
     the generated float code of small systems, :mod:`bondflow.solver.unrolled`,
     or "numpy"); ``events``: list
@@ -269,6 +272,9 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     callbacks included: a non-finite value is the solver's to handle.
     """
     clock = _time.perf_counter()
+    # checked (a clear error for a missing or misshapen attribute); a DAE with only a residual gets
+    # difference-quotient Jacobians and the defaults of the optional parts (differences.py)
+    dae = complete(dae, atol, rtol)
     n = int(dae.n)
     t0 = float(dae.t0)
     t_end = float(t_end)
@@ -300,9 +306,11 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
 
     def stats() -> dict[str, Any]:
         s = solver
+        jac_text, jac_nre = jacobian_stats(dae)
         d = {"steps": s.nst if s else 0, "failed_steps": (s.netf + s.ncfn) if s else 0,
              "error_test_failures": s.netf if s else 0, "convergence_failures": s.ncfn if s else 0,
-             "nre": (s.nre if s else 0) + init_nre, "nje": (s.nje if s else 0) + init_nje,
+             "nre": (s.nre if s else 0) + init_nre + jac_nre, "nje": (s.nje if s else 0) + init_nje,
+             "jacobian": jac_text, "nre_jacobian": jac_nre,
              "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0, "events": n_events,
              "init_nre": init_nre, "init_nje": init_nje, "time_s": _time.perf_counter() - clock,
              "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "",
