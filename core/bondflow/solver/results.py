@@ -265,7 +265,12 @@ def solve(dae: DAE, t_end: float, *, rtol: float | np.ndarray = 1e-6, atol: floa
     else "auto" for a model without event functions and False for one with.
 
     Never raises for a failing integration: the status and message of the
-    returned :class:`Results` say what happened. The DAE's modes
+    returned :class:`Results` say what happened. Raises TypeError / ValueError
+    for a DAE that lacks or misshapes what the solver needs
+    (:func:`bondflow.solver.differences.check_dae`); a DAE without
+    ``jacobians`` gets difference quotients (:mod:`bondflow.solver.differences`;
+    an exception its residual raises at y0 while their pattern is detected
+    is raised here). The DAE's modes
     (``mode_state``), which events switch during the run, are as they were
     before it when it returns, so that solving again gives the same run. numpy's floating-point
     warnings (overflow, division by zero, invalid) are off during the run,
