@@ -229,7 +229,8 @@ def test_a_declared_pattern_is_used_without_detection(form):
     if form == "rows_cols":
         dae.jacobian_patterns = (np.nonzero(full), (np.array([0, 1]), np.array([0, 1])))
     elif form == "sparse":
-        dae.jacobian_patterns = (sp.csr_matrix(full), sp.csc_matrix(([1.0, 1.0, 0.0], ([0, 1, 2], [0, 1, 2])), shape=(3, 3)))  # (a stored 0 counts)
+        stored_zero = sp.csc_matrix(([1.0, 1.0, 0.0], ([0, 1, 2], [0, 1, 2])), shape=(3, 3))  # (a stored 0 counts)
+        dae.jacobian_patterns = (sp.csr_matrix(full), stored_zero)
     dq = DifferenceJacobians(dae, atol=1e-8 * np.array([1e-4, 1e-10, 1e-4]), rtol=1e-8)
     assert dq.nre_detect == 0 and dq.nre == 0 and dq.source == "declared"
     assert dq.pattern_y.nnz == 9 and dq.pattern_yp.nnz == (3 if form == "sparse" else 2)

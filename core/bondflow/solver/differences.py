@@ -121,7 +121,8 @@ def check_dae(dae: Any) -> None:
             raise ValueError(f"{_name(dae)}.{attr} has {len(seq)} entries, expected n = {n}: {REQUIRED[attr]}; {GUIDE}")
         bad = [i for i, s in enumerate(seq) if not isinstance(s, str)]
         if bad:
-            raise TypeError(f"{_name(dae)}.{attr}[{bad[0]}] is {seq[bad[0]]!r}, expected a string: {REQUIRED[attr]}; {GUIDE}")
+            raise TypeError(f"{_name(dae)}.{attr}[{bad[0]}] is {seq[bad[0]]!r}, expected a string: "
+                            f"{REQUIRED[attr]}; {GUIDE}")
     for attr in ("kinds", "eq_kinds"):
         k = np.asarray(getattr(dae, attr))
         if k.shape != (n,):
@@ -143,7 +144,8 @@ def check_dae(dae: Any) -> None:
         if v.shape != (n,):
             raise _shape_error(dae, attr, v, n)
         if not np.isfinite(v).all():
-            raise ValueError(f"{_name(dae)}.{attr} is not finite at {np.flatnonzero(~np.isfinite(v))[:5].tolist()}; {GUIDE}")
+            bad = np.flatnonzero(~np.isfinite(v))[:5].tolist()
+            raise ValueError(f"{_name(dae)}.{attr} is not finite at {bad}; {GUIDE}")
     if not callable(dae.residual):
         raise TypeError(f"{_name(dae)}.residual is not callable, expected {REQUIRED['residual']}; {GUIDE}")
     for attr in ("jacobians", "jacobian", "events", "on_event", "mode_state", "set_mode_state"):
