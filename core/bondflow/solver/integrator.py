@@ -23,6 +23,7 @@ from bondflow.dae import DAE
 
 from . import bdf as _bdf
 from .actions import Ended, EventActions
+from .differences import complete, jacobian_stats
 from .events import (ChatterGuard, any_crossing, departing_zero, functions_at_restart, locate_root, root_tolerance,
                      simultaneous)
 from .initial import InitError, InitRecord, consistent_init
@@ -88,7 +89,9 @@ class Integrator:
                  on_step: Callable[[float, np.ndarray], Any] | None = None, dense_output: bool = False,
                  chatter_count: int = CHATTER_COUNT, chatter_window: float | None = None,
                  initialize: bool = True, error_filter: bool | str | None = None) -> None:
-        self.dae = dae
+        # checked (a clear error for a missing or misshapen attribute); a DAE with only a residual gets
+        # difference-quotient Jacobians and the defaults of the optional parts (differences.py)
+        dae = self.dae = complete(dae, atol, rtol)
         n = self.n = int(dae.n)
         self.names = list(dae.names)
         self.t0 = seconds(dae.t0, "the DAE's t0")
@@ -220,16 +223,17 @@ class Integrator:
     def stats(self) -> dict[str, Any]:
         """The run's counters (see :class:`Results`)."""
         s = self.stepper
+        jac_text, jac_nre = jacobian_stats(self.dae)
         return {"steps": s.nst if s else 0, "failed_steps": (s.netf + s.ncfn) if s else 0,
                 "error_test_failures": s.netf if s else 0, "convergence_failures": s.ncfn if s else 0,
-                "nre": (s.nre if s else 0) + self._init_nre, "nje": (s.nje if s else 0) + self._init_nje,
+                "nre": (s.nre if s else 0) + self._init_nre + jac_nre, "nje": (s.nje if s else 0) + self._init_nje,
+                "jacobian": jac_text, "nre_jacobian": jac_nre,
                 "nlu": s.nlu if s else 0, "newton_iters": s.nni if s else 0,
                 "events": self._actions.count if s else 0, "stops": self._stops_reached,
                 "init_nre": self._init_nre, "init_nje": self._init_nje,
                 "time_s": time.perf_counter() - self._clock,
                 "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "",
                 "stepper": ("specialised" if isinstance(s, FloatBDF) else "numpy") if s else "",
-                "jacobian": getattr(self.dae, "jacobian_source", "analytic"),
                 "max_order": s.max_order if s else self.options["max_order"],
                 "error_filter": s.error_filter if s else self.options["error_filter"] is True,
                 "error_filter_from": s.filter_from if s else None}

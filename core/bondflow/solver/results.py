@@ -32,12 +32,15 @@ class Results:
     second for yp); ``names``/``units`` (n,); ``status``: "success",
     "failed", "interrupted" or "stopped" (an event asked to stop);
     ``message``; ``stats``: steps, failed_steps, error_test_failures,
-    convergence_failures, nre, nje, nlu, newton_iters, events, stops (stop
-    times reached), init_nre, init_nje, time_s, linear_solver ("dense" or
-    "sparse"), lu ("dense", "banded" or "superlu": what factored the last
-    matrix), stepper ("specialised": the rules specialised to the system's
-    size, :mod:`bondflow.solver.specialise`, or "numpy"), jacobian (what gave
-    the iteration matrix), max_order, error_filter, error_filter_from;
+    convergence_failures, nre (difference quotients included), nje, nlu,
+    newton_iters, events, stops (stop times reached), init_nre, init_nje,
+    jacobian ("analytic", or how difference quotients made them:
+    :mod:`bondflow.solver.differences`), nre_jacobian (the residual
+    evaluations those took), time_s, linear_solver ("dense" or "sparse"), lu
+    ("dense", "banded" or "superlu": what factored the last matrix), stepper
+    ("specialised": the rules specialised to the system's size,
+    :mod:`bondflow.solver.specialise`, or "numpy"), max_order, error_filter,
+    error_filter_from;
     ``events``: list
     of :class:`EventRecord`; ``initial``:
     list of :class:`InitRecord` (the start, then one per event restart);
