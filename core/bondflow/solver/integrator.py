@@ -107,8 +107,9 @@ class Integrator:
         if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
             raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
         self.t_eval = _times(t_eval, self.t0, self.t_end, "t_eval")
-        stops = _times(tstops, self.t0, self.t_end, "tstops", ordered=False)
-        self._stops = [] if stops is None else sorted({float(t) for t in stops if t > self.t0})
+        given = _times(tstops, self.t0, self.t_end, "tstops", ordered=False)
+        stops = [*(given.tolist() if given is not None else []), *_model_stop_times(dae, self.t0, self.t_end)]
+        self._stops = sorted({t for t in stops if t > self.t0})
         self.options = {"max_order": max_order, "max_step": float(max_step), "h0": h0, "index2": index2,
                         "linear_solver": linear_solver, "error_filter": error_filter}
         self.max_steps, self.progress, self.initialize = int(max_steps), progress, initialize
@@ -409,6 +410,15 @@ class Integrator:
         if ended.y is not None:
             s.y, s.yp = ended.y, ended.yp
         self._end(ended.status, ended.message)
+
+
+def _model_stop_times(dae: DAE, t0: float, t_end: float) -> list[float]:
+    """The DAE's own stop times in (t0, t_end] (the optional ``stop_times(t0, t_end)``: the corners of
+    its piecewise inputs)."""
+    hint = getattr(dae, "stop_times", None)
+    if hint is None:
+        return []
+    return [float(t) for t in hint(t0, t_end) if t0 < float(t) <= t_end]
 
 
 def _times(values: Sequence[float] | np.ndarray | None, t0: float, t_end: float, what: str,

@@ -19,7 +19,7 @@ def per_variable(v: float | np.ndarray, n: int, what: str = "tolerance") -> np.n
     """
     a = np.asarray(v, dtype=float)
     if a.size == 1:
-        out = np.full(n, float(a))
+        out = np.full(n, float(a.reshape(())))
     elif a.shape == (n,):
         out = a.copy()
     else:
