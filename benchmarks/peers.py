@@ -33,7 +33,7 @@ try:  # let the script run from a checkout without installing the core
 except ImportError:  # pragma: no cover
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
 
-from bondflow.dae import DIFFERENTIAL, INDEX2
+from bondflow.dae import DIFFERENTIAL, INDEX2, fast_paths
 from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor, mescd, scd
 from bondflow.solver.linear import DenseIterationMatrix
 
@@ -162,7 +162,7 @@ def run_ida(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: float
         opts["algebraic_idx"] = alg
     sparse = linsolver == "sparse" or (linsolver == "auto" and n >= SPARSE_FROM)
 
-    on_floats = getattr(problem, "residual_floats", None)  # (DAE protocol item 12: cheaper where offered)
+    on_floats = fast_paths(problem).residual_floats  # (cheaper where offered)
     if on_floats is None:
         def resfn(t, y, yp, res):  # noqa: ANN001
             res[:] = problem.residual(t, y, yp)

@@ -1,70 +1,59 @@
-"""The DAE protocol every solver consumes.
+"""The DAE protocol: what a solver needs of a system F(t, y, y') = 0 of index two or less.
 
-A DAE is F(t, y, y') = 0 with n unknowns and n equations, of index two or
-less. What a solver may rely on:
+A DAE has n unknowns y and n equations. **What every DAE must give** (a user-written one too;
+``docs/own-dae.md`` walks through one):
 
-1. ``n``, ``names`` (one canonical dotted name per variable), ``units`` (SI
-   unit strings, "" for dimensionless), ``t0``.
-2. ``kinds``: int8 array of shape (n,), the class of each *variable*:
-   ``DIFFERENTIAL`` (its derivative appears), ``ALGEBRAIC`` (index 1: fixed
-   by the algebraic equations given the differential states) or ``INDEX2``
-   (fixed only through differentiated constraints, e.g. a Lagrange
+1. ``n``; ``names``, one canonical dotted name per variable; ``units``, SI unit strings ("" for
+   dimensionless); ``t0`` [s].
+2. ``kinds``: int8 array (n,), the class of each *variable*: ``DIFFERENTIAL`` (its derivative
+   appears), ``ALGEBRAIC`` (index 1: fixed by the algebraic equations given the differential
+   states) or ``INDEX2`` (fixed only through differentiated constraints, e.g. a Lagrange
    multiplier or a constraint force of the velocity formulation).
-3. ``eq_kinds``: int8 array of shape (n,), the class of each *equation*:
-   ``DIFFERENTIAL`` (contains some y'), ``ALGEBRAIC`` (no y') or
-   ``CONSTRAINT`` (no y', and it constrains differential variables: it must be
-   differentiated once to fix the INDEX2 variables).
-4. ``y0``, ``yp0``: arrays (n,), the user's initial values and a guess of the
-   derivatives; not necessarily consistent.
-5. ``residual(t, y, yp)`` returns F, shape (n,).
-6. ``jacobians(t, y, yp)`` returns (dF/dy, dF/dy') as scipy.sparse CSC
-   matrices of shape (n, n), each with a sparsity pattern that never changes
-   between calls; ``jacobian(t, y, yp, c)`` returns the iteration matrix
-   dF/dy + c dF/dy' (CSC, fixed pattern).
-7. Events: ``n_events``; ``event_directions`` int8 (n_events,) with -1
-   (only falling zero crossings count), +1 (only rising) or 0 (both);
-   ``events(t, y, yp)`` the event functions, shape (n_events,);
-   ``on_event(t, y, yp, fired)`` is called once at a located event with
-   ``fired`` a bool array (n_events,); it may switch internal modes and
-   returns an :class:`EventAction`.
-8. ``set_mode_state(state)`` / ``mode_state()`` save and restore the
-   discrete state that ``on_event`` may change (so a solver can roll back).
-9. Optional: ``event_owners`` int (n_events,), the component each event
-   function belongs to. After an event's action a solver fires, at the same
-   instant, the functions of *other* components that the action made cross
-   zero (a cascade); a component's own functions may jump as its mode
-   changes and are left to it. Without it, every unfired function counts.
-10. Optional: ``constant_jacobian`` True when F is affine in (y, y') with
-   dF/dy and dF/dy' that do not change during a run (a linear time-invariant
-   model): a Newton step with an iteration matrix made at the current c then
-   solves the corrector exactly, and a solver may stop after it.
-11. Optional, for a solver's dense LU of small systems (each saves the
-   ~40 us a scipy.sparse matrix costs to build): ``iteration_matrix_dense(t,
-   y, yp, c)``, dF/dy + c dF/dy' as a fresh dense (n, n) array (compiled
-   models), and/or ``jacobians_dense(t, y, yp)``, (dF/dy, dF/dy') as fresh
-   dense (n, n) arrays (the reference problems and compiled models; the
-   error filter and the consistent initialisation use them); each equal to
-   its CSC counterpart.
-12. Optional, for the solver's generated stepper of small systems
-   (:mod:`bondflow.solver.unrolled`, whose state is Python floats):
-   ``residual_floats(t, y, yp)`` with t a float and y, yp lists of n floats
-   (not to be modified), returning F as a sequence of n floats equal to
-   ``residual``; it spares two arrays made and one taken apart per call
-   (~1.5 us, against a small model's ~2 us residual). Likewise
-   ``iteration_matrix_floats(t, y, yp, c)``, the n * n entries of the matrix
-   of item 11, column by column, as a fresh list of floats (the stepper
-   factors matrices of up to 5 unknowns in float code), and ``events_floats(t,
-   y, yp)``, the event functions as a sequence of floats, which the solver
-   reads after every step of a model with events.
+3. ``eq_kinds``: int8 array (n,), the class of each *equation*: ``DIFFERENTIAL`` (contains some
+   y'), ``ALGEBRAIC`` (no y') or ``CONSTRAINT`` (no y', and it constrains differential
+   variables: it must be differentiated once to fix the INDEX2 variables).
+4. ``y0``, ``yp0``: arrays (n,), initial values and a guess of the derivatives; they need not be
+   consistent (the solver makes them so).
+5. ``residual(t, y, yp)`` -> F, array (n,).
 
-A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives these
-defaults.
+**What a DAE may give**, with what the solver does without it:
+
+6. ``jacobians(t, y, yp)`` -> (dF/dy, dF/dy') as scipy.sparse CSC (n, n), each on a pattern that
+   never changes between calls, and ``jacobian(t, y, yp, c)`` -> dF/dy + c dF/dy' (CSC, fixed
+   pattern; :class:`DAEBase` makes it from ``jacobians``). Without them: column-grouped difference
+   quotients of the residual (:mod:`bondflow.solver.differences`) on the pattern of
+   ``jacobian_patterns`` (a pair (dF/dy, dF/dy') of (rows, cols) arrays, boolean arrays or sparse
+   matrices) or on one detected at the start; ``stats["jacobian"]`` says which.
+7. Events: ``n_events`` (default 0); ``event_directions`` int8 (n_events,) with -1 (only falling
+   zero crossings count), +1 (only rising) or 0 (both); ``events(t, y, yp)`` the event functions
+   (n_events,); ``on_event(t, y, yp, fired)``, called once at a located event with ``fired`` a
+   bool array (n_events,), may switch internal modes and returns an :class:`EventAction`;
+   ``event_names`` (default "event i") for messages and the event log; ``event_owners`` int
+   (n_events,), the component each function belongs to: after an action the solver fires, at
+   the same instant, the functions of *other* components that the action made cross zero (a
+   cascade), while a component's own functions may jump as its mode changes and are left to it
+   (default: every unfired function counts).
+8. Modes: ``mode_state()`` / ``set_mode_state(state)`` save and restore the discrete state that
+   ``on_event`` changes (default: none), so that a run can put the DAE back as it found it.
+9. ``stop_times(t0, t_end)`` -> times [s] the solver must hit exactly and not step across (the
+   corners of piecewise inputs), joined to the run's ``tstops`` (default: none).
+10. Hints: ``constant_jacobian`` (default False): F is affine in (y, y') with constant dF/dy and
+   dF/dy', so one Newton iteration with a matrix at the current c solves the corrector;
+   ``max_order`` (default 5): the highest BDF order the model's components allow;
+   ``error_filter`` (default False): the model asks for the filtered error estimate (components
+   whose undamped high-frequency modes need not be resolved); ``lookup(name)`` -> (index, sign)
+   and ``derive(name, y)`` -> column: results found by names that are not columns of y (aliases,
+   eliminated variables).
+11. ``fast``: a :class:`FastPaths`, the faster forms of items 5-7 that a compiled model gives for
+   small systems. A user-written DAE never needs it.
+
+A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives the defaults of items 6-8.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sp
@@ -92,8 +81,45 @@ class EventAction:
     message: str = ""
 
 
+@dataclass(frozen=True)
+class FastPaths:
+    """Faster forms of the residual, the iteration matrix and the event functions, for the solver's
+    small systems (each None where a DAE does not give it). Each equals its protocol counterpart to
+    roundoff. ``y`` and ``yp`` given as lists are n Python floats, not to be modified.
+
+    ``residual_floats(t, y, yp)``: F as a sequence of n floats (the specialised stepper keeps its
+    state as floats: :mod:`bondflow.solver.specialise`).
+    ``events_floats(t, y, yp)``: the event functions as a sequence of floats.
+    ``iteration_matrix_floats(t, y, yp, c)``: dF/dy + c dF/dy' as a fresh list of its n * n entries,
+    column by column.
+    ``iteration_matrix_dense(t, y, yp, c)``: the same as a fresh Fortran-ordered (n, n) array, y and yp
+    arrays (no scipy.sparse for a dense LU).
+    ``jacobians_dense(t, y, yp)``: (dF/dy, dF/dy') as fresh dense (n, n) arrays.
+    ``coo_patterns()``: ((rows, cols) of dF/dy, (rows, cols) of dF/dy'), the fixed patterns as int
+    arrays, duplicates possible.
+    """
+
+    residual_floats: Callable[[float, list[float], list[float]], Sequence[float]] | None = None
+    events_floats: Callable[[float, list[float], list[float]], Sequence[float]] | None = None
+    iteration_matrix_floats: Callable[[float, list[float], list[float], float], list[float]] | None = None
+    iteration_matrix_dense: Callable[[float, np.ndarray, np.ndarray, float], np.ndarray] | None = None
+    jacobians_dense: Callable[[float, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+    coo_patterns: Callable[[], tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]] | None = None
+
+
+NO_FAST_PATHS = FastPaths()
+
+
+def fast_paths(dae: Any) -> FastPaths:
+    """The DAE's :class:`FastPaths`, or one with none."""
+    fast = getattr(dae, "fast", None)
+    return fast if isinstance(fast, FastPaths) else NO_FAST_PATHS
+
+
 @runtime_checkable
 class DAE(Protocol):
+    """The attributes every DAE gives (items 1-5 of the module docstring); the rest are optional."""
+
     n: int
     names: Sequence[str]
     units: Sequence[str]
@@ -102,22 +128,8 @@ class DAE(Protocol):
     t0: float
     y0: np.ndarray
     yp0: np.ndarray
-    n_events: int
-    event_directions: np.ndarray
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray: ...
-
-    def jacobians(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]: ...
-
-    def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> sp.csc_matrix: ...
-
-    def events(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray: ...
-
-    def on_event(self, t: float, y: np.ndarray, yp: np.ndarray, fired: np.ndarray) -> EventAction: ...
-
-    def mode_state(self) -> Any: ...
-
-    def set_mode_state(self, state: Any) -> None: ...
 
 
 def _union_pattern(n: int, a: sp.csc_matrix, b: sp.csc_matrix):
@@ -138,7 +150,7 @@ class DAEBase:
 
     A hand-written DAE subclasses this and sets ``n``, ``names``, ``units``,
     ``kinds``, ``eq_kinds``, ``t0``, ``y0``, ``yp0`` and defines ``residual``
-    and ``jacobians``.
+    (and, optionally, ``jacobians``).
     """
 
     n_events: int = 0

@@ -115,13 +115,13 @@ def test_solve_picks_the_specialised_stepper_for_small_dense_systems():
 
 
 class _ArraysOnly:
-    """A DAE seen without its optional residual on floats (the fast path of compiled models)."""
+    """A DAE seen without its fast paths (bondflow.dae.FastPaths): the residual on arrays only."""
 
     def __init__(self, dae):
         self._dae = dae
 
     def __getattr__(self, name):
-        if name == "residual_floats":
+        if name == "fast":
             raise AttributeError(name)
         return getattr(self._dae, name)
 

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..components import ModelError, did_you_mean
-from ..dae import ALGEBRAIC, CONSTRAINT
+from ..dae import ALGEBRAIC, CONSTRAINT, FastPaths
 from .structure import StructuralError, analyse
 from .system import CompiledDAE, Pattern
 
@@ -413,6 +413,11 @@ class ReducedDAE:
 
     def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
         return self._coo
+
+    @property
+    def fast(self) -> FastPaths:
+        """The solver's fast paths (:class:`bondflow.dae.FastPaths`): the dense matrix and the patterns."""
+        return FastPaths(iteration_matrix_dense=self.iteration_matrix_dense, coo_patterns=self.coo_patterns)
 
     def events(self, t: float, z: np.ndarray, zp: np.ndarray) -> np.ndarray:
         return self.full.events(t, self.E @ z, self._full_yp(zp))

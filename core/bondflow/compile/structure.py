@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
-from .matching import maximum_matching
+from bondflow.matching import maximum_matching
 
 
 class StructuralError(ValueError):

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..components import Component, EventContext, ModelError, did_you_mean
-from ..dae import EventAction, KIND_NAMES
+from ..dae import KIND_NAMES, EventAction, FastPaths
 from .flat import FLOAT_ERRORS, as_matrix, flat_function
 from .kernels import Kernel
 
@@ -172,6 +172,14 @@ class CompiledDAE:
         self.event_names = [f"{paths[leaves_j]}: {label}" for g in groups for label in g.kernel.event_labels
                             for leaves_j in g.leaves]
         self._patterns()
+
+    @property
+    def fast(self) -> FastPaths:
+        """The solver's fast paths for small systems (:class:`bondflow.dae.FastPaths`)."""
+        return FastPaths(residual_floats=self.residual_floats, events_floats=self.events_floats,
+                         iteration_matrix_floats=self.iteration_matrix_floats,
+                         iteration_matrix_dense=self.iteration_matrix_dense, jacobians_dense=self.jacobians_dense,
+                         coo_patterns=self.coo_patterns)
 
     # ----- sparsity -------------------------------------------------------------------------
     def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:

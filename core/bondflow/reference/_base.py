@@ -23,7 +23,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from bondflow.dae import DAEBase
+from bondflow.dae import DAEBase, FastPaths
 
 
 @dataclass(frozen=True)
@@ -179,6 +179,14 @@ class ReferenceProblem(DAEBase):
         self._jyp_dense = np.array(jyp, dtype=float)
         self._jyp_csc = sp.csc_matrix(self._jyp_dense)
         self._matrix_of_values = _matrix_code(self.n, self._jy_rows, self._jy_cols, self._jyp_dense)
+
+    @property
+    def fast(self) -> FastPaths:
+        """The solver's fast paths (:class:`bondflow.dae.FastPaths`): the residual on floats where the
+        problem has one, the dense Jacobians and the matrix on floats, the fixed patterns."""
+        return FastPaths(residual_floats=getattr(self, "residual_floats", None),
+                         iteration_matrix_floats=self.iteration_matrix_floats, jacobians_dense=self.jacobians_dense,
+                         coo_patterns=self.coo_patterns if "_jy_rows" in self.__dict__ else None)
 
     @property
     def coo_patterns(self) -> Callable[[], tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]]:

@@ -45,6 +45,7 @@ differences of its residual, as DASSL and IDA do when no Jacobian routine is giv
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from typing import Any, Callable
@@ -52,7 +53,7 @@ from typing import Any, Callable
 import numpy as np
 import scipy.sparse as sp
 
-from bondflow.dae import _union_pattern, EventAction
+from bondflow.dae import EventAction, FastPaths, _union_pattern, fast_paths
 
 UROUND = float(np.finfo(float).eps)
 #: The relative increment of a difference quotient: sqrt(uround) balances truncation and rounding
@@ -575,28 +576,16 @@ class CompletedDAE:
         jy, jyp = self.jacobians(t, y, yp)
         return _iteration_matrix(self, jy, jyp, c)
 
-    # (properties that raise AttributeError where there is nothing to give, so that the solver's
-    # getattr(dae, name, None) sees them absent)
     @property
-    def iteration_matrix_dense(self) -> Callable[[float, np.ndarray, np.ndarray, float], np.ndarray]:
-        """The DAE's own, else that of the difference quotients (DAE protocol item 11)."""
-        own = getattr(self.dae, "iteration_matrix_dense", None)
-        if own is not None:
-            return own
+    def fast(self) -> FastPaths:
+        """The DAE's own fast paths, with the difference quotients' dense iteration matrix and fixed
+        patterns where it has none (:class:`bondflow.dae.FastPaths`)."""
+        own = fast_paths(self.dae)
         if self.differences is None:
-            raise AttributeError("iteration_matrix_dense")
-        return self.differences.iteration_matrix_dense
-
-    @property
-    def coo_patterns(self) -> Callable[[], tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]]:
-        """() -> ((rows, cols) of dF/dy, (rows, cols) of dF/dy'), the fixed patterns (the consistent
-        initialisation reads them); the DAE's own when it has them."""
-        own = getattr(self.dae, "coo_patterns", None)
-        if own is not None:
             return own
-        if self.differences is None:
-            raise AttributeError("coo_patterns")
-        return self.differences.coo_patterns
+        return dataclasses.replace(own, iteration_matrix_dense=own.iteration_matrix_dense
+                                   or self.differences.iteration_matrix_dense,
+                                   coo_patterns=own.coo_patterns or self.differences.coo_patterns)
 
     def describe_jacobian(self) -> str:
         """What gives the Jacobians, in one line: "analytic" or :meth:`DifferenceJacobians.describe`."""

@@ -34,7 +34,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
+from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2, fast_paths
 
 from .options import per_variable
 from .differences import complete
@@ -186,7 +186,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     # costs 20-100 us at any size: a re-initialisation after an event took ~5 ms at n = 9)
     dense = n <= DENSE_MAX_N
 
-    dense_jacobians = getattr(dae, "jacobians_dense", None) if dense else None  # (DAE protocol item 11)
+    dense_jacobians = fast_paths(dae).jacobians_dense if dense else None
 
     def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[Any, Any]:
         rec.nje += 1
@@ -248,7 +248,7 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         # the stored entries, as the pattern (a partial derivative that happens to be 0 here counts):
         # a compiled model's fixed pattern, else those of a Jacobian made here
         in_con = np.zeros(n, dtype=bool)
-        patterns = getattr(dae, "coo_patterns", None)
+        patterns = fast_paths(dae).coo_patterns
         if patterns is not None:
             ry, cy = patterns()[0]
             in_con[cy[np.isin(ry, crow)]] = True

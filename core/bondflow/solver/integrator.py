@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from bondflow.dae import DAE
+from bondflow.dae import DAE, fast_paths
 
 from . import bdf as _bdf
 from .actions import Ended, EventActions
@@ -281,7 +281,7 @@ class Integrator:
         now (an ideal diode starting off at v = 0 with v rising); then the functions' starting values."""
         dae, t0, s = self.dae, self.t0, self.stepper
         self._dir_l = self._directions.tolist()
-        self._events_floats = getattr(dae, "events_floats", None) if self._on_lists else None
+        self._events_floats = fast_paths(dae).events_floats if self._on_lists else None
         g_start = np.asarray(dae.events(t0, y, yp), dtype=float)
         dt0 = math.copysign(max(0.01 * abs(s.h), 1e3 * root_tolerance(t0, s.h)), s.h)
         g_ahead = np.asarray(dae.events(t0 + dt0, y + dt0 * yp, yp), dtype=float)

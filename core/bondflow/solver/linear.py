@@ -17,7 +17,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from ..compile.matching import maximum_matching
+from bondflow.dae import fast_paths
+from bondflow.matching import maximum_matching
 
 #: Default bound between dense and sparse LU, number of unknowns (bondflow:
 #: below this a dense LAPACK factorisation is faster than SuperLU).
@@ -37,26 +38,25 @@ class DenseIterationMatrix:
     array (LAPACK factors it in place), without scipy.sparse construction or
     ``toarray``, which cost more than the whole LU at small n.
 
-    From the DAE's optional ``iteration_matrix_dense(t, y, yp, c)`` (a compiled model scatters
-    its kernels' values straight into an array), else its optional
-    ``iteration_matrix_floats(t, y, yp, c)`` on lists of floats (DAE protocol item 12; the
-    reference problems; :meth:`entries` prefers it), else
-    from its optional ``jacobians_dense(t, y, yp)`` (dF/dy and dF/dy' as dense
-    (n, n) arrays: the reference problems), else from the two CSC Jacobians of
-    ``jacobians`` scattered by their patterns (kept while the patterns stay;
-    the protocol's ``jacobian`` is their sum by definition). Used by the solver and by the benchmarks' IDA adapter, so
-    that both assemble the same matrix at the same cost.
+    From the DAE's fast paths (:class:`bondflow.dae.FastPaths`): its ``iteration_matrix_dense`` (a
+    compiled model scatters its kernels' values straight into an array), else its
+    ``iteration_matrix_floats`` on lists of floats (:meth:`entries` prefers it), else its
+    ``jacobians_dense``; else from the two CSC Jacobians of ``jacobians`` scattered by their patterns
+    (kept while the patterns stay; the protocol's ``jacobian`` is their sum by definition). Used by
+    the solver and by the benchmarks' IDA adapter, so that both assemble the same matrix at the same
+    cost.
     """
 
     def __init__(self, dae: Any) -> None:
         self.dae = dae
         self.n = int(dae.n)
+        fast = fast_paths(dae)
         #: the DAE's own dense assembly, or None
-        self.own = getattr(dae, "iteration_matrix_dense", None)
+        self.own = fast.iteration_matrix_dense
         #: the DAE's assembly from lists of floats, or None
-        self.on_floats = getattr(dae, "iteration_matrix_floats", None)
+        self.on_floats = fast.iteration_matrix_floats
         #: the DAE's dense Jacobians, else its CSC ones
-        self.jacobians = getattr(dae, "jacobians_dense", None) or dae.jacobians
+        self.jacobians = fast.jacobians_dense or dae.jacobians
         self._cache: tuple | None = None
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:

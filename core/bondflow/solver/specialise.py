@@ -43,6 +43,7 @@ import numpy as np
 from scipy.linalg.lapack import dgetrf as _getrf
 
 from bondflow.cache import keyed_module
+from bondflow.dae import fast_paths
 
 from . import bdf as _rules
 from .bdf import BDF, BLOCKS, CONSTANTS, STATE
@@ -58,7 +59,7 @@ SPECIALISE_MAX_N = 20
 SUBSTITUTE_MAX_N = 8
 #: Up to this many unknowns the stepper factors the iteration matrix itself in generated float code
 #: (Gaussian elimination with partial pivoting as LAPACK's getrf: the largest |entry| of a column,
-#: the first of equals, is its pivot), from the DAE's ``iteration_matrix_floats``; above, LAPACK's
+#: the first of equals, is its pivot), from the DAE's fast ``iteration_matrix_floats``; above, LAPACK's
 #: getrf on an array (a new matrix and its LU at n = 3: 1.7 us against 5.3 us through getrf; at n = 5
 #: 2.4 us against 3.8 us, at n = 8 18 us against 7 us)
 LU_FLOATS_MAX_N = 5
@@ -112,7 +113,7 @@ class FloatBDF(BDF):
 
     def _v_setup(self, linear_solver: str) -> None:
         self._setup_linear(linear_solver)
-        on_floats = getattr(self.dae, "residual_floats", None)  # (an optional fast path, dae.py)
+        on_floats = fast_paths(self.dae).residual_floats
         if on_floats is None:
             residual = self._residual
 

@@ -15,8 +15,8 @@ import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
-from bondflow.compile import matching
-from bondflow.compile.matching import augment, maximum_matching
+from bondflow import matching
+from bondflow.matching import augment, maximum_matching
 from bondflow.compile.structure import StructuralError, _match, analyse
 
 

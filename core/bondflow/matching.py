@@ -1,6 +1,6 @@
 """Maximum-cardinality bipartite matching of equations (rows) against unknowns (columns).
 
-Used by the structural analysis (:mod:`.structure`) and by the sparse LU's planning
+Used by the compiler's structural analysis (:mod:`bondflow.compile.structure`) and by the sparse LU's planning
 (:mod:`bondflow.solver.linear`, which pairs the columns of an iteration matrix with rows).
 
 Not scipy's ``maximum_bipartite_matching``: its Hopcroft-Karp depth-first phase never marks dead ends
