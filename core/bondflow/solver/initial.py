@@ -36,9 +36,9 @@ import scipy.sparse.linalg as spla
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2, fast_paths
 
-from .options import per_variable
 from .differences import complete
 from .linear import DENSE_MAX_N
+from .options import per_variable
 
 #: Newton iterations allowed in each phase (IDA's ``maxnit`` is 4 per Jacobian,
 #: up to 10 Jacobians; one full Newton with line search needs fewer).
@@ -46,6 +46,9 @@ MAX_ITERS = 30
 #: Converged when the weighted RMS update is below this (IDA uses
 #: 0.33 * 0.01 in its own norm; we ask for more, as the start sets the BDF history).
 UPDATE_TOL = 1e-9
+#: ... or when the update stops shrinking (or the iterations run out) while it is below this in the
+#: error weights: a start within 1e-4 of the local error tolerance (bondflow; IDA accepts 0.0033).
+WEIGHTED_TOL = 1e-4
 #: Phase A lets algebraic variables move this much more cheaply than differential ones.
 ALG_FREEDOM = 1e3
 #: Phase A uses a dense least-squares solve up to this many unknowns, LSQR above.
@@ -141,230 +144,291 @@ def _project_dense(jd: np.ndarray, ja: np.ndarray, r: np.ndarray, wd: np.ndarray
     dya = sla.lstsq(ja / wa, rest, check_finite=False)[0] / wa if ja.shape[1] else np.zeros(0)
     return dyd, dya
 
+class _Problem:
+    """The DAE at time t with the run's error weights, its variables and equations by class, and its
+    residual and Jacobians counted in the record ``rec``."""
+
+    def __init__(self, dae: Any, t: float, rtol: np.ndarray, atol: np.ndarray, rec: InitRecord) -> None:
+        self.dae, self.t, self.n, self.rec = dae, float(t), int(dae.n), rec
+        self.rtol, self.atol = rtol, atol
+        self.names = list(dae.names)
+        kinds, eqk = np.asarray(dae.kinds), np.asarray(dae.eq_kinds)
+        self.dvar = np.flatnonzero(kinds == DIFFERENTIAL)
+        self.avar = np.flatnonzero(kinds == ALGEBRAIC)
+        self.ivar = np.flatnonzero(kinds == INDEX2)
+        self.crow = np.flatnonzero(eqk == CONSTRAINT)
+        self.arow = np.flatnonzero(eqk == ALGEBRAIC)
+        if len(self.dvar) + len(self.avar) + len(self.ivar) != self.n:
+            raise InitError("kinds must be DIFFERENTIAL, ALGEBRAIC or INDEX2 for every variable; got "
+                            f"{sorted(set(kinds.tolist()))}")
+        # small systems work on dense arrays throughout (a scipy.sparse conversion, slice or product
+        # costs 20-100 us at any size, more than a small re-initialisation's arithmetic)
+        self.dense = self.n <= DENSE_MAX_N
+        self._dense_jacobians = fast_paths(dae).jacobians_dense if self.dense else None
+
+    def weights(self, v: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
+        """1 / (rtol |v| + atol), of the variables ``idx`` (all by default)."""
+        if idx is None:
+            return 1.0 / (self.rtol * np.abs(v) + self.atol)
+        return 1.0 / (self.rtol[idx] * np.abs(v[idx]) + self.atol[idx])
+
+    def res(self, tt: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        self.rec.nre += 1
+        return np.asarray(self.dae.residual(tt, y, yp), dtype=float)
+
+    def jacs(self, y: np.ndarray, yp: np.ndarray) -> tuple[Any, Any]:
+        """(dF/dy, dF/dy') at t: dense arrays for a small system, else CSC."""
+        self.rec.nje += 1
+        if self._dense_jacobians is not None:
+            return self._dense_jacobians(self.t, y, yp)
+        jy, jyp = self.dae.jacobians(self.t, y, yp)
+        if self.dense:
+            return _array(jy), _array(jyp)
+        return sp.csc_matrix(jy), sp.csc_matrix(jyp)
+
+
 def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
                     rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8
                     ) -> tuple[np.ndarray, np.ndarray, InitRecord]:
     """Consistent (y, y') near the given ones at time t [s].
 
-    ``y``, ``yp``: arrays (n,), not modified. ``rtol``/``atol``: the error
-    weights (scalar or (n,)) used to measure changes and convergence.
-    Returns (y, yp, record). Raises :class:`InitError` when a phase fails. A DAE with only a
-    residual gets difference-quotient Jacobians (:func:`bondflow.solver.differences.complete`;
-    their residual evaluations count in ``record.nre``).
+    ``y``, ``yp``: arrays (n,), not modified. ``rtol``/``atol``: the error weights (scalar or (n,))
+    used to measure changes and convergence. Returns (y, yp, record). Raises :class:`InitError` when
+    a phase fails. A DAE with only a residual gets difference-quotient Jacobians
+    (:func:`bondflow.solver.differences.complete`; their residual evaluations count in
+    ``record.nre``).
     """
     given, dae = dae, complete(dae, atol, rtol)
     dq = getattr(dae, "differences", None) if dae is not given else None
-    n = dae.n
-    y = np.array(y, dtype=float)
-    yp = np.array(yp, dtype=float)
-    kinds = np.asarray(dae.kinds)
-    eqk = np.asarray(dae.eq_kinds)
-    names = list(dae.names)
-    rtol_a = per_variable(rtol, n)
-    atol_a = per_variable(atol, n)
+    n = int(dae.n)
     rec = InitRecord(t=float(t))
-    y_start, yp_start = y.copy(), yp.copy()
+    p = _Problem(dae, t, per_variable(rtol, n, "rtol"), per_variable(atol, n, "atol"), rec)
+    y_start, yp_start = np.array(y, dtype=float), np.array(yp, dtype=float)
+    y, yp = y_start.copy(), yp_start.copy()
+    if len(p.crow):
+        _project(p, y, yp)
+    ypcols, ycols = _phase_b_unknowns(p, y, yp)
+    y, yp = _phase_b(p, y, yp, ypcols, ycols)
+    _algebraic_derivatives(p, y, yp)
+    fin = p.res(t, y, yp)
+    rec.residual = float(np.max(np.abs(fin))) if n else 0.0
+    rec.nre += dq.nre if dq is not None else 0
+    _record_changes(p, y_start, yp_start, y, yp, ycols)
+    return y, yp, rec
 
-    dvar = np.flatnonzero(kinds == DIFFERENTIAL)
-    avar = np.flatnonzero(kinds == ALGEBRAIC)
-    ivar = np.flatnonzero(kinds == INDEX2)
-    crow = np.flatnonzero(eqk == CONSTRAINT)
-    arow = np.flatnonzero(eqk == ALGEBRAIC)
-    if len(dvar) + len(avar) + len(ivar) != n:
-        raise InitError(f"kinds must be DIFFERENTIAL, ALGEBRAIC or INDEX2 for every variable; got {sorted(set(kinds.tolist()))}")
 
-    def weights(v: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
-        if idx is None:
-            return 1.0 / (rtol_a * np.abs(v) + atol_a)
-        return 1.0 / (rtol_a[idx] * np.abs(v[idx]) + atol_a[idx])
+def _project(p: _Problem, y: np.ndarray, yp: np.ndarray) -> None:
+    """Phase A: the differential variables (and the algebraic and index-2 ones, far more cheaply)
+    moved onto g = 0 and F_alg = 0 by minimum-norm Gauss-Newton steps, in place."""
+    t, rows = p.t, np.concatenate([p.arow, p.crow])
+    # index-2 variables move freely too: in a bond graph they appear in junction balances
+    cols_d, cols_a = p.dvar, np.concatenate([p.avar, p.ivar])
+    nd, na = len(cols_d), len(cols_a)
+    for _ in range(MAX_ITERS):
+        r = p.res(t, y, yp)[rows]
+        if not np.all(np.isfinite(r)):
+            raise InitError(f"t = {t:.6g}: residual is not finite at the initial values (rows "
+                            f"{rows[~np.isfinite(r)][:5].tolist()})")
+        if np.max(np.abs(r), initial=0.0) <= 100 * UROUND * (1.0 + np.max(np.abs(y))):
+            # satisfied to roundoff (the update test can be too strict when atol is tiny), or
+            # consistent as given: the minimum-norm step would be roundoff
+            return
+        jr = p.jacs(y, yp)[0][rows]
+        jd, ja = jr[:, cols_d], jr[:, cols_a]
+        wd, wa = p.weights(y, cols_d), p.weights(y, cols_a)
+        # min ||W_d dy_d||^2 (+ a much cheaper ||W_a dy_a||^2) s.t. J_d dy_d + J_a dy_a = -r, as the
+        # minimum-norm solution in scaled unknowns z = W dy; scaling the columns keeps it well
+        # conditioned where a KKT matrix with W^2 in it is not
+        try:
+            if nd + na <= LSTSQ_DENSE_MAX:
+                dyd, dya = _project_dense(_array(jd), _array(ja), r, wd, wa)
+            else:
+                m_s = sp.hstack([jd @ sp.diags(1.0 / wd), ja @ sp.diags(ALG_FREEDOM / wa)], format="csc")
+                z = spla.lsqr(m_s, -r, atol=1e-14, btol=1e-14, iter_lim=10 * m_s.shape[1])[0]
+                dyd, dya = z[:nd] / wd, z[nd:] * ALG_FREEDOM / wa
+        except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
+            raise InitError(f"t = {t:.6g}: projection onto the constraints failed ({exc}); the constraint rows "
+                            "may be dependent or not involve differential variables") from exc
+        y[cols_d] += dyd
+        y[cols_a] += dya
+        p.rec.iterations += 1
+        upd = math.sqrt((np.sum((dyd * wd) ** 2) + np.sum((dya * p.weights(y, cols_a)) ** 2)) / max(nd + na, 1))
+        if upd <= UPDATE_TOL:
+            return
+    raise InitError(f"t = {t:.6g}: projection onto the constraints did not converge in {MAX_ITERS} iterations")
 
-    def res(tt: float, yy: np.ndarray, yyp: np.ndarray) -> np.ndarray:
-        rec.nre += 1
-        return np.asarray(dae.residual(tt, yy, yyp), dtype=float)
 
-    # small systems work on dense arrays throughout (a scipy.sparse conversion, slice or product
-    # costs 20-100 us at any size: a re-initialisation after an event took ~5 ms at n = 9)
-    dense = n <= DENSE_MAX_N
-
-    dense_jacobians = fast_paths(dae).jacobians_dense if dense else None
-
-    def jacs(yy: np.ndarray, yyp: np.ndarray) -> tuple[Any, Any]:
-        rec.nje += 1
-        if dense_jacobians is not None:
-            return dense_jacobians(t, yy, yyp)
-        jy, jyp = dae.jacobians(t, yy, yyp)
-        if dense:
-            return _array(jy), _array(jyp)
-        return sp.csc_matrix(jy), sp.csc_matrix(jyp)
-
-    # ---- phase A: project the differential variables onto g = 0, F_alg = 0 ----
-    rows = np.concatenate([arow, crow])
-    if len(crow):
-        # index-2 variables move freely too: in a bond graph they appear in junction balances
-        cols_d, cols_a = dvar, np.concatenate([avar, ivar])
-        for it in range(MAX_ITERS):
-            r = res(t, y, yp)[rows]
-            if not np.all(np.isfinite(r)):
-                raise InitError(f"t = {t:.6g}: residual is not finite at the initial values (rows {rows[~np.isfinite(r)][:5].tolist()})")
-            if np.max(np.abs(r), initial=0.0) <= 100 * UROUND * (1.0 + np.max(np.abs(y))):
-                # satisfied to roundoff (the update test can be too strict when atol is tiny), or
-                # consistent as given: the minimum-norm step would be roundoff
-                break
-            jy, _ = jacs(y, yp)
-            jr = jy[rows]
-            jd = jr[:, cols_d]
-            ja = jr[:, cols_a]
-            wd = weights(y, cols_d)
-            wa = weights(y, cols_a)
-            nd, na = len(cols_d), len(cols_a)
-            # min ||W_d dy_d||^2 (+ a much cheaper ||W_a dy_a||^2) s.t. J_d dy_d + J_a dy_a = -r, as the
-            # minimum-norm solution in scaled unknowns z = W dy; scaling the columns keeps it well
-            # conditioned where a KKT matrix with W^2 in it is not
-            try:
-                if nd + na <= LSTSQ_DENSE_MAX:
-                    dyd, dya = _project_dense(_array(jd), _array(ja), r, wd, wa)
-                else:
-                    m_s = sp.hstack([jd @ sp.diags(1.0 / wd), ja @ sp.diags(ALG_FREEDOM / wa)], format="csc")
-                    z = spla.lsqr(m_s, -r, atol=1e-14, btol=1e-14, iter_lim=10 * m_s.shape[1])[0]
-                    dyd, dya = z[:nd] / wd, z[nd:] * ALG_FREEDOM / wa
-            except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
-                raise InitError(f"t = {t:.6g}: projection onto the constraints failed ({exc}); "
-                                "the constraint rows may be dependent or not involve differential variables") from exc
-            y[cols_d] += dyd
-            y[cols_a] += dya
-            rec.iterations += 1
-            upd = math.sqrt((np.sum((dyd * wd) ** 2) + np.sum((dya * weights(y, cols_a)) ** 2)) / max(nd + na, 1))
-            if upd <= UPDATE_TOL:
-                break
-        else:
-            raise InitError(f"t = {t:.6g}: projection onto the constraints did not converge in {MAX_ITERS} iterations")
-
-    # ---- phase B: y' of differential, y of algebraic and index-2 variables ----
-    # Algebraic variables that appear in constraint rows (a compiled bond graph's
-    # constraints pass through port variables) are fixed by phase A: their y'
-    # is an unknown of the differentiated constraints, like y' of the
-    # differential variables.
-    if len(crow):
+def _phase_b_unknowns(p: _Problem, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The unknowns of phase B: y' of the differential variables and of the algebraic variables that
+    appear in constraint rows (a compiled bond graph's constraints pass through port variables; phase
+    A fixed their y), and y of the other algebraic and of the index-2 variables."""
+    if len(p.crow):
         # the stored entries, as the pattern (a partial derivative that happens to be 0 here counts):
-        # a compiled model's fixed pattern, else those of a Jacobian made here
-        in_con = np.zeros(n, dtype=bool)
-        patterns = fast_paths(dae).coo_patterns
+        # the DAE's fixed pattern, else that of a Jacobian made here
+        in_con = np.zeros(p.n, dtype=bool)
+        patterns = fast_paths(p.dae).coo_patterns
         if patterns is not None:
             ry, cy = patterns()[0]
-            in_con[cy[np.isin(ry, crow)]] = True
+            in_con[cy[np.isin(ry, p.crow)]] = True
         else:
-            rec.nje += 1
-            in_con[sp.csr_matrix(dae.jacobians(t, y, yp)[0])[crow].indices] = True
-        bvar = avar[in_con[avar]]
-        avar_y = avar[~in_con[avar]]
+            p.rec.nje += 1
+            in_con[sp.csr_matrix(p.dae.jacobians(p.t, y, yp)[0])[p.crow].indices] = True
+        bvar, avar_y = p.avar[in_con[p.avar]], p.avar[~in_con[p.avar]]
     else:
-        bvar, avar_y = avar[:0], avar
-    ypcols = np.concatenate([dvar, bvar])
-    ycols = np.concatenate([avar_y, ivar])
-    nd, ny = len(ypcols), len(ycols)
-    is_c = np.zeros(n, dtype=bool)
-    is_c[crow] = True
-    if n > DENSE_MAX_N:  # (the sparse assembly below; ~0.2 ms to build at any size)
-        pc = sp.diags(is_c.astype(float))
-        pn = sp.diags((~is_c).astype(float))
-    dt = math.sqrt(UROUND) * max(1.0, abs(t))
+        bvar, avar_y = p.avar[:0], p.avar
+    return np.concatenate([p.dvar, bvar]), np.concatenate([avar_y, p.ivar])
 
-    def resid_b(yy: np.ndarray, yyp: np.ndarray, jy: sp.csc_matrix | None) -> np.ndarray:
-        f = res(t, yy, yyp)
-        if len(crow):
-            gt = (res(t + dt, yy, yyp)[crow] - f[crow]) / dt
+
+class _PhaseB:
+    """The equations of phase B: the differential and algebraic rows, and the constraint rows
+    differentiated once, dg/dt = g_t + g_y y' = 0 (g_t by a forward difference in t, g_y the
+    constraint rows of dF/dy), in the unknowns u = [y' of ``ypcols``, y of ``ycols``]."""
+
+    def __init__(self, p: _Problem, ypcols: np.ndarray, ycols: np.ndarray) -> None:
+        self.p, self.ypcols, self.ycols = p, ypcols, ycols
+        self.nd = len(ypcols)
+        self.is_c = np.zeros(p.n, dtype=bool)
+        self.is_c[p.crow] = True
+        self.dt = math.sqrt(UROUND) * max(1.0, abs(p.t))
+
+    def residual(self, y: np.ndarray, yp: np.ndarray, jy: Any = None) -> np.ndarray:
+        p = self.p
+        f = p.res(p.t, y, yp)
+        if len(p.crow):
+            gt = (p.res(p.t + self.dt, y, yp)[p.crow] - f[p.crow]) / self.dt
             if jy is None:
-                jy = jacs(yy, yyp)[0]
-            f[crow] = gt + jy[crow] @ yyp
+                jy = p.jacs(y, yp)[0]
+            f[p.crow] = gt + jy[p.crow] @ yp
         return f
 
-    def scaled_norm(f: np.ndarray) -> float:
-        return float(np.max(np.abs(f))) if len(f) else 0.0
+    def matrix(self, jy: Any, jyp: Any) -> Any:
+        """d(residual)/du, the constraint rows' derivative taken as linear in y' and independent of y
+        (quasi-Newton there)."""
+        ypcols, ycols, is_c = self.ypcols, self.ycols, self.is_c
+        if self.p.dense:
+            mat = np.empty((self.p.n, len(ypcols) + len(ycols)))
+            mat[:, :self.nd] = np.where(is_c[:, None], jy[:, ypcols], jyp[:, ypcols])
+            mat[:, self.nd:] = jy[:, ycols]
+            mat[is_c, self.nd:] = 0.0
+            return mat
+        pc, pn = sp.diags(is_c.astype(float)), sp.diags((~is_c).astype(float))
+        return sp.hstack([pn @ jyp[:, ypcols] + pc @ jy[:, ypcols], pn @ jy[:, ycols]], format="csc")
 
-    jy, jyp = jacs(y, yp)
-    f = resid_b(y, yp, jy)
+    def moved(self, y: np.ndarray, yp: np.ndarray, du: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        y2, yp2 = y.copy(), yp.copy()
+        yp2[self.ypcols] += lam * du[:self.nd]
+        y2[self.ycols] += lam * du[self.nd:]
+        return y2, yp2
+
+    def norm(self, du: np.ndarray, y: np.ndarray, yp: np.ndarray) -> float:
+        """The weighted RMS norm of an update du of the unknowns (the weights at y, y')."""
+        p = self.p
+        wy, wyp = p.weights(y, self.ycols), p.weights(yp, self.ypcols)
+        return math.sqrt((np.sum((du[:self.nd] * wyp) ** 2) + np.sum((du[self.nd:] * wy) ** 2))
+                         / max(len(du), 1))
+
+
+def _phase_b(p: _Problem, y: np.ndarray, yp: np.ndarray, ypcols: np.ndarray, ycols: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Phase B by damped Newton (the step halved until the residual's max-norm decreases). Converged
+    when the update is below UPDATE_TOL in the weights (or at the rounding level of the values), when
+    the residual is roundoff of each row's own terms, or when the update has stopped shrinking while it
+    is below WEIGHTED_TOL: a start that close to the solution is as good as the run's tolerances
+    can tell (rounding in a least-squares step can keep a strict test from ever being met)."""
+    b = _PhaseB(p, ypcols, ycols)
+    jy, jyp = p.jacs(y, yp)
+    f = b.residual(y, yp, jy)
     if not np.all(np.isfinite(f)):
-        raise InitError(f"t = {t:.6g}: residual is not finite at the initial values")
-    for it in range(MAX_ITERS):
-        if scaled_norm(f) == 0.0:
-            break  # consistent as given (a model at rest): no Newton step to take
-        # unknowns u = [y'_d, y_(a, i2)]; the constraint rows' derivative is
-        # linear in y' and taken as independent of y (quasi-Newton there).
-        if dense:
-            mat = np.empty((n, nd + ny))
-            mat[:, :nd] = np.where(is_c[:, None], jy[:, ypcols], jyp[:, ypcols])
-            mat[:, nd:] = jy[:, ycols]
-            mat[is_c, nd:] = 0.0
-        else:
-            m_d = pn @ jyp[:, ypcols] + pc @ jy[:, ypcols]
-            m_y = pn @ jy[:, ycols]
-            mat = sp.hstack([m_d, m_y], format="csc")
-        try:
-            # dense: least squares, so a DAE whose classification leaves the
-            # matrix singular (algebraic relations hidden in combinations of
-            # rows, e.g. a singular mass matrix) still gets a minimum-norm step
-            du = _lin_solve(mat, -f, least_squares=True)
-        except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
-            raise InitError(f"t = {t:.6g}: the initialisation matrix is singular ({exc}); for index 2 the constraint "
-                            "rows must fix the index-2 variables through the differential equations") from exc
-        if not np.all(np.isfinite(du)):
-            raise InitError(f"t = {t:.6g}: the initialisation matrix is singular")
-        # damped Newton: halve the step until the residual max-norm decreases
-        f0 = scaled_norm(f)
+        raise InitError(f"t = {p.t:.6g}: residual is not finite at the initial values")
+    last = math.inf
+    for _ in range(MAX_ITERS):
+        f0 = _max_norm(f)
+        if f0 == 0.0:
+            return y, yp  # consistent as given (a model at rest): no Newton step to take
+        du = _newton_step(p, b.matrix(jy, jyp), f)
         lam = 1.0
         for _ in range(12):
-            y_try, yp_try = y.copy(), yp.copy()
-            yp_try[ypcols] += lam * du[:nd]
-            y_try[ycols] += lam * du[nd:]
-            f_try = resid_b(y_try, yp_try, None)
-            if np.all(np.isfinite(f_try)) and (scaled_norm(f_try) <= (1 - 1e-4 * lam) * f0 or f0 == 0):
+            y_try, yp_try = b.moved(y, yp, du, lam)
+            f_try = b.residual(y_try, yp_try)
+            if np.all(np.isfinite(f_try)) and (_max_norm(f_try) <= (1 - 1e-4 * lam) * f0):
                 break
             lam *= 0.5
         y, yp, f = y_try, yp_try, f_try
-        rec.iterations += 1
-        wy = weights(y, ycols)
-        wyp = weights(yp, ypcols)
-        upd = lam * math.sqrt((np.sum((du[:nd] * wyp) ** 2) + np.sum((du[nd:] * wy) ** 2)) / max(nd + ny, 1))
-        # an update at the rounding level of the values cannot shrink further (rtol < ~1e-7
-        # puts UPDATE_TOL below it for large values)
-        floor = 10.0 * UROUND * math.sqrt((np.sum((yp[ypcols] * wyp) ** 2) + np.sum((y[ycols] * wy) ** 2))
-                                          / max(nd + ny, 1))
-        if upd <= max(UPDATE_TOL, floor) or scaled_norm(f) == 0.0:
-            break
-        # a residual at roundoff of each row's own terms is solved, even if a least-squares step along a
-        # near-null direction keeps the update from shrinking (a flexible mechanism: 3.5e-17); per row, so
-        # that rows of tiny units (m^3/s beside Pa) are judged on their own scale
-        terms = abs(jy) @ np.abs(y) + abs(jyp) @ np.abs(yp)
-        if np.all(np.abs(f) <= 1e3 * UROUND * terms):
-            break
-        # no progress is possible any more (the line search could not lower the residual) and what is left
-        # is roundoff of the largest terms of the system: solved
-        if scaled_norm(f) >= f0 and scaled_norm(f) <= 1e3 * UROUND * float(np.max(terms, initial=0.0)):
-            break
-        jy, jyp = jacs(y, yp)
-    else:
-        worst = int(np.argmax(np.abs(f)))
-        raise InitError(f"t = {t:.6g}: consistent initialisation did not converge in {MAX_ITERS} Newton iterations; "
-                        f"largest residual {abs(f[worst]):.3g} in equation {worst}")
-    # derivatives of algebraic variables from the differentiated algebraic
-    # rows (a better first BDF predictor; y' of index-2 variables left as given)
-    if len(avar) and len(arow) == len(avar):
-        try:
-            fa = res(t, y, yp)
-            fat = (res(t + dt, y, yp)[arow] - fa[arow]) / dt
-            jy, _ = jacs(y, yp)
-            jya = jy[arow]
-            ja = jya[:, avar]
-            rhs = -(fat + jya[:, dvar] @ yp[dvar] + jya[:, ivar] @ yp[ivar])
-            ypa = _lin_solve(ja, rhs)
-            if np.all(np.isfinite(ypa)):
-                yp[avar] = ypa
-        except (RuntimeError, np.linalg.LinAlgError, ValueError):
-            pass
+        p.rec.iterations += 1
+        upd = lam * b.norm(du, y, yp)
+        if _solved(p, b, f, f0, upd, y, yp, jy, jyp) or (upd <= WEIGHTED_TOL and upd >= 0.5 * last):
+            return y, yp
+        last = upd
+        jy, jyp = p.jacs(y, yp)
+    if last <= WEIGHTED_TOL:
+        return y, yp
+    worst = int(np.argmax(np.abs(f)))
+    raise InitError(f"t = {p.t:.6g}: consistent initialisation did not converge in {MAX_ITERS} Newton iterations; "
+                    f"largest residual {abs(f[worst]):.3g} in equation {worst}, last update {last:.3g} in the "
+                    "error weights")
 
-    fin = res(t, y, yp)
-    rec.residual = float(np.max(np.abs(fin))) if n else 0.0
-    rec.nre += dq.nre if dq is not None else 0
+
+def _max_norm(f: np.ndarray) -> float:
+    return float(np.max(np.abs(f))) if len(f) else 0.0
+
+
+def _newton_step(p: _Problem, mat: Any, f: np.ndarray) -> np.ndarray:
+    """The Newton step -mat^+ f: least squares (dense), so that a DAE whose classification leaves the
+    matrix singular (algebraic relations hidden in combinations of rows, a singular mass matrix) still
+    gets a minimum-norm step."""
+    try:
+        du = _lin_solve(mat, -f, least_squares=True)
+    except (RuntimeError, np.linalg.LinAlgError, ValueError) as exc:
+        raise InitError(f"t = {p.t:.6g}: the initialisation matrix is singular ({exc}); for index 2 the constraint "
+                        "rows must fix the index-2 variables through the differential equations") from exc
+    if not np.all(np.isfinite(du)):
+        raise InitError(f"t = {p.t:.6g}: the initialisation matrix is singular")
+    return du
+
+
+def _solved(p: _Problem, b: _PhaseB, f: np.ndarray, f0: float, upd: float, y: np.ndarray, yp: np.ndarray,
+            jy: Any, jyp: Any) -> bool:
+    """Phase B's strict tests (see :func:`_phase_b`)."""
+    # an update at the rounding level of the values cannot shrink further (rtol < ~1e-7 puts
+    # UPDATE_TOL below it for large values)
+    wy, wyp = p.weights(y, b.ycols), p.weights(yp, b.ypcols)
+    floor = 10.0 * UROUND * math.sqrt((np.sum((yp[b.ypcols] * wyp) ** 2) + np.sum((y[b.ycols] * wy) ** 2))
+                                      / max(len(b.ypcols) + len(b.ycols), 1))
+    if upd <= max(UPDATE_TOL, floor) or _max_norm(f) == 0.0:
+        return True
+    # a residual at roundoff of each row's own terms is solved, even if a least-squares step along a
+    # near-null direction keeps the update from shrinking; per row, so that rows of tiny units (m^3/s
+    # beside Pa) are judged on their own scale
+    terms = abs(jy) @ np.abs(y) + abs(jyp) @ np.abs(yp)
+    if np.all(np.abs(f) <= 1e3 * UROUND * terms):
+        return True
+    # no progress is possible any more (the line search could not lower the residual) and what is left
+    # is roundoff of the largest terms of the system
+    return _max_norm(f) >= f0 and _max_norm(f) <= 1e3 * UROUND * float(np.max(terms, initial=0.0))
+
+
+def _algebraic_derivatives(p: _Problem, y: np.ndarray, yp: np.ndarray) -> None:
+    """y' of the algebraic variables from the differentiated algebraic rows, in place (a better first
+    BDF predictor; y' of index-2 variables is left as given)."""
+    if not (len(p.avar) and len(p.arow) == len(p.avar)):
+        return
+    try:
+        dt = math.sqrt(UROUND) * max(1.0, abs(p.t))
+        fa = p.res(p.t, y, yp)
+        fat = (p.res(p.t + dt, y, yp)[p.arow] - fa[p.arow]) / dt
+        jya = p.jacs(y, yp)[0][p.arow]
+        rhs = -(fat + jya[:, p.dvar] @ yp[p.dvar] + jya[:, p.ivar] @ yp[p.ivar])
+        ypa = _lin_solve(jya[:, p.avar], rhs)
+        if np.all(np.isfinite(ypa)):
+            yp[p.avar] = ypa
+    except (RuntimeError, np.linalg.LinAlgError, ValueError):
+        pass
+
+
+def _record_changes(p: _Problem, y0: np.ndarray, yp0: np.ndarray, y: np.ndarray, yp: np.ndarray,
+                    ycols: np.ndarray) -> None:
+    """The record's ``projected`` and ``changes``, largest weighted change first."""
+    rec, names = p.rec, p.names
 
     def diff(old: np.ndarray, new: np.ndarray, idx: np.ndarray, what: str) -> list[Change]:
         idx = np.asarray(idx, dtype=np.int64)
@@ -372,14 +436,14 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
         moved = idx[np.abs(w - o) > 1e-12 * np.maximum(np.maximum(np.abs(o), np.abs(w)), 1e-300) + 1e-300]
         return [Change(names[i], what, float(old[i]), float(new[i])) for i in moved.tolist()]
 
-    if not (np.array_equal(y, y_start) and np.array_equal(yp, yp_start)):
-        rec.projected = diff(y_start, y, dvar, "y")
-        rec.changes = rec.projected + diff(y_start, y, ycols, "y") + diff(yp_start, yp, dvar, "y'")
+    # (identity, not a comparison of floats: whether anything was changed at all)
+    if not (np.array_equal(y, y0) and np.array_equal(yp, yp0)):
+        rec.projected = diff(y0, y, p.dvar, "y")
+        rec.changes = rec.projected + diff(y0, y, ycols, "y") + diff(yp0, yp, p.dvar, "y'")
     if len(rec.changes) > 1:
-        w_all = weights(y)
+        w_all = p.weights(y)
         pos = {nm: i for i, nm in enumerate(names)}
         rec.changes.sort(key=lambda c: -abs(c.delta) * w_all[pos[c.name]])
-    return y, yp, rec
 
 
 UROUND = float(np.finfo(float).eps)
