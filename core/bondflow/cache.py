@@ -110,7 +110,7 @@ def keyed_module(stem: str, key: str, make_text: Callable[[], str]) -> ModuleTyp
 
 def _import(path: Path, text: str) -> ModuleType:
     key = str(path)
-    name = f"bondflow_generated.{path.stem}"
+    name = f"bondflow.cache.generated.{path.stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)

@@ -4,6 +4,9 @@ constraints for y' and the index-2 variables); the record says what changed."""
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+
+from bondflow.dae import ALGEBRAIC, DIFFERENTIAL, DAEBase
 
 from bondflow.reference import Robertson
 from bondflow.reference.pendulum import Pendulum
@@ -92,3 +95,45 @@ def test_a_start_on_the_constraints_is_not_projected_and_reads_the_fixed_pattern
     jy, jyp = Pendulum.jacobians(d, 0.0, y0, yp0)
     assert set(zip(ry.tolist(), cy.tolist())) == set(zip(*(a.tolist() for a in jy.nonzero())))
     assert set(zip(rp.tolist(), cp.tolist())) == set(zip(*(a.tolist() for a in jyp.nonzero())))
+
+
+
+class _RoundingNoise(DAEBase):
+    """x' = -x and an algebraic z = 0 whose residual carries noise at the 1e-19 level, as a sum of large
+    terms carries rounding (the analytic Jacobian does not see it): the Newton update for z cannot
+    shrink below ~1e-19, 1e-6 in z's error weights with atol 1e-13."""
+
+    n = 2
+    names = ["x", "z"]
+    units = ["", ""]
+    kinds = np.array([DIFFERENTIAL, ALGEBRAIC], dtype=np.int8)
+    eq_kinds = kinds
+    t0 = 0.0
+    y0 = np.array([1.0, 1e-3])
+    yp0 = np.array([0.0, 0.0])
+
+    def residual(self, t, y, yp):
+        return np.array([yp[0] + y[0], y[1] - 1e-19 * np.sin(y[1] * 1e25 + 0.3)])
+
+    def jacobians(self, t, y, yp):
+        return sp.csc_matrix(np.array([[1.0, 0.0], [0.0, 1.0]])), sp.csc_matrix(np.array([[1.0, 0.0], [0.0, 0.0]]))
+
+
+def test_a_start_the_strict_tests_cannot_judge_converges_by_the_weighted_norm(monkeypatch):
+    """Where rounding keeps phase B's update from meeting the strict tests (a residual of 1e-19 in a row
+    of tiny terms, a variable of tiny atol), the update that has stopped shrinking below WEIGHTED_TOL
+    in the error weights ends the iteration, consistent to far within the run's tolerance. Without
+    that rule the same start fails after MAX_ITERS iterations, naming the update."""
+    from bondflow.solver import initial
+
+    monkeypatch.setattr(initial, "_solved", lambda *a: False)  # (the strict tests never met)
+    d = _RoundingNoise()
+    atol = np.array([1e-10, 1e-13])
+    y, yp, rec = consistent_init(d, 0.0, d.y0, d.yp0, rtol=1e-6, atol=atol)
+    assert rec.iterations < initial.MAX_ITERS
+    assert abs(y[1]) <= 1e-18 and yp[0] == pytest.approx(-1.0, rel=1e-12)
+    r = solve(d, 1.0, rtol=1e-6, atol=atol)  # (and the run starts from it)
+    assert r.success and r["x"][-1] == pytest.approx(np.exp(-1.0), rel=1e-4)
+    monkeypatch.setattr(initial, "WEIGHTED_TOL", 0.0)
+    with pytest.raises(initial.InitError, match="did not converge in 30 Newton iterations.*last update"):
+        consistent_init(d, 0.0, d.y0, d.yp0, rtol=1e-6, atol=atol)

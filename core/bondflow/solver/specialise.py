@@ -390,26 +390,41 @@ def _check_operations(body: list[ast.stmt]) -> None:
 _OPERATION = re.compile(r"^(\s*)(?:(.+?) = )?self\.(_v_\w+)\((.*)\)$")
 
 
-def _operations(n: int) -> dict[str, Callable[..., list[str]]]:
-    """For size n, each vector operation's straight-line code: a function of the operation's targets
-    (a list of their source texts) and arguments (source texts) that returns lines."""
-    rn = range(n)
-    rows = range(HISTORY_ROWS)
+class _FloatCode:
+    """For size n, each vector operation's straight-line code: a method of the operation's targets (a
+    list of their source texts) and arguments (source texts) that returns lines. The locals: y, y',
+    the correction and a Newton correction are y<i>, q<i>, e<i>, d<i>; the history phi is z<j>_<i>;
+    the weights are the lists iwl (all), iwe (the error test's), iwn (the Newton test's)."""
 
-    def vec(fmt: str) -> str:
-        return "[" + ", ".join(fmt.format(i=i) for i in rn) + "]"
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.rn = range(n)
+        self.lu_load = f"{', '.join(_lu_names(n))}, = self._lu_entries" if n <= SUBSTITUTE_MAX_N else None
 
-    def each(fmt: str) -> str:
-        return "; ".join(fmt.format(i=i) for i in rn)
+    def table(self) -> dict[str, Callable[..., list[str]]]:
+        """The code of each operation ``_v_<name>``, by that name."""
+        return {f"_v_{name}": getattr(self, name) for name in (
+            "first", "new_coefficients", "scale", "unscale", "i2_weights", "predict", "residual", "not_finite",
+            "new_matrix", "newton", "note_correction", "error_norms", "error_norm2", "error_norm_up", "note_error",
+            "accept")}
 
-    def norm(fmt: str, into: str) -> list[str]:
-        # (each term once into b<i>, then the sum of squares in order)
-        return ["; ".join(f"b{i} = {fmt.format(i=i)}" for i in rn),
-                f"{into} = _sqrt(({' + '.join(f'b{i} * b{i}' for i in rn)}) / {n})"]
+    # --- pieces ---
+    def vec(self, fmt: str) -> str:
+        return "[" + ", ".join(fmt.format(i=i) for i in self.rn) + "]"
 
-    def row(j: int) -> str:
-        return ", ".join(f"z{j}_{i}" for i in rn)
+    def each(self, fmt: str) -> str:
+        return "; ".join(fmt.format(i=i) for i in self.rn)
 
+    def norm(self, fmt: str, into: str) -> list[str]:
+        """into = the weighted RMS of the n terms fmt (each term once into b<i>, then the squares summed
+        in order)."""
+        return ["; ".join(f"b{i} = {fmt.format(i=i)}" for i in self.rn),
+                f"{into} = _sqrt(({' + '.join(f'b{i} * b{i}' for i in self.rn)}) / {self.n})"]
+
+    def row(self, j: int) -> str:
+        return ", ".join(f"z{j}_{i}" for i in self.rn)
+
+    @staticmethod
     def by_value(var: str, values: range, branch: Callable[[int], list[str]]) -> list[str]:
         """Straight-line code for each value of ``var`` in ``values``."""
         out: list[str] = []
@@ -417,22 +432,57 @@ def _operations(n: int) -> dict[str, Callable[..., list[str]]]:
             out += [f"{'if' if v == values[0] else 'elif'} {var} == {v}:", *("    " + x for x in branch(v))]
         return out
 
-    def by_order(k: str, branch: Callable[[int], list[str]]) -> list[str]:
-        return by_value(k, range(1, HISTORY_ROWS - 1), branch)
+    def by_order(self, k: str, branch: Callable[[int], list[str]]) -> list[str]:
+        return self.by_value(k, range(1, HISTORY_ROWS - 1), branch)
 
-    ys, qs = vec("y{i}"), vec("q{i}")
-    lu_load = f"{', '.join(_lu_names(n))}, = self._lu_entries" if n <= SUBSTITUTE_MAX_N else None
+    def store_rows(self) -> list[str]:
+        return [f"p[{j}] = [{self.row(j)}]" for j in range(HISTORY_ROWS)]
 
-    def predict(t: list[str], k: str) -> list[str]:
+    # --- the operations (as ArrayVectors' methods of the same names) ---
+    def first(self, t: list[str], h: str) -> list[str]:
+        return ["v = self._ypl; " + self.each(f"z1_{{i}} = v[{{i}}] * {h}")]
+
+    def new_coefficients(self, t: list[str], k: str) -> list[str]:
+        return []  # (the predictor reads gamma where it needs it)
+
+    def scale(self, t: list[str], lo: str, hi: str, op: str = "*") -> list[str]:
+        # phi_j times (or over) beta_j for lo <= j < hi (1 <= lo, hi <= MAX_ORDER + 1)
+        return [line for j in range(1, HISTORY_ROWS - 1) for line in (
+            f"if {lo} <= {j} < {hi}:", f"    c = cn_beta[{j}]; " + self.each(f"z{j}_{{i}} {op}= c"))]
+
+    def unscale(self, t: list[str], lo: str, hi: str) -> list[str]:
+        return self.scale(t, lo, hi, "/")
+
+    def i2_weights(self, t: list[str], h: str, relax: str) -> list[str]:
+        scaled = self.vec("iwl[{i}] * c if m{i} else iwl[{i}]")
+        return ["if not exclude_i2:", f"    c = abs({h})", f"    iwe = {scaled}",
+                f"if {relax}:", f"    c = min(abs({h}), 1.0)", f"    iwn = {scaled}", "else:", "    iwn = iwl"]
+
+    def predict(self, t: list[str], k: str) -> list[str]:
         # y = phi_0 + ... + phi_k and y' = gamma_1 phi_1 + ... + gamma_k phi_k, summed in that order
         def branch(kk: int) -> list[str]:
             js = range(kk + 1)
             return ["; ".join(f"gm{j} = cn_gamma[{j}]" for j in js[1:]),
-                    *(f"y{i} = " + " + ".join(f"z{j}_{i}" for j in js) for i in rn),
-                    *(f"q{i} = " + " + ".join(f"gm{j} * z{j}_{i}" for j in js[1:]) for i in rn)]
-        return [*by_order(k, branch), " = ".join(f"e{i}" for i in rn) + " = 0.0", *norm("y{i} * iwl[{i}]", t[0])]
+                    *(f"y{i} = " + " + ".join(f"z{j}_{i}" for j in js) for i in self.rn),
+                    *(f"q{i} = " + " + ".join(f"gm{j} * z{j}_{i}" for j in js[1:]) for i in self.rn)]
+        return [*self.by_order(k, branch), " = ".join(f"e{i}" for i in self.rn) + " = 0.0",
+                *self.norm("y{i} * iwl[{i}]", t[0])]
 
-    def newton(t: list[str], scale: str, cj: str) -> list[str]:
+    def residual(self, t: list[str], tt: str) -> list[str]:
+        return [f"F = res({tt}, {self.vec('y{i}')}, {self.vec('q{i}')})"]
+
+    def not_finite(self, t: list[str]) -> list[str]:
+        # (the sum is finite where every entry is; one that overflows sends it to the list)
+        return ["fs = " + " + ".join(f"F[{i}]" for i in self.rn),
+                f"{t[0]} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3] if fs - fs != 0.0 else ()"]
+
+    def new_matrix(self, t: list[str], tt: str, cj: str) -> list[str]:
+        return [f"self._zy = {self.vec('y{i}')}; self._zyp = {self.vec('q{i}')}",
+                f"{t[0]} = self._new_matrix_floats({tt}, {cj})",
+                *([f"if {t[0]}:", "    " + self.lu_load] if self.lu_load else [])]
+
+    def newton(self, t: list[str], scale: str, cj: str) -> list[str]:
+        n, rn, each = self.n, self.rn, self.each
         if n > SUBSTITUTE_MAX_N:  # LAPACK's substitutions on an array made from the residual
             lines = ["lu, pv = self.lin._lu",
                      ", ".join(f"d{i}" for i in rn) + ", = _getrs(lu, pv, np.array(F))[0].tolist()"]
@@ -445,77 +495,46 @@ def _operations(n: int) -> dict[str, Callable[..., list[str]]]:
                 lines.append(f"d{i} = ({rest}) / u{i}_{i}")
         return lines + [f"if {scale} != 1.0:", "    " + each(f"d{{i}} *= {scale}"),
                         each("y{i} -= d{i}"), each(f"q{{i}} -= d{{i}} * {cj}"), each("e{i} -= d{i}"),
-                        *norm("d{i} * iwn[{i}]", t[0])]
+                        *self.norm("d{i} * iwn[{i}]", t[0])]
 
-    store_rows = [f"p[{j}] = [{row(j)}]" for j in rows]
+    def note_correction(self, t: list[str]) -> list[str]:
+        return [f"self._dom = ({self.vec('d{i}')}, iwn)"]
 
-    def error_norms(t: list[str], k: str) -> list[str]:
+    def error_norms(self, t: list[str], k: str) -> list[str]:
         out, out1 = t[0].split(", ")
-        return ["if self.error_filter:", *("    " + x for x in store_rows), f"    self._ze = {vec('e{i}')}",
-                "    self._iwe = iwe", f"    {out}, {out1} = self._filtered_norms({k})",
-                "else:", *("    " + x for x in norm("e{i} * iwe[{i}]", out)),
+        terms = self.by_value(k, range(2, HISTORY_ROWS - 1), lambda j: [self.each(f"dl{{i}} = z{j}_{{i}} + e{{i}}")])
+        return ["if self.error_filter:", *("    " + x for x in self.store_rows()),
+                f"    self._ze = {self.vec('e{i}')}", "    self._iwe = iwe",
+                f"    {out}, {out1} = self._filtered_norms({k})",
+                "else:", *("    " + x for x in self.norm("e{i} * iwe[{i}]", out)),
                 f"    if {k} <= 1:", f"        {out1} = 0.0", "    else:",
-                *("        " + x for x in by_value(k, range(2, HISTORY_ROWS - 1),
-                                                   lambda j: [each(f"dl{{i}} = z{j}_{{i}} + e{{i}}")])),
-                *("        " + x for x in norm("dl{i} * iwe[{i}]", out1))]
+                *("        " + x for x in terms), *("        " + x for x in self.norm("dl{i} * iwe[{i}]", out1))]
 
-    def error_norm2(t: list[str], k: str) -> list[str]:
+    def error_norm2(self, t: list[str], k: str) -> list[str]:
         return ["if self.error_filter:", f"    {t[0]} = self._filtered_norm2({k})", "else:",
-                *("    " + x for x in by_value(k, range(3, HISTORY_ROWS - 1), lambda kk: norm(
+                *("    " + x for x in self.by_value(k, range(3, HISTORY_ROWS - 1), lambda kk: self.norm(
                     f"(dl{{i}} + z{kk - 1}_{{i}}) * iwe[{{i}}]", t[0])))]
 
-    def error_norm_up(t: list[str], kp1: str) -> list[str]:
+    def error_norm_up(self, t: list[str], kp1: str) -> list[str]:
         return ["if self.error_filter:", f"    {t[0]} = self._filtered_norm_up({kp1})", "else:",
-                *("    " + x for x in by_value(kp1, range(2, HISTORY_ROWS), lambda j: norm(
+                *("    " + x for x in self.by_value(kp1, range(2, HISTORY_ROWS), lambda j: self.norm(
                     f"(e{{i}} - z{j}_{{i}}) * iwe[{{i}}]", t[0])))]
 
-    def accept(t: list[str], k: str) -> list[str]:
+    def note_error(self, t: list[str]) -> list[str]:
+        return [f"self._dom = (self._e_est if self.error_filter else {self.vec('e{i}')}, iwe)"]
+
+    def accept(self, t: list[str], k: str) -> list[str]:
         # phi_{k+1} = e, then phi_j += phi_{j+1} for j = k .. 0; the new point and its weights, as
         # FloatBDF._set_weights makes them
+        each = self.each
+
         def branch(kk: int) -> list[str]:
             return [each(f"z{kk + 1}_{{i}} = e{{i}}"),
                     *(each(f"z{j}_{{i}} = z{j}_{{i}} + z{j + 1}_{{i}}") for j in range(kk, -1, -1))]
-        return [*by_order(k, branch), f"acc = ({', '.join(f'{v}{i}' for v in 'yqe' for i in rn)})",
+        return [*self.by_order(k, branch), f"acc = ({', '.join(f'{v}{i}' for v in 'yqe' for i in self.rn)})",
                 each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
-                f"iwl = iwn = {vec('1.0 / v{i} if v{i} else _inf')}",
-                f"iwe = {vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
-
-    def i2_weights(t: list[str], h: str, relax: str) -> list[str]:
-        # as ArrayVectors._v_i2_weights
-        return ["if not exclude_i2:", f"    c = abs({h})", f"    iwe = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
-                f"if {relax}:", f"    c = min(abs({h}), 1.0)", f"    iwn = {vec('iwl[{i}] * c if m{i} else iwl[{i}]')}",
-                "else:", "    iwn = iwl"]
-
-    def scale(lo: str, hi: str, op: str) -> list[str]:
-        # phi_j times (or over) beta_j for lo <= j < hi (1 <= lo, hi <= MAX_ORDER + 1)
-        return [line for j in range(1, HISTORY_ROWS - 1)
-                for line in (f"if {lo} <= {j} < {hi}:", f"    c = cn_beta[{j}]; " + each(f"z{j}_{{i}} {op}= c"))]
-
-    def new_matrix(t: list[str], tt: str, cj: str) -> list[str]:
-        return [f"self._zy = {ys}; self._zyp = {qs}", f"{t[0]} = self._new_matrix_floats({tt}, {cj})",
-                *([f"if {t[0]}:", "    " + lu_load] if lu_load else [])]
-
-    return {
-        "_v_first": lambda t, h: ["v = self._ypl; " + each(f"z1_{{i}} = v[{{i}}] * {h}")],
-        "_v_new_coefficients": lambda t, k: [],
-        "_v_scale": lambda t, lo, hi: scale(lo, hi, "*"),
-        "_v_unscale": lambda t, lo, hi: scale(lo, hi, "/"),
-        "_v_i2_weights": i2_weights,
-        "_v_predict": predict,
-        "_v_residual": lambda t, tt: [f"F = res({tt}, {ys}, {qs})"],
-        # (the sum is finite where every entry is; one that overflows sends it to the list)
-        "_v_not_finite": lambda t: ["fs = " + " + ".join(f"F[{i}]" for i in rn),
-                                    f"{t[0]} = [names[i] for i, r in enumerate(F) if not isfinite(r)][:3] "
-                                    "if fs - fs != 0.0 else ()"],
-        "_v_new_matrix": new_matrix,
-        "_v_newton": newton,
-        "_v_note_correction": lambda t: [f"self._dom = ({vec('d{i}')}, iwn)"],
-        "_v_error_norms": error_norms,
-        "_v_error_norm2": error_norm2,
-        "_v_error_norm_up": error_norm_up,
-        "_v_note_error": lambda t: [f"self._dom = (self._e_est if self.error_filter else {vec('e{i}')}, iwe)"],
-        "_v_accept": accept,
-    }
+                f"iwl = iwn = {self.vec('1.0 / v{i} if v{i} else _inf')}",
+                f"iwe = {self.vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
 
 
 def _prologue(n: int) -> list[str]:
@@ -586,7 +605,7 @@ def stepper_source(n: int) -> str:
         raise SyntaxError(f"the rules call the blocks {left} inside expressions; a block call must be a statement "
                           "of its own (self._block(...) or target = self._block(...))")
     rules_names = _names(module.body)
-    text, assigned = _expand_operations(ast.unparse(module).splitlines(), _operations(n))
+    text, assigned = _expand_operations(ast.unparse(module).splitlines(), _FloatCode(n).table())
     clash = sorted(rules_names & (assigned | _assigned(_prologue(n)) | _assigned(_epilogue(n))))
     if clash:
         raise SyntaxError(f"the rules use names that the float code of the vector operations assigns: {clash}")
