@@ -8,10 +8,10 @@ _OWN_CACHE: list[str] = []
 
 
 def pytest_configure(config):
-    # the kernel disk cache (bondflow.compile.kernels) in a folder of this session, not the user's;
-    # child processes (the CLI tests) inherit it
+    # bondflow's disk cache (bondflow.cache: derived kernels, generated modules) in a folder of this
+    # session, not the user's; child processes (the CLI tests) inherit it
     if "BONDFLOW_CACHE_DIR" not in os.environ:
-        _OWN_CACHE.append(tempfile.mkdtemp(prefix="bondflow-kernels-"))
+        _OWN_CACHE.append(tempfile.mkdtemp(prefix="bondflow-cache-"))
         os.environ["BONDFLOW_CACHE_DIR"] = _OWN_CACHE[0]
 
 

@@ -8,8 +8,9 @@ Every scene of examples/*.toml and plugins/*/examples/*.toml is compiled once an
 - "grouped": the same model with that code switched off, each component type's kernel called by
   group (:meth:`bondflow.compile.system.Group.evaluate`, itself vectorised or on floats).
 
-Both give the same values to the last bit, so the runs take the same steps (the table says so per
-scene). Times are the best of REPEATS solves in one process, after one warm-up solve (the generated
+Both give the same values to roundoff (math's functions on floats, numpy's on arrays), so the runs
+mostly take the same steps; the table says per scene whether they did ("same run": the same steps
+and the same bits). Times are the best of REPEATS solves in one process, after one warm-up solve (the generated
 stepper's class and code are made once per process). The per-step time is the solve time over the
 accepted steps.
 

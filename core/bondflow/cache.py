@@ -21,6 +21,7 @@ import hashlib
 import importlib.util
 import linecache
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -76,11 +77,13 @@ def generated_module(stem: str, source: str, header: str = "") -> ModuleType:
     """The module whose text is ``header`` + ``source``, from a file ``<stem>_<hash>.py`` in the cache's
     ``generated/`` folder (written if absent), imported once per process.
 
-    ``stem``: a readable name for the file (letters, digits, ``_``), e.g. ``"kernel_Resistor"``;
-    ``header``: a comment or docstring that says what made the file (part of the hashed text).
+    ``stem``: a readable name for the file, e.g. ``"kernel_Resistor"`` (any character other than an
+    ASCII letter, digit or ``_`` becomes ``_``); ``header``: a comment or docstring that says what
+    made the file, and the imports its code needs (part of the hashed text).
     """
     text = header + source
     digest = hashlib.sha256(text.encode()).hexdigest()[:20]
+    stem = re.sub(r"[^0-9A-Za-z_]", "_", stem)
     folder = cache_folder("generated")
     path = (folder if folder is not None else _temporary_folder()) / f"{stem}_{digest}.py"
     key = str(path)
@@ -99,7 +102,7 @@ def generated_module(stem: str, source: str, header: str = "") -> ModuleType:
             path = _temporary_folder() / path.name
             write_atomically(path, text)
             key = str(path)
-    name = f"bondflow_generated.{path.stem}"
+    name = f"_bondflow_generated.{path.stem}"  # (not bondflow_<x>: the name of a plugin's package)
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)

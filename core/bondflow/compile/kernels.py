@@ -6,42 +6,42 @@ derivatives with respect to the local unknowns and to the state
 derivatives; the nonzero ones are turned into Python source (sympy's NumPy
 printer after common-subexpression elimination) that evaluates all N
 instances at once on arrays of shape (m, N); the same source also runs on one instance's Python
-floats, which is faster for a few instances (Kernel.on_floats). The source is kept, so a kernel
-pickles by its text and rebuilds in a worker process.
+floats, which is faster for a few instances (Kernel.on_floats); the two agree to roundoff. The
+source is kept, so a kernel pickles by its text and rebuilds in a worker process.
 
 Derived kernels are also kept on disk between processes (the derivation of a
-beam element takes seconds): in ``$BONDFLOW_CACHE_DIR``, else
-``$XDG_CACHE_HOME/bondflow/kernels``, else ``~/.cache/bondflow/kernels``;
-``BONDFLOW_CACHE_DIR=off`` turns that off. An entry is found by the component
+beam element takes seconds), as JSON in the cache's ``kernels/`` folder
+(:func:`bondflow.cache.cache_folder`: under ``$BONDFLOW_CACHE_DIR``, else
+``$XDG_CACHE_HOME/bondflow``, else ``~/.cache/bondflow``; ``BONDFLOW_CACHE_DIR=off``
+turns that off). An entry is found by the component
 type and a fingerprint of the source files of the packages that define the
 class and its bases, of bondflow itself, and of the sympy and Python versions,
 so editing a component's package derives its kernels again.
+
+A kernel's code, both forms, is run as two generated modules (:func:`bondflow.cache.generated_module`:
+real files in the cache's ``generated/`` folder, whose lines tracebacks show): one for numpy
+arrays, one for floats (its functions from :mod:`bondflow.compile.floatmath`).
 """
 
 from __future__ import annotations
 
 import ast
-import functools
 import hashlib
 import json
-import math
-import operator
-import os
 import re
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
-import scipy.special
 import sympy
 from sympy.printing.numpy import NumPyPrinter
 
+from ..cache import cache_folder, generated_module, write_atomically
 from ..components import Component, ModelError, Symbols
 from ..ports import Power
+from . import floatmath
 
 
 @dataclass(frozen=True)
@@ -127,129 +127,18 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
     return out, list(found.values()), list(found)
 
 
-def _heaviside(x: float, h0: float) -> float:
-    return 1.0 if x > 0 else 0.0 if x < 0 else h0 if x == 0 else x
-
-
-def _sign(x: float) -> float:
-    return 1.0 if x > 0 else -1.0 if x < 0 else x  # (0 -> 0, nan -> nan, as numpy's)
-
-
-def _minimum(a: float, b: float) -> float:
-    return a if a <= b or a != a else b  # (nan if either is, as numpy's)
-
-
-def _maximum(a: float, b: float) -> float:
-    return a if a >= b or a != a else b
-
-
-def _square(x: float) -> float:
-    return x * x
-
-
-def _select(conditions: list[Any], choices: list[Any], default: float = math.nan) -> Any:
-    return next((v for c, v in zip(conditions, choices) if c), default)
-
-
-def _numpy_on_floats(g: Callable[..., Any], f: Callable[..., float]) -> Callable[..., float]:
-    """numpy's ufunc g on Python floats, returning a float, where math's f (called first, ~0.05 us)
-    does not raise; where it raises (a domain error, an overflow), so does this, and the caller
-    evaluates with numpy (see FLOAT_NUMPY), as it does for math's functions. (No np.errstate: it
-    would cost 1.2 us a call, and within math's domain numpy warns of nothing.) ~0.7 us a call."""
-
-    def on_floats(*args: float) -> float:
-        f(*args)
-        return float(g(*args))
-
-    on_floats.__name__ = g.__name__
-    return on_floats
-
-
-#: The estimated cost [us] of a call of numpy's function on floats (:func:`_numpy_on_floats`), beyond
-#: the 0.03 us of an operation that :func:`_float_costs` counts for it (Python 3.11, numpy 2.4)
-ON_NUMPY_US = 0.7
-
-
-#: (math's function, numpy's, the argument ranges probed): :func:`_rounding_as_numpy`
-_PROBED: dict[str, tuple[Callable[..., float], Callable[..., Any], tuple[tuple[float, float], ...]]] = {
-    "sin": (math.sin, np.sin, ((-10.0, 10.0),)), "cos": (math.cos, np.cos, ((-10.0, 10.0),)),
-    "tan": (math.tan, np.tan, ((-1.5, 1.5),)), "arcsin": (math.asin, np.arcsin, ((-1.0, 1.0),)),
-    "arccos": (math.acos, np.arccos, ((-1.0, 1.0),)), "arctan": (math.atan, np.arctan, ((-10.0, 10.0),)),
-    "arctan2": (math.atan2, np.arctan2, ((-10.0, 10.0), (-10.0, 10.0))),
-    "sinh": (math.sinh, np.sinh, ((-20.0, 20.0),)), "cosh": (math.cosh, np.cosh, ((-20.0, 20.0),)),
-    "tanh": (math.tanh, np.tanh, ((-5.0, 5.0),)), "arcsinh": (math.asinh, np.arcsinh, ((-10.0, 10.0),)),
-    "arccosh": (math.acosh, np.arccosh, ((1.0, 10.0),)), "arctanh": (math.atanh, np.arctanh, ((-0.99, 0.99),)),
-    "exp": (math.exp, np.exp, ((-50.0, 50.0),)), "log": (math.log, np.log, ((1e-3, 1e3),)),
-    "sqrt": (math.sqrt, np.sqrt, ((0.0, 1e3),)),
-}
-#: the powers probed for ** (beside the exponents that _NumpyPowers writes out)
-_PROBED_EXPONENTS = (3.0, 4.0, -2.0, 1.5, 2.5, -0.5, 1.0 / 3.0, 0.25)
-
-
-def _rounding_as_numpy(f: Callable[..., float], g: Callable[..., Any], ranges: tuple[tuple[float, float], ...],
-                       n: int = 2000) -> bool:
-    """Whether f on floats gives numpy's array results g to the bit on n seeded arguments in
-    ``ranges``. With SIMD loops (AVX-512), numpy's exp, tanh, pow and others differ from the C
-    library's in the last bit for up to one argument in four (numpy 2.4); elsewhere they agree."""
-    rng = np.random.default_rng(12345)
-    cols = [rng.uniform(lo, hi, n) for lo, hi in ranges]
-    ref = g(*cols)
-    got = [f(*a) for a in zip(*(c.tolist() for c in cols))]
-    return bool(np.array_equal(np.array(got), ref))
-
-
-#: the names of the float code's functions that are numpy's own here (made below)
-ON_NUMPY: set[str] = set()
-
-
-def _float_function(name: str) -> Callable[..., float]:
-    f, g, ranges = _PROBED[name]
-    if _rounding_as_numpy(f, g, ranges):
-        return f
-    ON_NUMPY.add(name)
-    return _numpy_on_floats(g, f)
-
-
-def _float_pow() -> Callable[[float, float], float]:
-    ok = all(_rounding_as_numpy(lambda x, c=c: x ** c, lambda x, c=c: x ** c, ((0.01, 100.0),))
-             for c in _PROBED_EXPONENTS)
-    if ok:
-        return operator.pow
-    ON_NUMPY.add("_pow")
-    return _numpy_on_floats(np.power, math.pow)
-
-
-#: What the kernels' source calls as ``numpy.*``, on Python floats (:attr:`Kernel.on_floats`): math's
-#: functions where they round as numpy's do on arrays on this machine, else numpy's own on floats, so
-#: that the float code gives the vectorised call's values to the bit. Where math raises (a domain
-#: error, an overflow, a division by zero, where numpy gives inf or nan) the caller evaluates with
-#: numpy instead (:meth:`bondflow.compile.system.Group.evaluate`).
-FLOAT_NUMPY = SimpleNamespace(
-    empty=lambda shape: [0.0] * shape[0], zeros_like=lambda x: 0.0,
-    **{name: _float_function(name) for name in list(_PROBED)},
-    heaviside=_heaviside, sign=_sign, minimum=_minimum, maximum=_maximum,
-    select=_select, greater=operator.gt, greater_equal=operator.ge, less=operator.lt,
-    less_equal=operator.le, equal=operator.eq, not_equal=operator.ne,
-    logical_and=SimpleNamespace(reduce=all), logical_or=SimpleNamespace(reduce=any),
-    logical_not=operator.not_, pi=math.pi, e=math.e, nan=math.nan, inf=math.inf)
-_PROBED.update({"erf": (math.erf, scipy.special.erf, ((-4.0, 4.0),)),
-                "erfc": (math.erfc, scipy.special.erfc, ((-4.0, 8.0),))})
-FLOAT_SCIPY = SimpleNamespace(special=SimpleNamespace(erf=_float_function("erf"), erfc=_float_function("erfc")))
-
-
-#: The other names the float code reads (beside ``numpy``, which is FLOAT_NUMPY there); ``_pow`` is
-#: x ** c for a constant c other than 2, -1 and 1/2, rounded as numpy's pow on arrays
-FLOAT_GLOBALS: dict[str, Any] = {"scipy": FLOAT_SCIPY, "functools": functools, "_square": _square,
-                                 "_pow": _float_pow()}
-
-
 class _NumpyPowers(ast.NodeTransformer):
-    """x ** 2 -> x * x, x ** -1 -> 1.0 / x, x ** 0.5 -> sqrt(x) where x is an array in the vectorised
-    call: numpy's own fast paths for these exponents on arrays, so that the float code rounds as
-    numpy does (C's pow, which Python's ** calls, differs from x * x and 1 / x in the last bit for
-    about 1 argument in 1,000). Any other power with an array operand becomes ``_pow(x, c)``, which
-    rounds as numpy's pow on arrays (FLOAT_GLOBALS). A power of t and numbers alone stays a pow, as
-    it is in the vectorised call."""
+    """The float code's powers of an operand that is an array in the vectorised call: x ** 2 ->
+    x * x (``_square(x)`` of an expression), x ** -1 -> 1.0 / x, x ** 0.5 -> numpy.sqrt(x), any
+    other -> ``_pow(x, c)`` (math.pow: :mod:`bondflow.compile.floatmath`).
+
+    For speed, and for an error where numpy gives nan. On floats a product or a quotient costs a
+    sixth of C's pow, which ``**`` calls, and math.sqrt half of it (CPython 3.11: about 4 and 9
+    against 25 ns), while numpy takes the same fast paths (square, reciprocal, sqrt) for these
+    exponents on arrays; math.pow is ``**``'s C pow at ``**``'s cost. A negative base to a
+    fractional power is a complex number for ``**`` but nan for numpy: math.sqrt and math.pow raise
+    ValueError instead, on which the caller evaluates with numpy. A power of t and numbers alone
+    stays ``**``: t is a float in the vectorised call too."""
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         self.arrays = {"V", "D", "P", "M"}  # (and every name assigned from one of them)
@@ -297,22 +186,20 @@ def _float_costs(fn: ast.FunctionDef) -> tuple[float, float]:
     operation, 2.7 against 4.4 us at N = 1)."""
     ops = sum(isinstance(x, (ast.BinOp, ast.UnaryOp, ast.Call, ast.Compare)) for x in ast.walk(fn))
     assigns = sum(isinstance(x, ast.Assign) for x in ast.walk(fn))
-    slow = sum(_on_numpy_call(x) for x in ast.walk(fn))
-    return 1.5 + 0.95 * ops + 0.15 * assigns, 1.2 + 0.03 * ops + 0.01 * assigns + ON_NUMPY_US * slow
+    return 1.5 + 0.95 * ops + 0.15 * assigns, 1.2 + 0.03 * ops + 0.01 * assigns
 
 
-def _on_numpy_call(x: ast.AST) -> bool:
-    """Whether x is, in the float code, a call of numpy's own function on floats (ON_NUMPY): a
-    ``numpy.f(...)`` or ``scipy.special.f(...)`` call, or a power other than those _NumpyPowers writes
-    out (x ** 2, x ** -1, x ** 0.5)."""
-    if isinstance(x, ast.Call) and isinstance(x.func, ast.Attribute):
-        return x.func.attr in ON_NUMPY
-    if isinstance(x, ast.BinOp) and isinstance(x.op, ast.Pow) and "_pow" in ON_NUMPY:
-        c = x.right
-        if isinstance(c, ast.UnaryOp) and isinstance(c.op, ast.USub) and isinstance(c.operand, ast.Constant):
-            c = ast.Constant(-c.operand.value)
-        return not (isinstance(c, ast.Constant) and c.value in (2, -1, 0.5))
-    return False
+#: The two generated files of a kernel: what each is (for its header) and the imports that give its
+#: code the names it reads (the kernel printer writes Min, Max as functools.reduce; erf, erfc as
+#: scipy.special's)
+_NUMPY_CODE = ("residual, jacobian, events: every instance at once, V, D, P, M numpy arrays (rows, N);\n"
+               "derived: the derived parameters (Kernel.prepare).",
+               "import functools\n\nimport numpy\nimport scipy.special")
+_FLOAT_CODE = ("residual, jacobian, events on one instance's Python floats (V, D, P, M lists, N = 1): the\n"
+               "vectorised kernel's source with numpy's functions from bondflow.compile.floatmath (math's)\n"
+               "and its powers written out (bondflow.compile.kernels._NumpyPowers).",
+               "import functools\n\nfrom bondflow.compile import floatmath as numpy\n"
+               "from bondflow.compile.floatmath import _pow, _square, scipy")
 
 
 class Kernel:
@@ -340,6 +227,9 @@ class Kernel:
     def __init__(self, proto: Component, sizes: tuple[int, ...]):
         cls = type(proto)
         self.type_name = cls.__name__
+        #: the class, effects and port sizes of the type, for the generated files' headers
+        effects = ", ".join(sorted(proto.active_effects)) or "none"
+        self.origin = f"{cls.__module__}.{cls.__qualname__} (effects: {effects}; port sizes {tuple(sizes)})"
         specs = proto.port_specs()
         params = [p.name for p in proto.active_parameters()]
         states = [s.name for s in proto.active_states()]
@@ -459,30 +349,45 @@ class Kernel:
         self._build()
 
     def _build(self) -> None:
-        # (Min, Max print as functools.reduce; erf, erfc as scipy.special's)
-        namespace: dict[str, Any] = {"numpy": np, "functools": functools, "scipy": scipy}
-        exec(compile(self.source, f"<kernel {self.type_name}>", "exec"), namespace)
-        self.residual: Callable[..., np.ndarray] = namespace["residual"]
-        self.jacobian: Callable[..., np.ndarray] = namespace["jacobian"]
-        self.events: Callable[..., np.ndarray] = namespace["events"]
-        self._derived: Callable[..., np.ndarray] = namespace["derived"]
+        numeric = generated_module(f"kernel_{self.type_name}", self.source, self._header(_NUMPY_CODE))
+        self.residual: Callable[..., np.ndarray] = numeric.residual
+        self.jacobian: Callable[..., np.ndarray] = numeric.jacobian
+        self.events: Callable[..., np.ndarray] = numeric.events
+        self._derived: Callable[..., np.ndarray] = numeric.derived
         #: call name -> (the same source on one instance's Python floats, the estimated cost [us] of a
         #: vectorised call and of one instance on floats: :func:`_float_costs`); empty where the source
-        #: calls a numpy function that FLOAT_NUMPY lacks
+        #: calls a numpy function that :mod:`bondflow.compile.floatmath` lacks
         self.on_floats: dict[str, tuple[Callable[..., list[float]], float, float]] = {}
         self.float_defs: dict[str, ast.FunctionDef] = {}
-        if set(re.findall(r"numpy\.(\w+)", self.source)) <= set(vars(FLOAT_NUMPY)) and \
-                set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= set(vars(FLOAT_SCIPY.special)):
-            floats: dict[str, Any] = {"numpy": FLOAT_NUMPY, **FLOAT_GLOBALS}
+        if set(re.findall(r"numpy\.(\w+)", self.source)) <= floatmath.NUMPY_NAMES and \
+                set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= floatmath.SCIPY_SPECIAL_NAMES:
             tree = ast.parse(self.source)
             costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
                      if isinstance(f, ast.FunctionDef) and f.name != "derived"}
             tree = _numpy_powers(tree)
-            exec(compile(tree, f"<kernel {self.type_name} on floats>", "exec"), floats)  # noqa: S102
-            self.on_floats = {name: (floats[name], *c) for name, c in costs.items()}
+            floats = generated_module(f"kernel_{self.type_name}_floats", ast.unparse(tree) + "\n",
+                                      self._header(_FLOAT_CODE))
+            self.on_floats = {name: (getattr(floats, name), *c) for name, c in costs.items()}
             #: the float code's functions as syntax trees (what :mod:`bondflow.compile.flat` writes out
             #: instance by instance)
             self.float_defs = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name in costs}
+
+    def _header(self, code: tuple[str, str]) -> str:
+        """The comment and imports at the top of a generated file of this kernel: what made it and
+        what it is (``code``: :data:`_NUMPY_CODE` or :data:`_FLOAT_CODE`), which component
+        variable each of its names is, and the equations."""
+        states = [self.local[i].name for i in self.state_local]
+        names = [("V", [lv.name for lv in self.local]), ("D", [f"der({x})" for x in states]),
+                 ("P", [*self.params, *["derived"] * self.n_derived]), ("M", list(self.modes))]
+        what, imports = code
+        lines = ["# Generated by bondflow.compile.kernels from the equations of the component type",
+                 f"# {self.origin}:", *(f"# {ln}" for ln in what.splitlines()),
+                 "# Do not edit: bondflow writes it again from the equations (a file named by a hash of its text).",
+                 "#", "# names of the component's variables:"]
+        for arr, items in names:
+            lines.append(f"#   {arr}: " + (", ".join(f"{arr.lower()}{i} {x}" for i, x in enumerate(items)) or "-"))
+        lines += ["# residuals, in the symbols' own names:", *(f"#   0 = {e}" for e in self.equations)]
+        return "\n".join(lines) + "\n" + imports + "\n\n\n"
 
     def prepare(self, P: np.ndarray) -> np.ndarray:
         """The parameter array the other calls take: ``P`` (len(params), N) with the derived
@@ -549,17 +454,8 @@ def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
 
 
 #: bumped whenever the derivation or the stored fields change
-_FORMAT = 4
+_FORMAT = 5
 _FINGERPRINTS: dict[str, tuple[tuple, str]] = {}  # top-level package -> (files' sizes and times, hash)
-
-
-def cache_dir() -> Path | None:
-    """The disk cache's folder, or None when it is off (``BONDFLOW_CACHE_DIR=off``)."""
-    env = os.environ.get("BONDFLOW_CACHE_DIR")
-    if env is not None:
-        return None if env.strip().lower() in ("", "off", "0", "no", "false") else Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "bondflow" / "kernels"
 
 
 def _package_fingerprint(module_name: str) -> str | None:
@@ -611,7 +507,7 @@ def _disk_key(comp: Component, sizes: tuple[int, ...]) -> str | None:
 
 
 def _from_disk_or_derived(comp: Component, sizes: tuple[int, ...]) -> Kernel:
-    folder = cache_dir()
+    folder = cache_folder("kernels")
     key = _disk_key(comp, sizes) if folder is not None else None
     if key is None:
         return Kernel(comp, sizes)
@@ -621,12 +517,8 @@ def _from_disk_or_derived(comp: Component, sizes: tuple[int, ...]) -> Kernel:
     except (OSError, ValueError, KeyError, TypeError, SyntaxError):
         pass  # absent, unreadable, or from another format: derive it again
     kernel = Kernel(comp, sizes)
-    try:  # written to a temporary file first, so that a reader never sees half an entry
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            f.write(kernel.to_json())
-        os.replace(tmp, path)
+    try:
+        write_atomically(path, kernel.to_json())
     except OSError:
         pass  # a read-only or full disk: the kernel still works, it is only not kept
     return kernel

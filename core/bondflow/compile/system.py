@@ -84,8 +84,9 @@ class Group:
         """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
         unknowns V (m, N) and states' derivatives D (k, N): (outputs, N). Few instances are evaluated
         one at a time on Python floats (:attr:`Kernel.on_floats`: the beam element's residual at
-        N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values, but for the
-        last bit of a few functions whose numpy and math versions differ (tanh; erf, scipy's)."""
+        N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values to roundoff
+        (math's functions on floats, numpy's on arrays: :mod:`bondflow.compile.floatmath`); where math
+        raises, numpy's call answers (nan or inf)."""
         one = self.kernel.on_floats.get(name)
         if one is not None and FLOAT_CALL_US + self.N * one[2] < one[1]:
             try:

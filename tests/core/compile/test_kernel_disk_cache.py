@@ -8,6 +8,7 @@ import textwrap
 
 import pytest
 
+from bondflow.cache import cache_folder
 from bondflow.compile import kernels
 
 COMPONENT = '''
@@ -46,7 +47,7 @@ def package(tmp_path, monkeypatch):
         kernels._CACHE.clear()
         return importlib.import_module("springpkg.springs").Spring
 
-    yield write, tmp_path / "cache"
+    yield write, tmp_path / "cache" / "kernels"
     for name in ("springpkg.springs", "springpkg"):
         sys.modules.pop(name, None)
     kernels._FINGERPRINTS.pop("springpkg", None)
@@ -105,7 +106,7 @@ def test_a_corrupt_entry_is_derived_again_and_replaced(package):
 def test_the_cache_can_be_turned_off(package, monkeypatch):
     write, cache = package
     monkeypatch.setenv("BONDFLOW_CACHE_DIR", "off")
-    assert kernels.cache_dir() is None
+    assert cache_folder("kernels") is None
     kernels.kernel_for(write(2)(), (1,))
     assert not cache.exists()
 

@@ -1,5 +1,10 @@
 """A kernel's source evaluated one instance at a time on Python floats (Kernel.on_floats) gives
-numpy's values, and a group falls back to numpy where math raises."""
+numpy's values to roundoff, and a group falls back to numpy where math raises.
+
+Tolerances: math's functions and numpy's vectorised loops are each within a unit or two in the last
+place of the exact value, and may round differently (numpy's SIMD loops); a result of a few
+operations on terms of size up to ~30 then differs by a few units of 3.6e-15 (the spacing of floats
+at 30): rtol = atol = 1e-13 allows that with room and catches any real difference."""
 
 import ast
 import math
@@ -9,7 +14,7 @@ import pytest
 import sympy
 
 from bondflow import Component, Model, Param, Power, State, Zero
-from bondflow.compile.kernels import _float_costs, kernel_for
+from bondflow.compile.kernels import _float_costs, _numpy_powers, kernel_for
 from bondflow.compile.system import FLOAT_CALL_US
 from bondflow.elements import R, SE, SF
 
@@ -48,6 +53,10 @@ def per_instance(k, name, V, D, P, M):
                      zip(V.T.tolist(), D.T.tolist(), P.T.tolist(), M.T.tolist())]).T
 
 
+#: float code against numpy's vectorised call (module docstring)
+ROUNDOFF = {"rtol": 1e-13, "atol": 1e-13}
+
+
 def test_every_printed_function_on_floats_gives_numpys_values(rng):
     """(erf and erfc: scipy.special's, vectorised; sympy's NumPy printer writes them through math,
     which takes no arrays.)"""
@@ -61,7 +70,7 @@ def test_every_printed_function_on_floats_gives_numpys_values(rng):
     M = np.zeros((0, N))
     for name in ("residual", "jacobian", "events"):
         vec = getattr(k, name)(0.3, V, D, P, M, N)
-        assert per_instance(k, name, V, D, P, M) == pytest.approx(vec, rel=4e-16, abs=4e-16), name
+        np.testing.assert_allclose(per_instance(k, name, V, D, P, M), vec, **ROUNDOFF, err_msg=name)
 
 
 class Root(Component):
@@ -135,7 +144,7 @@ def test_the_cost_estimates_favour_floats_for_few_instances_of_costly_kernels():
 def test_models_evaluate_alike_with_and_without_the_float_path(rng):
     """Two flow sources driving one Everything each (N = 2 of both): the residual with every instance
     on floats (the model's plan), with each group's own call, and vectorised (every kernel's float
-    code removed) are the same, as are the Jacobian and the event functions."""
+    code removed) agree to roundoff, as do the Jacobian and the event functions."""
     m = Model("m")
     for i in (1, 2):
         m.add(f"src{i}", SF(F=0.5 * i, domain="electrical"))
@@ -156,9 +165,11 @@ def test_models_evaluate_alike_with_and_without_the_float_path(rng):
     finally:
         for g, s in zip(dae.groups, saved):
             g.kernel.on_floats = s
-    assert np.array_equal(planned, got[0])
+    # (the generated code and the group's float call run the same float code: only the sums' order
+    # could differ, which the generated code keeps as numpy's)
+    np.testing.assert_allclose(planned, got[0], **ROUNDOFF)
     for a, b in zip(got, vec):
-        assert a == pytest.approx(b, rel=4e-16, abs=4e-16)
+        np.testing.assert_allclose(a, b, **ROUNDOFF)
 
 
 def test_many_instances_of_a_cheap_kernel_stay_vectorised(rng):
@@ -192,20 +203,35 @@ class Powers(Component):
         return [s.port.e - (f ** 2 + (f + 1) ** 2 + 1 / f + sympy.sqrt(f) + f ** sympy.Rational(3, 2) + f ** -2)]
 
 
-def test_powers_on_floats_round_as_numpys_do(rng):
-    """numpy computes x**2 as x*x, x**-1 as 1/x and x**0.5 as sqrt(x); C's pow, which Python's **
-    calls, differs from those in the last bit for about one argument in a thousand."""
+def test_powers_on_floats_are_written_out_and_give_numpys_values(rng):
+    """x**2 is x*x (or _square), x**-1 1/x, x**(1/2) sqrt(x) in the float code, other powers math.pow
+    (_NumpyPowers: faster than C's pow on floats; numpy takes the same fast paths on arrays), and the
+    values are numpy's to roundoff."""
     k = kernel_for(Powers(), (1,))
+    text = ast.unparse(k.float_defs["residual"])
+    assert "v1 * v1" in text and "_square(v1 + 1)" in text and "numpy.sqrt(v1)" in text and "_pow(v1, 3 / 2)" in text
+    assert "**" not in text + ast.unparse(k.float_defs["jacobian"])
+    tree = ast.parse("def f(t, V, D, P, M, N):\n    v0 = V[0]\n    return v0 ** -1 + v0 ** 0.5 + t ** -1\n")
+    assert "1.0 / v0 + numpy.sqrt(v0) + t ** (-1)" in ast.unparse(_numpy_powers(tree))
     N = 3000
     V = np.vstack([np.zeros(N), rng.uniform(0.1, 10.0, N)])
     empty = np.zeros((0, N))
     for name in ("residual", "jacobian"):
         vec = getattr(k, name)(0.0, V, empty, k.prepare(empty), empty, N)
-        assert np.array_equal(per_instance(k, name, V, empty, k.prepare(empty), empty), vec), name
+        np.testing.assert_allclose(per_instance(k, name, V, empty, k.prepare(empty), empty), vec, **ROUNDOFF,
+                                   err_msg=name)
+
+
+def test_a_fractional_power_of_a_negative_base_raises_on_floats():
+    """Python's ** would give a complex number; math.pow raises, and the caller evaluates with numpy
+    (nan)."""
+    fn = kernel_for(Powers(), (1,)).on_floats["residual"][0]
+    with pytest.raises(ValueError):
+        fn(0.0, [0.0, -2.0], [], [], [], 1)
 
 
 class TimeLaw(Component):
-    """e = exp(-t^2) + f (t + f)^2: a power of t alone is C's pow in the vectorised call too.
+    """e = exp(-t^2) + f (t + f)^2: t is a float in the vectorised call too.
 
     Ports: port (electrical).
     """
@@ -216,14 +242,15 @@ class TimeLaw(Component):
         return [s.port.e - (sympy.exp(-s.t ** 2) + s.port.f * (s.t + s.port.f) ** 2)]
 
 
-def test_powers_of_time_alone_round_as_in_the_vectorised_call(rng):
-    """At times where C's pow(t, 2) and t * t differ in the last bit (about 1 in 1,000)."""
+def test_powers_of_time_alone_stay_powers(rng):
+    """A power of t and numbers alone is not rewritten (t is no array in the vectorised call); the
+    values are the vectorised call's to roundoff."""
     k = kernel_for(TimeLaw(), (1,))
+    text = ast.unparse(k.float_defs["residual"])
+    assert "t ** 2" in text and "_square(t + v1)" in text
     empty = np.zeros((0, 1))
-    times = [t for t in rng.uniform(0.0, 3.0, 100_000).tolist() if t ** 2 != t * t][:30]
-    assert len(times) == 30
     fn = k.on_floats["residual"][0]
-    for t in times:
+    for t in rng.uniform(0.0, 3.0, 30).tolist():
         V = np.array([[0.0], [rng.uniform(-1.0, 1.0)]])
         vec = k.residual(t, V, empty, k.prepare(empty), empty, 1)
-        assert fn(t, V[:, 0].tolist(), [], [], [], 1) == vec[:, 0].tolist(), t
+        np.testing.assert_allclose(fn(t, V[:, 0].tolist(), [], [], [], 1), vec[:, 0], **ROUNDOFF, err_msg=str(t))
