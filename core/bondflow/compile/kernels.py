@@ -26,6 +26,7 @@ arrays, one for floats (its functions from :mod:`bondflow.compile.floatmath`).
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import re
@@ -177,6 +178,20 @@ def _numpy_powers(tree: ast.Module) -> ast.Module:
     return ast.fix_missing_locations(_NumpyPowers().visit(tree))
 
 
+def _float_form(source: str) -> tuple[str | None, dict[str, tuple[float, float]]]:
+    """A kernel's source for one instance's Python floats: the vectorised source with its powers
+    written out (:class:`_NumpyPowers`), whose ``numpy`` is :mod:`bondflow.compile.floatmath`; and
+    the estimated costs (:func:`_float_costs`) of its calls residual, jacobian and events. (None,
+    {}) where the source calls a numpy function that floatmath lacks."""
+    if not (set(re.findall(r"numpy\.(\w+)", source)) <= floatmath.NUMPY_NAMES
+            and set(re.findall(r"scipy\.special\.(\w+)", source)) <= floatmath.SCIPY_SPECIAL_NAMES):
+        return None, {}
+    tree = ast.parse(source)
+    costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
+             if isinstance(f, ast.FunctionDef) and f.name != "derived"}
+    return ast.unparse(_numpy_powers(tree)) + "\n", costs
+
+
 def _float_costs(fn: ast.FunctionDef) -> tuple[float, float]:
     """Estimated cost [us] of a generated function vectorised with numpy (at small N, whatever N) and
     on one instance's floats. numpy costs about 1 us an operation, floats 0.03 us an operation (plus
@@ -222,6 +237,9 @@ class Kernel:
     (len(jac_y) + len(jac_yp), N); ``events(...)`` -> (n_events, N). ``on_floats[name]``: the same
     calls on one instance, V, D, P, M lists of its values and N = 1, returning a list, with the
     estimated costs of a vectorised call and of one instance on floats.
+
+    ``source`` and ``float_source`` are the two forms' text (kept, derived once: a kernel pickles
+    and is cached on disk by them); each runs as a generated module (:meth:`_build`).
     """
 
     def __init__(self, proto: Component, sizes: tuple[int, ...]):
@@ -346,6 +364,9 @@ class Kernel:
             raise ModelError(f"{self.type_name}: its equations (or their derivatives) use {what}, which bondflow "
                              f"cannot evaluate with numpy; write the law with functions numpy has (exp, log, "
                              f"sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, Piecewise, ...)") from exc
+        #: the source on one instance's floats (:func:`_float_form`), None where there is none; the
+        #: estimated costs of each of its calls (a vectorised call, one instance on floats)
+        self.float_source, self.float_costs = _float_form(self.source)
         self._build()
 
     def _build(self) -> None:
@@ -358,19 +379,18 @@ class Kernel:
         #: vectorised call and of one instance on floats: :func:`_float_costs`); empty where the source
         #: calls a numpy function that :mod:`bondflow.compile.floatmath` lacks
         self.on_floats: dict[str, tuple[Callable[..., list[float]], float, float]] = {}
-        self.float_defs: dict[str, ast.FunctionDef] = {}
-        if set(re.findall(r"numpy\.(\w+)", self.source)) <= floatmath.NUMPY_NAMES and \
-                set(re.findall(r"scipy\.special\.(\w+)", self.source)) <= floatmath.SCIPY_SPECIAL_NAMES:
-            tree = ast.parse(self.source)
-            costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
-                     if isinstance(f, ast.FunctionDef) and f.name != "derived"}
-            tree = _numpy_powers(tree)
-            floats = generated_module(f"kernel_{self.type_name}_floats", ast.unparse(tree) + "\n",
-                                      self._header(_FLOAT_CODE))
-            self.on_floats = {name: (getattr(floats, name), *c) for name, c in costs.items()}
-            #: the float code's functions as syntax trees (what :mod:`bondflow.compile.flat` writes out
-            #: instance by instance)
-            self.float_defs = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name in costs}
+        if self.float_source is not None:
+            floats = generated_module(f"kernel_{self.type_name}_floats", self.float_source, self._header(_FLOAT_CODE))
+            self.on_floats = {name: (getattr(floats, name), *c) for name, c in self.float_costs.items()}
+
+    @functools.cached_property
+    def float_defs(self) -> dict[str, ast.FunctionDef]:
+        """The float code's functions as syntax trees, by call name (what :mod:`bondflow.compile.flat`
+        writes out instance by instance); parsed when first asked for."""
+        if self.float_source is None:
+            return {}
+        return {f.name: f for f in ast.parse(self.float_source).body
+                if isinstance(f, ast.FunctionDef) and f.name in self.float_costs}
 
     def _header(self, code: tuple[str, str]) -> str:
         """The comment and imports at the top of a generated file of this kernel: what made it and
@@ -431,6 +451,7 @@ class Kernel:
             state[key] = tuple(state[key])
         for key in ("jac_y", "jac_yp"):
             state[key] = tuple(tuple(x) for x in state[key])
+        state["float_costs"] = {name: tuple(c) for name, c in state["float_costs"].items()}
         state["equations"] = tuple(state["equations"])
         k = cls.__new__(cls)
         k.__setstate__(state)
