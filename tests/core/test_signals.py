@@ -40,6 +40,7 @@ def test_solving_the_same_model_again_gives_the_same_run():
     dae = stepped_rc().compile()
     first, second = (solve(dae, 2.0, rtol=1e-9, atol=1e-12) for _ in range(2))
     assert len(second.events) == 1 and second.events[0].t == pytest.approx(0.3, abs=1e-10)
+    # (the same model and code run again: identical, unless the first run had left a mode set)
     assert second.stats["steps"] == first.stats["steps"]
     np.testing.assert_array_equal(second.y, first.y)
 

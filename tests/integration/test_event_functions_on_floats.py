@@ -21,4 +21,5 @@ def test_a_compiled_models_event_functions_on_lists_are_its_event_functions():
         y = dae.y0 + rng.standard_normal(dae.n)
         yp = dae.yp0 + rng.standard_normal(dae.n)
         g = dae.events_floats(0.1, y.tolist(), yp.tolist())
+        # (events on arrays calls the same generated function on their lists: identical)
         assert isinstance(g, list) and g == dae.events(0.1, y, yp).tolist()

@@ -30,7 +30,8 @@ def test_no_reference_for_other_sizes():
 def test_casadi_form_on_floats_equals_residual():
     p = RCLadder(10)
     y, yp = np.linspace(0, 1, 10), np.ones(10)
-    assert np.array_equal(p.casadi_residual(2.0, y, yp), p.residual(2.0, y, yp))
+    # (two codes of one residual: the same operations, perhaps in another order; values of size ~1)
+    np.testing.assert_allclose(p.casadi_residual(2.0, y, yp), p.residual(2.0, y, yp), rtol=1e-13, atol=1e-14)
 
 
 @pytest.mark.parametrize("N,method", [(10, "Radau"), (10, "BDF"), (1000, "Radau"), (1000, "BDF")])
@@ -65,6 +66,6 @@ def test_declares_a_constant_jacobian_truthfully():
     for t in (0.7, 3.1):
         y, yp = rng.normal(size=p.n), rng.normal(size=p.n)
         jy, jyp = (m.toarray() for m in p.jacobians(t, y, yp))
-        assert np.array_equal(jy, jy0) and np.array_equal(jyp, jyp0)
+        assert np.array_equal(jy, jy0) and np.array_equal(jyp, jyp0)  # (constant: the same numbers)
         affine = p.residual(t, np.zeros(p.n), np.zeros(p.n)) + jy @ y + jyp @ yp
         assert np.allclose(p.residual(t, y, yp), affine, rtol=0, atol=1e-12)

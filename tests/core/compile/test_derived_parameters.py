@@ -47,7 +47,7 @@ def test_kernel_with_derived_rows_equals_its_equations():
     assert k.n_derived >= 2
     P = np.array([[2.0, 0.7], [3.0, 0.5], [0.5, 4.0]])  # two instances, the second with b <= 1
     PX = k.prepare(P)
-    assert PX.shape == (3 + k.n_derived, 2) and np.array_equal(PX[:3], P)
+    assert PX.shape == (3 + k.n_derived, 2) and np.array_equal(PX[:3], P)  # (a copy)
     # V: port.e, port.f, q; D: q'
     V = np.array([[0.3, -0.2], [1.5, 0.25], [0.8, -1.1]])
     D = np.array([[1.5, 0.25]])
@@ -58,6 +58,7 @@ def test_kernel_with_derived_rows_equals_its_equations():
         assert r[0, j] == pytest.approx(D[0, j] - f, abs=1e-15)
         assert r[1, j] == pytest.approx(e - _law(a, b, c, q, f), rel=1e-14)
     rebuilt = Kernel.from_json(k.to_json())
+    # (the same source run again: identical)
     assert rebuilt.n_derived == k.n_derived and np.array_equal(rebuilt.prepare(P), PX)
 
 
@@ -77,6 +78,7 @@ def test_set_param_remakes_the_derived_rows():
     dae.set_param("d.c", 0.25)
     dae.set_param("d.b", 0.5)  # the other branch of the law
     fresh = _circuit(c=0.25, b=0.5)
+    # (the same kernels and code on the same parameter values, set or compiled in: identical)
     assert np.array_equal(dae.residual(0.0, y, yp), fresh.residual(0.0, y, yp))
     assert (dae.jacobian(0.0, y, yp, 2.0) != fresh.jacobian(0.0, y, yp, 2.0)).nnz == 0
     dae.set_param("d.b", 3.0)

@@ -47,7 +47,8 @@ def test_rc_ladder_reduces_to_one_unknown_per_stage_plus_the_source(rng):
     z, zp = rng.normal(size=red.n), rng.normal(size=red.n)
     assert jacobian_error(red, 0.3, z, zp) < 1e-7
     M = red.jacobian(0.3, z, zp, 7.0).toarray()
-    assert np.array_equal(red.iteration_matrix_dense(0.3, z, zp, 7.0), M)
+    # (dense and sparse assemble the same terms, possibly summed in another order: a few roundoffs)
+    np.testing.assert_allclose(red.iteration_matrix_dense(0.3, z, zp, 7.0), M, rtol=1e-14, atol=1e-14)
     jy, jyp = red.jacobians(0.3, z, zp)
     assert np.allclose(M, (jy + 7.0 * jyp).toarray(), rtol=1e-14, atol=1e-14)
     # the substitution satisfies every eliminated (pivot) equation exactly, and the kept ones are the
@@ -171,5 +172,6 @@ def test_a_reduced_dae_pickles_and_solves_the_same():
     again = pickle.loads(pickle.dumps(red))
     t_eval = np.linspace(0, 5, 6)
     r1, r2 = solve(red, 5.0, t_eval=t_eval), solve(again, 5.0, t_eval=t_eval)
+    # (the same code on the same values in one process: identical)
     assert np.array_equal(r1.y, r2.y)
     assert np.array_equal(r1["r3.port.f"], r2["r3.port.f"])

@@ -1,5 +1,5 @@
 """A small model's residual, event functions and dense iteration matrix as generated float code
-(bondflow.compile.flat) give the vectorised calls' values bit for bit."""
+(bondflow.compile.flat) give the vectorised calls' values to roundoff."""
 
 import pickle
 
@@ -44,6 +44,12 @@ def drive_train() -> Model:
     return m
 
 
+#: generated code against each group's own call: the same arithmetic in the same order, with math's
+#: functions where the other has numpy's (bondflow.compile.floatmath), a unit or two in the last
+#: place; values here are of size ~10 (spacing 1.8e-15): 1e-13 allows a few such roundoffs with room
+ROUNDOFF = {"rtol": 1e-13, "atol": 1e-13}
+
+
 def vectorised(dae, call, *args):
     """dae's call with the generated code switched off (each group's own call)."""
     fns, dae._flat_fns = dae.__dict__.get("_flat_fns", {}), {"residual": None, "events": None, "matrix": None}
@@ -59,12 +65,14 @@ def check_alike(dae, rng):
                        ("iteration_matrix_dense", (0.4, y, yp, 7.25))):
         flat, vec = getattr(dae, call)(*args), vectorised(dae, call, *args)
         assert flat.shape == vec.shape
-        np.testing.assert_array_equal(flat, vec, err_msg=call)
+        np.testing.assert_allclose(flat, vec, **ROUNDOFF, err_msg=call)
+    # (residual on arrays calls the same generated function on their lists: identical)
     assert dae.residual_floats(0.4, y.tolist(), yp.tolist()) == dae.residual(0.4, y, yp).tolist()
     M = dae.iteration_matrix_dense(0.4, y, yp, 7.25)
     assert M.flags.f_contiguous
-    np.testing.assert_array_equal(M, dae.jacobian(0.4, y, yp, 7.25).toarray())
-    # and its entries column by column from lists of floats (DAE protocol item 12)
+    np.testing.assert_allclose(M, dae.jacobian(0.4, y, yp, 7.25).toarray(), **ROUNDOFF)
+    # and its entries column by column from lists of floats (DAE protocol item 12; the same generated
+    # function as iteration_matrix_dense's: identical)
     assert dae.iteration_matrix_floats(0.4, y.tolist(), yp.tolist(), 7.25) == M.ravel(order="F").tolist()
 
 
@@ -92,15 +100,20 @@ def test_they_read_changed_parameters_and_modes(rng):
     assert not np.array_equal(dae.residual(0.4, y, np.zeros(dae.n)), F_low)
 
 
-def test_a_run_is_the_same_with_and_without_the_generated_code():
+def test_a_run_is_alike_with_and_without_the_generated_code():
+    """The two codes agree to roundoff, so the runs agree well within their error tolerance: rtol
+    1e-8 bounds each step's local error, the global error stays below ~100 times that (and the runs
+    take the same steps unless a roundoff difference tips a step-size decision)."""
+    t_eval = np.linspace(0.0, 1.0, 11)
     dae = drive_train().compile()
-    first = dae.simulate(1.0, rtol=1e-8, atol=1e-10)
+    first = dae.simulate(1.0, rtol=1e-8, atol=1e-10, t_eval=t_eval)
     off = drive_train().compile()
     off._flat_fns = {"residual": None, "events": None, "matrix": None}
-    second = off.simulate(1.0, rtol=1e-8, atol=1e-10)
-    assert first.status == second.status == "success" and len(first.events) == 2
-    assert first.stats["steps"] == second.stats["steps"]
-    np.testing.assert_array_equal(first.y, second.y)
+    second = off.simulate(1.0, rtol=1e-8, atol=1e-10, t_eval=t_eval)
+    assert first.status == second.status == "success" and len(first.events) == len(second.events) == 2
+    # (event times: located to about 100 unit roundoffs of |t| + |h| on the dense output)
+    np.testing.assert_allclose([e.t for e in first.events], [e.t for e in second.events], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(first.y, second.y, rtol=1e-6, atol=1e-8)
 
 
 def test_the_junction_rows_sum_as_scipys_product():
@@ -119,7 +132,7 @@ def test_a_pickled_model_makes_its_code_again(rng):
     y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
     F = dae.residual(0.1, y, yp)
     back = pickle.loads(pickle.dumps(dae))
-    np.testing.assert_array_equal(back.residual(0.1, y, yp), F)
+    np.testing.assert_array_equal(back.residual(0.1, y, yp), F)  # (the same code made again: identical)
     assert back._flat("residual") is not None
 
 
@@ -140,6 +153,7 @@ def test_where_math_raises_the_vectorised_call_answers(flow):
     with np.errstate(all="ignore"):
         F = dae.residual(0.0, y, np.zeros(dae.n))
         lst = dae.residual_floats(0.0, y.tolist(), [0.0] * dae.n)
+    # (both fall back to the same grouped call where the generated code raises: identical)
     assert np.array_equal(F, np.array(lst), equal_nan=True)
     assert np.isnan(F).any() == (flow < 0)
 
@@ -148,7 +162,7 @@ def test_where_math_raises_the_vectorised_call_answers(flow):
 def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng, odd):
     """The kernel printer's form is copied instance by instance (no calls); a float function of
     another form (with an if; reading an array inside an expression) is called instead, with the
-    same values."""
+    same values to roundoff."""
     import ast
 
     dae = drive_train().compile()
@@ -165,7 +179,7 @@ def test_every_instance_is_written_out_and_an_unusual_kernel_is_called(rng, odd)
         src = residual_source(dae)
         assert src.count("res") == g.N + 1  # (the def line's name, and one call per resistor)
         dae._flat_fns = {}
-        np.testing.assert_array_equal(dae.residual(0.4, y, yp), F)
+        np.testing.assert_allclose(dae.residual(0.4, y, yp), F, **ROUNDOFF)
     finally:
         g.kernel.float_defs = kept
 
@@ -176,7 +190,7 @@ def test_the_dense_jacobians_are_the_sparse_ones(rng):
     y, yp = rng.normal(size=dae.n), rng.normal(size=dae.n)
     for dense, sparse in zip(dae.jacobians_dense(0.4, y, yp), dae.jacobians(0.4, y, yp)):
         assert dense.flags.c_contiguous
-        np.testing.assert_array_equal(dense, sparse.toarray())
+        np.testing.assert_allclose(dense, sparse.toarray(), **ROUNDOFF)
     dae._flat_fns = {"jacobians": None}
     for dense, sparse in zip(dae.jacobians_dense(0.4, y, yp), dae.jacobians(0.4, y, yp)):
-        np.testing.assert_array_equal(dense, sparse.toarray())
+        np.testing.assert_array_equal(dense, sparse.toarray())  # (the sparse ones made dense: identical)

@@ -28,7 +28,7 @@ def test_min_and_max_print_through_functools_and_evaluate():
     V = np.vstack([np.zeros(3), f])  # port.e, port.f
     P = np.tile([[2.0], [-1.0], [3.0]], (1, 3))
     r = k.residual(0.0, V, np.zeros((0, 3)), k.prepare(P), np.zeros((0, 3)), 3)
-    assert r[0] == pytest.approx(-np.clip(2.0 * f, -1.0, 3.0), abs=0)
+    assert r[0] == pytest.approx(-np.clip(2.0 * f, -1.0, 3.0), abs=0)  # (exact: 2 f and clipping round nothing)
 
 
 class Switch(Component):
@@ -60,6 +60,7 @@ def test_the_derivative_of_a_step_is_zero_where_it_is_defined():
     dn[0] -= h
     fd = (k.residual(0.0, up, np.zeros((0, 4)), k.prepare(P), np.zeros((0, 4)), 4)
           - k.residual(0.0, dn, np.zeros((0, 4)), k.prepare(P), np.zeros((0, 4)), 4))[0] / (2 * h)
+    # (G H(e) with G = 2 is exact)
     assert d_de == pytest.approx(fd, rel=1e-6) and d_de == pytest.approx(-2.0 * (e > 0), abs=0)
 
 

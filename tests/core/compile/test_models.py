@@ -225,6 +225,7 @@ def test_kernels_pickle_and_rebuild(rng):
     dae = series_rlc().compile()
     y, yp = random_point(dae, rng)
     clone = pickle.loads(pickle.dumps(dae))
+    # (the same code rebuilt from the same source in one process: identical)
     assert np.array_equal(clone.residual(0.3, y, yp), dae.residual(0.3, y, yp))
     assert (clone.jacobian(0.3, y, yp, 2.0) != dae.jacobian(0.3, y, yp, 2.0)).nnz == 0
 

@@ -174,7 +174,7 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
     z = np.load(out / "long.npz")
     assert str(z["status"]) == "interrupted"
     assert len(data) == len(z["t"]) > 20 and np.all(np.diff(data[:, 0]) > 0)
-    assert np.array_equal(z["c.port.e"], data[:, 1])
+    assert np.array_equal(z["c.port.e"], data[:, 1])  # (one run's values in two files; the CSV writes repr)
 
 
 def test_progress_bar_only_on_a_terminal_after_its_delay():
@@ -242,4 +242,4 @@ def test_a_sigint_during_a_flush_is_raised_after_it(tmp_path):
     _, data = read_csv(tmp_path / "s.csv")
     z = np.load(tmp_path / "s.npz")
     assert len(data) == len(z["t"]) == 6
-    np.testing.assert_array_equal(data[:, 1], z["x"])
+    np.testing.assert_array_equal(data[:, 1], z["x"])  # (the same values in two files; the CSV writes repr)
