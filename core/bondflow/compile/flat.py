@@ -314,7 +314,8 @@ def _header(dae: CompiledDAE, what: str, source: str) -> str:
              "# (a file named by a hash of its text).",
              "import functools",
              "",
-             "from bondflow.compile.floatmath import _pow, _square, scipy"]
+             "from bondflow.compile.floatmath import _pow, _square, scipy",
+             *sorted({f"import {m}" for g in dae.groups for m in g.kernel.imports})]
     if used:
         lines += ["from bondflow.compile.floatmath import (",
                   *(f"    {name} as _np_{name}," for name in used), ")"]

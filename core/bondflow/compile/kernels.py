@@ -73,8 +73,15 @@ class _Printer(NumPyPrinter):
         return f"scipy.special.erfc({self._print(expr.args[0])})"
 
 
-def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list[str]) -> str:
-    """Source of ``def name(t, V, D, P, M, N)`` returning an array (len(outputs), N)."""
+#: the modules that a generated kernel file's header imports (for the printer's numpy functions, Min
+#: and Max as functools.reduce, erf as scipy.special's); any other module that a printed call names
+#: (a function of the component author's, printed by its own ``_numpycode``) the source imports
+_HEADER_MODULES = ("numpy", "scipy", "functools")
+
+
+def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list[str], modules: set[str]) -> str:
+    """Source of ``def name(t, V, D, P, M, N)`` returning an array (len(outputs), N); adds to
+    ``modules`` the modules beyond :data:`_HEADER_MODULES` that its calls name."""
     printer = _Printer({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
     lines = [f"def {name}({', '.join(args)}):", *("    " + u for u in unpack)]
     # no pre-optimizations: "basic" adds factor_terms, which took half of a beam element's derivation and
@@ -86,6 +93,7 @@ def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list
     for i, expr in enumerate(reduced):
         lines.append(f"    out[{i}] = {printer.doprint(expr)}")
     lines.append("    return out")
+    modules.update(m for m in printer.module_imports if m.split(".")[0] not in _HEADER_MODULES)
     return "\n".join(lines) + "\n"
 
 
@@ -183,8 +191,8 @@ def _float_form(source: str) -> tuple[str | None, dict[str, tuple[float, float]]
     written out (:class:`_NumpyPowers`), whose ``numpy`` is :mod:`bondflow.compile.floatmath`; and
     the estimated costs (:func:`_float_costs`) of its calls residual, jacobian and events. (None,
     {}) where the source calls a numpy function that floatmath lacks."""
-    if not (set(re.findall(r"numpy\.(\w+)", source)) <= floatmath.NUMPY_NAMES
-            and set(re.findall(r"scipy\.special\.(\w+)", source)) <= floatmath.SCIPY_SPECIAL_NAMES):
+    if not (set(re.findall(r"\bnumpy\.(\w+)", source)) <= floatmath.NUMPY_NAMES
+            and set(re.findall(r"\bscipy\.special\.(\w+)", source)) <= floatmath.SCIPY_SPECIAL_NAMES):
         return None, {}
     tree = ast.parse(source)
     costs = {f.name: _float_costs(f) for f in tree.body  # (counted before the powers are rewritten)
@@ -343,12 +351,13 @@ class Kernel:
             exprs = [sympy.sympify(x).xreplace(ren) for x in exprs]
             used = set().union(*(x.free_symbols for x in exprs)) if exprs else set()
             unp = [u for u in unpack if u.split(" = ")[0] in {str(x) for x in used}]
-            return _codegen(name, args, exprs, unp)
+            return _codegen(name, args, exprs, unp, modules)
 
         ne, nj = len(eqs), len(jexprs)
+        modules: set[str] = set()
         try:
-            self.source = (gen("residual", body[:ne]) + gen("jacobian", body[ne:ne + nj])
-                           + gen("events", body[ne + nj:]) + gen("derived", qexprs))
+            functions = (gen("residual", body[:ne]) + gen("jacobian", body[ne:ne + nj])
+                         + gen("events", body[ne + nj:]) + gen("derived", qexprs))
         except NotImplementedError as exc:  # (sympy's PrintMethodNotImplementedError)
             what = str(exc).split("\n")[0].rsplit(": ", 1)[-1]
             left = sorted(set().union(*(d.atoms(sympy.Derivative) for d in jexprs)), key=str)
@@ -364,6 +373,9 @@ class Kernel:
             raise ModelError(f"{self.type_name}: its equations (or their derivatives) use {what}, which bondflow "
                              f"cannot evaluate with numpy; write the law with functions numpy has (exp, log, "
                              f"sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, Piecewise, ...)") from exc
+        #: the modules the source imports (beyond those of the files' headers: :data:`_HEADER_MODULES`)
+        self.imports = tuple(sorted(modules))
+        self.source = "".join(f"import {m}\n" for m in self.imports) + ("\n\n" if modules else "") + functions
         #: the source on one instance's floats (:func:`_float_form`), None where there is none; the
         #: estimated costs of each of its calls (a vectorised call, one instance on floats)
         self.float_source, self.float_costs = _float_form(self.source)
@@ -452,6 +464,7 @@ class Kernel:
         for key in ("jac_y", "jac_yp"):
             state[key] = tuple(tuple(x) for x in state[key])
         state["float_costs"] = {name: tuple(c) for name, c in state["float_costs"].items()}
+        state["imports"] = tuple(state["imports"])
         state["equations"] = tuple(state["equations"])
         k = cls.__new__(cls)
         k.__setstate__(state)
