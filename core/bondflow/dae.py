@@ -44,7 +44,7 @@ less. What a solver may rely on:
    models), and/or ``jacobians_dense(t, y, yp)``, (dF/dy, dF/dy') as fresh
    dense (n, n) arrays (the reference problems and compiled models; the
    error filter and the consistent initialisation use them); each equal to
-   its CSC counterpart.
+   its CSC counterpart to roundoff.
 12. Optional, for the solver's generated stepper of small systems
    (:mod:`bondflow.solver.unrolled`, whose state is Python floats):
    ``residual_floats(t, y, yp)`` with t a float and y, yp lists of n floats

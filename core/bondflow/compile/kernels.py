@@ -141,13 +141,13 @@ class _NumpyPowers(ast.NodeTransformer):
     x * x (``_square(x)`` of an expression), x ** -1 -> 1.0 / x, x ** 0.5 -> numpy.sqrt(x), any
     other -> ``_pow(x, c)`` (math.pow: :mod:`bondflow.compile.floatmath`).
 
-    For speed, and for an error where numpy gives nan. On floats a product or a quotient costs a
-    sixth of C's pow, which ``**`` calls, and math.sqrt half of it (CPython 3.11: about 4 and 9
-    against 25 ns), while numpy takes the same fast paths (square, reciprocal, sqrt) for these
-    exponents on arrays; math.pow is ``**``'s C pow at ``**``'s cost. A negative base to a
-    fractional power is a complex number for ``**`` but nan for numpy: math.sqrt and math.pow raise
-    ValueError instead, on which the caller evaluates with numpy. A power of t and numbers alone
-    stays ``**``: t is a float in the vectorised call too."""
+    For speed, and for an error where numpy gives nan. On floats, ``**`` calls C's pow through
+    CPython's generic power; a product or a quotient is an inline operation, several times cheaper,
+    and math.sqrt a direct call, about half the cost; numpy takes the same fast paths (square,
+    reciprocal, sqrt) for these exponents on arrays. math.pow is ``**``'s C pow at ``**``'s cost. A
+    negative base to a fractional power is a complex number for ``**`` but nan for numpy: math.sqrt
+    and math.pow raise ValueError instead, on which the caller evaluates with numpy. A power of t
+    and numbers alone stays ``**``: t is a float in the vectorised call too."""
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         self.arrays = {"V", "D", "P", "M"}  # (and every name assigned from one of them)

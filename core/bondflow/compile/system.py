@@ -324,7 +324,8 @@ class CompiledDAE:
 
     def jacobians_dense(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dF/dy, dF/dy') as dense (n, n) arrays (for small systems: the solver's error filter and
-        consistent initialisation); equal to ``jacobians(t, y, yp)`` as arrays (``toarray()``)."""
+        consistent initialisation); equal to ``jacobians(t, y, yp)`` as arrays (``toarray()``), to
+        roundoff."""
         n = self.n
         small = n <= FLAT_MATRIX_MAX_N and self._on_floats()
         values = self._generated("jacobians", t, y.tolist(), yp.tolist()) if small else None
@@ -337,7 +338,7 @@ class CompiledDAE:
     def iteration_matrix_dense(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
         """dF/dy + c dF/dy' as a dense (n, n) Fortran-ordered array, the kernels' values scattered
         straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
-        ``jacobian(t, y, yp, c).toarray()``, duplicates summed in the same order."""
+        ``jacobian(t, y, yp, c).toarray()`` to roundoff, duplicates summed in the same order."""
         n = self.n
         if n <= FLAT_MATRIX_MAX_N and self._on_floats():
             out = self._matrix_generated(t, y.tolist(), yp.tolist(), c)
