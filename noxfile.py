@@ -8,6 +8,13 @@
 - ``all``: the core with every plugin, all tests, on the default Python.
 - ``slow``: the long cases (``-m slow``).
 - ``bench``: the benchmarks (peer solvers as optional extras); writes docs/benchmarks.md.
+- ``portability``: everything installed, the core and solver tests (``tests/`` except
+  ``tests/integration/``) four times, under the OpenBLAS settings that change the machine's
+  arithmetic or threading: ``OPENBLAS_CORETYPE=Haswell`` (AVX2 kernels), ``OPENBLAS_CORETYPE=Prescott``
+  (SSE3 kernels, as on an old or a virtual CPU), ``OPENBLAS_NUM_THREADS`` unset (OpenBLAS's default:
+  a thread per core) and ``OPENBLAS_NUM_THREADS=1``. A test that holds on one and not another
+  compares bits where it should state a tolerance. The other variables come from the caller's
+  environment.
 """
 
 from __future__ import annotations
@@ -89,3 +96,25 @@ def bench(session: nox.Session) -> None:
     install_all(session)
     session.install("-e", ".[bench]")
     session.run("python", "-m", "benchmarks", *session.posargs)
+
+
+#: (what the run is, the environment variables it sets; None unsets one): the ``portability`` runs
+PORTABILITY_RUNS = [
+    ("OpenBLAS's Haswell kernels", {"OPENBLAS_CORETYPE": "Haswell"}),
+    ("OpenBLAS's Prescott kernels", {"OPENBLAS_CORETYPE": "Prescott"}),
+    ("OPENBLAS_NUM_THREADS unset", {"OPENBLAS_NUM_THREADS": None}),
+    ("one OpenBLAS thread", {"OPENBLAS_NUM_THREADS": "1"}),
+]
+
+
+@nox.session
+def portability(session: nox.Session) -> None:
+    install_all(session)
+    for label, env in PORTABILITY_RUNS:
+        session.log(f"portability: {label}")
+        # (nox drops a variable given as None from the command's environment; checked, since a nox
+        # that passed it on would make the run another copy of the caller's)
+        session.run("python", "-c", f"import os, sys; env = {env!r}; "
+                    "bad = {k: os.environ.get(k) for k, v in env.items() if os.environ.get(k) != v}; "
+                    "sys.exit(f'not the environment asked for: {bad}' if bad else 0)", env=env, silent=True)
+        session.run("pytest", "-q", "tests", "--ignore=tests/integration", *session.posargs, env=env)
