@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import importlib
 import linecache
+import os
+import pickle
+import subprocess
 import sys
 import textwrap
 import traceback
@@ -150,3 +153,27 @@ def test_with_the_cache_off_generated_files_are_still_files(monkeypatch):
         mod.g()
     frame = traceback.extract_tb(info.value.__traceback__)[-1]
     assert Path(frame.filename).is_file() and frame.line == "raise KeyError('x')"
+
+
+@pytest.mark.parametrize("cache", ["off", "folder"])
+def test_a_pickled_model_makes_its_code_again_in_another_process(tmp_path, cache):
+    """A worker process gets the kernels' source texts and writes and imports its own files (with
+    the disk cache off, in a temporary folder of its own)."""
+    m = Model("m")
+    m.add("src", SE(E="1 V", domain="electrical"))
+    m.add("c", C(C="0.1 F"))
+    m.connect(m.src.port, m.c.port)
+    dae = m.compile()
+    y, yp = np.linspace(0.5, 1.5, dae.n), np.linspace(-1.0, 1.0, dae.n)
+    code = ("import pickle, sys\n"
+            "dae, y, yp = pickle.loads(sys.stdin.buffer.read())\n"
+            "sys.stdout.buffer.write(pickle.dumps((dae.residual(0.2, y, yp), dae._flat('residual') is not None)))\n")
+    root = "off" if cache == "off" else str(tmp_path / "cache")
+    out = subprocess.run([sys.executable, "-c", code], input=pickle.dumps((dae, y, yp)), capture_output=True,
+                         env=dict(os.environ, BONDFLOW_CACHE_DIR=root), timeout=120)
+    assert out.returncode == 0, out.stderr.decode()
+    F, flat = pickle.loads(out.stdout)
+    assert flat
+    np.testing.assert_array_equal(F, dae.residual(0.2, y, yp))  # (the same code on the same machine)
+    if cache == "folder":
+        assert any((tmp_path / "cache" / "generated").glob("flat_residual_*.py"))
