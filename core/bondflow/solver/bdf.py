@@ -35,7 +35,8 @@ obey three conventions: a block has one ``return``, at its end; a block called w
 takes them as plain names or expressions; and no method outside the rules reads or writes a
 :data:`STATE` attribute while a step runs (what they need comes as arguments). Where a rule
 compares instead of calling ``min()`` or ``max()``, it is because a call costs as much as five
-lines of the rules in CPython, and the comparison picks what the call would (NaN included).
+lines of the rules in CPython, and the comparison picks what the call would (NaN included); a loop
+over the orders 1..k is written ``for i in orders(k)``, which the specialised code writes out.
 """
 
 from __future__ import annotations
@@ -106,6 +107,12 @@ AUTO_FILTER_RATE = 0.5
 AUTO_FILTER_AFTER = 100
 #: alpha_s = -sum_{i=1..k} 1/i, the fixed-leading-coefficient part of cj (Brenan et al. 1996, 5.2)
 ALPHAS = [-sum(1.0 / i for i in range(1, k + 1)) for k in range(MAX_ORDER + 1)]
+
+def orders(k: int) -> range:
+    """1, ..., k: the orders up to k (a loop over them is written out for each k where the rules are
+    specialised, :mod:`bondflow.solver.specialise`)."""
+    return range(1, k + 1)
+
 
 # what step() returns
 OK = 0
@@ -348,7 +355,7 @@ class BDF(ArrayVectors):
             beta[0] = alpha[0] = sigma[0] = 1.0
             gamma[0] = 0.0
             temp1 = self.h
-            for i in range(1, kp1):
+            for i in orders(k):
                 temp2 = psi[i - 1]
                 psi[i - 1] = temp1
                 beta[i] = beta[i - 1] * psi[i - 1] / temp2

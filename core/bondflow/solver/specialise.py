@@ -376,6 +376,45 @@ def _propagate_aliases(body: list[ast.stmt]) -> list[ast.stmt]:
     return module.body
 
 
+class _UnrollOrders(ast.NodeTransformer):
+    """``for i in orders(k): body`` -> one branch for each order k = 1 .. MAX_ORDER, the body written
+    out for i = 1 .. k with i a constant (and sums and differences of constants folded)."""
+
+    def visit_For(self, node: ast.For) -> Any:
+        self.generic_visit(node)
+        it = node.iter
+        if not (isinstance(it, ast.Call) and isinstance(it.func, ast.Name) and it.func.id == "orders"
+                and len(it.args) == 1 and isinstance(it.args[0], ast.Name) and isinstance(node.target, ast.Name)):
+            return node
+        if node.orelse or any(isinstance(x, (ast.Break, ast.Continue)) for s in node.body for x in ast.walk(s)):
+            raise SyntaxError(f"a loop over orders(...) (line {node.lineno}) must have no break, continue or else")
+        k, var = it.args[0].id, node.target.id
+        branches = None
+        for kk in reversed(range(1, _rules.MAX_ORDER + 1)):
+            body = [_Fold(var, i).visit(copy.deepcopy(s)) for i in range(1, kk + 1) for s in node.body]
+            test = ast.Compare(ast.Name(k, ast.Load()), [ast.Eq()], [ast.Constant(kk)])
+            branches = ast.If(test, body or [ast.Pass()], [branches] if branches is not None else [])
+        return branches
+
+
+class _Fold(ast.NodeTransformer):
+    """The name ``var`` as the constant ``value``, and a sum or difference of two constants folded."""
+
+    def __init__(self, var: str, value: int) -> None:
+        self.var, self.value = var, value
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        return ast.Constant(self.value) if node.id == self.var and isinstance(node.ctx, ast.Load) else node
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        if isinstance(node.left, ast.Constant) and isinstance(node.right, ast.Constant) and \
+                isinstance(node.op, (ast.Add, ast.Sub)) and all(type(c.value) is int for c in (node.left, node.right)):
+            a, b = node.left.value, node.right.value
+            return ast.Constant(a + b if isinstance(node.op, ast.Add) else a - b)
+        return node
+
+
 def _check_operations(body: list[ast.stmt]) -> None:
     """Every vector operation is a statement ``self._v_<op>(...)`` or ``target = self._v_<op>(...)``."""
     allowed = {id(s.value) for s in ast.walk(ast.Module(body, [])) if isinstance(s, (ast.Expr, ast.Assign))}
@@ -597,7 +636,7 @@ def _expand_operations(lines: list[str], ops: dict[str, Callable[..., list[str]]
 def stepper_source(n: int) -> str:
     """The source of the module that defines ``BDF<n>``, the stepper specialised to n unknowns."""
     inliner = _Inliner(_rules_functions())
-    body = _propagate_aliases([_StateToLocals().visit(s) for s in inliner.body("_steps")])
+    body = _propagate_aliases([_UnrollOrders().visit(_StateToLocals().visit(s)) for s in inliner.body("_steps")])
     module = ast.fix_missing_locations(ast.Module(body, []))
     _check_operations(module.body)
     left = sorted({b for node in ast.walk(module) if (b := _self_call(node)) in BLOCKS})
