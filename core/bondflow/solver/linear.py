@@ -27,9 +27,8 @@ DENSE_MAX_N = 150
 #: Cuthill-McKee, fit in a band of at most this many sub- plus
 #: super-diagonals is factored by LAPACK's banded LU (gbtrf: O(n kl (kl + ku))
 #: with partial pivoting) instead of SuperLU, whose column ordering and
-#: supernode set-up dominate on chains (bondflow, a 10,000-stage RC ladder
-#: reduced to a tridiagonal matrix: SuperLU factors in 4.8 ms and solves in
-#: 0.22 ms; gttrf/gttrs take 0.12 and 0.16 ms, gbtrf/gbtrs 0.47 and 0.40 ms).
+#: supernode set-up dominate on chains (bondflow, measured on RC ladders: a
+#: tridiagonal band factors and solves ~10x faster than through SuperLU).
 BAND_MAX = 24
 
 

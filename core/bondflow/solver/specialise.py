@@ -49,19 +49,16 @@ from . import bdf as _rules
 from .bdf import BDF, BLOCKS, CONSTANTS, STATE
 from .vectors import HISTORY_ROWS, filtered_rows
 
-#: Up to this many unknowns (with a dense LU) the solver steps with the specialised stepper (a step
-#: against the numpy stepper's, same rules: Robertson n = 3 0.45x, pendulum n = 5 0.52x, transistor
-#: n = 8 0.80x, car axis n = 12 0.70x; the slider crank, n = 24, 1.00x)
+#: Up to this many unknowns (with a dense LU) the solver steps with the specialised stepper (measured:
+#: a step takes ~0.5x the numpy stepper's time at n = 3-5, ~0.8x at n = 8-12, and the same at ~24)
 SPECIALISE_MAX_N = 20
 #: Up to this many unknowns the LU's substitutions are written out; above, LAPACK's getrs solves
-#: on an array made from the residual (a step with getrs against written-out substitutions:
-#: pendulum n = 5 1.10x, transistor n = 8 1.00x, car axis n = 12 0.96x)
+#: on an array made from the residual (measured: written out is faster below ~8 unknowns)
 SUBSTITUTE_MAX_N = 8
 #: Up to this many unknowns the stepper factors the iteration matrix itself in generated float code
 #: (Gaussian elimination with partial pivoting as LAPACK's getrf: the largest |entry| of a column,
 #: the first of equals, is its pivot), from the DAE's fast ``iteration_matrix_floats``; above, LAPACK's
-#: getrf on an array (a new matrix and its LU at n = 3: 1.7 us against 5.3 us through getrf; at n = 5
-#: 2.4 us against 3.8 us, at n = 8 18 us against 7 us)
+#: getrf on an array (measured: the float code is ~3x faster at n = 3, even at ~5, ~2.5x slower at 8)
 LU_FLOATS_MAX_N = 5
 
 _CLASSES: dict[int, type] = {}

@@ -177,3 +177,35 @@ def test_a_pickled_model_makes_its_code_again_in_another_process(tmp_path, cache
     np.testing.assert_array_equal(F, dae.residual(0.2, y, yp))  # (the same code on the same machine)
     if cache == "folder":
         assert any((tmp_path / "cache" / "generated").glob("flat_residual_*.py"))
+
+
+def test_an_error_in_a_law_inside_a_run_shows_every_line_from_the_stepper_to_the_law(tabled):
+    """The component law raises past t = 1 s, dozens of steps into the run: every frame of the
+    traceback, the integrator, the specialised stepper, the model's generated code and the law, names
+    a real file and shows its source line; the run keeps every step accepted before."""
+    from bondflow.solver import Integrator
+
+    from bondflow import One
+
+    m = Model("m")  # a source, the tabled resistor and a capacitor in series: a state to step
+    j = m.add("j", One())
+    m.add("src", SE(E="1 V", domain="electrical"))
+    m.add("r", tabled(R="2 ohm"))
+    m.add("c", C(C="1 F"))
+    m.connect(m.src.port, j)
+    m.connect(j, m.r.port)
+    m.connect(j, m.c.port)
+    dae = m.compile()
+    run = Integrator(dae, 2.0, rtol=1e-9, atol=1e-11)
+    with pytest.raises(LookupError, match="the table ends") as info:
+        while run.step():
+            pass
+    res = run.results()
+    assert res.stats["steps"] >= 40 and res.t[-1] <= 1.0 and res.stats["stepper"] == "specialised"
+    frames = traceback.extract_tb(info.value.__traceback__)
+    for fr in frames:
+        assert Path(fr.filename).is_file() or fr.filename in linecache.cache, fr
+        assert fr.line, fr
+    names = [Path(fr.filename).name for fr in frames]
+    assert any(n.startswith("bdf_stepper_n") for n in names), names  # (the stepper's generated file)
+    assert frames[-1].name == "table" and "raise LookupError" in frames[-1].line
