@@ -31,7 +31,7 @@ from .linear import DENSE_MAX_N
 from .options import check_stepper_options, check_tolerances, per_variable, seconds
 from .output import OutputBuffer
 from .results import EventRecord, Results
-from .specialise import SPECIALISE_MAX_N, FloatBDF, specialised_stepper
+from .specialise import SPECIALISE_MAX_N, specialised_stepper
 from .threads import single_threaded_blas
 
 #: The chattering guard stops a run after CHATTER_COUNT events ...
@@ -199,7 +199,7 @@ class Integrator:
                 self._g_lo = g_hi
         if not handled:
             if self.t_eval is None:
-                self.out.add1(s.t, *(s.state_lists() if self._on_lists else (s.y, s.yp)))
+                self.out.add1(s.t, *s.state())
             elif s.t >= self._next_te:
                 self._emit(s.t)
         if s.t >= s.t_stop and s.t_stop < self.t_end and not self._stop_time():
@@ -234,7 +234,7 @@ class Integrator:
                 "init_nre": self._init_nre, "init_nje": self._init_nje,
                 "time_s": time.perf_counter() - self._clock,
                 "linear_solver": s.lin.kind if s else "", "lu": s.lin.method if s else "",
-                "stepper": ("specialised" if isinstance(s, FloatBDF) else "numpy") if s else "",
+                "stepper": s.kind if s else "",
                 "max_order": s.max_order if s else self.options["max_order"],
                 "error_filter": s.error_filter if s else self.options["error_filter"] is True,
                 "error_filter_from": s.filter_from if s else None}
@@ -259,7 +259,6 @@ class Integrator:
         cls = specialised_stepper(self.n) if self._dense_kind and self.n <= SPECIALISE_MAX_N else _bdf.BDF
         s = self.stepper = cls(dae, t0, y, yp, self._stops[0] if self._stops else self.t_end, rtol=self.rtol,
                                atol=self.atol, **opts)
-        self._on_lists = isinstance(s, FloatBDF)
         # nothing to do between steps (no events, no output or callback at every step): the stepper
         # runs on to the next output time in one call
         self._run_on = not self._n_ev and self.dense is None and self.t_eval is not None and self.progress is None
@@ -281,7 +280,7 @@ class Integrator:
         now (an ideal diode starting off at v = 0 with v rising); then the functions' starting values."""
         dae, t0, s = self.dae, self.t0, self.stepper
         self._dir_l = self._directions.tolist()
-        self._events_floats = fast_paths(dae).events_floats if self._on_lists else None
+        self._events_floats = fast_paths(dae).events_floats if s.holds_floats else None
         g_start = np.asarray(dae.events(t0, y, yp), dtype=float)
         dt0 = math.copysign(max(0.01 * abs(s.h), 1e3 * root_tolerance(t0, s.h)), s.h)
         g_ahead = np.asarray(dae.events(t0 + dt0, y + dt0 * yp, yp), dtype=float)
@@ -315,7 +314,7 @@ class Integrator:
         """The event functions at the last accepted step, as a list."""
         s = self.stepper
         if self._events_floats is not None:
-            return list(self._events_floats(t, *s.state_lists()))
+            return list(self._events_floats(t, *s.state()))
         return np.asarray(self.dae.events(t, s.y, s.yp), dtype=float).tolist()
 
     def _emit(self, t_hi: float) -> None:

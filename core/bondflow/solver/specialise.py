@@ -124,7 +124,11 @@ class FloatBDF(BDF):
         #: the LU as the step's code reads it (:func:`_lu_names`), or None
         self._lu_entries: list[Any] | None = None
 
-    def state_lists(self) -> tuple[list[float], list[float]]:
+    #: what ``stats["stepper"]`` says; the state is held as lists of floats
+    kind = "specialised"
+    holds_floats = True
+
+    def state(self) -> tuple[list[float], list[float]]:
         """(y, y') at the last accepted step: the stepper's own lists of n floats (not to be modified)."""
         return self._yl, self._ypl
 

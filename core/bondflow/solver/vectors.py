@@ -155,6 +155,14 @@ class ArrayVectors:
     def _sumsq(self, b: np.ndarray) -> float:
         return float(b.dot(b)) if self._small else float(np.einsum("i,i->", b, b))
 
+    #: what ``stats["stepper"]`` says; the state is held as numpy arrays
+    kind = "numpy"
+    holds_floats = False
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(y, y') at the last accepted step: the stepper's own arrays (n,) (not to be modified)."""
+        return self.y, self.yp
+
     # --- what a failure names ---------------------------------------------------------
     @property
     def dominant(self) -> list[tuple[str, float]]:
