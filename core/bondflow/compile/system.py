@@ -176,11 +176,14 @@ class CompiledDAE:
 
     @property
     def fast(self) -> FastPaths:
-        """The solver's fast paths for small systems (:class:`bondflow.dae.FastPaths`)."""
-        return FastPaths(residual_floats=self.residual_floats, events_floats=self.events_floats,
-                         iteration_matrix_floats=self.iteration_matrix_floats,
-                         iteration_matrix_dense=self.iteration_matrix_dense, jacobians_dense=self.jacobians_dense,
-                         coo_patterns=self.coo_patterns)
+        """The solver's fast paths for small systems (:class:`bondflow.dae.FastPaths`; made once)."""
+        fast = self.__dict__.get("_fast")
+        if fast is None:
+            fast = self._fast = FastPaths(
+                residual_floats=self.residual_floats, events_floats=self.events_floats,
+                iteration_matrix_floats=self.iteration_matrix_floats, iteration_matrix_dense=self.iteration_matrix_dense,
+                jacobians_dense=self.jacobians_dense, coo_patterns=self.coo_patterns)
+        return fast
 
     # ----- sparsity -------------------------------------------------------------------------
     def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
@@ -538,4 +541,5 @@ class CompiledDAE:
         state["_names"], state["_units"] = self.names, self.units
         state["_alias_builder"] = state["_resolver"] = state["_names_of"] = None
         state.pop("_flat_fns", None)  # (generated code: made again when asked for)
+        state.pop("_fast", None)
         return state

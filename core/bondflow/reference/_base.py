@@ -184,10 +184,14 @@ class ReferenceProblem(DAEBase):
     @property
     def fast(self) -> FastPaths:
         """The solver's fast paths (:class:`bondflow.dae.FastPaths`): the residual on floats where the
-        problem has one, the dense Jacobians and the matrix on floats, the fixed patterns."""
-        return FastPaths(residual_floats=getattr(self, "residual_floats", None),
-                         iteration_matrix_floats=self.iteration_matrix_floats, jacobians_dense=self.jacobians_dense,
-                         coo_patterns=self.coo_patterns if "_jy_rows" in self.__dict__ else None)
+        problem has one, the dense Jacobians and the matrix on floats, the fixed patterns (made once)."""
+        fast = self.__dict__.get("_fast")
+        if fast is None:
+            fast = self._fast = FastPaths(
+                residual_floats=getattr(self, "residual_floats", None), iteration_matrix_floats=self.iteration_matrix_floats,
+                jacobians_dense=self.jacobians_dense,
+                coo_patterns=self.coo_patterns if "_jy_rows" in self.__dict__ else None)
+        return fast
 
     @property
     def coo_patterns(self) -> Callable[[], tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]]:

@@ -128,7 +128,7 @@ def check_dae(dae: Any) -> None:
         k = np.asarray(getattr(dae, attr))
         if k.shape != (n,):
             raise _shape_error(dae, attr, k, n)
-        if k.dtype.kind not in "iub" or not np.isin(k, (0, 1, 2)).all():
+        if k.dtype.kind not in "iub" or not (0 <= int(k.min()) and int(k.max()) <= 2):
             raise ValueError(f"{_name(dae)}.{attr} holds {sorted(set(k.ravel().tolist()))[:6]}, expected "
                              f"{REQUIRED[attr]}; {GUIDE}")
     try:
@@ -160,7 +160,7 @@ def check_dae(dae: Any) -> None:
             raise TypeError(f"{_name(dae)} has n_events = {n_ev} but no events(t, y, yp) -> array ({n_ev},); {GUIDE}")
         if hasattr(dae, "event_directions"):
             d = np.asarray(dae.event_directions)
-            if d.shape != (n_ev,) or not np.isin(d, (-1, 0, 1)).all():
+            if d.shape != (n_ev,) or d.dtype.kind not in "iub" or not (-1 <= int(d.min()) and int(d.max()) <= 1):
                 raise ValueError(f"{_name(dae)}.event_directions is {d.tolist()!r}, expected n_events = {n_ev} "
                                  f"values of -1 (falling), 0 (both) or +1 (rising); {GUIDE}")
 

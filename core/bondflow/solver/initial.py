@@ -164,7 +164,8 @@ class _Problem:
         # small systems work on dense arrays throughout (a scipy.sparse conversion, slice or product
         # costs 20-100 us at any size, more than a small re-initialisation's arithmetic)
         self.dense = self.n <= DENSE_MAX_N
-        self._dense_jacobians = fast_paths(dae).jacobians_dense if self.dense else None
+        self.fast = fast_paths(dae)
+        self._dense_jacobians = self.fast.jacobians_dense if self.dense else None
 
     def weights(self, v: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """1 / (rtol |v| + atol), of the variables ``idx`` (all by default)."""
@@ -199,10 +200,20 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     ``record.nre``).
     """
     given, dae = dae, complete(dae, atol, rtol)
+    n = int(dae.n)
+    y, yp, rec = consistent_values(dae, t, y, yp, per_variable(rtol, n, "rtol"), per_variable(atol, n, "atol"))
     dq = getattr(dae, "differences", None) if dae is not given else None
+    rec.nre += dq.nre if dq is not None else 0
+    return y, yp, rec
+
+
+def consistent_values(dae: Any, t: float, y: np.ndarray, yp: np.ndarray, rtol: np.ndarray, atol: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, InitRecord]:
+    """:func:`consistent_init` for a DAE already checked and completed (the integrator's), with the
+    tolerances as arrays (n,)."""
     n = int(dae.n)
     rec = InitRecord(t=float(t))
-    p = _Problem(dae, t, per_variable(rtol, n, "rtol"), per_variable(atol, n, "atol"), rec)
+    p = _Problem(dae, t, rtol, atol, rec)
     y_start, yp_start = np.array(y, dtype=float), np.array(yp, dtype=float)
     y, yp = y_start.copy(), yp_start.copy()
     if len(p.crow):
@@ -212,7 +223,6 @@ def consistent_init(dae: DAE, t: float, y: np.ndarray, yp: np.ndarray, *,
     _algebraic_derivatives(p, y, yp)
     fin = p.res(t, y, yp)
     rec.residual = float(np.max(np.abs(fin))) if n else 0.0
-    rec.nre += dq.nre if dq is not None else 0
     _record_changes(p, y_start, yp_start, y, yp, ycols)
     return y, yp, rec
 
@@ -266,7 +276,7 @@ def _phase_b_unknowns(p: _Problem, y: np.ndarray, yp: np.ndarray) -> tuple[np.nd
         # the stored entries, as the pattern (a partial derivative that happens to be 0 here counts):
         # the DAE's fixed pattern, else that of a Jacobian made here
         in_con = np.zeros(p.n, dtype=bool)
-        patterns = fast_paths(p.dae).coo_patterns
+        patterns = p.fast.coo_patterns
         if patterns is not None:
             ry, cy = patterns()[0]
             in_con[cy[np.isin(ry, p.crow)]] = True

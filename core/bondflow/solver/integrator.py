@@ -26,7 +26,7 @@ from .actions import Ended, EventActions
 from .differences import complete, jacobian_stats
 from .events import (ChatterGuard, any_crossing, departing_zero, functions_at_restart, locate_root, root_tolerance,
                      simultaneous)
-from .initial import InitError, InitRecord, consistent_init
+from .initial import InitError, InitRecord, consistent_values
 from .linear import DENSE_MAX_N
 from .options import check_stepper_options, check_tolerances, per_variable, seconds
 from .output import OutputBuffer
@@ -303,7 +303,7 @@ class Integrator:
         """Consistent (y, y') at t (when the run initialises), recorded."""
         if not self.initialize:
             return y, yp
-        y2, yp2, rec = consistent_init(self.dae, t, y, yp, rtol=self.rtol, atol=self.atol)
+        y2, yp2, rec = consistent_values(self.dae, t, y, yp, self.rtol, self.atol)
         self._init_nre += rec.nre
         self._init_nje += rec.nje
         self.initial.append(rec)

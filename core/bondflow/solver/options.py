@@ -17,6 +17,10 @@ def per_variable(v: float | np.ndarray, n: int, what: str = "tolerance") -> np.n
 
     Raises ValueError, naming ``what``, for a wrong shape or a value that is negative or not finite.
     """
+    if type(v) is float or type(v) is int:  # (the usual case, checked without numpy)
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"{what} must be finite and >= 0, got {v}")
+        return np.full(n, float(v))
     a = np.asarray(v, dtype=float)
     if a.size == 1:
         out = np.full(n, float(a.reshape(())))

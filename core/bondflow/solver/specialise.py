@@ -309,13 +309,35 @@ class _Inliner:
         suffix = name.strip("_")
         mapping = {v: f"{v}_{suffix}" for v in local if v in caller}
         body = [_Rename(mapping).visit(s) for s in body]
+        stored = {x.id for x in ast.walk(ast.Module(body, [])) if isinstance(x, ast.Name) and isinstance(x.ctx, ast.Store)}
+        # a parameter never assigned in the block, given a plain name, is that name (no binding)
+        forward = {mapping.get(p, p): arg.id for p, arg in zip(params, call.args)
+                   if isinstance(arg, ast.Name) and mapping.get(p, p) not in stored}
         bind: list[ast.stmt] = [ast.Assign([ast.Name(mapping.get(p, p), ast.Store())], arg)
-                                for p, arg in zip(params, call.args)]
+                                for p, arg in zip(params, call.args) if mapping.get(p, p) not in forward]
         if returns:
             value = body.pop().value
-            if target is not None and value is not None:
+            if isinstance(target, ast.Name) and isinstance(value, ast.Name) and value.id in stored \
+                    and value.id not in forward and target.id not in _names(body):
+                forward[value.id] = target.id  # (the block's result is built in the target itself)
+            elif target is not None and value is not None:
                 body.append(ast.Assign([target], value))
+        body = [_Rename(forward).visit(s) for s in body]
         return bind + body
+
+
+class _Constants(ast.NodeTransformer):
+    """The rules' module-level numbers (OK, CONVERGED, MAX_RATE, UROUND, ...) as literals: the same
+    values (a float's repr reads back exactly), without a global lookup each time."""
+
+    def __init__(self) -> None:
+        self.values = {k: v for k, v in vars(_rules).items()
+                       if k.isupper() and type(v) in (int, float) and math.isfinite(v)}
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if isinstance(node.ctx, ast.Load) and node.id in self.values:
+            return ast.Constant(self.values[node.id])
+        return node
 
 
 class _StateToLocals(ast.NodeTransformer):
@@ -637,7 +659,8 @@ def _expand_operations(lines: list[str], ops: dict[str, Callable[..., list[str]]
 def stepper_source(n: int) -> str:
     """The source of the module that defines ``BDF<n>``, the stepper specialised to n unknowns."""
     inliner = _Inliner(_rules_functions())
-    body = _propagate_aliases([_UnrollOrders().visit(_StateToLocals().visit(s)) for s in inliner.body("_steps")])
+    body = _propagate_aliases([_Constants().visit(_UnrollOrders().visit(_StateToLocals().visit(s)))
+                               for s in inliner.body("_steps")])
     module = ast.fix_missing_locations(ast.Module(body, []))
     _check_operations(module.body)
     left = sorted({b for node in ast.walk(module) if (b := _self_call(node)) in BLOCKS})
