@@ -40,6 +40,9 @@ class Column:
     sign: int = 1
     func: object = None
     args: tuple[int, ...] = ()  # positions of the expression's inputs in OutputPlan.needed
+    #: an expression's (sympy expression, [t, *its variables' symbols]), parameters substituted: what
+    #: bondflow.analysis differentiates for an output's exact gradient
+    symbolic: object = None
 
 
 def _param(dae, path: str) -> tuple[float, str] | None:
@@ -165,7 +168,7 @@ class OutputPlan:
                 unit = e.unit if derived is None else derived
             pos = tuple(need(i) for i, _ in idx)
             signs = np.array([s for _, s in idx], dtype=float)
-            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos))
+            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos, symbolic=(expr, args)))
         self.needed = np.array(sorted(needed, key=needed.get), dtype=np.int64)
         self.signs = np.ones(len(self.needed))
         for c in self.columns:
