@@ -59,6 +59,7 @@ descriptor form and needs no reduction.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -446,7 +447,9 @@ class _Solver:
         self.dense = n <= DENSE_REDUCE_MAX
         if self.dense:
             Kd = K.toarray()
-            self.lu = sla.lu_factor(Kd)
+            with warnings.catch_warnings():  # (singular: reported below, with what it means)
+                warnings.simplefilter("ignore", sla.LinAlgWarning)
+                self.lu = sla.lu_factor(Kd)
             diag = np.abs(np.diag(self.lu[0]))
             singular = not (diag.min(initial=np.inf) > 1e-13 * max(diag.max(initial=0.0), 1e-300)) if n else False
         else:
@@ -536,8 +539,10 @@ def _reduce(ds: DescriptorSystem) -> StateSpaceSystem:
     X_u[O] = F_O @ (T @ H_I + P) + G_O
     X_du[O] = H_O
     C = np.asarray(ds.C)
-    C_r = C @ X_x
-    D_r = np.asarray(ds.D) + C @ X_u
+    C_r = _chop(C @ X_x, np.abs(C) @ np.abs(X_x))
+    D_r = _chop(np.asarray(ds.D) + C @ X_u, np.abs(ds.D) + np.abs(C) @ np.abs(X_u))
+    A_r = _chop(A_r, np.abs(F_S[ind]) @ np.abs(T))
+    B_r = _chop(B_r, np.abs(A_r) @ np.abs(H_I) + np.abs(F_S[ind]) @ np.abs(P) + np.abs(G_S[ind]))
     improper = C @ X_du
     for a in range(improper.shape[0]):
         for b in range(m):
@@ -550,12 +555,20 @@ def _reduce(ds: DescriptorSystem) -> StateSpaceSystem:
                     f"descriptor form is available (frequency_response)")
     states = [names[S[i]] for i in ind]
     units = [ds.state_units[S[i]] for i in ind]
+    # (a position nothing depends on has a zero column of dF/dy, so of K^{-1} dF/dy and of A_r: exactly)
     cyc = np.flatnonzero(~np.any(A_r != 0.0, axis=0)) if len(ind) else np.zeros(0, dtype=np.int64)
-    empty = np.diff(Jy.indptr) == 0
-    cyc = np.array([c for c in cyc if empty[S[ind[c]]]], dtype=np.int64)
     return StateSpaceSystem(A=A_r, B=B_r, C=C_r, D=D_r, states=states, state_units=units, inputs=list(ds.inputs),
                             outputs=list(ds.outputs), full_x=X_x, full_u=X_u, full_du=X_du, shift=H_I, cyclic=cyc,
                             descriptor=ds)
+
+
+def _chop(M: np.ndarray, size: np.ndarray, rel: float = 1e-14) -> np.ndarray:
+    """M with the entries that are roundoff of their own sum set to zero (below rel times ``size``, the
+    sum of the magnitudes of their terms): a D of 1e-31 where the terms cancel makes scipy's conversion
+    to a transfer function warn of bad coefficients."""
+    out = np.array(M, dtype=float)
+    out[np.abs(out) <= rel * size] = 0.0
+    return out
 
 
 def _dependent_columns(A_Q: np.ndarray, algebraic: np.ndarray, names: list[str]) -> np.ndarray:

@@ -48,7 +48,7 @@ import scipy.sparse.linalg as spla
 
 from ..dae import DIFFERENTIAL
 from .linearize import DescriptorSystem, LinearizationError, StateSpaceSystem, linearize
-from .operating import OperatingPoint
+from .operating import OperatingPoint, cyclic_positions
 
 #: up to this many differential variables ``method="auto"`` computes every eigenvalue densely
 DENSE_MODES_MAX = 1500
@@ -191,8 +191,7 @@ def _deflated_pencil(ds: DescriptorSystem) -> tuple[Any, ...]:
     equation that integrates each (its only derivative entry), which removes one zero eigenvalue each."""
     A, E = sp.csc_matrix(ds.A), sp.csc_matrix(ds.E)
     n = A.shape[0]
-    empty = np.diff(A.indptr) == 0
-    cand = np.flatnonzero(empty & (np.asarray(ds.kinds) == DIFFERENTIAL))
+    cand = cyclic_positions(ds, A)
     Ecsr_rows = sp.csr_matrix(E)
     cyc, rows = [], []
     taken = set()

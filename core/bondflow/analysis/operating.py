@@ -19,6 +19,7 @@ is analysed through its ``full`` model, whose Jacobians are the kernels' own
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +35,8 @@ from ..dae import DIFFERENTIAL
 STEADY_MAX_ITERS = 50
 #: the steady state holds when every residual is below this fraction of the size of its row's terms
 STEADY_RTOL = 1e-9
+#: ... or below the change of its row for a change of this much (SI) in each of its unknowns
+STEADY_ATOL = 1e-10
 #: up to this many unknowns the steady-state Newton steps are dense (least squares where singular)
 DENSE_STEADY_MAX = 3000
 
@@ -116,16 +119,21 @@ def _max_residual(full: Any, t: float, y: np.ndarray, yp: np.ndarray) -> float:
 
 
 def cyclic_positions(full: Any, jy: sp.csc_matrix) -> np.ndarray:
-    """Indices of the differential variables that no equation depends on (their column of dF/dy is
-    structurally empty: a motor's angle, a body's x and y when nothing acts on its position, a work
-    or energy integral). At rest they may keep moving at constant speed: their value is free and
-    their derivative is fixed by the equation that integrates them."""
-    empty = np.diff(jy.indptr) == 0
-    return np.flatnonzero(empty & (np.asarray(full.kinds) == DIFFERENTIAL))
+    """Indices of the differential variables that no equation depends on at this point: their column of
+    dF/dy is zero (structurally, or in value: a body's angle at rest when nothing acts through its
+    points' offsets). A motor's angle, a body's x and y when nothing acts on its position, a work or
+    energy integral. In a steady state they may keep moving at constant speed: their value is free
+    and their derivative is fixed by the equation that integrates them."""
+    jy = sp.csc_matrix(jy)
+    nz = np.zeros(jy.shape[1], dtype=bool)
+    cols = np.repeat(np.arange(jy.shape[1]), np.diff(jy.indptr))
+    nz[cols[jy.data != 0.0]] = True
+    return np.flatnonzero(~nz & (np.asarray(full.kinds) == DIFFERENTIAL))
 
 
 def steady_state(dae: Any, *, t: float | None = None, y: np.ndarray | None = None,
-                 max_iters: int = STEADY_MAX_ITERS, rtol: float = STEADY_RTOL) -> OperatingPoint:
+                 max_iters: int = STEADY_MAX_ITERS, rtol: float = STEADY_RTOL, atol: float = STEADY_ATOL
+                 ) -> OperatingPoint:
     """A rest state of ``dae``: F(t, y, y') = 0 with y' = 0, except the positions that move at constant speed.
 
     Newton's method from ``y`` (default: the consistent initial values) at time ``t`` [s] (default
@@ -133,7 +141,9 @@ def steady_state(dae: Any, *, t: float | None = None, y: np.ndarray | None = Non
     *cyclic* positions (:func:`cyclic_positions`), which keep their value, and those positions'
     speeds y'. Where the Newton matrix is singular (positions nothing fixes; rigid-body and
     duplicated coordinates), each step is the least-squares step of minimum norm, so those keep their
-    start and the point is one of many (``unique`` False).
+    start and the point is one of many (``unique`` False). The equations hold when each residual is
+    below ``rtol`` times the size of its row's terms plus the row's change for changes of ``atol`` (SI)
+    in its unknowns (as a solver's absolute tolerance: rows of roundoff-sized terms need it).
 
     Raises :class:`OperatingPointError` naming the equations that cannot hold at rest when there is
     no steady state nearby (a constant force on a free body, a constant current into a capacitor).
@@ -151,17 +161,19 @@ def steady_state(dae: Any, *, t: float | None = None, y: np.ndarray | None = Non
                                       f"got {y.shape}")
     yp = np.zeros(n)
     jy, jyp = full.jacobians(t, y, yp)
-    cyc = cyclic_positions(full, sp.csc_matrix(jy))
-    is_cyc = np.zeros(n, dtype=bool)
-    is_cyc[cyc] = True
-    rest = np.flatnonzero(~is_cyc)
+    cyc = cyclic_positions(full, jy)
     if start is not None and len(cyc):
         yp[cyc] = start.yp[cyc]  # (a good first guess of the speeds)
 
-    def newton_matrix(jy: Any, jyp: Any) -> sp.csc_matrix:
+    def split(cyc: np.ndarray) -> np.ndarray:
+        is_cyc = np.zeros(n, dtype=bool)
+        is_cyc[cyc] = True
+        return np.flatnonzero(~is_cyc)
+
+    def newton_matrix(jy: Any, jyp: Any, rest: np.ndarray, cyc: np.ndarray) -> sp.csc_matrix:
         return sp.hstack([sp.csc_matrix(jy)[:, rest], sp.csc_matrix(jyp)[:, cyc]], format="csc")
 
-    def unpack(z_step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def unpack(z_step: np.ndarray, rest: np.ndarray, cyc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dy, dyp = np.zeros(n), np.zeros(n)
         dy[rest] = z_step[:len(rest)]
         dyp[cyc] = z_step[len(rest):]
@@ -173,18 +185,30 @@ def steady_state(dae: Any, *, t: float | None = None, y: np.ndarray | None = Non
         return (abs(sp.csr_matrix(jy)) @ (np.abs(y) + np.abs(dy)) + abs(sp.csr_matrix(jyp)) @ (np.abs(yp) + np.abs(dyp))
                 + np.abs(F))
 
+    def floor(jy: Any, jyp: Any) -> np.ndarray:
+        return atol * (abs(sp.csr_matrix(jy)) @ np.ones(n) + abs(sp.csr_matrix(jyp)) @ np.ones(n))
+
     F = full.residual(t, y, yp)
     scale = np.zeros(n)
     unique = True
     for _ in range(max_iters):
-        J = newton_matrix(jy, jyp)
+        # (the free positions are those of the current iterate: a body's angle is free at rest and bound
+        # once the body turns with its points off its centre, which is then no steady state)
+        cyc = cyclic_positions(full, jy)
+        bound = np.setdiff1d(np.flatnonzero(yp), cyc)
+        if len(bound):
+            yp[bound] = 0.0
+            F = full.residual(t, y, yp)
+        rest = split(cyc)
+        J = newton_matrix(jy, jyp, rest, cyc)
         step, singular = _newton_step(J, -F)
-        dy, dyp = unpack(step)
+        dy, dyp = unpack(step, rest, cyc)
         scale = np.maximum(scale, row_scale(jy, jyp, F, dy, dyp))
-        if np.all(np.abs(F) <= rtol * scale):
+        tol = rtol * scale + floor(jy, jyp)
+        if np.all(np.abs(F) <= tol):
             break
         unique = unique and not singular
-        weight = 1.0 / np.maximum(scale, 1e-300)
+        weight = 1.0 / np.maximum(tol, 1e-300)
         norm0 = np.linalg.norm(F * weight)
         lam = 1.0
         for _ls in range(30):  # a backtracking line search on the scaled residual
@@ -197,9 +221,11 @@ def steady_state(dae: Any, *, t: float | None = None, y: np.ndarray | None = Non
             break  # no descent: the least-squares minimum (or a point that the step cannot leave)
         y, yp, F = y_try, yp_try, F_try
         jy, jyp = full.jacobians(t, y, yp)
-    bad = np.flatnonzero(np.abs(F) > max(rtol, 1e-7) * np.maximum(scale, 1e-300))
+    # (a little looser than the Newton test: a least-squares minimum can stop just above it)
+    tol = 100 * (rtol * scale + floor(jy, jyp))
+    bad = np.flatnonzero(np.abs(F) > tol)
     if len(bad):
-        worst = bad[np.argsort(-np.abs(F[bad]) / np.maximum(scale[bad], 1e-300))][:3]
+        worst = bad[np.argsort(-np.abs(F[bad]) / np.maximum(tol[bad], 1e-300))][:3]
         where = "; ".join(f"{full.equation_owner(int(r))} keeps a residual of {F[r]:.3g} (its terms are of size "
                           f"{scale[r]:.3g})" for r in worst)
         moving = ", ".join(full.names[i] for i in cyc[:8]) or "none"
@@ -209,7 +235,7 @@ def steady_state(dae: Any, *, t: float | None = None, y: np.ndarray | None = Non
             f"Something accelerates or charges without end (a constant force on a free body, a constant current "
             f"into a capacitor, a source with no path to balance it); linearise at the initial state or at a time "
             f"of a run instead")
-    return OperatingPoint(t, y, yp, "steady", moving=[full.names[i] for i in cyc if abs(yp[i]) > 0.0],
+    return OperatingPoint(t, y, yp, "steady", moving=[full.names[i] for i in cyc if abs(yp[i]) > atol],
                           residual=float(np.max(np.abs(F))) if n else 0.0, unique=unique)
 
 
@@ -219,7 +245,9 @@ def _newton_step(J: sp.csc_matrix, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
     if n <= DENSE_STEADY_MAX:
         Jd = J.toarray()
         try:
-            lu = sla.lu_factor(Jd, check_finite=True)
+            with warnings.catch_warnings():  # (a singular matrix is expected here: least squares follow)
+                warnings.simplefilter("ignore", sla.LinAlgWarning)
+                lu = sla.lu_factor(Jd, check_finite=True)
             diag = np.abs(np.diag(lu[0]))
             if diag.min() > 1e-13 * max(diag.max(), 1e-300):
                 return sla.lu_solve(lu, rhs), False
