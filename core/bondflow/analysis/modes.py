@@ -55,6 +55,11 @@ DENSE_MODES_MAX = 1500
 #: modes below this natural frequency [Hz] count as zero modes (rigid-body motions, integrators,
 #: duplicated positions), unless ``zero_hz`` says otherwise
 ZERO_HZ = 1e-6
+#: ARPACK's relative tolerance on the Ritz values nu of the shift-invert operator: a mode k times above the
+#: lowest is then good to about ARPACK_TOL k^2 (10 times above: 1e-12); 1e-12 left the 4th mode of the
+#: locked cantilever 3e-8 off and varying with the start vector, 0 (machine precision) took 3.3 times longer
+#: on the RC ladder of N = 10,000
+ARPACK_TOL = 1e-14
 
 
 @dataclass
@@ -235,8 +240,10 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
     op = spla.LinearOperator((m, m), matvec=lambda v: lu.solve(np.asarray(E @ v, dtype=float)) if not np.iscomplexobj(v)
                              else lu.solve(np.real(E @ v)) + 1j * lu.solve(np.imag(E @ v)), dtype=float)
     nev = min(m - 2, 2 * count + 4)
+    # a fixed start (ARPACK's default is random): the same modes to the last digits on every call
+    v0 = np.random.default_rng(12345).standard_normal(m)
     while True:
-        nu, v = spla.eigs(op, k=nev, which="LM", tol=1e-12, maxiter=max(1000, 20 * m))
+        nu, v = spla.eigs(op, k=nev, which="LM", tol=ARPACK_TOL, maxiter=max(1000, 20 * m), v0=v0)
         # nu ~ 0 are the infinite eigenvalues (the algebraic and index-2 part; a defective nu = 0 of an
         # index-2 block is computed as ~sqrt(eps) ||OP||): none is a mode
         ok = np.abs(nu) > 1e-8 * np.abs(nu).max(initial=0.0)
