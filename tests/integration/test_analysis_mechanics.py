@@ -65,6 +65,19 @@ def test_locked_cantilever_by_shift_invert_agrees_with_the_dense_way():
     assert abs(tip["tip.vy"]) > 0.9 and abs(tip["beam.e1.v1"]) < 1e-9
 
 
+def test_free_hub_rotation_is_a_zero_mode_and_both_ways_agree():
+    # the hub turns freely: its angle and speed form a Jordan block at zero, which LAPACK computes as
+    # +-7e-5 rad/s; the dense way counts it by rank (zero_multiplicity), the sparse one by size, and the
+    # shift-invert Ritz values near it are refined (they were 2e-5 off without)
+    lin = linearize(scenes.load(ROOT / "examples" / "rotating_beam" / "rotating_beam.toml"))
+    dense, sparse = modes(lin, count=4, method="dense"), modes(lin, count=4, method="sparse")
+    # against scipy.linalg.eig of the whole pencil (QZ): 1.3021976, 3.83395467, 10.15601208, 19.97265457 Hz
+    assert np.allclose(dense.frequency_hz, [1.3021976, 3.83395467, 10.15601208, 19.97265457], rtol=1e-7)
+    assert np.allclose(sparse.frequency_hz, dense.frequency_hz, rtol=1e-8)
+    assert dense.n_zero == sparse.n_zero == 37  # one more than the locked hub's 36: the rotation's pair
+    # (of which 6 are positions nothing depends on: the hub's angle among them, at rest)
+
+
 PENDULUM = """
 [scene]
 name = "pendulum"

@@ -60,6 +60,11 @@ ZERO_HZ = 1e-6
 #: locked cantilever 3e-8 off and varying with the start vector, 0 (machine precision) took 3.3 times longer
 #: on the RC ladder of N = 10,000
 ARPACK_TOL = 1e-14
+#: the dense way's rank decisions for the zero modes: singular values of the balanced A below this
+#: fraction of the largest are zero (:func:`zero_multiplicity`)
+NULL_REL = 1e-10
+#: the sparse way counts modes below this fraction of the largest it found as zero modes
+SPARSE_ZERO_REL = 1e-6
 
 
 @dataclass
@@ -155,7 +160,8 @@ def modes(model: Any, count: int = 6, at: Any = "initial", *, method: str = "aut
         method = "dense" if ss is not None or n_diff <= DENSE_MODES_MAX else "sparse"
     if method == "dense":
         ss = ss or ds.state_space()
-        lam, vec, n_cyc = _dense_modes(ss)
+        lam, vec, n_cyc, n_null = _dense_modes(ss, zero_hz > 0)
+        zero = _smallest(lam, n_null)
         names = ds.states if ds is not None else ss.states
         shapes = ss.full_x @ vec if ds is not None else vec
         units = ds.state_units if ds is not None else ss.state_units
@@ -164,31 +170,71 @@ def modes(model: Any, count: int = 6, at: Any = "initial", *, method: str = "aut
         if ds is None:
             raise LinearizationError("the sparse way needs the descriptor system (pass the model or its "
                                      "DescriptorSystem)")
-        lam, shapes, n_cyc = _sparse_modes(ds, count, zero_hz, sigma)
+        lam, shapes, n_cyc, zero = _sparse_modes(ds, count, zero_hz, sigma)
         names, units, kinds = ds.states, ds.state_units, ds.kinds
     out = _select(lam, shapes, names, units, kinds, count, zero_hz, n_cyc, method,
-                  ds.point if ds is not None else None)
+                  ds.point if ds is not None else None, zero)
     out.dae = ds.dae if ds is not None else None
     return out
 
 
-def _dense_modes(ss: StateSpaceSystem) -> tuple[np.ndarray, np.ndarray, int]:
+def _smallest(lam: np.ndarray, k: int) -> np.ndarray:
+    """A mask of the k eigenvalues of least magnitude."""
+    mask = np.zeros(len(lam), dtype=bool)
+    if k > 0:
+        mask[np.argsort(np.abs(lam), kind="stable")[:k]] = True
+    return mask
+
+
+def zero_multiplicity(A: np.ndarray, rel: float = NULL_REL) -> int:
+    """The algebraic multiplicity of the eigenvalue 0 of a dense A (k, k): the dimension of its generalized
+    null space, grown chain by chain (null(A), then the x with A x in it, ...), each null space from the
+    SVD of the balanced matrix (scipy.linalg.matrix_balance: a similarity, so the multiplicity is the
+    same; it brings the stiffness and kinematic rows of a mechanical model to comparable size), singular
+    values below ``rel`` times the largest counting as zero.
+
+    A Jordan block of zero eigenvalues (a free body's rotation: its angle and speed) has eigenvalues that
+    LAPACK computes as about sqrt(eps) ||A|| (7e-5 rad/s for the free rotating beam), too large for any
+    threshold on eigenvalues; its rank deficiency is sharp (5e-17 of the largest singular value there,
+    against 8e-6 for the smallest nonzero one after balancing)."""
+    k = A.shape[0]
+    if k == 0:
+        return 0
+    Ab, _ = sla.matrix_balance(A, permute=False)
+    smax = sla.svdvals(Ab)[0]
+    if smax == 0:
+        return k
+    Z = np.zeros((k, 0))
+    while Z.shape[1] < k:
+        M = Ab - Z @ (Z.T @ Ab) if Z.shape[1] else Ab
+        _, S, Vt = sla.svd(M)
+        N = Vt[int(np.sum(S > rel * smax)):].T
+        if N.shape[1] <= Z.shape[1]:
+            break
+        Z = N
+    return Z.shape[1]
+
+
+def _dense_modes(ss: StateSpaceSystem, find_zeros: bool = True) -> tuple[np.ndarray, np.ndarray, int, int]:
     """Every eigenvalue of the state space's A and its eigenvectors over the states, the cyclic states
-    deflated exactly (their columns of A are zero)."""
+    deflated exactly (their columns of A are zero); and the multiplicity of 0 among the rest
+    (:func:`zero_multiplicity`; 0 when not ``find_zeros``)."""
     A = ss.A
     k = A.shape[0]
     cyc = np.asarray(ss.cyclic, dtype=np.int64)
     keep = np.setdiff1d(np.arange(k), cyc)
     if len(keep) == 0:
-        return np.zeros(0, dtype=complex), np.zeros((k, 0), dtype=complex), len(cyc)
-    lam, v = sla.eig(A[np.ix_(keep, keep)])
+        return np.zeros(0, dtype=complex), np.zeros((k, 0), dtype=complex), len(cyc), 0
+    Ak = A[np.ix_(keep, keep)]
+    lam, v = sla.eig(Ak)
+    n_null = zero_multiplicity(Ak) if find_zeros else 0
     vec = np.zeros((k, len(lam)), dtype=complex)
     vec[keep] = v
     if len(cyc):
         # the cyclic states follow: lambda x_c = A[c, keep] v
         with np.errstate(divide="ignore", invalid="ignore"):
             vec[cyc] = np.where(lam != 0, (A[np.ix_(cyc, keep)] @ v) / np.where(lam != 0, lam, 1.0), 0.0)
-    return lam, vec, len(cyc)
+    return lam, vec, len(cyc), n_null
 
 
 def _deflated_pencil(ds: DescriptorSystem) -> tuple[Any, ...]:
@@ -232,7 +278,12 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
             continue
         b = rng.standard_normal(m)
         x = f.solve(b)
-        if np.all(np.isfinite(x)) and np.linalg.norm((A - s * E) @ x - b) <= 1e-8 * np.linalg.norm(b):
+        M = (A - s * E).tocsc()
+        # the backward error of a solve (near a zero eigenvalue the matrix is nearly singular by design of
+        # the shift: the forward error may be large, the backward error of a sound LU is not)
+        back = np.linalg.norm(M @ x - b, np.inf) / (spla.norm(M, np.inf) * np.linalg.norm(x, np.inf)
+                                                    + np.linalg.norm(b, np.inf))
+        if np.all(np.isfinite(x)) and back <= 1e-12:
             lu, sig = f, s
             break
     if lu is None:
@@ -254,6 +305,20 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
         if reps >= count + 1 or nev >= m - 2:
             break
         nev = min(m - 2, 2 * nev)
+    # zero modes: below zero_hz, or a millionth of the largest found (a defective zero, a free body's
+    # rotation, comes out near sqrt(eps) times the pencil's scale; the dense way counts them exactly)
+    zero = np.zeros(len(lam), dtype=bool)
+    if zero_hz > 0:
+        zero = np.abs(lam) < max(2 * np.pi * zero_hz, SPARSE_ZERO_REL * np.abs(lam).max(initial=0.0))
+    # the modes to report, refined: a defective eigenvalue near the shift (those same zero modes) makes
+    # the shift-invert operator far from normal and its other Ritz values less accurate (2e-5 on the free
+    # rotating beam's second mode); one step of inverse iteration on each side and the two-sided Rayleigh
+    # quotient y^H A x / y^H E x put them back to roundoff (Parlett, The Symmetric Eigenvalue Problem, 4.6;
+    # Saad 2011, 4.3)
+    cand = np.flatnonzero(~zero & (lam.imag >= -1e-9 * np.abs(lam)))
+    cand = cand[np.argsort(np.abs(lam[cand]), kind="stable")][:count]
+    for i in cand:
+        lam[i], v[:, i] = _refine(A, E, lam[i], v[:, i])
     vec = np.zeros((n, len(lam)), dtype=complex)
     vec[keep_c] = v
     if len(cyc):
@@ -263,16 +328,44 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
             other = Afull[r][:, keep_c] @ v  # A[r, :] x without x_c (A's column c is empty)
             e_rc = Efull[r, c]
             vec[c] = np.where(lam != 0, other / np.where(lam != 0, lam * e_rc, 1.0), 0.0)
-    return lam, vec, len(cyc)
+    return lam, vec, len(cyc), zero
+
+
+def _refine(A: sp.csc_matrix, E: sp.csc_matrix, lam: complex, x: np.ndarray) -> tuple[complex, np.ndarray]:
+    """(lambda, x) improved by inverse iteration with the shift lambda, right and left, and the two-sided
+    Rayleigh quotient; unchanged where the shifted matrix cannot be factored."""
+    real = abs(lam.imag) <= 1e-12 * abs(lam)
+    M = (A - (lam.real if real else lam) * E).tocsc()
+    if not real:
+        M = M.astype(complex)
+    try:
+        lu = spla.splu(M)
+    except RuntimeError:
+        return lam, x  # (the shift is an eigenvalue to the last bit: nothing to improve)
+    Ex = E @ x
+    xr = lu.solve(Ex.real if real else Ex) if real else lu.solve(Ex)
+    if real and np.iscomplexobj(Ex):
+        xr = lu.solve(Ex.real) + 1j * lu.solve(Ex.imag)
+    y = lu.solve(np.conj(E @ xr) if not real else (E @ xr).real, trans="H" if not real else "T")
+    if not (np.all(np.isfinite(xr)) and np.all(np.isfinite(y))):
+        return lam, x
+    xr = xr / np.linalg.norm(xr)
+    den = np.vdot(y, E @ xr)
+    if den == 0:
+        return lam, x
+    new = np.vdot(y, A @ xr) / den
+    if not np.isfinite(new) or abs(new - lam) > 1e-3 * abs(lam):
+        return lam, x  # (inverse iteration went to another eigenvalue: keep ARPACK's)
+    return complex(new), xr
 
 
 def _select(lam: np.ndarray, vec: np.ndarray, names: list[str], units: list[str], kinds: Any, count: int,
-            zero_hz: float, n_cyc: int, method: str, point: Any) -> Modes:
+            zero_hz: float, n_cyc: int, method: str, point: Any, zero: np.ndarray | None = None) -> Modes:
     lam = np.asarray(lam, dtype=complex)
     finite = np.isfinite(lam)
     lam, vec = lam[finite], vec[:, finite]
     mag = np.abs(lam)
-    zero = mag < 2 * np.pi * zero_hz
+    zero = (mag < 2 * np.pi * zero_hz) | (np.zeros(len(lam), dtype=bool) if zero is None else zero[finite])
     n_zero = int(zero.sum()) + n_cyc
     # one of each conjugate pair (Im >= 0); eigenvalues within 1e-9 of the real axis are real
     keep = (~zero) & (lam.imag >= -1e-9 * mag)

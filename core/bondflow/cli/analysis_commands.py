@@ -163,8 +163,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
             files.append(png)
     if not args.quiet:
         print(f"scene {scene.name!r} ({scene.file}): {lin.n} unknowns, linearised at {_describe_point(lin.point)}")
-        print(f"{len(m)} modes ({m.method}); {m.n_zero} zero modes below {zero_hz:g} Hz left out "
-              f"({m.n_cyclic} of them positions nothing depends on)")
+        cyc = f" ({m.n_cyclic} of them positions nothing depends on)" if m.n_cyclic else ""
+        print(f"{len(m)} modes ({m.method}); {m.n_zero} zero modes below {zero_hz:g} Hz left out{cyc}")
         print(m.table())
     for f in files:
         print(f"wrote {f}")

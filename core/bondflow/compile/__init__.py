@@ -327,8 +327,19 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
         M = np.array([[leaves[i].mode_initial(md) for i in members] for md in proto.modes],
                      dtype=float).reshape(len(proto.modes), N)
         y0_parts.append((own.ravel(), y_own.ravel()))
-        state_units.append((own, [simplify_unit(fill_placeholders(d.unit, unit_map[members[0]])) if "{" in d.unit
-                                  else d.unit for d in decls_s]))
+        own_units: Any = [simplify_unit(fill_placeholders(d.unit, unit_map[members[0]])) if "{" in d.unit
+                          else d.unit for d in decls_s]
+        if N > 1 and power_specs and any("{" in d.unit for d in decls_s):
+            # generic components of one type in several domains (an I as an inductor and as a rotor): each
+            # instance's states take the units of its own ports' domains, not those of the group's first
+            codes = np.stack([flat.pid_domain_code[port_pids[sp_.name]] for sp_ in power_specs])
+            kinds_u, which = np.unique(codes, axis=1, return_inverse=True)
+            if kinds_u.shape[1] > 1:
+                first_of = [int(np.flatnonzero(which.reshape(-1) == k)[0]) for k in range(kinds_u.shape[1])]
+                per_kind = [[simplify_unit(fill_placeholders(d.unit, port_units(j))) if "{" in d.unit else d.unit
+                             for d in decls_s] for j in first_of]
+                own_units = np.array(per_kind, dtype=object)[which.reshape(-1)].T  # (states, instances)
+        state_units.append((own, own_units))
         st = list(kernel.state_local)
         g = Group(kernel, members, L, S, L[st], S[st], P, M, row, ev)
         groups.append(g)
@@ -382,7 +393,7 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
                 at = np.flatnonzero(want[own[r]]).tolist()
                 nm = own_names[r]
                 names_a[own[r][at]] = [f"{paths[members[j]]}.{nm}" for j in at]
-                units_a[own[r][at]] = own_units[r]
+                units_a[own[r][at]] = own_units[r] if isinstance(own_units, list) else own_units[r][at]
         take = np.arange(n_var) if idx is None else np.asarray(idx, dtype=np.int64)
         names: list[str] = names_a[take].tolist()
         for j in np.flatnonzero(np.equal(names_a[take], None)).tolist():

@@ -112,6 +112,9 @@ def motor():
 
 def test_dc_motor_voltage_to_speed_has_its_two_analytic_poles(motor):
     ss = linearize(motor, inputs=["supply"], outputs=["J.port.f"]).state_space()
+    # the flux linkage and the rotor's angular momentum: one component type (I) in two domains, each
+    # instance in its own units
+    assert ss.states == ["La.p", "J.p"] and ss.state_units == ["s*V", "m*N*s"]
     # w / V = K / ((L s + R)(J s + b) + K^2): poles from L J s^2 + (L b + R J) s + (R b + K^2) = 0
     exact = np.sort(np.roots([LA * J, LA * B + RA * J, RA * B + K * K]).real)  # -98.7333, -1.3167 1/s
     assert np.allclose(np.sort(ss.eigenvalues().real), exact, rtol=1e-12)

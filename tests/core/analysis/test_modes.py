@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 from bondflow.analysis import linearize, modes
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
@@ -58,3 +59,14 @@ def test_mode_table_names_the_largest_components():
         m.shape(2)
     with pytest.raises(KeyError, match="no variable 'c9.q'"):
         m.shape(0, ["c9.q"])
+
+
+def test_zero_multiplicity_counts_jordan_blocks_by_rank():
+    from bondflow.analysis.modes import zero_multiplicity
+
+    # a free body's angle and speed (theta' = w, w' = 0) beside a stiff oscillator and a slow real mode
+    A = sla.block_diag([[0.0, 1.0], [0.0, 0.0]], [[0.0, 1.0], [-4e8, -10.0]], [[-1e-4]])
+    assert zero_multiplicity(A) == 2
+    assert np.min(np.abs(np.linalg.eigvals(A))) < 1e-3  # (LAPACK's values of the block: not exactly 0)
+    assert zero_multiplicity(np.diag([1.0, 2.0, 3.0])) == 0
+    assert zero_multiplicity(np.zeros((3, 3))) == 3
