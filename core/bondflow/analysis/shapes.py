@@ -105,6 +105,9 @@ def mode_shape_plot(m: Modes, dae: Any, path: str | Path, count: int | None = No
             ax.plot(a[:, 0], a[:, 1], "-o", color="C0", ms=2.5, lw=1.6)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_ylabel("y [m]")
+        if j == 0:
+            ax.text(0.01, 0.04, "grey: at the operating point; blue: moved along the shape (scaled)",
+                    transform=ax.transAxes, fontsize="x-small", color="0.4")
         ax.set_title(f"mode {j + 1}: {m.frequency_hz[j]:.5g} Hz, zeta = {_tidy(m.damping[j]):.3g}", fontsize="medium")
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("x [m]")
