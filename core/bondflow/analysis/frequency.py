@@ -2,8 +2,8 @@
 
 H(j w) = C (j w E - A)^{-1} B + D with w = 2 pi f, from the descriptor form
 (one LU of j w E - A per frequency: sparse above a few thousand unknowns) or
-from a reduced state space (a Hessenberg form once, then a solve per
-frequency: Laub, IEEE Trans. Automat. Control 26, 1981). The descriptor form
+from a reduced state space (reduced to Hessenberg form once, then a solve per
+frequency: after Laub, IEEE Trans. Automat. Control 26, 1981). The descriptor form
 needs no reduction, so it also gives the response of an improper transfer
 function (an output that depends on an input's derivative).
 

@@ -14,7 +14,7 @@ difference quotients of the residual.
 Inputs are parameters (``"motor.R"``) or sources (``"supply"``: the source's
 one parameter that enters its law additively, e.g. an SE's E, a sine source's
 offset). dF/dp is exact too: the component type's residuals are sympy
-expressions (:attr:`Kernel.symbolic`), differentiated with respect to the
+expressions (:func:`kernel_expressions`), differentiated with respect to the
 parameter and evaluated at the instance's values, so only that component's
 rows are touched and no step size is chosen.
 
@@ -60,8 +60,9 @@ descriptor form and needs no reduction.
 from __future__ import annotations
 
 import warnings
+import weakref
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import scipy.linalg as sla
@@ -74,8 +75,14 @@ from ..dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
 from ..units import simplify_unit
 from .operating import OperatingPoint, full_model, operating_point
 
+if TYPE_CHECKING:
+    from .frequency import FrequencyResponse
+
 #: up to this many unknowns the reduction factors K densely (LAPACK), above by sparse LU (SuperLU)
 DENSE_REDUCE_MAX = 2000
+#: up to this many unknowns a frequency response solves (s E - A) X = B densely, above by sparse LU (one
+#: factorisation per frequency either way)
+DENSE_TRANSFER_MAX = 200
 #: a state space with more states than this is not formed (its A is dense: at 10,000 states 800 MB);
 #: the sparse paths (modes by shift-invert, frequency responses from the descriptor form) need none
 STATE_SPACE_MAX = 6000
@@ -112,6 +119,31 @@ def _symbol_names(kernel: Any) -> tuple[list[str], list[str]]:
             local.append(lv.name)
     ders = [f"der_{kernel.local[i].name}" for i in kernel.state_local]
     return local, ders
+
+
+_EXPRS: "weakref.WeakKeyDictionary[Any, tuple[sympy.Expr, ...]]" = weakref.WeakKeyDictionary()
+
+
+def kernel_expressions(kernel: Any) -> tuple[sympy.Expr, ...]:
+    """The residuals of a component type as sympy expressions in symbols named as :func:`_symbol_names`,
+    its parameters, modes and t.
+
+    A kernel made in this process keeps the expressions it was derived from; one read from the disk cache
+    or unpickled has only their text, which sympy would parse with its own meaning for some names (``E``
+    is Euler's number, ``I`` the imaginary unit, ``S``, ``N``, ``Q``, ``O`` are sympy objects: an SE's E
+    and an I's inertance are both such parameters), so the text is parsed here with every name of the
+    kernel bound to a symbol."""
+    fresh = getattr(kernel, "_symbolic", None)
+    if fresh is not None:
+        return tuple(fresh)
+    made = _EXPRS.get(kernel)
+    if made is None:
+        local, ders = _symbol_names(kernel)
+        names = {*local, *ders, *kernel.params, *kernel.modes, "t"}
+        env = {name: sympy.Symbol(name, real=True) for name in names}
+        made = tuple(sympy.sympify(text, locals=env) for text in kernel.equations)
+        _EXPRS[kernel] = made
+    return made
 
 
 def _instance_values(dae: Any, g: Any, j: int, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, float]:
@@ -152,7 +184,7 @@ def parameter_derivative(full: Any, path: str, t: float, y: np.ndarray, yp: np.n
     pname = k.params[i]
     vals = _instance_values(full, g, j, t, y, yp)
     out = np.zeros(full.n)
-    for eq, expr in enumerate(k.symbolic):
+    for eq, expr in enumerate(kernel_expressions(k)):
         sym = next((s for s in expr.free_symbols if s.name == pname), None)
         if sym is None:
             continue
@@ -185,7 +217,7 @@ def _additive_parameters(full: Any, comp_path: str) -> tuple[list[str], list[str
             k = g.kernel
             found = []
             for pname in k.params:
-                for expr in k.symbolic:
+                for expr in kernel_expressions(k):
                     sym = next((s for s in expr.free_symbols if s.name == pname), None)
                     if sym is None:
                         continue
@@ -606,7 +638,7 @@ def _dependent_columns(A_Q: np.ndarray, algebraic: np.ndarray, names: list[str])
 
 def _transfer(sys: Any, s: np.ndarray) -> np.ndarray:
     """H at each point s (k,) [1/s]: complex (k, p, m); from the descriptor form (sparse LU of s E - A
-    above DENSE_REDUCE_MAX unknowns) or from a state space."""
+    above DENSE_TRANSFER_MAX unknowns) or from a state space."""
     s = np.asarray(s, dtype=complex).ravel()
     B, C, D = np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D)
     p, m = D.shape
@@ -616,7 +648,8 @@ def _transfer(sys: Any, s: np.ndarray) -> np.ndarray:
         if k == 0:
             out[:] = D
             return out
-        # a Hessenberg form once, then one structured solve per point (Laub, IEEE TAC 26, 1981)
+        # a Hessenberg form once (Laub, IEEE TAC 26, 1981: it keeps the solves well conditioned and lets
+        # them be structured), then one solve per point
         Hh, Z = sla.hessenberg(sys.A, calc_q=True)
         Bz, Cz = Z.T @ B, C @ Z
         I = np.eye(k)
@@ -625,7 +658,7 @@ def _transfer(sys: Any, s: np.ndarray) -> np.ndarray:
         return out
     E, A = sp.csc_matrix(sys.E), sp.csc_matrix(sys.A)
     n = E.shape[0]
-    dense = n <= DENSE_REDUCE_MAX
+    dense = n <= DENSE_TRANSFER_MAX
     Ed, Ad = (E.toarray(), A.toarray()) if dense else (None, None)
     for i, si in enumerate(s):
         if dense:

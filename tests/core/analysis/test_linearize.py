@@ -181,7 +181,7 @@ def test_parameter_inputs_use_exact_derivatives(motor):
     assert np.allclose(dF, (up - down) / (2 * h), rtol=1e-8, atol=1e-12)
     # the speed's sensitivity to R at DC: dw/dR = -K V b / (R b + K^2)^2
     ss = linearize(motor, inputs=["Ra.R"], outputs=["J.port.f"], at=pt).state_space()
-    assert ss.inputs[0].unit == "Ω" or ss.inputs[0].unit in ("ohm", "V/A")
+    assert ss.inputs[0].unit == "V/A"  # the parameter R of a generic R in the electrical domain
     dc = ss.frequency_response([1e-9]).response()[0].real
     assert dc == pytest.approx(-K * 12.0 * B / (RA * B + K * K) ** 2, rel=1e-7)
 
@@ -255,3 +255,20 @@ def test_a_given_operating_point_is_used_as_it_is(rlc):
     y = rlc.y0.copy()
     pt = OperatingPoint(0.0, y, np.zeros(rlc.n), "given")
     assert linearize(rlc, at=pt).point is pt
+
+
+def test_parameter_derivatives_of_kernels_read_back_from_text():
+    # a kernel from the disk cache or a pickle has its equations as text; sympy would read the SE's E as
+    # Euler's number and the I's inertance I as the imaginary unit
+    import pickle
+
+    dae = pickle.loads(pickle.dumps(series_rlc().compile()))
+    assert all(g.kernel._symbolic is None for g in dae.groups)
+    y, yp = dae.y0.copy(), np.zeros(dae.n)
+    i, s = dae.lookup("l.p")
+    y[i] = s * 0.3  # a flux linkage: the current p / I = 0.6 A
+    dE = parameter_derivative(dae, "src.E", 0.0, y, yp)
+    assert np.count_nonzero(dE) == 1 and dE[np.flatnonzero(dE)[0]] == -1.0  # -E + e = 0
+    dI = parameter_derivative(dae, "l.I", 0.0, y, yp)
+    assert np.count_nonzero(dI) == 1 and dI[np.flatnonzero(dI)[0]] == pytest.approx(0.3 / L_ ** 2, rel=1e-15)  # f - p/I
+    assert linearize(dae, inputs=["src"]).inputs[0].name == "src.E"
