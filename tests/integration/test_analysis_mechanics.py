@@ -65,6 +65,27 @@ def test_locked_cantilever_by_shift_invert_agrees_with_the_dense_way():
     assert abs(tip["tip.vy"]) > 0.9 and abs(tip["beam.e1.v1"]) < 1e-9
 
 
+@pytest.mark.slow
+def test_the_locked_scenes_free_vibration_is_a_sum_of_its_modes():
+    # the scene's run (a 1 N tip pulse at t = 50 ms, then free vibration of 1.4 cm at the tip) against the
+    # modes of its linearisation: after the pulse, tip.y is a sum of sines at the six lowest frequencies
+    scene = scenes.load(LOCKED)
+    f = modes(scene, count=6).frequency_hz
+    res = scene.run(t_end=4.0)
+    assert res.status == "success", res.message
+    after = res.t > 0.15
+    t, y = res.t[after], res["tip.y"][after]
+
+    def misfit(freqs: np.ndarray) -> float:
+        basis = np.column_stack([g(2 * np.pi * fk * t) for fk in freqs for g in (np.cos, np.sin)])
+        c, *_ = np.linalg.lstsq(basis, y, rcond=None)
+        return float(np.sqrt(np.mean((y - basis @ c) ** 2) / np.mean(y ** 2)))
+
+    # measured: 7.4e-4 of the rms at the modes' frequencies (the run's rtol is 1e-4), 1.8e-2 at 0.5 % off
+    assert misfit(f) < 5e-3
+    assert misfit(f * 1.005) > 4 * misfit(f)
+
+
 def test_free_hub_rotation_is_a_zero_mode_and_both_ways_agree():
     # the hub turns freely: its angle and speed form a Jordan block at zero, which LAPACK computes as
     # +-7e-5 rad/s; the dense way counts it by rank (zero_multiplicity), the sparse one by size, and the
