@@ -276,6 +276,10 @@ def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = D
     from .flexible_problems import section as flexible_section  # noqa: PLC0415
 
     lines += [""] + flexible_section()
+    # the modes section (benchmarks/modes.py): its own records, kept in place too
+    from .modes import section as modes_section  # noqa: PLC0415
+
+    lines += [""] + modes_section()
     path.write_text("\n".join(lines).rstrip() + "\n")
     return path
 

@@ -75,7 +75,9 @@ class Modes:
     frequencies |lambda| / 2 pi [Hz]; ``damped_hz`` (k,) Im lambda / 2 pi [Hz]; ``damping`` (k,) ratios
     -Re lambda / |lambda|; ``shapes`` complex (k, n) over ``names`` (n,) with ``units``; ``n_zero``: zero
     modes left out (eigenvalues, counted with multiplicity, of which ``n_cyclic`` are exact: positions
-    nothing depends on); ``method`` "dense" or "sparse"; ``point`` where the model was linearised.
+    nothing depends on; the sparse way counts those it met near its shift, at most the true number: a
+    Krylov method finds the copies of a many-fold eigenvalue one by one, and stops when it has the
+    modes asked for); ``method`` "dense" or "sparse"; ``point`` where the model was linearised.
     """
 
     eigenvalues: np.ndarray
@@ -262,32 +264,37 @@ def _deflated_pencil(ds: DescriptorSystem) -> tuple[Any, ...]:
             np.array(cyc, dtype=np.int64), np.array(rows, dtype=np.int64))
 
 
-def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float | None
-                  ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Eigenvalues nearest sigma of the deflated pencil by shift-invert ARPACK, with full eigenvectors."""
-    A, E, keep_c, keep_r, cyc, rows = _deflated_pencil(ds)
+def _factor(A: sp.csc_matrix, E: sp.csc_matrix, s: float) -> Any:
+    """SuperLU of A - s E, or None where it fails or its backward error is not small (near a zero
+    eigenvalue the matrix is nearly singular by the choice of the shift: the forward error of a solve may
+    be large, the backward error of a sound LU is not)."""
+    M = (A - s * E).tocsc()
+    try:
+        f = spla.splu(M)
+    except RuntimeError:
+        return None
+    b = np.random.default_rng(0).standard_normal(M.shape[0])
+    x = f.solve(b)
+    if not np.all(np.isfinite(x)):
+        return None
+    back = np.linalg.norm(M @ x - b, np.inf) / (spla.norm(M, np.inf) * np.linalg.norm(x, np.inf)
+                                                + np.linalg.norm(b, np.inf))
+    return f if back <= 1e-12 else None
+
+
+def _zero_mask(lam: np.ndarray, zero_hz: float) -> np.ndarray:
+    # zero modes: below zero_hz, or a millionth of the largest found (a defective zero, a free body's
+    # rotation, comes out near sqrt(eps) times the pencil's scale; the dense way counts them exactly)
+    if zero_hz <= 0:
+        return np.zeros(len(lam), dtype=bool)
+    return np.abs(lam) < max(2 * np.pi * zero_hz, SPARSE_ZERO_REL * np.abs(lam).max(initial=0.0))
+
+
+def _arnoldi(A: sp.csc_matrix, E: sp.csc_matrix, lu: Any, sig: float, count: int, zero_hz: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenpairs of the pencil nearest sig, by ARPACK on (A - sig E)^{-1} E, until ``count`` nonzero
+    modes (one per conjugate pair) are among them or the whole space is."""
     m = A.shape[0]
-    n = ds.n
-    lu, sig = None, sigma
-    tries = [sigma] if sigma is not None else [0.0, -2 * np.pi * max(zero_hz, 1e-9) * 10.0]
-    rng = np.random.default_rng(0)
-    for s in tries:
-        try:
-            f = spla.splu((A - s * E).tocsc())
-        except RuntimeError:
-            continue
-        b = rng.standard_normal(m)
-        x = f.solve(b)
-        M = (A - s * E).tocsc()
-        # the backward error of a solve (near a zero eigenvalue the matrix is nearly singular by design of
-        # the shift: the forward error may be large, the backward error of a sound LU is not)
-        back = np.linalg.norm(M @ x - b, np.inf) / (spla.norm(M, np.inf) * np.linalg.norm(x, np.inf)
-                                                    + np.linalg.norm(b, np.inf))
-        if np.all(np.isfinite(x)) and back <= 1e-12:
-            lu, sig = f, s
-            break
-    if lu is None:
-        raise LinearizationError(f"modes: A - sigma E is singular at every shift tried ({tries}); give another sigma")
     op = spla.LinearOperator((m, m), matvec=lambda v: lu.solve(np.asarray(E @ v, dtype=float)) if not np.iscomplexobj(v)
                              else lu.solve(np.real(E @ v)) + 1j * lu.solve(np.imag(E @ v)), dtype=float)
     nev = min(m - 2, 2 * count + 4)
@@ -300,21 +307,42 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
         ok = np.abs(nu) > 1e-8 * np.abs(nu).max(initial=0.0)
         lam = sig + 1.0 / nu[ok]
         v = v[:, ok]
-        nonzero = np.abs(lam) >= 2 * np.pi * zero_hz
-        reps = np.sum(nonzero & (lam.imag >= -1e-9 * np.abs(lam)))
+        reps = np.sum(~_zero_mask(lam, zero_hz) & (lam.imag >= -1e-9 * np.abs(lam)))
         if reps >= count + 1 or nev >= m - 2:
-            break
+            return lam, v
         nev = min(m - 2, 2 * nev)
-    # zero modes: below zero_hz, or a millionth of the largest found (a defective zero, a free body's
-    # rotation, comes out near sqrt(eps) times the pencil's scale; the dense way counts them exactly)
-    zero = np.zeros(len(lam), dtype=bool)
-    if zero_hz > 0:
-        zero = np.abs(lam) < max(2 * np.pi * zero_hz, SPARSE_ZERO_REL * np.abs(lam).max(initial=0.0))
-    # the modes to report, refined: a defective eigenvalue near the shift (those same zero modes) makes
-    # the shift-invert operator far from normal and its other Ritz values less accurate (2e-5 on the free
-    # rotating beam's second mode); one step of inverse iteration on each side and the two-sided Rayleigh
-    # quotient y^H A x / y^H E x put them back to roundoff (Parlett, The Symmetric Eigenvalue Problem, 4.6;
-    # Saad 2011, 4.3)
+
+
+def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float | None
+                  ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """Eigenvalues nearest sigma of the deflated pencil by shift-invert ARPACK, with full eigenvectors;
+    the number of cyclic positions deflated, and which eigenvalues are zero modes."""
+    A, E, keep_c, keep_r, cyc, rows = _deflated_pencil(ds)
+    m = A.shape[0]
+    n = ds.n
+    tries = [sigma] if sigma is not None else [0.0, -2 * np.pi * max(zero_hz, 1e-9) * 10.0]
+    lu, sig = None, None
+    for s in tries:
+        lu = _factor(A, E, s)
+        if lu is not None:
+            sig = s
+            break
+    if lu is None:
+        raise LinearizationError(f"modes: A - sigma E is singular at every shift tried ({tries}); give another sigma")
+    lam, v = _arnoldi(A, E, lu, sig, count, zero_hz)
+    if sigma is None and sig != 0.0:
+        # A is singular: the model has zero modes, and a shift just below zero makes the shift-invert
+        # operator far from normal where they are defective (a free body's rotation), which spoils the
+        # other Ritz values (1e-3 on the free rotating beam's 7th mode). Again with the shift halfway to
+        # the lowest nonzero mode found: the zero modes are still nearest, but no longer dominate.
+        nonzero = np.abs(lam[~_zero_mask(lam, zero_hz)])
+        if len(nonzero):
+            s2 = -0.5 * float(nonzero.min())
+            lu2 = _factor(A, E, s2)
+            if lu2 is not None:
+                lam, v = _arnoldi(A, E, lu2, s2, count, zero_hz)
+    zero = _zero_mask(lam, zero_hz)
+    # the modes to report, refined by inverse iteration and the two-sided Rayleigh quotient
     cand = np.flatnonzero(~zero & (lam.imag >= -1e-9 * np.abs(lam)))
     cand = cand[np.argsort(np.abs(lam[cand]), kind="stable")][:count]
     for i in cand:
@@ -331,30 +359,42 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
     return lam, vec, len(cyc), zero
 
 
-def _refine(A: sp.csc_matrix, E: sp.csc_matrix, lam: complex, x: np.ndarray) -> tuple[complex, np.ndarray]:
-    """(lambda, x) improved by inverse iteration with the shift lambda, right and left, and the two-sided
-    Rayleigh quotient; unchanged where the shifted matrix cannot be factored."""
+def _refine(A: sp.csc_matrix, E: sp.csc_matrix, lam: complex, x: np.ndarray, iters: int = 3
+            ) -> tuple[complex, np.ndarray]:
+    """(lambda, x) improved by inverse iteration with the fixed shift lambda, on the right and the left,
+    and the two-sided Rayleigh quotient y^H A x / y^H E x (Parlett, *The Symmetric Eigenvalue Problem*,
+    ch. 4; Saad 2011, ch. 4): one LU, ``iters`` solves a side. Unchanged where the shifted matrix cannot
+    be factored or the iteration leaves for another eigenvalue."""
     real = abs(lam.imag) <= 1e-12 * abs(lam)
-    M = (A - (lam.real if real else lam) * E).tocsc()
-    if not real:
-        M = M.astype(complex)
+    shift = lam.real if real else lam
+    M = (A - shift * E).tocsc()
     try:
-        lu = spla.splu(M)
+        lu = spla.splu(M if real else M.astype(complex))
     except RuntimeError:
         return lam, x  # (the shift is an eigenvalue to the last bit: nothing to improve)
-    Ex = E @ x
-    xr = lu.solve(Ex.real if real else Ex) if real else lu.solve(Ex)
-    if real and np.iscomplexobj(Ex):
-        xr = lu.solve(Ex.real) + 1j * lu.solve(Ex.imag)
-    y = lu.solve(np.conj(E @ xr) if not real else (E @ xr).real, trans="H" if not real else "T")
-    if not (np.all(np.isfinite(xr)) and np.all(np.isfinite(y))):
-        return lam, x
-    xr = xr / np.linalg.norm(xr)
-    den = np.vdot(y, E @ xr)
-    if den == 0:
-        return lam, x
-    new = np.vdot(y, A @ xr) / den
-    if not np.isfinite(new) or abs(new - lam) > 1e-3 * abs(lam):
+
+    def solve(b: np.ndarray, trans: str) -> np.ndarray:
+        if real and np.iscomplexobj(b):
+            return lu.solve(np.ascontiguousarray(b.real), trans=trans) + \
+                1j * lu.solve(np.ascontiguousarray(b.imag), trans=trans)
+        return lu.solve(b, trans=trans)
+
+    xr = np.asarray(x, dtype=complex)
+    y = np.conj(E @ xr)
+    new = lam
+    for _ in range(iters):
+        xr = solve(E @ xr, "N")
+        # the left side: (A - shift E)^H y = E^H-ish start; for real factors "T" on conjugated data
+        y = np.conj(solve(np.conj(E.T @ y), "T")) if real else solve(E.conj().T @ y, "H")
+        if not (np.all(np.isfinite(xr)) and np.all(np.isfinite(y))):
+            return lam, x
+        xr = xr / np.linalg.norm(xr)
+        y = y / np.linalg.norm(y)
+        den = np.vdot(y, E @ xr)
+        if den == 0:
+            return lam, x
+        new = np.vdot(y, A @ xr) / den
+    if not np.isfinite(new) or abs(new - lam) > 0.05 * abs(lam):
         return lam, x  # (inverse iteration went to another eigenvalue: keep ARPACK's)
     return complex(new), xr
 
