@@ -285,7 +285,8 @@ def _output_row(full: Any, name: str, plan: Any, pt: OperatingPoint) -> tuple[Ch
         raise LinearizationError(
             f"output {name!r}: no variable{' or scene expression' if plan is not None else ''} of that name"
             f"{did_you_mean(name, list(full.alias) + extra)}; an output is a variable by a dotted name (r.port.f, "
-            f"c.q; states here: {', '.join(states) or 'none'}){' or an expression of [outputs]' if plan is not None else ''}"
+            f"c.q; states here: {', '.join(states) or 'none'})"
+            f"{' or an expression of [outputs]' if plan is not None else ''}"
             f"{(': ' + ', '.join(extra)) if extra else ''}") from None
     row[i] = sign
     return Channel(name, full.units[i], "variable"), row
@@ -417,7 +418,7 @@ class StateSpaceSystem:
 
 
 def _ident(name: str) -> str:
-    # python-control's signal names may not hold dots in some versions' string parsing: keep them readable
+    # python-control refuses '.' in signal names ("'.' not allowed", 0.10): c.port.e becomes c_port_e
     return name.replace(".", "_")
 
 
@@ -428,7 +429,8 @@ def linearize(model: Any, inputs: Sequence[str] = (), outputs: Sequence[str] = (
     ``model``: a compiled DAE (:class:`~bondflow.compile.CompiledDAE`, or a reduced one: its full model
     is used) or a Scene (compiled if needed; then outputs may also be the scene's output expressions).
     ``inputs``: names of sources or parameters; ``outputs``: names of variables (any alias) or scene
-    expressions; ``at``: "initial" (default), "steady", a time [s] of a run, or an
+    expressions (whose parameters are constants: a parameter input does not enter their D); ``at``:
+    "initial" (default), "steady", a time [s] of a run, or an
     :class:`~bondflow.analysis.operating.OperatingPoint`; ``point_options`` go to
     :func:`~bondflow.analysis.operating.operating_point` (for a scene, the scene's rtol and atol are
     used for a run unless given). Returns a :class:`DescriptorSystem`.
@@ -444,7 +446,7 @@ def linearize(model: Any, inputs: Sequence[str] = (), outputs: Sequence[str] = (
             for key in ("rtol", "atol", "max_step", "index2", "max_order"):
                 if key in settings and key not in point_options:
                     point_options[key] = settings[key]
-    if scene is not None:
+    if scene is not None and scene.dae is model:
         plan = scene.outputs()
     full = full_model(model)
     if isinstance(inputs, str):
@@ -466,7 +468,8 @@ def linearize(model: Any, inputs: Sequence[str] = (), outputs: Sequence[str] = (
     names = list(full.names)
     units = list(full.units)
     return DescriptorSystem(E=jyp, A=-jy, B=Bu, C=C, D=D, states=names, state_units=units, inputs=ins,
-                            outputs=outs, kinds=np.asarray(full.kinds).copy(), eq_kinds=np.asarray(full.eq_kinds).copy(),
+                            outputs=outs, kinds=np.asarray(full.kinds).copy(),
+                            eq_kinds=np.asarray(full.eq_kinds).copy(),
                             point=pt, dae=full)
 
 
@@ -526,7 +529,8 @@ def _reduce(ds: DescriptorSystem) -> StateSpaceSystem:
     k_states = n_diff - (len(Q) - (len(S) - n_diff))
     if k_states > STATE_SPACE_MAX:
         raise LinearizationError(
-            f"a state space of {k_states} states is not formed (its A would be dense: {k_states ** 2 * 8 / 1e9:.1f} GB); "
+            f"a state space of {k_states} states is not formed (its A would be dense: "
+            f"{k_states ** 2 * 8 / 1e9:.1f} GB); "
             f"modes(..., count=k) and frequency responses work on the sparse descriptor form without it")
     maskN = sp.diags((~is_con).astype(float))
     maskQ = sp.diags(is_con.astype(float))

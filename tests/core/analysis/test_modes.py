@@ -70,3 +70,22 @@ def test_zero_multiplicity_counts_jordan_blocks_by_rank():
     assert np.min(np.abs(np.linalg.eigvals(A))) < 1e-3  # (LAPACK's values of the block: not exactly 0)
     assert zero_multiplicity(np.diag([1.0, 2.0, 3.0])) == 0
     assert zero_multiplicity(np.zeros((3, 3))) == 3
+
+
+def test_large_models_go_the_sparse_way_and_form_no_state_space(monkeypatch):
+    import importlib
+
+    from bondflow.analysis import LinearizationError
+
+    # (the package's names linearize and modes are the functions; their modules by import_module)
+    lz = importlib.import_module("bondflow.analysis.linearize")
+    md = importlib.import_module("bondflow.analysis.modes")
+
+    monkeypatch.setattr(md, "DENSE_MODES_MAX", 5)
+    monkeypatch.setattr(lz, "STATE_SPACE_MAX", 5)
+    lin = linearize(rc_ladder_model(12).compile())
+    m = modes(lin, count=3, zero_hz=0.0)
+    assert m.method == "sparse"
+    assert np.allclose(m.eigenvalues.real, ladder_eigenvalues(12, 3), rtol=1e-10)
+    with pytest.raises(LinearizationError, match="a state space of 12 states is not formed"):
+        lin.state_space()
