@@ -90,3 +90,15 @@ def test_no_steady_state_is_exit_1(tmp_path):
     code, text = run("modes", str(scene), "--at", "steady", "-o", str(tmp_path / "out"))
     assert code == 1, text
     assert "no steady state" in text and "cap (C: der_q - port_f0 = 0)" in text
+
+
+def test_modes_at_a_time_of_a_run(tmp_path):
+    code, text = run("modes", MOTOR, "--at", "50 ms", "--count", "1", "-q", "-o", str(tmp_path))
+    assert code == 0, text
+    assert text.splitlines()[0] == f"wrote {tmp_path / 'dc_motor_modes.csv'}"  # -q: the files only
+    code, text = run("modes", MOTOR, "--at", "50 ms", "--count", "1", "-o", str(tmp_path))
+    assert "linearised at the state at t = 0.05 s of a run" in text
+    # a linear model: the same slow pole at any time
+    rows = np.genfromtxt(tmp_path / "dc_motor_modes.csv", delimiter=",", names=True)
+    slow = np.sort(-np.roots([LA * J, LA * B + RA * J, RA * B + K * K]).real)[0] / (2 * np.pi)
+    assert float(rows["f_n_Hz"]) == pytest.approx(slow, rel=1e-9)
