@@ -78,14 +78,16 @@ def _commit() -> str:
         return "?"
 
 
-def _qz_lowest(lin: Any, count: int, zero_hz: float) -> tuple[float, np.ndarray]:
-    """scipy.linalg.eig of the dense pencil (A, E): the lowest ``count`` finite eigenvalues above zero_hz,
-    one of each conjugate pair."""
+def _qz_lowest(lin: Any, count: int, zero_hz: float, n_zero: int) -> tuple[float, np.ndarray]:
+    """scipy.linalg.eig of the dense pencil (A, E): the lowest ``count`` finite eigenvalues, one of each
+    conjugate pair, after the ``n_zero`` least (the zero modes the dense way counted: QZ computes a
+    defective zero, the free hub's rotation, as +-sqrt(eps)-sized values) and those below zero_hz."""
     A, E = lin.A.toarray(), lin.E.toarray()
     t = time.perf_counter()
     lam = sla.eig(A, E, right=False)
     dt = time.perf_counter() - t
     lam = lam[np.isfinite(lam)]
+    lam = lam[np.argsort(np.abs(lam), kind="stable")][n_zero:]
     lam = lam[(np.abs(lam) >= 2 * np.pi * zero_hz) & (lam.imag >= -1e-9 * np.abs(lam))]
     # (QZ's infinite eigenvalues of the index-2 part come out huge but finite: far above the lowest)
     return dt, lam[np.argsort(np.abs(lam))][:count]
@@ -115,13 +117,14 @@ def run_case(name: str, make: Callable[[], Any], *, zero_hz: float, qz_max: int,
         t_dense, (fresh, md) = _timed(dense, max(1, repeats if lin.n < 2000 else 1))
         ss = fresh.state_space()
         rec.update(dense_s=t_dense, states=len(ss.states), dense_lambda=[[z.real, z.imag] for z in md.eigenvalues],
+                   dense_n_zero=md.n_zero,
                    dense_vs_eigs=_rel(md.eigenvalues, lam_s) if len(md) else None,
                    dense_matrix_mb=len(ss.states) ** 2 * 8 / 2 ** 20)
     else:
         rec.update(dense_s=None, states=None, dense_matrix_mb=n_diff ** 2 * 8 / 2 ** 20)
     rec["pencil_mb"] = 2 * lin.n ** 2 * 8 / 2 ** 20
     if lin.n <= qz_max:
-        t_qz, lam_q = _qz_lowest(lin, COUNT, zero_hz)
+        t_qz, lam_q = _qz_lowest(lin, COUNT, zero_hz, rec.get("dense_n_zero", 0))
         rec.update(qz_s=t_qz, qz_vs_eigs=_rel(lam_q, lam_s))
     else:
         rec["qz_s"] = None
@@ -210,7 +213,8 @@ def section(records: dict[str, Any] | None = None) -> list[str]:
     for r in records["rows"]:
         if "beam" in r["case"]:
             out.append(f"- {r['case']}: lowest natural frequencies {', '.join(f'{f:.6g}' for f in r['eigs_hz'][:5])} "
-                       f"Hz ...; {r['n_zero']} zero modes (below 1e-6 Hz) left out.")
+                       f"Hz ...; zero modes left out: {r.get('dense_n_zero', '-')} (dense, by rank), "
+                       f"{r['n_zero']} met by eigs near its shift.")
     out += ["", END]
     return out
 
