@@ -60,7 +60,6 @@ descriptor form and needs no reduction.
 from __future__ import annotations
 
 import warnings
-import weakref
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -121,29 +120,13 @@ def _symbol_names(kernel: Any) -> tuple[list[str], list[str]]:
     return local, ders
 
 
-_EXPRS: "weakref.WeakKeyDictionary[Any, tuple[sympy.Expr, ...]]" = weakref.WeakKeyDictionary()
 
 
 def kernel_expressions(kernel: Any) -> tuple[sympy.Expr, ...]:
     """The residuals of a component type as sympy expressions in symbols named as :func:`_symbol_names`,
-    its parameters, modes and t.
-
-    A kernel made in this process keeps the expressions it was derived from; one read from the disk cache
-    or unpickled has only their text, which sympy would parse with its own meaning for some names (``E``
-    is Euler's number, ``I`` the imaginary unit, ``S``, ``N``, ``Q``, ``O`` are sympy objects: an SE's E
-    and an I's inertance are both such parameters), so the text is parsed here with every name of the
-    kernel bound to a symbol."""
-    fresh = getattr(kernel, "_symbolic", None)
-    if fresh is not None:
-        return tuple(fresh)
-    made = _EXPRS.get(kernel)
-    if made is None:
-        local, ders = _symbol_names(kernel)
-        names = {*local, *ders, *kernel.params, *kernel.modes, "t"}
-        env = {name: sympy.Symbol(name, real=True) for name in names}
-        made = tuple(sympy.sympify(text, locals=env) for text in kernel.equations)
-        _EXPRS[kernel] = made
-    return made
+    its parameters, modes and t (the kernel's own, also when it was read from the disk cache or
+    unpickled)."""
+    return tuple(kernel.symbolic)
 
 
 def _instance_values(dae: Any, g: Any, j: int, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, float]:

@@ -296,6 +296,9 @@ class Kernel:
                                  f"{sorted(map(str, stray))}")
         self.n_eq = len(eqs)
         self.equations = tuple(str(e) for e in eqs)
+        #: the residuals as sympy's exact representation (the text of ``equations`` would parse some
+        #: names, E, I, S, N, Q, O, as sympy's constants and objects, not as the component's symbols)
+        self.equations_srepr = tuple(sympy.srepr(e) for e in eqs)
         self._symbolic: tuple[sympy.Expr, ...] | None = tuple(eqs)
         jy, jyp, jexprs = [], [], []
         for i, e in enumerate(eqs):
@@ -433,7 +436,7 @@ class Kernel:
     def symbolic(self) -> tuple[sympy.Expr, ...]:
         """The residuals as sympy expressions (parsed again from ``equations`` after unpickling)."""
         if self._symbolic is None:
-            self._symbolic = tuple(sympy.sympify(e) for e in self.equations)
+            self._symbolic = tuple(sympy.sympify(e) for e in self.equations_srepr)
         return self._symbolic
 
     def __getstate__(self) -> dict[str, Any]:
@@ -466,6 +469,7 @@ class Kernel:
         state["float_costs"] = {name: tuple(c) for name, c in state["float_costs"].items()}
         state["imports"] = tuple(state["imports"])
         state["equations"] = tuple(state["equations"])
+        state["equations_srepr"] = tuple(state["equations_srepr"])
         k = cls.__new__(cls)
         k.__setstate__(state)
         return k
@@ -488,7 +492,7 @@ def kernel_for(comp: Component, sizes: tuple[int, ...]) -> Kernel:
 
 
 #: bumped whenever the derivation or the stored fields change
-_FORMAT = 5
+_FORMAT = 6
 _FINGERPRINTS: dict[str, tuple[tuple, str]] = {}  # top-level package -> (files' sizes and times, hash)
 
 
