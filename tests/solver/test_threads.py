@@ -16,14 +16,22 @@ def _blas_threads() -> list[int]:
     return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
 
 
-class Watched(Oscillator):
-    """Records the BLAS libraries' thread counts at every residual."""
+class _Watching:
+    """A DAE that records the BLAS libraries' thread counts at every residual (in ``seen``)."""
 
     seen: list[list[int]]
 
     def residual(self, t, y, yp):
         self.seen.append(_blas_threads())
         return super().residual(t, y, yp)
+
+
+class Watched(_Watching, Oscillator):
+    pass
+
+
+class WatchedLadder(_Watching, RCLadder):
+    pass
 
 
 def test_a_dense_run_holds_blas_to_one_thread_and_gives_it_back():
@@ -45,14 +53,6 @@ def test_the_context_restores_the_setting_after_an_exception():
     except KeyError:
         pass
     assert _blas_threads() == before
-
-
-class WatchedLadder(RCLadder):
-    seen: list[list[int]]
-
-    def residual(self, t, y, yp):
-        self.seen.append(_blas_threads())
-        return super().residual(t, y, yp)
 
 
 def test_a_sparse_run_keeps_the_threads():
