@@ -256,7 +256,7 @@ class CompiledDAE:
         return np.array(F, dtype=float) if F is not None else self._residual_grouped(t, y, yp)
 
     def residual_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
-        """F(t, y, y') on lists of n floats (DAE protocol item 12): the generated float code where
+        """F(t, y, y') on lists of n floats (a fast path: bondflow.dae.FastPaths): the generated float code where
         :meth:`_on_floats`, else :meth:`residual` on arrays made from the lists."""
         F = self._generated("residual", t, y, yp)
         return F if F is not None else self._residual_grouped(t, np.array(y, dtype=float),
@@ -364,7 +364,7 @@ class CompiledDAE:
 
     def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> list[float]:
         """:meth:`iteration_matrix_dense` at y, yp given as lists of n floats, as its n * n entries
-        column by column (DAE protocol item 12)."""
+        column by column (a fast path: bondflow.dae.FastPaths)."""
         n = self.n
         if n <= FLAT_MATRIX_MAX_N and self._on_floats():
             values = self._generated("matrix", t, y, yp, c)
@@ -390,7 +390,7 @@ class CompiledDAE:
         return np.concatenate(out) if out else np.zeros(0)
 
     def events_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
-        """:meth:`events` at y, yp given as lists of n floats, as a list (DAE protocol item 12)."""
+        """:meth:`events` at y, yp given as lists of n floats, as a list (a fast path: bondflow.dae.FastPaths)."""
         g = self._generated("events", t, y, yp) if self.n_events and self._on_floats() else None
         return g if g is not None else self.events(t, np.array(y, dtype=float), np.array(yp, dtype=float)).tolist()
 

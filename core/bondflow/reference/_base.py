@@ -215,7 +215,7 @@ class ReferenceProblem(DAEBase):
         return J
 
     def residual(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
-        """F (n,): the problem's ``residual_floats`` (DAE protocol item 12) on Python floats, where
+        """F (n,): the problem's ``residual_floats`` (a fast path: bondflow.dae.FastPaths) on Python floats, where
         unpacking arrays and numpy-scalar arithmetic cost ~5x as much (a problem without it defines
         its own ``residual``)."""
         return np.array(self.residual_floats(float(t), np.asarray(y, dtype=float).tolist(),
@@ -235,7 +235,7 @@ class ReferenceProblem(DAEBase):
 
     def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> list[float]:
         """The n * n entries of dF/dy + c dF/dy', column by column, at y, yp given as lists of floats
-        (DAE protocol item 12), equal to :meth:`jacobians_dense`'s jy + c jyp."""
+        (a fast path: bondflow.dae.FastPaths), equal to :meth:`jacobians_dense`'s jy + c jyp."""
         if "_jyp_dense" not in self.__dict__:  # a problem with its own CSC jacobians
             jy, jyp = self.jacobians_dense(t, np.array(y), np.array(yp))
             return np.add(jy, c * jyp, order="F").ravel(order="F").tolist()

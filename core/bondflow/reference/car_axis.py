@@ -199,8 +199,8 @@ class CarAxis(ReferenceProblem):
         out += h
         return out
 
-    # (DAE protocol item 12; the residual is this on floats: 14 us a call, against 120 us for the same
-    # terms as numpy operations on arrays of 2 and 4)
+    # (a fast path, bondflow.dae.FastPaths; the residual is this on floats: the same terms as numpy operations
+    # on arrays of 2 and 4 cost several times as much)
     residual_floats = casadi_residual
 
     def _dfdy(self, t: float, y: np.ndarray) -> np.ndarray:

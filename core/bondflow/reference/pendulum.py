@@ -83,7 +83,7 @@ class Pendulum(ReferenceProblem):
         return [yp[0] - y[2], yp[1] - y[3], m * yp[2] + y[4] * y[0],
                 m * yp[3] + y[4] * y[1] + m * g, y[0] * y[2] + y[1] * y[3]]
 
-    residual_floats = casadi_residual  # (DAE protocol item 12)
+    residual_floats = casadi_residual  # (a fast path: bondflow.dae.FastPaths)
 
     def drift(self, y: np.ndarray) -> float:
         """|x^2 + y^2 - L^2| [m^2]: the position-level constraint's drift."""

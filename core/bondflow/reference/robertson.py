@@ -77,7 +77,7 @@ class Robertson(ReferenceProblem):
                 yp[1] - K1 * y[0] + K2 * y[1] * y[2] + K3 * y[1] * y[1],
                 y[0] + y[1] + y[2] - 1.0]
 
-    residual_floats = casadi_residual  # (DAE protocol item 12)
+    residual_floats = casadi_residual  # (a fast path: bondflow.dae.FastPaths)
 
     def ode_form(self) -> ODEForm:
         """The reduced ODE in (y1, y2) with y3 = 1 - y1 - y2 eliminated."""

@@ -153,7 +153,7 @@ class Transistor(ReferenceProblem):
         return self._mass_times_minus(yp, self._currents(t, y, _math_for(t, y, yp)))
 
     def residual_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
-        """F = M U' - f(t, U) (8 floats) [A] on Python floats (DAE protocol item 12)."""
+        """F = M U' - f(t, U) (8 floats) [A] on Python floats (a fast path: bondflow.dae.FastPaths)."""
         return self._mass_times_minus(yp, self._currents(t, y, FLOAT_MATH))
 
     def _mass_times_minus(self, v, i):  # noqa: ANN001, ANN202 - generic

@@ -473,7 +473,7 @@ class DifferenceJacobians:
         return self._csc(self.pattern, self._combined(t, y, yp, c))
 
     def iteration_matrix_dense(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
-        """The same matrix as a fresh dense Fortran-ordered (n, n) array (DAE protocol item 11:
+        """The same matrix as a fresh dense Fortran-ordered (n, n) array (a fast path, bondflow.dae.FastPaths:
         the solver's dense LU of small systems reads it)."""
         a = np.zeros((self.n, self.n), order="F")
         cols = np.repeat(np.arange(self.n), np.diff(self.pattern.indptr))
