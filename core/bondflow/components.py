@@ -25,24 +25,122 @@ into the component).
 from __future__ import annotations
 
 import difflib
+import math
+import re
 from dataclasses import dataclass
 from typing import Any, ClassVar, Iterable, Sequence
 
 import sympy
 
 from .ports import Power, PortRef, PortSpec, Signal, get_domain
-from .units import UnitError, to_si
+from .units import UnitError, simplify_unit, to_si
 
 
 class ModelError(ValueError):
     """A model that cannot be built: names what is wrong, where, and what was expected."""
 
 
+_BOUND_ONE_SIDED = re.compile(r"^\s*(>=|<=|>|<)\s*(\S+)\s*$")
+_BOUND_INTERVAL = re.compile(r"^\s*([\[(])\s*([^,\s]+)\s*,\s*([^\])\s]+)\s*([\])])\s*$")
+
+
+def _bound_number(text: str, spec: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"bounds {spec!r}: {text!r} is not a number (SI, or inf)") from None
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The admissible range of a parameter: ``lo`` .. ``hi`` (SI), each end open or closed.
+
+    Written as a string (:meth:`parse`): ``">0"`` (strictly positive), ``">=0"`` (non-negative),
+    ``"<0"``, ``"<=0"``, or an interval ``"[0, 1]"``, ``"(0, 1]"``, ``"[-1, inf)"``. An infinite end is
+    always open: a parameter's value is a finite number whatever its bounds.
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = True
+    hi_open: bool = True
+    text: str = ""
+
+    @classmethod
+    def parse(cls, spec: "str | Bounds | None") -> "Bounds | None":
+        """The :class:`Bounds` of ``spec`` (None stays None: any finite value). Raises ValueError."""
+        if spec is None or isinstance(spec, Bounds):
+            return spec
+        if not isinstance(spec, str):
+            raise ValueError(f"bounds must be a string such as \">0\", \">=0\" or \"[0, 1]\", got {spec!r}")
+        m = _BOUND_ONE_SIDED.match(spec)
+        if m:
+            op, x = m.group(1), _bound_number(m.group(2), spec)
+            if not math.isfinite(x):
+                raise ValueError(f"bounds {spec!r}: the limit must be finite")
+            if op[0] == ">":
+                return cls(x, math.inf, op == ">", True, f"{op} {x:g}")
+            return cls(-math.inf, x, True, op == "<", f"{op} {x:g}")
+        m = _BOUND_INTERVAL.match(spec)
+        if m:
+            lo, hi = _bound_number(m.group(2), spec), _bound_number(m.group(3), spec)
+            if math.isnan(lo) or math.isnan(hi) or not lo < hi:
+                raise ValueError(f"bounds {spec!r}: expected an interval [lo, hi] with lo < hi")
+            lo_open = m.group(1) == "(" or math.isinf(lo)
+            hi_open = m.group(4) == ")" or math.isinf(hi)
+            text = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+            return cls(lo, hi, lo_open, hi_open, text)
+        raise ValueError(f"bounds {spec!r}: expected \">0\", \">=0\", \"<0\", \"<=0\" (any finite limit) or an "
+                         f"interval such as \"[0, 1]\" or \"(0, inf)\"")
+
+    def contains(self, x: float) -> bool:
+        """Whether the finite number ``x`` lies in the range."""
+        return math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo) \
+            and (x < self.hi if self.hi_open else x <= self.hi)
+
+    def mask(self, x: "np.ndarray") -> "np.ndarray":
+        """:meth:`contains` of every element of an array (bool, same shape)."""
+        import numpy as np
+
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(x)
+            ok &= (x > self.lo) if self.lo_open else (x >= self.lo)
+            ok &= (x < self.hi) if self.hi_open else (x <= self.hi)
+        return ok
+
+    def describe(self, name: str) -> str:
+        """``"I > 0"``, ``"e in [0, 1]"``: the range for a message."""
+        return f"{name} {self.text}"
+
+
+def out_of_range(where: str, decl: "Param", si: float, unit: str, given: Any = None, default: bool = False) -> str:
+    """The message for a parameter value outside its declared range (or not finite): names the parameter,
+    the value as given and in SI, what was expected. ``where`` is the component's path or type;
+    ``default``: the value is the declaration's default (a plugin's bug, not the user's)."""
+    shown = f"{given!r} ({si:g} {unit})" if isinstance(given, str) else f"{si:g}" + (f" {unit}" if unit else "")
+    if default:
+        shown += " (its default)"
+    what = f" ({decl.doc + ', ' if decl.doc else ''}in {unit or 'dimensionless'})"
+    if not math.isfinite(si):
+        expected = f"{decl.bounds.describe(decl.name)}, " if decl.bounds is not None else ""
+        return (f"{where}: parameter {decl.name!r} = {shown} is not a finite number; expected {expected}a finite "
+                f"value{what}")
+    return (f"{where}: parameter {decl.name!r} = {shown} is out of range: expected "
+            f"{decl.bounds.describe(decl.name)}{what}")
+
+
 @dataclass(frozen=True)
 class Param:
     """A parameter: name, SI unit (may hold ``{port.e}``/``{port.f}`` placeholders), default, doc.
 
-    ``effect``: the parameter exists only when that effect is selected.
+    ``effect``: the parameter exists only when that effect is selected. ``bounds``: its admissible range
+    (SI), a string read by :meth:`Bounds.parse`: ``">0"`` for a mass, inductance, capacitance or
+    stiffness, ``">=0"`` for a resistance or damping (zero: an ideal short, no damping), ``"[0, 1]"``
+    for a coefficient of restitution; None (the default) admits any finite value. Every value is
+    checked against it when the model is compiled (and by ``set_param``), and a default must lie
+    inside it (the contract kit checks that)::
+
+        Param("m", "kg", 1.0, "mass", bounds=">0")
     """
 
     name: str
@@ -50,6 +148,16 @@ class Param:
     default: float | None = None
     doc: str = ""
     effect: str | None = None
+    bounds: Bounds | str | None = None
+
+    def __post_init__(self) -> None:
+        # parsed once, when the class that declares it is defined: a bad spec fails at import
+        object.__setattr__(self, "bounds", Bounds.parse(self.bounds))
+
+    def check(self, si: float, where: str, unit: str = "", given: Any = None) -> None:
+        """Raise :class:`ModelError` if the SI value ``si`` is not finite or out of :attr:`bounds`."""
+        if not math.isfinite(si) or (self.bounds is not None and not self.bounds.contains(si)):
+            raise ModelError(out_of_range(where, self, si, unit, given))
 
 
 @dataclass(frozen=True)
@@ -406,18 +514,21 @@ class Component:
         return to_si(raw, unit, f"{self.path or type(self).__name__}: {what} {decl.name!r}")
 
     def check_values(self) -> None:
-        """Check the units of values whose declared unit has no placeholder (early, at construction)."""
+        """Check the units and ranges (:attr:`Param.bounds`) of values whose declared unit has no placeholder
+        (early, at construction; the rest are checked when the model is compiled)."""
         for decl in (*self.active_parameters(), *self.active_states()):
             unit = decl.unit
             if "{" not in unit and decl.name in self.values:
                 try:
-                    self.si_value(decl, unit)
+                    si = self.si_value(decl, unit)
                 except UnitError as exc:
                     raise UnitError(str(exc)) from None
+                if isinstance(decl, Param):
+                    decl.check(si, self.path or type(self).__name__, simplify_unit(unit), self.values[decl.name])
 
 
 #: the base class's port_specs: a class that keeps it has exactly its declared ports
 _DECLARED_PORTS = Component.port_specs
 
-__all__ = ["Component", "Param", "State", "Var", "Mode", "Power", "Signal", "Symbols", "EventContext",
+__all__ = ["Component", "Param", "Bounds", "State", "Var", "Mode", "Power", "Signal", "Symbols", "EventContext",
            "ModelError", "did_you_mean"]

@@ -3,17 +3,17 @@
 All port variables are power-in: e * f is the power into the component, so
 each law below holds whichever way the bond is drawn.
 
-=========  ==========================================  =========================
-component  equations                                   parameters (SI, default)
-=========  ==========================================  =========================
-C          q' = f,  e = q / C                          C [{port.f} s/{port.e}] = 1
-I          p' = e,  f = p / I                          I [{port.e} s/{port.f}] = 1
-R          e = R f                                     R [{port.e}/{port.f}] = 1
+=========  ==========================================  ================================
+component  equations                                   parameters (SI, default, range)
+=========  ==========================================  ================================
+C          q' = f,  e = q / C                          C [{port.f} s/{port.e}] = 1, > 0
+I          p' = e,  f = p / I                          I [{port.e} s/{port.f}] = 1, > 0
+R          e = R f                                     R [{port.e}/{port.f}] = 1, >= 0
 SE         e = E                                       E [{port.e}] = 0
 SF         f = -F  (F leaves the source)               F [{port.f}] = 0
 TF         e1 = m e2,  f2 = -m f1                      m [{p1.e}/{p2.e}] = 1
 GY         e1 = -r f2,  e2 = r f1                      r [{p1.e}/{p2.f}] = 1
-=========  ==========================================  =========================
+=========  ==========================================  ================================
 
 The modulated forms (MTF, MGY, MR, MSE, MSF) take the modulus or source value
 from a control port instead of a parameter. The nonlinear forms (NonlinearC,
@@ -43,13 +43,13 @@ class C(OnePort):
     """Linear capacitance (compliance): electrical capacitor, mechanical spring compliance.
 
     Ports: port (generic power port, power in).
-    Parameters: C [{port.f} s/{port.e}] = 1.
+    Parameters: C [{port.f} s/{port.e}] = 1, > 0.
     States: q [{port.f} s] = 0 (generalised displacement: charge, elongation, volume).
     Effects: none.
     Equations: q' = port.f; port.e = q / C.
     """
 
-    parameters = (Param("C", "{port.f}*s/{port.e}", 1.0, "capacitance / compliance"),)
+    parameters = (Param("C", "{port.f}*s/{port.e}", 1.0, "capacitance / compliance", bounds=">0"),)
     states = (State("q", "{port.f}*s", 0.0, "generalised displacement"),)
 
     def equations(self, s):
@@ -60,13 +60,13 @@ class I(OnePort):
     """Linear inertance: inductance, mass, moment of inertia, fluid inertance.
 
     Ports: port (generic power port, power in).
-    Parameters: I [{port.e} s/{port.f}] = 1.
+    Parameters: I [{port.e} s/{port.f}] = 1, > 0.
     States: p [{port.e} s] = 0 (generalised momentum: flux linkage, momentum).
     Effects: none.
     Equations: p' = port.e; port.f = p / I.
     """
 
-    parameters = (Param("I", "{port.e}*s/{port.f}", 1.0, "inertance / inductance / mass"),)
+    parameters = (Param("I", "{port.e}*s/{port.f}", 1.0, "inertance / inductance / mass", bounds=">0"),)
     states = (State("p", "{port.e}*s", 0.0, "generalised momentum"),)
 
     def equations(self, s):
@@ -77,13 +77,13 @@ class R(OnePort):
     """Linear resistance: resistor, damper, laminar restriction.
 
     Ports: port (generic power port, power in).
-    Parameters: R [{port.e}/{port.f}] = 1.
+    Parameters: R [{port.e}/{port.f}] = 1, >= 0 (0: an ideal short).
     States: none.
     Effects: none.
     Equations: port.e = R port.f.
     """
 
-    parameters = (Param("R", "{port.e}/{port.f}", 1.0, "resistance"),)
+    parameters = (Param("R", "{port.e}/{port.f}", 1.0, "resistance", bounds=">=0"),)
 
     def equations(self, s):
         return [s.port.e - s.R * s.port.f]

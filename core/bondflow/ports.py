@@ -99,7 +99,9 @@ class Power:
 
 @dataclass(frozen=True)
 class Signal:
-    """Declaration of a control port: one real signal, ``"in"`` or ``"out"``, with an SI unit."""
+    """Declaration of a control port: one real signal, ``"in"`` or ``"out"``, with an SI unit. The unit may
+    name the component's generic power ports' units (``"{port.e}"``: an effort sensor's output), filled in
+    when the model is compiled."""
 
     name: str
     direction: Literal["in", "out"]

@@ -93,7 +93,7 @@ class Sine(Component):
     """
 
     ports = (Signal("y", "out"),)
-    parameters = (Param("amplitude", "", 1.0), Param("frequency", "Hz", 1.0), Param("phase", "rad", 0.0),
+    parameters = (Param("amplitude", "", 1.0), Param("frequency", "Hz", 1.0, bounds=">=0"), Param("phase", "rad", 0.0),
                   Param("offset", "", 0.0))
 
     def equations(self, s):
@@ -146,14 +146,14 @@ class Expression(Component):
 class EffortSensor(Component):
     """Measures the effort at its port and draws no flow.
 
-    Ports: port (generic power port); y (signal out).
+    Ports: port (generic power port); y (signal out, in the unit of port's effort).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: port.f = 0; y = port.e.
     """
 
-    ports = (Power("port"), Signal("y", "out"))
+    ports = (Power("port"), Signal("y", "out", "{port.e}", "the effort at port"))
 
     def equations(self, s):
         return [s.port.f, s.y - s.port.e]
@@ -162,14 +162,14 @@ class EffortSensor(Component):
 class FlowSensor(Component):
     """Measures the flow into its port with no effort drop.
 
-    Ports: port (generic power port); y (signal out).
+    Ports: port (generic power port); y (signal out, in the unit of port's flow).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: port.e = 0; y = port.f.
     """
 
-    ports = (Power("port"), Signal("y", "out"))
+    ports = (Power("port"), Signal("y", "out", "{port.f}", "the flow into port"))
 
     def equations(self, s):
         return [s.port.e, s.y - s.port.f]

@@ -12,8 +12,9 @@ For each component, and for its default effects, each single effect and all effe
 1. **declarations**: every power port names a known domain (or is generic); every signal, parameter,
    state and variable unit parses in the one pint registry (placeholders ``{p.e}``/``{p.f}`` filled
    with the port's domain, generic ports with ``domain=``); a parameter has a default or, if it is
-   required (``default=None``), a ``doc``; defaults are finite numbers; every ``effect=`` tag and
-   every default effect is one the component offers.
+   required (``default=None``), a ``doc``; defaults are finite numbers inside the parameter's
+   ``bounds`` (:class:`bondflow.components.Bounds`); every ``effect=`` tag and every default effect is
+   one the component offers.
 2. **balance**: the equations are as many as the unknowns (one per power-port pair, signal output,
    state, variable), use only declared symbols, and are independent: the Jacobian of the residuals
    with respect to all local unknowns and state derivatives has full row rank at random points.
@@ -203,8 +204,11 @@ def _check_declarations(cls: type, comp: Any, domain: str) -> list[str]:
         if isinstance(p, Signal):
             if p.direction not in ("in", "out"):
                 problems.append(f"signal {p.name!r}: direction must be 'in' or 'out', got {p.direction!r}")
+            filled = fill_placeholders(p.unit, units)
             try:
-                parse_unit(p.unit)
+                if "{" in filled:
+                    raise ValueError("it names a port that does not exist or is not scalar")
+                parse_unit(filled)
             except Exception as exc:
                 problems.append(f"signal {p.name!r}: unit {p.unit!r} does not parse: {exc}")
         elif not isinstance(p, Power):
@@ -230,6 +234,9 @@ def _check_declarations(cls: type, comp: Any, domain: str) -> list[str]:
                 problems.append(f"parameter {d.name!r} has no default and no doc saying what to give")
             elif d.default is not None and not (isinstance(d.default, (int, float)) and math.isfinite(d.default)):
                 problems.append(f"parameter {d.name!r}: default {d.default!r} is not a finite SI number")
+            elif d.default is not None and d.bounds is not None and not d.bounds.contains(float(d.default)):
+                problems.append(f"parameter {d.name!r}: default {d.default!r} lies outside its bounds "
+                                f"({d.bounds.describe(d.name)})")
     for e in cls.default_effects:
         if e not in cls.effects:
             problems.append(f"default effect {e!r} is not among the effects {sorted(cls.effects)}")

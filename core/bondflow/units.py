@@ -10,6 +10,8 @@ the numeric kernels see SI floats only.
 
 from __future__ import annotations
 
+import math
+import re
 from functools import lru_cache
 from typing import Any
 
@@ -95,12 +97,54 @@ def fill_placeholders(unit: str, port_units: dict[str, tuple[str, str]]) -> str:
     return out
 
 
+#: Named SI units (and the usual compounds) that a unit is reported in when it has their dimension and
+#: converts with factor 1: a capacitor's charge reads C, not A*s; a flux linkage Wb, not s*V; a mass
+#: kg, not N*s**2/m. Not here: dimensions with several common names (1/s is Hz, rad/s or 1/s; J or
+#: N*m, told apart in :func:`simplify_unit`), kept as given.
+NAMED_UNITS = ("C", "Wb", "ohm", "S", "F", "H", "W", "Pa", "kg", "kg*m**2", "m**3/s", "V", "A", "N", "T",
+               "J/K", "W/K", "m**3", "m", "m/s", "m/s**2", "N*s", "N*m*s", "Pa*s", "K", "s", "m**2", "m**4",
+               "kg/m**3", "N/m", "m/N", "N*s/m", "m**3/Pa", "m**3/(s*Pa)")
+_ENERGY = ("J", "N*m")
+
+
+@lru_cache(maxsize=None)
+def _named_by_dimension() -> dict[Any, str]:
+    out: dict[Any, str] = {}
+    for name in NAMED_UNITS:
+        out.setdefault(ureg.Unit(name).dimensionality, name)
+    return out
+
+
+@lru_cache(maxsize=4096)
 def simplify_unit(unit: str) -> str:
-    """A compact SI spelling of ``unit`` (for reports)."""
+    """The SI spelling of ``unit`` for reports: its named unit where one has its dimension and the same size
+    (``"A*s"`` -> ``"C"``, ``"s*V"`` -> ``"Wb"``, ``"V/A"`` -> ``"ohm"``, ``"N*s**2/m"`` -> ``"kg"``),
+    ``"N*m"`` for a product of newtons and metres and ``"J"`` for other energies; else pint's compact
+    form. A unit with an angle in it keeps it (``"N*m/rad"``, ``"rad/s"``), but for a moment of inertia
+    (``kg*m**2``). Placeholders (``{p.e}``) and unparsable text come back unchanged."""
     if not unit or "{" in unit:
         return unit
     try:
         u = parse_unit(unit)
-        return format(u, "~C") if u != ureg.dimensionless else ""
-    except Exception:
+    except Exception:  # noqa: BLE001 - a report keeps what it cannot read
         return unit
+    if u == ureg.dimensionless:
+        return ""
+    dims = u.dimensionality
+    named = _named_by_dimension().get(dims)
+    names = {str(k) for k in u._units}
+    angle = bool(names & {"radian", "degree", "turn", "revolution"})
+    if dims == ureg.Unit("J").dimensionality and not angle:
+        named = "N*m" if names == {"newton", "meter"} else "J"
+    if named is not None and (not angle or named == "kg*m**2"):
+        try:
+            factor = float(ureg.Quantity(1.0, u).to(named).magnitude)
+        except Exception:  # noqa: BLE001
+            factor = math.nan
+        if abs(factor - 1.0) < 1e-12:
+            return named
+    try:
+        text = format(u, "~C")
+    except Exception:  # noqa: BLE001
+        return unit
+    return re.sub(r"(?<![\w*])m\*N(?![\w])", "N*m", text)  # (pint orders the factors by name: m*N)

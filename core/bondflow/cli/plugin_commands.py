@@ -80,7 +80,8 @@ def decl_lines(items: Any, value_attr: str, units: dict[str, tuple[str, str]] | 
             filled = simplify_unit(fill_placeholders(d.unit, units))
             if "{" not in filled:
                 unit += f" = {filled or '1'} in {domain}"
-        out.append(f"{d.name} [{unit}] = {_fmt_default(val)}{eff}" + (f" - {d.doc}" if d.doc else ""))
+        rng = f", {d.bounds.describe(d.name)}" if getattr(d, "bounds", None) is not None else ""
+        out.append(f"{d.name} [{unit}] = {_fmt_default(val)}{rng}{eff}" + (f" - {d.doc}" if d.doc else ""))
     return out
 
 
@@ -194,7 +195,8 @@ def summary_lines(cls: type) -> list[str]:
         return _word_model_lines(cls)
     ports = ", ".join(f"{p.name} ({p.domain or 'generic'})" if isinstance(p, Power) else
                       f"{p.name} (signal {p.direction}{' ' + p.unit if p.unit else ''})" for p in cls.ports)
-    params = ", ".join(f"{d.name} [{d.unit or '1'}] = {_fmt_default(d.default)}" for d in cls.parameters)
+    params = ", ".join(f"{d.name} [{d.unit or '1'}] = {_fmt_default(d.default)}"
+                       + (f" ({d.bounds.text})" if d.bounds is not None else "") for d in cls.parameters)
     states = ", ".join(f"{d.name} [{d.unit or '1'}]" for d in cls.states)
     out = [f"ports: {ports or 'none'}", f"parameters: {params or 'none'}"]
     if states:

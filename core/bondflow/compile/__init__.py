@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ..components import Component, ModelError
+from ..components import Component, ModelError, out_of_range
 from ..junctions import Junction
 from ..models import Model
 from ..units import fill_placeholders, simplify_unit
@@ -316,12 +316,16 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
                     if unit is None:
                         unit = unit_cache[ukey] = fill_placeholders(decl.unit, port_units(j))
                     target[r, j] = comp.si_value(decl, unit)
-        missing = np.isnan(P)
-        if missing.any():
-            r, j = map(int, np.argwhere(missing)[0])
-            decl = decls_p[kernel.params[r]]
+        for r, pname in enumerate(kernel.params):  # (a value given as nan is not missing: _check_ranges has it)
+            if decls_p[pname].default is not None:
+                continue
+            absent = [j for j, v in enumerate(given) if pname not in v]
+            if not absent:
+                continue
+            j, decl = absent[0], decls_p[pname]
             raise ModelError(f"{paths[members[j]]}: parameter {decl.name!r} has no default and was not given "
                              f"(expected a value in {fill_placeholders(decl.unit, port_units(j)) or 'dimensionless'})")
+        _check_ranges(kernel.params, decls_p, decls_s, P, y_own, members, leaves, paths, port_units)
         unit_map[members[0]] = port_units(0)
         group_port_units.append(port_domains)
         M = np.array([[leaves[i].mode_initial(md) for i in members] for md in proto.modes],
@@ -347,7 +351,21 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     scalar = sizes_pid[best_p] == 1
     unit_table = np.array([[d.effort_units[0], d.flow_units[0]] for d in flat.domains], dtype=object
                           ).reshape(len(flat.domains), 2)
-    signal_names = [(int(raw_to_var[raw]), f"{paths[i]}.{pname}", leaves[i].port_spec(pname).unit)
+    def signal_unit(i: int, pname: str) -> str:
+        """A signal output's unit; ``{port.e}`` / ``{port.f}`` filled from the leaf's scalar power ports (an
+        effort sensor's y is in the unit of the effort it measures)."""
+        unit = leaves[i].port_spec(pname).unit
+        if "{" not in unit:
+            return unit
+        power = [sp_ for sp_ in specs_of[i] if sp_.kind == "power"]
+        pu = {}
+        for k, sp_ in enumerate(power):
+            d = flat.domain_of(int(leaf_pid0[i]) + k)
+            if d.size == 1:
+                pu[sp_.name] = (d.effort_units[0], d.flow_units[0])
+        return simplify_unit(fill_placeholders(unit, pu))
+
+    signal_names = [(int(raw_to_var[raw]), f"{paths[i]}.{pname}", signal_unit(i, pname))
                     for (i, pname), raw in sig_raw.items()]
     own_rows = [(own, own_units, [lv.name for lv in g.kernel.local[len(g.kernel.local) - own.shape[0]:]], g.leaves)
                 for g, (own, own_units) in zip(groups, state_units)]
@@ -467,6 +485,30 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
 
         return eliminate_explicit(dae)
     return dae
+
+
+def _check_ranges(params: tuple[str, ...], decls_p: dict[str, Any], decls_s: list[Any], P: np.ndarray,
+                  y_own: np.ndarray, members: list[int], leaves: list[Component], paths: list[str],
+                  port_units: Any) -> None:
+    """Every parameter value (P, (n_params, N), SI) finite and within its declared bounds, every initial
+    value (y_own, (n_own, N)) finite; else a ModelError naming the instance, the value as given and the
+    range. One vectorised test per parameter over all instances of a type."""
+    for r, pname in enumerate(params):
+        decl = decls_p[pname]
+        ok = decl.bounds.mask(P[r]) if decl.bounds is not None else np.isfinite(P[r])
+        if not ok.all():
+            j = int(np.flatnonzero(~ok)[0])
+            comp = leaves[members[j]]
+            unit = simplify_unit(fill_placeholders(decl.unit, port_units(j)))
+            raise ModelError(out_of_range(paths[members[j]], decl, float(P[r, j]), unit, comp.values.get(pname),
+                                          default=pname not in comp.values))
+    if y_own.size and not np.isfinite(y_own).all():
+        r, j = map(int, np.argwhere(~np.isfinite(y_own))[0])
+        decl = decls_s[r]
+        comp = leaves[members[j]]
+        raise ModelError(f"{paths[members[j]]}: initial value of {decl.name!r} = {comp.values.get(decl.name)!r} "
+                         f"is not a finite number; expected a finite value in "
+                         f"{simplify_unit(fill_placeholders(decl.unit, port_units(j))) or 'dimensionless'}")
 
 
 def _explain(exc: StructuralError, dae: CompiledDAE, n_eq: int, n_var: int) -> StructuralError:

@@ -469,14 +469,18 @@ class CompiledDAE:
         return float(g.P[i, j])
 
     def set_param(self, path: str, value: Any) -> None:
-        """Change a parameter (plain float: SI; or a quantity) without rebuilding."""
+        """Change a parameter (plain float: SI; or a quantity) without rebuilding. Raises
+        :class:`~bondflow.units.UnitError` for a value of the wrong dimension and
+        :class:`~bondflow.components.ModelError` (a ValueError) for one outside the declared bounds."""
         g, i, j = self._param_slot(path)
         comp = self.leaves[g.leaves[j]]
         decl = next(p for p in comp.active_parameters() if p.name == g.kernel.params[i])
-        from ..units import fill_placeholders, to_si
+        from ..units import fill_placeholders, simplify_unit, to_si
         unit = fill_placeholders(decl.unit, {name: (ds[j].effort_units[0], ds[j].flow_units[0])
                                              for name, ds in g.port_domains.items()})
-        g.P[i, j] = to_si(value, unit, f"{path}")
+        si = to_si(value, unit, f"{path}")
+        decl.check(si, self.paths[g.leaves[j]], simplify_unit(unit), value)
+        g.P[i, j] = si
         g.refresh()
 
     def equation_owner(self, row: int) -> str:

@@ -24,11 +24,6 @@ FUNCTIONS = {name: getattr(sympy, name) for name in ("sin", "cos", "tan", "exp",
                                                        "Max", "asin", "acos", "atan", "sinh", "cosh", "tanh")}
 FUNCTIONS["abs"] = sympy.Abs
 FUNCTIONS["pi"] = sympy.pi
-#: named SI units tried, in order, when reporting an expression's unit
-NAMED_UNITS = ("W", "J", "N", "N*m", "Pa", "V", "A", "C", "F", "H", "ohm", "S", "Wb", "T", "m/s", "m/s**2",
-               "rad/s", "kg", "m", "s", "K", "m**3/s", "m**3", "kg*m**2", "Hz")
-
-
 @dataclass
 class Column:
     """A recorded column: ``name``, ``unit`` (SI string), and either a variable (index into the DAE's y,
@@ -58,12 +53,14 @@ def _param(dae, path: str) -> tuple[float, str] | None:
 
 
 def _unit_of(q: pint.Quantity) -> str:
+    """The unit of an expression's value, by its dimension: a named SI unit where there is one
+    (:func:`~bondflow.units.simplify_unit`); an energy is J (an expression's N*m is more often an energy
+    than a torque: 0.5*k*x**2)."""
     dims = q.dimensionality
     if not dims:
         return ""
-    for u in NAMED_UNITS:
-        if ureg.Unit(u).dimensionality == dims:
-            return u
+    if dims == ureg.Unit("J").dimensionality:
+        return "J"
     return simplify_unit(str(q.to_base_units().units))
 
 

@@ -23,7 +23,7 @@ def test_rc_scene_matches_the_closed_form():
     assert np.max(np.abs(res["c.port.e"] - v)) < 5e-5          # V, at rtol 1e-7
     assert np.max(np.abs(res["r.port.f"] - (5.0 - v) / 1e3)) < 5e-8  # A
     assert np.max(np.abs(res["c.q"] - 1e-6 * v)) < 5e-11        # C
-    assert res.units == ["V", "A", "A*s"]
+    assert res.units == ["V", "A", "C"]
 
 
 def test_scene_builds_the_same_model_as_python():

@@ -28,7 +28,7 @@ def test_describe_lists_components_effects_plugins_variables_and_equations(leaky
     row_c2 = next(ln for ln in lines if ln.strip().startswith("c2 "))
     assert "effects on: leakage; off: -" in row_c
     assert "effects on: -; off: leakage" in row_c2
-    assert "differential (2): c.q [A*s], c2.q [A*s]" in out
+    assert "differential (2): c.q [C], c2.q [C]" in out
     assert "c.i_leak [A]" in out and "c2.i_leak" not in out
     assert "8 unknowns, 8 equations, structural index 1" in out
     # the equations of c, in its own names, and which are differential

@@ -61,6 +61,17 @@ CASES = [
     ("expression_units", ("points = 51", '[outputs]\nexpressions = { p = "r.port.e + r.port.f" }'), 15,
      ["expression 'p'", "mixes units"]),
     ("signal_in_bonds", None, 7, ["sine.y is a signal port; list it under [connections] signals"]),
+    # parameter bounds (issue 25: negative R and C ran silently): the value as given, in SI, and the range
+    ("negative_resistance", ('R = "1 kohm"', 'R = "-1 kohm"'), 4,
+     ["component 'r' (R): parameter R = '-1 kohm' (-1000 ohm) is out of range: expected R >= 0 (resistance, in ohm)"]),
+    ("negative_capacitance", ('C = "1 uF"', 'C = "-1 uF"'), 5,
+     ["component 'c' (C): parameter C = '-1 uF' (-1e-06 F) is out of range: expected C > 0"]),
+    ("zero_capacitance", ('C = "1 uF"', 'C = 0.0'), 5, ["parameter C = 0 F is out of range", "expected C > 0"]),
+    ("infinite_parameter", ('R = "1 kohm"', 'R = inf'), 4,
+     ["component 'r' (R): parameter R = inf", "is not a finite number; expected R >= 0, a finite value"]),
+    ("nan_parameter", ('C = "1 uF"', 'C = "nan uF"'), 5, ["parameter C = 'nan uF'", "is not a finite number"]),
+    ("infinite_initial_value", ('C = "1 uF"', 'C = "1 uF", q = "inf C"'), 5,
+     ["component 'c' (C): initial value of q = 'inf C' is not a finite number"]),
 ]
 
 SIGNAL_IN_BONDS = """\
@@ -167,3 +178,24 @@ def test_more_bad_scenes(case, write, capsys):
         assert err.startswith(f"error: {path}:"), err
     for frag in fragments:
         assert frag in err, (frag, err)
+
+
+@pytest.mark.parametrize("old, new, fragment", [
+    ('I = "1 kg"', 'I = "-2 kg"', "component 'mass' (I): parameter I = '-2 kg' (-2 kg) is out of range: expected I > 0"),
+    ('I = "1 kg"', 'I = "0 kg"', "parameter I = '0 kg' (0 kg) is out of range: expected I > 0"),
+    ('R = "2 N*s/m"', 'R = "-2 N*s/m"', "component 'damper' (R): parameter R = '-2 N*s/m'"),
+])
+def test_a_non_physical_parameter_is_rejected_by_check_and_run(old, new, fragment, tmp_path, capsys):
+    """Issue 25: ``I = "-2 kg"`` ran to "success" with x ~ -7e21 m; now both commands refuse it (exit 2)."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[3] / "examples" / "mass_spring_damper.toml").read_text()
+    assert old in text
+    path = tmp_path / "msd.toml"
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    line = next(i for i, ln in enumerate(path.read_text().splitlines(), 1) if new in ln)
+    for argv in (["check", str(path)], ["run", str(path), "-o", str(tmp_path / "out"), "-q"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {path}:{line}: ") and fragment in err, err
+    assert not (tmp_path / "out").exists()   # rejected before anything was written

@@ -42,10 +42,12 @@ class BeamElement(Component):
     #: and an error estimate filtered by the iteration matrix, so that those modes, which the A-stable
     #: step damps, do not hold the step down to their period (without it, at 7 N m, ~6e-5 s steps)
     error_filter = True
-    parameters = (Param("E", "Pa", 2.1e11, "Young's modulus"), Param("A", "m**2", 1e-4, "cross-section area"),
-                  Param("I", "m**4", 1e-9, "second moment of area"), Param("rho", "kg/m**3", 7850.0, "density"),
-                  Param("l0", "m", 1.0, "undeformed length"),
-                  Param("eta", "s", 0.0, "Kelvin-Voigt time constant", effect="damping"),
+    parameters = (Param("E", "Pa", 2.1e11, "Young's modulus", bounds=">0"),
+                  Param("A", "m**2", 1e-4, "cross-section area", bounds=">0"),
+                  Param("I", "m**4", 1e-9, "second moment of area", bounds=">0"),
+                  Param("rho", "kg/m**3", 7850.0, "density", bounds=">0"),
+                  Param("l0", "m", 1.0, "undeformed length", bounds=">0"),
+                  Param("eta", "s", 0.0, "Kelvin-Voigt time constant", effect="damping", bounds=">=0"),
                   Param("gx", "m/s**2", 0.0, "gravity, x", effect="gravity"),
                   Param("gy", "m/s**2", -9.81, "gravity, y", effect="gravity"))
     states = (*(State(n, "rad" if n.startswith("a") else "m", 0.0, "node coordinate") for n in Q_NAMES),

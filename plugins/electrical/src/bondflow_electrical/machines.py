@@ -51,8 +51,8 @@ class Rotor(Component):
     """
 
     ports = (flange("a"), flange("b"))
-    parameters = (Param("J", "kg*m**2", 1e-3, "moment of inertia"),
-                  Param("d", "N*m*s/rad", 0.0, "viscous friction coefficient"))
+    parameters = (Param("J", "kg*m**2", 1e-3, "moment of inertia", bounds=">0"),
+                  Param("d", "N*m*s/rad", 0.0, "viscous friction coefficient", bounds=">=0"))
     states = (State("w", "rad/s", 0.0, "speed"),)
 
     def equations(self, s):
@@ -82,10 +82,11 @@ class DCMotor(Component):
     """
 
     ports = (pin("p"), pin("n"), flange("flange"))
-    parameters = (Param("R", "ohm", 1.0, "armature resistance"), Param("L", "H", 1e-3, "armature inductance"),
+    parameters = (Param("R", "ohm", 1.0, "armature resistance", bounds=">=0"),
+                  Param("L", "H", 1e-3, "armature inductance", bounds=">0"),
                   Param("k", "N*m/A", 0.05, "torque constant (= back-emf constant, V*s/rad)"),
-                  Param("J", "kg*m**2", 1e-4, "rotor moment of inertia"),
-                  Param("b", "N*m*s/rad", 1e-5, "viscous friction coefficient"))
+                  Param("J", "kg*m**2", 1e-4, "rotor moment of inertia", bounds=">0"),
+                  Param("b", "N*m*s/rad", 1e-5, "viscous friction coefficient", bounds=">=0"))
     states = (State("i", "A", 0.0, "armature current p -> n"), State("w", "rad/s", 0.0, "shaft speed"))
 
     def equations(self, s):

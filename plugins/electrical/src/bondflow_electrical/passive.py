@@ -39,7 +39,7 @@ class Resistor(TwoPin):
     Equations: ``p.f + n.f = 0``; ``v = R i``.
     """
 
-    parameters = (Param("R", "ohm", 1.0, "resistance"),)
+    parameters = (Param("R", "ohm", 1.0, "resistance", bounds=">=0"),)
 
     def law(self, s, v, i):
         return [v - s.R * i]
@@ -58,7 +58,7 @@ class Conductor(TwoPin):
     Equations: ``p.f + n.f = 0``; ``i = G v``.
     """
 
-    parameters = (Param("G", "S", 1.0, "conductance"),)
+    parameters = (Param("G", "S", 1.0, "conductance", bounds=">=0"),)
 
     def law(self, s, v, i):
         return [i - s.G * v]
@@ -77,7 +77,7 @@ class Capacitor(TwoPin):
     Equations: ``p.f + n.f = 0``; ``p.e - n.e = v``; ``C v' = i``.
     """
 
-    parameters = (Param("C", "F", 1e-6, "capacitance"),)
+    parameters = (Param("C", "F", 1e-6, "capacitance", bounds=">0"),)
     states = (State("v", "V", 0.0, "capacitor voltage p - n"),)
 
     def law(self, s, v, i):
@@ -97,7 +97,7 @@ class Inductor(TwoPin):
     Equations: ``p.f + n.f = 0``; ``p.f = i``; ``L i' = p.e - n.e``.
     """
 
-    parameters = (Param("L", "H", 1e-3, "inductance"),)
+    parameters = (Param("L", "H", 1e-3, "inductance", bounds=">0"),)
     states = (State("i", "A", 0.0, "inductor current p -> n"),)
 
     def law(self, s, v, i):

@@ -43,7 +43,8 @@ class IdealDiode(TwoPin):
     give Goff a tiny value (1e-9 S) there, e.g. in a bridge rectifier.
     """
 
-    parameters = (Param("Ron", "ohm", 0.0, "resistance when on"), Param("Goff", "S", 0.0, "conductance when off"),
+    parameters = (Param("Ron", "ohm", 0.0, "resistance when on", bounds=">=0"),
+                  Param("Goff", "S", 0.0, "conductance when off", bounds=">=0"),
                   Param("Vknee", "V", 0.0, "forward voltage at which the diode turns on"))
     modes = (Mode("on", 0.0, "1 while conducting"),)
 
@@ -86,10 +87,11 @@ class ShockleyDiode(TwoPin):
     (exp continued linearly above maxexp).
     """
 
-    parameters = (Param("Is", "A", 1e-12, "saturation current"), Param("N", "", 1.0, "emission coefficient"),
-                  Param("Vt", "V", THERMAL_VOLTAGE_300K, "thermal voltage kT/q"),
-                  Param("Gmin", "S", 0.0, "parallel conductance"),
-                  Param("maxexp", "", 40.0, "exponent above which exp is continued linearly"))
+    parameters = (Param("Is", "A", 1e-12, "saturation current", bounds=">0"),
+                  Param("N", "", 1.0, "emission coefficient", bounds=">0"),
+                  Param("Vt", "V", THERMAL_VOLTAGE_300K, "thermal voltage kT/q", bounds=">0"),
+                  Param("Gmin", "S", 0.0, "parallel conductance", bounds=">=0"),
+                  Param("maxexp", "", 40.0, "exponent above which exp is continued linearly", bounds=">0"))
 
     def law(self, s, v, i):
         return [i - s.Is * (limited_exp(v / (s.N * s.Vt), s.maxexp) - 1) - s.Gmin * v]
@@ -117,12 +119,12 @@ class NPN(Component):
     """
 
     ports = (pin("c", "collector"), pin("b", "base"), pin("e", "emitter"))
-    parameters = (Param("IES", "A", 1e-14, "base-emitter saturation current"),
-                  Param("alphaF", "", 0.99, "forward common-base current gain"),
-                  Param("Vt", "V", THERMAL_VOLTAGE_300K, "thermal voltage kT/q"),
-                  Param("maxexp", "", 40.0, "exponent above which exp is continued linearly"),
-                  Param("ICS", "A", 1.98e-14, "base-collector saturation current", effect="reverse"),
-                  Param("alphaR", "", 0.5, "reverse common-base current gain", effect="reverse"))
+    parameters = (Param("IES", "A", 1e-14, "base-emitter saturation current", bounds=">0"),
+                  Param("alphaF", "", 0.99, "forward common-base current gain", bounds="(0, 1]"),
+                  Param("Vt", "V", THERMAL_VOLTAGE_300K, "thermal voltage kT/q", bounds=">0"),
+                  Param("maxexp", "", 40.0, "exponent above which exp is continued linearly", bounds=">0"),
+                  Param("ICS", "A", 1.98e-14, "base-collector saturation current", effect="reverse", bounds=">0"),
+                  Param("alphaR", "", 0.5, "reverse common-base current gain", effect="reverse", bounds="(0, 1]"))
     effects = {"reverse": "base-collector diode and reverse transport (off: forward-active only)"}
     default_effects = ("reverse",)
 

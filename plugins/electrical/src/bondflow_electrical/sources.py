@@ -205,12 +205,13 @@ def _params(kind: str, which: str) -> tuple[Param, ...]:
         return (Param(amp, unit, 1.0, "height of the step"), Param("offset", unit, 0.0, "value before the step"),
                 Param("start", "s", 0.0, "time of the step"))
     if which == "Sine":
-        return (Param(amp, unit, 1.0, "amplitude"), Param("f", "Hz", 50.0, "frequency"),
+        return (Param(amp, unit, 1.0, "amplitude"), Param("f", "Hz", 50.0, "frequency", bounds=">=0"),
                 Param("phase", "rad", 0.0, "phase at the start"), Param("offset", unit, 0.0, "offset"),
                 Param("start", "s", 0.0, "the sine starts at this time; offset before"))
     if which == "Pulse":
         return (Param(amp, unit, 1.0, "height of the pulse"), Param("offset", unit, 0.0, "low level"),
-                Param("period", "s", 1.0, "period"), Param("width", "s", 0.5, "time high in each period"),
+                Param("period", "s", 1.0, "period", bounds=">0"),
+                Param("width", "s", 0.5, "time high in each period", bounds=">=0"),
                 Param("start", "s", 0.0, "first rising edge"))
     return ()
 

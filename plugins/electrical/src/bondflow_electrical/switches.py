@@ -15,7 +15,8 @@ def _switch_law(s, v, i):
     return [s.closed * (v - s.Ron * i) + (1 - s.closed) * (i - s.Goff * v)]
 
 
-_LOSSES = (Param("Ron", "ohm", 0.0, "resistance when closed"), Param("Goff", "S", 0.0, "conductance when open"))
+_LOSSES = (Param("Ron", "ohm", 0.0, "resistance when closed", bounds=">=0"),
+           Param("Goff", "S", 0.0, "conductance when open", bounds=">=0"))
 
 
 class IdealSwitch(TwoPin):

@@ -52,7 +52,7 @@ def _pressures_to_strains(cls_name: str, name: str | None, values: dict[str, Any
 
 
 def _fluid_rho(effect=None) -> Param:
-    return Param("rho", "kg/m**3", RHO, "fluid density", effect=effect)
+    return Param("rho", "kg/m**3", RHO, "fluid density", effect=effect, bounds=">0")
 
 
 def _flange(name: str, doc: str) -> Power:
@@ -87,7 +87,8 @@ class Chamber(OnePort):
     Equations: V strain' = port.f; port.e = beta strain (so (V / beta) p' = port.f).
     """
 
-    parameters = (Param("V", "m**3", 1e-3, "volume"), Param("beta", "Pa", BETA, "effective bulk modulus"))
+    parameters = (Param("V", "m**3", 1e-3, "volume", bounds=">0"),
+                  Param("beta", "Pa", BETA, "effective bulk modulus", bounds=">0"))
     states = (State("strain", "", 0.0, "volumetric compression p / beta"),)
 
     def __init__(self, name: str | None = None, /, **kw: Any):
@@ -115,8 +116,9 @@ class Accumulator(OnePort):
     Equations: Vf' = port.f; port.e = p0 (V0 / (V0 - Vf))**n.
     """
 
-    parameters = (Param("p0", "Pa", 5e6, "gas precharge pressure"), Param("V0", "m**3", 1e-3, "gas volume at precharge"),
-                  Param("n", "", 1.4, "polytropic exponent"))
+    parameters = (Param("p0", "Pa", 5e6, "gas precharge pressure", bounds=">0"),
+                  Param("V0", "m**3", 1e-3, "gas volume at precharge", bounds=">0"),
+                  Param("n", "", 1.4, "polytropic exponent", bounds=">0"))
     states = (State("Vf", "m**3", 0.0, "fluid volume"),)
 
     def equations(self, s):
@@ -140,8 +142,9 @@ class Orifice(TwoPort):
     Equations: a.f + b.f = 0; a.f = Cd A sqrt(2/rho) dp / (dp**2 + dp_tr**2)**(1/4), dp = a.e - b.e.
     """
 
-    parameters = (Param("A", "m**2", 1e-5, "opening area"), Param("Cd", "", 0.61, "discharge coefficient"),
-                  _fluid_rho(), Param("dp_tr", "Pa", 1e3, "laminar-turbulent transition pressure drop"))
+    parameters = (Param("A", "m**2", 1e-5, "opening area", bounds=">=0"),
+                  Param("Cd", "", 0.61, "discharge coefficient", bounds=">0"),
+                  _fluid_rho(), Param("dp_tr", "Pa", 1e3, "laminar-turbulent transition pressure drop", bounds=">0"))
 
     def law(self, s, dp, Q):
         return [Q - orifice_flow(s.Cd, s.A, s.rho, dp, s.dp_tr)]
@@ -167,10 +170,10 @@ class Pipe(Component):
     """
 
     ports = (hport("a"), hport("b"))
-    parameters = (Param("L", "m", 1.0, "length"), Param("d", "m", 0.01, "inner diameter"),
-                  Param("mu", "Pa*s", MU, "dynamic viscosity", effect="friction"),
+    parameters = (Param("L", "m", 1.0, "length", bounds=">0"), Param("d", "m", 0.01, "inner diameter", bounds=">0"),
+                  Param("mu", "Pa*s", MU, "dynamic viscosity", effect="friction", bounds=">=0"),
                   _fluid_rho("inertia"),
-                  Param("beta", "Pa", BETA, "effective bulk modulus", effect="compliance"))
+                  Param("beta", "Pa", BETA, "effective bulk modulus", effect="compliance", bounds=">0"))
     states = (State("Q", "m**3/s", 0.0, "flow through the segment", effect="inertia"),
               State("strain", "", 0.0, "compression p / beta of the line volume", effect="compliance"))
     effects = {"friction": "laminar wall friction (Hagen-Poiseuille)", "inertia": "fluid inertia",
@@ -253,8 +256,8 @@ class CheckValve(_PressureValve):
 
     _p_open = "p_crack"
     parameters = (Param("p_crack", "Pa", 1e4, "cracking pressure"),
-                  Param("G", "m**3/(s*Pa)", 1e-9, "conductance when open"),
-                  Param("G_leak", "m**3/(s*Pa)", 1e-15, "leakage conductance when closed"))
+                  Param("G", "m**3/(s*Pa)", 1e-9, "conductance when open", bounds=">=0"),
+                  Param("G_leak", "m**3/(s*Pa)", 1e-15, "leakage conductance when closed", bounds=">=0"))
 
 
 class ReliefValve(_PressureValve):
@@ -271,8 +274,8 @@ class ReliefValve(_PressureValve):
 
     _p_open = "p_set"
     parameters = (Param("p_set", "Pa", 1e7, "set pressure"),
-                  Param("G", "m**3/(s*Pa)", 1e-9, "pressure-override conductance"),
-                  Param("G_leak", "m**3/(s*Pa)", 1e-15, "leakage conductance when closed"))
+                  Param("G", "m**3/(s*Pa)", 1e-9, "pressure-override conductance", bounds=">=0"),
+                  Param("G_leak", "m**3/(s*Pa)", 1e-15, "leakage conductance when closed", bounds=">=0"))
 
 
 class Pump(Component):
@@ -289,7 +292,7 @@ class Pump(Component):
     ports = (Power("shaft", "rotational", "drive shaft: torque on the pump [N*m], speed [rad/s]"),
              hport("a", "suction"), hport("b", "pressure side"))
     parameters = (Param("D", "m**3/rad", 1e-6 / (2 * math.pi), "displacement"),
-                  Param("G_leak", "m**3/(s*Pa)", 1e-12, "internal leakage conductance", effect="leakage"))
+                  Param("G_leak", "m**3/(s*Pa)", 1e-12, "internal leakage conductance", effect="leakage", bounds=">=0"))
     effects = {"leakage": "internal leakage from the pressure side back to suction"}
 
     def equations(self, s):
@@ -317,9 +320,9 @@ class SingleActingCylinder(Component):
     """
 
     ports = (hport("a", "cap chamber"), _flange("rod", "rod: force on the cylinder [N], rod velocity [m/s]"))
-    parameters = (Param("A", "m**2", 1e-3, "piston area"),
-                  Param("V0", "m**3", 1e-4, "dead volume", effect="compliance"),
-                  Param("beta", "Pa", BETA, "bulk modulus", effect="compliance"))
+    parameters = (Param("A", "m**2", 1e-3, "piston area", bounds=">0"),
+                  Param("V0", "m**3", 1e-4, "dead volume", effect="compliance", bounds=">0"),
+                  Param("beta", "Pa", BETA, "bulk modulus", effect="compliance", bounds=">0"))
     states = (State("x", "m", 0.0, "extension"),
               State("strain", "", 0.0, "volumetric compression p / beta", effect="compliance"))
     effects = {"compliance": "compressible chamber"}
@@ -359,11 +362,12 @@ class DoubleActingCylinder(Component):
 
     ports = (hport("a", "cap side"), hport("b", "rod side"),
              _flange("rod", "rod: force on the cylinder [N], rod velocity [m/s]"))
-    parameters = (Param("A_a", "m**2", 1e-3, "piston area"), Param("A_b", "m**2", 5e-4, "annulus area"),
-                  Param("V_a0", "m**3", 1e-4, "cap-side dead volume", effect="compliance"),
-                  Param("V_b0", "m**3", 1e-4, "rod-side dead volume", effect="compliance"),
-                  Param("stroke", "m", 0.5, "stroke", effect="compliance"),
-                  Param("beta", "Pa", BETA, "bulk modulus", effect="compliance"))
+    parameters = (Param("A_a", "m**2", 1e-3, "piston area", bounds=">0"),
+                  Param("A_b", "m**2", 5e-4, "annulus area", bounds=">0"),
+                  Param("V_a0", "m**3", 1e-4, "cap-side dead volume", effect="compliance", bounds=">0"),
+                  Param("V_b0", "m**3", 1e-4, "rod-side dead volume", effect="compliance", bounds=">0"),
+                  Param("stroke", "m", 0.5, "stroke", effect="compliance", bounds=">0"),
+                  Param("beta", "Pa", BETA, "bulk modulus", effect="compliance", bounds=">0"))
     states = (State("x", "m", 0.0, "extension"),
               State("strain_a", "", 0.0, "cap-side compression p_a / beta", effect="compliance"),
               State("strain_b", "", 0.0, "rod-side compression p_b / beta", effect="compliance"))
@@ -407,10 +411,10 @@ class DirectionalValve43(Component):
 
     ports = (hport("P", "supply"), hport("T", "tank"), hport("A", "work port A"), hport("B", "work port B"),
              Signal("u", "in", "", "spool command in [-1, 1]"))
-    parameters = (Param("A_max", "m**2", 1e-5, "opening of each path at full stroke"),
-                  Param("A_leak", "m**2", 1e-9, "leakage opening of every path"),
-                  Param("Cd", "", 0.61, "discharge coefficient"), _fluid_rho(),
-                  Param("dp_tr", "Pa", 1e3, "laminar-turbulent transition pressure drop"))
+    parameters = (Param("A_max", "m**2", 1e-5, "opening of each path at full stroke", bounds=">=0"),
+                  Param("A_leak", "m**2", 1e-9, "leakage opening of every path", bounds=">=0"),
+                  Param("Cd", "", 0.61, "discharge coefficient", bounds=">0"), _fluid_rho(),
+                  Param("dp_tr", "Pa", 1e3, "laminar-turbulent transition pressure drop", bounds=">0"))
 
     def equations(self, s):
         c = (sympy.Abs(s.u + 1) - sympy.Abs(s.u - 1)) / 2

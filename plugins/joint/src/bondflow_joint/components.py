@@ -38,7 +38,8 @@ class Body(Component):
         m v' = sum F_i (+ m g); J w' = sum (M_i + (R r_i) x F_i); x' = vx, y' = vy, theta' = w.
     """
 
-    parameters = (Param("m", "kg", 1.0, "mass"), Param("J", "kg*m**2", 1.0, "centroidal moment of inertia"),
+    parameters = (Param("m", "kg", 1.0, "mass", bounds=">0"),
+                  Param("J", "kg*m**2", 1.0, "centroidal moment of inertia", bounds=">0"),
                   Param("gx", "m/s**2", 0.0, "gravity, x", effect="gravity"),
                   Param("gy", "m/s**2", -9.81, "gravity, y", effect="gravity"))
     states = (State("vx", "m/s", 0.0, "centre-of-mass velocity, x"),
@@ -127,7 +128,7 @@ class PointMass(Component):
     """
 
     ports = (Power("port", "planar"),)
-    parameters = (Param("m", "kg", 1.0, "mass"),
+    parameters = (Param("m", "kg", 1.0, "mass", bounds=">0"),
                   Param("gx", "m/s**2", 0.0, "gravity, x", effect="gravity"),
                   Param("gy", "m/s**2", -9.81, "gravity, y", effect="gravity"))
     states = (State("vx", "m/s"), State("vy", "m/s"), State("x", "m"), State("y", "m"))

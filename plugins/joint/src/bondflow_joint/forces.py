@@ -121,7 +121,8 @@ class SpringDamper(Component):
     Ports
         a, b (planar).
     Parameters
-        k [N/m] stiffness; c [N s/m] damping; L0 [m] free length.
+        k [N/m] stiffness, >= 0 (0, the default: a damper alone); c [N s/m] damping, >= 0; L0 [m] free
+        length, >= 0.
     States
         dx, dy [m]: position of b relative to a (give their initial values); Ed [J]: energy dissipated.
     Effects
@@ -132,8 +133,9 @@ class SpringDamper(Component):
     """
 
     ports = (Power("a", "planar"), Power("b", "planar"))
-    parameters = (Param("k", "N/m", 0.0, "stiffness"), Param("c", "N*s/m", 0.0, "damping"),
-                  Param("L0", "m", 0.0, "free length"))
+    parameters = (Param("k", "N/m", 0.0, "stiffness (0: a damper alone)", bounds=">=0"),
+                  Param("c", "N*s/m", 0.0, "damping", bounds=">=0"),
+                  Param("L0", "m", 0.0, "free length", bounds=">=0"))
     states = (State("dx", "m", 1.0, "b - a, x"), State("dy", "m", 0.0, "b - a, y"),
               State("Ed", "J", 0.0, "energy dissipated"))
 

@@ -11,9 +11,9 @@ import sympy
 
 from bondflow import Component, Param, Power, State
 
-_FRICTION = (Param("c", "N*m*s/rad", 0.0, "viscous friction coefficient", effect="friction"),
-             Param("Tc", "N*m", 0.0, "Coulomb friction torque", effect="friction"),
-             Param("w_s", "rad/s", 1e-3, "velocity scale of the smoothed Coulomb law", effect="friction"))
+_FRICTION = (Param("c", "N*m*s/rad", 0.0, "viscous friction coefficient", effect="friction", bounds=">=0"),
+             Param("Tc", "N*m", 0.0, "Coulomb friction torque", effect="friction", bounds=">=0"),
+             Param("w_s", "rad/s", 1e-3, "velocity scale of the smoothed Coulomb law", effect="friction", bounds=">0"))
 
 
 class Revolute(Component):
@@ -94,7 +94,7 @@ class Prismatic(Component):
     """
 
     ports = (Power("a", "planar"), Power("b", "planar"))
-    parameters = (Param("c", "N*s/m", 0.0, "viscous friction along the axis", effect="friction"),)
+    parameters = (Param("c", "N*s/m", 0.0, "viscous friction along the axis", effect="friction", bounds=">=0"),)
     states = (State("phi", "rad", 0.0, "axis angle (global)"), State("s", "m", 0.0, "position of b along the axis"),
               State("Ef", "J", 0.0, "energy dissipated by friction", effect="friction"))
     effects = {"friction": "viscous friction along the axis"}

@@ -39,7 +39,7 @@ class Mass(OneFlange):
     Equations: m v' = flange.e (- m g with gravity); flange.f = v; x' = v.
     """
 
-    parameters = (Param("m", "kg", 1.0, "mass"),
+    parameters = (Param("m", "kg", 1.0, "mass", bounds=">0"),
                   Param("g", "m/s**2", 9.80665, "gravitational acceleration (along -axis)", effect="gravity"))
     states = (State("x", "m", 0.0, "position"), State("v", "m/s", 0.0, "velocity"))
     effects = {"gravity": "the weight m*g acts along the negative axis"}
@@ -79,7 +79,7 @@ class Spring(TwoFlange):
     Equations: a.e + b.e = 0; x' = b.f - a.f; b.e = k x (b.e > 0 in tension).
     """
 
-    parameters = (Param("k", "N/m", 1000.0, "stiffness"),)
+    parameters = (Param("k", "N/m", 1000.0, "stiffness", bounds=">0"),)
     states = (State("x", "m", 0.0, "elongation"),)
 
     def law(self, s, v, f):
@@ -99,7 +99,8 @@ class CubicSpring(TwoFlange):
     Equations: a.e + b.e = 0; x' = b.f - a.f; b.e = k x + k3 x**3.
     """
 
-    parameters = (Param("k", "N/m", 1000.0, "linear stiffness"), Param("k3", "N/m**3", 0.0, "cubic coefficient"))
+    parameters = (Param("k", "N/m", 1000.0, "linear stiffness", bounds=">0"),
+                  Param("k3", "N/m**3", 0.0, "cubic coefficient"))
     states = (State("x", "m", 0.0, "elongation"),)
 
     def law(self, s, v, f):
@@ -138,7 +139,7 @@ class Damper(TwoFlange):
     Equations: a.e + b.e = 0; b.e = d (b.f - a.f).
     """
 
-    parameters = (Param("d", "N*s/m", 10.0, "damping coefficient"),)
+    parameters = (Param("d", "N*s/m", 10.0, "damping coefficient", bounds=">=0"),)
 
     def law(self, s, v, f):
         return [f - s.d * v]
@@ -157,7 +158,8 @@ class TranslationalSpringDamper(TwoFlange):
     Equations: a.e + b.e = 0; x' = b.f - a.f; b.e = k x + d (b.f - a.f).
     """
 
-    parameters = (Param("k", "N/m", 1000.0, "stiffness"), Param("d", "N*s/m", 10.0, "damping coefficient"))
+    parameters = (Param("k", "N/m", 1000.0, "stiffness", bounds=">0"),
+                  Param("d", "N*s/m", 10.0, "damping coefficient", bounds=">=0"))
     states = (State("x", "m", 0.0, "elongation"),)
 
     def law(self, s, v, f):
@@ -173,11 +175,11 @@ class TranslationalSpringDamper(TwoFlange):
 # ----- friction with stick-slip (shared by both domains) -----------------------------------------
 def _friction_parameters(force: str, damping: str) -> tuple[Param, ...]:
     return (
-        Param("Fc", force, 1.0, "Coulomb (kinetic) friction force while slipping"),
-        Param("Fs", force, 1.2, "static friction limit while stuck (Fs >= Fc > 0)"),
-        Param("d", damping, 0.0, "viscous friction coefficient while slipping"),
+        Param("Fc", force, 1.0, "Coulomb (kinetic) friction force while slipping", bounds=">0"),
+        Param("Fs", force, 1.2, "static friction limit while stuck (Fs >= Fc > 0)", bounds=">0"),
+        Param("d", damping, 0.0, "viscous friction coefficient while slipping", bounds=">=0"),
         Param("t_arm", "s", 1e-9, "time after sticking before a breakaway can be detected: at a velocity "
-                                  "reversal under a force above Fs the stick lasts this long"),
+                                  "reversal under a force above Fs the stick lasts this long", bounds=">0"),
     )
 
 
@@ -274,11 +276,11 @@ class HardStop(TwoFlange):
 
     parameters = (
         Param("s_limit", "m", 0.0, "position of the stop (relative position s = x_b - x_a)"),
-        Param("k", "N/m", 1e6, "contact stiffness", effect="stiff"),
-        Param("d", "N*s/m", 100.0, "contact damping", effect="stiff"),
-        Param("e", "", 0.8, "coefficient of restitution", effect="impact"),
-        Param("v_rest", "m/s", 1e-4, "rebounds slower than this rest on the stop", effect="impact"),
-        Param("t_arm", "s", 1e-9, "how long the rebound velocity is held", effect="impact"),
+        Param("k", "N/m", 1e6, "contact stiffness", effect="stiff", bounds=">0"),
+        Param("d", "N*s/m", 100.0, "contact damping", effect="stiff", bounds=">=0"),
+        Param("e", "", 0.8, "coefficient of restitution", effect="impact", bounds="[0, 1]"),
+        Param("v_rest", "m/s", 1e-4, "rebounds slower than this rest on the stop", effect="impact", bounds=">=0"),
+        Param("t_arm", "s", 1e-9, "how long the rebound velocity is held", effect="impact", bounds=">0"),
     )
     states = (State("s", "m", 0.0, "relative position x_b - x_a"),
               State("w", "N*s", 0.0, "impulse while held", effect="impact"))
@@ -363,7 +365,7 @@ class Inertia(RotationalOneFlange):
     Equations: J w' = flange.e; flange.f = w; phi' = w.
     """
 
-    parameters = (Param("J", "kg*m**2", 1.0, "moment of inertia"),)
+    parameters = (Param("J", "kg*m**2", 1.0, "moment of inertia", bounds=">0"),)
     states = (State("phi", "rad", 0.0, "angle"), State("w", "rad/s", 0.0, "angular velocity"))
 
     def equations(self, s):
@@ -400,7 +402,7 @@ class TorsionSpring(RotationalTwoFlange):
     Equations: a.e + b.e = 0; phi' = b.f - a.f; b.e = k phi.
     """
 
-    parameters = (Param("k", "N*m/rad", 1000.0, "torsional stiffness"),)
+    parameters = (Param("k", "N*m/rad", 1000.0, "torsional stiffness", bounds=">0"),)
     states = (State("phi", "rad", 0.0, "twist"),)
 
     def law(self, s, v, f):
@@ -420,7 +422,7 @@ class TorsionDamper(RotationalTwoFlange):
     Equations: a.e + b.e = 0; b.e = d (b.f - a.f).
     """
 
-    parameters = (Param("d", "N*m*s/rad", 1.0, "damping coefficient"),)
+    parameters = (Param("d", "N*m*s/rad", 1.0, "damping coefficient", bounds=">=0"),)
 
     def law(self, s, v, f):
         return [f - s.d * v]
@@ -479,7 +481,7 @@ class RackPinion(Component):
     """
 
     ports = (rotational_flange("a", "pinion"), flange("b", "rack"))
-    parameters = (Param("r", "m", 0.05, "pitch radius"),)
+    parameters = (Param("r", "m", 0.05, "pitch radius", bounds=">0"),)
 
     def equations(self, s):
         return [s.b.f - s.r * s.a.f, s.a.e + s.r * s.b.e]
