@@ -243,3 +243,40 @@ def test_a_sigint_during_a_flush_is_raised_after_it(tmp_path):
     z = np.load(tmp_path / "s.npz")
     assert len(data) == len(z["t"]) == 6
     np.testing.assert_array_equal(data[:, 1], z["x"])
+
+
+def test_output_units_are_named_si_units_and_sensors_carry_what_they_measure(write, tmp_path):
+    """Issue 25: charge read A*s, flux linkage s*V, and sensor signals had no unit in the CSV header."""
+    text = """\
+[components]
+src = { type = "SE", E = "5 V", domain = "electrical" }
+loop = { type = "One" }
+r = { type = "R", R = "1 kohm" }
+l = { type = "I", I = "1 mH" }
+c = { type = "C", C = "1 uF" }
+vs = { type = "EffortSensor" }
+is = { type = "FlowSensor" }
+top = { type = "Zero" }
+
+[connections]
+bonds = ["src.port -> loop", "loop -> r.port", "loop -> l.port", "loop -> is.port", "is_node -> c.port"]
+
+[simulation]
+t_end = "1 ms"
+points = 5
+
+[outputs]
+record = ["c.q", "l.p", "vs.y", "is.y"]
+expressions = { w = "0.5 * c.q**2 / c.C", p = "r.port.e * r.port.f" }
+plot = false
+"""
+    # the flow sensor in series (on the 1-junction), the effort sensor across the capacitor (on a 0-junction)
+    text = text.replace('"loop -> is.port", "is_node -> c.port"]', '"loop -> top", "top -> c.port", "top -> vs.port", '
+                        '"loop -> is.port"]')
+    out = tmp_path / "u"
+    assert main(["run", str(write(text, "u.toml")), "-o", str(out), "-q"]) == 0
+    with open(out / "u.csv", newline="") as f:
+        header = next(csv.reader(f))
+    assert header == ["t [s]", "c.q [C]", "l.p [Wb]", "vs.y [V]", "is.y [A]", "w [J]", "p [W]"]
+    z = np.load(out / "u.npz")
+    assert list(z["units"]) == ["C", "Wb", "V", "A", "J", "W"]
