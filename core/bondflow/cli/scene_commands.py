@@ -42,6 +42,7 @@ def add_parser(subparsers: Any) -> None:
                                               "simulating. Exit 0 if valid, 2 with the error otherwise.")
     check.add_argument("scene", help="the scene file (TOML)")
     check.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="as for run")
+    check.add_argument("--t-end", help="end time overriding the scene's, as for run")
     check.set_defaults(func=cmd_check)
 
     describe = subparsers.add_parser("describe", help="print what a scene compiles to",
@@ -100,15 +101,14 @@ def _load(args: argparse.Namespace):
 
 def _t_end(args: argparse.Namespace) -> float | None:
     from ..scenes import SceneError
-    from ..units import UnitError, to_si
-
-    if not getattr(args, "t_end", None):
-        return None
     from ..scenes.run import literal
+    from ..validation import SettingError, time_value
 
+    if getattr(args, "t_end", None) is None:
+        return None
     try:
-        t = to_si(literal(args.t_end), "s", "--t-end")
-    except UnitError as exc:
+        t = time_value(literal(args.t_end), "--t-end")
+    except SettingError as exc:
         raise SceneError(args.scene, None, str(exc)) from None
     if not t > 0:
         raise SceneError(args.scene, None, f"--t-end must be positive, got {args.t_end!r}")
@@ -118,7 +118,7 @@ def _t_end(args: argparse.Namespace) -> float | None:
 @_guard
 def cmd_check(args: argparse.Namespace) -> int:
     scene = _load(args)
-    plan = scene.check()
+    plan = scene.check(_t_end(args))
     dae = scene.dae
     counts = {k: int((dae.kinds == k).sum()) for k in (0, 1, 2)}
     print(f"ok: {scene.file}: scene {scene.name!r}: {len(scene.built.leaves)} components, {dae.n} unknowns "
@@ -147,7 +147,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scene = _load(args)
     t_end = _t_end(args)
-    scene.check() if t_end is None else scene.outputs()
+    scene.check(t_end)
     out = Path(args.out) if args.out else Path(f"{scene.name}-results")
     bar = ProgressBar(sys.stderr) if not (args.no_progress or args.quiet) else None
     formats = ("npz",) if args.no_csv else ("csv", "npz")

@@ -488,10 +488,15 @@ class ReducedDAE:
 
         return consistent_init(self, self.t0, self.y0, self.yp0, rtol=rtol, atol=atol)
 
-    def simulate(self, t_end: float, **options: Any):
+    def simulate(self, t_end: float | str, **options: Any):
+        """As :meth:`CompiledDAE.simulate` (settings and start checked first), in the reduced unknowns."""
         from ..solver import solve
+        from ..validation import simulation_settings
+        from .diagnose import check_start
 
-        return solve(self, t_end, **options)
+        kw = simulation_settings(t_end, t0=self.t0, n=self.n, **options)
+        check_start(self)
+        return solve(self, kw.pop("t_end"), **kw)
 
 
 def _jy(dae: CompiledDAE) -> sp.csr_matrix:

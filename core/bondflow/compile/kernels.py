@@ -378,6 +378,11 @@ class Kernel:
             if stray:
                 raise ModelError(f"{self.type_name}: equation {i + 1} ({e}) uses undeclared symbols "
                                  f"{sorted(map(str, stray))}")
+        for i, e in enumerate(eqs):  # (sympy folds x/0 to zoo, which no printer can write as numpy code)
+            if e.has(sympy.zoo, sympy.nan, sympy.oo):
+                raise ModelError(f"{self.type_name}: equation {i + 1} ({e}) is not finite for any value of its "
+                                 f"unknowns (sympy folds a division by zero to zoo, 0/0 to nan); write a law "
+                                 f"that is finite")
         self.n_eq = len(eqs)
         self.equations = tuple(str(e) for e in eqs)
         self._symbolic: tuple[sympy.Expr, ...] | None = tuple(eqs)

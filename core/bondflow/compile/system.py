@@ -520,11 +520,23 @@ class CompiledDAE:
 
         return consistent_init(self, self.t0, self.y0, self.yp0, rtol=rtol, atol=atol)
 
-    def simulate(self, t_end: float, **options: Any):
-        """Solve from t0 to ``t_end`` [s] with the core BDF; options as :func:`bondflow.solver.solve`."""
-        from ..solver import solve
+    def simulate(self, t_end: float | str, **options: Any):
+        """Solve from t0 to ``t_end`` with the core BDF; options as :func:`bondflow.solver.solve`.
 
-        return solve(self, t_end, **options)
+        ``t_end`` and the time options (``max_step``, ``h0``, ``t_eval``) are seconds or times with units
+        (``"5 ms"``). The settings are checked first, as a scene's are
+        (:func:`bondflow.validation.simulation_settings`: a ``ValueError``, or a ``UnitError`` for a time of
+        the wrong dimension), and so is the start (:func:`bondflow.compile.diagnose.check_start`: a
+        ``StartError``, a ``ValueError``, for values that are not finite or a singular iteration matrix,
+        naming the components). A failing integration does not raise: the Results say why.
+        """
+        from ..solver import solve
+        from ..validation import simulation_settings
+        from .diagnose import check_start
+
+        kw = simulation_settings(t_end, t0=self.t0, n=self.n, **options)
+        check_start(self)
+        return solve(self, kw.pop("t_end"), **kw)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

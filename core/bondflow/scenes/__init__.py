@@ -84,11 +84,27 @@ class Scene:
 
         return solver_settings(self.spec, t_end)
 
-    def check(self) -> Any:
-        """Everything but the simulation: build, compile, outputs and settings. Returns the OutputPlan."""
+    def check(self, t_end: float | None = None) -> Any:
+        """Everything but the simulation: build, compile, outputs, settings and the start (values that are not
+        finite, a singular iteration matrix: :func:`bondflow.compile.diagnose.check_start`), all that
+        :meth:`run` checks before it integrates. ``t_end`` [s] overrides the scene's. Returns the OutputPlan.
+        Raises :class:`SceneError`."""
         plan = self.outputs()
-        self.settings()
+        self.settings(t_end)
+        self.check_start()
         return plan
+
+    def check_start(self) -> None:
+        """:func:`bondflow.compile.diagnose.check_start` of the compiled scene, as a :class:`SceneError` at the
+        line of a component involved."""
+        from ..compile.diagnose import StartError, check_start
+
+        if self.dae is None:
+            self.compile()
+        try:
+            check_start(self.dae)
+        except StartError as exc:
+            raise compile_error(exc, self.built, self.spec) from None
 
     def run(self, out_dir: str | Path | None = None, *, t_end: float | None = None, progress=None,
             formats: tuple[str, ...] = ("csv", "npz"), plot: bool | None = None):
@@ -100,7 +116,7 @@ class Scene:
         """
         from .run import RunResult, simulate, write_plot
 
-        plan = self.outputs()
+        plan = self.check(t_end)
         settings = self.settings(t_end)
         out = Path(out_dir) if out_dir is not None else None
         t0 = time.perf_counter()

@@ -136,8 +136,18 @@ class OutputPlan:
             unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
             const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
             expr = expr.subs(consts)
+            if expr.has(sympy.zoo, sympy.nan, sympy.oo):  # (sympy folds x/0 to zoo; no printer writes it)
+                values = ", ".join(f"{d} = {consts[syms[d]]:g}" for d in dotted if syms[d] in consts)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not finite"
+                                        + (f" with the parameters of the run ({values})" if values else "")
+                                        + ": it divides by zero" + ("; give the parameter another value"
+                                                                    if values else ""))
             args = [t, *var_syms]
-            f = sympy.lambdify(args, expr, modules="numpy")
+            try:
+                f = sympy.lambdify(args, expr, modules="numpy")
+            except Exception as exc:  # noqa: BLE001 - sympy's printers raise several kinds
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} cannot be evaluated with numpy "
+                                        f"({type(exc).__name__}: {exc})") from None
             # the unit: evaluate once on quantities of value one (parameters at their values)
             try:
                 fu = sympy.lambdify([*args, *(sympy.Symbol(f"_c_{k.name}", real=True) for k in consts)],

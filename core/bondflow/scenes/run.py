@@ -31,8 +31,9 @@ from typing import IO, Any, Callable
 
 import numpy as np
 
-from ..units import UnitError, to_si
+from ..validation import SettingError, check_output_count, simulation_settings, time_value
 from .outputs import OutputPlan
+from .lines import Path as KeyPath
 from .schema import SceneError, SceneSpec
 
 FLUSH_ROWS = 2000
@@ -60,34 +61,39 @@ _NPY_HEADER = 128  # bytes, including the magic string: room for any shape
 
 
 def solver_settings(spec: SceneSpec, t_end_override: float | None = None) -> dict[str, Any]:
-    """The keyword arguments of :func:`bondflow.solver.solve` from ``[simulation]`` (t_end first)."""
+    """The keyword arguments of :func:`bondflow.solver.solve` from ``[simulation]`` (t_end first), checked by
+    :func:`bondflow.validation.simulation_settings`, the check the Python API makes too; an error is a
+    :class:`SceneError` at the line of the setting. With ``t_end_override`` (``--t-end``), output times
+    after it are left out."""
     sim = spec.simulation
     src = spec.source
+    p = ("simulation",)
     if sim is None:
         if t_end_override is None:
             raise SceneError(src.file, None, "the scene has no [simulation] table; add one with an end time, e.g. "
                                              "[simulation] t_end = \"1 s\" (or give --t-end)")
-        return {"t_end": t_end_override}
+        return _checked(src, {"t_end": t_end_override}, {})
 
     def time_of(v: Any, path, what: str) -> float:
-        if isinstance(v, bool):
-            raise src.error(path, f"{what}: expected a time (e.g. \"5 ms\" or seconds), got {v!r}")
         try:
-            return to_si(v, "s", what)
-        except UnitError as exc:
+            return time_value(v, what)
+        except SettingError as exc:
             raise src.error(path, str(exc)) from None
 
-    p = ("simulation",)
     t_end = t_end_override if t_end_override is not None else time_of(sim.t_end, p + ("t_end",), "t_end")
     if not t_end > 0:
         raise src.error(p + ("t_end",), f"t_end must be positive, got {sim.t_end!r}")
     kw: dict[str, Any] = {"t_end": t_end, "rtol": sim.rtol, "atol": sim.atol}
+    where: dict[str, KeyPath] = {"t_end": p + ("t_end",), "rtol": p + ("rtol",), "atol": p + ("atol",)}
     if sim.points is not None:
+        check_or_raise(src, p + ("points",), sim.points, "points")
         kw["t_eval"] = np.linspace(0.0, t_end, sim.points)
+        where["t_eval"] = p + ("points",)
     elif sim.interval is not None:
         dt = time_of(sim.interval, p + ("interval",), "interval")
         if not dt > 0:
             raise src.error(p + ("interval",), f"interval must be positive, got {sim.interval!r}")
+        check_or_raise(src, p + ("interval",), t_end / dt + 1, "interval")
         n = int(math.floor(t_end / dt + 1e-9))
         ts = np.arange(n + 1) * dt
         if abs(ts[-1] - t_end) < 1e-9 * t_end:
@@ -95,23 +101,40 @@ def solver_settings(spec: SceneSpec, t_end_override: float | None = None) -> dic
         else:
             ts = np.append(ts, t_end)
         kw["t_eval"] = ts
+        where["t_eval"] = p + ("interval",)
     elif sim.times is not None:
         ts = np.array([time_of(v, p + ("times", i), f"times[{i}]") for i, v in enumerate(sim.times)])
+        if t_end_override is not None:
+            ts = ts[(ts >= 0) & (ts <= t_end)]  # --t-end shortens the run: its later outputs are left out
+            if not len(ts):
+                raise SceneError(src.file, None, f"--t-end {t_end:g} s: none of the output times of [simulation] "
+                                                 f"times lies within it")
         if np.any(np.diff(ts) <= 0) or ts[0] < 0 or ts[-1] > t_end:
             raise src.error(p + ("times",), f"times must increase and lie within [0, t_end = {t_end:g} s]")
         kw["t_eval"] = ts
+        where["t_eval"] = p + ("times",)
     for key, v in sim.options.items():
-        if key in ("max_step", "h0"):
-            kw[key] = time_of(v, p + (key,), key)
-        elif key == "max_order" and not 1 <= v <= 5:
-            raise src.error(p + (key,), f"max_order must be 1 to 5, got {v}")
-        elif key == "index2" and v not in ("exclude", "scale"):
-            raise src.error(p + (key,), f"index2 must be \"exclude\" or \"scale\", got {v!r}")
-        elif key == "linear_solver" and v not in ("auto", "dense", "sparse"):
-            raise src.error(p + (key,), f"linear_solver must be \"auto\", \"dense\" or \"sparse\", got {v!r}")
-        else:
-            kw[key] = v
-    return kw
+        kw[key] = v
+        where[key] = p + (key,)
+    return _checked(src, kw, where)
+
+
+def check_or_raise(src, path, count: float, what: str) -> None:
+    try:
+        check_output_count(count, what)
+    except SettingError as exc:
+        raise src.error(path, str(exc)) from None
+
+
+def _checked(src, kw: dict[str, Any], where: dict[str, Any]) -> dict[str, Any]:
+    """``kw`` through the shared check; its errors at the line of the setting (``--t-end`` has none)."""
+    t_end = kw.pop("t_end")
+    try:
+        return simulation_settings(t_end, **kw)
+    except SettingError as exc:
+        if exc.option in where:
+            raise src.error(where[exc.option], str(exc)) from None
+        raise SceneError(src.file, None, str(exc)) from None
 
 
 # ----- streaming ------------------------------------------------------------------------------
@@ -344,7 +367,12 @@ def simulate(dae, plan: OutputPlan, settings: dict[str, Any], out_dir: Path | No
 
 
 def literal(text: str) -> Any:
-    """A value from the command line (``--set r.R=2kohm``): a number if it reads as one, else the string."""
+    """A value from the command line (``--set r.R=2kohm``): a number if it reads as one (``inf`` and ``nan``
+    too, so that they are refused as numbers, not as unit strings), else the string."""
+    try:
+        return float(text)
+    except ValueError:
+        pass
     try:
         v = ast.literal_eval(text)
         if isinstance(v, (int, float)) and not isinstance(v, bool):

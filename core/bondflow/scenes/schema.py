@@ -395,6 +395,39 @@ class _Reader:
         return spec
 
 
+_KEY = r'(?:[A-Za-z0-9_-]+|"[^"]*"|\'[^\']*\')'
+
+
+def _duplicate(text: str, line: int, msg: str) -> str:
+    """tomllib's "Cannot overwrite a value" / "Cannot declare ('a',) twice", saying which key or table and
+    where it was first given (tomllib names neither)."""
+    lines = text.splitlines()
+    here = lines[line - 1].strip() if line <= len(lines) else ""
+    header = re.match(rf"^\[\s*({_KEY}(?:\s*\.\s*{_KEY})*)\s*\]", here)
+    if header:
+        name = re.sub(r"\s+", "", header.group(1))
+        first = next((i for i, ln in enumerate(lines[:line - 1], 1)
+                      if re.sub(r"\s+", "", ln.strip().split("#")[0]) == f"[{name}]"), None)
+        where = f" (first at line {first})" if first else ""
+        return f"the table [{name}] is declared twice{where}; merge the two into one"
+    key = re.match(rf"^({_KEY}(?:\s*\.\s*{_KEY})*)\s*=", here)
+    if not key:
+        return msg
+    name = re.sub(r"\s+", "", key.group(1))
+    bare = name.strip("\"'")
+    table = ""
+    first = None
+    for i in range(line - 2, -1, -1):  # back to the table this line is in
+        ln = lines[i].strip()
+        if re.match(r"^\[", ln):
+            table = f" in {ln.split('#')[0].strip()}"
+            break
+        if first is None and re.match(rf"^(\"|')?{re.escape(bare)}(\"|')?\s*[=.]", ln):
+            first = i + 1
+    where = f" (first at line {first})" if first else ""
+    return f"the key {bare!r} is given twice{table}{where}; keep one"
+
+
 def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -> SceneSpec:
     """Parse and shape-check scene text; ``file`` names it in errors."""
     try:
@@ -411,7 +444,9 @@ def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -
         hint = ""
         src_line = text.splitlines()[line - 1] if line and line <= len(text.splitlines()) else ""
         unquoted = re.search(r"=\s*([-+]?[\d.]+(?:[eE][-+]?\d+)?\s+[A-Za-z][^,}\]#]*)", src_line)
-        if unquoted:
+        if msg.startswith(("Cannot overwrite a value", "Cannot declare")) and line:
+            msg = _duplicate(text, line, msg)
+        elif unquoted:
             hint = f"; a value with units is a string: write \"{unquoted.group(1).strip()}\" in quotes"
         elif msg.startswith("Unclosed"):
             hint = "; a bracket or brace opened on this line or above is not closed"

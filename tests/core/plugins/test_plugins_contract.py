@@ -190,3 +190,26 @@ def test_trigonometric_constraint_rows_pass_the_jacobian_check():
 
     report = check_components([Slider], points=32)
     assert report.status("Slider", "jacobian") == {"ok"}
+
+
+def test_a_law_that_divides_by_zero_is_reported_not_a_key_error():
+    """Issue 25: sympy folds f/0 to zoo, which its printer cannot write: the kit said KeyError: 'ComplexInfinity'."""
+
+    class DivZero(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("port", "electrical"),)
+
+        def equations(self, s):
+            return [s.port.e - s.port.f / 0]
+
+    report = check_components([DivZero], raise_on_failure=False)
+    text = str(report)
+    assert report.status("DivZero", "balance") == {"fail"}
+    assert "DivZero: equation 1 (port_e0 + zoo*port_f0) is not finite for any value of its unknowns" in text
+    assert "KeyError" not in text
+    m = bondflow.Model("m")
+    m.add("d", DivZero())
+    m.add("s", el.SE(E=1.0, domain="electrical"))
+    m.connect(m.s.port, m.d.port)
+    with pytest.raises(bondflow.ModelError, match="is not finite for any value"):
+        m.compile()

@@ -199,3 +199,104 @@ def test_a_non_physical_parameter_is_rejected_by_check_and_run(old, new, fragmen
         err = capsys.readouterr().err
         assert err.startswith(f"error: {path}:{line}: ") and fragment in err, err
     assert not (tmp_path / "out").exists()   # rejected before anything was written
+
+
+SELF_DRIVEN = """\
+[components]
+src = { type = "MSE", domain = "electrical" }
+sensor = { type = "EffortSensor" }
+node = { type = "Zero" }
+r = { type = "R", R = "1 kohm" }
+
+[connections]
+bonds = ["src.port -> node", "node -> r.port", "node -> sensor.port"]
+signals = ["sensor.y -> src.u"]
+
+[simulation]
+t_end = "5 ms"
+"""
+
+
+@pytest.mark.parametrize("name, text, line, fragment", [
+    ("t_end_overflows", RC.replace('t_end = "5 ms"', "t_end = 1e400"), 11, "t_end must be a finite time, got inf"),
+    ("t_end_inf", RC.replace('t_end = "5 ms"', 't_end = "inf s"'), 11, "t_end must be a finite time, got 'inf s'"),
+    ("t_end_nan", RC.replace('t_end = "5 ms"', "t_end = nan"), 11, "t_end must be a finite time"),
+    ("max_step_zero", RC.replace("points = 51", 'max_step = "0 s"'), 14, "max_step must be positive"),
+    ("max_step_negative", RC.replace("points = 51", "max_step = -1.0"), 14, "max_step must be positive"),
+    ("h0_zero", RC.replace("points = 51", 'h0 = "0 s"'), 14, "h0 must be positive"),
+    ("rtol_one", RC.replace("rtol = 1e-7", "rtol = 1.0"), 12, "rtol must be below 1"),
+    ("rtol_tiny", RC.replace("rtol = 1e-7", "rtol = 1e-20"), 12, "rtol must be at least"),
+    ("atol_inf", RC.replace("atol = 1e-12", "atol = inf"), 13, "atol must be positive and finite"),
+    ("too_many_points", RC.replace("points = 51", "points = 100000000"), 14, "asks for 1e+08 output times; at most"),
+    ("interval_tiny", RC.replace("points = 51", 'interval = "1e-15 s"'), 14, "asks for 5e+12 output times"),
+    ("max_order_six", RC.replace("points = 51", "max_order = 6"), 14, "max_order must be 1 to 5"),
+    ("self_driven_source", SELF_DRIVEN, 3, "the model is singular at the start"),
+])
+def test_check_refuses_what_run_refuses_before_integrating(name, text, line, fragment, write, tmp_path, capsys):
+    """Issue 25: check passed t_end = 1e400, "inf s", max_step = "0 s" and a source driven by its own sensor,
+    which run then refused (or hung on, or failed on without naming a component)."""
+    path = write(text, f"{name}.toml")
+    messages = []
+    for argv in (["check", str(path)], ["run", str(path), "-o", str(tmp_path / "out"), "-q"]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {path}:{line}: ") and fragment in err, err
+        messages.append(err)
+    assert messages[0] == messages[1]                    # the same words from both
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_self_driven_source_names_both_components(write, capsys):
+    assert main(["check", str(write(SELF_DRIVEN, "loop.toml"))]) == 2
+    err = capsys.readouterr().err
+    assert "the components involved: src, sensor" in err or "the components involved: sensor, src" in err
+    assert "src (MSE: port.e - u = 0)" in err and "sensor (EffortSensor: -port.e + y = 0)" in err
+
+
+@pytest.mark.parametrize("value, fragment", [("inf", "--t-end must be a finite time"),
+                                             ("nan", "--t-end must be a finite time"),
+                                             ("0", "--t-end must be positive"),
+                                             ("2 kg", "--t-end: expected units of s")])
+def test_a_bad_t_end_option_is_refused_by_check_and_run(value, fragment, write, tmp_path, capsys):
+    path = write(RC, "rc.toml")
+    for argv in (["check", str(path), "--t-end", value], ["run", str(path), "--t-end", value, "-o", str(tmp_path)]):
+        assert main(argv) == 2
+        assert fragment in capsys.readouterr().err
+
+
+def test_the_key_given_twice_is_named(write, capsys):
+    path = write(RC.replace("rtol = 1e-7", "rtol = 1e-7\nrtol = 1e-3"), "dup.toml")
+    assert main(["check", str(path)]) == 2
+    assert capsys.readouterr().err == (f"error: {path}:13: malformed TOML: the key 'rtol' is given twice in "
+                                       f"[simulation] (first at line 12); keep one\n")
+    path = write(RC + "\n[components]\nx = { type = \"R\" }\n", "dup2.toml")
+    assert main(["check", str(path)]) == 2
+    assert "the table [components] is declared twice (first at line 1)" in capsys.readouterr().err
+
+
+def test_an_expression_that_divides_by_zero_is_refused_not_a_crash(write, capsys):
+    """Issue 25: an output expression dividing by a parameter that is zero crashed check and run with
+    "internal error ... KeyError: 'ComplexInfinity'" (sympy's printer)."""
+    text = RC.replace('c = { type = "C", C = "1 uF" }', 'c = { type = "C", C = "1 uF" }\ntf = { type = "TF", m = 0.0 }\n'
+                      'r2 = { type = "R", domain = "electrical" }')
+    text = text.replace('"loop -> c.port"]', '"loop -> c.port", "loop -> tf.p1", "tf.p2 -> r2.port"]')
+    text += '\n[outputs]\nexpressions = { x = "c.q / tf.m", y = "c.q" }\n'
+    path = write(text, "zoo.toml")
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}:19: expression 'x': 'c.q / tf.m' is not finite with the parameters of the "
+                          f"run (tf.m = 0): it divides by zero"), err
+
+
+def test_zero_mass_is_refused_without_a_warning(tmp_path, capsys):
+    """Issue 25: zero mass leaked "RuntimeWarning: divide by zero" and a message naming no component."""
+    import warnings
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[3] / "examples" / "mass_spring_damper.toml").read_text()
+    path = tmp_path / "m0.toml"
+    path.write_text(text.replace('I = "1 kg"', 'I = "0 kg"').replace("expressions = ", "# "), encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")     # a warning would end as an internal error (exit 3)
+        assert main(["run", str(path), "-o", str(tmp_path / "o"), "-q"]) == 2
+    assert "component 'mass' (I): parameter I = '0 kg' (0 kg) is out of range" in capsys.readouterr().err
