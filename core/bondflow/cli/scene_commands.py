@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_SCENE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: stdout was closed by its reader (128 + SIGPIPE, as a process killed by it)
+EXIT_BROKEN_PIPE = 141
 #: how many events `bondflow run` lists (the rest are in the results)
 EVENTS_SHOWN = 4
 
@@ -74,6 +76,12 @@ def _guard(func):
         except KeyboardInterrupt:
             _err("interrupted")
             return EXIT_INTERRUPTED
+        except BrokenPipeError:  # (the reader went away: `bondflow describe scene.toml | head`)
+            try:
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            except (OSError, ValueError):
+                pass
+            return EXIT_BROKEN_PIPE
         except Exception as exc:  # noqa: BLE001 - a bug must still end with a readable message
             _err(f"internal error in bondflow while handling {args.scene}: {type(exc).__name__}: {exc}")
             if os.environ.get("BONDFLOW_DEBUG"):

@@ -64,6 +64,8 @@ class Built:
     origins: dict[tuple[str, str], Path]
     providers: dict[str, str]
     word_models: dict[str, str] = field(default_factory=dict)
+    #: leaf path -> the effects chosen for it (also for a registered word model, which keeps none itself)
+    effects: dict[str, list[str]] = field(default_factory=dict)
 
 
 class _ModelType(Model):
@@ -82,6 +84,7 @@ class Builder:
         self.classes: dict[str, type] = {}
         self.scopes: list[EffectScope] = []
         self.model_classes: dict[str, type] = {}
+        self.effects: dict[str, list[str]] = {}
 
     def err(self, path: Path, msg: str) -> SceneError:
         return self.src.error(path, msg)
@@ -186,6 +189,7 @@ class Builder:
             effects = self.effects_for(cls, c, chain, where)
             if getattr(cls, "effects", None):  # components without effects may not take the keyword
                 kwargs["effects"] = effects
+                self.effects[inst] = list(effects or ())
         if c.domain is not None:
             doms = c.domain.items() if isinstance(c.domain, dict) else [(None, c.domain)]
             for port, dom in doms:
@@ -515,7 +519,7 @@ class Builder:
         self.overrides(self.spec.initial, "initial")
         self.check_scopes()
         return Built(root, self.leaves, self.types, self.entries, self.origins, self.providers,
-                     {k: v.description for k, v in self.spec.models.items()})
+                     {k: v.description for k, v in self.spec.models.items()}, self.effects)
 
 
 def build_model(spec: SceneSpec) -> Built:

@@ -62,7 +62,8 @@ def describe_scene(scene, limit: int = 400) -> str:
             lines.append(f"  {path:<{width}}  {typ:<{twidth}}  junction")
             continue
         offered = sorted(getattr(comp, "effects", {}) or {})
-        active = sorted(comp.active_effects)
+        # (a registered word model, a four-bar's Link, keeps no active_effects: the scene's choice does)
+        active = sorted(getattr(comp, "active_effects", None) or built.effects.get(path, ()))
         eff = ""
         if offered:
             off = [e for e in offered if e not in active]
