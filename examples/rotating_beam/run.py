@@ -3,10 +3,11 @@
 Torque law (the original is not available): T = T0 sin(2 pi t / Tp) for t < Tp, 0 after; Tp = 2 s,
 T0 = 1 N m and 7 N m. Run from the repository root:
 
-    PYTHONPATH=core:plugins/joint/src:plugins/beam/src python examples/rotating_beam/run.py [T0] [t_end]
+    PYTHONPATH=core:plugins/joint/src:plugins/beam/src python examples/rotating_beam/run.py [T0] [t_end] [out_dir]
 
 Prints the hub angle and tip deflection at t_end, the energy balance and solver statistics, and
-writes rotating_beam_T0.png next to this file when matplotlib is installed.
+writes rotating_beam_T0.png into out_dir (default: the current directory, never the source tree) when
+matplotlib is installed.
 """
 
 import sys
@@ -20,6 +21,7 @@ from bondflow_joint import energy_balance, energy_terms
 
 T0 = float(sys.argv[1]) if len(sys.argv) > 1 else 7.0
 T_END = float(sys.argv[2]) if len(sys.argv) > 2 else 4.0
+OUT = Path(sys.argv[3]) if len(sys.argv) > 3 else Path.cwd()
 
 dae = rotating_beam(T0).compile()
 res = solve(dae, T_END, rtol=1e-6, atol=1e-8)  # the beam elements cap the order at 2 and ask for the filtered estimate
@@ -43,4 +45,7 @@ ax[0].legend()
 ax[1].plot(res.t, d)
 ax[1].set(xlabel="t [s]", ylabel="tip deflection [m]")
 fig.tight_layout()
-fig.savefig(Path(__file__).with_name(f"rotating_beam_{T0:g}.png"), dpi=100)
+OUT.mkdir(parents=True, exist_ok=True)
+png = OUT / f"rotating_beam_{T0:g}.png"
+fig.savefig(png, dpi=100)
+print(f"wrote {png}")

@@ -2,9 +2,10 @@
 
 Exit codes: 0 the run finished (or an event stopped it), or the scene is valid;
 1 the simulation failed (the results up to the failure are kept on disk);
-2 a bad scene or bad usage (the message names the file and line);
+2 a bad scene or bad usage (the message names the file and line, or the output directory);
 3 an internal error of bondflow (a bug: please report it);
-130 interrupted by Ctrl-C (the results up to then are kept).
+130, 143, 129 interrupted by Ctrl-C (SIGINT), SIGTERM or SIGHUP: 128 + the signal's number (the results up
+to then are kept, complete and readable).
 """
 
 from __future__ import annotations
@@ -66,16 +67,27 @@ def _guard(func):
     """Scene errors as one line and exit 2; anything unexpected as an internal error (exit 3)."""
 
     def wrapped(args: argparse.Namespace) -> int:
-        from ..scenes import SceneError
+        from ..scenes import SceneError, interrupts
 
         try:
-            return func(args)
+            with interrupts.interrupt_on_signals():  # SIGTERM and SIGHUP as Ctrl-C
+                return func(args)
         except SceneError as exc:
             _err(str(exc))
             return EXIT_BAD_SCENE
-        except KeyboardInterrupt:
-            _err("interrupted")
-            return EXIT_INTERRUPTED
+        except KeyboardInterrupt as exc:  # (outside the solver, which keeps its results and returns)
+            signum = getattr(exc, "signum", None)
+            result = getattr(exc, "result", None)
+            if result is not None and result.out is not None:
+                _err(f"interrupted by {interrupts.describe(signum)} while the outputs were written; they are "
+                     f"complete (status {result.status}) in {result.out.path}")
+            elif getattr(exc, "out_dir", None) is not None:
+                _err(f"interrupted by {interrupts.describe(signum)} before the first output time; {exc.out_dir} "
+                     f"holds this run's manifest and no results")
+            else:
+                _err(f"interrupted by {interrupts.describe(signum)} before the simulation started; nothing was "
+                     f"written")
+            return interrupts.exit_code(signum)
         except BrokenPipeError:  # (the reader went away: `bondflow describe scene.toml | head`)
             try:
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -151,6 +163,8 @@ def _fmt_s(x: float) -> str:
 
 @_guard
 def cmd_run(args: argparse.Namespace) -> int:
+    from ..scenes import interrupts
+    from ..scenes.outdir import MANIFEST
     from ..scenes.run import ProgressBar
 
     scene = _load(args)
@@ -182,16 +196,24 @@ def cmd_run(args: argparse.Namespace) -> int:
             left = len(res.events) - EVENTS_SHOWN
             more = f"; ... {left} more (Results.events)" if left > 0 else ""
             print(f"events: {shown}{more}")
+        if result.out is not None and result.out.moved_to is not None:
+            print(f"moved the earlier run's outputs to {result.out.moved_to}")
         for f in result.files:
             extra = f" ({len(result.t)} rows x {1 + len(result.names)} columns)" if f.suffix == ".csv" else ""
             print(f"wrote {f}{extra}")
+        if result.write_error is None:
+            print(f"wrote {out / MANIFEST}")
+    if result.write_error is not None:
+        _err(f"the outputs could not all be written to {out}: {result.write_error}; the run ended with status "
+             f"{res.status} ({result.message}); what was written is marked partial there")
+        return EXIT_FAILED
     last = f"t = {result.t[-1]:.6g} s" if len(result.t) else "no output point"
     if res.status in ("success", "stopped"):
-        print(f"{res.status}: {res.message}")
+        print(f"{res.status}: {result.message}")
         return EXIT_OK
-    kept = f"results up to {last} are kept in {out}"
+    names = ", ".join(f.name for f in result.files)
     if res.status == "interrupted":
-        _err(f"interrupted: {res.message}; {kept}")
-        return EXIT_INTERRUPTED
-    _err(f"simulation failed: {res.message}; {kept}")
+        _err(f"{result.message}; the results up to then are kept in {out} ({names})")
+        return interrupts.exit_code(result.signal)
+    _err(f"simulation failed: {result.message}; results up to {last} are kept in {out} ({names})")
     return EXIT_FAILED

@@ -10,6 +10,8 @@ are thin layers over the same calls. Every problem with a scene is a
 
 from __future__ import annotations
 
+import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -109,29 +111,72 @@ class Scene:
     def run(self, out_dir: str | Path | None = None, *, t_end: float | None = None, progress=None,
             formats: tuple[str, ...] = ("csv", "npz"), plot: bool | None = None):
         """Simulate. With ``out_dir``, stream the outputs there (CSV, .npz) as they are computed and write the
-        plot (when matplotlib is installed and ``plot`` is not False). Returns a :class:`~.run.RunResult`.
+        plot (when matplotlib is installed and ``plot`` is not False), with a manifest; outputs of an earlier
+        run there are moved aside first (:mod:`.outdir`). Returns a :class:`~.run.RunResult`.
 
-        A failing or interrupted simulation does not raise: the result's ``status`` says so and holds (and
-        the files keep) everything up to that time. A bad scene raises :class:`SceneError`.
+        Everything :meth:`check` checks is checked first. A failing or interrupted simulation does not raise:
+        the result's ``status`` says so and holds (and the files keep) everything up to that time. A bad
+        scene, or an output directory that cannot be written, raises :class:`SceneError`.
         """
+        from . import interrupts
+        from .outdir import RunDir
         from .run import RunResult, simulate, write_plot
 
         plan = self.check(t_end)
         settings = self.settings(t_end)
-        out = Path(out_dir) if out_dir is not None else None
+        out = RunDir(out_dir, _stem(self.name), self._manifest_info(plan, t_end, formats)) \
+            if out_dir is not None else None
         t0 = time.perf_counter()
-        res, rec = simulate(self.dae, plan, settings, out, _stem(self.name), progress, formats)
+        res, rec, message, signum, late = simulate(self.dae, plan, settings, out, progress, formats)
         solve_s = time.perf_counter() - t0
         data = rec.data()
         result = RunResult(res, data[:, 0], data[:, 1:], plan.names, plan.units, list(rec.files), self.build_s,
-                           solve_s)
+                           solve_s, message, signum, rec.write_error, out)
+        if out is None or rec.write_error is not None:
+            if late is not None:
+                late.result = result  # type: ignore[attr-defined]
+                raise late
+            return result
         want_plot = self.spec.outputs.plot if plot is None else (self.spec.outputs.plot if plot else False)
-        if out is not None and want_plot is not False and len(result.t):
-            png = write_plot(out / f"{_stem(self.name)}.png", result.t, result.data, plan.names, plan.units,
-                             want_plot, f"{self.name}: {res.status}")
-            if png is not None:
-                result.files.append(png)
+        try:
+            if want_plot is not False and len(result.t):
+                tmp = out.tmp(".png")
+                png = write_plot(tmp, result.t, result.data, plan.names, plan.units, want_plot,
+                                 f"{self.name}: {res.status}")
+                if png is not None:
+                    with interrupts.deferred():
+                        os.replace(tmp, out.file(".png"))
+                    result.files.append(out.file(".png"))
+        except KeyboardInterrupt as exc:  # (during the plot: the data files are complete; the plot is left out)
+            late = exc
+            out.tmp(".png").unlink(missing_ok=True)
+        except OSError as exc:
+            result.write_error = f"the plot: {type(exc).__name__}: {exc.strerror or exc}"
+        roles = {".csv": "csv", ".npz": "npz", ".png": "plot"}
+        try:
+            out.finish(res.status, message, [(f, roles.get(f.suffix, "data")) for f in result.files], len(result.t),
+                       float(result.t[-1]) if len(result.t) else None)
+        except KeyboardInterrupt as exc:
+            late = late or exc
+        except OSError as exc:
+            result.write_error = f"the manifest: {type(exc).__name__}: {exc.strerror or exc}"
+        if late is not None:
+            late.result = result  # type: ignore[attr-defined]  (the command says the outputs are complete)
+            raise late
         return result
+
+    def _manifest_info(self, plan: Any, t_end: float | None, formats: tuple[str, ...]) -> dict[str, Any]:
+        """What the manifest records of this run besides its status and files (see :mod:`.outdir`)."""
+        from .outdir import sha256_text, versions
+
+        text = self.spec.source.lines.text
+        sets = {k: v for k, (v, p) in self.spec.parameters.items() if p == ("--set",)}
+        inputs = json.dumps({"scene": text, "set": sets, "t_end": t_end}, sort_keys=True, default=str)
+        return {"scene": {"name": self.name, "file": str(Path(self.file).resolve()) if self.file and
+                          not self.file.startswith("<") else self.file, "sha256": sha256_text(text)},
+                "inputs_sha256": sha256_text(inputs), "overrides": {"set": sets, "t_end": t_end},
+                **versions(self.built.providers if self.built else {}),
+                "columns": [{"name": n, "unit": u} for n, u in [("t", "s"), *zip(plan.names, plan.units)]]}
 
     def describe(self, limit: int = 400) -> str:
         """What ``bondflow describe`` prints: components, effects, plugins, variables by kind, equations."""

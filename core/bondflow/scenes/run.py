@@ -1,63 +1,46 @@
 """Simulating a scene and writing its outputs as they are computed.
 
-The solver's ``on_step`` callback hands every output point to a
-:class:`Recorder`, which keeps the variables the outputs need and, every
-``FLUSH_ROWS`` points or ``FLUSH_SECONDS``, appends the recorded columns to
+The solver's ``on_step`` callback hands every output point to a :class:`Recorder`, which keeps the
+variables the outputs need and, every ``FLUSH_ROWS`` points or ``FLUSH_SECONDS``, appends the recorded
+columns to
 
-* ``<name>.csv``: header ``t [s],c.port.e [V],...`` (SI units), one row per point;
-* ``<name>.partial.npy``: the same columns as a numpy array file whose header is
-  rewritten at every flush, so it is always a valid ``np.load``-able (m, 1 + k)
-  array of what has been computed.
+* ``<name>.partial.csv``: header ``t [s],c.port.e [V],...`` (SI units), one row per point (the ``csv``
+  module's quoting: a name with a comma or a quote reads back as one cell);
+* ``<name>.partial.npy``: the same columns as a numpy array file of one named field per column (``t``
+  first), whose header (``numpy.lib.format``'s, with room for the row count to grow) is rewritten at
+  every flush, so it always loads: ``np.load(path)["t"]``.
 
-When the run ends, however it ends (success, failure, Ctrl-C), the rest is
-flushed and ``<name>.npz`` (``t``, one array per name, ``names``, ``units``,
-``status``, ``message``) replaces the partial file. A hard kill leaves the CSV
-and the partial file.
+Each flush writes a block to both or, for a Ctrl-C or SIGTERM in the middle of it, to neither
+(:func:`~.interrupts.deferred`). When the run ends, however it ends (success, failure, an interrupt), the
+rest is flushed, ``<name>.npz`` (``t``, one array per name, ``names``, ``units``, ``status``,
+``message``, ``run_id``) is written and the CSV renamed to ``<name>.csv``; :mod:`.outdir` says in which
+order, and what a hard kill leaves (the partial files and a manifest saying so, never a mix of runs).
 """
 
 from __future__ import annotations
 
 import ast
-import contextlib
+import csv
 import math
 import os
-import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Callable
 
 import numpy as np
+from numpy.lib import format as npformat
 
 from ..validation import SettingError, check_output_count, simulation_settings, time_value
+from . import interrupts
+from .outdir import RunDir
 from .outputs import OutputPlan
 from .lines import Path as KeyPath
 from .schema import SceneError, SceneSpec
 
 FLUSH_ROWS = 2000
 FLUSH_SECONDS = 0.5
-
-
-@contextlib.contextmanager
-def _interrupt_after() -> Any:
-    """A Ctrl-C (SIGINT) during the block is raised as KeyboardInterrupt when it ends, so that a flush
-    writes a block to every file or to none (a SIGINT in the middle of one left the CSV 2,000 rows
-    short of the .npz). Only in the main thread, where Python delivers signals."""
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield
-        return
-    caught: list[int] = []
-    signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        if caught:
-            raise KeyboardInterrupt
-_NPY_HEADER = 128  # bytes, including the magic string: room for any shape
 
 
 def solver_settings(spec: SceneSpec, t_end_override: float | None = None) -> dict[str, Any]:
@@ -138,24 +121,31 @@ def _checked(src, kw: dict[str, Any], where: dict[str, Any]) -> dict[str, Any]:
 
 
 # ----- streaming ------------------------------------------------------------------------------
-def _npy_header(rows: int, cols: int) -> bytes:
-    d = "{'descr': '<f8', 'fortran_order': False, 'shape': (%d, %d), }" % (rows, cols)
-    head = b"\x93NUMPY\x01\x00"
-    body = d.encode("latin1")
-    pad = _NPY_HEADER - len(head) - 2 - len(body) - 1
-    return head + (len(body) + pad + 1).to_bytes(2, "little") + body + b" " * pad + b"\n"
+def _npy_header(names: list[str], rows: int) -> bytes:
+    """The header of the partial .npy: (rows,) records of one float64 field per name, as numpy.lib.format
+    writes it (padded so that the row count can grow to 21 digits with the header's length unchanged)."""
+    import io
+
+    d = {"descr": [(n, "<f8") for n in names], "fortran_order": False, "shape": (rows,)}
+    buf = io.BytesIO()
+    try:
+        npformat.write_array_header_1_0(buf, d)
+    except ValueError:  # (a header over 64 KiB: thousands of columns)
+        buf = io.BytesIO()
+        npformat.write_array_header_2_0(buf, d)
+    return buf.getvalue()
 
 
 class Recorder:
     """Receives output points (t, y) from the solver and streams the recorded columns to disk.
 
-    ``out_dir=None`` keeps everything in memory only (the Python API's default).
+    ``out=None`` keeps everything in memory only (the Python API's default); else ``out`` is the run's
+    :class:`~.outdir.RunDir` (made, and an earlier run moved aside, here: before anything is written).
     """
 
-    def __init__(self, plan: OutputPlan, out_dir: Path | None, stem: str, formats: tuple[str, ...] = ("csv", "npz")):
+    def __init__(self, plan: OutputPlan, out: RunDir | None, formats: tuple[str, ...] = ("csv", "npz")):
         self.plan = plan
-        self.out_dir = out_dir
-        self.stem = stem
+        self.out = out
         self.formats = formats
         self._t: list[float] = []
         self._rows: list[np.ndarray] = []
@@ -163,23 +153,34 @@ class Recorder:
         self.rows = 0
         self._last = time.perf_counter()
         self._csv: IO[str] | None = None
+        self._writer: Any = None
         self._npy: IO[bytes] | None = None
-        self.files: list[Path] = []
-        if out_dir is not None:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            header = ",".join(_csv_cell(f"{n} [{u}]" if u else n) for n, u in
-                              [("t", "s"), *zip(plan.names, plan.units)])
-            if "csv" in formats:
-                self.csv_path = out_dir / f"{stem}.csv"
-                self._csv = open(self.csv_path, "w", encoding="utf-8", newline="")
-                self._csv.write(header + "\n")
-                self._csv.flush()
-                self.files.append(self.csv_path)
-            if "npz" in formats:
-                self.partial_path = out_dir / f"{stem}.partial.npy"
-                self._npy = open(self.partial_path, "wb")
-                self._npy.write(_npy_header(0, 1 + len(plan.names)))
-                self._npy.flush()
+        self.files: list[Path] = []  # the final files, once written
+        self.write_error: str | None = None
+        self.columns = ["t", *plan.names]
+        if out is None:
+            return
+        partial = []
+        if "csv" in formats:
+            partial.append((f"{out.stem}.partial.csv", "csv"))
+        if "npz" in formats:
+            partial.append((f"{out.stem}.partial.npy", "npy"))
+        out.open(partial)
+        with interrupts.deferred():
+            try:
+                if "csv" in formats:
+                    self._csv = open(out.file(".partial.csv"), "w", encoding="utf-8", newline="")
+                    self._writer = csv.writer(self._csv, lineterminator="\n")
+                    self._writer.writerow([f"{n} [{u}]" if u else n
+                                           for n, u in [("t", "s"), *zip(plan.names, plan.units)]])
+                    self._csv.flush()
+                if "npz" in formats:
+                    self._npy = open(out.file(".partial.npy"), "wb")
+                    self._npy.write(_npy_header(self.columns, 0))
+                    self._npy.flush()
+            except OSError as exc:
+                raise SceneError(str(out.path), None, f"cannot write the outputs there: {exc.strerror or exc}") \
+                    from None
 
     def __call__(self, t: float, y: np.ndarray) -> None:
         self._t.append(t)
@@ -191,7 +192,7 @@ class Recorder:
     def flush(self) -> None:
         if not self._t:
             return
-        with _interrupt_after():
+        with interrupts.deferred():
             self._flush()
 
     def _flush(self) -> None:
@@ -203,45 +204,65 @@ class Recorder:
         block = np.column_stack([t, cols])
         self.chunks.append(block)
         self.rows += len(t)
-        if self._csv is not None:
-            self._csv.write("\n".join(",".join(repr(float(x)) for x in r) for r in block) + "\n")
-            self._csv.flush()
-        if self._npy is not None:
-            self._npy.write(np.ascontiguousarray(block, dtype="<f8").tobytes())
-            self._npy.seek(0)
-            self._npy.write(_npy_header(self.rows, block.shape[1]))
-            self._npy.seek(0, os.SEEK_END)
-            self._npy.flush()
+        if self.write_error is not None:
+            return  # (the disk refused an earlier block: the rest is kept in memory only)
+        try:
+            if self._csv is not None:
+                self._writer.writerows(block.tolist())
+                self._csv.flush()
+            if self._npy is not None:
+                self._npy.write(np.ascontiguousarray(block, dtype="<f8").tobytes())
+                self._npy.seek(0)
+                self._npy.write(_npy_header(self.columns, self.rows))
+                self._npy.seek(0, os.SEEK_END)
+                self._npy.flush()
+        except OSError as exc:  # (a full disk): the run goes on; its end says what was not written
+            self.write_error = f"{type(exc).__name__}: {exc.strerror or exc}"
         self._last = time.perf_counter()
+
+    def t_last(self) -> float | None:
+        """The time [s] of the last output point received (flushed or not), None before the first."""
+        if self._t:
+            return float(self._t[-1])
+        return float(self.chunks[-1][-1, 0]) if self.chunks else None
 
     def data(self) -> np.ndarray:
         k = 1 + len(self.plan.names)
         return np.concatenate(self.chunks) if self.chunks else np.zeros((0, k))
 
     def close(self, status: str, message: str) -> None:
-        """Flush what is left and write the .npz (whatever the status)."""
+        """Flush what is left, write the .npz and rename the CSV into place (whatever the status)."""
         self.flush()
-        if self._csv is not None:
-            self._csv.close()
-            self._csv = None
-        if self._npy is not None:
-            self._npy.close()
-            self._npy = None
-            data = self.data()
-            arrays = {"t": data[:, 0]}
-            for j, name in enumerate(self.plan.names):
-                arrays[name] = data[:, 1 + j]
-            npz = self.out_dir / f"{self.stem}.npz"
-            tmp = self.out_dir / f"{self.stem}.npz.tmp.npz"
-            np.savez(tmp, **arrays, names=np.array(self.plan.names), units=np.array(self.plan.units),
-                     status=np.array(status), message=np.array(message))
-            os.replace(tmp, npz)
-            self.partial_path.unlink(missing_ok=True)
-            self.files.append(npz)
-
-
-def _csv_cell(s: str) -> str:
-    return f'"{s}"' if ("," in s or '"' in s) else s
+        out = self.out
+        with interrupts.deferred():
+            for fh in (self._csv, self._npy):
+                if fh is not None:
+                    try:
+                        fh.close()
+                    except OSError as exc:
+                        self.write_error = self.write_error or f"{type(exc).__name__}: {exc.strerror or exc}"
+            self._csv = self._npy = None
+            if out is None or self.write_error is not None:
+                return
+            try:
+                if "npz" in self.formats:
+                    data = self.data()
+                    arrays = {"t": data[:, 0]}
+                    for j, name in enumerate(self.plan.names):
+                        arrays[name] = data[:, 1 + j]
+                    tmp = out.tmp(".npz")
+                    with open(tmp, "wb") as f:
+                        np.savez(f, **arrays, names=np.array(self.plan.names), units=np.array(self.plan.units),
+                                 status=np.array(status), message=np.array(message), run_id=np.array(out.run_id))
+                    os.replace(tmp, out.file(".npz"))
+                    self.files.append(out.file(".npz"))
+                if "csv" in self.formats:
+                    os.replace(out.file(".partial.csv"), out.file(".csv"))
+                    self.files.insert(0, out.file(".csv"))
+                if "npz" in self.formats:
+                    out.file(".partial.npy").unlink(missing_ok=True)
+            except OSError as exc:
+                self.write_error = f"{type(exc).__name__}: {exc.strerror or exc}"
 
 
 # ----- progress -------------------------------------------------------------------------------
@@ -318,8 +339,11 @@ class RunResult:
     """What :meth:`Scene.run` returns.
 
     ``results``: the solver's :class:`~bondflow.solver.Results`; ``t`` (m,) [s] and ``data`` (m, k): the
-    recorded columns ``names`` in ``units`` (SI); ``files``: what was written; ``build_s`` /
-    ``solve_s``: wall times [s]; ``status``, ``message`` as the solver's.
+    recorded columns ``names`` in ``units`` (SI); ``files``: what was written (final names); ``build_s`` /
+    ``solve_s``: wall times [s]; ``status`` as the solver's; ``message``: the solver's, or for an interrupted
+    run what interrupted it and when; ``signal``: the number of the signal that interrupted it (None for a
+    Ctrl-C of unknown origin or no interrupt); ``write_error``: why the outputs could not all be written
+    (a full disk), else None; ``out``: the run's :class:`~.outdir.RunDir` (None in memory).
     """
 
     results: Any
@@ -330,6 +354,10 @@ class RunResult:
     files: list[Path] = field(default_factory=list)
     build_s: float = 0.0
     solve_s: float = 0.0
+    text: str | None = None
+    signal: int | None = None
+    write_error: str | None = None
+    out: RunDir | None = None
 
     @property
     def status(self) -> str:
@@ -337,7 +365,7 @@ class RunResult:
 
     @property
     def message(self) -> str:
-        return self.results.message
+        return self.text if self.text is not None else self.results.message
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
@@ -348,22 +376,51 @@ class RunResult:
             raise KeyError(f"{name!r} is not recorded; recorded: {', '.join(self.names)}") from None
 
 
-def simulate(dae, plan: OutputPlan, settings: dict[str, Any], out_dir: Path | None, stem: str,
-             progress: Callable[[float, float], Any] | None = None, formats: tuple[str, ...] = ("csv", "npz")):
-    """Solve with streaming output; returns (Results, Recorder)."""
+def simulate(dae, plan: OutputPlan, settings: dict[str, Any], out: RunDir | None,
+             progress: Callable[[float, float], Any] | None = None, formats: tuple[str, ...] = ("csv", "npz")
+             ) -> tuple[Any, Recorder, str, int | None, KeyboardInterrupt | None]:
+    """Solve with streaming output; returns (Results, Recorder, the run's message, the interrupting signal, an
+    interrupt that arrived while the files were finished, for the caller to raise once it has done the rest).
+
+    The message is the solver's, but for an interrupt (which signal, at what time: said once) and a failure
+    at the very start whose iteration matrix is singular there (the components involved,
+    :func:`bondflow.compile.diagnose.explain_singular_start`)."""
+    from ..compile.diagnose import explain_singular_start
     from ..solver import solve
 
-    rec = Recorder(plan, out_dir, stem, formats)
+    interrupts.last_signal = None
+    try:
+        rec = Recorder(plan, out, formats)
+    except KeyboardInterrupt as exc:  # (while the directory was prepared: its manifest says partial)
+        exc.out_dir = out.path if out is not None else None  # type: ignore[attr-defined]
+        raise
     kw = dict(settings)
     t_end = kw.pop("t_end")
-    res = None
     try:
         res = solve(dae, t_end, on_step=rec, progress=progress, **kw)
-    finally:
-        if res is None:  # an exception escaped the solver (it should not): keep the files anyway
-            rec.close("failed", "the solver raised an exception")
-    rec.close(res.status, res.message)
-    return res, rec
+    except BaseException as exc:  # (solve keeps its results; this is an interrupt outside its loop)
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        rec.close("interrupted" if interrupted else "failed",
+                  f"interrupted by {interrupts.describe(getattr(exc, 'signum', None))} before the first output "
+                  f"time" if interrupted else f"{type(exc).__name__}: {exc}")
+        exc.out_dir = out.path if out is not None else None  # type: ignore[attr-defined]
+        raise
+    message, signum = res.message, None
+    if res.status == "interrupted":
+        signum = interrupts.last_signal
+        t_last = rec.t_last()
+        message = (f"interrupted by {interrupts.describe(signum)}"
+                   + (f" at t = {t_last:.6g} s" if t_last is not None else " before the first output time"))
+    elif res.status == "failed" and "singular" in message and (len(res.t) <= 1 or res.t[-1] <= dae.t0):
+        why = explain_singular_start(dae)
+        if why:
+            message += "; " + why
+    late = None
+    try:
+        rec.close(res.status, message)
+    except KeyboardInterrupt as exc:  # (held off while the files were finished; raised by the caller when done)
+        late = exc
+    return res, rec, message, signum, late
 
 
 def literal(text: str) -> Any:

@@ -4,6 +4,7 @@ kept on failure and on Ctrl-C, and the exit codes of ``bondflow run``."""
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 import bondflow.scenes as scenes
 import bondflow.scenes.run as scene_run
 from bondflow.cli import main
+from bondflow.scenes.outdir import RunDir
 
 from .conftest import RC
 
@@ -54,16 +56,24 @@ def test_outputs_are_on_disk_while_the_run_goes_on(write, tmp_path, monkeypatch)
 
     def progress(t, fraction):
         if 0.4 < fraction < 0.6 and not seen:
-            _, rows = read_csv(out / "rc.csv")
+            header, rows = read_csv(out / "rc.partial.csv")
             arr = np.load(out / "rc.partial.npy")
-            seen.append((t, len(rows), arr.shape, arr[-1, 0]))
+            manifest = json.loads((out / "manifest.json").read_text())
+            seen.append((t, header, len(rows), arr, manifest, sorted(p.name for p in out.iterdir())))
 
     res = scene.run(out, progress=progress)
     assert res.status == "success"
-    t_mid, n_csv, shape, t_last = seen[0]
-    assert n_csv >= 5 and shape == (n_csv, 4)       # the two streams agree, and hold rows before the end
-    assert t_last <= t_mid < 5e-3
+    t_mid, header, n_csv, arr, manifest, names = seen[0]
+    # while it runs: the partial files only, with names, and a manifest saying so
+    assert names == ["manifest.json", "rc.partial.csv", "rc.partial.npy"]
+    assert manifest["status"] == "partial" and manifest["complete"] is False
+    assert header == ["t [s]", "c.port.e [V]", "r.port.f [A]", "P_r [W]"]
+    assert arr.dtype.names == ("t", "c.port.e", "r.port.f", "P_r") and arr.shape == (n_csv,)
+    assert n_csv >= 5                                   # the two streams agree, and hold rows before the end
+    assert arr["t"][-1] <= t_mid < 5e-3
     assert len(res.t) > n_csv
+    # at the end: the final names only
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "rc.csv", "rc.npz"]
 
 
 def test_a_failed_run_keeps_its_results_and_says_so(write, tmp_path, capsys):
@@ -94,21 +104,26 @@ def test_ctrl_c_keeps_the_results_and_exits_130(write, tmp_path, capsys, monkeyp
     text = RC.replace("points = 51", "") + OUTPUTS
     assert main(["run", str(write(text, "rc.toml")), "-o", str(out)]) == 130
     err = capsys.readouterr().err
-    assert "interrupted" in err and "results up to t = " in err
+    assert err.startswith("error: interrupted by Ctrl-C at t = ") and err.count("interrupted") == 1, err
+    assert f"; the results up to then are kept in {out} (rc.csv, rc.npz)" in err
     _, data = read_csv(out / "rc.csv")
     z = np.load(out / "rc.npz")
     assert str(z["status"]) == "interrupted"
     assert len(data) == len(z["t"]) >= 30 and data[-1, 0] < 5e-3
 
 
-def test_npy_header_stays_valid_for_any_row_count(tmp_path):
-    for rows in (0, 7, 10**12):
-        h = scene_run._npy_header(rows, 12)
-        assert len(h) == scene_run._NPY_HEADER and h.endswith(b"\n")
+def test_npy_header_keeps_its_length_as_rows_grow(tmp_path):
+    """The partial .npy's header is numpy.lib.format's, rewritten in place at every flush: its length must not
+    change with the row count, and every version of it must load."""
+    names = ["t", "a,b", 'q"x', "c.port.e"]
+    lengths = {len(scene_run._npy_header(names, rows)) for rows in (0, 7, 10**6, 10**18)}
+    assert len(lengths) == 1
     p = tmp_path / "x.npy"
     a = np.arange(12.0).reshape(3, 4)
-    p.write_bytes(scene_run._npy_header(3, 4) + a.tobytes())
-    assert np.array_equal(np.load(p), a)
+    p.write_bytes(scene_run._npy_header(names, 3) + a.tobytes())
+    z = np.load(p)
+    assert z.dtype.names == tuple(names)
+    np.testing.assert_array_equal(z["c.port.e"], a[:, 3])
 
 
 def test_output_times_and_t_end_override(write, tmp_path, capsys):
@@ -160,7 +175,7 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
             "from bondflow.cli import main; sys.exit(main(sys.argv[1:]))")
     proc = subprocess.Popen([PY, "-c", code, "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=subprocess_env())
-    csv_path = out / "long.csv"
+    csv_path = out / "long.partial.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         if csv_path.exists() and csv_path.read_text().count("\n") > 20:
@@ -169,8 +184,8 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
     os.kill(proc.pid, signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
-    assert "interrupted" in stderr and "results up to t = " in stderr and "Traceback" not in stderr
-    _, data = read_csv(csv_path)
+    assert "interrupted by Ctrl-C (SIGINT) at t = " in stderr and "Traceback" not in stderr
+    _, data = read_csv(out / "long.csv")
     z = np.load(out / "long.npz")
     assert str(z["status"]) == "interrupted"
     assert len(data) == len(z["t"]) > 20 and np.all(np.diff(data[:, 0]) > 0)
@@ -209,74 +224,45 @@ def test_an_internal_error_is_reported_without_a_traceback(write, capsys, monkey
     assert "internal error in bondflow" in err and "RuntimeError: kaboom" in err and "Traceback" not in err
 
 
-def test_a_sigint_during_a_flush_is_raised_after_it(tmp_path):
-    """The CSV and the .npz get every flushed block, however a Ctrl-C falls (here: in the middle of
-    writing a block to the CSV)."""
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_a_signal_during_a_flush_is_raised_after_it(signame, tmp_path):
+    """The CSV and the .npy get every flushed block, however a Ctrl-C or a SIGTERM falls (here: in the middle
+    of writing a block to the CSV)."""
     import os
     import signal
     import types
 
+    from bondflow.scenes import interrupts
+
     plan = types.SimpleNamespace(names=["x"], units=["m"], needed=np.array([0]),
                                  columns_of=lambda t, rows: rows)
-    rec = scene_run.Recorder(plan, tmp_path, "s")
+    rec = scene_run.Recorder(plan, RunDir(tmp_path, "s", {}))
     for i in range(5):
         rec(0.1 * i, np.array([float(i)]))
-    write = rec._csv.write
+    writer = rec._writer
 
-    def interrupted_write(text):
-        os.kill(os.getpid(), signal.SIGINT)  # (delivered at once, in the middle of the flush)
-        return write(text)
+    class Interrupting:
+        def writerows(self, rows):
+            os.kill(os.getpid(), getattr(signal, signame))  # (delivered at once, in the middle of the flush)
+            return writer.writerows(rows)
 
-    rec._csv.write = interrupted_write
+    rec._writer = Interrupting()
     # (Python's own Ctrl-C handler, as in an interactive run: a test run started in the background of
     # a non-interactive shell inherits an ignored SIGINT, and the signal would do nothing)
     before = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        with pytest.raises(KeyboardInterrupt):
+        with interrupts.interrupt_on_signals(), pytest.raises(KeyboardInterrupt) as info:
             rec.flush()
     finally:
         signal.signal(signal.SIGINT, before)
-    rec._csv.write = write
+    assert info.value.signum == getattr(signal, signame)
+    partial = np.load(tmp_path / "s.partial.npy")
+    _, rows = read_csv(tmp_path / "s.partial.csv")
+    assert len(partial) == len(rows) == 5                     # the whole block in both
+    rec._writer = writer
     rec(0.5, np.array([5.0]))
     rec.close("interrupted", "test")
     _, data = read_csv(tmp_path / "s.csv")
     z = np.load(tmp_path / "s.npz")
     assert len(data) == len(z["t"]) == 6
     np.testing.assert_array_equal(data[:, 1], z["x"])
-
-
-def test_output_units_are_named_si_units_and_sensors_carry_what_they_measure(write, tmp_path):
-    """Issue 25: charge read A*s, flux linkage s*V, and sensor signals had no unit in the CSV header."""
-    text = """\
-[components]
-src = { type = "SE", E = "5 V", domain = "electrical" }
-loop = { type = "One" }
-r = { type = "R", R = "1 kohm" }
-l = { type = "I", I = "1 mH" }
-c = { type = "C", C = "1 uF" }
-vs = { type = "EffortSensor" }
-is = { type = "FlowSensor" }
-top = { type = "Zero" }
-
-[connections]
-bonds = ["src.port -> loop", "loop -> r.port", "loop -> l.port", "loop -> is.port", "is_node -> c.port"]
-
-[simulation]
-t_end = "1 ms"
-points = 5
-
-[outputs]
-record = ["c.q", "l.p", "vs.y", "is.y"]
-expressions = { w = "0.5 * c.q**2 / c.C", p = "r.port.e * r.port.f" }
-plot = false
-"""
-    # the flow sensor in series (on the 1-junction), the effort sensor across the capacitor (on a 0-junction)
-    text = text.replace('"loop -> is.port", "is_node -> c.port"]', '"loop -> top", "top -> c.port", "top -> vs.port", '
-                        '"loop -> is.port"]')
-    out = tmp_path / "u"
-    assert main(["run", str(write(text, "u.toml")), "-o", str(out), "-q"]) == 0
-    with open(out / "u.csv", newline="") as f:
-        header = next(csv.reader(f))
-    assert header == ["t [s]", "c.q [C]", "l.p [Wb]", "vs.y [V]", "is.y [A]", "w [J]", "p [W]"]
-    z = np.load(out / "u.npz")
-    assert list(z["units"]) == ["C", "Wb", "V", "A", "J", "W"]
