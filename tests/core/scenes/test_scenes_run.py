@@ -156,8 +156,11 @@ def test_png_plot_with_the_plot_extra(write, tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
 
 
-def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
-    # a run far too long to finish (max_step 1 us over 1 s); SIGINT once the CSV holds rows
+@pytest.mark.parametrize("signame, code, said", [("SIGINT", 130, "Ctrl-C (SIGINT)"), ("SIGTERM", 143, "SIGTERM")])
+def test_a_signal_to_the_command_keeps_the_results(signame, code, said, tmp_path):
+    """Through the real entry point in its own process: Ctrl-C, and SIGTERM as ``timeout`` sends it (issue 25:
+    SIGTERM ended the run with -15 and no .npz)."""
+    # a run far too long to finish (max_step 1 us over 1 s); the signal once the CSV holds rows
     import os
     import signal
     import subprocess
@@ -171,9 +174,9 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
     out = tmp_path / "out"
     # (Python's SIGINT handler set explicitly: a child inherits an ignored SIGINT from a test run started in
     # the background of a non-interactive shell, and Python then installs none)
-    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from bondflow.cli import main; sys.exit(main(sys.argv[1:]))")
-    proc = subprocess.Popen([PY, "-c", code, "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE,
+    code_py = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+               "from bondflow.cli import main; sys.exit(main(sys.argv[1:]))")
+    proc = subprocess.Popen([PY, "-c", code_py, "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=subprocess_env())
     csv_path = out / "long.partial.csv"
     deadline = time.monotonic() + 120
@@ -181,15 +184,39 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
         if csv_path.exists() and csv_path.read_text().count("\n") > 20:
             break
         time.sleep(0.1)
-    os.kill(proc.pid, signal.SIGINT)
+    os.kill(proc.pid, getattr(signal, signame))
     stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr
-    assert "interrupted by Ctrl-C (SIGINT) at t = " in stderr and "Traceback" not in stderr
+    assert proc.returncode == code, stderr
+    assert f"interrupted by {said} at t = " in stderr and stderr.count("interrupted") == 1, stderr
+    assert "Traceback" not in stderr
     _, data = read_csv(out / "long.csv")
     z = np.load(out / "long.npz")
     assert str(z["status"]) == "interrupted"
     assert len(data) == len(z["t"]) > 20 and np.all(np.diff(data[:, 0]) > 0)
     assert np.array_equal(z["c.port.e"], data[:, 1])
+    assert json.loads((out / "manifest.json").read_text())["status"] == "interrupted"
+
+
+def test_a_full_disk_mid_run_is_reported_not_a_crash(write, tmp_path, capsys, monkeypatch):
+    """The disk refuses a block: the run goes on in memory, the command says what could not be written (exit 1),
+    and the manifest still says partial."""
+    monkeypatch.setattr(scene_run, "FLUSH_ROWS", 5)
+    calls = {"n": 0}
+    real = scene_run.Recorder._flush
+
+    def flush(self):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            self._npy.write = lambda b: (_ for _ in ()).throw(OSError(28, "No space left on device"))
+        return real(self)
+
+    monkeypatch.setattr(scene_run.Recorder, "_flush", flush)
+    out = tmp_path / "full"
+    assert main(["run", str(write(RC + OUTPUTS, "rc.toml")), "-o", str(out), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: the outputs could not all be written to {out}: OSError: No space left on device")
+    assert "internal error" not in err
+    assert json.loads((out / "manifest.json").read_text())["status"] == "partial"
 
 
 def test_progress_bar_only_on_a_terminal_after_its_delay():
