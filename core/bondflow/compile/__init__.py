@@ -231,7 +231,14 @@ def _compile(root: Model, eliminate: bool) -> CompiledDAE:
     group_port_units: list[Any] = []
     for key, members in by_type.items():
         proto = leaves[members[0]]
-        kernel = kernel_for(proto, key[2])
+        try:
+            kernel = kernel_for(proto, key[2])
+        except ModelError as exc:  # (a type's equations are made once: name the first instance, for its line)
+            vector = [sp_.name for sp_, size in zip(proto.port_specs(), key[2]) if size > 1]
+            why = (f"; its port{'s' if len(vector) > 1 else ''} {', '.join(repr(v) for v in vector)} "
+                   f"{'are' if len(vector) > 1 else 'is'} bonded into a vector domain (planar: three efforts and "
+                   f"flows), which the laws of {type(proto).__name__} may not take" if vector else "")
+            raise ModelError(f"{paths[members[0]]}: {exc}{why}") from None
         N = len(members)
         m = len(kernel.local)
         L = np.empty((m, N), dtype=np.int64)

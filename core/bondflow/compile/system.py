@@ -69,8 +69,10 @@ class Group:
         self.refresh()
 
     def refresh(self) -> None:
-        """Make PX again from P."""
-        self.PX = self.kernel.prepare(self.P)
+        """Make PX again from P. (A derived parameter that is not finite, 2 pi / Tp at Tp = 0, gives inf or
+        nan without a warning: the start's check reports the equation it makes non-finite, by component.)"""
+        with np.errstate(all="ignore"):
+            self.PX = self.kernel.prepare(self.P)
         self._PXt: list[list[float]] | None = None
 
     @property

@@ -223,10 +223,13 @@ class Builder:
             if m:
                 raise self.err(c.path + (m.group(1),), f"{label}: {c.type} takes no argument {m.group(1)!r}") from None
             raise self.err(c.path, f"{label}: cannot make a {c.type} from the values given: {msg}") from None
+        except (ValueError, ArithmeticError) as exc:  # (a plugin's constructor refusing a value in its own words)
+            raise self.err(c.path, f"{label}: cannot make a {c.type} from the values given: "
+                                   f"{type(exc).__name__}: {exc}") from None
         try:
             if isinstance(comp, Component):  # a registered word model checks its own values when built
                 comp.check_values()
-        except UnitError as exc:
+        except (UnitError, ModelError) as exc:  # (wrong units; out of range or not finite)
             raise self._value_error(exc, c, label, values, origin) from None
         return comp
 
@@ -466,7 +469,7 @@ class Builder:
             self.origins[(comp_path, key)] = p
             try:
                 comp.check_values()
-            except UnitError as exc:
+            except (UnitError, ModelError) as exc:
                 text = str(exc).split(f"'{key}'", 1)[-1].lstrip(": ")
                 raise self.err(p, f"{label} {dotted!r} = {value!r}: {text}") from None
 

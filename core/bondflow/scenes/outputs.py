@@ -7,12 +7,15 @@ variables only) into the recorded columns, vectorised over a chunk of rows.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
 import numpy as np
 import pint
 import sympy
+from sympy.core.function import AppliedUndef
+from sympy.core.relational import Relational
 
 from ..components import did_you_mean
 from ..dae import DIFFERENTIAL
@@ -24,6 +27,10 @@ FUNCTIONS = {name: getattr(sympy, name) for name in ("sin", "cos", "tan", "exp",
                                                        "Max", "asin", "acos", "atan", "sinh", "cosh", "tanh")}
 FUNCTIONS["abs"] = sympy.Abs
 FUNCTIONS["pi"] = sympy.pi
+#: names an expression may not take: the time column and the .npz's own arrays
+RESERVED = ("t", "names", "units", "status", "message", "run_id")
+
+
 @dataclass
 class Column:
     """A recorded column: ``name``, ``unit`` (SI string), and either a variable (index into the DAE's y,
@@ -102,6 +109,9 @@ class OutputPlan:
             self.columns.append(Column(name, dae.units[i], i, sgn))
         t = sympy.Symbol("t", real=True)
         for e in out.expressions:
+            if e.name in RESERVED:
+                raise src.error(e.path, f"expression {e.name!r}: the name is taken by the outputs themselves (the "
+                                        f".npz holds {', '.join(RESERVED)}); choose another")
             if e.name in seen:
                 raise src.error(e.path, f"expression {e.name!r}: the name is already recorded")
             seen.add(e.name)
@@ -111,8 +121,17 @@ class OutputPlan:
             local = {**FUNCTIONS, "t": t, **{s.name: s for s in syms.values()}}
             try:
                 expr = sympy.sympify(text, locals=local)
-            except (sympy.SympifyError, SyntaxError, TypeError, AttributeError) as exc:
-                raise src.error(e.path, f"expression {e.name!r}: cannot read {e.expr!r}: {exc}") from None
+            except (sympy.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
+                why = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+                raise src.error(e.path, f"expression {e.name!r}: cannot read {e.expr!r} as an expression: "
+                                        f"{why}") from None
+            if not isinstance(expr, sympy.Expr) or isinstance(expr, Relational):  # (c.q > 1, a tuple, True)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not a number-valued expression")
+            undefined = sorted({type(f).__name__ for f in expr.atoms(AppliedUndef)})
+            if undefined:
+                raise src.error(e.path, f"expression {e.name!r}: unknown function {undefined[0]!r} in {e.expr!r}; an "
+                                        f"expression may use the functions "
+                                        f"{', '.join(sorted(k for k in FUNCTIONS if k != 'pi'))}")
             free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values())}
             if free:
                 bad = sorted(free)[0]
@@ -136,6 +155,12 @@ class OutputPlan:
             unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
             const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
             expr = expr.subs(consts)
+            if expr.has(sympy.I):  # (sympy folds log(-1) to I*pi: a complex number, no column's value)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not real (sympy makes it "
+                                        f"{sympy.sstr(expr)}); record a real quantity")
+            if any(not math.isfinite(float(c)) for c in expr.atoms(sympy.Float)):  # (sympy's 1e400 is finite)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} holds a number beyond double precision "
+                                        f"(above 1.8e308)")
             if expr.has(sympy.zoo, sympy.nan, sympy.oo):  # (sympy folds x/0 to zoo; no printer writes it)
                 values = ", ".join(f"{d} = {consts[syms[d]]:g}" for d in dotted if syms[d] in consts)
                 raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not finite"

@@ -6,6 +6,7 @@ import math
 from typing import Any, Iterable
 
 from bondflow import Component, Model, ModelError, Param, Power, State, Var
+from bondflow.units import to_si
 from bondflow_joint import Body
 
 from .element import EFFECTS, Q_NAMES, V_NAMES, derive, energy_functions
@@ -94,6 +95,22 @@ class BeamElement(Component):
 _ELEMENT_KEYS = ("E", "A", "I", "rho", "eta", "gx", "gy")
 
 
+def _si(value: Any, unit: str, name: str, where: str) -> float:
+    """A word model's argument in SI: a number, or a quantity of ``unit``; finite. (Its leaves check their own
+    parameters; these also shape the mesh, before any leaf exists.)"""
+    x = to_si(value, unit, f"{where}: {name}")
+    if not math.isfinite(x):
+        raise ModelError(f"{where}: {name} must be a finite number (in {unit or 'dimensionless'}), got {value!r}")
+    return x
+
+
+def _point(value: Any, name: str, where: str) -> tuple[float, float]:
+    """(x, y) [m] of a point given as two numbers or lengths."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ModelError(f"{where}: {name} must be a point [x, y] (two lengths in m), got {value!r}")
+    return _si(value[0], "m", f"{name}[0]", where), _si(value[1], "m", f"{name}[1]", where)
+
+
 class Beam(Model):
     """A straight beam meshed into n :class:`BeamElement` s, with planar ports at its two ends.
 
@@ -118,9 +135,11 @@ class Beam(Model):
                  y: float = 0.0, angle: float = 0.0, effects: Iterable[str] | None = None, **params: Any):
         super().__init__(name)
         where = f"Beam {name or ''}".strip()
-        if not isinstance(n, int) or n < 1:
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
             raise ModelError(f"{where}: n (number of elements) must be a positive integer, got {n!r}")
-        if not float(L) > 0:
+        L, x, y, angle = (_si(L, "m", "L", where), _si(x, "m", "x", where), _si(y, "m", "y", where),
+                          _si(angle, "rad", "angle", where))
+        if not L > 0:
             raise ModelError(f"{where}: L must be a positive length in m, got {L!r}")
         for k in params:
             if k not in _ELEMENT_KEYS:
@@ -170,6 +189,12 @@ class Link(Model):
         super().__init__(name)
         where = f"Link {name or ''}".strip()
         effects = list(effects or ())
+        p, q = _point(p, "p", where), _point(q, "q", where)
+        m = _si(m, "kg", "m", where)
+        J, A, I, E, eta = (None if v is None else _si(v, u, k, where) for v, u, k in
+                           ((J, "kg*m**2", "J"), (A, "m**2", "A"), (I, "m**4", "I"), (E, "Pa", "E"), (eta, "s", "eta")))
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise ModelError(f"{where}: n (number of elements) must be a positive integer, got {n!r}")
         L = math.dist(p, q)
         if not L > 0:
             raise ModelError(f"{where}: the end points p and q coincide ({p!r})")
