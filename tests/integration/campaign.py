@@ -434,12 +434,13 @@ class Tried:
 
 REASONS = (("malformed TOML", r"malformed TOML"), ("unknown key or table", r"unknown key"),
            ("missing type, component or argument", r"has no 'type'|has no components|missing '|takes no argument"),
-           ("unknown component type", r"unknown component type"), ("unknown parameter", r"unknown parameter"),
+           ("unknown component type", r"unknown component type"), ("unknown parameter", r"unknown parameter|has no parameter"),
+           ("a law's names or form", r"the law .* uses|cannot read law|its equations"),
            ("value out of range", r"is out of range"), ("value not finite", r"not a finite|must be a finite"),
            ("wrong units", r"expected units|cannot read .* as a quantity|not a unit pint"),
            ("connection", r"dangling port|bonded twice|linked twice|no port|no component or port|is a junction|"
                           r"is a component, not a port|signal port|is a word-model instance|expected \"FROM -> TO\"|"
-                          r"not a dotted path|node |cannot connect|signal input|domain"),
+                          r"not a dotted path|node |cannot connect|signal input|domain|has no bonds"),
            ("structurally singular or index > 2", r"structurally singular|index above two"),
            ("singular or not finite at the start", r"singular at the start|not finite at the start"),
            ("effects", r"effect"), ("outputs", r"record|expression|plot"),

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-import bondflow
 from bondflow import Model
 from bondflow.compile import diagnose
 from bondflow.compile.diagnose import StartError, check_start

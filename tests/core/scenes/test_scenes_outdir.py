@@ -111,6 +111,18 @@ def earlier(server, tmp_path_factory):
     return out, read_manifest(out)
 
 
+def report(label: str, seen: list[str]) -> None:
+    """With BONDFLOW_CAMPAIGN_REPORT=path.json, add the states the kills left (for docs/reliability.md)."""
+    import os
+    from collections import Counter
+
+    path = os.environ.get("BONDFLOW_CAMPAIGN_REPORT")
+    if path:
+        figures = json.loads(Path(path).read_text()) if Path(path).exists() else {}
+        figures[label] = {"kills": len(seen), "states": dict(Counter(seen))}
+        Path(path).write_text(json.dumps(figures, indent=1))
+
+
 def fresh(earlier, tmp_path: Path, k: int) -> Path:
     out = tmp_path / f"case{k}" / "out"
     shutil.copytree(earlier[0], out)
@@ -143,6 +155,7 @@ def test_kill_9_at_every_file_operation(server, earlier, tmp_path):
         how = server.run([*RUN_B, "-o", out], tmp_path / f"k{k}.log", kill_before=k, flush_rows=FLUSH_ROWS)
         assert how == ("signal", signal.SIGKILL), (k, how)
         seen.append(state(out, earlier[1]))
+    report("kill_before_every_file_operation", seen)
     assert {"A", "A moving", "B partial"} <= set(seen), seen
 
 
@@ -165,6 +178,7 @@ def test_kill_9_at_20_random_moments(server, earlier, tmp_path):
             pass
         server.wait(pid)
         seen.append(state(out, earlier[1]))
+    report("kill_at_random_moments", seen)
     assert "B partial" in seen, seen
 
 
