@@ -547,6 +547,8 @@ def compile_error(exc: Exception, built: Built, spec: SceneSpec) -> SceneError:
         what = "parameter" if "parameter" in msg[:m.end()] else "initial value of"
         text = f"component {path!r} ({built.types.get(path, '?')}): {what} {key}{msg[m.end():]}"
         where = built.origins.get((path, key), built.entries[path])
+        if where == ("--set",):  # (given on the command line: no line of the file to point at)
+            text = f"--set {path}.{key}: {text}"
         return spec.source.error(where, text)
     for path in sorted(built.entries, key=len, reverse=True):
         if re.search(rf"(?<![\w.]){re.escape(path)}(?![\w])", msg):

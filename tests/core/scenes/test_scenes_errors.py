@@ -300,3 +300,10 @@ def test_zero_mass_is_refused_without_a_warning(tmp_path, capsys):
         warnings.simplefilter("error")     # a warning would end as an internal error (exit 3)
         assert main(["run", str(path), "-o", str(tmp_path / "o"), "-q"]) == 2
     assert "component 'mass' (I): parameter I = '0 kg' (0 kg) is out of range" in capsys.readouterr().err
+
+
+def test_a_value_out_of_range_from_the_command_line_says_so(write, capsys):
+    path = write(RC, "rc.toml")
+    assert main(["check", str(path), "--set", "r.R=-1"]) == 2
+    assert capsys.readouterr().err == (f"error: {path}: --set r.R: component 'r' (R): parameter R = -1 ohm is out of "
+                                       f"range: expected R >= 0 (resistance, in ohm)\n")
