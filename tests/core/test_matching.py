@@ -1,4 +1,4 @@
-"""The maximum bipartite matching of the structural analysis (bondflow.compile.matching).
+"""The maximum bipartite matching of the structural analysis (bondflow.matching).
 
 Sizes against scipy's ``maximum_bipartite_matching`` on small random patterns (where scipy is fast),
 and on patterns whose maximum is known by construction: the layered pattern on which scipy takes

@@ -64,6 +64,8 @@ class Built:
     origins: dict[tuple[str, str], Path]
     providers: dict[str, str]
     word_models: dict[str, str] = field(default_factory=dict)
+    #: leaf path -> the effects chosen for it (also for a registered word model, which keeps none itself)
+    effects: dict[str, list[str]] = field(default_factory=dict)
 
 
 class _ModelType(Model):
@@ -82,6 +84,7 @@ class Builder:
         self.classes: dict[str, type] = {}
         self.scopes: list[EffectScope] = []
         self.model_classes: dict[str, type] = {}
+        self.effects: dict[str, list[str]] = {}
 
     def err(self, path: Path, msg: str) -> SceneError:
         return self.src.error(path, msg)
@@ -186,6 +189,7 @@ class Builder:
             effects = self.effects_for(cls, c, chain, where)
             if getattr(cls, "effects", None):  # components without effects may not take the keyword
                 kwargs["effects"] = effects
+                self.effects[inst] = list(effects or ())
         if c.domain is not None:
             doms = c.domain.items() if isinstance(c.domain, dict) else [(None, c.domain)]
             for port, dom in doms:
@@ -219,10 +223,13 @@ class Builder:
             if m:
                 raise self.err(c.path + (m.group(1),), f"{label}: {c.type} takes no argument {m.group(1)!r}") from None
             raise self.err(c.path, f"{label}: cannot make a {c.type} from the values given: {msg}") from None
+        except (ValueError, ArithmeticError) as exc:  # (a plugin's constructor refusing a value in its own words)
+            raise self.err(c.path, f"{label}: cannot make a {c.type} from the values given: "
+                                   f"{type(exc).__name__}: {exc}") from None
         try:
             if isinstance(comp, Component):  # a registered word model checks its own values when built
                 comp.check_values()
-        except UnitError as exc:
+        except (UnitError, ModelError) as exc:  # (wrong units; out of range or not finite)
             raise self._value_error(exc, c, label, values, origin) from None
         return comp
 
@@ -462,7 +469,7 @@ class Builder:
             self.origins[(comp_path, key)] = p
             try:
                 comp.check_values()
-            except UnitError as exc:
+            except (UnitError, ModelError) as exc:
                 text = str(exc).split(f"'{key}'", 1)[-1].lstrip(": ")
                 raise self.err(p, f"{label} {dotted!r} = {value!r}: {text}") from None
 
@@ -515,7 +522,7 @@ class Builder:
         self.overrides(self.spec.initial, "initial")
         self.check_scopes()
         return Built(root, self.leaves, self.types, self.entries, self.origins, self.providers,
-                     {k: v.description for k, v in self.spec.models.items()})
+                     {k: v.description for k, v in self.spec.models.items()}, self.effects)
 
 
 def build_model(spec: SceneSpec) -> Built:
@@ -540,6 +547,8 @@ def compile_error(exc: Exception, built: Built, spec: SceneSpec) -> SceneError:
         what = "parameter" if "parameter" in msg[:m.end()] else "initial value of"
         text = f"component {path!r} ({built.types.get(path, '?')}): {what} {key}{msg[m.end():]}"
         where = built.origins.get((path, key), built.entries[path])
+        if where == ("--set",):  # (given on the command line: no line of the file to point at)
+            text = f"--set {path}.{key}: {text}"
         return spec.source.error(where, text)
     for path in sorted(built.entries, key=len, reverse=True):
         if re.search(rf"(?<![\w.]){re.escape(path)}(?![\w])", msg):

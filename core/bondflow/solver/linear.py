@@ -269,7 +269,7 @@ def _pairings(csc: sp.csc_matrix, coo: sp.coo_matrix) -> Iterator[np.ndarray]:
 
 def _matching(csc: sp.csc_matrix) -> np.ndarray | None:
     """A perfect matching of the pattern's columns with rows (the row of each column), or None when there
-    is none: the compiler's maximum matching (:func:`bondflow.compile.matching.maximum_matching`, on the
+    is none: the compiler's maximum matching (:func:`bondflow.matching.maximum_matching`, on the
     columns), not scipy's ``maximum_bipartite_matching``, whose Hopcroft-Karp search never marks dead ends
     and takes exponential time on chain-like patterns (scipy issue #26147), which banded DAE matrices are;
     it hung this module's tests on a permuted band of a few hundred unknowns."""
