@@ -134,7 +134,7 @@ STATE = ("t", "h", "k", "kold", "hold", "ns", "phase", "jcalc", "cj", "cjold", "
          "nst", "nre", "nni", "netf", "ncfn", "nje", "nlu",
          "_s_fresh", "_i2_relax", "_alpha0", "_ck", "_coef_k", "_etf_avg", "_why",
          "_hmin", "_stop_tol", "_t_new", "_ncf", "_nef", "_nsf",
-         "_knew", "_est", "_err", "_terk", "_terkm1")
+         "_knew", "_est", "_err", "_terk", "_terkm1", "_err_first", "_h_first")
 #: Attributes the rules only read while a step runs (specialised: loaded into locals once a call).
 CONSTANTS = ("psi", "alpha", "beta", "gamma", "sigma", "hmax", "t_stop", "max_order", "has_i2",
              "fixed_step", "_exact_newton", "_filter_auto", "corrector_trace")
@@ -219,7 +219,7 @@ class BDF(ArrayVectors):
         self._etf_avg = 0.0
         self._i2_relax = 0
         self._why = ""
-        for name in ("_hmin", "_stop_tol", "_t_new", "_est", "_err", "_terk", "_terkm1"):
+        for name in ("_hmin", "_stop_tol", "_t_new", "_est", "_err", "_terk", "_terkm1", "_err_first", "_h_first"):
             setattr(self, name, 0.0)
         self._ncf = self._nef = self._nsf = self._knew = 0
         self._v_setup(linear_solver)
@@ -604,6 +604,7 @@ class BDF(ArrayVectors):
             self._nef += 1
             self._v_note_error()
             if self._nef == 1:
+                self._err_first, self._h_first = self._err, self.h
                 self.k = self._knew
                 r = ETF_SAFETY * (2.0 * self._est + 1e-4) ** (-1.0 / (self._knew + 1))
                 r = max(ETF_MIN, min(ETF_MAX, r))
@@ -614,6 +615,12 @@ class BDF(ArrayVectors):
             if abs(self.h) < self._hmin:
                 self.message = (f"error test failed repeatedly (weighted error {self._err:.3g}) and the step "
                                 f"size {abs(self.h):.3g} fell below the minimum {self._hmin:.3g}")
+                if self._err >= 0.5 * self._err_first:
+                    # the estimate did not fall with h: rounding, not truncation error
+                    self.message += (f"; the error estimate did not fall as the step was cut from "
+                                     f"{abs(self._h_first):.3g} s: it is rounding, not truncation error, in the "
+                                     "variables named below, held to an atol below the rounding of their "
+                                     "equations' terms (loosen atol for them)")
                 code = FAIL_ERROR_TEST
         elif status == SINGULAR:
             self._nsf += 1

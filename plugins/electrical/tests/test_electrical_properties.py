@@ -37,6 +37,9 @@ def test_divider_output_is_V_R2_over_R1_plus_R2(R1, R2, V):
 @given(n=st.floats(min_value=1e-2, max_value=1e2), R=ohms)
 def test_transformer_reflects_the_load_as_n_squared_R(n, R):
     dae = transformer_load(V=10.0, n=n, R=R).compile()
-    res = solve(dae, 1.0, rtol=1e-10, atol=1e-14, t_eval=[1.0])
+    # atol above the rounding of the largest current (a ground's current is a sum of currents of up to
+    # 10 / (n^2 R) A: with atol below eps times that, no step size passes the error test)
+    current = 10.0 / (n * n * R) * max(1.0, n, 1.0 / n)
+    res = solve(dae, 1.0, rtol=1e-10, atol=1e-13 * (1.0 + current), t_eval=[1.0])
     assert res.success, res.message
     assert value(dae, res, "tr.p1.f")[-1] == pytest.approx(10.0 / (n * n * R), rel=1e-9)
