@@ -349,10 +349,11 @@ class Component:
     #: undamped structural element has oscillatory modes far above the motion of interest, for which
     #: BDF orders 3 to 5 are unstable (they are not A-stable); orders 1 and 2 are
     max_order: ClassVar[int | None] = None
-    #: True asks the solver for its filtered error estimate (``solve(error_filter=...)``): for
+    #: 1 (or True) asks the solver for its filtered error estimate (``solve(error_filter=...)``): for
     #: components with undamped modes far faster than the motion of interest (a fine beam mesh),
-    #: which the integration damps rather than resolves
-    error_filter: ClassVar[bool] = False
+    #: which the integration damps rather than resolves; 2 for the filter applied twice, which also
+    #: damps the estimate of modes the step only half resolves (docs/solver.md, "Error filter")
+    error_filter: ClassVar[int] = 0
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

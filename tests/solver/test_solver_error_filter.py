@@ -122,7 +122,24 @@ def test_auto_filter_stays_off_where_the_error_test_passes(rtol):
         np.testing.assert_array_equal(auto.y[-1], off.y[-1])
 
 
-def test_error_filter_takes_only_true_false_or_auto():
+def test_error_filter_takes_only_true_false_auto_or_a_number_of_passes():
     dae = Oscillator(w=1.0, with_energy=False)
-    with pytest.raises(ValueError, match="error_filter must be True, False or 'auto', got 'on'"):
-        BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, error_filter="on")
+    for bad in ("on", 4, 1.5):
+        with pytest.raises(ValueError, match="error_filter must be True, False, 'auto' or the number of filter passes"):
+            BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, error_filter=bad)
+
+
+def test_the_filter_applied_twice_is_its_square():
+    """P^2 v = P (P v): two passes of the filter on the same matrix."""
+    dae = Oscillator(w=3.0)
+    runs = {}
+    for passes in (1, 2):
+        b = BDF(dae, 0.0, dae.y0, dae.yp0, 10.0, rtol=1e-6, atol=1e-8, error_filter=passes)
+        for _ in range(30):
+            assert b.step() == 0
+        runs[passes] = b
+    b1, b2 = runs[1], runs[2]
+    v = np.random.default_rng(1).standard_normal((3, dae.n))
+    b2.lin, b2._jyp, b2._matrix_cj = b1.lin, b1._jyp, b1._matrix_cj  # (the same matrix for both)
+    np.testing.assert_allclose(b2._filter(v), b1._filter(b1._filter(v)), rtol=1e-12, atol=1e-14)
+    assert b1.filter_passes == 1 and b2.filter_passes == 2

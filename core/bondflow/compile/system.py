@@ -163,8 +163,9 @@ class CompiledDAE:
         caps = [type(leaves[g.leaves[0]]).max_order for g in groups]
         #: the highest BDF order the components allow (see Component.max_order); solvers honour it
         self.max_order = min([c for c in caps if c is not None], default=None)
-        #: the solver's filtered error estimate, asked for by a component (Component.error_filter)
-        self.error_filter = any(type(leaves[g.leaves[0]]).error_filter for g in groups)
+        #: the solver's filtered error estimate, asked for by a component: how many times the filter is
+        #: applied (Component.error_filter; 0: not asked for)
+        self.error_filter = max((int(type(leaves[g.leaves[0]]).error_filter) for g in groups), default=0)
         self.n_events = sum(g.kernel.n_events * g.N for g in groups)
         dirs = [np.repeat(np.array(g.kernel.event_directions, dtype=np.int8), g.N) for g in groups if g.kernel.n_events]
         self.event_directions = np.concatenate(dirs) if dirs else np.zeros(0, dtype=np.int8)

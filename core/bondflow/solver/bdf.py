@@ -187,8 +187,9 @@ class BDF(ArrayVectors):
         self.dae = dae
         n = self.n = int(dae.n)
         self.names = list(dae.names)
-        #: the error filter is on (it may switch on during a run with "auto")
-        self.error_filter = error_filter is True
+        #: the error filter is on (it may switch on during a run with "auto"), applied ``filter_passes`` times
+        self.error_filter = bool(error_filter) and error_filter != "auto"
+        self.filter_passes = 1 if error_filter in (True, False, "auto") else int(error_filter)
         self._filter_auto = error_filter == "auto"
         #: with error_filter="auto": the time at which the filter was switched on, or None
         self.filter_from: float | None = None

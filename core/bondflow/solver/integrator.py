@@ -237,6 +237,7 @@ class Integrator:
                 "stepper": s.kind if s else "",
                 "max_order": s.max_order if s else self.options["max_order"],
                 "error_filter": s.error_filter if s else self.options["error_filter"] is True,
+                "error_filter_passes": s.filter_passes if s and s.error_filter else 0,
                 "error_filter_from": s.filter_from if s else None}
 
     # --- the start ---------------------------------------------------------------------
@@ -255,7 +256,9 @@ class Integrator:
         if cap is not None and cap < opts["max_order"]:
             opts["max_order"] = int(cap)
         if opts["error_filter"] is None:
-            opts["error_filter"] = True if getattr(dae, "error_filter", False) else ("auto" if not self._n_ev else False)
+            asked = getattr(dae, "error_filter", False)  # (the model's: False / 0, True / 1, or a number of passes)
+            opts["error_filter"] = (asked if asked is True or int(asked) > 1 else True) if asked else (
+                "auto" if not self._n_ev else False)
         cls = specialised_stepper(self.n) if self._dense_kind and self.n <= SPECIALISE_MAX_N else _bdf.BDF
         s = self.stepper = cls(dae, t0, y, yp, self._stops[0] if self._stops else self.t_end, rtol=self.rtol,
                                atol=self.atol, **opts)

@@ -10,6 +10,8 @@ import numpy as np
 
 #: Highest BDF order (BDF6 and above are not zero-stable; Brenan, Campbell & Petzold 1996, 5.1).
 MAX_ORDER = 5
+#: The error filter is applied at most this many times (docs/solver.md, "Error filter").
+MAX_FILTER_PASSES = 3
 
 
 def per_variable(v: float | np.ndarray, n: int, what: str = "tolerance") -> np.ndarray:
@@ -60,14 +62,16 @@ def seconds(value: Any, what: str) -> float:
 def check_stepper_options(max_order: int, max_step: float, index2: str, error_filter: Any,
                           h0: float | None = None) -> None:
     """The stepper's options: max_order in 1..MAX_ORDER, max_step > 0 (inf allowed), index2 "exclude" or
-    "scale", error_filter True, False or "auto", h0 None or a finite number > 0."""
+    "scale", error_filter True, False, "auto" or a number of passes, h0 None or a finite number > 0."""
     if isinstance(max_order, bool) or not isinstance(max_order, (int, np.integer)) or not 1 <= max_order <= MAX_ORDER:
         raise ValueError(f"max_order must be an integer in 1..{MAX_ORDER}, got {max_order!r}")
     if not float(max_step) > 0:
         raise ValueError(f"max_step must be > 0 [s], got {max_step!r}")
     if index2 not in ("exclude", "scale"):
         raise ValueError(f"index2 must be 'exclude' or 'scale', got {index2!r}")
-    if error_filter not in (True, False, "auto"):
-        raise ValueError(f"error_filter must be True, False or 'auto', got {error_filter!r}")
+    if error_filter not in (True, False, "auto") and not (
+            isinstance(error_filter, (int, np.integer)) and 1 <= error_filter <= MAX_FILTER_PASSES):
+        raise ValueError(f"error_filter must be True, False, 'auto' or the number of filter passes 1..{MAX_FILTER_PASSES}, "
+                         f"got {error_filter!r}")
     if h0 is not None and not (math.isfinite(float(h0)) and float(h0) != 0):
         raise ValueError(f"h0 must be a finite, non-zero first step [s] or None, got {h0!r}")

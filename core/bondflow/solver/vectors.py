@@ -180,8 +180,10 @@ class ArrayVectors:
 
     def limiting(self, count: int = 3) -> list[tuple[str, float]]:
         """(name, weighted value) of the variables with the largest correction in the last accepted
-        step, relative to their error weights: those whose local error holds the step size."""
-        return dominant_entries(self.names, self.e, self._error_weights(), count)
+        step, relative to their error weights (filtered where the error filter is on): those whose local
+        error holds the step size."""
+        e = getattr(self, "_e_est", None) if self.error_filter else None
+        return dominant_entries(self.names, self.e if e is None else e, self._error_weights(), count)
 
     def _error_weights(self) -> Any:
         return self._iw_err_cur
@@ -367,8 +369,11 @@ class ArrayVectors:
         return np.ascontiguousarray(out[0]), self._fphi
 
     def _filter(self, v: np.ndarray) -> np.ndarray:
-        """P v for the rows of v (m, n), with the matrix and dF/dy' of the last LU."""
-        if self.lin.kind == "dense":
-            rhs = (v @ self._jyp) * self._matrix_cj  # (self._jyp holds (dF/dy')^T)
-            return self.lin.solve(rhs.T).T
-        return np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self._matrix_cj)).T
+        """P^p v for the rows of v (m, n), p = ``filter_passes``, with the matrix and dF/dy' of the last LU."""
+        for _ in range(self.filter_passes):  # type: ignore[attr-defined]
+            if self.lin.kind == "dense":
+                rhs = (v @ self._jyp) * self._matrix_cj  # (self._jyp holds (dF/dy')^T)
+                v = self.lin.solve(rhs.T).T
+            else:
+                v = np.asarray(self.lin.solve(np.asarray(self._jyp @ v.T, dtype=float) * self._matrix_cj)).T
+        return v
