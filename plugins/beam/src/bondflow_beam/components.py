@@ -40,10 +40,10 @@ class BeamElement(Component):
     #: axial and high bending modes of a fine mesh are undamped and far faster than the motion: BDF orders
     #: above 2 are unstable for them (the step collapsed to ~1e-5 s); orders 1-2 are A-stable
     max_order = 2
-    #: and an error estimate filtered by the iteration matrix, twice, so that those modes, which the
-    #: A-stable step damps, and the element-scale bending modes it only half resolves (the end rotation of
-    #: an element at a pin), do not hold the step down to their period
-    error_filter = 2
+    #: and an error estimate filtered by the iteration matrix, so that those modes, which the A-stable
+    #: step damps, do not hold the step down to their period (a scene may ask for two passes: see
+    #: docs/solver.md, "Error filter")
+    error_filter = 1
     parameters = (Param("E", "Pa", 2.1e11, "Young's modulus", bounds=">0"),
                   Param("A", "m**2", 1e-4, "cross-section area", bounds=">0"),
                   Param("I", "m**4", 1e-9, "second moment of area", bounds=">0"),
