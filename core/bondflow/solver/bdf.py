@@ -289,6 +289,7 @@ class BDF(ArrayVectors):
         """Up to ``count`` accepted steps, stopping after the first that reaches ``t_out``; OK, or the
         FAIL_* code of the step that failed."""
         code = OK
+        self._stop_tol = 4 * UROUND * abs(self.t_stop)
         while count > 0 and self.t < t_out:
             count -= 1
             code = self._attempt()
@@ -305,7 +306,6 @@ class BDF(ArrayVectors):
         self._hmin = 4.0 * UROUND * abs(self.t)
         if 1e-280 > self._hmin:
             self._hmin = 1e-280
-        self._stop_tol = 4 * UROUND * abs(self.t_stop)
         code = OK
         while True:
             ok = self._limit_step()
