@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass
-from typing import Any, ClassVar, Iterable, Sequence
+from typing import Any, ClassVar, Iterable, Mapping, Sequence
 
 import sympy
 
@@ -366,6 +366,14 @@ class Component:
 
     def on_event(self, which: int, ctx: EventContext) -> None:
         """Called at event ``which`` of this instance; may change ``ctx.modes`` and ``ctx.reset``."""
+
+    def stop_times(self, p: Mapping[str, float], t0: float, t_end: float) -> Iterable[float]:
+        """Times [s] in (t0, t_end] that the solver must hit exactly and not step across: the corners of
+        a piecewise input (a pulse's edges, a table's breakpoints), where the law's derivative jumps.
+        ``p``: this instance's parameter values by name, SI, as the run has them (after any
+        ``set_param``). None by default. The compiled DAE gathers them from its components
+        (``CompiledDAE.stop_times``) and the solver adds them to its ``tstops``."""
+        return ()
 
     def mode_initial(self, mode: Mode) -> float:
         """The value of ``mode`` at the start: as given by keyword, else the declared initial value."""

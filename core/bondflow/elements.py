@@ -16,7 +16,15 @@ GY         e1 = -r f2,  e2 = r f1                      r [{p1.e}/{p2.f}] = 1
 =========  ==========================================  =========================
 
 The modulated forms (MTF, MGY, MR, MSE, MSF) take the modulus or source value
-from a control port instead of a parameter. The nonlinear forms (NonlinearC,
+from a control port instead of a parameter.
+
+The sources work component-wise on a vector domain (``domain="planar"``: efforts
+(Fx, Fy, M), flows (vx, vy, w)): one value per pair, named after the pair,
+``SF(domain="planar", F_vx="1 m/s", F_w="2 rad/s")`` (flows not given are 0;
+bonded from the source to a body point, the point moves at that velocity),
+``SE``'s ``E_Fx``, ``E_Fy``, ``E_M``, and signal inputs ``u_vx``, ``u_vy``, ``u_w``
+(``u_Fx``, ...) of ``MSF`` (``MSE``), each in its pair's unit. The domain must be
+given when the source is made, since it names the values. The nonlinear forms (NonlinearC,
 NonlinearI, NonlinearR) take a law as an expression string in the state (or
 flow) and named parameters, which are SI (a quantity given is converted to SI
 base units).
@@ -29,7 +37,7 @@ from typing import Any
 import sympy
 
 from .components import Component, ModelError, Param, State
-from .ports import Power, Signal
+from .ports import Power, Signal, get_domain
 from .units import Quantity
 
 
@@ -89,36 +97,108 @@ class R(OnePort):
         return [s.port.e - s.R * s.port.f]
 
 
-class SE(OnePort):
-    """Effort source.
+class _Source(OnePort):
+    """What the effort and flow sources share: on a scalar domain one value (the parameter
+    ``value_name``, or the signal input ``u``), on a vector domain one per pair, named
+    ``<value_name>_<pair>`` (``F_vx``) or ``u_<pair>`` after the domain's effort (``side = "e"``) or
+    flow (``"f"``) names, each in its pair's unit."""
+
+    side = "e"
+    value_name = "E"
+    modulated = False
+
+    def _vector(self) -> Any:
+        """The port's vector domain when one was given at construction, else None."""
+        name = self._domains.get("port") if self._domains else None
+        if name is None:
+            return None
+        d = get_domain(name)
+        return d if d.size > 1 else None
+
+    def _pairs(self, d: Any) -> list[tuple[str, str]]:
+        """(name, SI unit) of each pair's effort or flow."""
+        names, units = (d.effort_names, d.effort_units) if self.side == "e" else (d.flow_names, d.flow_units)
+        return list(zip(names, units))
+
+    def _value_names(self, d: Any) -> list[str]:
+        stem = "u" if self.modulated else self.value_name
+        return [f"{stem}_{name}" for name, _ in self._pairs(d)]
+
+    def active_parameters(self):
+        d = self._vector()
+        if d is None or self.modulated:
+            return super().active_parameters()
+        what = "effort" if self.side == "e" else "flow delivered"
+        return [Param(n, u, 0.0, f"{what}, {pair}") for n, (pair, u) in zip(self._value_names(d), self._pairs(d))]
+
+    def port_specs(self):
+        d = self._vector()
+        if d is None or not self.modulated:
+            return super().port_specs()
+        what = "effort" if self.side == "e" else "flow delivered"
+        return (Power("port", d.name),
+                *(Signal(n, "in", u, f"{what}, {pair}") for n, (pair, u) in zip(self._value_names(d), self._pairs(d))))
+
+    def options(self):
+        d = self._vector()
+        return () if d is None else (d.name,)
+
+    def _values(self, s: Any) -> list[Any]:
+        """The source's values, one per pair of the port (a list of one on a scalar domain)."""
+        port_side = getattr(s.port, self.side)
+        if not isinstance(port_side, tuple):
+            return [s.u if self.modulated else getattr(s, self.value_name)]
+        d = self._vector()
+        if d is None or len(port_side) != d.size:
+            size = len(port_side)
+            stem = "u" if self.modulated else self.value_name
+            raise ModelError(f"{type(self).__name__}{' ' + self.path if self.path else ''}: its port is bonded to "
+                             f"a vector port of {size} pairs, so it needs one value per pair, named after them: "
+                             f"give the domain when making it (domain=\"planar\" for the planar domain, whose "
+                             f"values are then {stem}_vx, {stem}_vy, {stem}_w for flows, {stem}_Fx, {stem}_Fy, "
+                             f"{stem}_M for efforts)")
+        return [getattr(s, n) for n in self._value_names(d)]
+
+    def _side(self, s: Any) -> list[Any]:
+        x = getattr(s.port, self.side)
+        return list(x) if isinstance(x, tuple) else [x]
+
+
+class SE(_Source):
+    """Effort source; on a vector domain, component-wise.
 
     Ports: port (generic power port).
-    Parameters: E [{port.e}] = 0.
+    Parameters: E [{port.e}] = 0. On a vector domain given at construction, one effort per pair
+    instead: E_<effort name> [that effort's unit] = 0 (planar: E_Fx [N], E_Fy [N], E_M [N m]).
     States: none.
     Effects: none.
-    Equations: port.e = E.
+    Equations: port.e = E (each pair: port.e[k] = E_k).
     """
 
     parameters = (Param("E", "{port.e}", 0.0, "effort"),)
 
     def equations(self, s):
-        return [s.port.e - s.E]
+        return [e - v for e, v in zip(self._side(s), self._values(s))]
 
 
-class SF(OnePort):
-    """Flow source; F is the flow leaving the source.
+class SF(_Source):
+    """Flow source; F is the flow leaving the source; on a vector domain, component-wise.
 
     Ports: port (generic power port).
-    Parameters: F [{port.f}] = 0 (flow delivered).
+    Parameters: F [{port.f}] = 0 (flow delivered). On a vector domain given at construction, one
+    flow per pair instead: F_<flow name> [that flow's unit] = 0 (planar: F_vx [m/s], F_vy [m/s],
+    F_w [rad/s]; bonded from the source to a body point, ``connect(src.port, body.a)``, the point
+moves at (F_vx, F_vy) and turns at F_w).
     States: none.
     Effects: none.
-    Equations: port.f = -F (power-in convention).
+    Equations: port.f = -F (power-in convention; each pair: port.f[k] = -F_k).
     """
 
+    side, value_name = "f", "F"
     parameters = (Param("F", "{port.f}", 0.0, "flow delivered"),)
 
     def equations(self, s):
-        return [s.port.f + s.F]
+        return [f + v for f, v in zip(self._side(s), self._values(s))]
 
 
 class TwoPort(Component):
@@ -207,36 +287,42 @@ class MR(OnePort):
         return [s.port.e - s.u * s.port.f]
 
 
-class MSE(OnePort):
-    """Modulated effort source.
+class MSE(_Source):
+    """Modulated effort source; on a vector domain, component-wise.
 
-    Ports: port (generic power port); u (signal in, the effort).
+    Ports: port (generic power port); u (signal in, the effort). On a vector domain given at
+    construction, one signal input per pair instead: u_<effort name> (planar: u_Fx [N], u_Fy [N],
+    u_M [N m]).
     Parameters: none.
     States: none.
     Effects: none.
-    Equations: port.e = u.
+    Equations: port.e = u (each pair: port.e[k] = u_k).
     """
 
+    modulated = True
     ports = (Power("port"), Signal("u", "in", "", "effort"))
 
     def equations(self, s):
-        return [s.port.e - s.u]
+        return [e - v for e, v in zip(self._side(s), self._values(s))]
 
 
-class MSF(OnePort):
-    """Modulated flow source; u is the flow leaving the source.
+class MSF(_Source):
+    """Modulated flow source; u is the flow leaving the source; on a vector domain, component-wise.
 
-    Ports: port (generic power port); u (signal in, the flow).
+    Ports: port (generic power port); u (signal in, the flow). On a vector domain given at
+    construction, one signal input per pair instead: u_<flow name> (planar: u_vx [m/s],
+    u_vy [m/s], u_w [rad/s]).
     Parameters: none.
     States: none.
     Effects: none.
-    Equations: port.f = -u.
+    Equations: port.f = -u (each pair: port.f[k] = -u_k).
     """
 
+    side, modulated = "f", True
     ports = (Power("port"), Signal("u", "in", "", "flow"))
 
     def equations(self, s):
-        return [s.port.f + s.u]
+        return [f + v for f, v in zip(self._side(s), self._values(s))]
 
 
 def _si_base(value: Any) -> Any:

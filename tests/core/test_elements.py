@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bondflow import Model, ModelError, One, Zero
-from bondflow.elements import GY, MGY, MR, MSE, MSF, MTF, NonlinearC, NonlinearI, NonlinearR, R, SE, TF
+from bondflow.elements import GY, MGY, MR, MSE, MSF, MTF, NonlinearC, NonlinearI, NonlinearR, R, SE, SF, TF
 from bondflow.signals import Constant, EffortSensor, Expression, FlowSensor, Sine
 from bondflow.solver import solve
 
@@ -110,3 +110,57 @@ def test_transformer_and_gyrator_conserve_power():
         assert np.abs(p_in).max() < 1e-12
         assert res["load.port.e"][-1] * res["load.port.f"][-1] == pytest.approx(
             -res["src.port.e"][-1] * res["src.port.f"][-1], rel=1e-10)
+
+
+# ----- sources on a vector domain: component-wise -----------------------------------------------------
+def test_planar_flow_source_into_planar_effort_source_is_component_wise():
+    """SF(planar) bonded to SE(planar): each pair carries its own flow and effort, in its own unit."""
+    m = Model("planar")
+    m.add("sf", SF(domain="planar", F_vx="2 m/s", F_vy=-1.0, F_w="3 rad/s"))
+    m.add("se", SE(domain="planar", E_Fx="5 N", E_Fy=0.5, E_M="2 N*m"))
+    m.connect(m.sf.port, m.se.port)
+    dae = m.compile()
+    res = solve(dae, 1.0, rtol=1e-9, atol=1e-12)
+    assert res.status == "success", res.message
+    for name, want in (("se.port.vx", 2.0), ("se.port.vy", -1.0), ("se.port.w", 3.0), ("se.port.Fx", 5.0),
+                       ("se.port.Fy", 0.5), ("se.port.M", 2.0)):
+        assert np.allclose(res[name], want, rtol=0, atol=1e-12), name
+    units = dict(zip(dae.names, dae.units))
+    assert units["se.port.vx"] == "m/s" and units["se.port.w"] == "rad/s" and units["se.port.M"] == "N*m"
+    assert dae.param("sf.F_w") == 3.0 and dae.param("se.E_Fx") == 5.0
+
+
+def test_planar_modulated_flow_source_follows_its_three_signals():
+    """MSF(planar) with signal inputs u_vx, u_vy, u_w: the flows are the signals (a sine each; 1e-8 at
+    output times between steps, read from the interpolant, at rtol 1e-9)."""
+    m = Model("msf")
+    m.add("src", MSF(domain="planar"))
+    m.add("load", SE(domain="planar"))
+    for k, (amp, f) in {"vx": (1.0, 0.5), "vy": (2.0, 1.0), "w": (3.0, 0.25)}.items():
+        m.add(f"s_{k}", Sine(amplitude=amp, frequency=f))
+        m.connect(m[f"s_{k}"].y, getattr(m.src, f"u_{k}"))
+    m.connect(m.src.port, m.load.port)
+    res = solve(m.compile(), 2.0, rtol=1e-9, atol=1e-12, t_eval=np.linspace(0, 2, 41))
+    assert res.status == "success", res.message
+    t = res.t
+    assert np.abs(res["load.port.vx"] - np.sin(np.pi * t)).max() < 1e-8
+    assert np.abs(res["load.port.vy"] - 2 * np.sin(2 * np.pi * t)).max() < 1e-8
+    assert np.abs(res["load.port.w"] - 3 * np.sin(0.5 * np.pi * t)).max() < 1e-8
+
+
+def test_sources_on_a_vector_port_without_a_domain_say_what_to_give():
+    m = Model("bad")
+    m.add("sf", SF())
+    m.add("se", SE(domain="planar"))
+    m.connect(m.sf.port, m.se.port)
+    with pytest.raises(ModelError, match=r"sf: its port is bonded to a vector port of 3 pairs.*domain=\"planar\""
+                                         r".*F_vx, F_vy, F_w"):
+        m.compile()
+    with pytest.raises(ModelError, match=r"SF: unknown parameter 'F'.*F_vx"):
+        SF(domain="planar", F="1 m/s")
+    with pytest.raises(Exception, match=r"expected units of m/s"):
+        bad = Model("units")
+        bad.add("sf", SF(domain="planar", F_vx="1 N"))
+        bad.add("se", SE(domain="planar"))
+        bad.connect(bad.sf.port, bad.se.port)
+        bad.compile()

@@ -430,6 +430,10 @@ class ReducedDAE:
             action.yp = action.yp[self.plan.kept]
         return action
 
+    def stop_times(self, t0: float, t_end: float) -> list[float]:
+        """The components' stop times in (t0, t_end] (the full model's)."""
+        return self.full.stop_times(t0, t_end)
+
     def mode_state(self) -> list[np.ndarray]:
         return self.full.mode_state()
 

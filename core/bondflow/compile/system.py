@@ -415,6 +415,25 @@ class CompiledDAE:
                     messages.append(f"{self.paths[g.leaves[j]]}: {ctx.message}")
         return EventAction(y=y_new, stop=stop, message="; ".join(messages))
 
+    def stop_times(self, t0: float, t_end: float) -> list[float]:
+        """The components' stop times in (t0, t_end] (:meth:`Component.stop_times`, with each
+        instance's current parameter values), sorted, without repeats (DAE protocol item 9)."""
+        out: set[float] = set()
+        for g in self.groups:
+            proto = self.leaves[g.leaves[0]]
+            if type(proto).stop_times is Component.stop_times:
+                continue
+            names = g.kernel.params
+            for j, leaf in enumerate(g.leaves):
+                p = dict(zip(names, g.P[:, j].tolist()))
+                for t in self.leaves[leaf].stop_times(p, t0, t_end):
+                    t = float(t)
+                    if not np.isfinite(t):
+                        raise ModelError(f"{self.paths[leaf]}: stop_times gave {t!r}; expected finite times in s")
+                    if t0 < t <= t_end:
+                        out.add(t)
+        return sorted(out)
+
     def mode_state(self) -> list[np.ndarray]:
         return [g.M.copy() for g in self.groups]
 

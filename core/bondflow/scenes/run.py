@@ -103,6 +103,12 @@ def solver_settings(spec: SceneSpec, t_end_override: float | None = None) -> dic
     for key, v in sim.options.items():
         if key in ("max_step", "h0"):
             kw[key] = time_of(v, p + (key,), key)
+        elif key == "tstops":
+            stops = [time_of(x, p + (key, i), f"tstops[{i}]") for i, x in enumerate(v)]
+            bad = [x for x in stops if not 0 <= x <= t_end]
+            if bad:
+                raise src.error(p + (key,), f"tstops must lie within [0, t_end = {t_end:g} s], got {bad[0]:g} s")
+            kw[key] = stops
         elif key == "max_order" and not 1 <= v <= 5:
             raise src.error(p + (key,), f"max_order must be 1 to 5, got {v}")
         elif key == "index2" and v not in ("exclude", "scale"):

@@ -146,7 +146,7 @@ TOP_KEYS = ("scene", "components", "connections", "parameters", "initial", "effe
 CONNECTION_KEYS = ("bonds", "signals", "nodes")
 MODEL_KEYS = ("description", "parameters", "ports", "components", "connections")
 SOLVER_OPTIONS = {"max_step": "time", "h0": "time", "max_order": int, "max_steps": int, "index2": str,
-                  "linear_solver": str, "initialize": bool}
+                  "linear_solver": str, "initialize": bool, "tstops": list}
 SIM_KEYS = ("t_end", "rtol", "atol", "points", "interval", "times", *SOLVER_OPTIONS)
 RESERVED = ("type", "effects", "domain")
 
@@ -316,6 +316,9 @@ class _Reader:
                 raise self.err(path + (key,), f"{key} must be a string, got {x!r}")
             if kind is bool and not isinstance(x, bool):
                 raise self.err(path + (key,), f"{key} must be true or false, got {x!r}")
+            if kind is list and not isinstance(x, list):
+                raise self.err(path + (key,), f"{key} must be a list of times (e.g. [\"1 ms\", \"2 ms\"]), "
+                                              f"got {x!r}")
             sim.options[key] = x
         return sim
 
