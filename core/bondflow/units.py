@@ -10,8 +10,12 @@ the numeric kernels see SI floats only.
 
 from __future__ import annotations
 
+import io
+import re
+import tokenize
+from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import Any, Collection, Mapping
 
 import pint
 
@@ -104,3 +108,129 @@ def simplify_unit(unit: str) -> str:
         return format(u, "~C") if u != ureg.dimensionless else ""
     except Exception:
         return unit
+
+
+# ----- quantities written inline in expressions -----------------------------------------------------
+#: The rule, stated once (docs/scene-format.md, "Units in expressions"): a number directly followed by a
+#: unit name is a quantity. The unit runs on through further unit names joined by a space, ``*`` or
+#: ``/``, each with an optional integer power (``**2``, ``**-1``, ``^2``), and ends at anything else: an
+#: operator followed by a number or a parenthesis, ``t``, a function called (``min(``), or a name the
+#: expression knows (a variable, a parameter). ``0.4 rad/s**2 * t**2`` is (0.4 rad/s**2) * t**2.
+INLINE_RULE = ("a plain number is dimensionless: give numbers their units inline, a number followed directly "
+               "by a unit being a quantity (0.4 rad/s**2 * t**2, 9.81 m/s**2, 2 kohm)")
+
+
+@dataclass(frozen=True)
+class InlineQuantity:
+    """A quantity written in an expression: ``name`` (the placeholder that replaced it), ``value``
+    (its SI magnitude), ``unit`` (its SI unit, a pint string) and ``text`` (as written)."""
+
+    name: str
+    value: float
+    unit: str
+    text: str
+
+
+def _is_unit_name(name: str, reserved: Collection[str]) -> bool:
+    if name in reserved or name.startswith("_") or name == "t":
+        return False
+    try:
+        ureg.parse_units(name)
+    except Exception:  # noqa: BLE001 - pint raises several kinds for a name it does not know
+        return False
+    return True
+
+
+def inline_quantities(text: str, reserved: Collection[str] = (), prefix: str = "_q") -> tuple[str, list[InlineQuantity]]:
+    """Replace every quantity written inline in the expression ``text`` (:data:`INLINE_RULE`) by a
+    placeholder name ``<prefix><k>``; returns the new text and the quantities, in SI.
+
+    ``reserved``: names that are never units (the expression's variables, parameters and functions;
+    ``t`` and names starting with ``_`` never are). Raises :class:`UnitError` for an offset unit
+    (degC: ambiguous in arithmetic) naming the quantity. Text that does not tokenize is returned as
+    it is (the caller's parser reports it).
+    """
+    try:
+        toks = [tk for tk in tokenize.generate_tokens(io.StringIO(text).readline)
+                if tk.type not in (tokenize.NL, tokenize.NEWLINE, tokenize.ENDMARKER, tokenize.INDENT,
+                                   tokenize.DEDENT, tokenize.COMMENT)]
+    except (tokenize.TokenError, IndentationError, SyntaxError):
+        return text, []
+    lines = text.splitlines(keepends=True) or [""]
+    starts = [0]
+    for ln in lines:
+        starts.append(starts[-1] + len(ln))
+
+    def offset(pos: tuple[int, int]) -> int:
+        return starts[pos[0] - 1] + pos[1]
+
+    def is_name(k: int) -> bool:
+        # (a name followed by a parenthesis is a function called: min( is not minutes)
+        called = k + 1 < len(toks) and toks[k + 1].string == "("
+        return k < len(toks) and toks[k].type == tokenize.NAME and not called \
+            and _is_unit_name(toks[k].string, reserved)
+
+    def power_end(k: int) -> int:
+        """The token index after an optional integer power at k (``**2``, ``**-1``, ``^2``)."""
+        if k < len(toks) and toks[k].type == tokenize.OP and toks[k].string in ("**", "^"):
+            j = k + 1
+            if j < len(toks) and toks[j].type == tokenize.OP and toks[j].string in ("-", "+"):
+                j += 1
+            if j < len(toks) and toks[j].type == tokenize.NUMBER and re.fullmatch(r"\d+", toks[j].string):
+                return j + 1
+        return k
+
+    spans: list[tuple[int, int]] = []  # (number token, token after the unit)
+    k = 0
+    while k < len(toks):
+        if toks[k].type == tokenize.NUMBER and is_name(k + 1):
+            end = power_end(k + 2)
+            while True:
+                if is_name(end):  # a space: units multiplied
+                    end = power_end(end + 1)
+                elif end < len(toks) and toks[end].type == tokenize.OP and toks[end].string in ("*", "/") \
+                        and is_name(end + 1):
+                    end = power_end(end + 2)
+                else:
+                    break
+            spans.append((k, end))
+            k = end
+        else:
+            k += 1
+    if not spans:
+        return text, []
+    out, found, last = [], [], 0
+    for n, (a, b) in enumerate(spans):
+        lo, hi = offset(toks[a].start), offset(toks[b - 1].end)
+        written = text[lo:hi]
+        unit_text = text[offset(toks[a + 1].start):hi].replace("^", "**")
+        try:
+            q = Quantity(float(toks[a].string.replace("_", "")), unit_text)
+            if not q._is_multiplicative:
+                raise UnitError(f"{written!r}: an offset unit ({unit_text}) is ambiguous in an expression; "
+                                f"use an absolute one (K for temperatures)")
+            si = q.to_base_units()
+        except UnitError:
+            raise
+        except Exception as exc:  # noqa: BLE001
+            raise UnitError(f"{written!r}: cannot read {unit_text!r} as a unit: {exc}") from None
+        name = f"{prefix}{n}"
+        found.append(InlineQuantity(name, float(si.magnitude), str(si.units), written))
+        out += [text[last:lo], name]
+        last = hi
+    out.append(text[last:])
+    return "".join(out), found
+
+
+def expression_unit(expr: Any, units: Mapping[Any, str]) -> Any:
+    """The unit of the sympy expression ``expr``, evaluated with pint on quantities of magnitude one in
+    ``units`` (symbol -> SI unit string, "" dimensionless; every free symbol of ``expr`` must be
+    there). Returns a pint Quantity whose ``units`` are the result's; raises ``pint.DimensionalityError``
+    where units are mixed (``rad - s**2``), and ``TypeError``/``ValueError`` where a function cannot
+    carry units through (the caller then does without the check)."""
+    import sympy
+
+    syms = sorted(expr.free_symbols, key=str)
+    f = sympy.lambdify(syms, expr, modules="numpy")
+    q = f(*[Quantity(1.0, units[s] or "") for s in syms])
+    return q if isinstance(q, pint.Quantity) else Quantity(q, "")

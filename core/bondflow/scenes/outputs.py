@@ -16,7 +16,7 @@ import sympy
 
 from ..components import did_you_mean
 from ..dae import DIFFERENTIAL
-from ..units import simplify_unit, ureg
+from ..units import INLINE_RULE, UnitError, inline_quantities, simplify_unit, ureg
 from .schema import SceneError, SceneSpec
 
 _DOTTED = re.compile(r"(?<![\w.])([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+)")
@@ -60,7 +60,8 @@ def _param(dae, path: str) -> tuple[float, str] | None:
 def _unit_of(q: pint.Quantity) -> str:
     dims = q.dimensionality
     if not dims:
-        return ""
+        # an angle (pint keeps radian as a dimensionless base unit): say so, as an angle variable does
+        return "rad" if str(q.to_base_units().units) == "radian" else ""
     for u in NAMED_UNITS:
         if ureg.Unit(u).dimensionality == dims:
             return u
@@ -111,12 +112,18 @@ class OutputPlan:
             dotted = list(dict.fromkeys(_DOTTED.findall(e.expr)))
             syms = {d: sympy.Symbol(f"_x{k}", real=True) for k, d in enumerate(dotted)}
             text = _DOTTED.sub(lambda m: syms[m.group(1)].name, e.expr)
-            local = {**FUNCTIONS, "t": t, **{s.name: s for s in syms.values()}}
+            try:  # quantities written inline ("0.4 rad/s**2"): constants with their units, like parameters
+                text, literals = inline_quantities(text, reserved=FUNCTIONS)
+            except UnitError as exc:
+                raise src.error(e.path, f"expression {e.name!r}: {exc}") from None
+            local = {**FUNCTIONS, "t": t, **{s.name: s for s in syms.values()},
+                     **{q.name: sympy.Symbol(q.name, real=True) for q in literals}}
             try:
                 expr = sympy.sympify(text, locals=local)
             except (sympy.SympifyError, SyntaxError, TypeError, AttributeError) as exc:
                 raise src.error(e.path, f"expression {e.name!r}: cannot read {e.expr!r}: {exc}") from None
-            free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values())}
+            free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values()),
+                                                          *(q.name for q in literals)}
             if free:
                 bad = sorted(free)[0]
                 raise src.error(e.path, f"expression {e.name!r}: unknown name {bad!r} in {e.expr!r}; an expression "
@@ -127,6 +134,8 @@ class OutputPlan:
             units = []
             consts: dict[sympy.Symbol, float] = {}
             const_units: dict[sympy.Symbol, str] = {}
+            for q in literals:
+                consts[sympy.Symbol(q.name, real=True)], const_units[sympy.Symbol(q.name, real=True)] = q.value, q.unit
             for d in dotted:
                 par = None if d in dae.alias else _param(dae, d)
                 if par is not None:  # a parameter: a constant of the run
@@ -150,7 +159,7 @@ class OutputPlan:
                 q = q if isinstance(q, pint.Quantity) else ureg.Quantity(q, "")
                 derived = _unit_of(q)
             except pint.DimensionalityError as exc:
-                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} mixes units: {exc}") from None
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} mixes units: {exc}; {INLINE_RULE}") from None
             except Exception:  # noqa: BLE001 - a function pint cannot carry units through
                 derived = None
             unit = derived if derived is not None else (e.unit or "")
