@@ -12,7 +12,8 @@ def test_components_registered_by_name():
     try:
         assert plugins.get_component("Revolute") is Revolute
         assert set(plugin_module.bondflow_component_names()) == {
-            "Body", "PointMass", "Ground", "Revolute", "Prismatic", "Weld", "SpringDamper", "Torque", "Force"}
+            "Body", "PointMass", "Ground", "Revolute", "Prismatic", "Weld", "SpringDamper", "Torque", "Force",
+            "PrescribedMotion", "PrescribedAngle", "FreeEnd"}
     finally:
         if not installed:
             plugins.unregister_plugin("joint-under-test")

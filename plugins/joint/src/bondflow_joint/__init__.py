@@ -15,10 +15,12 @@ zero); :func:`pin` and :func:`weld` do that for joints.
 from .components import Body, Ground, PointMass
 from .joints import Prismatic, Revolute, Weld
 from .forces import Force, SpringDamper, Torque
+from .sources import FreeEnd, PrescribedAngle, PrescribedMotion
 from .assembly import ground_pin, pin, pins, weld
 from .drift import joint_drift, port_position
 from .energy import energy_balance, energy_terms
 
 __all__ = ["Body", "Ground", "PointMass", "Revolute", "Prismatic", "Weld", "Force", "SpringDamper", "Torque",
+           "PrescribedMotion", "PrescribedAngle", "FreeEnd",
            "pin", "weld", "ground_pin", "pins", "joint_drift", "port_position", "energy_terms",
            "energy_balance"]

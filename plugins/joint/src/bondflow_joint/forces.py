@@ -8,36 +8,41 @@ import sympy
 
 from bondflow import Component, ModelError, Param, Power, Signal, State
 
+from .laws import declared, law_parameters, law_stop_times, motion_of_port, parse_law
 
-def _time_law(where: str, expr: str, params: tuple[str, ...]) -> None:
-    allowed = {"t", *params}
-    try:
-        parsed = sympy.sympify(expr, locals={n: sympy.Symbol(n, real=True) for n in allowed})
-    except (sympy.SympifyError, SyntaxError, TypeError) as exc:
-        raise ModelError(f"{where}: cannot read the law {expr!r}: {exc}") from None
-    unknown = {str(x) for x in parsed.free_symbols} - allowed
-    if unknown:
-        raise ModelError(f"{where}: the law {expr!r} uses {sorted(unknown)}; it may use t and the parameters "
-                         f"given by keyword ({', '.join(params) or 'none'})")
+
+#: what a load's law may read of the point it acts on, and the SI units
+MOTION = {"vx": "m/s", "vy": "m/s", "w": "rad/s", "x": "m", "y": "m", "theta": "rad"}
+_POSITIONS = (("x", 0), ("y", 1), ("theta", 2))
 
 
 class _Load(Component):
-    """Shared: a law given as an expression of t and SI parameters, or signal inputs."""
+    """Shared: laws of t, of SI parameters given by keyword and of the motion of the point (read by
+    :mod:`bondflow_joint.laws`), or signal inputs."""
 
     _signals: tuple[str, ...] = ()
+    _units = ""
 
-    def __init__(self, name: str | None = None, /, *, expr: str | tuple[str, ...] | None = None,
-                 **values: Any):
+    def __init__(self, name: str | None = None, /, *, expr: Any = None, **values: Any):
         where = f"{type(self).__name__}{' ' + repr(name) if name else ''}"
-        laws = (expr,) if isinstance(expr, str) else expr
+        laws = (expr,) if isinstance(expr, (str, int, float)) else expr
         if laws is not None and len(laws) != len(self._signals):
             raise ModelError(f"{where}: expr needs {len(self._signals)} laws ({', '.join(self._signals)}), "
                              f"got {len(laws)}")
-        own = {k for k in values if k not in ("W",)}
-        self._laws = None if laws is None else tuple(laws)
-        self._law_params = tuple(sorted(own)) if laws is not None else ()
-        for law in self._laws or ():
-            _time_law(where, law, self._law_params)
+        if laws is None:
+            self._laws, self._params = None, {}
+        else:
+            self._params = law_parameters(where, values, reserved=("W", "x", "y", "theta"),
+                                          taken=("port", "vx", "vy", "w", *self._signals))
+            self._laws = tuple(parse_law(where, key, law, target=self._units, params=self._params, motion=MOTION)
+                               for key, law in zip(self._signals, laws))
+        used = set().union(*(law.expr.free_symbols for law in self._laws or ())) if self._laws else set()
+        #: the positions a law reads (integrated from the port's velocities, from their given initial values)
+        self._positions = tuple(n for n, _ in _POSITIONS if sympy.Symbol(n, real=True) in used)
+        for n in ("x", "y", "theta"):
+            if n in values and n not in self._positions:
+                raise ModelError(f"{where}: {n!r} is the initial value of the position {n}, which only a law that "
+                                 f"reads it has; the laws here read {', '.join(self._positions) or 'no position'}")
         super().__init__(name, **values)
 
     def port_specs(self):
@@ -45,39 +50,56 @@ class _Load(Component):
         return (Power("port", "planar"), *sig)
 
     def active_parameters(self):
-        return [Param(n, "", None, "law parameter (SI)") for n in getattr(self, "_law_params", ())]
+        return declared(getattr(self, "_params", {}))
+
+    def active_states(self):
+        own = [State(n, MOTION[n], 0.0, f"position {n} of the point (integral of its velocity)")
+               for n in getattr(self, "_positions", ())]
+        return [*self._active(self.states), *own]
 
     def options(self):
-        return (getattr(self, "_laws", None), getattr(self, "_law_params", ()))
+        laws = None if getattr(self, "_laws", None) is None else tuple(law.text for law in self._laws)
+        return (laws, tuple(sorted(getattr(self, "_params", {}).items())))
 
     def _values(self, s):
         if self._laws is None:
             return [getattr(s, n) for n in self._signals]
-        env = {n: getattr(s, n) for n in self._law_params}
-        env["t"] = s.t
-        return [sympy.sympify(law, locals=env) for law in self._laws]
+        used = {str(x) for law in self._laws for x in law.expr.free_symbols}
+        return [law.expr.xreplace(motion_of_port(s.port, used)) for law in self._laws]
+
+    def _position_equations(self, s):
+        return [s.der(getattr(s, n)) - s.port.f[k] for n, k in _POSITIONS if n in self._positions]
+
+    def stop_times(self, p, t0, t_end):
+        return law_stop_times(self._laws or (), p, t0, t_end)
 
     def energy_terms(self, get):
         return {"work": get("W")}
 
 
 class Torque(_Load):
-    """An applied torque T(t) on the point it is joined to.
+    """An applied torque T on the point it is joined to: a law of t, or of the point's motion, or a signal.
 
-    ``Torque(expr="T0*sin(2*pi*t/Tp)*Heaviside(Tp - t)", T0=1.0, Tp=2.0)`` or ``Torque()`` with a
-    signal input ``T``.
+    ``Torque(expr="T0*sin(2*pi*t/Tp)*Heaviside(Tp - t, 0)", T0=1.0, Tp=2.0)`` (parameters SI, or
+    quantities: ``T0="1 N*m"``); a state-dependent law reads the point's angular velocity ``w`` and
+    angle ``theta``: ``Torque(expr="-k*(theta - 0.5 rad) - c*w", k="20 N*m/rad", c="0.4 N*m*s/rad",
+    theta=0.0)`` is a torsion spring and damper to the ground; ``Torque()`` has a signal input ``T``.
 
     Ports
         port (planar): the effort is the load on the torque element, i.e. minus what it applies;
         T (signal in, N m) when no ``expr`` is given.
     Parameters
-        those named in ``expr`` (SI).
+        those named in ``expr`` (a number is SI; a quantity keeps its unit and the law's unit is then
+        checked against N m).
     States
-        W [J]: work done by the torque on the system.
+        W [J]: work done by the torque on the system; with a law that reads them, the point's position
+        x, y [m] and angle theta [rad], integrals of its velocity (give their initial values by
+        keyword, e.g. the body's initial angle).
     Effects
         none.
     Equations
-        Fx = Fy = 0, M = -T; W' = T w.
+        Fx = Fy = M + T = 0 (T the law at t, vx, vy, w, x, y, theta); W' = T w; x' = vx, y' = vy,
+        theta' = w for the positions the law reads.
     """
 
     _signals = ("T",)
@@ -87,22 +109,29 @@ class Torque(_Load):
     def equations(self, s):
         (T,) = self._values(s)
         p = s.port
-        return [p.e[0], p.e[1], p.e[2] + T, s.der(s.W) - T * p.f[2]]
+        return [p.e[0], p.e[1], p.e[2] + T, s.der(s.W) - T * p.f[2], *self._position_equations(s)]
 
 
 class Force(_Load):
-    """An applied force (Fx(t), Fy(t)) in the global frame on the point it is joined to.
+    """An applied force (Fx, Fy) in the global frame on the point it is joined to: laws or signals.
+
+    ``Force(expr=("0", "-m*9.81 m/s**2"), m="2 kg")``; a state-dependent law reads the point's velocity
+    (``vx``, ``vy``, ``w``) and position (``x``, ``y``, ``theta``): ``Force(expr=("-k*x - c*vx", "0"),
+    k="400 N/m", c="2 N*s/m", x=0.05)`` is a spring and damper along x to the origin.
 
     Ports
         port (planar); Fx, Fy (signal in, N) when no ``expr`` pair is given.
     Parameters
-        those named in ``expr`` (SI).
+        those named in ``expr`` (a number is SI; a quantity keeps its unit and each law's unit is then
+        checked against N).
     States
-        W [J]: work done on the system.
+        W [J]: work done on the system; with laws that read them, the point's position x, y [m] and
+        angle theta [rad], integrals of its velocity (give their initial values by keyword).
     Effects
         none.
     Equations
-        (Fx_port, Fy_port) = -(Fx, Fy), M = 0; W' = Fx vx + Fy vy.
+        (Fx_port, Fy_port) = -(Fx, Fy), M = 0; W' = Fx vx + Fy vy; x' = vx, y' = vy, theta' = w for the
+        positions the laws read.
     """
 
     _signals = ("Fx", "Fy")
@@ -112,7 +141,8 @@ class Force(_Load):
     def equations(self, s):
         fx, fy = self._values(s)
         p = s.port
-        return [p.e[0] + fx, p.e[1] + fy, p.e[2], s.der(s.W) - fx * p.f[0] - fy * p.f[1]]
+        return [p.e[0] + fx, p.e[1] + fy, p.e[2], s.der(s.W) - fx * p.f[0] - fy * p.f[1],
+                *self._position_equations(s)]
 
 
 class SpringDamper(Component):
