@@ -84,8 +84,9 @@ class Group:
         """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
         unknowns V (m, N) and states' derivatives D (k, N): (outputs, N). Few instances are evaluated
         one at a time on Python floats (:attr:`Kernel.on_floats`: the beam element's residual at
-        N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values, but for the
-        last bit of a few functions whose numpy and math versions differ (tanh; erf, scipy's)."""
+        N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values to roundoff
+        (math's functions on floats, numpy's on arrays: :mod:`bondflow.compile.floatmath`); where math
+        raises, numpy's call answers (nan or inf)."""
         one = self.kernel.on_floats.get(name)
         if one is not None and FLOAT_CALL_US + self.N * one[2] < one[1]:
             try:
@@ -331,7 +332,8 @@ class CompiledDAE:
 
     def jacobians_dense(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dF/dy, dF/dy') as dense (n, n) arrays (for small systems: the solver's error filter and
-        consistent initialisation); equal to ``jacobians(t, y, yp)`` as arrays (``toarray()``)."""
+        consistent initialisation); equal to ``jacobians(t, y, yp)`` as arrays (``toarray()``), to
+        roundoff."""
         n = self.n
         small = n <= FLAT_MATRIX_MAX_N and self._on_floats()
         values = self._generated("jacobians", t, y.tolist(), yp.tolist()) if small else None
@@ -344,7 +346,7 @@ class CompiledDAE:
     def iteration_matrix_dense(self, t: float, y: np.ndarray, yp: np.ndarray, c: float) -> np.ndarray:
         """dF/dy + c dF/dy' as a dense (n, n) Fortran-ordered array, the kernels' values scattered
         straight into it (no scipy.sparse: for the solver's dense LU of small systems). Equal to
-        ``jacobian(t, y, yp, c).toarray()``, duplicates summed in the same order."""
+        ``jacobian(t, y, yp, c).toarray()`` to roundoff, duplicates summed in the same order."""
         n = self.n
         if n <= FLAT_MATRIX_MAX_N and self._on_floats():
             out = self._matrix_generated(t, y.tolist(), yp.tolist(), c)
