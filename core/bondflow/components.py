@@ -103,8 +103,11 @@ class Symbols:
 
     Attributes: one per port (``s.p.e``, ``s.p.f``; a signal port is one
     symbol), parameter, state, variable and mode; ``s.t`` is time;
-    ``s.der(x)`` the time derivative of state x; ``s.effects`` the active
-    effects (a frozenset of names).
+    ``s.der(x)`` the time derivative of state x, or of a power port's effort or
+    flow (a pin's potential: a charge-based capacitance writes its current as
+    i = dQ(v)/dt = Q'(v) der(v), and the potential is then a differential
+    variable of the model, shared with every component at that node);
+    ``s.effects`` the active effects (a frozenset of names).
     """
 
     def __init__(self, ports: Sequence[tuple[PortSpec, int]], params: Sequence[str], states: Sequence[str],
@@ -126,6 +129,10 @@ class Symbols:
         self.state_symbols = [_real(n) for n in states]
         self.derivatives = [_real(f"der_{n}") for n in states]
         self._der = dict(zip(self.state_symbols, self.derivatives))
+        #: the power-port variables whose derivatives the equations use (in the order first asked for;
+        #: their derivative symbols follow the states' in ``derivatives``)
+        self.port_derivatives: list[sympy.Symbol] = []
+        self._port_variables = {x for spec, _ in ports if isinstance(spec, Power) for x in getattr(self, spec.name).flat}
         self.local.extend(self.state_symbols)
         var_syms = [_real(n) for n in variables]
         self.local.extend(var_syms)
@@ -138,22 +145,29 @@ class Symbols:
             setattr(self, sym.name, sym)
 
     def der(self, x: sympy.Symbol) -> sympy.Symbol:
-        """The time derivative of state ``x``."""
-        try:
-            return self._der[x]
-        except KeyError:
-            raise ModelError(f"der({x}): only states have derivatives; states are "
-                             f"{[str(s) for s in self.state_symbols]}") from None
+        """The time derivative of state ``x``, or of a power port's effort or flow ``x``."""
+        d = self._der.get(x)
+        if d is not None:
+            return d
+        if x in self._port_variables:
+            d = self._der[x] = _real(f"der_{x.name}")
+            self.derivatives.append(d)
+            self.port_derivatives.append(x)
+            return d
+        raise ModelError(f"der({x}): only states and power-port variables have derivatives; states are "
+                         f"{[str(s) for s in self.state_symbols]}")
 
 
 class EventContext:
-    """What :meth:`Component.on_event` sees: local values and modes by name; it may set
-    ``modes[name]`` and ``reset[state] = value``."""
+    """What :meth:`Component.on_event` sees: local values, modes and parameters (SI, as the run has
+    them) by name; it may set ``modes[name]`` and ``reset[state] = value``."""
 
-    def __init__(self, t: float, values: dict[str, float], modes: dict[str, float]):
+    def __init__(self, t: float, values: dict[str, float], modes: dict[str, float],
+                 params: dict[str, float] | None = None):
         self.t = t
         self.values = values
         self.modes = modes
+        self.params = params if params is not None else {}
         self.reset: dict[str, float] = {}
         self.stop = False
         self.message = ""

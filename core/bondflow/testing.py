@@ -410,7 +410,7 @@ def _check_energy(k: Any, comp: Any, sizes, data, e_fn: Callable | None, d_fn: C
         return "fail", "could not find any point where all residuals vanish (projection did not converge)"
     with np.errstate(all="ignore"):
         vals = [np.broadcast_to(np.asarray(x, dtype=float), (V.shape[1],))
-                for x in f(t, *V, *D, *P[:len(k.params)], *M)]
+                for x in f(t, *V, *D[:len(s.derivatives)], *P[:len(k.params)], *M)]
     de, di, pw, sz = (v[conv] for v in vals)
     gap = np.abs(de + di - pw)
     scale = sz + 1e-300

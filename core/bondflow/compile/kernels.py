@@ -281,6 +281,8 @@ class Kernel:
             raise
         except Exception as exc:
             raise ModelError(f"{self.type_name}: its equations fail to build: {type(exc).__name__}: {exc}") from exc
+        if s.port_derivatives:  # (port variables differentiated by the equations: after the states)
+            self.state_local = self.state_local + tuple(s.local.index(x) for x in s.port_derivatives)
         n_unknown = sum(1 for lv in local if lv.kind in ("state", "var")) \
             + sum(size for spec, size in zip(specs, sizes) if isinstance(spec, Power)) \
             + sum(1 for spec in specs if not isinstance(spec, Power) and spec.direction == "out")

@@ -403,7 +403,7 @@ class CompiledDAE:
                 comp = self.leaves[g.leaves[j]]
                 values = {lv.name: float(g.S[m, j] * y[g.L[m, j]]) for m, lv in enumerate(k.local)}
                 modes = {name: float(g.M[m, j]) for m, name in enumerate(k.modes)}
-                ctx = EventContext(t, values, modes)
+                ctx = EventContext(t, values, modes, dict(zip(k.params, g.P[:, j].tolist())))
                 comp.on_event(int(which), ctx)
                 for m, name in enumerate(k.modes):
                     g.M[m, j] = ctx.modes[name]

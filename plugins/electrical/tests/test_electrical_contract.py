@@ -91,5 +91,6 @@ def test_pulse_width_must_fit_in_the_period():
     m.add("r_bad", Resistor())
     m.connect(m.bad.p, m.r_bad.p)
     m.connect(m.r_bad.n, m.bad.n)
-    with pytest.raises(bondflow.ModelError, match=r"bad: expected period > 0 and 0 < width < period"):
+    with pytest.raises(bondflow.ModelError, match=r"bad: expected period > 0, rise, width, fall >= 0 and "
+                                                  r"0 < rise \+ width \+ fall <= period, got period = 0.001 s"):
         m.compile()

@@ -57,3 +57,37 @@ def test_transistor_amplifier_scene(tmp_path):
     u = np.array([out[n][-1] for n in probes])
     err = np.abs(u - TRANSISTOR_REFERENCE.y) / (1 + np.abs(TRANSISTOR_REFERENCE.y))
     assert err.max() < 5e-5, err
+
+
+def _chain_levels(out, t_at: float) -> list[float]:
+    i = int(np.argmin(np.abs(out.t - t_at)))
+    return [out[n][i] for n in ("r_source.n.e", "inv1.n.d.e", "inv2.n.d.e", "inv3.n.d.e")]
+
+
+def test_cmos_inverter_chain_first_edge(tmp_path):
+    """The CMOS inverter chain through its first rising input edge (to 0.45 us): at 0.15 us (input low) the
+    stages sit at 3.3, 0, 3.3 V and at 0.45 us (input high for 0.2 us) at 0, 3.3, 0 V, each within 1 mV;
+    the output is the input inverted three times, later than the input (its 50 % crossing after the
+    input's)."""
+    scene = scenes.load(EXAMPLES / "cmos_inverter_chain.toml")
+    out = scene.run(tmp_path, plot=False, t_end=0.45e-6)
+    assert out.status == "success", out.message
+    np.testing.assert_allclose(_chain_levels(out, 0.15e-6), [0.0, 3.3, 0.0, 3.3], atol=1e-3)
+    np.testing.assert_allclose(_chain_levels(out, 0.45e-6), [3.3, 0.0, 3.3, 0.0], atol=1e-3)
+    t_in = out.t[np.argmax(out["r_source.n.e"] > 1.65)]
+    t_out = out.t[np.argmax((out.t > 0.2e-6) & (out["inv3.n.d.e"] < 1.65))]
+    assert t_out > t_in
+
+
+@pytest.mark.slow
+def test_cmos_inverter_chain_scene(tmp_path):
+    """The whole scene (two pulses, 4 us): the logic levels after every edge, within 1 mV; the supply
+    delivers power only while the stages switch (below 1 uW when settled)."""
+    out = run("cmos_inverter_chain", tmp_path)
+    for t_at, levels in ((0.15e-6, [0.0, 3.3, 0.0, 3.3]), (0.9e-6, [3.3, 0.0, 3.3, 0.0]),
+                         (1.9e-6, [0.0, 3.3, 0.0, 3.3]), (2.9e-6, [3.3, 0.0, 3.3, 0.0]),
+                         (3.9e-6, [0.0, 3.3, 0.0, 3.3])):
+        np.testing.assert_allclose(_chain_levels(out, t_at), levels, atol=1e-3)
+    settled = (out.t > 0.7e-6) & (out.t < 1.0e-6)
+    assert np.abs(out["supply_power"][settled]).max() < 1e-6
+    assert out["supply_power"].max() > 1e-3

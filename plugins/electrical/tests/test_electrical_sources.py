@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from bondflow import Model
 from bondflow.solver import solve
@@ -69,3 +70,52 @@ def test_delayed_sine_is_zero_before_its_start():
     assert res.success, res.message
     q = np.where(t < 0.5, 0.0, (1 - np.cos(2 * np.pi * (t - 0.5))) / (2 * np.pi))
     np.testing.assert_allclose(res["c.v"], q / 2.0, atol=1e-8)
+
+
+def _trapezoid_charge(t, amp, start, rise, width, fall, period):
+    """The exact integral of a trapezoidal pulse from 0 to each t (numbers)."""
+    def one(tt):
+        if tt <= start:
+            return 0.0
+        k, tau = divmod(tt - start, period)
+        area = amp * (rise / 2 + width + fall / 2)
+        if tau < rise:
+            part = amp * tau**2 / (2 * rise)
+        elif tau < rise + width:
+            part = amp * (rise / 2 + tau - rise)
+        elif tau < rise + width + fall:
+            x = tau - rise - width
+            part = amp * (rise / 2 + width + x - x**2 / (2 * fall))
+        else:
+            part = area
+        return k * area + part
+    return np.array([one(x) for x in np.atleast_1d(t)])
+
+
+def test_trapezoidal_pulse_current_integrates_exactly_and_lands_on_every_corner():
+    """SPICE's PULSE with rise and fall times (1 A, start 0.5 s, rise 0.1 s, width 0.2 s, fall 0.3 s,
+    period 1 s) into 2 F: v_C is the exact integral of the trapezoid / C to 1e-9 V; the source's corners are
+    its stop times, and a step ends on each of them (to the bit)."""
+    src = PulseCurrent(I="1 A", start="0.5 s", rise="0.1 s", width="0.2 s", fall="0.3 s", period="1 s")
+    dae = _capacitor_fed_by(src).compile()
+    corners = [0.5 + k + c for k in range(3) for c in (0.0, 0.1, 0.3, 0.6)]
+    assert dae.stop_times(0.0, 3.0) == pytest.approx(sorted(c for c in corners if c <= 3.0), abs=1e-15)
+    res = solve(dae, 3.0, rtol=1e-10, atol=1e-12)
+    assert res.success, res.message
+    assert res.stats["stops"] == len([c for c in corners if c < 3.0])
+    for c in corners:
+        if c < 3.0:
+            assert np.any(np.abs(res.t - c) <= 1e-15 * c), c
+    want = _trapezoid_charge(res.t, 1.0, 0.5, 0.1, 0.2, 0.3, 1.0) / 2.0
+    np.testing.assert_allclose(res["c.v"], want, atol=1e-9)
+
+
+def test_pwl_breakpoints_are_stop_times():
+    """A PWL table's breakpoints are stop times: the steps land on each (1 s, 2 s, 3 s)."""
+    times, vals = [0.0, 1.0, 2.0, 2.0, 3.0], [0.0, 2.0, 2.0, -1.0, 0.0]
+    dae = _capacitor_fed_by(PWLCurrent(times=times, values=vals)).compile()
+    assert dae.stop_times(0.0, 4.0) == [1.0, 2.0, 3.0]
+    res = solve(dae, 4.0, rtol=1e-9, atol=1e-11)
+    assert res.success, res.message
+    for tk in (1.0, 2.0, 3.0):
+        assert np.any(res.t == tk), tk

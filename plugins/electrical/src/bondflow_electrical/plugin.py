@@ -5,7 +5,7 @@ from __future__ import annotations
 from bondflow import Component
 from bondflow.hookspecs import hookimpl
 
-from . import machines, passive, semiconductors, sensors, sources, switches
+from . import machines, mosfets, passive, semiconductors, sensors, sources, switches
 
 #: Registered names that differ from the class name (``Ground`` is also a planar-mechanics name).
 RENAMED = {"Ground": "ElectricalGround"}
@@ -13,7 +13,7 @@ RENAMED = {"Ground": "ElectricalGround"}
 #: Every registered component type, by its registered name.
 COMPONENTS: dict[str, type] = {
     RENAMED.get(name, name): getattr(module, name)
-    for module in (passive, sources, switches, semiconductors, machines, sensors)
+    for module in (passive, sources, switches, semiconductors, mosfets, machines, sensors)
     for name in module.__all__
     if isinstance(getattr(module, name), type) and issubclass(getattr(module, name), Component)
     and name not in ("VoltageSource", "CurrentSource")

@@ -8,10 +8,13 @@ flow delivered leaves the source).
 Waveforms with a jump or a corner (step, pulse, piecewise-linear, a delayed
 sine) declare their switching instants as events, so the solver restarts
 exactly there instead of stepping over a discontinuity, and switch their law
-through a mode changed only at those events (``on``, ``high``, ``segment``), so
-the residual is smooth between events. The pulse edges are the rising zero
+through a mode changed only at those events (``on``, ``phase``, ``segment``), so
+the residual is smooth between events. The pulse's corners are the rising zero
 crossings of gated sines (a floor()-based formula of t could round to the wrong
-side of an edge at the located event time).
+side of an edge at the located event time). The pulse and piecewise-linear
+sources also hand their corners to the solver as stop times
+(:meth:`bondflow.Component.stop_times`), so that no step straddles one: the
+solver lands on each, and the event there is found at once.
 """
 
 from __future__ import annotations
@@ -104,28 +107,86 @@ def _gated_sine(t: sympy.Expr, at: sympy.Expr, period: sympy.Expr) -> sympy.Expr
     return gate * sympy.sin(2 * sympy.pi * (t - at) / period) - (1 - gate)
 
 
+#: the phases of a pulse, in the order its corners end them: low, rising, high, falling
+_LOW, _RISING, _HIGH, _FALLING = 0.0, 1.0, 2.0, 3.0
+#: more corners than this in a run is an error (a run of them would need four times as many steps)
+MAX_CORNERS = 1_000_000
+
+
+def pulse_phase(t: float, p: dict[str, float]) -> tuple[float, float]:
+    """(phase, the time it began) of a pulse with parameters ``p`` (SI, by name) just after time t [s]:
+    the corners at t itself are passed (an event at a corner switches to what follows it)."""
+    start, period = p["start"], p["period"]
+    rise, width, fall = p.get("rise", 0.0), p["width"], p.get("fall", 0.0)
+    tol = 1e-12 * (abs(t) + period)  # (a located event time is within ~1e-14 relative of its corner)
+    if t + tol < start:
+        return _LOW, start - period
+    k = math.floor((t - start + tol) / period)
+    base = start + k * period
+    tau = t - base + tol
+    for phase, begin, end in ((_RISING, 0.0, rise), (_HIGH, rise, rise + width),
+                              (_FALLING, rise + width, rise + width + fall)):
+        if begin <= tau < end:
+            return phase, base + begin
+    return _LOW, base + rise + width + fall
+
+
 class _Pulse:
-    modes = (Mode("high", 0.0, "1 while the pulse is high, 0 while low (toggled at the edges)"),)
+    """A trapezoidal pulse (SPICE's PULSE): low, a linear rise over ``rise``, high for ``width``, a
+    linear fall over ``fall``, low to the end of the period; rise = fall = 0 makes it rectangular.
+    The mode ``phase`` (0 low, 1 rising, 2 high, 3 falling) and ``edge`` (when it began) switch at the
+    four corners of each period, which are events (rising zero crossings of gated sines) and stop times."""
+
+    modes = (Mode("phase", 0.0, "0 low, 1 rising, 2 high, 3 falling (switched at the corners)"),
+             Mode("edge", 0.0, "the time the phase began [s]"))
 
     def value(self, s):
-        return s.offset + getattr(s, _KIND[self.kind][0]) * s.high
+        amp = getattr(s, _KIND[self.kind][0])
+        # (the slopes are parameter-only, so the kernel computes them once per value; 1e-300 keeps a
+        # zero rise or fall, whose phase never lasts, from dividing by zero, and changes no other)
+        up = amp / (s.rise + 1e-300)
+        down = amp / (s.fall + 1e-300)
+        return sympy.Piecewise((s.offset + up * (s.t - s.edge), sympy.Eq(s.phase, _RISING)),
+                               (s.offset + amp, sympy.Eq(s.phase, _HIGH)),
+                               (s.offset + amp - down * (s.t - s.edge), sympy.Eq(s.phase, _FALLING)),
+                               (s.offset, True))
 
     def events(self, s):
-        return [(_gated_sine(s.t, s.start, s.period), 1, "rising edge"),
-                (_gated_sine(s.t, s.start + s.width, s.period), 1, "falling edge")]
+        corners = (0, s.rise, s.rise + s.width, s.rise + s.width + s.fall)
+        names = ("starts rising", "reaches its top", "starts falling", "reaches its base")
+        return [(_gated_sine(s.t, s.start + c, s.period), 1, name) for c, name in zip(corners, names)]
 
     def on_event(self, which, ctx):
-        ctx.modes["high"] = 1.0 if which == 0 else 0.0
+        # every corner that fires at one instant sets the phase that follows that instant (two meet where
+        # rise or fall is 0, or where a fall ends as the next rise begins)
+        ctx.modes["phase"], ctx.modes["edge"] = pulse_phase(ctx.t, ctx.params)
+
+    def stop_times(self, p, t0, t_end):
+        start, period = p["start"], p["period"]
+        offsets = sorted({0.0, p["rise"], p["rise"] + p["width"], p["rise"] + p["width"] + p["fall"]})
+        k0 = max(0, math.floor((t0 - start) / period))
+        k1 = math.floor((t_end - start) / period) + 1
+        if 4 * (k1 - k0) > MAX_CORNERS:
+            raise ModelError(f"{self.path or type(self).__name__}: {4 * (k1 - k0)} corners of the pulse in "
+                             f"({t0:g}, {t_end:g}] s (period {period:g} s), more than {MAX_CORNERS}")
+        return [start + k * period + c for k in range(k0, k1) for c in offsets]
+
+    def _timing(self) -> dict[str, float]:
+        return {n: _si(self, n, "s") for n in ("start", "period", "width", "rise", "fall")}
 
     def mode_initial(self, mode):
-        start, period, width = _si(self, "start", "s"), _si(self, "period", "s"), _si(self, "width", "s")
+        p = self._timing()
         where = self.path or type(self).__name__
-        if not period > 0 or not 0 < width < period:
-            raise ModelError(f"{where}: expected period > 0 and 0 < width < period, got period = {period} s, "
-                             f"width = {width} s")
+        busy = p["rise"] + p["width"] + p["fall"]
+        if not (p["period"] > 0 and min(p["rise"], p["width"], p["fall"]) >= 0 and 0 < busy <= p["period"]):
+            raise ModelError(f"{where}: expected period > 0, rise, width, fall >= 0 and 0 < rise + width + fall "
+                             f"<= period, got period = {p['period']} s, rise = {p['rise']} s, width = "
+                             f"{p['width']} s, fall = {p['fall']} s")
         if mode.name in self.values:
             return float(self.values[mode.name])
-        return 1.0 if start <= 0.0 and (-start) % period < width else 0.0
+        # at t = 0: the phase after the corners at 0 (a pulse starting at 0 starts rising, or high)
+        phase, edge = pulse_phase(0.0, p)
+        return phase if mode.name == "phase" else edge
 
 
 class _PWL:
@@ -171,6 +232,9 @@ class _PWL:
     def on_event(self, which, ctx):
         ctx.modes["segment"] = max(ctx.modes["segment"], float(which + 1))
 
+    def stop_times(self, p, t0, t_end):
+        return [tk for tk in self.times if t0 < tk <= t_end]  # the corners: every breakpoint
+
     def mode_initial(self, mode):
         return float(sum(1 for tk in self.times if tk <= 0.0))
 
@@ -211,7 +275,8 @@ def _params(kind: str, which: str) -> tuple[Param, ...]:
     if which == "Pulse":
         return (Param(amp, unit, 1.0, "height of the pulse"), Param("offset", unit, 0.0, "low level"),
                 Param("period", "s", 1.0, "period"), Param("width", "s", 0.5, "time high in each period"),
-                Param("start", "s", 0.0, "first rising edge"))
+                Param("start", "s", 0.0, "first rising edge"), Param("rise", "s", 0.0, "rise time"),
+                Param("fall", "s", 0.0, "fall time"))
     return ()
 
 
@@ -229,9 +294,13 @@ def _define() -> dict[str, type]:
             kind, _Sine, f"Sine {kind} source.", _params(kind, "Sine"),
             f"``u = offset + {amp} on sin(2 pi f (t - start) + phase)``", modes_doc=started)
         out[f"Pulse{kind.capitalize()}"] = _make(
-            kind, _Pulse, f"Periodic rectangular pulse {kind} source (events at every edge).",
-            _params(kind, "Pulse"), f"``u = offset + {amp} high``",
-            modes_doc="\nModes: high (1 from start + k period to start + k period + width, else 0).")
+            kind, _Pulse, f"Periodic trapezoidal pulse {kind} source, SPICE's PULSE (events and stop times at "
+                          f"every corner).",
+            _params(kind, "Pulse"), f"``u = offset`` (low), rising linearly to ``offset + {amp}`` over ``rise`` "
+                                    f"from ``start + k period``, high for ``width``, falling over ``fall``, low to "
+                                    f"the end of the period (rise = fall = 0: rectangular)",
+            modes_doc="\nModes: phase (0 low, 1 rising, 2 high, 3 falling), edge (when the phase began), "
+                      "switched at the corners, which are also the source's stop times.")
     return out
 
 
@@ -263,7 +332,7 @@ States: none.
 Effects: none.
 Modes: segment (which interval of the table t is in; switched at the breakpoint events).
 Equations: ``p.f + n.f = 0``; {law} with u the linear interpolation of the table;
-an event at every breakpoint.
+an event and a stop time at every breakpoint.
 """
 
 
