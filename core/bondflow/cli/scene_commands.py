@@ -2,9 +2,10 @@
 
 Exit codes: 0 the run finished (or an event stopped it), or the scene is valid;
 1 the simulation failed (the results up to the failure are kept on disk);
-2 a bad scene or bad usage (the message names the file and line);
+2 a bad scene or bad usage (the message names the file and line, or the output directory);
 3 an internal error of bondflow (a bug: please report it);
-130 interrupted by Ctrl-C (the results up to then are kept).
+130, 143, 129 interrupted by Ctrl-C (SIGINT), SIGTERM or SIGHUP: 128 + the signal's number (the results up
+to then are kept, complete and readable).
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_SCENE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: stdout was closed by its reader (128 + SIGPIPE, as a process killed by it)
+EXIT_BROKEN_PIPE = 141
 #: how many events `bondflow run` lists (the rest are in the results)
 EVENTS_SHOWN = 4
 
@@ -42,6 +45,7 @@ def add_parser(subparsers: Any) -> None:
                                               "simulating. Exit 0 if valid, 2 with the error otherwise.")
     check.add_argument("scene", help="the scene file (TOML)")
     check.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="as for run")
+    check.add_argument("--t-end", help="end time overriding the scene's, as for run")
     check.set_defaults(func=cmd_check)
 
     describe = subparsers.add_parser("describe", help="print what a scene compiles to",
@@ -63,16 +67,33 @@ def _guard(func):
     """Scene errors as one line and exit 2; anything unexpected as an internal error (exit 3)."""
 
     def wrapped(args: argparse.Namespace) -> int:
-        from ..scenes import SceneError
+        from ..scenes import SceneError, interrupts
 
         try:
-            return func(args)
+            with interrupts.interrupt_on_signals():  # SIGTERM and SIGHUP as Ctrl-C
+                return func(args)
         except SceneError as exc:
             _err(str(exc))
             return EXIT_BAD_SCENE
-        except KeyboardInterrupt:
-            _err("interrupted")
-            return EXIT_INTERRUPTED
+        except KeyboardInterrupt as exc:  # (outside the solver, which keeps its results and returns)
+            signum = getattr(exc, "signum", None)
+            result = getattr(exc, "result", None)
+            if result is not None and result.out is not None:
+                _err(f"interrupted by {interrupts.describe(signum)} while the outputs were written; they are "
+                     f"complete (status {result.status}) in {result.out.path}")
+            elif getattr(exc, "out_dir", None) is not None:
+                _err(f"interrupted by {interrupts.describe(signum)} before the first output time; {exc.out_dir} "
+                     f"holds this run's manifest and no results")
+            else:
+                _err(f"interrupted by {interrupts.describe(signum)} before the simulation started; nothing was "
+                     f"written")
+            return interrupts.exit_code(signum)
+        except BrokenPipeError:  # (the reader went away: `bondflow describe scene.toml | head`)
+            try:
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            except (OSError, ValueError):
+                pass
+            return EXIT_BROKEN_PIPE
         except Exception as exc:  # noqa: BLE001 - a bug must still end with a readable message
             _err(f"internal error in bondflow while handling {args.scene}: {type(exc).__name__}: {exc}")
             if os.environ.get("BONDFLOW_DEBUG"):
@@ -100,15 +121,14 @@ def _load(args: argparse.Namespace):
 
 def _t_end(args: argparse.Namespace) -> float | None:
     from ..scenes import SceneError
-    from ..units import UnitError, to_si
-
-    if not getattr(args, "t_end", None):
-        return None
     from ..scenes.run import literal
+    from ..validation import SettingError, time_value
 
+    if getattr(args, "t_end", None) is None:
+        return None
     try:
-        t = to_si(literal(args.t_end), "s", "--t-end")
-    except UnitError as exc:
+        t = time_value(literal(args.t_end), "--t-end")
+    except SettingError as exc:
         raise SceneError(args.scene, None, str(exc)) from None
     if not t > 0:
         raise SceneError(args.scene, None, f"--t-end must be positive, got {args.t_end!r}")
@@ -118,7 +138,7 @@ def _t_end(args: argparse.Namespace) -> float | None:
 @_guard
 def cmd_check(args: argparse.Namespace) -> int:
     scene = _load(args)
-    plan = scene.check()
+    plan = scene.check(_t_end(args))
     dae = scene.dae
     counts = {k: int((dae.kinds == k).sum()) for k in (0, 1, 2)}
     print(f"ok: {scene.file}: scene {scene.name!r}: {len(scene.built.leaves)} components, {dae.n} unknowns "
@@ -143,11 +163,13 @@ def _fmt_s(x: float) -> str:
 
 @_guard
 def cmd_run(args: argparse.Namespace) -> int:
+    from ..scenes import interrupts
+    from ..scenes.outdir import MANIFEST
     from ..scenes.run import ProgressBar
 
     scene = _load(args)
     t_end = _t_end(args)
-    scene.check() if t_end is None else scene.outputs()
+    scene.check(t_end)
     out = Path(args.out) if args.out else Path(f"{scene.name}-results")
     bar = ProgressBar(sys.stderr) if not (args.no_progress or args.quiet) else None
     formats = ("npz",) if args.no_csv else ("csv", "npz")
@@ -174,16 +196,24 @@ def cmd_run(args: argparse.Namespace) -> int:
             left = len(res.events) - EVENTS_SHOWN
             more = f"; ... {left} more (Results.events)" if left > 0 else ""
             print(f"events: {shown}{more}")
+        if result.out is not None and result.out.moved_to is not None:
+            print(f"moved the earlier run's outputs to {result.out.moved_to}")
         for f in result.files:
             extra = f" ({len(result.t)} rows x {1 + len(result.names)} columns)" if f.suffix == ".csv" else ""
             print(f"wrote {f}{extra}")
+        if result.write_error is None:
+            print(f"wrote {out / MANIFEST}")
+    if result.write_error is not None:
+        _err(f"the outputs could not all be written to {out}: {result.write_error}; the run ended with status "
+             f"{res.status} ({result.message}); what was written is marked partial there")
+        return EXIT_FAILED
     last = f"t = {result.t[-1]:.6g} s" if len(result.t) else "no output point"
     if res.status in ("success", "stopped"):
-        print(f"{res.status}: {res.message}")
+        print(f"{res.status}: {result.message}")
         return EXIT_OK
-    kept = f"results up to {last} are kept in {out}"
+    names = ", ".join(f.name for f in result.files)
     if res.status == "interrupted":
-        _err(f"interrupted: {res.message}; {kept}")
-        return EXIT_INTERRUPTED
-    _err(f"simulation failed: {res.message}; {kept}")
+        _err(f"{result.message}; the results up to then are kept in {out} ({names})")
+        return interrupts.exit_code(result.signal)
+    _err(f"simulation failed: {result.message}; results up to {last} are kept in {out} ({names})")
     return EXIT_FAILED

@@ -69,8 +69,10 @@ class Group:
         self.refresh()
 
     def refresh(self) -> None:
-        """Make PX again from P."""
-        self.PX = self.kernel.prepare(self.P)
+        """Make PX again from P. (A derived parameter that is not finite, 2 pi / Tp at Tp = 0, gives inf or
+        nan without a warning: the start's check reports the equation it makes non-finite, by component.)"""
+        with np.errstate(all="ignore"):
+            self.PX = self.kernel.prepare(self.P)
         self._PXt: list[list[float]] | None = None
 
     @property
@@ -176,11 +178,14 @@ class CompiledDAE:
 
     @property
     def fast(self) -> FastPaths:
-        """The solver's fast paths for small systems (:class:`bondflow.dae.FastPaths`)."""
-        return FastPaths(residual_floats=self.residual_floats, events_floats=self.events_floats,
-                         iteration_matrix_floats=self.iteration_matrix_floats,
-                         iteration_matrix_dense=self.iteration_matrix_dense, jacobians_dense=self.jacobians_dense,
-                         coo_patterns=self.coo_patterns)
+        """The solver's fast paths for small systems (:class:`bondflow.dae.FastPaths`; made once)."""
+        fast = self.__dict__.get("_fast")
+        if fast is None:
+            fast = self._fast = FastPaths(
+                residual_floats=self.residual_floats, events_floats=self.events_floats,
+                iteration_matrix_floats=self.iteration_matrix_floats, iteration_matrix_dense=self.iteration_matrix_dense,
+                jacobians_dense=self.jacobians_dense, coo_patterns=self.coo_patterns)
+        return fast
 
     # ----- sparsity -------------------------------------------------------------------------
     def coo_patterns(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
@@ -253,7 +258,7 @@ class CompiledDAE:
         return np.array(F, dtype=float) if F is not None else self._residual_grouped(t, y, yp)
 
     def residual_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
-        """F(t, y, y') on lists of n floats (DAE protocol item 12): the generated float code where
+        """F(t, y, y') on lists of n floats (a fast path: bondflow.dae.FastPaths): the generated float code where
         :meth:`_on_floats`, else :meth:`residual` on arrays made from the lists."""
         F = self._generated("residual", t, y, yp)
         return F if F is not None else self._residual_grouped(t, np.array(y, dtype=float),
@@ -361,7 +366,7 @@ class CompiledDAE:
 
     def iteration_matrix_floats(self, t: float, y: list[float], yp: list[float], c: float) -> list[float]:
         """:meth:`iteration_matrix_dense` at y, yp given as lists of n floats, as its n * n entries
-        column by column (DAE protocol item 12)."""
+        column by column (a fast path: bondflow.dae.FastPaths)."""
         n = self.n
         if n <= FLAT_MATRIX_MAX_N and self._on_floats():
             values = self._generated("matrix", t, y, yp, c)
@@ -387,7 +392,7 @@ class CompiledDAE:
         return np.concatenate(out) if out else np.zeros(0)
 
     def events_floats(self, t: float, y: list[float], yp: list[float]) -> list[float]:
-        """:meth:`events` at y, yp given as lists of n floats, as a list (DAE protocol item 12)."""
+        """:meth:`events` at y, yp given as lists of n floats, as a list (a fast path: bondflow.dae.FastPaths)."""
         g = self._generated("events", t, y, yp) if self.n_events and self._on_floats() else None
         return g if g is not None else self.events(t, np.array(y, dtype=float), np.array(yp, dtype=float)).tolist()
 
@@ -498,14 +503,18 @@ class CompiledDAE:
         return float(g.P[i, j])
 
     def set_param(self, path: str, value: Any) -> None:
-        """Change a parameter (plain float: SI; or a quantity) without rebuilding."""
+        """Change a parameter (plain float: SI; or a quantity) without rebuilding. Raises
+        :class:`~bondflow.units.UnitError` for a value of the wrong dimension and
+        :class:`~bondflow.components.ModelError` (a ValueError) for one outside the declared bounds."""
         g, i, j = self._param_slot(path)
         comp = self.leaves[g.leaves[j]]
         decl = next(p for p in comp.active_parameters() if p.name == g.kernel.params[i])
-        from ..units import fill_placeholders, to_si
+        from ..units import fill_placeholders, simplify_unit, to_si
         unit = fill_placeholders(decl.unit, {name: (ds[j].effort_units[0], ds[j].flow_units[0])
                                              for name, ds in g.port_domains.items()})
-        g.P[i, j] = to_si(value, unit, f"{path}")
+        si = to_si(value, unit, f"{path}")
+        decl.check(si, self.paths[g.leaves[j]], simplify_unit(unit), value)
+        g.P[i, j] = si
         g.refresh()
 
     def equation_owner(self, row: int) -> str:
@@ -545,11 +554,23 @@ class CompiledDAE:
 
         return consistent_init(self, self.t0, self.y0, self.yp0, rtol=rtol, atol=atol)
 
-    def simulate(self, t_end: float, **options: Any):
-        """Solve from t0 to ``t_end`` [s] with the core BDF; options as :func:`bondflow.solver.solve`."""
-        from ..solver import solve
+    def simulate(self, t_end: float | str, **options: Any):
+        """Solve from t0 to ``t_end`` with the core BDF; options as :func:`bondflow.solver.solve`.
 
-        return solve(self, t_end, **options)
+        ``t_end`` and the time options (``max_step``, ``h0``, ``t_eval``) are seconds or times with units
+        (``"5 ms"``). The settings are checked first, as a scene's are
+        (:func:`bondflow.validation.simulation_settings`: a ``ValueError``, or a ``UnitError`` for a time of
+        the wrong dimension), and so is the start (:func:`bondflow.compile.diagnose.check_start`: a
+        ``StartError``, a ``ValueError``, for values that are not finite or a singular iteration matrix,
+        naming the components). A failing integration does not raise: the Results say why.
+        """
+        from ..solver import solve
+        from ..validation import simulation_settings
+        from .diagnose import check_start
+
+        kw = simulation_settings(t_end, t0=self.t0, n=self.n, **options)
+        check_start(self)
+        return solve(self, kw.pop("t_end"), **kw)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -557,4 +578,5 @@ class CompiledDAE:
         state["_names"], state["_units"] = self.names, self.units
         state["_alias_builder"] = state["_resolver"] = state["_names_of"] = None
         state.pop("_flat_fns", None)  # (generated code: made again when asked for)
+        state.pop("_fast", None)
         return state

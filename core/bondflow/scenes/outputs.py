@@ -7,12 +7,15 @@ variables only) into the recorded columns, vectorised over a chunk of rows.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
 import numpy as np
 import pint
 import sympy
+from sympy.core.function import AppliedUndef
+from sympy.core.relational import Relational
 
 from ..components import did_you_mean
 from ..dae import DIFFERENTIAL
@@ -24,9 +27,8 @@ FUNCTIONS = {name: getattr(sympy, name) for name in ("sin", "cos", "tan", "exp",
                                                        "Max", "asin", "acos", "atan", "sinh", "cosh", "tanh")}
 FUNCTIONS["abs"] = sympy.Abs
 FUNCTIONS["pi"] = sympy.pi
-#: named SI units tried, in order, when reporting an expression's unit
-NAMED_UNITS = ("W", "J", "N", "N*m", "Pa", "V", "A", "C", "F", "H", "ohm", "S", "Wb", "T", "m/s", "m/s**2",
-               "rad/s", "kg", "m", "s", "K", "m**3/s", "m**3", "kg*m**2", "Hz")
+#: names an expression may not take: the time column and the .npz's own arrays
+RESERVED = ("t", "names", "units", "status", "message", "run_id")
 
 
 @dataclass
@@ -40,6 +42,9 @@ class Column:
     sign: int = 1
     func: object = None
     args: tuple[int, ...] = ()  # positions of the expression's inputs in OutputPlan.needed
+    #: an expression's (sympy expression, [t, *its variables' symbols]), parameters substituted: what
+    #: bondflow.analysis differentiates for an output's exact gradient
+    symbolic: object = None
 
 
 def _param(dae, path: str) -> tuple[float, str] | None:
@@ -58,13 +63,15 @@ def _param(dae, path: str) -> tuple[float, str] | None:
 
 
 def _unit_of(q: pint.Quantity) -> str:
+    """The unit of an expression's value, by its dimension: a named SI unit where there is one
+    (:func:`~bondflow.units.simplify_unit`); an energy is J (an expression's N*m is more often an energy
+    than a torque: 0.5*k*x**2)."""
     dims = q.dimensionality
     if not dims:
         # an angle (pint keeps radian as a dimensionless base unit): say so, as an angle variable does
         return "rad" if str(q.to_base_units().units) == "radian" else ""
-    for u in NAMED_UNITS:
-        if ureg.Unit(u).dimensionality == dims:
-            return u
+    if dims == ureg.Unit("J").dimensionality:
+        return "J"
     return simplify_unit(str(q.to_base_units().units))
 
 
@@ -106,6 +113,9 @@ class OutputPlan:
             self.columns.append(Column(name, dae.units[i], i, sgn))
         t = sympy.Symbol("t", real=True)
         for e in out.expressions:
+            if e.name in RESERVED:
+                raise src.error(e.path, f"expression {e.name!r}: the name is taken by the outputs themselves (the "
+                                        f".npz holds {', '.join(RESERVED)}); choose another")
             if e.name in seen:
                 raise src.error(e.path, f"expression {e.name!r}: the name is already recorded")
             seen.add(e.name)
@@ -120,8 +130,17 @@ class OutputPlan:
                      **{q.name: sympy.Symbol(q.name, real=True) for q in literals}}
             try:
                 expr = sympy.sympify(text, locals=local)
-            except (sympy.SympifyError, SyntaxError, TypeError, AttributeError) as exc:
-                raise src.error(e.path, f"expression {e.name!r}: cannot read {e.expr!r}: {exc}") from None
+            except (sympy.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
+                why = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+                raise src.error(e.path, f"expression {e.name!r}: cannot read {e.expr!r} as an expression: "
+                                        f"{why}") from None
+            if not isinstance(expr, sympy.Expr) or isinstance(expr, Relational):  # (c.q > 1, a tuple, True)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not a number-valued expression")
+            undefined = sorted({type(f).__name__ for f in expr.atoms(AppliedUndef)})
+            if undefined:
+                raise src.error(e.path, f"expression {e.name!r}: unknown function {undefined[0]!r} in {e.expr!r}; an "
+                                        f"expression may use the functions "
+                                        f"{', '.join(sorted(k for k in FUNCTIONS if k != 'pi'))}")
             free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values()),
                                                           *(q.name for q in literals)}
             if free:
@@ -148,8 +167,24 @@ class OutputPlan:
             unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
             const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
             expr = expr.subs(consts)
+            if expr.has(sympy.I):  # (sympy folds log(-1) to I*pi: a complex number, no column's value)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not real (sympy makes it "
+                                        f"{sympy.sstr(expr)}); record a real quantity")
+            if any(not math.isfinite(float(c)) for c in expr.atoms(sympy.Float)):  # (sympy's 1e400 is finite)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} holds a number beyond double precision "
+                                        f"(above 1.8e308)")
+            if expr.has(sympy.zoo, sympy.nan, sympy.oo):  # (sympy folds x/0 to zoo; no printer writes it)
+                values = ", ".join(f"{d} = {consts[syms[d]]:g}" for d in dotted if syms[d] in consts)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not finite"
+                                        + (f" with the parameters of the run ({values})" if values else "")
+                                        + ": it divides by zero" + ("; give the parameter another value"
+                                                                    if values else ""))
             args = [t, *var_syms]
-            f = sympy.lambdify(args, expr, modules="numpy")
+            try:
+                f = sympy.lambdify(args, expr, modules="numpy")
+            except Exception as exc:  # noqa: BLE001 - sympy's printers raise several kinds
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} cannot be evaluated with numpy "
+                                        f"({type(exc).__name__}: {exc})") from None
             # the unit: evaluate once on quantities of value one (parameters at their values)
             try:
                 fu = sympy.lambdify([*args, *(sympy.Symbol(f"_c_{k.name}", real=True) for k in consts)],
@@ -174,7 +209,7 @@ class OutputPlan:
                 unit = e.unit if derived is None else derived
             pos = tuple(need(i) for i, _ in idx)
             signs = np.array([s for _, s in idx], dtype=float)
-            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos))
+            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos, symbolic=(expr, args)))
         self.needed = np.array(sorted(needed, key=needed.get), dtype=np.int64)
         self.signs = np.ones(len(self.needed))
         for c in self.columns:

@@ -35,7 +35,8 @@ obey three conventions: a block has one ``return``, at its end; a block called w
 takes them as plain names or expressions; and no method outside the rules reads or writes a
 :data:`STATE` attribute while a step runs (what they need comes as arguments). Where a rule
 compares instead of calling ``min()`` or ``max()``, it is because a call costs as much as five
-lines of the rules in CPython, and the comparison picks what the call would (NaN included).
+lines of the rules in CPython, and the comparison picks what the call would (NaN included); a loop
+over the orders 1..k is written ``for i in orders(k)``, which the specialised code writes out.
 """
 
 from __future__ import annotations
@@ -107,6 +108,12 @@ AUTO_FILTER_AFTER = 100
 #: alpha_s = -sum_{i=1..k} 1/i, the fixed-leading-coefficient part of cj (Brenan et al. 1996, 5.2)
 ALPHAS = [-sum(1.0 / i for i in range(1, k + 1)) for k in range(MAX_ORDER + 1)]
 
+def orders(k: int) -> range:
+    """1, ..., k: the orders up to k (a loop over them is written out for each k where the rules are
+    specialised, :mod:`bondflow.solver.specialise`)."""
+    return range(1, k + 1)
+
+
 # what step() returns
 OK = 0
 FAIL_ERROR_TEST = 1   # step size too small after error-test failures
@@ -127,7 +134,7 @@ STATE = ("t", "h", "k", "kold", "hold", "ns", "phase", "jcalc", "cj", "cjold", "
          "nst", "nre", "nni", "netf", "ncfn", "nje", "nlu",
          "_s_fresh", "_i2_relax", "_alpha0", "_ck", "_coef_k", "_etf_avg", "_why",
          "_hmin", "_stop_tol", "_t_new", "_ncf", "_nef", "_nsf",
-         "_knew", "_est", "_err", "_terk", "_terkm1")
+         "_knew", "_est", "_err", "_terk", "_terkm1", "_err_first", "_h_first")
 #: Attributes the rules only read while a step runs (specialised: loaded into locals once a call).
 CONSTANTS = ("psi", "alpha", "beta", "gamma", "sigma", "hmax", "t_stop", "max_order", "has_i2",
              "fixed_step", "_exact_newton", "_filter_auto", "corrector_trace")
@@ -212,7 +219,7 @@ class BDF(ArrayVectors):
         self._etf_avg = 0.0
         self._i2_relax = 0
         self._why = ""
-        for name in ("_hmin", "_stop_tol", "_t_new", "_est", "_err", "_terk", "_terkm1"):
+        for name in ("_hmin", "_stop_tol", "_t_new", "_est", "_err", "_terk", "_terkm1", "_err_first", "_h_first"):
             setattr(self, name, 0.0)
         self._ncf = self._nef = self._nsf = self._knew = 0
         self._v_setup(linear_solver)
@@ -348,7 +355,7 @@ class BDF(ArrayVectors):
             beta[0] = alpha[0] = sigma[0] = 1.0
             gamma[0] = 0.0
             temp1 = self.h
-            for i in range(1, kp1):
+            for i in orders(k):
                 temp2 = psi[i - 1]
                 psi[i - 1] = temp1
                 beta[i] = beta[i - 1] * psi[i - 1] / temp2
@@ -597,6 +604,7 @@ class BDF(ArrayVectors):
             self._nef += 1
             self._v_note_error()
             if self._nef == 1:
+                self._err_first, self._h_first = self._err, self.h
                 self.k = self._knew
                 r = ETF_SAFETY * (2.0 * self._est + 1e-4) ** (-1.0 / (self._knew + 1))
                 r = max(ETF_MIN, min(ETF_MAX, r))
@@ -607,6 +615,12 @@ class BDF(ArrayVectors):
             if abs(self.h) < self._hmin:
                 self.message = (f"error test failed repeatedly (weighted error {self._err:.3g}) and the step "
                                 f"size {abs(self.h):.3g} fell below the minimum {self._hmin:.3g}")
+                if self._err >= 0.5 * self._err_first:
+                    # the estimate did not fall with h: rounding, not truncation error
+                    self.message += (f"; the error estimate did not fall as the step was cut from "
+                                     f"{abs(self._h_first):.3g} s: it is rounding, not truncation error, in the "
+                                     "variables named below, held to an atol below the rounding of their "
+                                     "equations' terms (loosen atol for them)")
                 code = FAIL_ERROR_TEST
         elif status == SINGULAR:
             self._nsf += 1

@@ -49,19 +49,16 @@ from . import bdf as _rules
 from .bdf import BDF, BLOCKS, CONSTANTS, STATE
 from .vectors import HISTORY_ROWS, filtered_rows
 
-#: Up to this many unknowns (with a dense LU) the solver steps with the specialised stepper (a step
-#: against the numpy stepper's, same rules: Robertson n = 3 0.45x, pendulum n = 5 0.52x, transistor
-#: n = 8 0.80x, car axis n = 12 0.70x; the slider crank, n = 24, 1.00x)
+#: Up to this many unknowns (with a dense LU) the solver steps with the specialised stepper (measured:
+#: a step takes ~0.5x the numpy stepper's time at n = 3-5, ~0.8x at n = 8-12, and the same at ~24)
 SPECIALISE_MAX_N = 20
 #: Up to this many unknowns the LU's substitutions are written out; above, LAPACK's getrs solves
-#: on an array made from the residual (a step with getrs against written-out substitutions:
-#: pendulum n = 5 1.10x, transistor n = 8 1.00x, car axis n = 12 0.96x)
+#: on an array made from the residual (measured: written out is faster below ~8 unknowns)
 SUBSTITUTE_MAX_N = 8
 #: Up to this many unknowns the stepper factors the iteration matrix itself in generated float code
 #: (Gaussian elimination with partial pivoting as LAPACK's getrf: the largest |entry| of a column,
 #: the first of equals, is its pivot), from the DAE's fast ``iteration_matrix_floats``; above, LAPACK's
-#: getrf on an array (a new matrix and its LU at n = 3: 1.7 us against 5.3 us through getrf; at n = 5
-#: 2.4 us against 3.8 us, at n = 8 18 us against 7 us)
+#: getrf on an array (measured: the float code is ~3x faster at n = 3, even at ~5, ~2.5x slower at 8)
 LU_FLOATS_MAX_N = 5
 
 _CLASSES: dict[int, type] = {}
@@ -127,7 +124,11 @@ class FloatBDF(BDF):
         #: the LU as the step's code reads it (:func:`_lu_names`), or None
         self._lu_entries: list[Any] | None = None
 
-    def state_lists(self) -> tuple[list[float], list[float]]:
+    #: what ``stats["stepper"]`` says; the state is held as lists of floats
+    kind = "specialised"
+    holds_floats = True
+
+    def state(self) -> tuple[list[float], list[float]]:
         """(y, y') at the last accepted step: the stepper's own lists of n floats (not to be modified)."""
         return self._yl, self._ypl
 
@@ -308,13 +309,35 @@ class _Inliner:
         suffix = name.strip("_")
         mapping = {v: f"{v}_{suffix}" for v in local if v in caller}
         body = [_Rename(mapping).visit(s) for s in body]
+        stored = {x.id for x in ast.walk(ast.Module(body, [])) if isinstance(x, ast.Name) and isinstance(x.ctx, ast.Store)}
+        # a parameter never assigned in the block, given a plain name, is that name (no binding)
+        forward = {mapping.get(p, p): arg.id for p, arg in zip(params, call.args)
+                   if isinstance(arg, ast.Name) and mapping.get(p, p) not in stored}
         bind: list[ast.stmt] = [ast.Assign([ast.Name(mapping.get(p, p), ast.Store())], arg)
-                                for p, arg in zip(params, call.args)]
+                                for p, arg in zip(params, call.args) if mapping.get(p, p) not in forward]
         if returns:
             value = body.pop().value
-            if target is not None and value is not None:
+            if isinstance(target, ast.Name) and isinstance(value, ast.Name) and value.id in stored \
+                    and value.id not in forward and target.id not in _names(body):
+                forward[value.id] = target.id  # (the block's result is built in the target itself)
+            elif target is not None and value is not None:
                 body.append(ast.Assign([target], value))
+        body = [_Rename(forward).visit(s) for s in body]
         return bind + body
+
+
+class _Constants(ast.NodeTransformer):
+    """The rules' module-level numbers (OK, CONVERGED, MAX_RATE, UROUND, ...) as literals: the same
+    values (a float's repr reads back exactly), without a global lookup each time."""
+
+    def __init__(self) -> None:
+        self.values = {k: v for k, v in vars(_rules).items()
+                       if k.isupper() and type(v) in (int, float) and math.isfinite(v)}
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if isinstance(node.ctx, ast.Load) and node.id in self.values:
+            return ast.Constant(self.values[node.id])
+        return node
 
 
 class _StateToLocals(ast.NodeTransformer):
@@ -374,6 +397,45 @@ def _propagate_aliases(body: list[ast.stmt]) -> list[ast.stmt]:
 
     module = _Rename(alias).visit(Drop().visit(module))
     return module.body
+
+
+class _UnrollOrders(ast.NodeTransformer):
+    """``for i in orders(k): body`` -> one branch for each order k = 1 .. MAX_ORDER, the body written
+    out for i = 1 .. k with i a constant (and sums and differences of constants folded)."""
+
+    def visit_For(self, node: ast.For) -> Any:
+        self.generic_visit(node)
+        it = node.iter
+        if not (isinstance(it, ast.Call) and isinstance(it.func, ast.Name) and it.func.id == "orders"
+                and len(it.args) == 1 and isinstance(it.args[0], ast.Name) and isinstance(node.target, ast.Name)):
+            return node
+        if node.orelse or any(isinstance(x, (ast.Break, ast.Continue)) for s in node.body for x in ast.walk(s)):
+            raise SyntaxError(f"a loop over orders(...) (line {node.lineno}) must have no break, continue or else")
+        k, var = it.args[0].id, node.target.id
+        branches = None
+        for kk in reversed(range(1, _rules.MAX_ORDER + 1)):
+            body = [_Fold(var, i).visit(copy.deepcopy(s)) for i in range(1, kk + 1) for s in node.body]
+            test = ast.Compare(ast.Name(k, ast.Load()), [ast.Eq()], [ast.Constant(kk)])
+            branches = ast.If(test, body or [ast.Pass()], [branches] if branches is not None else [])
+        return branches
+
+
+class _Fold(ast.NodeTransformer):
+    """The name ``var`` as the constant ``value``, and a sum or difference of two constants folded."""
+
+    def __init__(self, var: str, value: int) -> None:
+        self.var, self.value = var, value
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        return ast.Constant(self.value) if node.id == self.var and isinstance(node.ctx, ast.Load) else node
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        if isinstance(node.left, ast.Constant) and isinstance(node.right, ast.Constant) and \
+                isinstance(node.op, (ast.Add, ast.Sub)) and all(type(c.value) is int for c in (node.left, node.right)):
+            a, b = node.left.value, node.right.value
+            return ast.Constant(a + b if isinstance(node.op, ast.Add) else a - b)
+        return node
 
 
 def _check_operations(body: list[ast.stmt]) -> None:
@@ -597,7 +659,8 @@ def _expand_operations(lines: list[str], ops: dict[str, Callable[..., list[str]]
 def stepper_source(n: int) -> str:
     """The source of the module that defines ``BDF<n>``, the stepper specialised to n unknowns."""
     inliner = _Inliner(_rules_functions())
-    body = _propagate_aliases([_StateToLocals().visit(s) for s in inliner.body("_steps")])
+    body = _propagate_aliases([_Constants().visit(_UnrollOrders().visit(_StateToLocals().visit(s)))
+                               for s in inliner.body("_steps")])
     module = ast.fix_missing_locations(ast.Module(body, []))
     _check_operations(module.body)
     left = sorted({b for node in ast.walk(module) if (b := _self_call(node)) in BLOCKS})

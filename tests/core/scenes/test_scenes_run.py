@@ -4,6 +4,7 @@ kept on failure and on Ctrl-C, and the exit codes of ``bondflow run``."""
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 import bondflow.scenes as scenes
 import bondflow.scenes.run as scene_run
 from bondflow.cli import main
+from bondflow.scenes.outdir import RunDir
 
 from .conftest import RC
 
@@ -54,16 +56,24 @@ def test_outputs_are_on_disk_while_the_run_goes_on(write, tmp_path, monkeypatch)
 
     def progress(t, fraction):
         if 0.4 < fraction < 0.6 and not seen:
-            _, rows = read_csv(out / "rc.csv")
+            header, rows = read_csv(out / "rc.partial.csv")
             arr = np.load(out / "rc.partial.npy")
-            seen.append((t, len(rows), arr.shape, arr[-1, 0]))
+            manifest = json.loads((out / "manifest.json").read_text())
+            seen.append((t, header, len(rows), arr, manifest, sorted(p.name for p in out.iterdir())))
 
     res = scene.run(out, progress=progress)
     assert res.status == "success"
-    t_mid, n_csv, shape, t_last = seen[0]
-    assert n_csv >= 5 and shape == (n_csv, 4)       # the two streams agree, and hold rows before the end
-    assert t_last <= t_mid < 5e-3
+    t_mid, header, n_csv, arr, manifest, names = seen[0]
+    # while it runs: the partial files only, with names, and a manifest saying so
+    assert names == ["manifest.json", "rc.partial.csv", "rc.partial.npy"]
+    assert manifest["status"] == "partial" and manifest["complete"] is False
+    assert header == ["t [s]", "c.port.e [V]", "r.port.f [A]", "P_r [W]"]
+    assert arr.dtype.names == ("t", "c.port.e", "r.port.f", "P_r") and arr.shape == (n_csv,)
+    assert n_csv >= 5                                   # the two streams agree, and hold rows before the end
+    assert arr["t"][-1] <= t_mid < 5e-3
     assert len(res.t) > n_csv
+    # at the end: the final names only
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "rc.csv", "rc.npz"]
 
 
 def test_a_failed_run_keeps_its_results_and_says_so(write, tmp_path, capsys):
@@ -94,21 +104,26 @@ def test_ctrl_c_keeps_the_results_and_exits_130(write, tmp_path, capsys, monkeyp
     text = RC.replace("points = 51", "") + OUTPUTS
     assert main(["run", str(write(text, "rc.toml")), "-o", str(out)]) == 130
     err = capsys.readouterr().err
-    assert "interrupted" in err and "results up to t = " in err
+    assert err.startswith("error: interrupted by Ctrl-C at t = ") and err.count("interrupted") == 1, err
+    assert f"; the results up to then are kept in {out} (rc.csv, rc.npz)" in err
     _, data = read_csv(out / "rc.csv")
     z = np.load(out / "rc.npz")
     assert str(z["status"]) == "interrupted"
     assert len(data) == len(z["t"]) >= 30 and data[-1, 0] < 5e-3
 
 
-def test_npy_header_stays_valid_for_any_row_count(tmp_path):
-    for rows in (0, 7, 10**12):
-        h = scene_run._npy_header(rows, 12)
-        assert len(h) == scene_run._NPY_HEADER and h.endswith(b"\n")
+def test_npy_header_keeps_its_length_as_rows_grow(tmp_path):
+    """The partial .npy's header is numpy.lib.format's, rewritten in place at every flush: its length must not
+    change with the row count, and every version of it must load."""
+    names = ["t", "a,b", 'q"x', "c.port.e"]
+    lengths = {len(scene_run._npy_header(names, rows)) for rows in (0, 7, 10**6, 10**18)}
+    assert len(lengths) == 1
     p = tmp_path / "x.npy"
     a = np.arange(12.0).reshape(3, 4)
-    p.write_bytes(scene_run._npy_header(3, 4) + a.tobytes())
-    assert np.array_equal(np.load(p), a)
+    p.write_bytes(scene_run._npy_header(names, 3) + a.tobytes())
+    z = np.load(p)
+    assert z.dtype.names == tuple(names)
+    np.testing.assert_array_equal(z["c.port.e"], a[:, 3])
 
 
 def test_output_times_and_t_end_override(write, tmp_path, capsys):
@@ -141,8 +156,11 @@ def test_png_plot_with_the_plot_extra(write, tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
 
 
-def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
-    # a run far too long to finish (max_step 1 us over 1 s); SIGINT once the CSV holds rows
+@pytest.mark.parametrize("signame, code, said", [("SIGINT", 130, "Ctrl-C (SIGINT)"), ("SIGTERM", 143, "SIGTERM")])
+def test_a_signal_to_the_command_keeps_the_results(signame, code, said, tmp_path):
+    """Through the real entry point in its own process: Ctrl-C, and SIGTERM as ``timeout`` sends it (issue 25:
+    SIGTERM ended the run with -15 and no .npz)."""
+    # a run far too long to finish (max_step 1 us over 1 s); the signal once the CSV holds rows
     import os
     import signal
     import subprocess
@@ -156,25 +174,49 @@ def test_sigint_in_a_subprocess_keeps_the_results(tmp_path):
     out = tmp_path / "out"
     # (Python's SIGINT handler set explicitly: a child inherits an ignored SIGINT from a test run started in
     # the background of a non-interactive shell, and Python then installs none)
-    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from bondflow.cli import main; sys.exit(main(sys.argv[1:]))")
-    proc = subprocess.Popen([PY, "-c", code, "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE,
+    code_py = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+               "from bondflow.cli import main; sys.exit(main(sys.argv[1:]))")
+    proc = subprocess.Popen([PY, "-c", code_py, "run", str(scene), "-o", str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=subprocess_env())
-    csv_path = out / "long.csv"
+    csv_path = out / "long.partial.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         if csv_path.exists() and csv_path.read_text().count("\n") > 20:
             break
         time.sleep(0.1)
-    os.kill(proc.pid, signal.SIGINT)
+    os.kill(proc.pid, getattr(signal, signame))
     stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr
-    assert "interrupted" in stderr and "results up to t = " in stderr and "Traceback" not in stderr
-    _, data = read_csv(csv_path)
+    assert proc.returncode == code, stderr
+    assert f"interrupted by {said} at t = " in stderr and stderr.count("interrupted") == 1, stderr
+    assert "Traceback" not in stderr
+    _, data = read_csv(out / "long.csv")
     z = np.load(out / "long.npz")
     assert str(z["status"]) == "interrupted"
     assert len(data) == len(z["t"]) > 20 and np.all(np.diff(data[:, 0]) > 0)
     assert np.array_equal(z["c.port.e"], data[:, 1])  # (one run's values in two files; the CSV writes repr)
+    assert json.loads((out / "manifest.json").read_text())["status"] == "interrupted"
+
+
+def test_a_full_disk_mid_run_is_reported_not_a_crash(write, tmp_path, capsys, monkeypatch):
+    """The disk refuses a block: the run goes on in memory, the command says what could not be written (exit 1),
+    and the manifest still says partial."""
+    monkeypatch.setattr(scene_run, "FLUSH_ROWS", 5)
+    calls = {"n": 0}
+    real = scene_run.Recorder._flush
+
+    def flush(self):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            self._npy.write = lambda b: (_ for _ in ()).throw(OSError(28, "No space left on device"))
+        return real(self)
+
+    monkeypatch.setattr(scene_run.Recorder, "_flush", flush)
+    out = tmp_path / "full"
+    assert main(["run", str(write(RC + OUTPUTS, "rc.toml")), "-o", str(out), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: the outputs could not all be written to {out}: OSError: No space left on device")
+    assert "internal error" not in err
+    assert json.loads((out / "manifest.json").read_text())["status"] == "partial"
 
 
 def test_progress_bar_only_on_a_terminal_after_its_delay():
@@ -209,34 +251,42 @@ def test_an_internal_error_is_reported_without_a_traceback(write, capsys, monkey
     assert "internal error in bondflow" in err and "RuntimeError: kaboom" in err and "Traceback" not in err
 
 
-def test_a_sigint_during_a_flush_is_raised_after_it(tmp_path):
-    """The CSV and the .npz get every flushed block, however a Ctrl-C falls (here: in the middle of
-    writing a block to the CSV)."""
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_a_signal_during_a_flush_is_raised_after_it(signame, tmp_path):
+    """The CSV and the .npy get every flushed block, however a Ctrl-C or a SIGTERM falls (here: in the middle
+    of writing a block to the CSV)."""
     import os
     import signal
     import types
 
+    from bondflow.scenes import interrupts
+
     plan = types.SimpleNamespace(names=["x"], units=["m"], needed=np.array([0]),
                                  columns_of=lambda t, rows: rows)
-    rec = scene_run.Recorder(plan, tmp_path, "s")
+    rec = scene_run.Recorder(plan, RunDir(tmp_path, "s", {}))
     for i in range(5):
         rec(0.1 * i, np.array([float(i)]))
-    write = rec._csv.write
+    writer = rec._writer
 
-    def interrupted_write(text):
-        os.kill(os.getpid(), signal.SIGINT)  # (delivered at once, in the middle of the flush)
-        return write(text)
+    class Interrupting:
+        def writerows(self, rows):
+            os.kill(os.getpid(), getattr(signal, signame))  # (delivered at once, in the middle of the flush)
+            return writer.writerows(rows)
 
-    rec._csv.write = interrupted_write
+    rec._writer = Interrupting()
     # (Python's own Ctrl-C handler, as in an interactive run: a test run started in the background of
     # a non-interactive shell inherits an ignored SIGINT, and the signal would do nothing)
     before = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        with pytest.raises(KeyboardInterrupt):
+        with interrupts.interrupt_on_signals(), pytest.raises(KeyboardInterrupt) as info:
             rec.flush()
     finally:
         signal.signal(signal.SIGINT, before)
-    rec._csv.write = write
+    assert info.value.signum == getattr(signal, signame)
+    partial = np.load(tmp_path / "s.partial.npy")
+    _, rows = read_csv(tmp_path / "s.partial.csv")
+    assert len(partial) == len(rows) == 5                     # the whole block in both
+    rec._writer = writer
     rec(0.5, np.array([5.0]))
     rec.close("interrupted", "test")
     _, data = read_csv(tmp_path / "s.csv")
