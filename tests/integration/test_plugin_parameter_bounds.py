@@ -16,7 +16,9 @@ SHIPPED = ("electrical", "mechanical", "hydraulic", "joint", "beam")
 STRICTLY_POSITIVE = ("kg", "kg*m**2", "H", "F", "N/m", "N*m/rad", "m**4", "kg/m**3")
 NON_NEGATIVE = ("ohm", "S", "N*s/m", "N*m*s/rad", "m**3/(s*Pa)")
 #: documented exceptions: zero is a meaningful value of these (and their default)
-ZERO_ALLOWED = {("SpringDamper", "k"): "the joint plugin's spring-damper is a damper alone at k = 0"}
+ZERO_ALLOWED = {("SpringDamper", "k"): "the joint plugin's spring-damper is a damper alone at k = 0",
+                **{(dev, cj): "a MOSFET junction capacitance of 0 leaves it out (SPICE's default)"
+                   for dev in ("NMOS", "PMOS") for cj in ("CBD", "CBS")}}
 
 
 def components():

@@ -136,7 +136,7 @@ def test_state_dependent_torque_is_a_torsion_spring_and_damper():
     from bondflow_joint import Revolute
     pin_ = model.add("pin", Revolute())
     spring = model.add("spring", Torque(expr="-k*(theta - 0.5 rad) - c*w", k="20 N*m/rad", c="0.4 N*m*s/rad",
-                                        theta=th0))
+                                        theta0=th0))
     model.node(ground.port, pin_.a, name="base")
     model.node(pin_.b, body.c, spring.port, name="hub")
     dae = model.compile()
@@ -176,8 +176,10 @@ def test_law_errors_name_the_component_the_law_and_what_was_expected():
         PrescribedAngle(w="T*t", T="1 rad/s**2")
     with pytest.raises(ModelError, match=r"Torque: the law T = '-k\*theta' is in m·rad, expected N\*m"):
         Torque(expr="-k*theta", k="1 m")
-    with pytest.raises(ModelError, match=r"'theta' is the initial value of the position theta, which only a law"):
-        Torque(expr="T0", T0=1.0, theta=0.3)
+    with pytest.raises(ModelError, match=r"theta0 is the initial value of the position theta, which only a law"):
+        Torque(expr="T0", T0=1.0, theta0=0.3)
+    # a keyword named as the motion is a law parameter (a pulse's width w, as in the shipped scenes)
+    assert Torque(expr="T0*exp(-(t/w)**2)", T0=1.0, w=0.01)._positions == ()
     # plain-number parameters are SI of unknown unit: the law is not checked (the older style keeps working)
     Torque(expr="T0*sin(2*pi*t/Tp)", T0=1.0, Tp=2.0)
 

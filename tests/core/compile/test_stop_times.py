@@ -115,5 +115,5 @@ bonds = ["src.port -> r.port"]
 t_end = "1 s"
 tstops = ["2 s"]
 """)
-    with pytest.raises(Exception, match=r"tstops must lie within \[0, t_end = 1 s\], got 2 s"):
+    with pytest.raises(bondflow.scenes.SceneError, match=r"<scene>:9: tstops must lie within \[t0, t_end\] = \[0, 1\] s, got 2 s"):
         bad.run()

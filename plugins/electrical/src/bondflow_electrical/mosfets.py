@@ -188,6 +188,7 @@ def _junction_charge(cj0, pb, mj, fc, v):
 #: over W L C'ox). They keep each equation small: the charges and their derivatives written out in the
 #: pins' voltages made kernels whose derivation took minutes.
 _CAPS = tuple(f"c{x}{j}" for x in "gds" for j in ("gs", "ds", "bs"))
+_CAP_GUESS = {"cggs": 1.0, "cdds": 0.1, "csbs": -0.1}
 _VARIABLES = (Var("sqf", "V**0.5", 0.8, "sqrt(PHI - v_BS), continued linearly above v_BS = 0"),
               Var("sqr", "V**0.5", 0.8, "sqrt(PHI - v_BD), continued linearly above v_BD = 0"),
               Var("ichf", "A", 0.0, "channel current d -> s with the drain at d"),
@@ -195,8 +196,10 @@ _VARIABLES = (Var("sqf", "V**0.5", 0.8, "sqrt(PHI - v_BS), continued linearly ab
               Var("vsx", "V", 0.01, "gate overdrive at the source end, smoothed (> 0)", effect="charges"),
               Var("vdx", "V", 0.01, "gate overdrive at the drain end, smoothed (> 0)", effect="charges"),
               Var("xs", "V", 0.5, "gate-bulk voltage above flat band, smoothed (> 0)", effect="charges"),
-              *(Var(c, "", 0.0, f"d(Q_{c[1].upper()})/d(v_{c[2:].upper()}) / (W L C'ox)", effect="charges")
-                for c in _CAPS))
+              # (guessed at the signs and sizes of a device in cut-off: a start's iteration matrix, evaluated
+              # before the first Newton iteration, is then not singular)
+              *(Var(c, "", _CAP_GUESS.get(c, 0.0), f"d(Q_{c[1].upper()})/d(v_{c[2:].upper()}) / (W L C'ox)",
+                    effect="charges") for c in _CAPS))
 
 
 def node_charges(s, vgs, vds, vbs, sqf, sqr, vsx, vdx, xs):

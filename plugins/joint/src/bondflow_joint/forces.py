@@ -29,20 +29,28 @@ class _Load(Component):
         if laws is not None and len(laws) != len(self._signals):
             raise ModelError(f"{where}: expr needs {len(self._signals)} laws ({', '.join(self._signals)}), "
                              f"got {len(laws)}")
+        # the positions' initial values are x0, y0, theta0 (the states x, y, theta); a keyword named as the
+        # motion (w, x, ...) is a law parameter, which then hides that part of the motion from the laws
+        starts = {n: values.pop(f"{n}0") for n, _ in _POSITIONS if f"{n}0" in values}
         if laws is None:
             self._laws, self._params = None, {}
+            if starts:
+                raise ModelError(f"{where}: {', '.join(f'{n}0' for n in starts)} set the initial position a law "
+                                 f"reads; this load has no law (its input is a signal)")
         else:
-            self._params = law_parameters(where, values, reserved=("W", "x", "y", "theta"),
-                                          taken=("port", "vx", "vy", "w", *self._signals))
-            self._laws = tuple(parse_law(where, key, law, target=self._units, params=self._params, motion=MOTION)
+            self._params = law_parameters(where, values, reserved=("W",), taken=("port", *self._signals))
+            motion = {n: u for n, u in MOTION.items() if n not in self._params}
+            self._laws = tuple(parse_law(where, key, law, target=self._units, params=self._params, motion=motion)
                                for key, law in zip(self._signals, laws))
         used = set().union(*(law.expr.free_symbols for law in self._laws or ())) if self._laws else set()
         #: the positions a law reads (integrated from the port's velocities, from their given initial values)
-        self._positions = tuple(n for n, _ in _POSITIONS if sympy.Symbol(n, real=True) in used)
-        for n in ("x", "y", "theta"):
-            if n in values and n not in self._positions:
-                raise ModelError(f"{where}: {n!r} is the initial value of the position {n}, which only a law that "
+        self._positions = tuple(n for n, _ in _POSITIONS
+                                if n not in self._params and sympy.Symbol(n, real=True) in used)
+        for n in starts:
+            if n not in self._positions:
+                raise ModelError(f"{where}: {n}0 is the initial value of the position {n}, which only a law that "
                                  f"reads it has; the laws here read {', '.join(self._positions) or 'no position'}")
+        values.update(starts)
         super().__init__(name, **values)
 
     def port_specs(self):
@@ -64,7 +72,7 @@ class _Load(Component):
     def _values(self, s):
         if self._laws is None:
             return [getattr(s, n) for n in self._signals]
-        used = {str(x) for law in self._laws for x in law.expr.free_symbols}
+        used = {str(x) for law in self._laws for x in law.expr.free_symbols} - set(self._params)
         return [law.expr.xreplace(motion_of_port(s.port, used)) for law in self._laws]
 
     def _position_equations(self, s):
@@ -83,7 +91,9 @@ class Torque(_Load):
     ``Torque(expr="T0*sin(2*pi*t/Tp)*Heaviside(Tp - t, 0)", T0=1.0, Tp=2.0)`` (parameters SI, or
     quantities: ``T0="1 N*m"``); a state-dependent law reads the point's angular velocity ``w`` and
     angle ``theta``: ``Torque(expr="-k*(theta - 0.5 rad) - c*w", k="20 N*m/rad", c="0.4 N*m*s/rad",
-    theta=0.0)`` is a torsion spring and damper to the ground; ``Torque()`` has a signal input ``T``.
+    theta0=0.0)`` is a torsion spring and damper to the ground; ``Torque()`` has a signal input ``T``.
+    A parameter given by keyword with one of those names (``w=0.01``) is a parameter: the law then
+    reads it, not the motion.
 
     Ports
         port (planar): the effort is the load on the torque element, i.e. minus what it applies;
@@ -93,8 +103,8 @@ class Torque(_Load):
         checked against N m).
     States
         W [J]: work done by the torque on the system; with a law that reads them, the point's position
-        x, y [m] and angle theta [rad], integrals of its velocity (give their initial values by
-        keyword, e.g. the body's initial angle).
+        x, y [m] and angle theta [rad], integrals of its velocity from the initial values x0, y0,
+        theta0 (keywords; e.g. the body's initial angle).
     Effects
         none.
     Equations
@@ -117,7 +127,7 @@ class Force(_Load):
 
     ``Force(expr=("0", "-m*9.81 m/s**2"), m="2 kg")``; a state-dependent law reads the point's velocity
     (``vx``, ``vy``, ``w``) and position (``x``, ``y``, ``theta``): ``Force(expr=("-k*x - c*vx", "0"),
-    k="400 N/m", c="2 N*s/m", x=0.05)`` is a spring and damper along x to the origin.
+    k="400 N/m", c="2 N*s/m", x0=0.05)`` is a spring and damper along x to the origin.
 
     Ports
         port (planar); Fx, Fy (signal in, N) when no ``expr`` pair is given.
@@ -126,7 +136,7 @@ class Force(_Load):
         checked against N).
     States
         W [J]: work done on the system; with laws that read them, the point's position x, y [m] and
-        angle theta [rad], integrals of its velocity (give their initial values by keyword).
+        angle theta [rad], integrals of its velocity from the initial values x0, y0, theta0 (keywords).
     Effects
         none.
     Equations

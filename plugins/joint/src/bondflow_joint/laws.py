@@ -10,7 +10,8 @@ prescribed motions (:mod:`bondflow_joint.sources`) read their laws here, with on
 - a parameter given with a unit (``Omega = "6 rad/s"``) keeps it (it is declared in the SI unit of the
   value given, so ``set_param`` converts to it); one given as a plain number is SI of unknown unit;
 - where every parameter of a law has a unit (or it has none), the law's unit is checked against what
-  it sets (a torque in N m, an angle in rad); a law with a plain-number parameter is not checked;
+  it sets (a torque in N m, an angle in rad); a law with a plain-number parameter is not checked, nor
+  one that is a plain number ("0": SI);
 - the times where a law has a corner (a ``Piecewise`` condition or a ``Heaviside``, ``Abs``, ``sign``,
   ``Min`` or ``Max`` argument that is linear in t) are the component's stop times, so the solver
   lands on them instead of stepping across.
@@ -144,7 +145,9 @@ def parse_law(where: str, key: str, value: Any, *, target: str, params: Mapping[
                          f"keyword ({', '.join(params) or 'none'}), the motion of its point ({offered}) and "
                          f"quantities written inline (0.4 rad/s**2)")
     used = {str(x) for x in expr.free_symbols}
-    if all(params[n] is not None for n in used & set(params)):
+    # checked where the units are known: every parameter it names has one, and it has something with a
+    # unit (t, a motion, a quantity written inline, a parameter): a plain number ("0") is SI
+    if used and all(params[n] is not None for n in used & set(params)):
         units = {T: "s", **{_sym(n): (params[n] or "") for n in used & set(params)},
                  **{_sym(n): u for n, u in motion.items() if n in used},
                  **{_sym(q.name): q.unit for q in literals}}
