@@ -441,7 +441,7 @@ REASONS = (("malformed TOML", r"malformed TOML"), ("unknown key or table", r"unk
            ("connection", r"dangling port|bonded twice|linked twice|no port|no component or port|is a junction|"
                           r"is a component, not a port|signal port|is a word-model instance|expected \"FROM -> TO\"|"
                           r"not a dotted path|node |cannot connect|signal input|domain|has no bonds"),
-           ("structurally singular or index > 2", r"structurally singular|index above two"),
+           ("structurally singular or index > 2", r"structurally singular|index above two|index \d+: "),
            ("singular or not finite at the start", r"singular at the start|not finite at the start"),
            ("effects", r"effect"), ("outputs", r"record|expression|plot"),
            ("simulation settings", r"t_end|rtol|atol|max_step|h0|points|interval|times|max_order|index2|"

@@ -542,9 +542,20 @@ def _explain(exc: StructuralError, dae: CompiledDAE, n_eq: int, n_var: int) -> S
                f"  unknowns involved: {', '.join(var_names)}\n"
                f"  typical causes: two effort sources on one 0-junction, two flow sources on one 1-junction, "
                f"or a loop of junctions with no component to set its effort or flow")
+    elif exc.index is not None:
+        # Pryce's structural index: these equations must be differentiated twice or more, i.e. they
+        # constrain positions (or charges, fluxes) that are integrals of the model's other unknowns
+        times = "twice" if exc.index == 3 else f"{exc.index - 1} times"
+        msg = (f"index {exc.index}: write the constraint at velocity level: the equations of {', '.join(owners)} "
+               f"must be differentiated {times} to fix every unknown (Pryce's structural index), and bondflow's "
+               f"solver takes index two at most. In the velocity formulation a joint relates the velocities "
+               f"of its points, not their positions (docs/own-dae.md, 'The index boundary').\n"
+               f"  equations to write at velocity level: {'; '.join(eqs)}\n"
+               f"  unknowns they leave undetermined: {', '.join(var_names)}")
     else:
         msg = (f"the model has index above two: the constraints from {', '.join(owners)} do not fix every "
                f"unknown after one differentiation.\n  constraints: {'; '.join(eqs)}\n"
                f"  unknowns left: {', '.join(var_names)}\n"
-               f"  a position-level constraint between bodies or storages needs a velocity formulation")
-    return StructuralError(msg, rows, cols, exc.kind)
+               f"  a position-level constraint between bodies or storages needs a velocity formulation "
+               f"(docs/own-dae.md, 'The index boundary')")
+    return StructuralError(msg, rows, cols, exc.kind, exc.index)

@@ -12,8 +12,10 @@
    (fixed only through differentiated constraints, like a Lagrange
    multiplier). Index two is confirmed by a perfect matching of the system
    with the constraints differentiated once (Pantelides 1988 stops after one
-   differentiation); failing that, the index exceeds two and the constraints
-   that still fail are reported.
+   differentiation); failing that, the index exceeds two: Pryce's Sigma-method
+   (:mod:`bondflow.structural_index`) gives it (3 for a position-level constraint
+   on a mechanism's positions) and the equations that must be differentiated
+   twice, which are reported.
 
 A square system whose highest derivatives match perfectly passes 1 and 2 at
 once (that matching is one of the whole incidence), so it is tried first.
@@ -29,15 +31,18 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
+from ..structural_index import structural_index
 from bondflow.matching import maximum_matching
 
 
 class StructuralError(ValueError):
-    """A structurally singular system or one of index above two; carries equation and variable indices."""
+    """A structurally singular system or one of index above two; carries equation and variable indices,
+    and for index above two the structural ``index`` (Pryce's, :mod:`bondflow.structural_index`) where
+    it is known (else None)."""
 
-    def __init__(self, message: str, rows: list[int], cols: list[int], kind: str):
+    def __init__(self, message: str, rows: list[int], cols: list[int], kind: str, index: int | None = None):
         super().__init__(message)
-        self.rows, self.cols, self.kind = rows, cols, kind
+        self.rows, self.cols, self.kind, self.index = rows, cols, kind, index
 
 
 @dataclass
@@ -151,6 +156,13 @@ def analyse(n_eq: int, n_var: int, jy: tuple[np.ndarray, np.ndarray], jyp: tuple
     if (m2 < 0).any():
         o_r2, _, _, u_c2 = dulmage_mendelsohn(g2, m2)
         bad = sorted(set(o_r2) & set(constraint_rows.tolist())) or o_r2
+        # how far above two, and which equations cause it: those that must be differentiated twice or more
+        # (a position-level constraint on the positions of a mechanism: index 3)
+        sigma = structural_index(n, jy, jyp)
+        if sigma is not None and sigma.index > 2:
+            twice = sigma.equations_differentiated(sigma.index - 1).tolist()
+            raise StructuralError(f"index {sigma.index}: differentiating the constraints once does not fix every "
+                                  f"unknown", twice or bad, u_c2, "index", sigma.index)
         raise StructuralError("index above two: differentiating the constraints once does not fix every "
                               "unknown", bad, u_c2, "index")
     return Structure(kinds, eq_kinds, 2)

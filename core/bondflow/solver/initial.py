@@ -457,3 +457,56 @@ def _record_changes(p: _Problem, y0: np.ndarray, yp0: np.ndarray, y: np.ndarray,
 
 
 UROUND = float(np.finfo(float).eps)
+
+
+#: the structural diagnosis of a failed run looks at DAEs up to this size (a matching of the pattern;
+#: beyond, the failure message goes without it)
+DIAGNOSE_MAX_N = 20_000
+
+
+def index_diagnosis(dae: Any) -> str:
+    """A sentence for a failed run's message when the DAE's Jacobian pattern has a structural index above
+    two (Pryce's Sigma-method, :mod:`bondflow.structural_index`): the index, the equations that must be
+    differentiated twice or more and the variables in them, and what to do; else "".
+
+    The solver integrates index two at most, and a DAE of index three (a position-level constraint on
+    differential variables) fails by its Newton iteration not converging, near the start, whose message
+    alone points at the variables where the step failed. The pattern is the DAE's: its fixed
+    ``coo_patterns`` (a compiled model, the difference quotients' detected or declared one), else the
+    stored entries of its ``jacobians`` at (t0, y0, y0'). The index is that of the pattern for generic
+    values, so the sentence says "structural".
+    """
+    try:
+        n = int(dae.n)
+        if n > DIAGNOSE_MAX_N:
+            return ""
+        from bondflow.structural_index import structural_index
+
+        patterns = fast_paths(dae).coo_patterns
+        if patterns is None:
+            dq = getattr(dae, "differences", None)
+            patterns = dq.coo_patterns if dq is not None else None
+        if patterns is not None:
+            jy, jyp = patterns()
+        else:
+            a, b = (sp.coo_matrix(m) for m in dae.jacobians(float(dae.t0), np.asarray(dae.y0, dtype=float),
+                                                              np.asarray(dae.yp0, dtype=float)))
+            jy, jyp = (a.row, a.col), (b.row, b.col)
+        sigma = structural_index(n, jy, jyp)
+    except Exception:  # noqa: BLE001 - a diagnosis must not hide the failure it comments on
+        return ""
+    if sigma is None or sigma.index <= 2:
+        return ""
+    eqs = sigma.equations_differentiated(sigma.index - 1)
+    names = list(getattr(dae, "names", [f"y{i}" for i in range(n)]))
+    ry = np.asarray(jy[0], dtype=np.int64)
+    cy = np.asarray(jy[1], dtype=np.int64)
+    in_eqs = sorted(set(cy[np.isin(ry, eqs)].tolist()))
+    shown = ", ".join(str(int(i)) for i in eqs[:8]) + (" ..." if len(eqs) > 8 else "")
+    variables = ", ".join(names[j] for j in in_eqs[:8]) + (" ..." if len(in_eqs) > 8 else "")
+    times = "twice" if sigma.index == 3 else f"{sigma.index - 1} times"
+    return (f"; index {sigma.index}: write the constraint at velocity level (the DAE's Jacobian pattern has "
+            f"structural index {sigma.index} by Pryce's Sigma-method: equation{'s' if len(eqs) > 1 else ''} "
+            f"{shown}, in {variables}, must be differentiated {times}, and the solver takes index two at most; "
+            f"the velocity form is the constraint's time derivative, e.g. x u + y v = 0 for x^2 + y^2 = 1; "
+            f"docs/own-dae.md, 'The index boundary')")

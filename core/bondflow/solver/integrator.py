@@ -26,7 +26,7 @@ from .actions import Ended, EventActions
 from .differences import complete, jacobian_stats
 from .events import (ChatterGuard, any_crossing, departing_zero, functions_at_restart, locate_root, root_tolerance,
                      simultaneous)
-from .initial import InitError, InitRecord, consistent_values
+from .initial import InitError, InitRecord, consistent_values, index_diagnosis
 from .linear import DENSE_MAX_N
 from .options import check_stepper_options, check_tolerances, per_variable, seconds
 from .output import OutputBuffer
@@ -183,7 +183,7 @@ class Integrator:
             dominant = s.dominant or s.limiting()
             dom = ", ".join(f"{nm} ({w:.3g})" for nm, w in dominant)
             self._end("failed", f"at t = {s.t:.10g} with step h = {s.h:.3g}: {s.message}"
-                      + (f"; dominant variables (weighted): {dom}" if dom else ""))
+                      + (f"; dominant variables (weighted): {dom}" if dom else "") + index_diagnosis(self.dae))
             return False
         if self.dense is not None:
             # (base time of the interpolant, end of its validity, order, psi, phi)
@@ -248,7 +248,7 @@ class Integrator:
             y, yp = self._initialise(t0, y, yp)
         except InitError as exc:
             self.out.add(t0, y, yp)
-            self._end("failed", f"consistent initialisation failed at t = {t0:.6g}: {exc}")
+            self._end("failed", f"consistent initialisation failed at t = {t0:.6g}: {exc}" + index_diagnosis(dae))
             return False
         opts = dict(self.options)
         cap = getattr(dae, "max_order", None)  # a model whose components need a stable low order

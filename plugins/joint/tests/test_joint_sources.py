@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bondflow import Model, ModelError
+from bondflow import Model, ModelError, Param, State
 from bondflow.elements import MSF
 from bondflow.signals import Sine
 from bondflow.solver import solve
@@ -198,3 +198,39 @@ def test_the_new_components_pass_the_contract_kit():
     # the work integrals are checked against the ports' power (energy = -W), the free end takes none
     for name in ("PrescribedMotion", "PrescribedAngle", "FreeEnd"):
         assert report.status(name, "energy") == {"ok"}, name
+
+
+class PositionPin(Ground):
+    """A user's pin at position level (the index-3 form of a joint): the point it holds has position
+    integrals x, y of its velocity, and the pin holds those at (x0, y0).
+
+    Ports: port (planar).
+    Parameters: x0, y0 [m].
+    States: x, y [m].
+    Effects: none.
+    Equations: x' = vx, y' = vy, x = x0, y = y0; M = 0.
+    """
+
+    parameters = (Param("x0", "m", 0.0), Param("y0", "m", 0.0))
+    states = (State("x", "m"), State("y", "m"))
+
+    def equations(self, s):
+        p = s.port
+        return [s.der(s.x) - p.f[0], s.der(s.y) - p.f[1], s.x - s.x0, s.y - s.y0, p.e[2]]
+
+
+def test_a_position_level_pin_is_told_to_be_written_at_velocity_level():
+    """A pendulum whose pivot is a user's position-level pin compiles to index 3: the compiler stops with
+    "index 3: write the constraint at velocity level", naming the pin's equations."""
+    from bondflow.compile import StructuralError
+
+    model = Model("pendulum")
+    bob = model.add("bob", Body(points={"pivot": (0.0, 1.0)}, m=1.0, J=0.1, y=-1.0, effects=["gravity"]))
+    model.add("pin", PositionPin())
+    model.node(model.pin.port, bob.pivot, name="o")
+    with pytest.raises(StructuralError) as err:
+        model.compile()
+    msg = str(err.value)
+    assert err.value.index == 3
+    assert msg.startswith("index 3: write the constraint at velocity level: the equations of pin")
+    assert "pin (PositionPin: x - x0 = 0)" in msg and "docs/own-dae.md" in msg

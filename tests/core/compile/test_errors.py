@@ -74,8 +74,12 @@ def test_index_above_two_names_the_constraint():
         m.connect(j, m[x].port)
     with pytest.raises(StructuralError) as err:
         m.compile()
-    assert err.value.kind == "index"
-    assert "index above two" in str(err.value) and "lock" in str(err.value)
+    assert err.value.kind == "index" and err.value.index == 3
+    msg = str(err.value)
+    assert msg.startswith("index 3: write the constraint at velocity level: the equations of lock must be "
+                          "differentiated twice")
+    assert "docs/own-dae.md" in msg
+    assert "lock (PositionLock: x = 0)" in msg
 
 
 def test_wrong_unit_names_component_parameter_expected_and_given():
