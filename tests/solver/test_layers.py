@@ -1,4 +1,5 @@
-"""The solver imports only the DAE protocol and neutral modules of bondflow (dae, matching, cache),
+"""The solver imports only the DAE protocol and neutral modules of bondflow (dae, matching, cache,
+structural_index),
 numpy, scipy, threadpoolctl and the standard library: the compiler may import the solver, never the
 reverse (DESIGN.md, "Layers point one way")."""
 
@@ -10,7 +11,13 @@ from pathlib import Path
 
 import bondflow.solver
 
-ALLOWED_BONDFLOW = {"bondflow.dae", "bondflow.matching", "bondflow.cache"}
+ALLOWED_BONDFLOW = {"bondflow.dae", "bondflow.matching", "bondflow.cache", "bondflow.structural_index"}
+
+
+def test_the_neutral_modules_import_nothing_of_bondflow_but_each_other():
+    """(structural_index: numpy and scipy only; the compiler's analysis and the solver's diagnosis share it)"""
+    path = Path(bondflow.solver.__file__).parents[1] / "structural_index.py"
+    assert {n.split(".")[0] for n in _imports(path)} <= {"numpy", "scipy", "__future__", "dataclasses"}
 ALLOWED_OTHERS = {"numpy", "scipy", "threadpoolctl"}
 
 
