@@ -8,7 +8,7 @@ import sympy
 
 from bondflow import Component, ModelError, Param, Power, Signal, State
 
-from .laws import declared, law_parameters, law_stop_times, motion_of_port, parse_law
+from .laws import declared, law_parameters, motion_of_port, parse_law
 
 
 #: what a load's law may read of the point it acts on, and the SI units
@@ -77,9 +77,6 @@ class _Load(Component):
 
     def _position_equations(self, s):
         return [s.der(getattr(s, n)) - s.port.f[k] for n, k in _POSITIONS if n in self._positions]
-
-    def stop_times(self, p, t0, t_end):
-        return law_stop_times(self._laws or (), p, t0, t_end)
 
     def energy_terms(self, get):
         return {"work": get("W")}

@@ -12,9 +12,11 @@ prescribed motions (:mod:`bondflow_joint.sources`) read their laws here, with on
 - where every parameter of a law has a unit (or it has none), the law's unit is checked against what
   it sets (a torque in N m, an angle in rad); a law with a plain-number parameter is not checked, nor
   one that is a plain number ("0": SI);
-- the times where a law has a corner (a ``Piecewise`` condition or a ``Heaviside``, ``Abs``, ``sign``,
-  ``Min`` or ``Max`` argument that is linear in t) are the component's stop times, so the solver
-  lands on them instead of stepping across.
+- the times where a prescribed motion's law has a corner (a ``Piecewise`` condition or a
+  ``Heaviside``, ``Abs``, ``sign``, ``Min`` or ``Max`` argument that is linear in t) are the
+  component's stop times, so the solver lands on them instead of stepping across (a load's corners
+  are not: a kink in a force is one the step control handles, and a stop time restarts the run at
+  order 1 from a small first step, which a stiff flexible model pays for in thousands of steps).
 """
 
 from __future__ import annotations
