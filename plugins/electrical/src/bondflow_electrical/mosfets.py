@@ -75,7 +75,7 @@ from types import SimpleNamespace
 
 import sympy
 
-from bondflow import Component, Param, State, Var
+from bondflow import Component, Param, Var
 
 from .interfaces import pin
 from .semiconductors import THERMAL_VOLTAGE_300K, limited_exp
