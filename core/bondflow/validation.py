@@ -29,7 +29,8 @@ MAX_OUTPUT_POINTS = 10_000_000
 RTOL_MIN = 100 * float(np.finfo(float).eps)
 #: What solve() takes, and the kind of each (checked below); anything else is a TypeError.
 OPTIONS = ("rtol", "atol", "t_eval", "max_order", "max_step", "h0", "index2", "linear_solver", "max_steps",
-           "progress", "on_step", "dense_output", "chatter_count", "chatter_window", "initialize", "error_filter")
+           "progress", "on_step", "dense_output", "chatter_count", "chatter_window", "initialize", "error_filter",
+           "tstops")
 
 
 class SettingError(ValueError):
@@ -174,6 +175,17 @@ def simulation_settings(t_end: Any, *, t0: float = 0.0, n: int | None = None, **
             kw[key] = _tolerance(value, key, n)
         elif key == "t_eval":
             kw[key] = None if value is None else output_times(value, t0, end)
+        elif key == "tstops":  # (times the solver must land on, in any order)
+            if value is None:
+                kw[key] = None
+                continue
+            if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+                raise SettingError(key, f"tstops must be a list of times, got {value!r}")
+            stops = sorted(time_value(v, f"tstops[{i}]") for i, v in enumerate(value))
+            if stops and (stops[0] < t0 or stops[-1] > end):
+                raise SettingError(key, f"tstops must lie within [t0, t_end] = [{t0:g}, {end:g}] s, got "
+                                        f"{stops[0] if stops[0] < t0 else stops[-1]:g} s")
+            kw[key] = stops
         elif key == "max_step":
             step = time_value(value, key, allow_inf=True)
             if not step > 0:

@@ -409,7 +409,7 @@ class CompiledDAE:
                 comp = self.leaves[g.leaves[j]]
                 values = {lv.name: float(g.S[m, j] * y[g.L[m, j]]) for m, lv in enumerate(k.local)}
                 modes = {name: float(g.M[m, j]) for m, name in enumerate(k.modes)}
-                ctx = EventContext(t, values, modes)
+                ctx = EventContext(t, values, modes, dict(zip(k.params, g.P[:, j].tolist())))
                 comp.on_event(int(which), ctx)
                 for m, name in enumerate(k.modes):
                     g.M[m, j] = ctx.modes[name]
@@ -422,6 +422,25 @@ class CompiledDAE:
                 if ctx.message:
                     messages.append(f"{self.paths[g.leaves[j]]}: {ctx.message}")
         return EventAction(y=y_new, stop=stop, message="; ".join(messages))
+
+    def stop_times(self, t0: float, t_end: float) -> list[float]:
+        """The components' stop times in (t0, t_end] (:meth:`Component.stop_times`, with each
+        instance's current parameter values), sorted, without repeats (DAE protocol item 9)."""
+        out: set[float] = set()
+        for g in self.groups:
+            proto = self.leaves[g.leaves[0]]
+            if type(proto).stop_times is Component.stop_times:
+                continue
+            names = g.kernel.params
+            for j, leaf in enumerate(g.leaves):
+                p = dict(zip(names, g.P[:, j].tolist()))
+                for t in self.leaves[leaf].stop_times(p, t0, t_end):
+                    t = float(t)
+                    if not np.isfinite(t):
+                        raise ModelError(f"{self.paths[leaf]}: stop_times gave {t!r}; expected finite times in s")
+                    if t0 < t <= t_end:
+                        out.add(t)
+        return sorted(out)
 
     def mode_state(self) -> list[np.ndarray]:
         return [g.M.copy() for g in self.groups]

@@ -19,7 +19,7 @@ from sympy.core.relational import Relational
 
 from ..components import did_you_mean
 from ..dae import DIFFERENTIAL
-from ..units import simplify_unit, ureg
+from ..units import INLINE_RULE, UnitError, inline_quantities, simplify_unit, ureg
 from .schema import SceneError, SceneSpec
 
 _DOTTED = re.compile(r"(?<![\w.])([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+)")
@@ -68,7 +68,8 @@ def _unit_of(q: pint.Quantity) -> str:
     than a torque: 0.5*k*x**2)."""
     dims = q.dimensionality
     if not dims:
-        return ""
+        # an angle (pint keeps radian as a dimensionless base unit): say so, as an angle variable does
+        return "rad" if str(q.to_base_units().units) == "radian" else ""
     if dims == ureg.Unit("J").dimensionality:
         return "J"
     return simplify_unit(str(q.to_base_units().units))
@@ -121,7 +122,12 @@ class OutputPlan:
             dotted = list(dict.fromkeys(_DOTTED.findall(e.expr)))
             syms = {d: sympy.Symbol(f"_x{k}", real=True) for k, d in enumerate(dotted)}
             text = _DOTTED.sub(lambda m: syms[m.group(1)].name, e.expr)
-            local = {**FUNCTIONS, "t": t, **{s.name: s for s in syms.values()}}
+            try:  # quantities written inline ("0.4 rad/s**2"): constants with their units, like parameters
+                text, literals = inline_quantities(text, reserved=FUNCTIONS)
+            except UnitError as exc:
+                raise src.error(e.path, f"expression {e.name!r}: {exc}") from None
+            local = {**FUNCTIONS, "t": t, **{s.name: s for s in syms.values()},
+                     **{q.name: sympy.Symbol(q.name, real=True) for q in literals}}
             try:
                 expr = sympy.sympify(text, locals=local)
             except (sympy.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
@@ -135,7 +141,8 @@ class OutputPlan:
                 raise src.error(e.path, f"expression {e.name!r}: unknown function {undefined[0]!r} in {e.expr!r}; an "
                                         f"expression may use the functions "
                                         f"{', '.join(sorted(k for k in FUNCTIONS if k != 'pi'))}")
-            free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values())}
+            free = {str(x) for x in expr.free_symbols} - {"t", *(s.name for s in syms.values()),
+                                                          *(q.name for q in literals)}
             if free:
                 bad = sorted(free)[0]
                 raise src.error(e.path, f"expression {e.name!r}: unknown name {bad!r} in {e.expr!r}; an expression "
@@ -146,6 +153,8 @@ class OutputPlan:
             units = []
             consts: dict[sympy.Symbol, float] = {}
             const_units: dict[sympy.Symbol, str] = {}
+            for q in literals:
+                consts[sympy.Symbol(q.name, real=True)], const_units[sympy.Symbol(q.name, real=True)] = q.value, q.unit
             for d in dotted:
                 par = None if d in dae.alias else _param(dae, d)
                 if par is not None:  # a parameter: a constant of the run
@@ -185,7 +194,7 @@ class OutputPlan:
                 q = q if isinstance(q, pint.Quantity) else ureg.Quantity(q, "")
                 derived = _unit_of(q)
             except pint.DimensionalityError as exc:
-                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} mixes units: {exc}") from None
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} mixes units: {exc}; {INLINE_RULE}") from None
             except Exception:  # noqa: BLE001 - a function pint cannot carry units through
                 derived = None
             unit = derived if derived is not None else (e.unit or "")

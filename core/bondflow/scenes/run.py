@@ -97,6 +97,9 @@ def solver_settings(spec: SceneSpec, t_end_override: float | None = None) -> dic
         kw["t_eval"] = ts
         where["t_eval"] = p + ("times",)
     for key, v in sim.options.items():
+        if key == "tstops" and t_end_override is not None:
+            # --t-end shortens the run: its later stop times are left out
+            v = [x for i, x in enumerate(v) if time_of(x, p + (key, i), f"tstops[{i}]") <= t_end]
         kw[key] = v
         where[key] = p + (key,)
     return _checked(src, kw, where)
