@@ -137,3 +137,35 @@ def test_a_start_the_strict_tests_cannot_judge_converges_by_the_weighted_norm(mo
     monkeypatch.setattr(initial, "WEIGHTED_TOL", 0.0)
     with pytest.raises(initial.InitError, match="did not converge in 30 Newton iterations.*last update"):
         consistent_init(d, 0.0, d.y0, d.yp0, rtol=1e-6, atol=atol)
+
+
+class _FemtofaradNode(DAEBase):
+    """A node held by C = 1 fF, charged through R = 1 kohm from 1 V: C v' = i, R i = 1 - v. At the start
+    (v = 0) v' = 1 / (R C) = 1e12 V/s; the initialisation's matrix has columns 1e-15 (v') and ~1e3 (i)."""
+
+    n = 2
+    names = ["v", "i"]
+    units = ["V", "A"]
+    kinds = np.array([DIFFERENTIAL, ALGEBRAIC], dtype=np.int8)
+    eq_kinds = kinds
+    t0 = 0.0
+    y0 = np.array([0.0, 0.0])
+    yp0 = np.array([0.0, 0.0])
+    C, R = 1e-15, 1e3
+
+    def residual(self, t, y, yp):
+        return np.array([self.C * yp[0] - y[1], self.R * y[1] - (1.0 - y[0])])
+
+    def jacobians(self, t, y, yp):
+        return (sp.csc_matrix(np.array([[0.0, -1.0], [1.0, self.R]])),
+                sp.csc_matrix(np.array([[self.C, 0.0], [0.0, 0.0]])))
+
+
+def test_unknowns_of_very_different_sizes_are_all_solved_for():
+    """The least-squares step scales its columns: a femtofarad's y' beside a current through a
+    kilo-ohm (a cut at eps times the largest singular value would drop it)."""
+    d = _FemtofaradNode()
+    y, yp, rec = consistent_init(d, 0.0, d.y0, d.yp0, rtol=1e-6, atol=1e-9)
+    assert y[1] == pytest.approx(1e-3, rel=1e-12) and yp[0] == pytest.approx(1e12, rel=1e-9)
+    r = solve(d, 1e-11, rtol=1e-6, atol=1e-9)  # (tau = R C = 1 ps)
+    assert r.success and r["v"][-1] == pytest.approx(1.0 - np.exp(-10.0), rel=1e-4)

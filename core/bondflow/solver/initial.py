@@ -106,7 +106,12 @@ def _lin_solve(a: sp.spmatrix, b: np.ndarray, least_squares: bool = False) -> np
     if a.shape[0] <= DENSE_MAX_N:
         ad = a.toarray() if sp.issparse(a) else a
         if least_squares:
-            return sla.lstsq(ad, b, check_finite=False)[0]
+            # columns scaled to unit norm first: the least-squares solve cuts singular values below eps
+            # times the largest, and unknowns of very different sizes (the y' of a node held by a
+            # femtofarad next to the y of a current through millisiemens) would lose the small columns
+            norms = np.linalg.norm(ad, axis=0)
+            scale = np.where(norms > 0, 1.0 / np.where(norms > 0, norms, 1.0), 1.0)
+            return sla.lstsq(ad * scale, b, check_finite=False)[0] * scale
         # (LAPACK gesv as scipy.linalg.solve's getrf + getrs, without its ~100 us of checks and
         # condition estimate; singular: LinAlgError)
         return np.linalg.solve(ad, b)
