@@ -91,3 +91,18 @@ def test_cmos_inverter_chain_scene(tmp_path):
     settled = (out.t > 0.7e-6) & (out.t < 1.0e-6)
     assert np.abs(out["supply_power"][settled]).max() < 1e-6
     assert out["supply_power"].max() > 1e-3
+
+
+@pytest.mark.slow
+def test_cmos_inverter_chain_of_chip_sized_devices_starts_and_switches(tmp_path):
+    """The same chain with devices of integrated-circuit size (W = 2 and 5 um, L = 1 um: femtofarad gate
+    charges) driving 10 fF: it starts (its nodes are held only by those charges) and reaches the same
+    logic levels after the first edge."""
+    text = (EXAMPLES / "cmos_inverter_chain.toml").read_text()
+    text = text.replace('Wn = "1 mm", Wp = "2.5 mm", L = "10 um"', 'Wn = "2 um", Wp = "5 um", L = "1 um"')
+    text = text.replace('C = "100 pF"', 'C = "10 fF"')
+    assert 'L = "1 um"' in text and '"10 fF"' in text
+    out = scenes.loads(text, file=str(EXAMPLES / "chip.toml")).run(tmp_path, plot=False, t_end=0.45e-6)
+    assert out.status == "success", out.message
+    np.testing.assert_allclose(_chain_levels(out, 0.15e-6), [0.0, 3.3, 0.0, 3.3], atol=1e-3)
+    np.testing.assert_allclose(_chain_levels(out, 0.45e-6), [3.3, 0.0, 3.3, 0.0], atol=1e-3)

@@ -55,12 +55,6 @@ C_j = CJ0 / (1 - v / PB)^MJ below FC PB and its linear continuation above (SPICE
 with CJ0 = CBD (drain) or CBS (source). The bulk junctions also conduct as diodes, IS (exp(v/Vt) - 1)
 (exp continued linearly above ``maxexp``), as in SPICE.
 
-A limit of the solver, not of the model: its consistent initialisation takes a least-squares step that
-neglects capacitances below about 1e-13 F against the circuit's conductances (an integrated device's fF
-gate charge is lost there, and the initialisation fails to converge), so circuits whose devices have
-charges of that size and whose nodes no source holds do not start; devices of a discrete or power
-size (W of millimetres, charges of picofarads) do. The static model (``effects=[]``) has no such limit.
-
 The p-channel device is the n-channel one with every voltage, current and charge reversed (SPICE's
 type = -1): its VTO is negative (-0.7 V: on for v_GS < VTO), its KP, GAMMA, PHI, LAMBDA positive.
 
