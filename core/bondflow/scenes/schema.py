@@ -146,7 +146,8 @@ TOP_KEYS = ("scene", "components", "connections", "parameters", "initial", "effe
 CONNECTION_KEYS = ("bonds", "signals", "nodes")
 MODEL_KEYS = ("description", "parameters", "ports", "components", "connections")
 SOLVER_OPTIONS = {"max_step": "time", "h0": "time", "max_order": int, "max_steps": int, "index2": str,
-                  "linear_solver": str, "initialize": bool, "tstops": list}
+                  "linear_solver": str, "initialize": bool, "tstops": list,
+                  "error_filter": object}  # (true, false, "auto" or a number of passes: checked by validation)
 SIM_KEYS = ("t_end", "rtol", "atol", "points", "interval", "times", *SOLVER_OPTIONS)
 RESERVED = ("type", "effects", "domain")
 
