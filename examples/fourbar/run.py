@@ -1,7 +1,7 @@
 """Seed example 2: the four-bar mechanism, rigid or flexible (crank 1, rod 6, follower 4 elements).
 
 Geometry (the original's is not available): ground pivots O2 = (0, 0), O4 = (1, 0) m; link data of
-REFERENCES.md; torque T = T0 (1 - exp(-(t/tau)^2)), T0 = 0.01 N m, tau = 1 s; no gravity. Run from the
+Damić, Cohodar & Kulenović 2011; torque T = T0 (1 - exp(-(t/tau)^2)), T0 = 0.01 N m, tau = 1 s; no gravity. Run from the
 repository root:
 
     PYTHONPATH=core:plugins/joint/src:plugins/beam/src python examples/fourbar/run.py [rigid|flexible] [t_end]

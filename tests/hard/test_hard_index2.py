@@ -1,4 +1,4 @@
-"""Index-2 mechanics from shared/REFERENCES.md: the pendulum over long times
+"""Index-2 mechanics (Hairer & Wanner II, VII.1; the Test Set for IVP Solvers, release 2.4): the pendulum over long times
 (energy, drift, phase) and Simeon's flexible slider crank."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Robertson's DAE (shared/REFERENCES.md) over [0, 4e10]: stiffness, a huge
+"""Robertson's DAE (Robertson 1966; Hairer & Wanner II, IV.1) over [0, 4e10]: stiffness, a huge
 time span, and the atol trap."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Linear analysis of plugin models against closed forms, published values and time simulations.
 
 - the hub-locked cantilever with tip mass of the rotating-beam scene, by ``bondflow modes``, against the
-  exact frequencies 0.5513, 3.5310, 10.0325 Hz (shared/REFERENCES.md, seed example 1);
+  exact frequencies 0.5513, 3.5310, 10.0325 Hz (the frequency equation of an Euler-Bernoulli cantilever with a point tip mass);
 - a pendulum from joint parts (a body on a revolute joint under gravity: index 2) against its
   small-angle frequency;
 - the rigid four-bar linearised at a configuration against central differences of time simulations;
@@ -27,7 +27,7 @@ from bondflow.solver import solve
 
 ROOT = Path(__file__).resolve().parents[2]
 LOCKED = ROOT / "examples" / "rotating_beam" / "rotating_beam_locked.toml"
-#: exact natural frequencies of the clamped cantilever with tip mass [Hz] (REFERENCES.md)
+#: exact natural frequencies of the clamped cantilever with tip mass [Hz] (the frequency equation of an Euler-Bernoulli cantilever with a point tip mass)
 CANTILEVER_HZ = np.array([0.5513, 3.5310, 10.0325])
 
 

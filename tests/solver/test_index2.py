@@ -1,4 +1,4 @@
-"""Index-2 problems: pendulum, slider crank, car axis (shared/REFERENCES.md)."""
+"""Index-2 problems: pendulum, slider crank, car axis (Hairer & Wanner II, VII.1; the Test Set for IVP Solvers, Mazzia & Magherini, release 2.4)."""
 
 import numpy as np
 import pytest
@@ -15,7 +15,7 @@ X_REF, LAM_REF = 0.2750874625762502, 28.294567206066137
 @pytest.mark.parametrize("index2", ["exclude", "scale"])
 def test_pendulum_index2_at_1e7(index2):
     """IDAS with lambda excluded, tol 1e-7: 1849 steps, position error 2.0e-6,
-    drift 7.7e-7 (shared/REFERENCES.md)."""
+    drift 7.7e-7 (Hairer & Wanner II, VII.1; the Test Set for IVP Solvers, Mazzia & Magherini, release 2.4)."""
     r = solve(Pendulum(), 10.0, rtol=1e-7, atol=1e-7, index2=index2)
     assert r.status == "success", r.message
     x, y, u, v, lam = r.y[-1]
@@ -55,7 +55,7 @@ def test_pendulum_lambda_in_error_test_costs_more():
 
 
 def test_slider_crank_first_step_and_end_values():
-    """IDA, DASSL and DASKR fail at the first step (shared/REFERENCES.md)."""
+    """IDA, DASSL and DASKR fail at the first step (Hairer & Wanner II, VII.1; the Test Set for IVP Solvers, Mazzia & Magherini, release 2.4)."""
     d = SliderCrank()
     first = solve(d, 1e-6, rtol=1e-6, atol=1e-6)
     assert first.status == "success", first.message

@@ -1,4 +1,4 @@
-"""Robertson DAE (index 1) against shared/REFERENCES.md."""
+"""Robertson DAE (index 1) against its reference at t = 4e10 (the reduced ODE by Radau at rtol 1e-13)."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ from bondflow.reference import Robertson, scd
 from bondflow.solver import solve
 
 WEIGHTS = np.array([1e-4, 1e-10, 1e-4])  # the peer figures' atol = rtol * WEIGHTS
-# SUNDIALS IDA (analytic Jacobian) in shared/REFERENCES.md: rtol -> (steps, Jacobians, scd)
+# SUNDIALS IDA (analytic Jacobian), measured by this project on a machine of its kind: rtol -> (steps, Jacobians, scd)
 IDA = {1e-4: (506, 75, 1.90), 1e-6: (1110, 100, 3.54), 1e-8: (2108, 156, 5.20), 1e-10: (4677, 197, 6.66)}
 
 

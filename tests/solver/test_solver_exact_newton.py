@@ -1,6 +1,6 @@
 """A linear time-invariant model (``constant_jacobian``): where the iteration matrix was made at the
 current cj, one Newton iteration solves the corrector, and the run takes fewer iterations for the same
-answer (the RC ladder of shared/REFERENCES.md against its published values at t = 10)."""
+answer (the RC ladder against its reference values at t = 10, by Radau and BDF at rtol 1e-12)."""
 
 import numpy as np
 import pytest

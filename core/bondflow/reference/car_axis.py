@@ -50,7 +50,7 @@ from bondflow.dae import CONSTRAINT, DIFFERENTIAL, INDEX2
 
 from ._base import ODEForm, Reference, ReferenceProblem, _math_for
 
-#: Reference at t = 3 (shared/REFERENCES.md; test set 2.4), order xl, yl, xr, yr, u (4), lambda (2).
+#: Reference at t = 3 (the Test Set for IVP Solvers, release 2.4), order xl, yl, xr, yr, u (4), lambda (2).
 CAR_REFERENCE_VALUES = np.array([
     0.0493455784275402809, 0.496989460230171154, 1.04174252488542152, 0.373911027265361257,
     -0.0770583684040972358, 0.00744686658723778553, 0.0175568157537232222, 0.770341043779251976,
@@ -99,7 +99,7 @@ class CarAxis(ReferenceProblem):
         self.yp0[:4], self.yp0[4:8] = u0, up
         self.reference = Reference(
             t_end=3.0, y=CAR_REFERENCE_VALUES.copy(), indices=np.arange(10),
-            source="Test Set for IVP Solvers 2.4, caraxis; shared/REFERENCES.md")
+            source="Test Set for IVP Solvers 2.4, caraxis")
 
         rows: list[int] = []
         cols: list[int] = []

@@ -1,7 +1,7 @@
 """Planar pendulum, index 2 (velocity-level constraint).
 
 A point mass m on a massless rod of length L, gravity g along -y, released at
-rest from the horizontal (x, y) = (L, 0); t in [0, 10] s (shared/REFERENCES.md).
+rest from the horizontal (x, y) = (L, 0); t in [0, 10] s (Hairer & Wanner II, VII.1).
 States x, y [m], u = x', v = y' [m/s] and the multiplier lambda [1/s^2]::
 
     x' = u
@@ -37,7 +37,7 @@ PENDULUM_REFERENCE = Reference(
     t_end=10.0,
     y=np.array([0.2750874625762502, 28.294567206066137]),
     indices=np.array([0, 4]),
-    source="shared/REFERENCES.md (from the angle ODE)",
+    source="the angle ODE at tight tolerance",
 )
 
 #: Full state at t = 10 from the angle ODE phi'' = -g cos(phi) (scipy Radau,

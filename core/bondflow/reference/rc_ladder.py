@@ -1,6 +1,6 @@
 """RC ladder: the scaling benchmark's "floor", written by hand.
 
-shared/REFERENCES.md: a sine voltage source V_s(t) = A sin(2 pi f t)
+the RC-ladder scaling benchmark: a sine voltage source V_s(t) = A sin(2 pi f t)
 (A = 1 V, f = 0.05 Hz) drives N stages, each a resistor R = 1 Ohm in series
 followed by a capacitor C = 1 F to ground; capacitor voltages start at 0;
 t in [0, 10] s. With v_0 = V_s and the stage currents
@@ -61,7 +61,7 @@ class RCLadder(ReferenceProblem):
         if default and N in RC_LADDER_REFERENCES:
             idx, vals = RC_LADDER_REFERENCES[N]
             self.reference = Reference(10.0, np.array(vals), np.array(idx),
-                                       source="shared/REFERENCES.md (Radau and BDF at rtol 1e-12)")
+                                       source="Radau and BDF at rtol 1e-12 (computed for this benchmark)")
         else:
             self.reference = None  # type: ignore[assignment]
         g = 1.0 / self.R

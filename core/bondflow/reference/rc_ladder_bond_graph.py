@@ -1,4 +1,4 @@
-"""The RC ladder of shared/REFERENCES.md built from elementary components.
+"""The RC ladder of the scaling benchmark built from elementary components.
 
 The hand-written floor is :class:`bondflow.reference.RCLadder`; this is the
 same circuit as a bond graph: a modulated effort source driven by a sine

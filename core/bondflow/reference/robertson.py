@@ -1,7 +1,7 @@
 """Robertson's chemical kinetics, DAE form (stiff, index 1).
 
 Robertson (1966); the DAE form of the Test Set for IVP Solvers and of
-SUNDIALS' ``idaRoberts_dns`` example. Equations (shared/REFERENCES.md)::
+SUNDIALS' ``idaRoberts_dns`` example. Equations (Robertson 1966; Hairer & Wanner II, IV.1)::
 
     y1' = -0.04 y1 + 1e4 y2 y3
     y2' =  0.04 y1 - 1e4 y2 y3 - 3e7 y2^2
@@ -23,18 +23,18 @@ from ._base import ODEForm, Reference, ReferenceProblem
 
 K1, K2, K3 = 0.04, 1.0e4, 3.0e7
 
-#: Reference at t = 4e10 (reduced ODE, Radau at rtol 1e-13; shared/REFERENCES.md).
+#: Reference at t = 4e10 (reduced ODE, Radau at rtol 1e-13).
 ROBERTSON_REFERENCE = Reference(
     t_end=4.0e10,
     y=np.array([5.2083451767987e-08, 2.0833381779253e-13, 0.99999994791634]),
     indices=np.arange(3),
-    source="shared/REFERENCES.md: reduced ODE, Radau at rtol 1e-13",
+    source="reduced ODE, Radau at rtol 1e-13",
 )
 
 #: Peer figures (SUNDIALS IDA, analytic Jacobian, atol = rtol*(1e-4, 1e-10, 1e-4)).
 ATOL_WEIGHTS = np.array([1e-4, 1e-10, 1e-4])
 
-#: The atol trap (shared/REFERENCES.md): atol(y2) = 1e-6, far above y2 itself
+#: The atol trap: atol(y2) = 1e-6, far above y2 itself
 #: (y2 <= 3.7e-5); a solver with a finite-difference Jacobian then takes about
 #: 51,600 steps and ends near y1 = 8.7e-6 instead of 5.2e-8. A sound solver
 #: copes or warns. Use with any rtol, e.g. 1e-4.

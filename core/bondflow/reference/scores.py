@@ -1,5 +1,5 @@
 """Accuracy scores of the Test Set for IVP Solvers (Mazzia & Magherini,
-release 2.4, section I.3), as stated in shared/REFERENCES.md.
+release 2.4, section I.3).
 
 - scd = -log10 max_i |(y_i - yref_i) / yref_i| (significant correct digits);
 - mescd = -log10 max_i |y_i - yref_i| / (atol/rtol + |yref_i|)

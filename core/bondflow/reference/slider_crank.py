@@ -70,12 +70,12 @@ CRANK_REFERENCE_FULL = np.array([
     0.1003946428124810e+01, -0.6232935833287916e+02, -0.1637920993367306e+03, 0.2529857947066878e+02,
 ])
 
-#: Reference used for scores: the seven positions (shared/REFERENCES.md).
+#: Reference used for scores: the seven positions (the Test Set for IVP Solvers, release 2.4).
 CRANK_REFERENCE = Reference(
     t_end=0.1,
     y=CRANK_REFERENCE_FULL[:7].copy(),
     indices=np.arange(7),
-    source="Test Set for IVP Solvers 2.4, crank (MEBDFI, tol 1e-14); shared/REFERENCES.md",
+    source="Test Set for IVP Solvers 2.4, crank (MEBDFI, tol 1e-14)",
 )
 
 _Y0_INI1 = np.array([

@@ -72,7 +72,7 @@ TRANSISTOR_REFERENCE = Reference(
         2.704617865010554, 2.761837778393145, 4.770927631616772, 1.236995868091548,
     ]),
     indices=np.arange(8),
-    source="Test Set for IVP Solvers 2.4, transamp (PSIDE, tol 1e-14); shared/REFERENCES.md",
+    source="Test Set for IVP Solvers 2.4, transamp (PSIDE, tol 1e-14)",
     rtol=1e-6, atol=1e-6,
 )
 

@@ -14,7 +14,7 @@ def locked():
 
 def test_first_three_frequencies_within_half_a_percent(locked):
     f = natural_frequencies(locked, count=3)
-    # exact: frequency equation of the Euler-Bernoulli cantilever with a point tip mass (REFERENCES.md)
+    # exact: frequency equation of the Euler-Bernoulli cantilever with a point tip mass (e.g. Blevins, Formulas for Natural Frequency and Mode Shape, 1979)
     assert np.all(np.abs(f / np.array(CANTILEVER_HZ) - 1) < 0.005), f
 
 

@@ -1,6 +1,6 @@
 """The test set's transistor amplifier built from the library (two forward-active
 Ebers-Moll NPNs, ten resistors, five capacitors, two sources) against the
-published reference at t = 0.2 s (shared/REFERENCES.md; PSIDE at tol 1e-14)."""
+published reference at t = 0.2 s (the Test Set for IVP Solvers, release 2.4: PSIDE at tol 1e-14)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 Link data, geometry and torque law: :mod:`bondflow_joint.examples.fourbar` (ground pivots
 O2 = (0, 0), O4 = (1, 0) m; T = T0 (1 - exp(-(t/tau)^2)), T0 = 0.01 N m, tau = 1 s; no gravity).
-Flexible model: crank 1, connecting rod 6, follower 4 beam elements (REFERENCES.md). The only
+Flexible model: crank 1, connecting rod 6, follower 4 beam elements (Damić, Cohodar & Kulenović 2011). The only
 difference between the two is the link effect ``flexible`` (the ``flexible`` argument below).
 """
 

@@ -1,4 +1,4 @@
-"""Seed example 1: a torque-driven hub with a flexible beam and a tip mass (REFERENCES.md).
+"""Seed example 1: a torque-driven hub with a flexible beam and a tip mass (Damić, Cohodar & Kulenović 2011).
 
 L = 1.8 m, A = 2.5e-4 m^2, rho = 2766 kg/m^3, I = 1.3021e-10 m^4, E = 6.9e10 Pa, hub radius 0.05 m,
 hub inertia 0.30 kg m^2, tip mass 0.085 kg, ten co-rotational beam elements. The original torque law
@@ -25,7 +25,7 @@ L, A, RHO, I, E = 1.8, 2.5e-4, 2766.0, 1.3021e-10, 6.9e10
 R_HUB, J_HUB, M_TIP = 0.05, 0.30, 0.085
 TP = 2.0
 TORQUE_LAW = "T0*sin(2*pi*t/Tp)*Heaviside(Tp - t, 0)"
-#: exact natural frequencies of the clamped cantilever with tip mass [Hz] (REFERENCES.md)
+#: exact natural frequencies of the clamped cantilever with tip mass [Hz] (the frequency equation of an Euler-Bernoulli cantilever with a point tip mass)
 CANTILEVER_HZ = (0.5513, 3.5310, 10.0325)
 
 

@@ -1,6 +1,6 @@
 """The rigid four-bar of the source paper's example 2, built from bodies and revolute joints.
 
-Link data (REFERENCES.md, seed example 2): crank 0.2 m / 0.6811 kg / 2.27e-3 kg m^2, connecting rod
+Link data (Damić, Cohodar & Kulenović 2011): crank 0.2 m / 0.6811 kg / 2.27e-3 kg m^2, connecting rod
 0.9 m / 2.474 kg / 1.669e-1 kg m^2, follower 0.5196174 m / 1.47 kg / 3.308e-2 kg m^2. The ground-pivot
 geometry of the original is not available; this one is chosen (and closes): crank pivot O2 = (0, 0),
 follower pivot O4 = (1.0, 0) m, so the ground link is d = 1.0 m. Grashof: s + l = 0.2 + 1.0 <= p + q =
