@@ -6,6 +6,11 @@ for a generic capacitance), filled in once the port's domain is known. A value
 is given as a plain float (taken as SI), a pint Quantity, or a string such as
 ``"12 V"`` or ``"0.30 kg m^2"``. Units are checked once, when a model is built;
 the numeric kernels see SI floats only.
+
+The registry is pint's application registry (``pint.get_application_registry()``), built once, when
+something first needs pint: ``ureg`` and ``Quantity`` are read lazily (a module ``__getattr__``, PEP 562).
+The common cases, a number with SI units and prefixes (``"1 kohm"``), are read by :mod:`bondflow.si`
+without pint, by pint's rules; anything else goes to pint.
 """
 
 from __future__ import annotations
@@ -15,19 +20,33 @@ import re
 from functools import lru_cache
 from typing import Any
 
-import pint
-
-ureg = pint.get_application_registry()
-Quantity = ureg.Quantity
+from . import si
 
 
 class UnitError(ValueError):
     """A value whose dimension does not match the declaration."""
 
 
+def __getattr__(name: str) -> Any:
+    # PEP 562: the registry is built when first asked for (importing pint and building it costs ~0.5 s)
+    if name == "ureg":
+        return _registry()
+    if name == "Quantity":
+        return _registry().Quantity
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+@lru_cache(maxsize=None)
+def _registry() -> Any:
+    import pint
+
+    return pint.get_application_registry()
+
+
 @lru_cache(maxsize=None)
 def parse_unit(unit: str) -> Any:
     """The pint Unit of an SI unit string ("" is dimensionless)."""
+    ureg = _registry()
     return ureg.Unit(unit) if unit else ureg.dimensionless
 
 
@@ -35,7 +54,12 @@ def parse_unit(unit: str) -> Any:
 def _text_to_si(value: str, unit: str) -> float:
     """``to_si`` of a string, cached: pint's parser costs about 0.5 ms a call, and scenes repeat their
     values ("1 kohm") over thousands of instances. Raises on any problem (the caller then reports it)."""
-    q = Quantity(value)
+    q, u = si.quantity(value), si.parse(unit)
+    if q is not None and u is not None and q[1].dims == u.dims:
+        return q[0] * (q[1].factor / u.factor)
+    import pint
+
+    q = _registry().Quantity(value)
     if isinstance(q, (int, float)):
         return float(q)
     if not isinstance(q, pint.Quantity):
@@ -58,8 +82,10 @@ def to_si(value: Any, unit: str, where: str) -> float:
             return _text_to_si(value, unit)
         except Exception:  # noqa: BLE001 - the uncached path below reports it, naming ``where``
             pass
+    import pint
+
     try:
-        q = Quantity(value) if isinstance(value, str) else value
+        q = _registry().Quantity(value) if isinstance(value, str) else value
     except Exception as exc:  # pint raises several kinds for unparsable text
         raise UnitError(
             f"{where}: cannot read {value!r} as a quantity (expected a number with units of "
@@ -111,8 +137,39 @@ _ENERGY = ("J", "N*m")
 def _named_by_dimension() -> dict[Any, str]:
     out: dict[Any, str] = {}
     for name in NAMED_UNITS:
-        out.setdefault(ureg.Unit(name).dimensionality, name)
+        out.setdefault(_registry().Unit(name).dimensionality, name)
     return out
+
+
+@lru_cache(maxsize=None)
+def _named_by_dims() -> dict[tuple, str]:
+    """:data:`NAMED_UNITS` by their dimensions in :mod:`bondflow.si`'s terms (no pint)."""
+    out: dict[tuple, str] = {}
+    for name in NAMED_UNITS:
+        out.setdefault(si.parse(name).dims, name)
+    return out
+
+
+_ANGLES = {"radian", "degree", "turn", "revolution"}
+
+
+def _simplify_si(u: "si.SIUnit") -> str | None:
+    """:func:`simplify_unit` of a unit read by :mod:`bondflow.si`, the same steps on its terms; None
+    where only pint can say (pint's text of a unit with a factor, say)."""
+    if not u.names:
+        return "" if u.factor == 1.0 else None
+    names = u.name_set()
+    angle = bool(names & _ANGLES)
+    named = _named_by_dims().get(u.dims)
+    if u.dims == si.parse("J").dims and not angle:
+        named = "N*m" if names == {"newton", "meter"} else "J"
+    if named is not None and (not angle or named == "kg*m**2"):
+        if abs(u.factor / si.parse(named).factor - 1.0) < 1e-12:
+            return named
+    text = si.format_compact(u)
+    if text is None:
+        return None
+    return re.sub(r"(?<![\w*])m\*N(?![\w])", "N*m", text)
 
 
 @lru_cache(maxsize=4096)
@@ -124,6 +181,12 @@ def simplify_unit(unit: str) -> str:
     (``kg*m**2``). Placeholders (``{p.e}``) and unparsable text come back unchanged."""
     if not unit or "{" in unit:
         return unit
+    fast = si.parse(unit)
+    if fast is not None:
+        text = _simplify_si(fast)
+        if text is not None:
+            return text
+    ureg = _registry()
     try:
         u = parse_unit(unit)
     except Exception:  # noqa: BLE001 - a report keeps what it cannot read
