@@ -20,6 +20,9 @@ Example, a linear capacitor on a generic port::
 
 Variables of a power port follow the power-in convention (e * f is the power
 into the component).
+
+sympy is imported only where the equations are built (:class:`Symbols`), so that declaring and
+instantiating components, and running a model whose kernels are cached, does not pay for it.
 """
 
 from __future__ import annotations
@@ -30,10 +33,14 @@ import re
 from dataclasses import dataclass
 from typing import Any, ClassVar, Iterable, Sequence
 
-import sympy
+from typing import TYPE_CHECKING
 
 from .ports import Power, PortRef, PortSpec, Signal, get_domain
 from .units import UnitError, simplify_unit, to_si
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+    import sympy
 
 
 class ModelError(ValueError):
@@ -184,14 +191,19 @@ class Var:
 
 @dataclass(frozen=True)
 class Mode:
-    """A discrete state, changed only at events (e.g. a diode on/off); a float."""
+    """A discrete state, changed only at events (e.g. a diode on/off); a float. ``unit``: the SI unit of a
+    mode that holds a quantity (a velocity kept at an impact); none for a switch (the dimensional
+    analysis then checks each equation with the mode at 0 and at 1)."""
 
     name: str
     initial: float = 0.0
     doc: str = ""
+    unit: str = ""
 
 
-def _real(name: str) -> sympy.Symbol:
+def _real(name: str) -> "sympy.Symbol":
+    import sympy  # (here, not at the top: only deriving equations needs it)
+
     return sympy.Symbol(name, real=True)
 
 
@@ -341,10 +353,12 @@ class Component:
     states: ClassVar[tuple[State, ...]] = ()
     variables: ClassVar[tuple[Var, ...]] = ()
     modes: ClassVar[tuple[Mode, ...]] = ()
-    effects: ClassVar[dict[str, str]] = {}
+    #: effect name -> description; a cross-domain effect (:class:`bondflow.effects.PortEffect`, e.g.
+    #: ``{"thermal": HEAT_PORT}``) in place of the description gives the component its ports and equations
+    effects: ClassVar[dict[str, Any]] = {}
     default_effects: ClassVar[tuple[str, ...]] = ()
-    #: set by the plugin manager: the distribution that provides this type
-    provider: ClassVar[str] = "bondflow"
+    #: the ports that the active cross-domain effects add (:mod:`bondflow.effects`); none by default
+    _extra_ports: tuple[Power, ...] = ()
     #: the highest BDF order that stays stable for this component's dynamics, or None for any: an
     #: undamped structural element has oscillatory modes far above the motion of interest, for which
     #: BDF orders 3 to 5 are unstable (they are not A-stable); orders 1 and 2 are
@@ -386,17 +400,22 @@ class Component:
         if active is None:
             dkey = (cls, defaults)
             chosen = tuple(self.default_effects) if effects is None else tuple(effects)
+            offered = cls.offered_effects() if chosen else {}
             for eff in chosen:
-                if eff not in self.effects:
+                if eff not in offered:
                     raise ModelError(
-                        f"{type(self).__name__}: unknown effect {eff!r}{did_you_mean(eff, self.effects)}; "
-                        f"this component offers {sorted(self.effects) or 'no effects'}")
+                        f"{type(self).__name__}: unknown effect {eff!r}{did_you_mean(eff, offered)}; "
+                        f"this component offers {sorted(offered) or 'no effects'}")
             active = frozenset(chosen)
             if effects is None:
                 _DEFAULT_EFFECTS[dkey] = active
         self.active_effects = active
         self.values: dict[str, Any] = values
-        plain = effects is None and domain is None and cls.options is Component.options
+        extra = _effect_ports(cls, active) if active else ()
+        if extra:
+            self._extra_ports = extra
+            self._all_ports = _ALL_PORTS.setdefault((cls.ports, extra), cls.ports + extra)
+        plain = effects is None and domain is None and cls.options is Component.options and not extra
         if plain and cls not in _PLAIN:
             _PLAIN[cls] = (cls.default_effects, active, None)
         if values:
@@ -411,6 +430,33 @@ class Component:
                     raise ModelError(
                         f"{type(self).__name__}{' ' + repr(name) if name else ''}: unknown parameter {key!r}"
                         f"{did_you_mean(key, settable)}; it takes {sorted(settable) or 'none'}")
+
+    @classmethod
+    def offered_effects(cls) -> dict[str, Any]:
+        """The effects a component of this class can take: its own (``effects``) and the cross-domain
+        effects other plugins offer it (:func:`bondflow.effects.offered`), name -> description."""
+        from .effects import offered
+
+        return {**cls.effects, **offered(cls)}
+
+    def port_effects(self) -> tuple[Any, ...]:
+        """The active cross-domain effects (:class:`bondflow.effects.PortEffect`), in name order."""
+        from .effects import port_effects_for
+
+        return port_effects_for(type(self), self.active_effects) if self.active_effects else ()
+
+    def residuals(self, s: Symbols) -> list[Any]:
+        """What the compiler derives: :meth:`equations`, then those of the active cross-domain effects."""
+        eqs = list(self.equations(s))
+        for effect in self.port_effects():
+            eqs += list(effect.equations(self, s))
+        return eqs
+
+    def unchecked_dimensions(self) -> tuple[str, ...]:
+        """Names of parameters, states, variables or signals whose units the declarations cannot fix (a
+        law given as text, with parameters as SI numbers): the contract kit's dimensional analysis lets
+        them take any dimension. None by default."""
+        return ()
 
     def settable(self) -> set[str]:
         """Names that can be given by keyword: parameters, initial states, variable guesses, modes."""
@@ -445,9 +491,9 @@ class Component:
 
     def port_specs(self) -> tuple[PortSpec, ...]:
         if not self._domains:
-            return self.ports
+            return self._all_ports if self._extra_ports else self.ports
         return tuple(Power(p.name, self._domains[p.name], p.doc) if p.name in self._domains else p
-                     for p in self.ports)
+                     for p in self.ports) + self._extra_ports
 
     def port_spec(self, name: str) -> PortSpec:
         for p in self.port_specs():
@@ -462,11 +508,11 @@ class Component:
         return ()
 
     # ----- equations ------------------------------------------------------------------------
-    def equations(self, s: Symbols) -> list[sympy.Expr]:
+    def equations(self, s: Symbols) -> "list[sympy.Expr]":
         """The residuals, each = 0 (see the class docstring for the count)."""
         raise NotImplementedError(f"{type(self).__name__} defines no equations")
 
-    def events(self, s: Symbols) -> list[tuple[sympy.Expr, int] | tuple[sympy.Expr, int, str]]:
+    def events(self, s: Symbols) -> "list[tuple[sympy.Expr, int] | tuple[sympy.Expr, int, str]]":
         """Zero-crossing functions with their direction (-1 falling, +1 rising, 0 both), and optionally
         what each detects (a short phrase: "the gap closes"), which the results' event log shows as
         "path: phrase" (without one, "path: event i")."""
@@ -527,8 +573,25 @@ class Component:
                     decl.check(si, self.path or type(self).__name__, simplify_unit(unit), self.values[decl.name])
 
 
-#: the base class's port_specs: a class that keeps it has exactly its declared ports
+#: the base class's port_specs: a class that keeps it has exactly its declared ports (and those of its
+#: active cross-domain effects, ``_extra_ports``)
 _DECLARED_PORTS = Component.port_specs
+
+_EFFECT_PORTS: dict[tuple[type, frozenset[str], int], tuple[Power, ...]] = {}
+#: (declared ports, effect ports) -> both, one tuple shared by the instances (the compiler keys tables by it)
+_ALL_PORTS: dict[tuple[tuple, tuple], tuple] = {}
+
+
+def _effect_ports(cls: type, active: frozenset[str]) -> tuple[Power, ...]:
+    """The ports the cross-domain effects among ``active`` add to a component of ``cls`` (cached per class,
+    effects and state of the effect registry: a large model asks once per instance)."""
+    from .effects import VERSION, port_effects_for
+
+    key = (cls, active, VERSION[0])
+    ports = _EFFECT_PORTS.get(key)
+    if ports is None:
+        ports = _EFFECT_PORTS[key] = tuple(p for e in port_effects_for(cls, active) for p in e.ports)
+    return ports
 
 __all__ = ["Component", "Param", "Bounds", "State", "Var", "Mode", "Power", "Signal", "Symbols", "EventContext",
            "ModelError", "did_you_mean"]

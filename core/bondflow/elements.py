@@ -26,11 +26,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy
-
 from .components import Component, ModelError, Param, State
 from .ports import Power, Signal
-from .units import Quantity
+
+# (sympy is imported where a law is read or derived, not here: a run from cached kernels needs none)
 
 
 class OnePort(Component):
@@ -162,14 +161,14 @@ class GY(TwoPort):
 class MTF(TwoPort):
     """Modulated transformer: its modulus comes from a control port.
 
-    Ports: p1, p2 (generic power ports, power in); m (signal in, the modulus).
+    Ports: p1, p2 (generic power ports, power in); m (signal in, the modulus [{p1.e}/{p2.e}]).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: p1.e = m p2.e; p2.f = -m p1.f.
     """
 
-    ports = (Power("p1"), Power("p2"), Signal("m", "in", "", "modulus"))
+    ports = (Power("p1"), Power("p2"), Signal("m", "in", "{p1.e}/{p2.e}", "modulus"))
 
     def equations(self, s):
         return [s.p1.e - s.m * s.p2.e, s.p2.f + s.m * s.p1.f]
@@ -178,14 +177,14 @@ class MTF(TwoPort):
 class MGY(TwoPort):
     """Modulated gyrator: its modulus comes from a control port.
 
-    Ports: p1, p2 (generic power ports, power in); r (signal in, the modulus).
+    Ports: p1, p2 (generic power ports, power in); r (signal in, the modulus [{p1.e}/{p2.f}]).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: p1.e = -r p2.f; p2.e = r p1.f.
     """
 
-    ports = (Power("p1"), Power("p2"), Signal("r", "in", "", "modulus"))
+    ports = (Power("p1"), Power("p2"), Signal("r", "in", "{p1.e}/{p2.f}", "modulus"))
 
     def equations(self, s):
         return [s.p1.e + s.r * s.p2.f, s.p2.e - s.r * s.p1.f]
@@ -194,14 +193,14 @@ class MGY(TwoPort):
 class MR(OnePort):
     """Modulated resistance: the resistance comes from a control port.
 
-    Ports: port (generic power port, power in); u (signal in, the resistance).
+    Ports: port (generic power port, power in); u (signal in, the resistance [{port.e}/{port.f}]).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: port.e = u port.f.
     """
 
-    ports = (Power("port"), Signal("u", "in", "", "resistance"))
+    ports = (Power("port"), Signal("u", "in", "{port.e}/{port.f}", "resistance"))
 
     def equations(self, s):
         return [s.port.e - s.u * s.port.f]
@@ -210,14 +209,14 @@ class MR(OnePort):
 class MSE(OnePort):
     """Modulated effort source.
 
-    Ports: port (generic power port); u (signal in, the effort).
+    Ports: port (generic power port); u (signal in, the effort [{port.e}]).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: port.e = u.
     """
 
-    ports = (Power("port"), Signal("u", "in", "", "effort"))
+    ports = (Power("port"), Signal("u", "in", "{port.e}", "effort"))
 
     def equations(self, s):
         return [s.port.e - s.u]
@@ -226,14 +225,14 @@ class MSE(OnePort):
 class MSF(OnePort):
     """Modulated flow source; u is the flow leaving the source.
 
-    Ports: port (generic power port); u (signal in, the flow).
+    Ports: port (generic power port); u (signal in, the flow [{port.f}]).
     Parameters: none.
     States: none.
     Effects: none.
     Equations: port.f = -u.
     """
 
-    ports = (Power("port"), Signal("u", "in", "", "flow"))
+    ports = (Power("port"), Signal("u", "in", "{port.f}", "flow"))
 
     def equations(self, s):
         return [s.port.f + s.u]
@@ -242,7 +241,9 @@ class MSF(OnePort):
 def _si_base(value: Any) -> Any:
     if isinstance(value, (int, float)):
         return float(value)
-    q = Quantity(value) if isinstance(value, str) else value
+    from .units import ureg
+
+    q = ureg.Quantity(value) if isinstance(value, str) else value
     return float(q.to_base_units().magnitude)
 
 
@@ -258,6 +259,8 @@ class LawComponent(OnePort):
         self.law = law
         known = {st.name for st in self.states}
         self._law_params = tuple(k for k in values if k not in known)
+        import sympy  # (a law written as text needs sympy to be read)
+
         try:
             expr = sympy.sympify(law, locals={n: sympy.Symbol(n, real=True)
                                               for n in (*self._law_params, self.argument, "t")})
@@ -269,6 +272,10 @@ class LawComponent(OnePort):
                              f"which are neither {self.argument!r} nor given parameters {list(self._law_params)}")
         super().__init__(name, effects=effects, domain=domain, **{k: (_si_base(v) if k in self._law_params else v)
                                                    for k, v in values.items()})
+
+    def unchecked_dimensions(self) -> tuple[str, ...]:
+        """The law's parameters: given as SI numbers, their units are not declared."""
+        return tuple(getattr(self, "_law_params", ()))
 
     def active_parameters(self):
         if not hasattr(self, "_law_params"):
@@ -282,6 +289,8 @@ class LawComponent(OnePort):
         env = {n: getattr(s, n) for n in self._law_params}
         env[self.argument] = arg
         env["t"] = s.t
+        import sympy
+
         return sympy.sympify(self.law, locals=env)
 
 

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy
-
 from .components import Component, Mode, ModelError, Param
 from .ports import Power, Signal
 
@@ -97,6 +95,8 @@ class Sine(Component):
                   Param("offset", "", 0.0))
 
     def equations(self, s):
+        import sympy
+
         return [s.y - s.offset - s.amplitude * sympy.sin(2 * sympy.pi * s.frequency * s.t + s.phase)]
 
 
@@ -118,6 +118,8 @@ class Expression(Component):
         self.n_inputs = int(inputs)
         self._expr_params = tuple(values)
         allowed = {"t", *self._expr_params, *(f"u{i + 1}" for i in range(self.n_inputs))}
+        import sympy  # (a law written as text needs sympy to be read)
+
         try:
             parsed = sympy.sympify(expr, locals={n: sympy.Symbol(n, real=True) for n in allowed})
         except (sympy.SympifyError, SyntaxError, TypeError) as exc:
@@ -134,12 +136,18 @@ class Expression(Component):
     def active_parameters(self):
         return [Param(n, "", None, "expression parameter (SI)") for n in getattr(self, "_expr_params", ())]
 
+    def unchecked_dimensions(self) -> tuple[str, ...]:
+        """The expression's parameters: given as SI numbers, their units are not declared."""
+        return tuple(getattr(self, "_expr_params", ()))
+
     def options(self):
         return (self.expr, self.n_inputs, self._expr_params)
 
     def equations(self, s):
         env = {n: getattr(s, n) for n in (*self._expr_params, *(f"u{i + 1}" for i in range(self.n_inputs)))}
         env["t"] = s.t
+        import sympy
+
         return [s.y - sympy.sympify(self.expr, locals=env)]
 
 

@@ -1,5 +1,9 @@
 """The ``bondflow`` command. Each subcommand lives in a module of this package that
-defines ``add_parser(subparsers)``; the parser's ``func(args) -> int`` runs it."""
+defines ``add_parser(subparsers)``; the parser's ``func(args) -> int`` runs it.
+
+Building the parser imports the subcommand modules only, which import nothing heavy at their top (numpy,
+sympy, pint and the plugins are imported by the command that needs them), so ``bondflow --version`` and
+``bondflow plugins --names`` start about as fast as Python does."""
 
 from __future__ import annotations
 
@@ -7,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("scene_commands", "plugin_commands", "analysis_commands")
+SUBCOMMANDS = ("scene_commands", "plugin_commands", "analysis_commands", "scaffold_commands")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,7 +40,16 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except BrokenPipeError:  # (the reader went away: `bondflow plugins | head`)
+        import os
+
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,8 +17,6 @@ import csv
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .scene_commands import EXIT_BAD_SCENE, EXIT_FAILED, EXIT_OK, _err, _guard, _load
 
 #: rows of the frequency table that ``bondflow bode`` prints (the CSV has them all)
@@ -209,6 +207,8 @@ def cmd_bode(args: argparse.Namespace) -> int:
               f"|H| in {unit or '1'}")
         print(f"{'f [Hz]':>12}  {'|H|':>12}  {'[dB]':>9}  {'phase [deg]':>11}")
         mag, db, ph = fr.magnitude(), fr.db(), fr.phase_deg()
+        import numpy as np
+
         for i in np.unique(np.linspace(0, len(fr.f) - 1, BODE_ROWS_SHOWN).round().astype(int)):
             print(f"{fr.f[i]:>12.5g}  {mag[i]:>12.5g}  {db[i]:>9.3f}  {ph[i]:>11.3f}")
     for f in files:
@@ -231,6 +231,8 @@ def _write_modes_csv(path: Path, m: Any) -> Path:
 
 
 def _write_shapes_csv(path: Path, m: Any) -> Path:
+    import numpy as np
+
     from ..dae import DIFFERENTIAL
 
     diff = np.flatnonzero(np.asarray(m.kinds) == DIFFERENTIAL)

@@ -96,9 +96,10 @@ def _port_specs(leaves: list[Component], types: list[type]) -> list[tuple]:
     declared = {t for t in set(types) if t.port_specs is _DECLARED_PORTS}
     junction = {t for t in set(types) if t.port_specs is _JUNCTION_PORTS}
     if not junction:
-        return [c.ports if t in declared and not c._domains else c.port_specs() for c, t in zip(leaves, types)]
+        return [c.ports if t in declared and not c._domains and not c._extra_ports else c.port_specs()
+                for c, t in zip(leaves, types)]
     prefixes = _PREFIXES
-    return [c.ports if t in declared and not c._domains else
+    return [c.ports if t in declared and not c._domains and not c._extra_ports else
             (prefixes.get((c._domain, c._bonds)) or c.port_specs() if t in junction else c.port_specs())
             for c, t in zip(leaves, types)]
 

@@ -21,6 +21,9 @@ so editing a component's package derives its kernels again.
 A kernel's code, both forms, is run as two generated modules (:func:`bondflow.cache.generated_module`:
 real files in the cache's ``generated/`` folder, whose lines tracebacks show): one for numpy
 arrays, one for floats (its functions from :mod:`bondflow.compile.floatmath`).
+
+sympy is imported only to derive a kernel (:class:`Kernel`, :attr:`Kernel.symbolic`): a kernel read from
+the disk cache (:meth:`Kernel.from_json`) runs its generated modules, which import numpy and scipy only.
 """
 
 from __future__ import annotations
@@ -33,16 +36,17 @@ import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
-import sympy
-from sympy.printing.numpy import NumPyPrinter
 
 from ..cache import cache_folder, generated_module, write_atomically
 from ..components import Component, ModelError, Symbols
 from ..ports import Power
 from . import floatmath
+
+if TYPE_CHECKING:  # pragma: no cover
+    import sympy
 
 
 @dataclass(frozen=True)
@@ -55,22 +59,30 @@ class LocalVar:
     index: int = 0  # component of a vector port
 
 
-class _Printer(NumPyPrinter):
-    def _print_Heaviside(self, expr):  # H(0) = the second argument, 1/2 unless given (sympy's)
-        h0 = expr.args[1] if len(expr.args) > 1 else sympy.Rational(1, 2)
-        return f"numpy.heaviside({self._print(expr.args[0])}, {self._print(h0)})"
+@functools.lru_cache(maxsize=None)
+def _printer_class() -> type:
+    """sympy's NumPy printer with bondflow's few changes (made on first use: it needs sympy)."""
+    import sympy
+    from sympy.printing.numpy import NumPyPrinter
 
-    def _print_DiracDelta(self, expr):
-        # the derivative of a step, in a Jacobian: zero wherever it is defined, which is what the
-        # Newton matrix can use (a switch's law e H(e) has the partial derivative H(e) there)
-        return f"numpy.zeros_like({self._print(expr.args[0])})"
+    class _Printer(NumPyPrinter):
+        def _print_Heaviside(self, expr):  # H(0) = the second argument, 1/2 unless given (sympy's)
+            h0 = expr.args[1] if len(expr.args) > 1 else sympy.Rational(1, 2)
+            return f"numpy.heaviside({self._print(expr.args[0])}, {self._print(h0)})"
 
-    # (sympy's NumPy printer writes these through math, which takes no arrays)
-    def _print_erf(self, expr):
-        return f"scipy.special.erf({self._print(expr.args[0])})"
+        def _print_DiracDelta(self, expr):
+            # the derivative of a step, in a Jacobian: zero wherever it is defined, which is what the
+            # Newton matrix can use (a switch's law e H(e) has the partial derivative H(e) there)
+            return f"numpy.zeros_like({self._print(expr.args[0])})"
 
-    def _print_erfc(self, expr):
-        return f"scipy.special.erfc({self._print(expr.args[0])})"
+        # (sympy's NumPy printer writes these through math, which takes no arrays)
+        def _print_erf(self, expr):
+            return f"scipy.special.erf({self._print(expr.args[0])})"
+
+        def _print_erfc(self, expr):
+            return f"scipy.special.erfc({self._print(expr.args[0])})"
+
+    return _Printer
 
 
 #: the modules that a generated kernel file's header imports (for the printer's numpy functions, Min
@@ -82,7 +94,9 @@ _HEADER_MODULES = ("numpy", "scipy", "functools")
 def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list[str], modules: set[str]) -> str:
     """Source of ``def name(t, V, D, P, M, N)`` returning an array (len(outputs), N); adds to
     ``modules`` the modules beyond :data:`_HEADER_MODULES` that its calls name."""
-    printer = _Printer({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+    import sympy
+
+    printer = _printer_class()({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
     lines = [f"def {name}({', '.join(args)}):", *("    " + u for u in unpack)]
     # no pre-optimizations: "basic" adds factor_terms, which took half of a beam element's derivation and
     # made its kernels slower to evaluate (bondflow: 538 -> 481 us a residual of the rotating beam)
@@ -105,6 +119,8 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
     rewritten expressions, the symbols and what each stands for. These parts are the same at every
     call for given parameter values; evaluated once per value (:meth:`Kernel.prepare`), they left
     the flexible four-bar's residual 7 % faster (361 -> 336 us; its Jacobians 930 -> 887 us)."""
+    import sympy
+
     found: dict[sympy.Expr, sympy.Symbol] = {}
 
     def symbol_for(e: sympy.Expr) -> sympy.Symbol:
@@ -251,6 +267,8 @@ class Kernel:
     """
 
     def __init__(self, proto: Component, sizes: tuple[int, ...]):
+        import sympy  # (deriving needs it; a kernel read from the cache does not)
+
         cls = type(proto)
         self.type_name = cls.__name__
         #: the class, effects and port sizes of the type, for the generated files' headers
@@ -276,7 +294,7 @@ class Kernel:
         self.state_local = tuple(len(local) - len(variables) - len(states) + i for i in range(len(states)))
         self.params, self.modes = tuple(params), tuple(modes)
         try:
-            eqs = [sympy.sympify(e) for e in proto.equations(s)]
+            eqs = [sympy.sympify(e) for e in proto.residuals(s)]
         except ModelError:
             raise
         except Exception as exc:
@@ -441,6 +459,8 @@ class Kernel:
     def symbolic(self) -> tuple[sympy.Expr, ...]:
         """The residuals as sympy expressions (parsed again from ``equations`` after unpickling)."""
         if self._symbolic is None:
+            import sympy
+
             self._symbolic = tuple(sympy.sympify(e) for e in self.equations_srepr)
         return self._symbolic
 
@@ -532,12 +552,32 @@ def _package_fingerprint(module_name: str) -> str | None:
     return _FINGERPRINTS[top][1]
 
 
+@functools.lru_cache(maxsize=None)
+def _sympy_version() -> str:
+    """sympy's version, from its metadata when it is not imported (a kernel read from the cache needs no
+    sympy: importing it only for its version would cost a fifth of a second)."""
+    mod = sys.modules.get("sympy")
+    if mod is not None:
+        return mod.__version__
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("sympy")
+    except PackageNotFoundError:  # (a sympy without metadata: ask it)
+        import sympy
+
+        return sympy.__version__
+
+
 def _disk_key(comp: Component, sizes: tuple[int, ...]) -> str | None:
     cls = type(comp)
     if "<locals>" in cls.__qualname__:
         return None  # a class made in a function may close over its variables: its source does not fix it
-    parts = [f"format {_FORMAT}", f"python {sys.version_info[0]}.{sys.version_info[1]}", f"sympy {sympy.__version__}"]
-    for name in sorted({"bondflow", *(k.__module__ for k in cls.__mro__ if k.__module__ != "builtins")}):
+    parts = [f"format {_FORMAT}", f"python {sys.version_info[0]}.{sys.version_info[1]}", f"sympy {_sympy_version()}"]
+    # the packages whose source fixes the equations: the class and its bases, the cross-domain effects on
+    modules = {k.__module__ for k in cls.__mro__ if k.__module__ != "builtins"}
+    modules |= {m for e in comp.port_effects() for m in (e.modules or (e.equations.__module__,))}
+    for name in sorted({"bondflow", *modules}):
         fp = _package_fingerprint(name)
         if fp is None:
             return None  # a class without source files on disk (made at run time): not cached
