@@ -1,18 +1,14 @@
-"""The plugin module registers the beam element and the two word models."""
+"""The plugin provides the beam element and the two word models, named by its entry points."""
+
+from pathlib import Path
 
 import bondflow.plugins as plugins
-import bondflow_beam.plugin as plugin_module
-from bondflow_beam import Beam, BeamElement, Link
+from bondflow.testing import entry_point_problems
+from bondflow_beam import Beam, BeamElement, Link, components
 
 
 def test_components_registered_by_name():
-    installed = "beam" in {info.name for info in plugins.list_plugins()}
-    if not installed:  # not pip-installed here: register the module in-process
-        plugins.register_plugin(plugin_module, "beam-under-test")
-    try:
-        assert plugins.get_component("BeamElement") is BeamElement
-        assert plugins.get_component("Beam") is Beam
-        assert plugins.get_component("Link") is Link
-    finally:
-        if not installed:
-            plugins.unregister_plugin("beam-under-test")
+    assert plugins.get_component("BeamElement") is BeamElement
+    assert plugins.get_component("Beam") is Beam
+    assert plugins.get_component("Link") is Link
+    assert entry_point_problems(Path(__file__).parents[1] / "pyproject.toml", (components,)) == []

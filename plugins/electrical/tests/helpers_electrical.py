@@ -16,15 +16,29 @@ def value(dae, res, name: str) -> np.ndarray:
 @contextlib.contextmanager
 def electrical_plugin(name: str):
     """The plugin as the plugin manager sees it: the installed distribution if its entry points are
-    there, else this source tree's plugin module registered in-process as ``name`` (and removed
-    afterwards). Yields the plugin name to give to ``check_plugin``."""
+    there, else this source tree's classes, named as its pyproject.toml names them, registered in-process
+    as ``name`` (and removed afterwards). Yields the plugin name to give to ``check_plugin``."""
+    import tomllib
+    import types
+    from pathlib import Path
+
     from bondflow import plugins
-    from bondflow_electrical import plugin
+    from bondflow.hookspecs import hookimpl
 
     if any(i.distribution == "bondflow-electrical" for i in plugins.list_plugins()):
         yield "bondflow-electrical"
         return
-    plugins.register_plugin(plugin, name, "0.1.0")
+    meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    eps = meta["project"]["entry-points"]["bondflow.components"]
+
+    def register(register):
+        register.api(">=1.0,<2")
+        for n, target in eps.items():
+            register.component(plugins.load_target(target), n)
+
+    module = types.ModuleType(f"inproc_{name}")
+    module.bondflow_register = hookimpl(register)
+    plugins.register_plugin(module, name, "0.1.0")
     try:
         yield name
     finally:

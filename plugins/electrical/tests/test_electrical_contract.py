@@ -13,7 +13,6 @@ from bondflow.testing import check_components
 from bondflow_electrical import Capacitor, Resistor
 from bondflow_electrical.plugin import COMPONENTS
 
-from .helpers_electrical import electrical_plugin
 
 
 def test_contract_kit_passes_for_every_component():
@@ -28,26 +27,29 @@ def test_check_plugin_passes_through_the_plugin_manager():
     """check_plugin as a user runs it (installed, or this source tree registered in-process)."""
     from bondflow.testing import check_plugin
 
-    with electrical_plugin("electrical-contract") as name:
-        report = check_plugin(name)
+    report = check_plugin("bondflow-electrical")
     assert report.ok
     assert {f.component.split("[")[0] for f in report.findings} >= set(COMPONENTS)
 
 
-def test_entry_points_declare_exactly_the_registered_names():
-    meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
-    declared = set(meta["project"]["entry-points"]["bondflow.components"])
-    assert declared == set(COMPONENTS)
+def test_entry_points_name_every_component_class():
+    from bondflow.testing import entry_point_problems
+    from bondflow_electrical import machines, passive, semiconductors, sensors, sources, switches
+
+    pyproject = Path(__file__).parents[1] / "pyproject.toml"
+    assert entry_point_problems(pyproject, (passive, sources, switches, semiconductors, machines, sensors),
+                                ignore=("VoltageSource", "CurrentSource", "DCMotorModel")) == []
+    meta = tomllib.loads(pyproject.read_text())
     assert meta["project"]["entry-points"]["bondflow"] == {"electrical": "bondflow_electrical.plugin"}
-    assert meta["project"]["dependencies"] == ["bondflow"]
+    assert meta["project"]["dependencies"] == ["bondflow>=0.1,<0.2"]
 
 
-def test_hook_registers_through_the_plugin_manager():
-    with electrical_plugin("electrical-test"):
-        assert plugins.get_component("Resistor") is Resistor
-        assert plugins.get_component("ElectricalGround").__name__ == "Ground"
-        assert plugins.get_component("Resistor").provider == "bondflow-electrical" or \
-            plugins.provider_of("Resistor").name == "electrical-test"
+def test_components_come_through_the_plugin_manager():
+    assert plugins.get_component("Resistor") is Resistor
+    assert plugins.get_component("ElectricalGround").__name__ == "Ground"
+    assert plugins.provider_of("Resistor").distribution == "bondflow-electrical"
+    assert plugins.provider_of(Resistor).distribution == "bondflow-electrical"
+    assert plugins.provider_of("Resistor").api == ">=1.0,<2"
 
 
 @pytest.mark.parametrize("name", sorted(COMPONENTS))

@@ -1,18 +1,14 @@
-"""The plugin module registers every component of bondflow-joint."""
+"""The entry points of bondflow-joint name every component class, and the manager provides them."""
+
+from pathlib import Path
 
 import bondflow.plugins as plugins
-import bondflow_joint.plugin as plugin_module
-from bondflow_joint import Revolute
+from bondflow.testing import entry_point_problems
+from bondflow_joint import Revolute, components, forces, joints
 
 
 def test_components_registered_by_name():
-    installed = "joint" in {info.name for info in plugins.list_plugins()}
-    if not installed:  # not pip-installed here: register the module in-process
-        plugins.register_plugin(plugin_module, "joint-under-test")
-    try:
-        assert plugins.get_component("Revolute") is Revolute
-        assert set(plugin_module.bondflow_component_names()) == {
-            "Body", "PointMass", "Ground", "Revolute", "Prismatic", "Weld", "SpringDamper", "Torque", "Force"}
-    finally:
-        if not installed:
-            plugins.unregister_plugin("joint-under-test")
+    assert plugins.get_component("Revolute") is Revolute
+    assert set(plugins.components_of("bondflow-joint")) == {
+        "Body", "PointMass", "Ground", "Revolute", "Prismatic", "Weld", "SpringDamper", "Torque", "Force"}
+    assert entry_point_problems(Path(__file__).parents[1] / "pyproject.toml", (components, forces, joints)) == []

@@ -8,7 +8,7 @@ import pytest
 from bondflow import ModelError, UnitError
 from bondflow.testing import check_components
 from bondflow_mechanical import HardStop, Mass, NonlinearSpring, Spring
-from bondflow_mechanical.plugin import COMPONENTS, NAMES
+from bondflow_mechanical.plugin import COMPONENTS
 
 
 def test_every_component_passes_the_contract_kit():
@@ -20,10 +20,13 @@ def test_every_component_passes_the_contract_kit():
     assert report.ok, "\n".join(map(str, report.failures))
 
 
-def test_entry_point_names_match_the_registered_components():
-    meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
-    declared = list(meta["project"]["entry-points"]["bondflow.components"])
-    assert declared == list(NAMES)
+def test_entry_points_name_every_component_class():
+    from bondflow.testing import entry_point_problems
+    from bondflow_mechanical import components, sensors, sources
+
+    pyproject = Path(__file__).parents[1] / "pyproject.toml"
+    assert entry_point_problems(pyproject, (components, sources, sensors)) == []
+    meta = tomllib.loads(pyproject.read_text())
     assert meta["project"]["entry-points"]["bondflow"] == {"mechanical": "bondflow_mechanical.plugin"}
 
 

@@ -6,6 +6,7 @@ import types
 
 import pytest
 
+import bondflow.hookspecs as hookspecs
 import bondflow.plugins as plugins
 
 
@@ -27,7 +28,7 @@ def make_plugin(fresh_manager):
 
     def make(name, register_fn, version="1.0", distribution=None):
         mod = types.ModuleType(f"inproc_{name}")
-        mod.bondflow_register = plugins.hookspecs.hookimpl(register_fn)
+        mod.bondflow_register = hookspecs.hookimpl(register_fn)
         info = plugins.register_plugin(mod, name, version, distribution)
         made.append(name)
         return info
@@ -49,3 +50,36 @@ def plugin_venv(tmp_path_factory):
     venv = Venv(root / "venv")
     venv.pip_install(*throwaway_projects(root / "projects"))
     return venv
+
+
+@pytest.fixture
+def fake_dists(tmp_path, monkeypatch):
+    """``fake_dists(dist, module, short, components, **kw)`` writes an installed distribution
+    (:func:`.fakedists.fake_dist`) into a folder on ``sys.path`` and rediscovers; returns the folder of
+    import markers (a file per plugin module imported). Undone after the test."""
+    import importlib
+    import sys
+
+    from .fakedists import fake_dist
+
+    site_dir = tmp_path / "site"
+    markers = tmp_path / "markers"
+    site_dir.mkdir()
+    markers.mkdir()
+    monkeypatch.syspath_prepend(str(site_dir))
+    monkeypatch.setenv("FAKEDIST_MARKER", str(markers))
+    monkeypatch.delenv(plugins.ENV_ALLOW, raising=False)
+    monkeypatch.delenv(plugins.ENV_BLOCK, raising=False)
+    made: list[str] = []
+
+    def make(dist, module, short, components=None, **kw):
+        fake_dist(site_dir, dist, module, short, components, **kw)
+        made.append(module)
+        importlib.invalidate_caches()
+        plugins.reset()
+        return markers
+
+    yield make
+    for name in [m for m in sys.modules if m.split(".")[0] in made]:
+        del sys.modules[name]
+    plugins.reset()

@@ -98,7 +98,7 @@ def project(root: Path, dist: str, module: str, ep_name: str, names: list[str], 
     (pkg / "__init__.py").write_text(f'"""{dist} (throwaway test plugin)."""\n')
     (pkg / "plugin.py").write_text(textwrap.dedent(body))
     eps = {"bondflow": {ep_name: f"{module}.plugin"},
-           "bondflow.components": {n: f"{module}.plugin" for n in names}}
+           "bondflow.components": {n: f"{module}.plugin:{n}" for n in names}}
     if domains:
         eps["bondflow.domains"] = {n: f"{module}.plugin" for n in domains}
     (d / "twmeta.json").write_text(json.dumps(dict(name=dist, version=version, module=module, entry_points=eps)))
@@ -130,6 +130,7 @@ class TwConductance(bondflow.Component):
 
 @hookimpl
 def bondflow_register(register):
+    register.api(">=1.0,<2")
     register.component(TwCapacity)
     register.component(TwConductance)
     register.domain(bondflow.Domain("twheat", ("temperature",), ("K",), ("entropy flow",), ("W/K",)))
@@ -138,6 +139,7 @@ def bondflow_register(register):
 
 @hookimpl
 def bondflow_register(register):
+    register.api(">=1.0,<2")
     register.component(TwOther)
 '''
     broken_import = '''
@@ -155,6 +157,7 @@ def bondflow_register(register):
 
 @hookimpl
 def bondflow_register(register):
+    register.api(">=1.0,<2")
     register.component(TwBadReg)
     raise RuntimeError("TwBadReg refuses to register")
 '''
@@ -164,6 +167,7 @@ def bondflow_register(register):
 
 @hookimpl
 def bondflow_register(register):
+    register.api(">=1.0,<2")
     register.component(TwClash)
     register.component(TwOnly{name})
 '''

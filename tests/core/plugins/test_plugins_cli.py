@@ -29,7 +29,7 @@ class Bucket(bondflow.Component):
 
 def test_list_shows_versions_ports_parameters_effects(make_plugin, capsys):
     make_plugin("tank", lambda register: register.component(Bucket), "3.1")
-    assert main(["plugins"]) == 0
+    assert main(["plugins", "--load"]) == 0
     out = capsys.readouterr().out
     assert "bondflow 0.1.0" in out and "tank 3.1" in out
     assert "Bucket" in out and "port (hydraulic)" in out
@@ -44,7 +44,10 @@ def test_list_reports_load_errors(make_plugin, capsys, monkeypatch):
     info = plugins.PluginInfo("ghost", "bondflow-ghost", "0.0.1", "bondflow_ghost_not_installed.plugin",
                               declared=("Ghost",))
     m._add(info)
-    assert main(["plugins"]) == 0
+    assert main(["plugins"]) == 0  # from metadata: not imported, so not failed yet
+    out = capsys.readouterr().out
+    assert "bondflow-ghost 0.0.1  plugin 'ghost' (bondflow_ghost_not_installed.plugin)  [not loaded]" in out
+    assert main(["plugins", "--load"]) == 0
     out = capsys.readouterr().out
     assert "bondflow-ghost 0.0.1" in out and "[failed]" in out
     assert "ModuleNotFoundError" in out and "bondflow_ghost_not_installed" in out
@@ -80,6 +83,51 @@ def test_names_only_imports_nothing(fresh_manager, capsys):
     assert main(["plugins", "--names"]) == 0
     assert "FlowSensor" in capsys.readouterr().out
     assert plugins.loaded_plugins() == []
+    assert main(["plugins"]) == 0  # the plain listing too reads metadata only
+    out = capsys.readouterr().out
+    assert "[not loaded]" in out and "  FlowSensor\n" in out and "ports:" not in out
+    assert plugins.loaded_plugins() == []
+
+
+def test_show_writes_a_markdown_reference(make_plugin, capsys):
+    make_plugin("tank", lambda register: register.component(Bucket), "3.1")
+    assert main(["plugins", "show", "Bucket", "--format", "md"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("## Bucket\n") and "from tank 3.1 (plugin `tank`)" in out and "A leaky bucket" in out
+    assert "| `port` | power | hydraulic | Pa | m**3/s | inlet |" in out
+    assert "| `A` | m**2 | 0.5 | any finite value |   | area |" in out
+    assert "| `k` | m**3/s/Pa | required | any finite value | leak | leak |" in out
+    assert "| `V` | m**3 | 0.0 |   | volume |" in out
+    assert "| `leak` |   | a linear leak to ambient |" in out
+    assert "```text\n0 = V' - port.f\n0 = port.e - 9810.0*V/A\n```" in out
+    assert main(["plugins", "show", "R", "--format", "md", "--domain", "hydraulic"]) == 0
+    out = capsys.readouterr().out
+    assert "| `R` | {port.e}/{port.f} (Pa*s/m**3 in hydraulic) | 1.0 | R >= 0 |" in out
+
+
+def test_show_lists_the_heat_port_a_cross_domain_effect_adds(make_plugin, capsys):
+    from bondflow.effects import HEAT_PORT
+
+    class Heater(bondflow.Component):
+        """A heating element. Ports: p. Parameters: R. States: none. Effects: thermal. Equations: p.e = R p.f."""
+
+        ports = (Power("p", "electrical"),)
+        parameters = (Param("R", "ohm", 2.0, "resistance", bounds=">=0"),)
+        effects = {"thermal": HEAT_PORT}
+
+        def equations(self, s):
+            return [s.p.e - s.R * s.p.f]
+
+        def dissipation(self, s):
+            return s.R * s.p.f ** 2
+
+    make_plugin("heaters", lambda register: register.component(Heater), "1.0")
+    assert main(["plugins", "show", "Heater", "--effects", "thermal"]) == 0
+    out = capsys.readouterr().out
+    assert "heat: power, thermal [K / W/K] - heat port: temperature [K], entropy flow into the component [W/K]; " \
+           "with effect thermal" in out
+    assert "thermal: a heat port 'heat' (thermal)" in out
+    assert "0 = R*p.f**2 + heat.e*heat.f" in out
 
 
 class Chain(bondflow.Model):

@@ -6,12 +6,18 @@ from __future__ import annotations
 import pytest
 
 LIST = """
-import json, sys
+import contextlib, io, json, sys
 import bondflow.plugins as p
+from bondflow.cli import main
+listing_out = io.StringIO()
+with contextlib.redirect_stdout(listing_out):
+    main(["plugins"])
+listed_imports = sorted(m for m in sys.modules if m.startswith("bondflow_"))
 names = list(p.registry())
 infos = {i.distribution: dict(name=i.name, version=i.version, status=i.status, declared=list(i.declared),
                               error=i.error) for i in p.list_plugins()}
 print(json.dumps(dict(names=names, infos=infos, provider=p.provider_of("TwOther").label,
+                      cli=listing_out.getvalue(), cli_imports=listed_imports,
                       trace=[line for line in p.trace() if "bondflow-tw" in line],
                       imported=sorted(m for m in sys.modules if m.startswith("bondflow_tw")))))
 """
@@ -20,6 +26,11 @@ print(json.dumps(dict(names=names, infos=infos, provider=p.provider_of("TwOther"
 def test_discovery_reads_metadata_only(model_run):
     out = model_run["listing"]
     assert out["imported"] == []  # listing every name imported no plugin
+    # ... nor did the plain listing command (issue 26: it imported every plugin)
+    assert out["cli_imports"] == []
+    assert "bondflow-twgood 1.2.3  plugin 'twgood' (bondflow_twgood.plugin)  [not loaded]" in out["cli"]
+    assert "  TwConductance" in out["cli"] and "bondflow plugins --load" in out["cli"]
+    assert "  TwClash  (clash: also declared by bondflow-twclashb 3.1.0)" in out["cli"]
     for n in ("TwCapacity", "TwConductance", "TwOther", "TwBroken", "TwBadReg", "TwClash", "TwOnlyA", "C"):
         assert n in out["names"]
     assert out["provider"] == "bondflow-twother 0.4.0"  # who provides a name, still without import
@@ -46,7 +57,8 @@ res = solve(dae, 4.0, rtol=1e-8, atol=1e-10)
 print(json.dumps(dict(listing=listing, S_end=float(res["body.S"][-1]), t_end=float(res.t[-1]),
                       imported=sorted(k for k in sys.modules if k.startswith("bondflow_tw")),
                       loaded=sorted(i.distribution for i in p.loaded_plugins()),
-                      provider=cap.provider, trace=p.trace())))
+                      provider=p.provider_of(cap).distribution, has_attribute=hasattr(cap, "provider"),
+                      trace=p.trace())))
 """
 
 
@@ -62,7 +74,7 @@ def test_model_imports_only_the_plugin_it_uses_and_simulates(model_run):
     out = model_run
     assert out["imported"] == ["bondflow_twgood", "bondflow_twgood.plugin"]
     assert "bondflow-twother" not in out["loaded"] and "bondflow-twbroken" not in out["loaded"]
-    assert out["provider"] == "bondflow-twgood"
+    assert out["provider"] == "bondflow-twgood" and out["has_attribute"] is False
     assert any("bondflow-twgood 1.2.3 provides TwCapacity = bondflow_twgood.plugin.TwCapacity" in line
                for line in out["trace"])
     # S' = -G (T0 + S/C - 300) = -(G/C) S: S(t) = S0 exp(-t G/C), G/C = 0.25 1/s
@@ -89,7 +101,7 @@ infos = {i.distribution: [i.status, i.error] for i in p.list_plugins()}
 import contextlib, io
 from bondflow.cli import main
 cli = {}
-for args in (["plugins"], ["plugins", "--strict"], ["plugins", "show", "TwConductance"]):
+for args in (["plugins", "--load"], ["plugins", "--load", "--strict"], ["plugins", "show", "TwConductance"]):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         code = main(args)
@@ -165,13 +177,13 @@ def test_allow_variable(plugin_venv):
 
 
 def test_cli_lists_installed_plugins_and_errors(isolation_run):
-    code, out = isolation_run["cli"]["plugins"]
+    code, out = isolation_run["cli"]["plugins --load"]
     assert code == 0
     assert "bondflow-twgood 1.2.3" in out and "TwConductance" in out and "a (thermal), b (thermal)" in out
     assert "G [W/K**2] = 0.5" in out
     assert "bondflow-twbroken 0.0.1" in out and "ERROR: import of bondflow_twbroken.plugin failed" in out
     assert "claimed by more than one plugin" in out
-    assert isolation_run["cli"]["plugins --strict"][0] == 1
+    assert isolation_run["cli"]["plugins --load --strict"][0] == 1
     code, show = isolation_run["cli"]["plugins show TwConductance"]
     assert code == 0 and "from bondflow-twgood 1.2.3" in show
     assert "0 = a.f + b.f" in show
@@ -180,7 +192,7 @@ def test_cli_lists_installed_plugins_and_errors(isolation_run):
 def test_check_plugin_on_an_installed_plugin(isolation_run):
     out = isolation_run["kit"]
     assert out["ok"] and out["comps"] == ["TwCapacity", "TwConductance"]
-    assert "bondflow-twbroken 0.0.1 is failed" in out["broken"]
+    assert "FAIL plugin bondflow-twbroken 0.0.1: load: it is failed: import of bondflow_twbroken.plugin failed" in out["broken"]
 
 
 def test_a_declared_domain_loads_its_plugin_on_lookup(isolation_run):

@@ -7,7 +7,7 @@ import pytest
 import bondflow
 import bondflow.plugins as plugins
 from bondflow import Param, Power
-from bondflow.builtins import COMPONENTS, NAMES
+from bondflow.builtins import COMPONENTS, ENTRY_POINTS, NAMES
 from bondflow.hookspecs import HOOKS
 import bondflow.hookspecs as hookspecs
 
@@ -50,7 +50,7 @@ def test_in_process_plugin_registers_and_is_removed(make_plugin):
     info = make_plugin("heat", lambda register: register.component(Heat, "HeatConductor"), "2.5")
     assert info.status == "loaded" and info.registered == ("HeatConductor",)
     assert plugins.get_component("HeatConductor") is Heat
-    assert Heat.provider == "heat"
+    assert plugins.provider_of(Heat).name == "heat" and not hasattr(Heat, "provider")
     assert any("heat 2.5 provides HeatConductor" in line for line in plugins.trace())
     assert info in plugins.loaded_plugins()
     plugins.unregister_plugin("heat")
@@ -145,35 +145,32 @@ def test_same_class_registered_twice_is_not_a_clash(make_plugin):
     assert plugins.get_component("C") is bondflow.elements.C
 
 
-def test_core_entry_points_list_exactly_the_builtins():
+def test_core_component_names_live_in_one_place():
+    """Issue 26: they lived in pyproject.toml, builtins.COMPONENTS and builtins.NAMES, kept in sync by a test."""
     import tomllib
     from pathlib import Path
 
     meta = tomllib.loads((Path(__file__).resolve().parents[3] / "pyproject.toml").read_text())
-    eps = meta["project"]["entry-points"]
-    assert eps["bondflow"] == {"core": "bondflow.builtins"}
-    assert list(eps["bondflow.components"]) == list(NAMES)
-    assert set(eps["bondflow.components"].values()) == {"bondflow.builtins"}
+    assert "entry-points" not in meta["project"]  # the core is no installed plugin: builtins.ENTRY_POINTS is its list
+    assert NAMES == tuple(ENTRY_POINTS) and [n for n, _ in COMPONENTS] == list(ENTRY_POINTS)
+    for name, target in ENTRY_POINTS.items():
+        assert f"{plugins.get_component(name).__module__}:{name}" == target
+    core = plugins.resolve("core")
+    assert core.targets == ENTRY_POINTS and core.distribution == "bondflow"
 
 
-def test_allow_and_block_variables_in_process(monkeypatch):
+def test_allow_and_block_variables_in_process(monkeypatch, fake_dists):
     """The variables select among discovered plugins; the core is never blocked."""
     monkeypatch.setenv(plugins.ENV_BLOCK, "core")
     plugins.reset()
-    try:
-        assert plugins.get_component("C") is bondflow.elements.C
-        core = plugins.provider_of("C")
-        assert any("cannot be blocked" in p for p in core.problems)
-        m = plugins._manager()
-        m._add(plugins.PluginInfo("ghost", "bondflow-ghost", "0.1", "ghost_mod_missing", declared=("Ghost",)))
-        monkeypatch.setenv(plugins.ENV_BLOCK, "bondflow-ghost")
-        m.block = plugins._env_list(plugins.ENV_BLOCK)
-        m.plugins["bondflow-ghost:ghost"].status = m._select(m.plugins["bondflow-ghost:ghost"])
-        with pytest.raises(plugins.PluginLoadError, match="blocked by BONDFLOW_BLOCK_PLUGINS"):
-            plugins.get_component("Ghost")
-    finally:
-        monkeypatch.delenv(plugins.ENV_BLOCK)
-        plugins.reset()
+    assert plugins.get_component("C") is bondflow.elements.C
+    core = plugins.provider_of("C")
+    assert any("cannot be blocked" in p for p in core.problems)
+    fake_dists("bondflow-ghost", "bf_ghost", "ghost", {"Ghost": "Ghost"}, version="0.1")
+    monkeypatch.setenv(plugins.ENV_BLOCK, "bondflow-ghost")
+    plugins.reset()
+    with pytest.raises(plugins.PluginLoadError, match="blocked by BONDFLOW_BLOCK_PLUGINS"):
+        plugins.get_component("Ghost")
 
 
 def test_component_names_hook_is_checked_against_registrations(fresh_manager):
@@ -188,7 +185,7 @@ def test_component_names_hook_is_checked_against_registrations(fresh_manager):
     try:
         assert plugins.register_plugin(good, "names-good").problems == []
         problems = plugins.register_plugin(bad, "names-bad").problems
-        assert len(problems) == 1 and "'Forgotten'" in problems[0] and "registered ['HeatB']" in problems[0]
+        assert len(problems) == 1 and "'Forgotten'" in problems[0] and "provides ['HeatB']" in problems[0]
         assert plugins.get_component("HeatB") is Heat
     finally:
         for n in ("names-good", "names-bad"):

@@ -17,16 +17,26 @@ def projects() -> dict[str, dict]:
     return out
 
 
-def test_each_shipped_plugin_declares_its_module_and_components():
+def test_each_shipped_plugin_declares_its_module_components_and_ranges():
+    from bondflow.plugins import load_target
+
     for name, meta in projects().items():
         if name == "<core>":
+            assert "entry-points" not in meta["project"]  # the core's names are bondflow.builtins.ENTRY_POINTS
             continue
         eps = meta["project"].get("entry-points", {})
         assert meta["project"]["name"] == f"bondflow-{name}"
         assert eps.get("bondflow") == {name: f"bondflow_{name}.plugin"}, name
         comps = eps.get("bondflow.components", {})
         assert comps, f"bondflow-{name} declares no component names in 'bondflow.components'"
-        assert set(comps.values()) == {f"bondflow_{name}.plugin"}, name
+        for comp, target in comps.items():  # each names the class it loads
+            module, _, cls = target.partition(":")
+            assert module.startswith(f"bondflow_{name}.") and cls, (name, comp, target)
+            assert isinstance(load_target(target), type), target
+        # a version range on the core (and on any shipped plugin it needs)
+        deps = [d for d in meta["project"]["dependencies"] if d.startswith("bondflow")]
+        assert deps and all(">=" in d and "<" in d for d in deps), (name, deps)
+        assert load_target(f"bondflow_{name}.plugin:API") == ">=1.0,<2"
 
 
 def test_no_component_name_is_declared_twice():

@@ -39,7 +39,7 @@ def _groups(comp: Component) -> tuple[list[list[str]], set[str]]:
         return [["p1", "n1"], ["p2", "n2"]], set()
     if isinstance(comp, IdealOpAmp):  # the output is driven against the (implicit) supply reference
         return [["in_p", "in_n"], ["out"]], {"out"}
-    if comp.provider == "bondflow-electrical" or type(comp).__module__.startswith("bondflow_electrical"):
+    if type(comp).__module__.startswith("bondflow_electrical"):
         return [names], set()
     # a component of another library with electrical ports (e.g. a core SE on a pin) may fix a potential
     return [names], set(names)

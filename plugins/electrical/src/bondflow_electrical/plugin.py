@@ -1,32 +1,29 @@
-"""The bondflow plugin module of bondflow-electrical (entry point ``bondflow: electrical``)."""
+"""The bondflow plugin module of bondflow-electrical (entry point ``bondflow: electrical``).
+
+Its components are its ``bondflow.components`` entry points (pyproject.toml), each naming the class it
+loads, so the plugin manager lists them from metadata and needs no list here. The hook declares the range
+of the plugin API (``bondflow.API_VERSION``) this library is written for.
+"""
 
 from __future__ import annotations
 
-from bondflow import Component
+from typing import Any
+
 from bondflow.hookspecs import hookimpl
 
-from . import machines, passive, semiconductors, sensors, sources, switches
-
-#: Registered names that differ from the class name (``Ground`` is also a planar-mechanics name).
-RENAMED = {"Ground": "ElectricalGround"}
-
-#: Every registered component type, by its registered name.
-COMPONENTS: dict[str, type] = {
-    RENAMED.get(name, name): getattr(module, name)
-    for module in (passive, sources, switches, semiconductors, machines, sensors)
-    for name in module.__all__
-    if isinstance(getattr(module, name), type) and issubclass(getattr(module, name), Component)
-    and name not in ("VoltageSource", "CurrentSource")
-}
+#: the range of bondflow.API_VERSION this plugin is written for
+API = ">=1.0,<2"
 
 
 @hookimpl
 def bondflow_register(register) -> None:
-    """Register the electrical components (the domains they use are core domains)."""
-    for name, cls in COMPONENTS.items():
-        register.component(cls, name=name)
+    register.api(API)
 
 
-@hookimpl
-def bondflow_component_names() -> list[str]:
-    return sorted(COMPONENTS)
+def __getattr__(name: str) -> Any:
+    # PEP 562: ``COMPONENTS`` (registered name -> class), read from the installed entry points
+    if name == "COMPONENTS":
+        from bondflow.plugins import components_of
+
+        return components_of("bondflow-electrical")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,14 +1,29 @@
-"""The bondflow plugin module of bondflow-hydraulic: registers every component by its class name."""
+"""The bondflow plugin module of bondflow-hydraulic (entry point ``bondflow: hydraulic``).
+
+Its components are its ``bondflow.components`` entry points (pyproject.toml), each naming the class it
+loads, so the plugin manager lists them from metadata and needs no list here. The hook declares the range
+of the plugin API (``bondflow.API_VERSION``) this library is written for.
+"""
 
 from __future__ import annotations
 
-from bondflow.hookspecs import component_hooks
+from typing import Any
 
-from . import components, sensors, sources
+from bondflow.hookspecs import hookimpl
 
-#: every registered component, in the order ``bondflow plugins`` lists them; the same names are
-#: declared in pyproject.toml (``bondflow.components`` entry points), and a test checks they agree
-COMPONENTS = tuple((name, getattr(mod, name)) for mod in (components, sources, sensors) for name in mod.__all__)
-NAMES = tuple(name for name, _ in COMPONENTS)
+#: the range of bondflow.API_VERSION this plugin is written for
+API = ">=1.0,<2"
 
-bondflow_register, bondflow_component_names = component_hooks(COMPONENTS)
+
+@hookimpl
+def bondflow_register(register) -> None:
+    register.api(API)
+
+
+def __getattr__(name: str) -> Any:
+    # PEP 562: ``COMPONENTS`` (registered name -> class), read from the installed entry points
+    if name == "COMPONENTS":
+        from bondflow.plugins import components_of
+
+        return components_of("bondflow-hydraulic")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

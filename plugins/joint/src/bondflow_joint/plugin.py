@@ -1,11 +1,29 @@
-"""The bondflow plugin module of bondflow-joint (entry point ``joint``)."""
+"""The bondflow plugin module of bondflow-joint (entry point ``bondflow: joint``).
 
-from bondflow.hookspecs import component_hooks
+Its components are its ``bondflow.components`` entry points (pyproject.toml), each naming the class it
+loads, so the plugin manager lists them from metadata and needs no list here. The hook declares the range
+of the plugin API (``bondflow.API_VERSION``) this library is written for.
+"""
 
-from .components import Body, Ground, PointMass
-from .forces import Force, SpringDamper, Torque
-from .joints import Prismatic, Revolute, Weld
+from __future__ import annotations
 
-COMPONENTS = (Body, PointMass, Ground, Revolute, Prismatic, Weld, SpringDamper, Torque, Force)
+from typing import Any
 
-bondflow_register, bondflow_component_names = component_hooks((c.__name__, c) for c in COMPONENTS)
+from bondflow.hookspecs import hookimpl
+
+#: the range of bondflow.API_VERSION this plugin is written for
+API = ">=1.0,<2"
+
+
+@hookimpl
+def bondflow_register(register) -> None:
+    register.api(API)
+
+
+def __getattr__(name: str) -> Any:
+    # PEP 562: ``COMPONENTS`` (registered name -> class), read from the installed entry points
+    if name == "COMPONENTS":
+        from bondflow.plugins import components_of
+
+        return components_of("bondflow-joint")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
