@@ -4,7 +4,7 @@ One call checks every component of a plugin::
 
     from bondflow.testing import check_plugin
     def test_contract():
-        check_plugin("thermal")              # raises ContractError listing every failure
+        check_plugin("bondflow-heatlab")     # raises ContractError listing every failure
 
 or a list of classes / configured instances: ``check_components([HeatCapacity, Conductor(G=2.0)])``.
 For each component, and for its default effects, each single effect and all effects together:
@@ -36,9 +36,21 @@ For each component, and for its default effects, each single effect and all effe
    Instead of methods, ``energy={"Name": (energy_fn, dissipation_fn)}`` may give the two for a
    component you cannot edit (``fn(component, s)``; None for zero, so ``(None, None)`` declares a
    power-conserving element such as a transformer).
-5. **docstring**: the class docstring has the sections ``Ports``, ``Parameters``, ``States``,
+5. **dimensions**: every equation is dimensionally homogeneous, given the declared units of the
+   parameters, states, variables, signals and port variables (:mod:`bondflow.dimensions`, with pint):
+   the terms of every sum agree, the argument of exp, log, sin, ... is dimensionless; each power port's
+   effort times flow is a power; ``energy()`` is in J and ``dissipation()`` in W. A failure names the
+   equation and the two dimensions that disagree, each also as a unit.
+6. **docstring**: the class docstring has the sections ``Ports``, ``Parameters``, ``States``,
    ``Effects`` and ``Equations`` (a line starting with the section name and a colon, or the name alone
    on its line, numpy-style).
+
+Every failure of every component and configuration is collected, and reported together: as a
+:class:`ContractError` listing them all, or, with ``raise_on_failure=False``, in the returned
+:class:`ContractReport`. :func:`check_plugin` adds the plugin's own problems (a load failure, an
+undeclared API range, an entry point that names nothing) as findings of the plugin. The checkers hide
+their own frames from pytest's tracebacks (``__tracebackhide__``), so a failing test shows the author's
+line.
 
 A registered word model (a :class:`bondflow.Model` subclass) is built with its defaults and its
 docstring checked for ``Ports`` and ``Parameters``; its parts are components checked on their own.
@@ -57,8 +69,12 @@ from typing import Any, Callable, Iterable, Mapping
 import numpy as np
 import sympy
 
-__all__ = ["check_components", "check_plugin", "ContractReport", "ContractError", "Finding",
-           "finite_difference_jacobians", "jacobian_error", "DOC_SECTIONS"]
+__all__ = ["check_components", "check_plugin", "entry_point_problems", "ContractReport", "ContractError", "Finding",
+           "finite_difference_jacobians", "jacobian_error", "DOC_SECTIONS", "CHECKS"]
+
+#: the checks, in the order each configuration goes through them (besides "construct"; a plugin's own
+#: findings are "load" and "plugin")
+CHECKS = ("declarations", "balance", "jacobian", "energy", "dimensions", "docstring")
 
 DOC_SECTIONS = ("Ports", "Parameters", "States", "Effects", "Equations")
 
@@ -119,7 +135,8 @@ class ContractReport:
         return [f for f in self.findings if f.status == "fail"]
 
     def components(self) -> list[str]:
-        return list(dict.fromkeys(f.component for f in self.findings))
+        """The labels of the component configurations checked, in order (not the plugin's own findings)."""
+        return list(dict.fromkeys(f.component for f in self.findings if f.check not in ("load", "plugin")))
 
     def status(self, component: str, check: str) -> set[str]:
         """The statuses of ``check`` over the configurations of ``component`` (prefix match on the name)."""
@@ -141,7 +158,7 @@ class ContractReport:
 def _effect_sets(cls: type) -> list[tuple[str, ...] | None]:
     """None (defaults), each single effect, and all effects together (no duplicates)."""
     sets: list[tuple[str, ...] | None] = [None]
-    effs = tuple(cls.effects)
+    effs = tuple(cls.offered_effects() if hasattr(cls, "offered_effects") else cls.effects)
     seen = {tuple(sorted(cls.default_effects))}
     for cand in [*((e,) for e in effs), effs, ()]:
         key = tuple(sorted(cand))
@@ -373,6 +390,9 @@ def _energy_fns(comp: Any, overrides: Mapping[str, Any] | None, label: str):
     d_m = getattr(comp, "dissipation", None)
     if not callable(e_m) and not callable(d_m):
         return None, None
+    for effect in comp.port_effects():  # (a heat port carries the dissipation away: the effect says what is left)
+        if effect.dissipation is not None:
+            d_m = (lambda s, effect=effect: effect.dissipation(comp, s))
     return (e_m if callable(e_m) else zero), (d_m if callable(d_m) else zero)
 
 
@@ -445,6 +465,73 @@ def _check_doc(cls: type, sections: tuple[str, ...] = DOC_SECTIONS) -> list[str]
         if missing else []
 
 
+def _readable(comp: Any, s: Any, sizes) -> Callable[[Any], str]:
+    """Expression -> text in the component's own names (``p.e``, ``q'``, ``port.f[1]``)."""
+    from .ports import Power
+
+    ren: dict[Any, Any] = {}
+    for spec, size in zip(comp.port_specs(), sizes):
+        if isinstance(spec, Power):
+            ps = getattr(s, spec.name)
+            es = ps.e if size > 1 else (ps.e,)
+            fs = ps.f if size > 1 else (ps.f,)
+            for i, (e, f) in enumerate(zip(es, fs)):
+                idx = f"[{i}]" if size > 1 else ""
+                ren[e] = sympy.Symbol(f"{spec.name}.e{idx}")
+                ren[f] = sympy.Symbol(f"{spec.name}.f{idx}")
+    for x, dx in zip(s.state_symbols, s.derivatives):
+        ren[dx] = sympy.Symbol(f"{x.name}'")
+    return lambda e: sympy.sstr(sympy.sympify(e).xreplace(ren))
+
+
+def _check_dimensions(comp: Any, sizes, domain: str, e_fn: Callable | None, d_fn: Callable | None
+                      ) -> tuple[str, str]:
+    """Dimensional homogeneity of every equation, power ports, energy in J and dissipation in W."""
+    from .dimensions import DimensionError, describe_dimension, dimension_of, equation_dimensions, port_power
+    from .dimensions import symbol_dimensions
+    from .ports import DOMAINS, Power
+
+    problems: list[str] = []
+    for spec in comp.port_specs():
+        if isinstance(spec, Power):
+            d = DOMAINS.get(spec.domain or domain)
+            if d is not None:
+                problems += [f"port {spec.name!r}: {msg}" for msg in port_power(d)]
+    s = _symbols_like_kernel(comp, sizes)
+    show = _readable(comp, s, sizes)
+    try:
+        dims = symbol_dimensions(comp, s, sizes, domain)
+    except Exception as exc:  # noqa: BLE001 - a unit pint cannot read is the declarations check's finding
+        return "skip", f"the declared units cannot all be read ({type(exc).__name__}: {exc})"
+    modes = [m for m, decl in zip(s.modes, comp.modes) if not getattr(decl, "unit", "")]
+    try:
+        _, skipped = equation_dimensions([sympy.sympify(e) for e in comp.residuals(s)], dims, show, modes,
+                                         set(s.params))
+    except DimensionError as exc:
+        problems.append(str(exc))
+        skipped = []
+    for fn, what, unit in ((e_fn, "energy()", "J"), (d_fn, "dissipation()", "W")):
+        if fn is None:
+            continue
+        expr = sympy.sympify(fn(s))
+        if expr == 0:
+            continue
+        try:
+            got = dimension_of(expr, dims, show, set(s.params))
+        except DimensionError as exc:
+            problems.append(f"{what} = {show(expr)} is not dimensionally homogeneous: {exc}")
+            continue
+        from .dimensions import _Any, _dims
+
+        if not isinstance(got, _Any) and got / _dims(unit):
+            problems.append(f"{what} = {show(expr)} is {describe_dimension(got)}; expected "
+                            f"{describe_dimension(_dims(unit))}")
+    if problems:
+        return "fail", "; ".join(problems)
+    note = f" (not looked into: {', '.join(dict.fromkeys(skipped))})" if skipped else ""
+    return "ok", f"every equation is dimensionally homogeneous{note}"
+
+
 # ----- entry points -------------------------------------------------------------------------------
 def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: str = "electrical",
                      points: int = 8, seed: int = 0, jac_rtol: float = 1e-5, energy_rtol: float = 1e-7,
@@ -453,13 +540,25 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
     """Check component classes or configured instances against the contract (see the module doc).
 
     ``components``: classes, instances or (name, class/instance) pairs, or a mapping name ->
-    class/instance (the name labels the findings). ``domain``: the domain assumed for generic ports. ``points``: random points per check.
-    ``energy``: per-name (energy_fn, dissipation_fn) overrides. ``docs=False`` skips the docstring
-    check. Returns a :class:`ContractReport`; raises :class:`ContractError` with the report if any
-    check failed and ``raise_on_failure``.
+    class/instance (the name labels the findings). ``domain``: the domain assumed for generic ports.
+    ``points``: random points per check. ``energy``: per-name (energy_fn, dissipation_fn) overrides.
+    ``docs=False`` skips the docstring check. Returns a :class:`ContractReport` of every finding; raises
+    :class:`ContractError` listing every failure if any check failed and ``raise_on_failure``.
     """
+    __tracebackhide__ = True  # (pytest: show the author's line, not the checker's)
+    report = _check_components(components, domain=domain, points=points, seed=seed, jac_rtol=jac_rtol,
+                               energy_rtol=energy_rtol, energy=energy, docs=docs)
+    if raise_on_failure and not report.ok:
+        raise ContractError(str(report))
+    return report
+
+
+def _check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: str, points: int, seed: int,
+                      jac_rtol: float, energy_rtol: float, energy: Mapping[str, Any] | None, docs: bool,
+                      report: ContractReport | None = None) -> ContractReport:
     from .components import ModelError
     from .junctions import Junction
+    from .models import Model
 
     if isinstance(components, Mapping):
         items = list(components.items())
@@ -467,9 +566,8 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
         items = [(c[0], c[1]) if isinstance(c, tuple) and len(c) == 2 and isinstance(c[0], str) else
                  ((c.__name__ if isinstance(c, type) else type(c).__name__), c) for c in components]
     rng = np.random.default_rng(seed)
-    report = ContractReport()
+    report = report if report is not None else ContractReport()
     add = report.findings.append
-    from .models import Model
 
     for label, item in items:
         cls = item if isinstance(item, type) else type(item)
@@ -496,7 +594,7 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
             decl = _check_declarations(cls, comp, domain)
             add(Finding(tag, "declarations", "fail" if decl else "ok", "; ".join(decl)))
             if isinstance(comp, Junction):
-                for chk in ("balance", "jacobian", "energy"):
+                for chk in ("balance", "jacobian", "energy", "dimensions"):
                     add(Finding(tag, chk, "skip", "junction: its relations are generated by the compiler"))
                 continue
             try:
@@ -522,37 +620,96 @@ def check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: s
                 except Exception as exc:
                     status, msg = "fail", f"energy()/dissipation() fail to evaluate: {type(exc).__name__}: {exc}"
                 add(Finding(tag, "energy", status, msg))
+            try:
+                status, msg = _check_dimensions(comp, sizes, domain, e_fn, d_fn)
+            except Exception as exc:  # noqa: BLE001 - reported, as every other check's failure
+                status, msg = "fail", f"the dimensional analysis failed: {type(exc).__name__}: {exc}"
+            add(Finding(tag, "dimensions", status, msg))
+    return report
+
+
+def check_plugin(name: str, *, samples: Mapping[str, Any] | None = None, raise_on_failure: bool = True,
+                 **options: Any) -> ContractReport:
+    """Load the plugin ``name`` (its distribution name, or its short name when one distribution claims it)
+    and check every component it provides; ``samples`` gives configured instances for names whose defaults
+    cannot build one. Other options as :func:`check_components`.
+
+    The plugin's own problems are findings too (check ``"load"``: it failed to load, and its components
+    cannot be checked; check ``"plugin"``: each problem :attr:`bondflow.plugins.PluginInfo.problems` lists,
+    such as an undeclared API range or an entry point that names nothing), reported with every component's
+    failures: raised together as one :class:`ContractError`, or returned with ``raise_on_failure=False``.
+    A name that matches no plugin, or a short name several distributions claim, is refused with a
+    :class:`ContractError` that lists them (there is no one plugin to check).
+    """
+    __tracebackhide__ = True
+    from . import plugins
+
+    try:
+        info = plugins.resolve(name)
+    except plugins.PluginError as exc:
+        raise ContractError(f"check_plugin({name!r}): {exc}") from None
+    report = ContractReport()
+    label = f"plugin {info.label}"
+    if info.status == "not loaded":
+        plugins.load(info.distribution)
+    if info.status != "loaded":
+        why = info.error or plugins._manager().policy.why_unusable(info)
+        report.findings.append(Finding(label, "load", "fail", f"it is {info.status}: {why}"))
+    else:
+        report.findings.append(Finding(label, "load", "ok", f"loaded {len(info.registered)} components"))
+        for problem in info.problems:
+            report.findings.append(Finding(label, "plugin", "fail", problem))
+        comps = {n: (samples or {}).get(n, plugins.get_component(n)) for n in info.registered}
+        defaults = dict(domain="electrical", points=8, seed=0, jac_rtol=1e-5, energy_rtol=1e-7, energy=None,
+                        docs=True)
+        unknown = set(options) - set(defaults)
+        if unknown:
+            raise TypeError(f"check_plugin() got unexpected options {sorted(unknown)}")
+        _check_components(comps, report=report, **{**defaults, **options})
     if raise_on_failure and not report.ok:
         raise ContractError(str(report))
     return report
 
 
-def check_plugin(name: str, *, samples: Mapping[str, Any] | None = None, **options: Any) -> ContractReport:
-    """Load the plugin ``name`` (entry-point or distribution name) and check every component it
-    registers; ``samples`` gives configured instances for names whose defaults cannot build one.
-    Other options as :func:`check_components`. A plugin that fails to load is a :class:`ContractError`.
-    """
-    from . import plugins
+def entry_point_problems(pyproject: "str | Any", modules: Iterable[Any] = (), ignore: Iterable[str] = ()) -> list[str]:
+    """What is wrong with a plugin's entry points as its ``pyproject.toml`` declares them (read from the
+    file, so a source tree is checked before it is installed): a ``bondflow`` entry point that is missing
+    or not one, a component entry point that does not name a ``module:Class`` that loads a
+    :class:`bondflow.Component` or :class:`bondflow.Model` subclass; and, given ``modules``, a public
+    component class of theirs (in ``__all__``) that no entry point names, but for the names in ``ignore``
+    (partial bases). Empty when all is well."""
+    import tomllib
+    from pathlib import Path
 
-    norm = plugins._norm(name)
-    infos = [i for i in plugins.list_plugins() if norm in (plugins._norm(i.name), plugins._norm(i.distribution))]
-    if not infos:
-        known = [f"{i.name} ({i.distribution})" for i in plugins.list_plugins()]
-        raise ContractError(f"no plugin named {name!r}; found: {known}")
-    comps: dict[str, Any] = {}
-    for info in infos:
-        if info.status == "not loaded":
-            for n in info.declared[:1]:
-                try:
-                    plugins.get_component(n)
-                except plugins.PluginError:
-                    pass
-            if info.status == "not loaded":
-                plugins._manager()._load(plugins._manager()._key(info))
-        if info.status != "loaded":
-            raise ContractError(f"plugin {info.label} is {info.status}: {info.error}")
-        for problem in info.problems:
-            raise ContractError(f"plugin {info.label}: {problem}")
-        for n in info.registered:
-            comps[n] = (samples or {}).get(n, plugins.get_component(n))
-    return check_components(comps, **options)
+    from .components import Component
+    from .models import Model
+    from .plugins import COMPONENT_GROUP, GROUP, load_target
+
+    meta = tomllib.loads(Path(pyproject).read_text())
+    eps = meta.get("project", {}).get("entry-points", {})
+    problems = []
+    if len(eps.get(GROUP, {})) != 1:
+        problems.append(f"expected one entry point in [project.entry-points.{GROUP}] (the plugin's short name = "
+                        f"its plugin module), found {eps.get(GROUP, {})}")
+    loaded = {}
+    for name, target in eps.get(COMPONENT_GROUP, {}).items():
+        if ":" not in target:
+            problems.append(f"{name} = {target!r}: name the class it loads (module:Class)")
+            continue
+        try:
+            cls = load_target(target)
+        except Exception as exc:  # noqa: BLE001
+            problems.append(f"{name} = {target!r} does not load: {type(exc).__name__}: {exc}")
+            continue
+        if not (isinstance(cls, type) and issubclass(cls, (Component, Model))):
+            problems.append(f"{name} = {target!r} names {cls!r}, not a bondflow.Component or Model subclass")
+            continue
+        loaded[cls] = name
+    for mod in modules:
+        for attr in getattr(mod, "__all__", ()):
+            obj = getattr(mod, attr)
+            if isinstance(obj, type) and issubclass(obj, (Component, Model)) and obj not in loaded \
+                    and obj.__module__ == mod.__name__ and attr not in set(ignore):
+                problems.append(f"{mod.__name__}.{attr} is public (in __all__) but no entry point in "
+                                f"{COMPONENT_GROUP!r} names it")
+    return problems
