@@ -256,6 +256,8 @@ class Builder:
         if m and m.group(1) in values:
             key = m.group(1)
             text = msg.split(f"'{key}'", 1)[1].lstrip(": ")
+            if text.startswith("= "):  # (a value out of range: the message gives it as given and in SI)
+                return self.err(origin.get(key, c.path + (key,)), f"{label}: parameter {key} {text}")
             return self.err(origin.get(key, c.path + (key,)), f"{label}: {key} = {values[key]!r}: {text}")
         m = re.search(r"unknown effect '(\w+)'", msg)
         if m:

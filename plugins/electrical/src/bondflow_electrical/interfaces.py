@@ -16,9 +16,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy
-
 from bondflow import Component, Power
+from bondflow.interfaces import TwoPort
 
 #: The domain name of every pin.
 ELECTRICAL = "electrical"
@@ -45,7 +44,7 @@ class OnePin(Component):
     ports = (pin("p"),)
 
 
-class TwoPin(Component):
+class TwoPin(TwoPort):
     """Partial base of two-pin elements: pins ``p`` and ``n``, one current through.
 
     Ports: p, n (electrical pins; effort = potential [V], flow = current into the pin [A]).
@@ -57,12 +56,10 @@ class TwoPin(Component):
 
     ports = (pin("p", "positive pin"), pin("n", "negative pin"))
 
-    def law(self, s: Any, v: sympy.Expr, i: sympy.Expr) -> list[sympy.Expr]:
-        """The element's own residuals in the voltage v [V] and the current i [A] from p to n."""
+    def law(self, s: Any, v: Any, i: Any) -> list[Any]:
+        """The element's own residuals in the voltage v [V] and the current i [A] from p to n (the core's
+        :class:`bondflow.interfaces.TwoPort` writes the current balance)."""
         raise NotImplementedError(f"{type(self).__name__} defines no law")
-
-    def equations(self, s: Any) -> list[sympy.Expr]:
-        return [s.p.f + s.n.f, *self.law(s, s.p.e - s.n.e, s.p.f)]
 
 
 __all__ = ["ELECTRICAL", "ROTATIONAL", "pin", "flange", "OnePin", "TwoPin"]

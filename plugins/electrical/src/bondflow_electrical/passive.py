@@ -8,6 +8,7 @@ n [V], ``i = p.f`` the current entering at p and leaving at n [A], so
 from __future__ import annotations
 
 from bondflow import Component, Param, State
+from bondflow.effects import HEAT_PORT
 
 from .interfaces import OnePin, TwoPin, pin
 
@@ -35,11 +36,12 @@ class Resistor(TwoPin):
     Ports: p, n (pins).
     Parameters: R [ohm] = 1 (resistance; 0 is a short circuit).
     States: none.
-    Effects: none.
-    Equations: ``p.f + n.f = 0``; ``v = R i``.
+    Effects: thermal (a heat port ``heat``: the power R i**2 leaves there as heat).
+    Equations: ``p.f + n.f = 0``; ``v = R i``; thermal: ``heat.e heat.f + R i**2 = 0``.
     """
 
     parameters = (Param("R", "ohm", 1.0, "resistance", bounds=">=0"),)
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, v, i):
         return [v - s.R * i]
@@ -54,11 +56,12 @@ class Conductor(TwoPin):
     Ports: p, n (pins).
     Parameters: G [S] = 1 (conductance).
     States: none.
-    Effects: none.
-    Equations: ``p.f + n.f = 0``; ``i = G v``.
+    Effects: thermal (a heat port ``heat``: the power G v**2 leaves there as heat).
+    Equations: ``p.f + n.f = 0``; ``i = G v``; thermal: ``heat.e heat.f + G v**2 = 0``.
     """
 
     parameters = (Param("G", "S", 1.0, "conductance", bounds=">=0"),)
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, v, i):
         return [i - s.G * v]

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from bondflow import Component, Signal
+from bondflow import Signal
+from bondflow.interfaces import AcrossSensor, RelativeSensor, ThroughSensor
 
 from .interfaces import TwoPin, pin
 
 
-class VoltageSensor(TwoPin):
+class VoltageSensor(RelativeSensor, TwoPin):
     """Ideal voltmeter (draws no current).
 
     Ports: p, n (pins); v (signal out, V).
@@ -19,33 +20,21 @@ class VoltageSensor(TwoPin):
 
     ports = (pin("p"), pin("n"), Signal("v", "out", "V", "voltage p - n"))
 
-    def law(self, s, v, i):
-        return [i, s.v - v]
 
-    def energy(self, s):
-        return 0  # an ideal sensor takes no power
-
-
-class CurrentSensor(TwoPin):
+class CurrentSensor(ThroughSensor, TwoPin):
     """Ideal ammeter (no voltage drop), put in series.
 
     Ports: p, n (pins); i (signal out, A).
     Parameters: none.
     States: none.
     Effects: none.
-    Equations: ``p.f + n.f = 0``; ``p.e = n.e``; ``i = p.f`` (current from p to n).
+    Equations: ``p.e = n.e``; ``p.f + n.f = 0``; ``i = p.f`` (current from p to n).
     """
 
     ports = (pin("p"), pin("n"), Signal("i", "out", "A", "current from p to n"))
 
-    def law(self, s, v, i):
-        return [v, s.i - i]
 
-    def energy(self, s):
-        return 0  # an ideal sensor takes no power
-
-
-class PotentialSensor(Component):
+class PotentialSensor(AcrossSensor):
     """The potential of one pin against the ground (draws no current).
 
     Ports: p (pin); phi (signal out, V).
@@ -56,12 +45,6 @@ class PotentialSensor(Component):
     """
 
     ports = (pin("p"), Signal("phi", "out", "V", "potential of p"))
-
-    def equations(self, s):
-        return [s.p.f, s.phi - s.p.e]
-
-    def energy(self, s):
-        return 0  # an ideal sensor takes no power
 
 
 __all__ = ["VoltageSensor", "CurrentSensor", "PotentialSensor"]

@@ -19,6 +19,7 @@ from typing import Any
 import sympy
 
 from bondflow import Component, EventContext, Mode, ModelError, Param, Signal, State
+from bondflow.effects import HEAT_PORT
 from bondflow.units import to_si
 
 from .interfaces import OnePort, TwoPort, hport, orifice_flow
@@ -138,9 +139,11 @@ class Orifice(TwoPort):
       rho [kg/m**3] = 850 (density); dp_tr [Pa] = 1e3 (laminar-turbulent transition pressure
       drop: the law is linear well below it and turbulent, within 1 %, above 5 dp_tr).
     States: none.
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the power dp a.f leaves there as heat).
     Equations: a.f + b.f = 0; a.f = Cd A sqrt(2/rho) dp / (dp**2 + dp_tr**2)**(1/4), dp = a.e - b.e.
     """
+
+    effects = {"thermal": HEAT_PORT}
 
     parameters = (Param("A", "m**2", 1e-5, "opening area", bounds=">=0"),
                   Param("Cd", "", 0.61, "discharge coefficient", bounds=">0"),
@@ -163,7 +166,8 @@ class Pipe(Component):
     States: "inertia": Q [m**3/s] = 0.0 (flow through the segment); "compliance": strain [1] = 0.0
       (compression p / beta of the line volume, at b; give ``p=`` the initial pressure instead).
     Effects: "friction" (default): laminar (Hagen-Poiseuille) loss R = 128 mu L / (pi d**4);
-      "inertia": I = rho L / A of the fluid column; "compliance": C = A L / beta.
+      "inertia": I = rho L / A of the fluid column; "compliance": C = A L / beta; "thermal": a heat
+      port ``heat``, through which the friction loss leaves as heat.
       With none the pipe is an ideal connection (a.e = b.e).
     Equations: a.e - b.e = R a.f (+ I Q', Q = a.f with inertia);
       compliance: A L strain' = a.f + b.f, b.e = beta strain; otherwise a.f + b.f = 0.
@@ -177,7 +181,7 @@ class Pipe(Component):
     states = (State("Q", "m**3/s", 0.0, "flow through the segment", effect="inertia"),
               State("strain", "", 0.0, "compression p / beta of the line volume", effect="compliance"))
     effects = {"friction": "laminar wall friction (Hagen-Poiseuille)", "inertia": "fluid inertia",
-               "compliance": "compressibility of the line volume"}
+               "compliance": "compressibility of the line volume", "thermal": HEAT_PORT}
     default_effects = ("friction",)
 
     def __init__(self, name: str | None = None, /, **kw: Any):
@@ -223,6 +227,7 @@ class _PressureValve(TwoPort):
 
     _p_open = "p_open"
     modes = (Mode("open", 0.0, "1 open, 0 closed (give open=1 if it starts above its opening pressure)"),)
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, dp, Q):
         po = getattr(s, self._p_open)
@@ -249,7 +254,7 @@ class CheckValve(_PressureValve):
       open, per Pa above cracking); G_leak [m**3/(s*Pa)] = 1e-15 (leakage when closed).
     States: none.
     Modes: open = 0.0.
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the power dp a.f leaves there as heat).
     Equations: a.f + b.f = 0; open: a.f = G (dp - p_crack); closed: a.f = G_leak dp;
       closed -> open when dp rises to p_crack, open -> closed when dp falls to p_crack (a.f -> 0).
     """
@@ -268,7 +273,7 @@ class ReliefValve(_PressureValve):
       (pressure-override conductance: flow per Pa above p_set); G_leak [m**3/(s*Pa)] = 1e-15.
     States: none.
     Modes: open = 0.0.
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the power dp a.f leaves there as heat).
     Equations: a.f + b.f = 0; open: a.f = G (dp - p_set); closed: a.f = G_leak dp.
     """
 

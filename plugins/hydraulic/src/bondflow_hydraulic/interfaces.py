@@ -19,6 +19,7 @@ from typing import Any
 import sympy
 
 from bondflow import Component, Power
+from bondflow.interfaces import TwoPort as _TwoPort
 
 HYDRAULIC = "hydraulic"
 TRANSLATIONAL = "translational"
@@ -39,7 +40,7 @@ class OnePort(Component):
     ports = (hport("port"),)
 
 
-class TwoPort(Component):
+class TwoPort(_TwoPort):
     """Partial base of two-port restrictions (orifice, valves).
 
     Ports: a, b (hydraulic).
@@ -49,12 +50,10 @@ class TwoPort(Component):
 
     ports = (hport("a"), hport("b"))
 
-    def law(self, s: Any, dp: sympy.Expr, Q: sympy.Expr) -> list[sympy.Expr]:
-        """The element's own residuals in dp [Pa] and Q [m**3/s]."""
+    def law(self, s: Any, dp: Any, Q: Any) -> list[Any]:
+        """The element's own residuals in dp [Pa] and Q [m**3/s] (the core's
+        :class:`bondflow.interfaces.TwoPort` writes the volume balance)."""
         raise NotImplementedError(f"{type(self).__name__} defines no law")
-
-    def equations(self, s: Any) -> list[sympy.Expr]:
-        return [s.a.f + s.b.f, *self.law(s, s.a.e - s.b.e, s.a.f)]
 
 
 def orifice_flow(Cd: Any, area: Any, rho: Any, dp: Any, dp_tr: Any) -> sympy.Expr:

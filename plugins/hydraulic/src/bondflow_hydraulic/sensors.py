@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from bondflow import Component, Signal
+from bondflow import Signal
+from bondflow.interfaces import AcrossSensor, ThroughSensor
 
 from .interfaces import OnePort, hport
 
 __all__ = ["PressureSensor", "VolumeFlowSensor"]
 
 
-class PressureSensor(OnePort):
+class PressureSensor(AcrossSensor, OnePort):
     """The pressure at a point.
 
     Ports: port (hydraulic); y (signal out, Pa).
@@ -21,11 +22,8 @@ class PressureSensor(OnePort):
 
     ports = (hport("port"), Signal("y", "out", "Pa", "pressure"))
 
-    def equations(self, s):
-        return [s.port.f, s.y - s.port.e]
 
-
-class VolumeFlowSensor(Component):
+class VolumeFlowSensor(ThroughSensor):
     """The volume flow through a line, from a to b.
 
     Ports: a, b (hydraulic); y (signal out, m**3/s).
@@ -36,9 +34,3 @@ class VolumeFlowSensor(Component):
     """
 
     ports = (hport("a"), hport("b"), Signal("y", "out", "m**3/s", "volume flow from a to b"))
-
-    def equations(self, s):
-        return [s.a.e - s.b.e, s.a.f + s.b.f, s.y - s.a.f]
-
-    def energy(self, s):  # in line, no drop: power in at a = power out at b
-        return 0

@@ -16,6 +16,7 @@ from typing import Any
 import sympy
 
 from bondflow import EventContext, Mode, ModelError, Param, State, Var
+from bondflow.effects import HEAT_PORT
 from bondflow.elements import LawComponent
 
 from .interfaces import (OneFlange, RotationalOneFlange, RotationalTwoFlange, TwoFlange, flange,
@@ -135,11 +136,12 @@ class Damper(TwoFlange):
     Ports: a, b (translational flanges).
     Parameters: d [N*s/m] = 10.0 (damping coefficient).
     States: none.
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the power d v**2 leaves there as heat).
     Equations: a.e + b.e = 0; b.e = d (b.f - a.f).
     """
 
     parameters = (Param("d", "N*s/m", 10.0, "damping coefficient", bounds=">=0"),)
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, v, f):
         return [f - s.d * v]
@@ -154,13 +156,14 @@ class TranslationalSpringDamper(TwoFlange):
     Ports: a, b (translational flanges).
     Parameters: k [N/m] = 1000.0 (stiffness); d [N*s/m] = 10.0 (damping coefficient).
     States: x [m] = 0.0 (elongation).
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the power d v**2 leaves there as heat).
     Equations: a.e + b.e = 0; x' = b.f - a.f; b.e = k x + d (b.f - a.f).
     """
 
     parameters = (Param("k", "N/m", 1000.0, "stiffness", bounds=">0"),
                   Param("d", "N*s/m", 10.0, "damping coefficient", bounds=">=0"))
     states = (State("x", "m", 0.0, "elongation"),)
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, v, f):
         return [s.der(s.x) - v, f - s.k * s.x - s.d * v]
@@ -194,7 +197,8 @@ class _StickSlip:
 
     modes = (Mode("stuck", 1.0, "1 stuck (no relative motion), 0 slipping"),
              Mode("dir", 1.0, "slip direction while slipping: +1 or -1"),
-             Mode("t_stick", 0.0, "time [s] the current stick began"))
+             Mode("t_stick", 0.0, "time [s] the current stick began", unit="s"))
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, v, f):
         st = s.stuck
@@ -236,7 +240,7 @@ class Friction(_StickSlip, TwoFlange):
     Variables: lam [N] (the stick force while stuck, 0 while slipping).
     Modes: stuck = 1.0 (1 stuck, 0 slipping: give stuck=0 and dir=+-1 to start sliding);
       dir = 1.0 (slip direction); t_stick = 0.0 (start of the current stick).
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the friction power b.e v leaves there as heat).
     Equations: a.e + b.e = 0;
       stuck:    b.f - a.f = 0 and b.e = lam (lam is whatever keeps v = 0);
       slipping: b.e = dir Fc + d v with dir = sign(v), and lam = 0 (via w = 0, w' = lam).
@@ -286,8 +290,8 @@ class HardStop(TwoFlange):
               State("w", "N*s", 0.0, "impulse while held", effect="impact"))
     variables = (Var("lam", "N", 0.0, "contact force while held", effect="impact"),)
     modes = (Mode("contact", 0.0, "stiff: 1 while penetrating"), Mode("hold", 0.0, "impact: 1 while held"),
-             Mode("v_in", 0.0, "impact: relative velocity before the impact [m/s]"),
-             Mode("t_hold", 0.0, "impact: time of the impact [s]"))
+             Mode("v_in", 0.0, "impact: relative velocity before the impact [m/s]", unit="m/s"),
+             Mode("t_hold", 0.0, "impact: time of the impact [s]", unit="s"))
     effects = {"stiff": "penalty spring-damper contact", "impact": "impact with restitution (velocity reset)"}
     default_effects = ("stiff",)
 
@@ -418,11 +422,12 @@ class TorsionDamper(RotationalTwoFlange):
     Ports: a, b (rotational flanges).
     Parameters: d [N*m*s/rad] = 1.0 (damping coefficient).
     States: none.
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the power d v**2 leaves there as heat).
     Equations: a.e + b.e = 0; b.e = d (b.f - a.f).
     """
 
     parameters = (Param("d", "N*m*s/rad", 1.0, "damping coefficient", bounds=">=0"),)
+    effects = {"thermal": HEAT_PORT}
 
     def law(self, s, v, f):
         return [f - s.d * v]
@@ -440,7 +445,7 @@ class RotationalFriction(_StickSlip, RotationalTwoFlange):
     States: w [N*m*s] = 0.0 (impulse of the stick torque since the stick began).
     Variables: lam [N*m] (the stick torque).
     Modes: stuck = 1.0, dir = 1.0, t_stick = 0.0.
-    Effects: none.
+    Effects: thermal (a heat port ``heat``: the friction power leaves there as heat).
     Equations: as :class:`Friction`, with torques and angular velocities.
     """
 

@@ -24,9 +24,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy
-
 from bondflow import Component, Power
+from bondflow.interfaces import TwoPort
 
 TRANSLATIONAL = "translational"
 ROTATIONAL = "rotational"
@@ -60,13 +59,11 @@ class RotationalOneFlange(Component):
     ports = (rotational_flange("flange"),)
 
 
-class _TwoFlangeBase(Component):
-    def law(self, s: Any, v: sympy.Expr, f: sympy.Expr) -> list[sympy.Expr]:
-        """The element's own residuals in the relative velocity v = b.f - a.f and the force f = b.e."""
+class _TwoFlangeBase(TwoPort):
+    def law(self, s: Any, v: Any, f: Any) -> list[Any]:
+        """The element's own residuals in the relative velocity v = b.f - a.f and the force f = b.e (the
+        core's :class:`bondflow.interfaces.TwoPort` writes the force balance a.e + b.e = 0)."""
         raise NotImplementedError(f"{type(self).__name__} defines no law")
-
-    def equations(self, s: Any) -> list[sympy.Expr]:
-        return [s.a.e + s.b.e, *self.law(s, s.b.f - s.a.f, s.b.e)]
 
 
 class TwoFlange(_TwoFlangeBase):

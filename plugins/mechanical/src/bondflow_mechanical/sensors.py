@@ -6,7 +6,8 @@ in series (rigid, massless) and passes the force on.
 
 from __future__ import annotations
 
-from bondflow import Component, Signal, State
+from bondflow import Signal, State
+from bondflow.interfaces import AcrossSensor, ThroughSensor
 
 from .interfaces import OneFlange, RotationalOneFlange, flange, rotational_flange
 
@@ -30,7 +31,7 @@ class PositionSensor(OneFlange):
         return [s.flange.e, s.der(s.x) - s.flange.f, s.y - s.x]
 
 
-class VelocitySensor(OneFlange):
+class VelocitySensor(AcrossSensor, OneFlange):
     """The velocity of a point.
 
     Ports: flange (translational); y (signal out, m/s).
@@ -42,11 +43,8 @@ class VelocitySensor(OneFlange):
 
     ports = (flange("flange"), Signal("y", "out", "m/s", "velocity"))
 
-    def equations(self, s):
-        return [s.flange.e, s.y - s.flange.f]
 
-
-class ForceSensor(Component):
+class ForceSensor(ThroughSensor):
     """The force passed through a rigid massless link from a to b.
 
     Ports: a, b (translational flanges); y (signal out, N): b.e, positive when the link is in tension.
@@ -57,12 +55,6 @@ class ForceSensor(Component):
     """
 
     ports = (flange("a"), flange("b"), Signal("y", "out", "N", "force (tension positive)"))
-
-    def equations(self, s):
-        return [s.a.f - s.b.f, s.a.e + s.b.e, s.y - s.b.e]
-
-    def energy(self, s):  # a rigid massless link: power in at a = power out at b
-        return 0
 
 
 class AngleSensor(RotationalOneFlange):
@@ -82,7 +74,7 @@ class AngleSensor(RotationalOneFlange):
         return [s.flange.e, s.der(s.phi) - s.flange.f, s.y - s.phi]
 
 
-class SpeedSensor(RotationalOneFlange):
+class SpeedSensor(AcrossSensor, RotationalOneFlange):
     """The angular velocity of a shaft.
 
     Ports: flange (rotational); y (signal out, rad/s).
@@ -94,11 +86,8 @@ class SpeedSensor(RotationalOneFlange):
 
     ports = (rotational_flange("flange"), Signal("y", "out", "rad/s", "angular velocity"))
 
-    def equations(self, s):
-        return [s.flange.e, s.y - s.flange.f]
 
-
-class TorqueSensor(Component):
+class TorqueSensor(ThroughSensor):
     """The torque passed through a rigid massless shaft from a to b.
 
     Ports: a, b (rotational flanges); y (signal out, N*m): b.e.
@@ -109,9 +98,3 @@ class TorqueSensor(Component):
     """
 
     ports = (rotational_flange("a"), rotational_flange("b"), Signal("y", "out", "N*m", "torque"))
-
-    def equations(self, s):
-        return [s.a.f - s.b.f, s.a.e + s.b.e, s.y - s.b.e]
-
-    def energy(self, s):  # a rigid massless link: power in at a = power out at b
-        return 0
