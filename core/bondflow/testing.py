@@ -260,12 +260,17 @@ def _check_declarations(cls: type, comp: Any, domain: str) -> list[str]:
     return problems
 
 
-def _kernel(comp: Any):
-    from .compile.kernels import Kernel
+def _sizes(comp: Any) -> tuple[int, ...]:
     from .ports import DOMAINS, Power
 
-    sizes = tuple(DOMAINS[p.domain].size if isinstance(p, Power) and p.domain in DOMAINS else 1
-                  for p in comp.port_specs())
+    return tuple(DOMAINS[p.domain].size if isinstance(p, Power) and p.domain in DOMAINS else 1
+                 for p in comp.port_specs())
+
+
+def _kernel(comp: Any):
+    from .compile.kernels import Kernel
+
+    sizes = _sizes(comp)
     return Kernel(comp, sizes), sizes
 
 
@@ -601,6 +606,11 @@ def _check_components(components: Iterable[Any] | Mapping[str, Any], *, domain: 
                 k, sizes = _kernel(comp)
             except (ModelError, Exception) as exc:
                 add(Finding(tag, "balance", "fail", f"{type(exc).__name__}: {exc}"))
+                try:  # (the dimensions need the equations only, not a kernel)
+                    status, msg = _check_dimensions(comp, _sizes(comp), domain, *_energy_fns(comp, energy, tag))
+                except Exception as exc2:  # noqa: BLE001
+                    status, msg = "skip", f"the equations cannot be built: {type(exc2).__name__}: {exc2}"
+                add(Finding(tag, "dimensions", status, msg))
                 continue
             data = _random_inputs(k, comp, rng, points)
             # compare at consistent points where the projection converges: there the residual is ~0 and

@@ -213,3 +213,132 @@ def test_a_law_that_divides_by_zero_is_reported_not_a_key_error():
     m.connect(m.s.port, m.d.port)
     with pytest.raises(bondflow.ModelError, match="is not finite for any value"):
         m.compile()
+
+
+AUTHOR_TEST = '''
+import bondflow
+from bondflow import Param, Power, State
+from bondflow.testing import check_components
+
+
+class Leaky(bondflow.Component):
+    """A capacitor whose capacitance is declared in ohm.
+
+    Ports: port. Parameters: C. States: q. Effects: none. Equations: q' = f, e = q/C.
+    """
+
+    ports = (Power("port", "electrical"),)
+    parameters = (Param("C", "ohm", 1e-3, "capacitance"),)
+    states = (State("q", "A*s", 0.0),)
+
+    def equations(self, s):
+        return [s.der(s.q) - s.port.f, s.port.e - s.q / s.C]
+
+
+def test_my_component():
+    check_components([Leaky])  # the author's line
+'''
+
+
+def test_a_failing_check_shows_the_authors_line_not_the_kits(tmp_path):
+    """Issue 26: pytest's traceback ran through the checker's frames; __tracebackhide__ hides them."""
+    import subprocess
+    import sys
+
+    (tmp_path / "test_author.py").write_text(AUTHOR_TEST)
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--tb=long",
+                        str(tmp_path / "test_author.py")], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 1
+    out = r.stdout
+    assert ">       check_components([Leaky])  # the author's line" in out
+    assert "test_author.py:22: ContractError" in out
+    assert "bondflow/testing.py" not in out  # no frame of the kit
+    assert "Leaky: dimensions: equation 2 (port.e - q/C = 0) is not dimensionally homogeneous" in out
+
+
+def _heat_mass(unit_S="J/K", unit_c="J/K", energy=None):
+    class Mass(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("port", "thermal"),)
+        parameters = (Param("c", unit_c, 1000.0, "heat capacity", bounds=">0"), Param("T0", "K", 300.0, "T at S = 0"))
+        states = (State("S", unit_S, 0.0, "entropy"),)
+
+        def equations(self, s):
+            return [s.der(s.S) - s.port.f, s.port.e - s.T0 * sympy.exp(s.S / s.c)]
+
+        def energy(self, s):
+            return energy(s) if energy else s.c * s.T0 * sympy.exp(s.S / s.c)
+
+    return Mass
+
+
+def test_dimensions_catch_a_state_declared_in_the_wrong_unit():
+    """Issue 26: a state temperature (here an entropy) declared in "m" passed every check."""
+    report = check_components([_heat_mass(unit_S="m")], domain="thermal", raise_on_failure=False)
+    (dims,) = [f for f in report.failures if f.check == "dimensions"]
+    assert dims.component == "Mass"
+    assert "equation 1 (S' - port.f = 0) is not dimensionally homogeneous" in dims.message
+    assert "expected [length] / [time] (m/s), as S' has, but -port.f is [length] ** 2 * [mass] / [temperature] " \
+           "/ [time] ** 3 (W/K)" in dims.message
+    assert "the argument of exp" in dims.message or "energy()" in dims.message
+    assert report.status(("Mass"), "energy") == {"ok"}  # (the energy check alone cannot see it)
+
+
+def test_dimensions_of_energy_and_dissipation():
+    report = check_components([_heat_mass(energy=lambda s: s.T0 * sympy.exp(s.S / s.c))], domain="thermal",
+                              raise_on_failure=False)
+    msgs = [f.message for f in report.failures if f.check == "dimensions"]
+    assert msgs == ["energy() = T0*exp(S/c) is [temperature] (K); expected [length] ** 2 * [mass] / [time] ** 2 (J)"]
+
+
+def test_dimensions_see_through_parameter_exponents_and_mode_switches():
+    class Gas(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("port", "hydraulic"),)
+        parameters = (Param("p0", "Pa", 1e5, "precharge"), Param("V0", "m**3", 1e-3, "gas volume"),
+                      Param("n", "", 1.4, "polytropic exponent"), Param("G", "m**3/(s*Pa)", 1e-9, "leak"))
+        states = (State("V", "m**3", 0.0, "oil volume"),)
+        modes = (bondflow.Mode("open", 0.0, "1 open"),)
+
+        def equations(self, s):
+            law = s.port.e - s.p0 * s.V0 ** s.n * (s.V0 - s.V) ** -s.n  # Pa = Pa m**(3n) m**(-3n)
+            return [s.der(s.V) - s.port.f, s.open * law + (1 - s.open) * (s.port.f - s.G * s.port.e)]
+
+    report = check_components([Gas], domain="hydraulic", raise_on_failure=False)
+    assert report.status("Gas", "dimensions") == {"ok"}, str(report)
+
+
+def test_a_domain_whose_effort_times_flow_is_no_power_is_caught():
+    bondflow.register_domain(bondflow.Domain("notpower", ("x",), ("m",), ("y",), ("s",)))
+
+    class Odd(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("port", "notpower"),)
+
+        def equations(self, s):
+            return [s.port.e]
+
+    report = check_components([Odd], raise_on_failure=False)
+    (f,) = [f for f in report.failures if f.check == "dimensions"]
+    assert "port 'port': domain 'notpower': effort [m] times flow [s] is [length] * [time] (m*s), not a power: " \
+           "expected [length] ** 2 * [mass] / [time] ** 3 (W)" in f.message
+
+
+def test_a_function_of_the_authors_own_is_not_looked_into():
+    class table(sympy.Function):  # a law of the author's own, printed as numpy's tanh
+        def _numpycode(self, printer):
+            return f"numpy.tanh({printer._print(self.args[0])})"
+
+        def fdiff(self, argindex=1):
+            return 1 - sympy.tanh(self.args[0]) ** 2
+
+    class Tabled(bondflow.Component):
+        __doc__ = DOC
+        ports = (Power("port", "electrical"),)
+
+        def equations(self, s):
+            return [s.port.e - table(s.port.f)]
+
+    report = check_components([Tabled], raise_on_failure=False, docs=False)
+    (f,) = [f for f in report.findings if f.check == "dimensions"]
+    assert f.status == "ok" and "not looked into: table(port.f)" in f.message
