@@ -445,6 +445,8 @@ class Kernel:
         for arr, items in names:
             lines.append(f"#   {arr}: " + (", ".join(f"{arr.lower()}{i} {x}" for i, x in enumerate(items)) or "-"))
         lines += ["# residuals, in the symbols' own names:", *(f"#   0 = {e}" for e in self.equations)]
+        if "scipy.special" not in self.source:  # (importing scipy.special costs ~30 ms a process: only if used)
+            imports = imports.replace("\nimport scipy.special", "")
         return "\n".join(lines) + "\n" + imports + "\n\n\n"
 
     def prepare(self, P: np.ndarray) -> np.ndarray:
