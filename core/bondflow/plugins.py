@@ -35,8 +35,10 @@ a name or a class. Every discovery, import, registration and failure is appended
 logged on the ``bondflow.plugins`` logger). Tests and notebooks add in-process plugins with
 :func:`register_plugin` and remove them with :func:`unregister_plugin`.
 
-This module imports neither pluggy nor any plugin until a plugin is loaded, so ``bondflow plugins
---names`` costs the metadata scan only.
+This module imports no plugin until one is loaded (and pluggy's manager is made then), so ``bondflow
+plugins --names`` costs the metadata scan only. The registrar a hook receives is
+:class:`bondflow.hookspecs.Registrar`, documented with the hooks; version ranges are read by
+:mod:`bondflow.versions`.
 """
 
 from __future__ import annotations
@@ -54,6 +56,9 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
+
+from .hookspecs import Registrar
+from .versions import version_satisfies
 
 __all__ = ["get_component", "registry", "list_plugins", "loaded_plugins", "provider_of", "components_of",
            "resolve", "trace", "reset", "register_plugin", "unregister_plugin", "load_domain", "effects", "warnings",
@@ -99,62 +104,6 @@ class PluginClashError(PluginError):
 
 class AmbiguousPluginError(PluginError):
     """A short plugin name that more than one distribution claims; the message lists them."""
-
-
-# ----- versions -----------------------------------------------------------------------------------
-_CLAUSE = re.compile(r"^\s*(===|~=|==|!=|<=|>=|<|>)\s*([0-9][0-9A-Za-z.*+!-]*)\s*$")
-
-
-def _release(version: str) -> tuple[int, ...] | None:
-    """The release numbers of a PEP 440 version (``"1.2.3rc1"`` -> (1, 2, 3)); None if it has none."""
-    m = re.match(r"^\s*v?(?:\d+!)?(\d+(?:\.\d+)*)", version)
-    return tuple(int(x) for x in m.group(1).split(".")) if m else None
-
-
-def _cmp(a: tuple[int, ...], b: tuple[int, ...]) -> int:
-    n = max(len(a), len(b))
-    a, b = a + (0,) * (n - len(a)), b + (0,) * (n - len(b))
-    return (a > b) - (a < b)
-
-
-def version_satisfies(version: str, spec: str) -> bool | None:
-    """Whether ``version`` lies in the PEP 440 specifier set ``spec`` (``">=1.0,<2"``), comparing release
-    numbers (pre-, post- and dev-releases count as their release). ``""`` admits everything; None when
-    either cannot be read (the caller then does not judge)."""
-    v = _release(version)
-    if v is None:
-        return None
-    for clause in filter(None, (c.strip() for c in spec.split(","))):
-        m = _CLAUSE.match(clause)
-        if m is None:
-            return None
-        op, text = m.groups()
-        if op in ("==", "!=") and text.endswith(".*"):
-            w = _release(text[:-2])
-            if w is None:
-                return None
-            hit = v[:len(w)] == w
-            if hit != (op == "=="):
-                return False
-            continue
-        w = _release(text)
-        if w is None:
-            return None
-        c = _cmp(v, w)
-        if op == "~=":  # compatible release: >= w and the same up to w's last number but one
-            ok = c >= 0 and len(w) > 1 and v[:len(w) - 1] == w[:-1]
-        else:
-            ok = {"==": c == 0, "===": c == 0, "!=": c != 0, "<=": c <= 0, ">=": c >= 0, "<": c < 0,
-                  ">": c > 0}[op]
-        if not ok:
-            return False
-    return True
-
-
-def _check_spec(spec: str, what: str) -> str:
-    if not isinstance(spec, str) or version_satisfies("1", spec) is None:
-        raise ValueError(f"{what}: {spec!r} is not a version range such as \">=1.0,<2\"")
-    return spec.strip()
 
 
 # ----- 1. discovery: metadata only ------------------------------------------------------------------
@@ -352,78 +301,6 @@ def load_target(target: str) -> Any:
     for part in filter(None, attrs.strip().split(".")):
         obj = getattr(obj, part)
     return obj
-
-
-class Registrar:
-    """The ``register`` object a plugin's ``bondflow_register(register)`` hook receives.
-
-    ``register.api(spec)``, ``register.component(cls, name=None)``, ``register.domain(domain)``,
-    ``register.effect(name, description)``, ``register.port_effect(effect)``. Nothing takes effect until
-    the hook returns without error.
-    """
-
-    def __init__(self, plugin: PluginInfo):
-        self._plugin = plugin
-        self.api_range: str | None = None
-        self.components: dict[str, type] = {}
-        self.domains: list[Any] = []
-        self.effects: dict[str, str] = {}
-        self.port_effects: list[Any] = []
-
-    def api(self, spec: str) -> None:
-        """Declare the range of the plugin API (:data:`bondflow.API_VERSION`) this plugin is written for,
-        a PEP 440 specifier set such as ``">=1.0,<2"``. A core whose API lies outside refuses the plugin."""
-        self.api_range = _check_spec(spec, f"{self._plugin.label}: register.api")
-
-    def component(self, cls: type, name: str | None = None) -> type:
-        """Make component type ``cls`` (a :class:`bondflow.Component` subclass, or a reusable word model: a
-        :class:`bondflow.Model` subclass) available as ``name`` (default: ``cls.__name__``); returns ``cls``.
-        An installed plugin names its classes in its entry points instead; this is for in-process
-        plugins and for names made at run time."""
-        from .components import Component
-        from .models import Model
-
-        who = self._plugin.label
-        if not (isinstance(cls, type) and issubclass(cls, (Component, Model))):
-            raise TypeError(f"{who}: register.component expects a bondflow.Component or bondflow.Model "
-                            f"subclass, got {cls!r}")
-        name = cls.__name__ if name is None else name
-        if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.]*", name):
-            raise ValueError(f"{who}: component name {name!r} for {cls.__name__} must be an identifier "
-                             f"(letters, digits, '_' and '.')")
-        if name in self.components and self.components[name] is not cls:
-            raise ValueError(f"{who}: registers two different classes as {name!r}: "
-                             f"{self.components[name].__qualname__} and {cls.__qualname__}")
-        self.components[name] = cls
-        return cls
-
-    def domain(self, domain: Any) -> Any:
-        """Add a physical domain (a :class:`bondflow.Domain`); returns it."""
-        from .ports import Domain
-
-        if not isinstance(domain, Domain):
-            raise TypeError(f"{self._plugin.label}: register.domain expects a bondflow.Domain, got {domain!r}")
-        self.domains.append(domain)
-        return domain
-
-    def effect(self, name: str, description: str) -> None:
-        """Declare an effect name this plugin's components understand (e.g. ``"gravity"``), so a scene
-        that selects it globally can be checked; the components still list it in ``effects``."""
-        if not isinstance(name, str) or not name:
-            raise ValueError(f"{self._plugin.label}: effect name must be a non-empty string, got {name!r}")
-        self.effects[name] = str(description)
-
-    def port_effect(self, effect: Any) -> Any:
-        """Add a cross-domain effect (:class:`bondflow.effects.PortEffect`): the ports and equations an
-        effect of its name gives to the components it applies to, whichever plugin they come from."""
-        from .effects import PortEffect
-
-        if not isinstance(effect, PortEffect):
-            raise TypeError(f"{self._plugin.label}: register.port_effect expects a bondflow.effects.PortEffect, "
-                            f"got {effect!r}")
-        self.port_effects.append(effect)
-        self.effects[effect.name] = effect.description
-        return effect
 
 
 def _short_error(exc: BaseException) -> str:

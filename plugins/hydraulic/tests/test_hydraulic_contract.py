@@ -8,7 +8,9 @@ import pytest
 from bondflow import ModelError
 from bondflow.testing import check_components
 from bondflow_hydraulic import Accumulator, Chamber
-from bondflow_hydraulic.plugin import COMPONENTS
+from bondflow.plugins import components_of
+
+COMPONENTS = components_of("bondflow-hydraulic")
 
 
 def test_every_component_passes_the_contract_kit():

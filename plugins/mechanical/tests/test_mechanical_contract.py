@@ -8,7 +8,9 @@ import pytest
 from bondflow import ModelError, UnitError
 from bondflow.testing import check_components
 from bondflow_mechanical import HardStop, Mass, NonlinearSpring, Spring
-from bondflow_mechanical.plugin import COMPONENTS
+from bondflow.plugins import components_of
+
+COMPONENTS = components_of("bondflow-mechanical")
 
 
 def test_every_component_passes_the_contract_kit():
