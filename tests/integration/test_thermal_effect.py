@@ -68,3 +68,22 @@ def test_the_effect_is_offered_only_to_dissipative_components():
     assert "thermal" not in plugins.get_component("Mass").offered_effects()
     with pytest.raises(scenes.SceneError, match="unknown effect 'thermal'.*Capacitor offers no effects"):
         scenes.loads('[components]\nc = { type = "Capacitor", effects = ["thermal"] }\n').build()
+
+
+def test_the_plugins_build_on_the_cores_shared_bases():
+    """Issue 26: the two-port and sensor bases were written again in electrical, mechanical and hydraulic."""
+    from bondflow.interfaces import AcrossSensor, RelativeSensor, ThroughSensor, TwoPort
+    from bondflow_electrical import CurrentSensor, PotentialSensor, TwoPin, VoltageSensor
+    from bondflow_hydraulic import PressureSensor, VolumeFlowSensor
+    from bondflow_hydraulic.interfaces import TwoPort as HydraulicTwoPort
+    from bondflow_mechanical import ForceSensor, SpeedSensor, TorqueSensor, VelocitySensor
+    from bondflow_mechanical.interfaces import RotationalTwoFlange, TwoFlange
+    from bondflow_thermal import TemperatureSensor
+
+    for base in (TwoPin, HydraulicTwoPort, TwoFlange, RotationalTwoFlange):
+        assert issubclass(base, TwoPort) and "equations" not in vars(base), base
+    assert issubclass(VoltageSensor, RelativeSensor)
+    for cls in (PotentialSensor, PressureSensor, VelocitySensor, SpeedSensor, TemperatureSensor):
+        assert issubclass(cls, AcrossSensor) and "equations" not in vars(cls), cls
+    for cls in (CurrentSensor, VolumeFlowSensor, ForceSensor, TorqueSensor):
+        assert issubclass(cls, ThroughSensor) and "equations" not in vars(cls), cls
