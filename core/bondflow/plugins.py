@@ -57,7 +57,6 @@ from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
 
-from .hookspecs import Registrar
 from .versions import version_satisfies
 
 __all__ = ["get_component", "registry", "list_plugins", "loaded_plugins", "provider_of", "components_of",
@@ -455,6 +454,8 @@ class PluginManager:
             self.pm.unregister(name=pm_name)
             raise PluginError(f"{info.module} implements no bondflow_register(register) hook "
                               f"(mark it with bondflow.hookspecs.hookimpl)")
+        from .hookspecs import Registrar
+
         others = [p for p in self.pm.get_plugins() if p is not obj]
         reg = Registrar(info)
         try:
@@ -696,6 +697,15 @@ class PluginManager:
         if self._pm is not None and self._pm.get_plugin(info.distribution) is not None:
             self._pm.unregister(name=info.distribution)
         self._trace(f"removed {info.label}")
+
+
+def __getattr__(name: str) -> Any:
+    # PEP 562: the registrar lives with the hooks (bondflow.hookspecs, which imports pluggy)
+    if name == "Registrar":
+        from .hookspecs import Registrar
+
+        return Registrar
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 _MANAGER: PluginManager | None = None

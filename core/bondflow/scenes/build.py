@@ -113,7 +113,10 @@ class Builder:
         try:
             self.providers[c.type] = plugins.provider_of(c.type).label
         except plugins.PluginError:
-            self.providers[c.type] = getattr(cls, "provider", "?")
+            try:
+                self.providers[c.type] = plugins.provider_of(cls).label
+            except plugins.PluginError:
+                self.providers[c.type] = "?"
         self.classes[c.type] = cls
         return cls
 
