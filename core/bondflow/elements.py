@@ -27,6 +27,7 @@ from __future__ import annotations
 from typing import Any
 
 from .components import Component, ModelError, Param, State
+from .effects import HEAT_PORT
 from .ports import Power, Signal
 
 # (sympy is imported where a law is read or derived, not here: a run from cached kernels needs none)
@@ -78,14 +79,18 @@ class R(OnePort):
     Ports: port (generic power port, power in).
     Parameters: R [{port.e}/{port.f}] = 1, >= 0 (0: an ideal short).
     States: none.
-    Effects: none.
-    Equations: port.e = R port.f.
+    Effects: thermal (a heat port ``heat``: the power R port.f**2 leaves there as heat; the RS element).
+    Equations: port.e = R port.f; thermal: heat.e heat.f + R port.f**2 = 0.
     """
 
     parameters = (Param("R", "{port.e}/{port.f}", 1.0, "resistance", bounds=">=0"),)
+    effects = {"thermal": HEAT_PORT}
 
     def equations(self, s):
         return [s.port.e - s.R * s.port.f]
+
+    def dissipation(self, s):
+        return s.R * s.port.f ** 2
 
 
 class SE(OnePort):

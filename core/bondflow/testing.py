@@ -390,11 +390,11 @@ def _energy_fns(comp: Any, overrides: Mapping[str, Any] | None, label: str):
     zero = (lambda s: sympy.Integer(0))
     if overrides and base in overrides:
         e_fn, d_fn = overrides[base]
-        return ((lambda s: e_fn(comp, s)) if e_fn else zero), ((lambda s: d_fn(comp, s)) if d_fn else zero)
-    e_m = getattr(comp, "energy", None)
-    d_m = getattr(comp, "dissipation", None)
-    if not callable(e_m) and not callable(d_m):
-        return None, None
+        e_m, d_m = ((lambda s: e_fn(comp, s)) if e_fn else zero), ((lambda s: d_fn(comp, s)) if d_fn else zero)
+    else:
+        e_m, d_m = getattr(comp, "energy", None), getattr(comp, "dissipation", None)
+        if not callable(e_m) and not callable(d_m):
+            return None, None
     for effect in comp.port_effects():  # (a heat port carries the dissipation away: the effect says what is left)
         if effect.dissipation is not None:
             d_m = (lambda s, effect=effect: effect.dissipation(comp, s))
