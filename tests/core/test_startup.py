@@ -86,13 +86,19 @@ extra = [code, rows[0], rows[-1]]
 """
 
 
-def test_a_cached_run_imports_no_sympy_pint_or_plugin(tmp_path):
+@pytest.fixture(scope="module")
+def kernel_cache(tmp_path_factory):
+    """A disk cache shared by this module's runs (the first run derives the RC circuit's kernels)."""
+    return tmp_path_factory.mktemp("cache")
+
+
+def test_a_cached_run_imports_no_sympy_pint_or_plugin(tmp_path, kernel_cache):
     """The rc_circuit example: values with units (5 V, 1 kohm, 1 uF), an output expression with a unit."""
     scene = str(ROOT / "examples" / "rc_circuit.toml")
     body = RUN.format(scene=scene, out=str(tmp_path / "out"), csv=str(tmp_path / "out" / "rc_circuit.csv"))
-    first = probe(body, cache=tmp_path / "cache")  # derives and caches the kernels: sympy
+    first = probe(body, cache=kernel_cache)  # derives and caches the kernels: sympy
     assert "sympy" in first["heavy"]
-    out = probe(body, cache=tmp_path / "cache")
+    out = probe(body, cache=kernel_cache)
     assert out["extra"][0] == 0
     assert "sympy" not in out["heavy"] and "pint" not in out["heavy"], out["heavy"]
     assert out["plugins"] == []
@@ -104,7 +110,7 @@ def test_a_cached_run_imports_no_sympy_pint_or_plugin(tmp_path):
     assert p == pytest.approx((5.0 - v) * i, rel=1e-9)  # (the resistor's voltage is the source's minus the C's)
 
 
-def test_sympy_and_pint_come_when_an_expression_or_a_value_needs_them(tmp_path):
+def test_sympy_and_pint_come_when_an_expression_or_a_value_needs_them(tmp_path, kernel_cache):
     """What the fast way does not read (Max, a unit in feet) takes the sympy and pint way, in the same run."""
     text = (ROOT / "examples" / "rc_circuit.toml").read_text()
     text = text.replace('expressions = { P_resistor = "resistor.port.e * resistor.port.f" }',
@@ -112,8 +118,8 @@ def test_sympy_and_pint_come_when_an_expression_or_a_value_needs_them(tmp_path):
                         'i_pos = "Max(resistor.port.f, 0)" }').replace('R = "1 kohm"', 'R = "1000 ohm"')
     (tmp_path / "rc.toml").write_text(text)
     body = RUN.format(scene=str(tmp_path / "rc.toml"), out=str(tmp_path / "out"), csv=str(tmp_path / "out" / "rc_circuit.csv"))
-    probe(body, cache=tmp_path / "cache")
-    out = probe(body + "\nextra.append(sorted(m for m in ('sympy', 'pint') if m in sys.modules))", cache=tmp_path / "cache")
+    probe(body, cache=kernel_cache)  # (in case this test runs alone: the kernels)
+    out = probe(body + "\nextra.append(sorted(m for m in ('sympy', 'pint') if m in sys.modules))", cache=kernel_cache)
     assert out["extra"][3] == ["pint", "sympy"]  # (Max: the slow way, sympy for the function and pint for its unit)
     assert out["extra"][1][-1] == "i_pos [A]"
 

@@ -45,7 +45,7 @@ CASES = [
     ("dangling_port", (', "loop -> c.port"', ''), 5,
      ["c.port is not connected"]),
     ("unknown_effect_scene", ("[simulation]", '[effects]\non = ["gravty"]\n\n[simulation]'), 11,
-     ["[effects]: effect 'gravty' is offered by no component", "offer no effects"]),
+     ["[effects]: effect 'gravty' is offered by no component", "its components offer thermal"]),  # (R's heat port)
     ("unknown_effect_component", ('C = "1 uF"', 'C = "1 uF", effects = ["leak"]'), 5,
      ["component 'c' (C): unknown effect 'leak'", "C offers no effects"]),
     ("unknown_table", ("[simulation]", "[simulaton]"), 10,

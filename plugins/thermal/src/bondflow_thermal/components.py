@@ -1,14 +1,13 @@
 """Heat storage and heat exchange: heat capacity, conduction, convection and radiation.
 
 Every law is in absolute temperatures [K] (the entropy flows divide by them); every parameter carries
-its SI unit and its admissible range.
+its SI unit and its admissible range. sympy is imported where the equations are written, not at the top,
+so that a run whose kernels are cached imports none (docs/plugin-authors.md, "Lazy import").
 """
 
 from __future__ import annotations
 
 from typing import Any
-
-import sympy
 
 from bondflow import Component, Param, State
 
@@ -35,9 +34,13 @@ class HeatCapacity(Component):
     states = (State("S", "J/K", 0.0, "entropy above the body's at T0"),)
 
     def equations(self, s: Any) -> list[Any]:
+        import sympy
+
         return [s.der(s.S) - s.port.f, s.port.e - s.T0 * sympy.exp(s.S / s.c)]
 
     def energy(self, s: Any) -> Any:
+        import sympy
+
         return s.c * s.T0 * sympy.exp(s.S / s.c)  # c T
 
 
