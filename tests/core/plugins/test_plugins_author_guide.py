@@ -130,7 +130,7 @@ def installed_guide(plugin_venv, tmp_path_factory):
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         (root / name).write_text(body)
     r = subprocess.run([plugin_venv.python, "-m", "pip", "install", "--no-deps", "-q",
-                        str(root / "bondflow-thermal")], capture_output=True, text=True, env=plugin_venv.env())
+                        str(root / "bondflow-heatlab")], capture_output=True, text=True, env=plugin_venv.env())
     assert r.returncode == 0, f"pip install of the guide's plugin failed:\n{r.stdout}\n{r.stderr}"
     return root
 
@@ -149,11 +149,12 @@ def guide_run(plugin_venv, installed_guide):
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
             code = main(["run", "cup.toml", "--out", "out/cup"])
-            show = main(["plugins", "show", "HeatCapacity"])
+            show = main(["plugins", "show", "ThermalMass"])
+            listing = main(["plugins"])
         plugins = sorted(m for m in sys.modules if m.startswith("bondflow_"))
         import pytest
         with contextlib.redirect_stdout(io.StringIO()) as pt:
-            contract = int(pytest.main(["-q", "-p", "no:cacheprovider", "bondflow-thermal/test_thermal_contract.py"]))
+            contract = int(pytest.main(["-q", "-p", "no:cacheprovider", "bondflow-heatlab/test_heatlab_contract.py"]))
         print(json.dumps(dict(t=t, T=T, status=res.status, code=code, show=show, text=buf.getvalue(),
                               files=sorted(os.listdir("out/cup")), plugins=plugins, contract=contract,
                               contract_out=pt.getvalue())))
@@ -176,9 +177,10 @@ def test_guide_plugin_pip_installed_scene_matches_the_analytic_solution(guide_ru
     assert out["t"][-1] == pytest.approx(400.0)
     assert out["T"][-1] == pytest.approx(293.15 + 60 / math.e, abs=1e-4)  # 42.07 degC
     assert out["code"] == 0 and out["show"] == 0 and "T0 exp(S/c)" in out["text"]
+    assert "bondflow-heatlab 0.1.0  plugin 'heatlab' (bondflow_heatlab)" in out["text"]  # (the listing)
     assert any(f.endswith(".csv") for f in out["files"])
-    # the scene used the thermal plugin and the core only: none of the other installed plugins
-    assert out["plugins"] == ["bondflow_thermal"]
+    # the scene used the heatlab plugin and the core only: none of the other installed plugins
+    assert out["plugins"] == ["bondflow_heatlab"]
 
 
 def test_the_cross_domain_snippets(tmp_path, make_plugin):
