@@ -113,7 +113,10 @@ class Builder:
         try:
             self.providers[c.type] = plugins.provider_of(c.type).label
         except plugins.PluginError:
-            self.providers[c.type] = getattr(cls, "provider", "?")
+            try:
+                self.providers[c.type] = plugins.provider_of(cls).label
+            except plugins.PluginError:
+                self.providers[c.type] = "?"
         self.classes[c.type] = cls
         return cls
 
@@ -256,6 +259,8 @@ class Builder:
         if m and m.group(1) in values:
             key = m.group(1)
             text = msg.split(f"'{key}'", 1)[1].lstrip(": ")
+            if text.startswith("= "):  # (a value out of range: the message gives it as given and in SI)
+                return self.err(origin.get(key, c.path + (key,)), f"{label}: parameter {key} {text}")
             return self.err(origin.get(key, c.path + (key,)), f"{label}: {key} = {values[key]!r}: {text}")
         m = re.search(r"unknown effect '(\w+)'", msg)
         if m:

@@ -1,8 +1,13 @@
-"""The bondflow plugin module of bondflow-beam (entry point ``beam``)."""
+"""The bondflow plugin module of bondflow-beam (entry point ``bondflow: beam``).
 
-from bondflow.hookspecs import component_hooks
+Its components are its ``bondflow.components`` entry points (pyproject.toml), each naming the class it
+loads, so the plugin manager lists them from metadata and needs no list here; the hook declares the range
+of the plugin API (``bondflow.API_VERSION``) this library is written for.
+"""
 
-from .components import Beam, BeamElement, Link
+from bondflow.hookspecs import api_hook
 
-# Beam and Link are word models, made by their constructor like components
-bondflow_register, bondflow_component_names = component_hooks((c.__name__, c) for c in (BeamElement, Beam, Link))
+#: the range of bondflow.API_VERSION this plugin is written for
+API = ">=1.0,<2"
+
+bondflow_register = api_hook(API)

@@ -77,11 +77,11 @@ from .semiconductors import THERMAL_VOLTAGE_300K, limited_exp
 #: permittivity of SiO2 [F/m]: 3.9 eps0 (eps0 = 8.8541878128e-12 F/m, CODATA 2018), as SPICE's
 EPS_OX = 3.9 * 8.8541878128e-12
 
-#: the smoothed overdrives' floor [V] (:func:`smoothed`)
-OVERDRIVE_FLOOR = 1e-3
+#: the smoothed overdrives' floor, as a fraction of the smoothing voltage (:func:`smoothed`; ~1 mV at 300 K)
+OVERDRIVE_FLOOR = 0.02
 
-#: below this [V] the roots and quotients of branches not taken are kept finite (numpy evaluates every
-#: branch of a Piecewise; the taken one never comes near it)
+#: below this fraction of PHI the roots and quotients of branches not taken are kept finite (numpy
+#: evaluates every branch of a Piecewise; the taken one never comes near it)
 _FLOOR = 1e-12
 
 _PARAMETERS = (
@@ -119,7 +119,7 @@ def _min(a, b):
 def _sarg(s, vbs):
     """sqrt(PHI - v_BS), continued linearly for v_BS > 0 (SPICE's MOS1)."""
     root = sympy.sqrt(s.PHI)
-    return sympy.Piecewise((sympy.sqrt(_max(s.PHI - vbs, _FLOOR)), vbs <= 0),
+    return sympy.Piecewise((sympy.sqrt(_max(s.PHI - vbs, _FLOOR * s.PHI)), vbs <= 0),
                            (_max(root - vbs / (2 * root), 0), True))
 
 
@@ -213,9 +213,10 @@ def smoothed(s, vgs, vds, vbs, sqf, sqr):
     sm = smoothing(s)
     vt_s = s.VTO + s.GAMMA * (sqf - sympy.sqrt(s.PHI))
     vt_d = s.VTO + s.GAMMA * (sqr - sympy.sqrt(s.PHI))
-    # (the overdrives are kept 1 mV above 0: in deep cut-off the smoothed ones underflow to 1e-30 and the
+    # (the overdrives are kept ~1 mV above 0: in deep cut-off the smoothed ones underflow to 1e-30 and the
     # charges' quotients in them lose all digits; 1 mV adds a constant charge there, no current)
-    return (softplus(vgs - vt_s, sm) + OVERDRIVE_FLOOR, softplus(vgs - vds - vt_d, sm) + OVERDRIVE_FLOOR,
+    floor = OVERDRIVE_FLOOR * sm
+    return (softplus(vgs - vt_s, sm) + floor, softplus(vgs - vds - vt_d, sm) + floor,
             softplus(vgs - vbs - flat_band(s), sm))
 
 

@@ -138,14 +138,14 @@ class _Pulse:
     four corners of each period, which are events (rising zero crossings of gated sines) and stop times."""
 
     modes = (Mode("phase", 0.0, "0 low, 1 rising, 2 high, 3 falling (switched at the corners)"),
-             Mode("edge", 0.0, "the time the phase began [s]"))
+             Mode("edge", 0.0, "the time the phase began [s]", unit="s"))
 
     def value(self, s):
         amp = getattr(s, _KIND[self.kind][0])
-        # (the slopes are parameter-only, so the kernel computes them once per value; 1e-300 keeps a
-        # zero rise or fall, whose phase never lasts, from dividing by zero, and changes no other)
-        up = amp / (s.rise + 1e-300)
-        down = amp / (s.fall + 1e-300)
+        # (the slopes are parameter-only, so the kernel computes them once per value; 1e-300 periods keep a
+        # zero rise or fall, whose phase never lasts, from dividing by zero, and change no other)
+        up = amp / (s.rise + 1e-300 * s.period)
+        down = amp / (s.fall + 1e-300 * s.period)
         return sympy.Piecewise((s.offset + up * (s.t - s.edge), sympy.Eq(s.phase, _RISING)),
                                (s.offset + amp, sympy.Eq(s.phase, _HIGH)),
                                (s.offset + amp - down * (s.t - s.edge), sympy.Eq(s.phase, _FALLING)),

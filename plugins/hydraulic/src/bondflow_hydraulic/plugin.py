@@ -1,14 +1,13 @@
-"""The bondflow plugin module of bondflow-hydraulic: registers every component by its class name."""
+"""The bondflow plugin module of bondflow-hydraulic (entry point ``bondflow: hydraulic``).
 
-from __future__ import annotations
+Its components are its ``bondflow.components`` entry points (pyproject.toml), each naming the class it
+loads, so the plugin manager lists them from metadata and needs no list here; the hook declares the range
+of the plugin API (``bondflow.API_VERSION``) this library is written for.
+"""
 
-from bondflow.hookspecs import component_hooks
+from bondflow.hookspecs import api_hook
 
-from . import components, sensors, sources
+#: the range of bondflow.API_VERSION this plugin is written for
+API = ">=1.0,<2"
 
-#: every registered component, in the order ``bondflow plugins`` lists them; the same names are
-#: declared in pyproject.toml (``bondflow.components`` entry points), and a test checks they agree
-COMPONENTS = tuple((name, getattr(mod, name)) for mod in (components, sources, sensors) for name in mod.__all__)
-NAMES = tuple(name for name, _ in COMPONENTS)
-
-bondflow_register, bondflow_component_names = component_hooks(COMPONENTS)
+bondflow_register = api_hook(API)

@@ -1,13 +1,13 @@
-"""The bondflow plugin module of bondflow-joint (entry point ``joint``)."""
+"""The bondflow plugin module of bondflow-joint (entry point ``bondflow: joint``).
 
-from bondflow.hookspecs import component_hooks
+Its components are its ``bondflow.components`` entry points (pyproject.toml), each naming the class it
+loads, so the plugin manager lists them from metadata and needs no list here; the hook declares the range
+of the plugin API (``bondflow.API_VERSION``) this library is written for.
+"""
 
-from .components import Body, Ground, PointMass
-from .forces import Force, SpringDamper, Torque
-from .joints import Prismatic, Revolute, Weld
-from .sources import FreeEnd, PrescribedAngle, PrescribedMotion
+from bondflow.hookspecs import api_hook
 
-COMPONENTS = (Body, PointMass, Ground, Revolute, Prismatic, Weld, SpringDamper, Torque, Force, PrescribedMotion,
-              PrescribedAngle, FreeEnd)
+#: the range of bondflow.API_VERSION this plugin is written for
+API = ">=1.0,<2"
 
-bondflow_register, bondflow_component_names = component_hooks((c.__name__, c) for c in COMPONENTS)
+bondflow_register = api_hook(API)
