@@ -306,8 +306,10 @@ def _dense_jac(k: Any, t, V, D, P, M, n):
 
 
 def _fd_jac(k: Any, t, V, D, P, M, n, h=1e-6):
+    """Central, forward and backward differences, each (n_eq, m + k, N)."""
     m, ns = len(k.local), len(k.state_local)
-    J = np.zeros((k.n_eq, m + ns, n))
+    central, forward, backward = (np.zeros((k.n_eq, m + ns, n)) for _ in range(3))
+    r0 = k.residual(t, V, D, P, M, n)
     for j in range(m + ns):
         arr, jj = (V, j) if j < m else (D, j - m)
         step = h * (1.0 + np.abs(arr[jj]))
@@ -318,8 +320,10 @@ def _fd_jac(k: Any, t, V, D, P, M, n, h=1e-6):
             r_up, r_dn = k.residual(t, up, D, P, M, n), k.residual(t, dn, D, P, M, n)
         else:
             r_up, r_dn = k.residual(t, V, up, P, M, n), k.residual(t, V, dn, P, M, n)
-        J[:, j, :] = (r_up - r_dn) / (2 * step)
-    return J
+        central[:, j, :] = (r_up - r_dn) / (2 * step)
+        forward[:, j, :] = (r_up - r0) / step
+        backward[:, j, :] = (r0 - r_dn) / step
+    return central, forward, backward
 
 
 def _check_jacobian(k: Any, data, rtol: float) -> tuple[list[str], np.ndarray]:
@@ -327,17 +331,29 @@ def _check_jacobian(k: Any, data, rtol: float) -> tuple[list[str], np.ndarray]:
     n = V.shape[1]
     with np.errstate(all="ignore"):
         J = _dense_jac(k, t, V, D, P, M, n)
-        F = _fd_jac(k, t, V, D, P, M, n)
+        F, Fu, Fd = _fd_jac(k, t, V, D, P, M, n)
     problems = []
     ok = np.isfinite(J).all(axis=(0, 1)) & np.isfinite(F).all(axis=(0, 1))
     if not ok.any():
         return ["the residual or its Jacobian is not finite at any of the random points"], J
-    Jc, Fc = J[..., ok], F[..., ok]
+    Jc = J[..., ok]
     # relative to the entry, with a floor from the size of its row (finite differences of an entry that is
     # zero still carry round-off from the rest of the equation)
     row = np.abs(Jc).max(axis=1, keepdims=True)
-    scale = np.maximum(np.abs(Jc), np.abs(Fc)) + 1e-2 * row + 1e-12
-    err = np.abs(Jc - Fc) / scale
+
+    def rel(Fx):
+        return np.abs(Jc - Fx) / (np.maximum(np.abs(Jc), np.abs(Fx)) + 1e-2 * row + 1e-12)
+
+    Fc = F[..., ok]
+    err = rel(Fc)
+    # on a kink of the law (a clamp, a branch's edge) the central difference averages the two sides; the
+    # symbolic derivative is then one side's, which a one-sided difference checks (to its coarser accuracy)
+    # (a kink: the two sides differ by far more than their truncation error)
+    Fu, Fd = Fu[..., ok], Fd[..., ok]
+    with np.errstate(invalid="ignore"):
+        kink = np.abs(Fu - Fd) / (np.maximum(np.abs(Fu), np.abs(Fd)) + 1e-2 * row + 1e-12) > 1e-3
+        one_sided = np.fmin(rel(Fu), rel(Fd))
+    err = np.where(kink & (err > rtol) & (one_sided <= 100 * rtol), 0.0, err)
     worst = np.unravel_index(int(np.argmax(err)), err.shape)
     if err[worst] > rtol:
         i, j, _ = worst

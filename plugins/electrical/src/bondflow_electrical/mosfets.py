@@ -96,6 +96,7 @@ _PARAMETERS = (
     Param("Vt", "V", THERMAL_VOLTAGE_300K, "thermal voltage kT/q of the bulk junctions", bounds=">0"),
     Param("maxexp", "", 40.0, "exponent above which the junctions' exp is continued linearly", bounds=">0"),
     Param("TOX", "m", 20e-9, "gate oxide thickness", effect="charges", bounds=">0"),
+    Param("EPSOX", "F/m", EPS_OX, "permittivity of the gate oxide", effect="charges", bounds=">0"),
     Param("CGSO", "F/m", 3e-10, "gate-source overlap capacitance per width", effect="charges", bounds=">=0"),
     Param("CGDO", "F/m", 3e-10, "gate-drain overlap capacitance per width", effect="charges", bounds=">=0"),
     Param("CGBO", "F/m", 2e-10, "gate-bulk overlap capacitance per length", effect="charges", bounds=">=0"),
@@ -199,7 +200,7 @@ _VARIABLES = (Var("sqf", "V**0.5", 0.8, "sqrt(PHI - v_BS), continued linearly ab
 def node_charges(s, vgs, vds, vbs, sqf, sqr, vsx, vdx, xs):
     """(Q_G, Q_D, Q_S) / (W L C'ox) [V] of the n-channel frame at (v_GS, v_DS, v_BS) [V]: channel, overlap
     and junction charges (the module's formulas); sqf, sqr, vsx, vdx, xs as the variables."""
-    C = s.W * s.L * EPS_OX / s.TOX
+    C = s.W * s.L * s.EPSOX / s.TOX
     vgd, vbd = vgs - vds, vbs - vds
     q_d, q_s, q_b = intrinsic_charges(s, vgs, vds, vbs, sqf, sqr, vsx, vdx, xs)
     ov_s, ov_d, ov_b = s.CGSO * s.W * vgs / C, s.CGDO * s.W * vgd / C, s.CGBO * s.L * (vgs - vbs) / C
@@ -259,8 +260,8 @@ class _MOSFET(Component):
         kcl = s.d.f + s.g.f + s.s.f + s.b.f
         if not charges:
             return [s.d.f - (ids - i_bd), s.g.f, s.s.f - (-ids - i_bs), kcl, *laws]
-        C = s.W * s.L * EPS_OX / s.TOX  # the scale of the charges (W L C'ox)
-        frame = SimpleNamespace(**{n: getattr(s, n) for n in ("W", "L", "TOX", "GAMMA", "PHI", "CGSO", "CGDO",
+        C = s.W * s.L * s.EPSOX / s.TOX  # the scale of the charges (W L C'ox)
+        frame = SimpleNamespace(**{n: getattr(s, n) for n in ("W", "L", "TOX", "EPSOX", "GAMMA", "PHI", "CGSO", "CGDO",
                                                              "CGBO", "CBD", "CBS", "PB", "MJ", "FC", "Vt")},
                                 VTO=vto)
         u = sympy.symbols("_ugs _uds _ubs", real=True)  # (differentiated, then replaced by the voltages)
@@ -328,7 +329,7 @@ def terminal_charges(device: Component, v: dict[str, "object"]) -> dict[str, "ob
     f_sq = sympy.lambdify(u, [_sarg(ns, u[2]), _sarg(ns, u[2] - u[1])], "numpy")
     f_inner = sympy.lambdify([*u, *sqs], list(smoothed(ns, *u, *sqs)), "numpy")
     f_q = sympy.lambdify([*u, *sqs, *inner], list(node_charges(ns, *u, *sqs, *inner)), "numpy")
-    C = p["W"] * p["L"] * EPS_OX / p["TOX"]
+    C = p["W"] * p["L"] * p["EPSOX"] / p["TOX"]
     g, d, s_, b = (np.asarray(v[x], dtype=float) for x in "gdsb")
     uu = np.broadcast_arrays(k * (g - s_), k * (d - s_), k * (b - s_))
     sq = [np.broadcast_to(x, uu[0].shape) for x in f_sq(*uu)]
@@ -348,7 +349,8 @@ Parameters: VTO [V] = {vto} (zero-bias threshold{vto_note}); KP [A/V**2] = 1e-4 
 GAMMA [V**0.5] = 0.4 (body effect); PHI [V] = 0.7 (surface potential); LAMBDA [1/V] = 0.02
 (channel-length modulation); W [m] = 1e-5 (channel width); L [m] = 1e-6 (channel length; beta =
 KP W / L); IS [A] = 1e-14 (bulk junction saturation current); Vt [V] = 0.025852 (thermal voltage);
-maxexp [1] = 40; with ``charges``: TOX [m] = 2e-8 (oxide thickness, C'ox = 3.9 eps0 / TOX);
+maxexp [1] = 40; with ``charges``: TOX [m] = 2e-8 (oxide thickness); EPSOX [F/m] = 3.4532e-11 (oxide
+permittivity, 3.9 eps0 for SiO2; C'ox = EPSOX / TOX);
 CGSO [F/m] = 3e-10, CGDO [F/m] = 3e-10 (overlap per width); CGBO [F/m] = 2e-10 (per length);
 CBD [F] = 5e-15, CBS [F] = 5e-15 (zero-bias junction capacitances); PB [V] = 0.8 (junction
 potential); MJ [1] = 0.5 (grading); FC [1] = 0.5 (forward-bias coefficient).
