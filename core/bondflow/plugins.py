@@ -55,9 +55,12 @@ import traceback
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .versions import version_satisfies
+
+if TYPE_CHECKING:  # (the registrar, and pluggy with it, is imported when a plugin loads)
+    from .hookspecs import Registrar
 
 __all__ = ["get_component", "registry", "list_plugins", "loaded_plugins", "provider_of", "components_of",
            "resolve", "trace", "reset", "register_plugin", "unregister_plugin", "load_domain", "effects", "warnings",

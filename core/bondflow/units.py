@@ -334,6 +334,7 @@ def expression_unit(expr: Any, units: Mapping[Any, str]) -> Any:
     there). Returns a pint Quantity whose ``units`` are the result's; raises ``pint.DimensionalityError``
     where units are mixed (``rad - s**2``), and ``TypeError``/``ValueError`` where a function cannot
     carry units through (the caller then does without the check)."""
+    import pint
     import sympy
 
     syms = sorted(expr.free_symbols, key=str)

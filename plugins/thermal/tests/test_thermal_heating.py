@@ -2,7 +2,6 @@
 effect nothing changes."""
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np

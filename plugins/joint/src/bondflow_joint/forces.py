@@ -8,7 +8,7 @@ import sympy
 
 from bondflow import Component, ModelError, Param, Power, Signal, State
 
-from .laws import declared, law_parameters, motion_of_port, parse_law
+from .laws import add_inline_parameters, declared, law_parameters, motion_of_port, parse_law
 
 
 #: what a load's law may read of the point it acts on, and the SI units
@@ -42,6 +42,7 @@ class _Load(Component):
             motion = {n: u for n, u in MOTION.items() if n not in self._params}
             self._laws = tuple(parse_law(where, key, law, target=self._units, params=self._params, motion=motion)
                                for key, law in zip(self._signals, laws))
+            add_inline_parameters(self._laws, self._params, values)
         used = set().union(*(law.expr.free_symbols for law in self._laws or ())) if self._laws else set()
         #: the positions a law reads (integrated from the port's velocities, from their given initial values)
         self._positions = tuple(n for n, _ in _POSITIONS

@@ -29,7 +29,7 @@ import pint
 import sympy
 
 from bondflow import ModelError, Param
-from bondflow.units import INLINE_RULE, UnitError, expression_unit, inline_quantities, parse_unit, ureg
+from bondflow.units import INLINE_RULE, InlineQuantity, UnitError, expression_unit, inline_quantities, parse_unit, ureg
 
 T = sympy.Symbol("t", real=True)
 
@@ -51,6 +51,9 @@ class Law:
     text: str
     expr: sympy.Expr
     corners: tuple[sympy.Expr, ...]
+    #: the quantities written inline, each a parameter of the component (``<key>_q<k>``, SI): the
+    #: equations then carry their units, which the contract kit's dimension check reads
+    inline: tuple[InlineQuantity, ...] = ()
 
 
 def law_parameters(where: str, values: dict[str, Any], reserved: Iterable[str],
@@ -130,7 +133,8 @@ def parse_law(where: str, key: str, value: Any, *, target: str, params: Mapping[
         return Law(key, repr(value), sympy.Float(float(value)), ())
     text = value
     try:
-        rewritten, literals = inline_quantities(text, reserved={*params, *motion, *FUNCTION_NAMES})
+        rewritten, literals = inline_quantities(text, reserved={*params, *motion, *FUNCTION_NAMES},
+                                                 prefix=f"{key}_q")
     except UnitError as exc:
         raise ModelError(f"{where}: {key} = {text!r}: {exc}") from None
     names = {"t": T, **{n: _sym(n) for n in (*params, *motion)}, **{q.name: _sym(q.name) for q in literals}}
@@ -163,8 +167,16 @@ def parse_law(where: str, key: str, value: Any, *, target: str, params: Mapping[
             shown = f"{got.to_base_units().units:~P}" or "dimensionless"
             raise ModelError(f"{where}: the law {key} = {text!r} is in {shown}, expected {target} "
                              f"({INLINE_RULE})")
-    expr = expr.xreplace({_sym(q.name): sympy.Float(q.value) for q in literals})
-    return Law(key, text, expr, _corners(expr))
+    return Law(key, text, expr, _corners(expr), tuple(literals))
+
+
+def add_inline_parameters(laws: Iterable[Law], params: dict[str, str | None], values: dict[str, Any]) -> None:
+    """Declare the quantities written inline in ``laws`` as law parameters (``params``: name -> SI unit)
+    with their SI values (``values``, the component's keyword values)."""
+    for law in laws:
+        for q in law.inline:
+            params[q.name] = q.unit
+            values[q.name] = q.value
 
 
 def law_stop_times(laws: Iterable[Law], p: Mapping[str, float], t0: float, t_end: float) -> list[float]:

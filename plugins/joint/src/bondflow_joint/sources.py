@@ -17,7 +17,7 @@ import sympy
 
 from bondflow import Component, ModelError, Power, State, Var
 
-from .laws import Law, declared, law_parameters, law_stop_times, parse_law
+from .laws import Law, add_inline_parameters, declared, law_parameters, law_stop_times, parse_law
 
 #: (position law, velocity law, SI unit of the position, of the velocity) for the three directions
 _AXES = (("x", "vx", "m", "m/s"), ("y", "vy", "m", "m/s"), ("theta", "w", "rad", "rad/s"))
@@ -87,6 +87,7 @@ class PrescribedMotion(Component):
             unit = next(u_p if key == p else u_v for p, v, u_p, u_v in _AXES if key in (p, v))
             self._laws[key] = parse_law(where, key, raw, target=unit, params=self._params)
         self._given = tuple(sorted((k, law.text) for k, law in self._laws.items()))
+        add_inline_parameters(self._laws.values(), self._params, values)
         super().__init__(name, effects=effects, **values)
 
     # ----- declarations that follow the laws ---------------------------------------------------
@@ -199,6 +200,7 @@ class PrescribedAngle(Component):
             values["theta"] = values.pop("theta0")
         self._params = law_parameters(where, values, reserved=("theta", "W"), taken=("a", "b", "w", "T"))
         self._law = parse_law(where, key, raw, target="rad" if key == "theta" else "rad/s", params=self._params)
+        add_inline_parameters([self._law], self._params, values)
         super().__init__(name, effects=effects, **values)
 
     def active_parameters(self):
