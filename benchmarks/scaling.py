@@ -1,6 +1,6 @@
 """RC ladder scaling: total time (build + compile + solve) from N = 10 to 10,000 stages.
 
-The ladder of shared/REFERENCES.md (1 V, 0.05 Hz sine source; N stages of a
+The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`: a 1 V, 0.05 Hz sine source; N stages of a
 1 Ohm resistor and a 1 F capacitor to ground; t in [0, 10] s), solved at
 rtol 1e-6, atol 1e-8, by
 
@@ -25,27 +25,30 @@ rtol 1e-6, atol 1e-8, by
   law; a time-varying source needs BondGraphTools' control variables, whose
   ``lambdify`` on ``sympy.symarray`` fails with sympy 1.14).
 
-Each point is the median of repeated runs in one process, each run after a
-``gc.collect()`` (as timeit would, but with the collector left on).
+Each point is measured by :mod:`benchmarks.timing`: at each N the four series alternate in fresh
+processes over :data:`ROUNDS` rounds, each process the best of a few runs after a warm-up run (so
+the kernels are derived or read from the disk cache once, outside the figures: "warm"), each run
+after a ``gc.collect()``; a point is the median of its rounds. The cold first compile, which derives
+the kernels with the disk cache off, is a process of its own.
 
 Published totals of other tools are other machines and say so.
 """
 
 from __future__ import annotations
 
-import gc
 import os
-import statistics
 import subprocess
 import sys
 import textwrap
 import time
 from typing import Any, Callable
 
-import numpy as np
+
+from .timing import Job, Policy, Runner, alternate, machine, now, summary
 
 from bondflow.compile import kernels
 from bondflow.reference import RCLadder
+from bondflow.solver.linear import DENSE_MAX_N
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
 
@@ -56,31 +59,20 @@ T_END = 10.0
 BGT_LIMIT = 60.0
 BGT_SIZES = (2, 5, 10, 20, 40)
 
-#: shared/REFERENCES.md, RC ladder: published totals (build + simulate), other machines.
+#: Rounds of fresh processes per N.
+ROUNDS = 3
+#: Every process times at least two runs after its warm-up (a run at N = 10,000 takes ~1 s, and its
+#: warm-up pays for reading the kernels, which the figures leave out).
+POLICY = Policy(min_repeats=2, max_repeats=5, process_budget=1.0, long_run=float("inf"))
+#: The project's target: bondflow's total at N = 10,000 at most this many times the best floor's.
+TARGET_RATIO = 5.0
+#: Published totals (build + simulate), other machines: ModelingToolkit and OpenModelica from the
+#: ModelingToolkit RC-ladder benchmark, the sympy-based toolkit measured on this project's kind of machine.
 PUBLISHED = {
     "ModelingToolkit": [(5, 0.042), (1000, 52.5), (4000, 1148.0)],
     "OpenModelica": [(5, 2.9), (1000, 66.8), (4000, 393.0)],
     "a sympy-based Python bond-graph toolkit (equation derivation only)": [(20, 13.0), (40, 51.0)],
 }
-
-
-def _repeats(N: int) -> int:
-    return 5 if N <= 300 else 3
-
-
-def _median_of(fn: Callable[[], dict[str, Any]], reps: int) -> dict[str, Any]:
-    runs = []
-    for _ in range(reps):
-        # each run starts from a collected heap: the cyclic garbage of the run before (a 10,000-stage
-        # model and its DAE) would otherwise be freed inside the next one's build (50-80 ms)
-        gc.collect()
-        runs.append(fn())
-    out = dict(runs[0])
-    for key in ("build", "compile", "solve", "total"):
-        if key in out and out[key] is not None:
-            out[key] = statistics.median(r[key] for r in runs)
-    out["runs"] = reps
-    return out
 
 
 def bondflow_point(N: int, eliminate: bool = False) -> dict[str, Any]:
@@ -95,7 +87,8 @@ def bondflow_point(N: int, eliminate: bool = False) -> dict[str, Any]:
     ref = RCLadder(N).reference
     err = abs(v1 - ref.y[0]) / abs(ref.y[0]) if ref is not None else None
     return {"N": N, "unknowns": dae.n, "build": t1 - t0, "compile": t2 - t1, "solve": t3 - t2, "total": t3 - t0,
-            "steps": res.stats["steps"], "nlu": res.stats["nlu"], "status": res.status, "rel_err_v1": err,
+            "wall": t3 - t0, "steps": res.stats["steps"], "nlu": res.stats["nlu"], "status": res.status,
+            "success": res.status == "success", "rel_err_v1": err,
             "note": "" if res.status == "success" else f"FAILED: {res.message[:100]}"}
 
 
@@ -107,8 +100,8 @@ def scipy_floor_point(N: int) -> dict[str, Any]:
     ode = prob.ode_form()
     sol = solve_ivp(ode.fun, (0.0, T_END), ode.z0, method="BDF", jac=ode.jac, rtol=RTOL, atol=ATOL)
     total = time.perf_counter() - t0
-    return {"N": N, "total": total, "steps": len(sol.t) - 1, "status": "success" if sol.success else "failed",
-            "note": "" if sol.success else f"FAILED: {sol.message}"}
+    return {"N": N, "total": total, "wall": total, "steps": len(sol.t) - 1, "success": bool(sol.success),
+            "status": "success" if sol.success else "failed", "note": "" if sol.success else f"FAILED: {sol.message}"}
 
 
 def casadi_floor_point(N: int) -> dict[str, Any]:
@@ -117,8 +110,9 @@ def casadi_floor_point(N: int) -> dict[str, Any]:
     t0 = time.perf_counter()
     r = run_casadi(RCLadder(N), RTOL, ATOL, t_end=T_END)
     total = time.perf_counter() - t0
-    return {"N": N, "total": total, "build": r.build, "solve": r.wall, "steps": r.steps,
-            "status": "success" if r.success else "failed", "note": "" if r.success else f"FAILED: {r.message[:100]}"}
+    return {"N": N, "total": total, "wall": total, "build": r.build, "solve": r.wall, "steps": r.steps,
+            "success": bool(r.success), "status": "success" if r.success else "failed",
+            "note": "" if r.success else f"FAILED: {r.message[:100]}"}
 
 
 _BGT_CHILD = textwrap.dedent("""
@@ -165,27 +159,56 @@ def bgt_point(N: int, limit: float = BGT_LIMIT) -> dict[str, Any]:
             "note": "equation derivation only"}
 
 
-def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print) -> dict[str, Any]:
-    """All series; a dict for JSON and :func:`benchmarks.report.plot_scaling`."""
+def point(series: str, N: int) -> dict[str, Any]:
+    """One run of a series at N (:mod:`benchmarks.timing`'s job target); ``wall`` is the total."""
+    fns: dict[str, Callable[[int], dict[str, Any]]] = {
+        "bondflow": bondflow_point, "bondflow-eliminate": lambda N: bondflow_point(N, True),
+        "floor-scipy": scipy_floor_point, "floor-casadi": casadi_floor_point}
+    return fns[series](N)
+
+
+def cold_compile() -> dict[str, Any]:
+    """The first compile in a process with the disk cache off: N = 10, deriving the R, C, MSE and
+    Sine kernels (a job target: its warm-up is the measurement)."""
+    os.environ["BONDFLOW_CACHE_DIR"] = "off"  # (this child only)
     kernels._CACHE.clear()
-    os.environ["BONDFLOW_CACHE_DIR"] = "off"  # cold: derived, not read from the disk cache
     t = time.perf_counter()
     rc_ladder_model(10).compile()
-    cold = time.perf_counter() - t
-    series: dict[str, Any] = {
-        "bondflow": {"label": "bondflow (bond graph: build + compile + solve)", "points": []},
-        "bondflow-eliminate": {"label": "bondflow, compile(eliminate=True) (N + 1 unknowns)", "points": []},
-        "floor-scipy": {"label": "floor: hand-written ODE, scipy BDF", "points": []},
-        "floor-casadi": {"label": "floor: hand-written ODE, CasADi IDAS (build + solve)", "points": []},
-        "bondgraphtools": {"label": "BondGraphTools 0.4.6 (equation derivation only)", "points": []},
-    }
-    for N in sizes:
-        for key, fn in (("bondflow", bondflow_point), ("bondflow-eliminate", lambda N: bondflow_point(N, True)),
-                        ("floor-scipy", scipy_floor_point), ("floor-casadi", casadi_floor_point)):
-            p = _median_of(lambda: fn(N), _repeats(N))
-            series[key]["points"].append(p)
-            if log:
-                log(f"scaling {key:13s} N = {N:6d}: total {p['total']:.4f} s (x{p['runs']}) {p.get('note', '')}")
+    return {"wall": time.perf_counter() - t, "success": True}
+
+
+SERIES = {
+    "bondflow": "bondflow (bond graph: build + compile + solve)",
+    "bondflow-eliminate": "bondflow, compile(eliminate=True) (N + 1 unknowns)",
+    "floor-scipy": "floor: hand-written ODE, scipy BDF",
+    "floor-casadi": "floor: hand-written ODE, CasADi IDAS (build + solve)",
+}
+
+
+def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print, *, rounds: int = ROUNDS,
+        mode: str = "fork") -> dict[str, Any]:
+    """All series; a dict for JSON and :func:`benchmarks.report.plot_scaling`."""
+    series: dict[str, Any] = {k: {"label": v, "points": []} for k, v in SERIES.items()}
+    series["bondgraphtools"] = {"label": "BondGraphTools 0.4.6 (equation derivation only)", "points": []}
+    started, load = now(), list(os.getloadavg())
+    with Runner(mode, policy=POLICY) as runner:
+        cold = runner.run(Job("cold", "benchmarks.scaling:cold_compile"), policy=Policy(long_run=0.0))
+        for N in sizes:
+            jobs = [Job(k, "benchmarks.scaling:point", {"series": k, "N": N}, single_thread_blas=5 * N + 1 <= DENSE_MAX_N)
+                    for k in SERIES]
+            results = alternate(jobs, rounds, runner)
+            for k in SERIES:
+                s = summary(results[k])
+                if "error" in s:
+                    p = {"N": N, "total": None, "note": f"failed: {s['error'].strip().splitlines()[-1][:100]}"}
+                else:
+                    p = {**s["fields"], "total": s["wall"], "totals": s["walls"], "runs": s["repeats"],
+                         "load1": s["load1"]}
+                    p.pop("wall", None)
+                series[k]["points"].append(p)
+                if log:
+                    log(f"scaling {k:18s} N = {N:6d}: total {p['total'] if p['total'] is None else round(p['total'], 4)} s "
+                        f"(rounds {[round(x, 4) for x in p.get('totals', [])]}) {p.get('note', '')}")
     for N in BGT_SIZES:
         p = bgt_point(N)
         series["bondgraphtools"]["points"].append(p)
@@ -193,21 +216,27 @@ def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print
             log(f"scaling BondGraphTools N = {N}: {p.get('total')} {p.get('note')}")
         if p.get("total") is None:
             break
-    notes = [f"bondflow's first (cold) compile in a process, N = 10, deriving the R, C, MSE and Sine kernels: "
-             f"{cold:.3f} s; the table's bondflow figures are warm (kernels cached), medians of the stated runs."]
-    f = {p["N"]: p for p in series["floor-scipy"]["points"]}
-    c = {p["N"]: p for p in series["floor-casadi"]["points"]}
-    for key, label in (("bondflow", "bondflow"), ("bondflow-eliminate", "bondflow, eliminate=True,")):
-        b = {p["N"]: p for p in series[key]["points"]}
-        for N in sizes:
-            if not (N in b and N in f and b[N].get("total") and f[N].get("total")):
-                continue
-            floor = min(f[N]["total"], c[N]["total"] if c.get(N, {}).get("total") else np.inf)
-            notes.append(f"N = {N:,}: {label} {b[N]['unknowns']} unknowns, build {b[N]['build']:.3g} s, compile "
-                         f"{b[N]['compile']:.3g} s, solve {b[N]['solve']:.3g} s ({b[N]['steps']} steps, "
-                         f"{b[N]['nlu']} LU); total / best floor = {b[N]['total'] / floor:.1f} "
-                         "(target at N = 10,000: <= 5)")
-    return {"series": series, "published": {k: v for k, v in PUBLISHED.items()}, "cold_compile": cold,
-            "description": ("Target (issue 7): bondflow's total at N = 10,000 within 5x of the floor. Published "
-                            "figures are from other machines (shared/REFERENCES.md) and are plotted dotted."),
-            "notes": notes, "finished": time.strftime("%Y-%m-%d %H:%M", time.gmtime())}
+    return {"series": series, "published": {k: v for k, v in PUBLISHED.items()},
+            "cold_compile": cold.get("best"), "target_ratio": TARGET_RATIO, "rounds": rounds,
+            "machine": machine(), "started": started, "load_start": load, "finished": now(),
+            "load_end": list(os.getloadavg())}
+
+
+def ratios(scal: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per N: bondflow's totals over the best floor's (default compile and eliminate=True)."""
+    pts = {k: {p["N"]: p for p in s["points"] if p.get("total")} for k, s in scal["series"].items()}
+    out = []
+    for N in sorted(pts.get("bondflow", {})):
+        floors = [pts[f][N]["total"] for f in ("floor-scipy", "floor-casadi") if N in pts.get(f, {})]
+        if not floors:
+            continue
+        floor = min(floors)
+        row = {"N": N, "floor": floor, "floor_is": "scipy BDF" if floor == pts["floor-scipy"].get(N, {}).get("total")
+               else "CasADi IDAS"}
+        for k in ("bondflow", "bondflow-eliminate"):
+            if N in pts.get(k, {}):
+                b = pts[k][N]
+                row[k] = {"total": b["total"], "ratio": b["total"] / floor, "build": b.get("build"),
+                          "compile": b.get("compile"), "solve": b.get("solve"), "unknowns": b.get("unknowns")}
+        out.append(row)
+    return out

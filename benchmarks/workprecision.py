@@ -1,29 +1,28 @@
 """Work-precision sweep: bondflow's BDF beside SUNDIALS IDA, CasADi IDAS and scipy.
 
-For every problem of :data:`PROBLEMS` and every solver of :data:`SOLVERS`, the
-tolerance runs from rtol = 1e-2 to 1e-10 in half decades (atol as the
-problem states, :func:`benchmarks.peers.default_atol`). Each run is scored at
-the reference time by scd and mescd (shared/REFERENCES.md) and its counters
-are kept: steps, failed steps, residual evaluations (nre), Jacobian
-evaluations (nje), LU factorisations (nlu). Time is the median of repeated
-runs (:func:`repeats_for`), the solvers' runs of a problem interleaved tolerance by
-tolerance (:func:`sweep_problem`): the solve only; CasADi's symbolic build and code
-generation is reported apart (``build``).
+For every problem of :data:`PROBLEMS` and every solver asked for (:data:`DEFAULT_SOLVERS`; all are
+in :data:`SOLVERS`), the tolerance runs from rtol = 1e-2 to 1e-10 in half decades (atol as the
+problem states, :func:`benchmarks.peers.default_atol`). Each run is scored at the reference time by
+scd and mescd (the IVP Test Set's scores, Mazzia and Magherini, release 2.4, section I.3:
+:mod:`bondflow.reference.scores`), and its counters are kept: steps, failed steps, residual
+evaluations (nre), Jacobian evaluations (nje), LU factorisations (nlu).
 
-A run that fails is a result: it is kept with its message and marked as a
-failure. A solver's sweep of a problem stops tightening the
-tolerance when a run took longer than :data:`RUN_BUDGET` seconds (the rows
-not run say so), which keeps the whole sweep within a quarter of an hour.
+Time is the integration only (CasADi's symbolic build and code generation is kept apart, as
+``build``), measured by :mod:`benchmarks.timing`: at each tolerance the solvers' runs alternate in
+fresh processes over :data:`ROUNDS` rounds, each process the best of a few solves after a warm-up,
+and a row's time is the median of its rounds.
 
-Records are plain dicts (JSON) so the report (:mod:`benchmarks.report`) can
-be regenerated without re-running.
+A run that fails is a result: it is kept with its message and marked as a failure. A solver's sweep
+of a problem stops tightening the tolerance when a run took longer than :data:`RUN_BUDGET` seconds
+(the rows not run say so).
+
+Records are plain dicts (JSON) so the report (:mod:`benchmarks.report`) can be regenerated without
+re-running.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import statistics
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -33,34 +32,39 @@ import numpy as np
 from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
+from bondflow.solver.linear import DENSE_MAX_N
 
 from .peers import PeerResult, _score, default_atol, run_casadi, run_ida, run_scipy
+from .timing import Job, Runner, alternate, now, summary
 
 #: rtol = 1e-2 ... 1e-10 in half decades (17 values).
 TOLERANCES: tuple[float, ...] = tuple(10.0 ** (-k / 2) for k in range(4, 21))
-#: A run slower than this [s] ends the sweep of its (problem, solver) pair.
-RUN_BUDGET = 20.0
+#: A run slower than this [s] ends the sweep of its (problem, solver) pair (and is not repeated in
+#: later rounds): it keeps the sweep's tail, where a peer crawls, from taking most of its time.
+RUN_BUDGET = 10.0
 
 
 @dataclass(frozen=True)
 class ProblemSpec:
     """A benchmark problem: ``make()`` builds a fresh instance; ``index2`` marks
-    problems with index-2 variables (they get the index-2 solver variant)."""
+    problems with index-2 variables (they get the index-2 solver variant); ``n``: its unknowns
+    (whether bondflow runs it on the dense LU, with BLAS held to one thread)."""
 
     key: str
     title: str
     make: Callable[[], Any]
     index2: bool = False
+    n: int | None = None
 
 
 PROBLEMS: dict[str, ProblemSpec] = {
-    "robertson": ProblemSpec("robertson", "Robertson (index 1, t = 4e10)", Robertson),
-    "pendulum": ProblemSpec("pendulum", "Pendulum (index 2, t = 10)", Pendulum, index2=True),
-    "transistor": ProblemSpec("transistor", "Transistor amplifier (index 1, t = 0.2)", Transistor),
+    "robertson": ProblemSpec("robertson", "Robertson (index 1, t = 4e10)", Robertson, n=3),
+    "pendulum": ProblemSpec("pendulum", "Pendulum (index 2, t = 10)", Pendulum, index2=True, n=5),
+    "transistor": ProblemSpec("transistor", "Transistor amplifier (index 1, t = 0.2)", Transistor, n=8),
     "slider_crank": ProblemSpec("slider_crank", "Slider crank, flexible (index 2, t = 0.1)", SliderCrank,
-                                index2=True),
-    "car_axis": ProblemSpec("car_axis", "Car axis, GGL form (index 2, t = 3)", CarAxis, index2=True),
-    "rc_ladder": ProblemSpec("rc_ladder", "RC ladder N = 1,000 (t = 10)", lambda: RCLadder(1000)),
+                                index2=True, n=24),
+    "car_axis": ProblemSpec("car_axis", "Car axis, GGL form (index 2, t = 3)", CarAxis, index2=True, n=12),
+    "rc_ladder": ProblemSpec("rc_ladder", "RC ladder N = 1,000 (t = 10)", lambda: RCLadder(1000), n=1000),
 }
 
 
@@ -152,32 +156,38 @@ SOLVERS: dict[str, SolverSpec] = {
 }
 
 
-def repeats_for(first_wall: float) -> int:
-    """How many timed runs in all, from the first run's time [s]: more for quick runs
-    (their median is worth it: on a shared 2-core VM the speed of the same code moves by 10-40 %
-    from second to second, and a run under 50 ms samples little of it), one for runs over 5 s."""
-    if first_wall < 0.05:
-        return 11
-    if first_wall < 0.3:
-        return 5
-    if first_wall < 1.5:
-        return 3
-    if first_wall < 5.0:
-        return 2
-    return 1
+#: The solvers a default sweep runs: bondflow, its compiled bond graph where that applies, and the
+#: peers of every target (IDA, CasADi IDAS; scipy's BDF where a problem has an ODE form). bondflow's
+#: option variants and scipy's Radau stay available through ``--solvers``.
+DEFAULT_SOLVERS: tuple[str, ...] = ("bondflow", "bondflow-compiled", "ida", "casadi", "scipy-bdf")
+#: Rounds of fresh processes per (problem, tolerance) (:func:`benchmarks.timing.alternate`).
+ROUNDS = 3
 
 
-def _record(spec: ProblemSpec, solver: SolverSpec, rtol: float, runs: list[PeerResult]) -> dict[str, Any]:
-    r = runs[0]
-    walls = [x.wall for x in runs]
-    return {
-        "problem": spec.key, "solver": solver.key, "label": solver.label, "rtol": rtol,
-        "status": "ok" if r.success else "failed", "success": bool(r.success), "message": str(r.message)[:300],
-        "steps": r.steps, "failed_steps": r.failed_steps, "nre": r.nre, "nje": r.nje, "nlu": r.nlu,
-        "scd": _finite(r.scd), "mescd": _finite(r.mescd), "wall": statistics.median(walls), "walls": walls,
-        "build": r.build, "t_reached": _finite(r.t),
-        "ran_at": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "load1": os.getloadavg()[0],
-    }
+def solve_one(problem: str, solver: str, rtol: float) -> dict[str, Any]:
+    """One run, as a fresh process of the sweep makes it (:mod:`benchmarks.timing`'s job target):
+    ``solver`` on a new instance of ``problem`` at ``rtol`` (atol as the problem states it)."""
+    spec = PROBLEMS[problem]
+    return result_fields(SOLVERS[solver].run(spec.make(), rtol, default_atol(spec.make(), rtol)))
+
+
+def result_fields(r: PeerResult) -> dict[str, Any]:
+    """What a run reports to the sweep (JSON): ``wall`` [s] and its counters and scores."""
+    return {"wall": float(r.wall), "success": bool(r.success), "message": str(r.message)[:300],
+            "steps": r.steps, "failed_steps": r.failed_steps, "nre": r.nre, "nje": r.nje, "nlu": r.nlu,
+            "scd": _finite(r.scd), "mescd": _finite(r.mescd), "build": r.build, "t_reached": _finite(r.t)}
+
+
+def _record(spec: ProblemSpec, solver: SolverSpec, rtol: float, s: dict[str, Any]) -> dict[str, Any]:
+    """A row of the records from :func:`benchmarks.timing.summary` of a job's rounds."""
+    row: dict[str, Any] = {"problem": spec.key, "solver": solver.key, "label": solver.label, "rtol": rtol}
+    if "error" in s:
+        return {**row, "status": "failed", "success": False, "message": f"the process failed: {s['error'][-300:]}",
+                "walls": []}
+    f = s["fields"]
+    return {**row, "status": "ok" if f["success"] else "failed", **f,
+            **{k: s[k] for k in ("wall", "walls", "best", "repeats", "load1", "threads", "same", "mode")},
+            "ran_at": now()}
 
 
 def _finite(v: Any) -> Any:
@@ -188,16 +198,20 @@ def _finite(v: Any) -> Any:
 
 
 def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tuple[float, ...] = TOLERANCES, *,
-                  budget: float = RUN_BUDGET, max_repeats: int = 11,
+                  runner: Runner, rounds: int = ROUNDS, budget: float = RUN_BUDGET,
+                  target: str = "benchmarks.workprecision:solve_one",
                   log: Callable[[str], Any] | None = print) -> list[dict[str, Any]]:
-    """All tolerances of one problem for several solvers, loosest first, the solvers' runs interleaved.
+    """All tolerances of one problem for several solvers, loosest first.
 
-    At each tolerance every solver runs once, then the repeats (:func:`repeats_for` of its first run)
-    follow in rounds, one run of each solver a round, the order rotated from round to round. A load
-    that changes while the sweep runs then weighs on every solver alike: run one after another, a
-    change between two solvers' sweeps moved a time ratio by 10-20 %. A solver whose first run at a
-    tolerance took longer than ``budget`` [s] is not run at the tighter ones (its rows say so).
+    At each tolerance the solvers' runs alternate in fresh processes, ``rounds`` rounds
+    (:func:`benchmarks.timing.alternate`: every solver once a round, the order rotated), each process
+    the best of a few solves after a warm-up (:class:`benchmarks.timing.Policy`); a row's ``wall`` is
+    the median over the rounds. Where bondflow holds BLAS to one thread (a dense run), every solver's
+    runs do. A run that fails, or whose first round took longer than ``budget`` [s], is not repeated
+    in later rounds, and a solver over the budget is not run at the tighter tolerances (its rows say
+    so).
     """
+    limit = spec.n is not None and spec.n <= DENSE_MAX_N
     rows: list[dict[str, Any]] = []
     stop_reason = {sol.key: "" for sol in solvers}
     for rtol in tolerances:
@@ -206,85 +220,45 @@ def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tupl
             if stop_reason[sol.key]:
                 rows.append({"problem": spec.key, "solver": sol.key, "label": sol.label, "rtol": rtol,
                              "status": "not run", "success": False, "message": stop_reason[sol.key]})
-        atol = default_atol(spec.make(), rtol)
-        runs = {sol.key: [sol.run(spec.make(), rtol, atol)] for sol in active}
-        wanted = {sol.key: min(max_repeats, repeats_for(runs[sol.key][0].wall)) for sol in active}
-        for round_ in range(1, max(wanted.values(), default=1)):
-            shift = round_ % len(active)
-            for sol in active[shift:] + active[:shift]:
-                if len(runs[sol.key]) < wanted[sol.key]:
-                    runs[sol.key].append(sol.run(spec.make(), rtol, atol))
+        jobs = [Job(sol.key, target, {"problem": spec.key, "solver": sol.key, "rtol": rtol}, single_thread_blas=limit)
+                for sol in active]
+
+        def done(job: Job, res: dict[str, Any]) -> bool:
+            return "error" in res or not res["fields"]["success"] or res["best"] > budget
+
+        results = alternate(jobs, rounds, runner, stop=done)
         for sol in active:
-            row = _record(spec, sol, rtol, runs[sol.key])
+            row = _record(spec, sol, rtol, summary(results[sol.key]))
             rows.append(row)
             if log:
-                sc = row["scd"]
-                log(f"{spec.key:13s} {sol.key:18s} rtol {rtol:8.1e}  {row['status']:6s} steps {row['steps']!s:>7s} "
-                    f"nlu {row['nlu']!s:>6s} scd {('%.2f' % sc) if sc is not None else '-':>6s} "
-                    f"time {row['wall']:.4f} s x{len(runs[sol.key])}"
+                sc = row.get("scd")
+                log(f"{spec.key:13s} {sol.key:18s} rtol {rtol:8.1e}  {row['status']:6s} steps {row.get('steps')!s:>7s} "
+                    f"nlu {row.get('nlu')!s:>6s} scd {('%.2f' % sc) if sc is not None else '-':>6s} "
+                    f"time {row.get('wall', math.nan):.4g} s x{len(row['walls'])} rounds"
                     + ("" if row["success"] else f"  [{row['message'][:70]}]"))
-            first = runs[sol.key][0]
-            if first.wall > budget:
-                stop_reason[sol.key] = (f"not run: the run at rtol {rtol:.1e} took {first.wall:.1f} s, over the "
+            if row["walls"] and row["walls"][0] > budget:
+                stop_reason[sol.key] = (f"not run: the run at rtol {rtol:.1e} took {row['walls'][0]:.1f} s, over the "
                                         f"{budget:.0f} s budget per run of the sweep")
     return rows
 
 
 def sweep(problems: list[str], solvers: list[str], tolerances: tuple[float, ...] = TOLERANCES, *,
-          budget: float = RUN_BUDGET, max_repeats: int = 11, log: Callable[[str], Any] | None = print,
+          runner: Runner, rounds: int = ROUNDS, budget: float = RUN_BUDGET,
+          log: Callable[[str], Any] | None = print,
           sink: Callable[[list[dict[str, Any]]], Any] | None = None) -> list[dict[str, Any]]:
-    """The whole sweep, problem by problem, each problem's solvers interleaved (:func:`sweep_problem`);
-    ``sink(rows_so_far)`` is called after each problem (to save progress)."""
+    """The whole sweep, problem by problem (:func:`sweep_problem`); ``sink(rows_so_far)`` is called
+    after each problem (to save progress)."""
     rows: list[dict[str, Any]] = []
     for pk in problems:
         spec = PROBLEMS[pk]
         sols = [SOLVERS[sk] for sk in solvers if SOLVERS[sk].applies(spec)]
         if not sols:
             continue
-        rows.extend(sweep_problem(spec, sols, tolerances, budget=budget, max_repeats=max_repeats, log=log))
+        rows.extend(sweep_problem(spec, sols, tolerances, runner=runner, rounds=rounds, budget=budget, log=log))
         if sink:
             sink(rows)
     return rows
 
 
-def machine() -> dict[str, Any]:
-    """What the numbers ran on."""
-    import platform  # noqa: PLC0415
-
-    import scipy  # noqa: PLC0415
-
-    info: dict[str, Any] = {"python": platform.python_version(), "platform": platform.platform(),
-                            "cpus": os.cpu_count(), "numpy": np.__version__, "scipy": scipy.__version__}
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    info["cpu"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    for mod in ("sksundae", "casadi", "matplotlib"):
-        try:
-            info[mod] = __import__(mod).__version__
-        except Exception:  # noqa: BLE001 - optional peers
-            info[mod] = "not installed"
-    try:
-        import subprocess  # noqa: PLC0415
-
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "core/bondflow"], cwd=root, capture_output=True,
-                               text=True)
-        info["commit"] = head.stdout.strip() + (" + uncommitted changes in core/bondflow" if dirty.stdout.strip()
-                                                else "")
-    except OSError:
-        pass
-    try:
-        info["loadavg"] = os.getloadavg()
-    except OSError:
-        pass
-    return info
-
-
-__all__ = ["PROBLEMS", "SOLVERS", "TOLERANCES", "ProblemSpec", "SolverSpec", "machine", "run_bondflow",
-           "run_bondflow_compiled_ladder", "sweep", "sweep_problem"]
+__all__ = ["DEFAULT_SOLVERS", "PROBLEMS", "SOLVERS", "TOLERANCES", "ProblemSpec", "SolverSpec", "result_fields",
+           "run_bondflow", "run_bondflow_compiled_ladder", "solve_one", "sweep", "sweep_problem"]
