@@ -9,12 +9,15 @@ Two measurements, written to benchmarks/reports/solver_core.md (and .json):
    The figure is the median over the pairs of busy / quiet. The same pairs are also timed with the
    solver's BLAS thread limit switched off, to show what it saves.
 2. **Against another checkout** (``--against DIR``, DIR the folder holding that checkout's
-   ``bondflow`` package, e.g. a ``git worktree`` of an earlier commit plus ``/core``): Robertson, the
-   pendulum and the transistor at rtol 1e-2 .. 1e-10 in half decades (atol as the work-precision
-   sweep's), each tolerance timed in fresh processes of both codes, alternating, ``--rounds`` rounds,
-   each process the best of REPEATS solves after a warm-up. Both runs are scored by scd at the
-   reference time; the figure is this code's time over the other's at equal scd (the runs take the
-   same steps to rounding, so the scd are equal or within 0.05, which the table shows).
+   ``bondflow`` package, e.g. ``git archive <commit> core | tar -x -C /tmp/old``, then ``/tmp/old/core``):
+   Robertson, the pendulum and the transistor at rtol 1e-2 .. 1e-10 in half decades (atol as the
+   work-precision sweep's), each tolerance timed by :mod:`benchmarks.timing`: a new interpreter per
+   run (``PYTHONPATH`` set to each code's folder), the two codes alternating, ``--rounds`` rounds,
+   each process the best of 3-7 solves after a warm-up (:data:`AGAINST_POLICY`). Neither side's BLAS
+   threads are held by the harness: each code runs as it would for a user. Both runs are scored by scd
+   at the reference time; the figure is the median over the rounds of this code's time over the
+   other's in the same round (the runs take the same steps to rounding, so the scd are equal or within
+   0.05, which the table shows).
 
 Run: ``python -m benchmarks.solver_core [--against DIR --label TEXT] [--rounds 3]``.
 """
@@ -25,7 +28,6 @@ import argparse
 import contextlib
 import json
 import os
-import platform
 import signal
 import statistics
 import subprocess
@@ -36,10 +38,13 @@ from typing import Any
 
 import numpy as np
 
+from .timing import Job, Policy, Runner, alternate, machine, now, paired_ratios
+
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "benchmarks" / "reports"
-#: solves per process (the best is kept; the first is a warm-up)
-REPEATS = 7
+#: solves per process against another checkout (after a warm-up; the best is kept): more than the
+#: sweep's, since the figure is a ratio near 1
+AGAINST_POLICY = Policy(min_repeats=3, max_repeats=7, process_budget=0.5, long_run=2.0)
 #: pairs of quiet and busy runs per (problem, tolerance)
 PAIRS = 7
 TOLERANCES = tuple(10.0 ** (-k / 2) for k in range(4, 21))
@@ -117,13 +122,14 @@ def busy_machine(log: Any = print) -> list[dict[str, Any]]:
 
 
 # --- 2. against another checkout --------------------------------------------------------------------
-def _one(core: Path, key: str, rtol: float) -> tuple[float, int, float]:
-    """(best time, steps, scd) of REPEATS solves in a fresh process of the code in ``core``."""
-    env = dict(os.environ, PYTHONPATH=str(core))
-    out = subprocess.run([sys.executable, "-m", "benchmarks.solver_core", "--one", key, repr(rtol)], env=env,
-                         cwd=ROOT, capture_output=True, text=True, check=True)
-    t, steps, s = json.loads(out.stdout.strip().splitlines()[-1])
-    return float(t), int(steps), float(s)
+def solve_timed(key: str, rtol: float) -> dict[str, Any]:
+    """:func:`solve_once` as a job of :mod:`benchmarks.timing`."""
+    import bondflow
+
+    wall, steps, s = solve_once(key, rtol)
+    # (where the bondflow that ran lives: the check that PYTHONPATH chose the checkout)
+    return {"wall": wall, "steps": steps, "scd": s, "success": bool(np.isfinite(s)),
+            "core": str(Path(bondflow.__file__).resolve().parents[1])}
 
 
 def against(other: Path, rounds: int, log: Any = print) -> list[dict[str, Any]]:
@@ -131,94 +137,124 @@ def against(other: Path, rounds: int, log: Any = print) -> list[dict[str, Any]]:
 
     mine = Path(bondflow.__file__).resolve().parents[1]
     rows = []
-    for key in ("robertson", "pendulum", "transistor"):
-        for rtol in TOLERANCES:
-            now, before = [], []
-            for i in range(rounds):
-                order = ((mine, now), (other, before)) if i % 2 else ((other, before), (mine, now))
-                for core, sink in order:
-                    sink.append(_one(core, key, rtol))
-            t_now, t_before = min(x[0] for x in now), min(x[0] for x in before)
-            row = {"problem": key, "rtol": rtol, "now_s": t_now, "before_s": t_before, "ratio": t_now / t_before,
-                   "steps_now": now[0][1], "steps_before": before[0][1], "scd_now": now[0][2], "scd_before": before[0][2]}
-            rows.append(row)
-            log(f"{key:10s} {rtol:.1e} steps {row['steps_before']:6d} -> {row['steps_now']:6d}  scd "
-                f"{row['scd_before']:5.2f} -> {row['scd_now']:5.2f}  {t_before * 1e3:8.2f} -> {t_now * 1e3:8.2f} ms  "
-                f"ratio {row['ratio']:.3f}")
+    with Runner("spawn", policy=AGAINST_POLICY) as runner:
+        for key in ("robertson", "pendulum", "transistor"):
+            for rtol in TOLERANCES:
+                kw = {"key": key, "rtol": rtol}
+                jobs = [Job("before", "benchmarks.solver_core:solve_timed", kw, env={"PYTHONPATH": str(other)}),
+                        Job("now", "benchmarks.solver_core:solve_timed", kw, env={"PYTHONPATH": str(mine)})]
+                res = alternate(jobs, rounds, runner)
+                for side in ("before", "now"):
+                    bad = [r for r in res[side] if "error" in r]
+                    if bad:
+                        raise RuntimeError(f"{key} at {rtol:g}, {side}: {bad[0]['error']}")
+                pairs = paired_ratios(res["now"], res["before"])
+                now, before = res["now"][0]["fields"], res["before"][0]["fields"]
+                if Path(before["core"]) != other.resolve() or Path(now["core"]) != mine:
+                    raise RuntimeError(f"the runs imported bondflow from {before['core']} and {now['core']}, "
+                                       f"not {other} and {mine}")
+                row = {"problem": key, "rtol": rtol, "now_s": min(r["best"] for r in res["now"]),
+                       "before_s": min(r["best"] for r in res["before"]), "ratio": statistics.median(pairs),
+                       "round_ratios": pairs, "steps_now": now["steps"], "steps_before": before["steps"],
+                       "scd_now": now["scd"], "scd_before": before["scd"],
+                       "load1": statistics.median(r["load1_start"] for r in res["now"] + res["before"])}
+                rows.append(row)
+                log(f"{key:10s} {rtol:.1e} steps {row['steps_before']:6d} -> {row['steps_now']:6d}  scd "
+                    f"{row['scd_before']:5.2f} -> {row['scd_now']:5.2f}  {row['before_s'] * 1e3:8.2f} -> "
+                    f"{row['now_s'] * 1e3:8.2f} ms  ratio {row['ratio']:.3f}")
     return rows
 
 
 # --- the report ---------------------------------------------------------------------------------------
-def report(data: dict[str, Any]) -> str:
-    import numpy
-    import scipy
+#: The project's targets: busy / quiet with one busy process, and this code's time over the code's
+#: before its redesign, at equal scd.
+BUSY_TARGET = 1.3
+AGAINST_TARGET = 1.1
 
-    lines = ["# The solver core: a busy machine, and against the code before the redesign", "",
-             f"Written by `python -m benchmarks.solver_core` (see its docstring), {data['started']} UTC: Python "
-             f"{platform.python_version()}, numpy {numpy.__version__}, scipy {scipy.__version__}, {os.cpu_count()} "
-             f"CPUs ({platform.processor() or platform.machine()}), OPENBLAS_CORETYPE="
-             f"{os.environ.get('OPENBLAS_CORETYPE', '(unset)')}, OPENBLAS_NUM_THREADS="
-             f"{os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; 1-minute load at the start "
-             f"{data['load'][0]:.2f}."]
+
+def section(data: dict[str, Any]) -> list[str]:
+    """The markdown of a run's records (tables and how they were measured), for both reports."""
+    lines: list[str] = []
     busy = data.get("busy")
     if busy:
-        lines += ["", "## Beside a busy process", "",
-                  f"Medians of {PAIRS} pairs of runs in one process, the busy process paused for the quiet run of "
-                  "each pair and resumed for the busy one. \"limited\": the solver as it runs (BLAS held to one "
-                  "thread in dense runs); \"not limited\": the same with that switched off.", "",
+        worst = max(r["busy_over_quiet"] for r in busy if r["threads_limited"])
+        lines += ["### Beside a busy process", "",
+                  f"Each problem and tolerance timed in {PAIRS} pairs in one process: a quiet run, then the same "
+                  "beside a Python loop that keeps one of the 2 cores busy (started by the benchmark, paused for the "
+                  "quiet run of each pair and resumed for the busy one). \"limited\": the solver as it runs (BLAS "
+                  "held to one thread in dense runs); \"not limited\": the same with that switched off, to show "
+                  f"what the limit is for. Target: busy / quiet at most {BUSY_TARGET} with the limit; measured at "
+                  f"most {worst:.2f}{' (met)' if worst <= BUSY_TARGET else ' (missed)'}.", "",
                   "| problem | rtol | quiet [ms] | busy [ms] | busy / quiet, limited | busy / quiet, not limited |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+                  "|---|---|---|---|---|---|"]
         for r in (x for x in busy if x["threads_limited"]):
             other = next(x for x in busy if x["problem"] == r["problem"] and x["rtol"] == r["rtol"]
                          and not x["threads_limited"])
             lines.append(f"| {r['problem']} | {r['rtol']:.0e} | {r['quiet_s'] * 1e3:.1f} | {r['busy_s'] * 1e3:.1f} | "
                          f"**{r['busy_over_quiet']:.2f}** | {other['busy_over_quiet']:.2f} |")
-        worst = max(r["busy_over_quiet"] for r in busy if r["threads_limited"])
-        lines += ["", f"Largest busy / quiet with the limit: {worst:.2f} (target: at most 1.3)."]
+        lines.append("")
     rows = data.get("against")
     if rows:
-        lines += ["", f"## Against {data.get('label') or 'another checkout'}", "",
-                  "Each tolerance timed in fresh processes of both codes, alternating, the best of "
-                  f"{REPEATS} solves a process; \"ratio\" is this code's time over the other's.", "",
-                  "| problem | median ratio | range | steps equal | largest scd difference |",
-                  "| --- | --- | --- | --- | --- |"]
-        for key in ("robertson", "pendulum", "transistor"):
+        meds = {k: statistics.median(r["ratio"] for r in rows if r["problem"] == k)
+                for k in dict.fromkeys(r["problem"] for r in rows)}
+        worst = max(meds.values())
+        lines += [f"### Against {data.get('label') or 'another checkout'}", "",
+                  "Each tolerance (rtol 1e-2 to 1e-10 in half decades) timed with both codes, a new interpreter per "
+                  f"run, alternating, {data.get('rounds', '?')} rounds, each process the best of 3-7 solves after a "
+                  "warm-up; a ratio is this code's time over the other's in the same round, the median over the "
+                  "rounds, and the table gives the median over the tolerances. Both codes take the same steps to "
+                  "rounding, so the ratio is at equal scd (the largest scd difference is shown). Target: at most "
+                  f"{AGAINST_TARGET}; measured at most {worst:.2f}{' (met)' if worst <= AGAINST_TARGET else ' (missed)'}.",
+                  "", "| problem | now / before, median | range over tolerances | same steps | largest scd difference |",
+                  "|---|---|---|---|---|"]
+        for key in meds:
             rs = [r for r in rows if r["problem"] == key]
             ratios = [r["ratio"] for r in rs]
             same = sum(r["steps_now"] == r["steps_before"] for r in rs)
             dscd = max(abs(r["scd_now"] - r["scd_before"]) for r in rs)
-            lines.append(f"| {key} | **{statistics.median(ratios):.3f}** | {min(ratios):.2f}-{max(ratios):.2f} | "
-                         f"{same} of {len(rs)} | {dscd:.2f} |")
-        lines += ["", "Target: at most 1.1 at equal scd.", "", "<details><summary>every run</summary>", "",
+            lines.append(f"| {key} | **{meds[key]:.3f}** | {min(ratios):.2f}-{max(ratios):.2f} | {same} of {len(rs)} "
+                         f"| {dscd:.2f} |")
+        lines += ["", "<details><summary>every tolerance</summary>", "",
                   "| problem | rtol | steps before / now | scd before / now | before [ms] | now [ms] | ratio |",
-                  "| --- | --- | --- | --- | --- | --- | --- |"]
+                  "|---|---|---|---|---|---|---|"]
         lines += [f"| {r['problem']} | {r['rtol']:.1e} | {r['steps_before']} / {r['steps_now']} | "
                   f"{r['scd_before']:.2f} / {r['scd_now']:.2f} | {r['before_s'] * 1e3:.2f} | {r['now_s'] * 1e3:.2f} | "
                   f"{r['ratio']:.3f} |" for r in rows]
-        lines += ["", "</details>"]
-    return "\n".join(lines) + "\n"
+        lines += ["", "</details>", ""]
+    return lines
+
+
+def report(data: dict[str, Any]) -> str:
+    """benchmarks/reports/solver_core.md."""
+    m = data.get("machine", {})
+    head = ["# The solver core: a busy machine, and against the code before its redesign", "",
+            f"Written by `python -m benchmarks.solver_core` (see its docstring), {data['started']} UTC: "
+            f"{m.get('cpu', '?')}, {m.get('cpus')} CPUs, Python {m.get('python')}, numpy {m.get('numpy')}, scipy "
+            f"{m.get('scipy')}, OPENBLAS_CORETYPE={m.get('OPENBLAS_CORETYPE')}, OPENBLAS_NUM_THREADS="
+            f"{m.get('OPENBLAS_NUM_THREADS')}; 1-minute load at the start {data['load'][0]:.2f}.", ""]
+    return "\n".join(head + section(data)).rstrip() + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.solver_core", description=__doc__.splitlines()[0])
     ap.add_argument("--against", type=Path, help="another checkout's folder that holds its bondflow package")
-    ap.add_argument("--label", default="", help="what the other checkout is (e.g. 'main before the redesign, 8f26731')")
+    ap.add_argument("--label", default="", help="what the other checkout is, as the report says it (e.g. 'the solver "
+                    "before its redesign'; the commit goes to the records, --commit)")
+    ap.add_argument("--commit", default="", help="the other checkout's commit (kept in the JSON only)")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--skip-busy", action="store_true")
-    ap.add_argument("--one", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.one:  # (a subprocess of --against)
-        key, rtol = args.one[0], float(args.one[1])
-        solve_once(key, rtol)
-        runs = [solve_once(key, rtol) for _ in range(REPEATS)]
-        print(json.dumps([min(r[0] for r in runs), runs[0][1], runs[0][2]]))
-        return 0
-    data: dict[str, Any] = {"started": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "load": list(os.getloadavg()),
-                            "label": args.label}
-    if not args.skip_busy:
-        data["busy"] = busy_machine()
+    data: dict[str, Any] = {"started": now(), "load": list(os.getloadavg()), "label": args.label,
+                            "rounds": args.rounds, "machine": machine()}
+    old = json.loads((REPORTS / "solver_core.json").read_text()) if (REPORTS / "solver_core.json").exists() else {}
+    # (a part not run this time keeps its last records)
+    data["busy"] = busy_machine() if not args.skip_busy else old.get("busy")
     if args.against:
         data["against"] = against(args.against, args.rounds)
+        data["against_commit"] = args.commit
+    elif old.get("against"):
+        data["against"], data["label"] = old["against"], old.get("label", "")
+    data.update(finished=now(), load_end=list(os.getloadavg()))
     REPORTS.mkdir(parents=True, exist_ok=True)
     (REPORTS / "solver_core.json").write_text(json.dumps(data, indent=1) + "\n")
     (REPORTS / "solver_core.md").write_text(report(data))
