@@ -1,6 +1,6 @@
 """Build and compile time, peak memory, and total time (build + compile + solve) of the RC ladder.
 
-The ladder of shared/REFERENCES.md, built from elementary components
+The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`), built from elementary components
 (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), at
 N = 10, 100, 1,000, 10,000. Times are medians of repeated runs in one process
 ("warm": the component kernels are derived once per process and cached; the

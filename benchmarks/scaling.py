@@ -66,8 +66,8 @@ ROUNDS = 3
 POLICY = Policy(min_repeats=2, max_repeats=5, process_budget=1.0, long_run=float("inf"))
 #: The project's target: bondflow's total at N = 10,000 at most this many times the best floor's.
 TARGET_RATIO = 5.0
-#: Published totals (build + simulate), other machines: ModelingToolkit and OpenModelica from the
-#: ModelingToolkit RC-ladder benchmark, the sympy-based toolkit measured on this project's kind of machine.
+#: Published totals (build + simulate) of other tools, from other machines; the sympy-based toolkit's
+#: figures are its equation derivation on a machine of this project's kind.
 PUBLISHED = {
     "ModelingToolkit": [(5, 0.042), (1000, 52.5), (4000, 1148.0)],
     "OpenModelica": [(5, 2.9), (1000, 66.8), (4000, 393.0)],
