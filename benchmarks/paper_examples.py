@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-for p in ("core", "plugins/joint/src", "plugins/beam/src"):
+for p in ("core", "plugins/joint/src", "plugins/beam/src", ""):
     sys.path.insert(0, str(ROOT / p))
 
 from bondflow.solver import solve  # noqa: E402
@@ -35,6 +36,8 @@ from bondflow_joint import energy_balance, energy_terms, joint_drift, port_posit
 from bondflow_joint.examples.fourbar import freudenstein  # noqa: E402
 
 RTOLS = (1e-4, 1e-6, 1e-8)
+#: when the run started (UTC) and the load averages then, for the records
+STARTED = (time.strftime("%Y-%m-%d %H:%M", time.gmtime()), list(os.getloadavg()))
 T_BEAM, T_FOURBAR = 3.0, 11.0  # the 2 s torque pulse and 1 s of free vibration; a full crank revolution
 MAX_STEPS = 400_000
 
@@ -136,7 +139,10 @@ def write(rows, plots):
         lines.append(f"| {r['example']} | {r['rtol']:g} | {r['build_first']:.2f} | {r['build']:.2f} | {r['solve']:.2f} "
                      f"| {r['steps']} | {r['failed']} | {r['status']} | {r['accuracy']} |")
     (out / "paper_examples.md").write_text("\n".join(lines) + "\n")
-    (out / "paper_examples.json").write_text(json.dumps(rows, indent=1))
+    from benchmarks.timing import machine, now  # noqa: PLC0415
+
+    (out / "paper_examples.json").write_text(json.dumps({"machine": machine(), "started": STARTED[0], "finished": now(),
+                                                         "load_start": STARTED[1], "rows": rows}, indent=1))
     try:
         import matplotlib
         matplotlib.use("Agg")

@@ -1,13 +1,19 @@
-"""docs/benchmarks.md and its PNG plots, from the records of the sweep and the scaling run.
+"""docs/benchmarks.md and its diagrams, from the records the benchmarks saved.
 
-Pure formatting: the numbers come from :mod:`benchmarks.workprecision` and
-:mod:`benchmarks.scaling` (saved as JSON in benchmarks/reports/), so the
-report can be rebuilt without running anything (``python -m benchmarks --report-only``).
+Pure formatting: every number comes from a JSON record in benchmarks/reports/ (the work-precision
+sweep, its check with a new interpreter per run, the flexible sweep, the scaling run, the example
+scenes, the paper examples, the modes, the solver core), so the report is rebuilt without running
+anything (``python -m benchmarks --report-only``). A section whose records do not exist is left out.
+The report is for a user: how to read it, then per problem its setup, one diagram and one table of
+the ratios the project states as targets. Every run's row goes to benchmarks/reports/workprecision.md
+(and the JSON), not into the report, which stays under :data:`MAX_BYTES`.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import statistics
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +22,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 IMG = DOCS / "img"
-ANALYSIS = Path(__file__).resolve().parent / "reports" / "analysis.md"
+REPORTS = ROOT / "benchmarks" / "reports"
+#: The size the report must stay under (a user reads it in minutes).
+MAX_BYTES = 30 * 1024
 
 #: Plot styles per solver key: (colour, marker, line style).
 STYLE = {
@@ -25,6 +33,32 @@ STYLE = {
     "bondflow-compiled": ("C9", "D", "-."), "ida": ("C1", "v", "-"), "casadi": ("C2", "P", "-"),
     "scipy-bdf": ("C3", "x", "-"), "scipy-radau": ("C4", "*", "-"),
     "bondflow-nofilter": ("C0", "s", "--"), "ida-o2": ("C1", "^", "--"),  # benchmarks/flexible_problems.py
+}
+
+#: The ratios bondflow BDF / peer at equal scd that the project states targets for, on the three
+#: problems it names: (peer, metric, heading, target, comparison). Other problems show the same
+#: ratios without a target.
+TARGETS: tuple[tuple[str, str, str, float, str], ...] = (
+    ("casadi", "wall", "time / CasADi IDAS", 3.0, "<="),
+    ("ida", "wall", "time / scikit-sundae", 1.0, "<"),
+    ("ida", "steps", "steps / IDA", 1.0, "<="),
+    ("ida", "nlu", "LUs / IDA", 1.0, "<="),
+)
+TARGET_PROBLEMS = ("robertson", "pendulum", "transistor")
+#: Why a target can be missed (shown beside a missed one; the measured figures are in its section).
+WHY_MISSED = {
+    "casadi": "CasADi evaluates compiled expressions; bondflow's step is interpreted Python, whose cost a step "
+              "sets the ratio on a problem of a few unknowns",
+    "ida": "IDA's C loop and bondflow call the same Python residual and matrices; what is left is the cost of "
+           "bondflow's interpreted step against IDA's compiled one",
+    "ida-count": "bondflow's step-size, order and matrix-reuse rules take more steps or LU factorisations than "
+                 "IDA's on this problem",
+    "ladder-default": "the default compile keeps every port variable that alias elimination leaves (5N + 1 unknowns "
+                      "against the floor's N): its solve is a sparse Newton system five times the floor's",
+    "ladder-eliminate": "with the explicit algebraic equations substituted out (N + 1 unknowns) the total is build, "
+                        "compile and solve in interpreted Python against a hand-written right-hand side",
+    "busy": "a run whose linear algebra is not held to one BLAS thread waits for a core the busy process holds",
+    "against": "this code's step costs more than the earlier code's on this problem",
 }
 
 
@@ -46,16 +80,31 @@ def _ok(r: dict[str, Any]) -> bool:
     return r.get("status") == "ok" and r.get("scd") is not None
 
 
+def _load(name: str) -> Any:
+    path = REPORTS / name
+    return json.loads(path.read_text()) if path.exists() else None
+
+
 # ---------------------------------------------------------------------------------------
 # equal-accuracy comparisons
 # ---------------------------------------------------------------------------------------
-def at_equal_scd(rows: list[dict[str, Any]], problem: str, solver: str, peer: str, metric: str) -> list[float]:
-    """Ratios solver/peer of ``metric`` at equal scd: for each successful run of
-    ``solver``, the peer's metric at the same scd by linear interpolation of
-    log(metric) in scd between the peer's runs (no extrapolation)."""
-    mine = [r for r in rows if r["problem"] == problem and r["solver"] == solver and _ok(r) and r.get(metric)]
-    theirs = sorted(((r["scd"], r[metric]) for r in rows if r["problem"] == problem and r["solver"] == peer
-                     and _ok(r) and r.get(metric)), key=lambda p: p[0])
+def _value(r: dict[str, Any], metric: str, round_: int | None) -> Any:
+    """A row's ``metric``; for ``wall`` in round ``round_``, that round's figure (a run measured in
+    fewer rounds, being over the budget or failed, gives its last)."""
+    if metric == "wall" and round_ is not None and r.get("walls"):
+        return r["walls"][min(round_, len(r["walls"]) - 1)]
+    return r.get(metric)
+
+
+def at_equal_scd(rows: list[dict[str, Any]], problem: str, solver: str, peer: str, metric: str,
+                 round_: int | None = None) -> list[float]:
+    """Ratios solver / peer of ``metric`` at equal scd: for each successful run of ``solver``, the
+    peer's metric at the same scd by linear interpolation of log(metric) in scd between the peer's
+    runs (no extrapolation). ``round_``: the times of that round only (see :func:`_value`)."""
+    mine = [r for r in rows if r["problem"] == problem and r["solver"] == solver and _ok(r)
+            and _value(r, metric, round_)]
+    theirs = sorted(((r["scd"], _value(r, metric, round_)) for r in rows if r["problem"] == problem
+                     and r["solver"] == peer and _ok(r) and _value(r, metric, round_)), key=lambda p: p[0])
     if len(theirs) < 2:
         return []
     s = np.array([p[0] for p in theirs])
@@ -63,71 +112,82 @@ def at_equal_scd(rows: list[dict[str, Any]], problem: str, solver: str, peer: st
     # scd is not always monotone in tolerance; keep the running best accuracy
     keep = np.r_[True, np.diff(np.maximum.accumulate(s)) > 0]
     s, m = s[keep], m[keep]
-    out = []
-    for r in mine:
-        if s[0] <= r["scd"] <= s[-1]:
-            out.append(float(r[metric]) / float(np.exp(np.interp(r["scd"], s, m))))
+    return [float(_value(r, metric, round_)) / float(np.exp(np.interp(r["scd"], s, m)))
+            for r in mine if s[0] <= r["scd"] <= s[-1]]
+
+
+def ratio(rows: list[dict[str, Any]], problem: str, solver: str, peer: str, metric: str) -> dict[str, Any] | None:
+    """:func:`at_equal_scd`'s median over the runs, the range over the runs, and for times the
+    same median computed round by round (``rounds``: its lowest and highest)."""
+    rs = at_equal_scd(rows, problem, solver, peer, metric)
+    if not rs:
+        return None
+    out: dict[str, Any] = {"median": float(np.median(rs)), "lo": min(rs), "hi": max(rs), "runs": len(rs)}
+    if metric == "wall":
+        n = max((len(r.get("walls", [])) for r in rows if r["problem"] == problem), default=0)
+        per = [float(np.median(x)) for x in (at_equal_scd(rows, problem, solver, peer, metric, k) for k in range(n)) if x]
+        if len(per) > 1:
+            out["rounds"] = (min(per), max(per))
     return out
 
 
-def _ratio_cell(ratios: list[float]) -> str:
-    if not ratios:
+def _cell(q: dict[str, Any] | None, target: float | None = None, cmp: str = "<=") -> str:
+    if q is None:
         return "no overlap"
-    return f"{np.median(ratios):.2f} (range {min(ratios):.2f}-{max(ratios):.2f}, {len(ratios)} runs)"
+    met = ""
+    if target is not None:
+        ok = q["median"] <= target if cmp == "<=" else q["median"] < target
+        met = " met" if ok else " **missed**"
+    spread = f" (rounds {q['rounds'][0]:.2f}-{q['rounds'][1]:.2f})" if "rounds" in q else ""
+    return f"**{q['median']:.2f}**{met}{spread}, runs {q['lo']:.2f}-{q['hi']:.2f} (n = {q['runs']})"
 
 
 # ---------------------------------------------------------------------------------------
-# plots
+# diagrams
 # ---------------------------------------------------------------------------------------
 def plot_problem(rows: list[dict[str, Any]], problem: str, title: str, path: Path) -> None:
-    """Two panels: scd against median time, and scd against steps; one line per solver;
-    failed runs as grey crosses on the bottom axis."""
+    """Work-precision: scd against time, one line per solver; failed runs as crosses on the axis."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    solvers = _solvers_of(rows, problem)
-    for sk in solvers:
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    for sk in _solvers_of(rows, problem):
         rs = [r for r in rows if r["problem"] == problem and r["solver"] == sk]
-        good = [r for r in rs if _ok(r)]
+        good = [r for r in rs if _ok(r) and r.get("wall")]
         col, mk, ls = STYLE.get(sk, ("k", ".", "-"))
         label = rs[0]["label"]
         nfail = sum(1 for r in rs if r["status"] == "failed")
         if nfail:
             label += f" ({nfail} failed)"
-        for ax, key in zip(axes, ("wall", "steps")):
-            xs = [r[key] for r in good if r.get(key)]
-            ys = [min(r["scd"], 16.0) for r in good if r.get(key)]
-            ax.plot(xs, ys, color=col, marker=mk, ls=ls, label=label, ms=5, lw=1.2)
-            fx = [r[key] for r in rs if r["status"] == "failed" and r.get(key)]
-            if fx:
-                ax.plot(fx, [0.0] * len(fx), ls="none", marker="x", color=col, ms=8, alpha=0.6)
-    for ax, xl in zip(axes, ("median time of repeated runs [s]", "steps")):
-        ax.set_xscale("log")
-        ax.set_xlabel(xl)
-        ax.set_ylabel("scd (significant correct digits)")
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_title("error against time")
-    axes[1].set_title("error against steps")
-    axes[1].legend(fontsize=7, loc="best")
-    fig.suptitle(title + "  (x on the axis: failed runs)")
+        ax.plot([r["wall"] for r in good], [min(r["scd"], 16.0) for r in good], color=col, marker=mk, ls=ls,
+                label=label, ms=5, lw=1.2)
+        fx = [r["wall"] for r in rs if r["status"] == "failed" and r.get("wall")]
+        if fx:
+            ax.plot(fx, [0.0] * len(fx), ls="none", marker="x", color=col, ms=8, alpha=0.6)
+    ax.set_xscale("log")
+    ax.set_xlabel("time of a solve [s] (median of the rounds' fresh-process bests)")
+    ax.set_ylabel("scd (significant correct digits)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title + "\n(up and to the left is better; x on the axis: a failed run)", fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
 def plot_scaling(scal: dict[str, Any], path: Path) -> None:
+    """Total time against N, per series; published totals of other tools dotted."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig, ax = plt.subplots(figsize=(7.5, 5))
-    styles = {"bondflow": ("C0", "o", "-"), "bondgraphtools": ("C5", "s", "-"), "floor-scipy": ("C3", "x", "--"),
-              "floor-casadi": ("C2", "P", "--")}
+    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    styles = {"bondflow": ("C0", "o", "-"), "bondflow-eliminate": ("C9", "D", "-"),
+              "bondgraphtools": ("C5", "s", "-"), "floor-scipy": ("C3", "x", "--"), "floor-casadi": ("C2", "P", "--")}
     for key, series in scal["series"].items():
         pts = [(p["N"], p["total"]) for p in series["points"] if p.get("total") is not None]
         if not pts:
@@ -140,153 +200,21 @@ def plot_scaling(scal: dict[str, Any], path: Path) -> None:
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("N (stages of the RC ladder)")
-    ax.set_ylabel("total time: build + compile + solve [s]")
-    ax.set_title("RC ladder scaling (rtol 1e-6)")
+    ax.set_ylabel("total: build + compile + solve [s]")
+    ax.set_title("RC ladder, rtol 1e-6 (down is better)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=6.5)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
 # ---------------------------------------------------------------------------------------
-# markdown
+# pieces of text
 # ---------------------------------------------------------------------------------------
-COLS = ["rtol", "steps", "failed_steps", "nre", "nje", "nlu", "scd", "mescd", "wall"]
-HEAD = ["rtol", "steps", "failed steps", "nre", "nje", "nlu", "scd", "mescd", "median time [s]", "runs", "result"]
-
-
-def table(rows: list[dict[str, Any]], problem: str, solver: str) -> list[str]:
-    rs = [r for r in rows if r["problem"] == problem and r["solver"] == solver]
-    out = ["| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD)]
-    for r in rs:
-        if r["status"] == "not run":
-            out.append(f"| {r['rtol']:.1e} | " + " | ".join(["-"] * 9) + f" | {r['message']} |")
-            continue
-        cells = [f"{r['rtol']:.1e}"] + [_fmt(r.get(c)) for c in COLS[1:]]
-        cells.append(str(len(r.get("walls", []))))
-        cells.append("ok" if r["status"] == "ok" else f"**FAILED**: {r['message'][:160]}")
-        out.append("| " + " | ".join(cells) + " |")
-    return out
-
-
-def targets_section(rows: list[dict[str, Any]], problems: list[str]) -> list[str]:
-    """Issue 3's targets, measured at equal scd."""
-    out = ["| problem | steps / IDA's | nlu / IDA's | time / scikit-sundae's | time / CasADi IDAS's "
-           "| bondflow failures | IDA failures |", "|---|---|---|---|---|---|---|"]
-    for pk in problems:
-        fails_b = sum(1 for r in rows if r["problem"] == pk and r["solver"] == "bondflow" and r["status"] == "failed")
-        fails_i = sum(1 for r in rows if r["problem"] == pk and r["solver"] == "ida" and r["status"] == "failed")
-        out.append(f"| {pk} | {_ratio_cell(at_equal_scd(rows, pk, 'bondflow', 'ida', 'steps'))} "
-                   f"| {_ratio_cell(at_equal_scd(rows, pk, 'bondflow', 'ida', 'nlu'))} "
-                   f"| {_ratio_cell(at_equal_scd(rows, pk, 'bondflow', 'ida', 'wall'))} "
-                   f"| {_ratio_cell(at_equal_scd(rows, pk, 'bondflow', 'casadi', 'wall'))} | {fails_b} | {fails_i} |")
-    return out
-
-
-def scaling_section(scal: dict[str, Any]) -> list[str]:
-    out = ["| N | " + " | ".join(s["label"] for s in scal["series"].values()) + " |",
-           "|---|" + "---|" * len(scal["series"])]
-    Ns = sorted({p["N"] for s in scal["series"].values() for p in s["points"]})
-    for N in Ns:
-        cells = []
-        for s in scal["series"].values():
-            p = next((q for q in s["points"] if q["N"] == N), None)
-            if p is None:
-                cells.append("-")
-            elif p.get("total") is None:
-                cells.append(p.get("note", "-"))
-            else:
-                extra = f" ({p['note']})" if p.get("note") else ""
-                cells.append(f"{p['total']:.3g}{extra}")
-        out.append(f"| {N:,} | " + " | ".join(cells) + " |")
-    return out
-
-
-def write(wp: dict[str, Any] | None, scal: dict[str, Any] | None, path: Path = DOCS / "benchmarks.md") -> Path:
-    """Write the report (and its plots) from the saved records."""
-    from .workprecision import PROBLEMS  # noqa: PLC0415
-
-    lines = ["# Benchmarks: what accuracy costs in time", "",
-             "Generated by `python -m benchmarks` (or `nox -s bench`) from benchmarks/workprecision.py, "
-             "benchmarks/scaling.py and the peer adapters of benchmarks/peers.py; the raw records are in "
-             "benchmarks/reports/*.json. Do not edit by hand: edit benchmarks/reports/analysis.md (included below) "
-             "or the generator.", ""]
-    if wp:
-        m = wp["machine"]
-        lines += ["## Machine", "",
-                  f"- {m.get('cpu', '?')}, {m.get('cpus')} cores, {m.get('platform')}",
-                  f"- Python {m.get('python')}, numpy {m.get('numpy')}, scipy {m.get('scipy')}, "
-                  f"scikit-sundae {m.get('sksundae')}, CasADi {m.get('casadi')}; bondflow at commit "
-                  f"{m.get('commit', '?')}",
-                  f"- sweep runs between {_span(wp['rows'])} UTC; 1-minute load average during the runs "
-                  f"{_load_range(wp['rows'])} (2 cores: above 2 means runs shared the cores)",
-                  f"- {wp.get('shared_note', '')}", ""]
-    if ANALYSIS.exists():
-        lines += [ANALYSIS.read_text().rstrip(), ""]
-    if wp:
-        rows = wp["rows"]
-        problems = [p for p in PROBLEMS if any(r["problem"] == p for r in rows)]
-        lines += ["## Targets of issue 3, measured", "",
-                  "Ratios bondflow BDF / peer at equal scd (the peer's value interpolated in log scale between its "
-                  "two runs that bracket bondflow's scd; median and range over bondflow's runs inside the peer's "
-                  "scd range). Targets: steps and nlu <= 1 against IDA, time < 1 against scikit-sundae (both call "
-                  "the same Python residual), time <= 3 against CasADi's compiled IDAS.", ""]
-        lines += targets_section(rows, problems) + [""]
-        lines += ["## Protocol", "",
-                  "- rtol from 1e-2 to 1e-10 in half decades; atol = rtol except Robertson "
-                  "(atol = rtol * (1e-4, 1e-10, 1e-4), the test set's weights).",
-                  "- scd = -log10 of the largest relative error at the end time over the reference components; "
-                  "mescd with the weights atol/rtol (shared/REFERENCES.md).",
-                  "- time: the integration only (wall clock, median of the repeated runs; the run count is in the "
-                  "table; a problem's solvers run interleaved, every solver once at each tolerance and the repeats "
-                  "in rounds, so that a change of load weighs on all of them). CasADi's symbolic build and code generation are excluded (see `build` in the JSON). "
-                  "IDA through scikit-sundae and bondflow call the same Python residual and analytic Jacobians of "
-                  "the reference problem, assembled into the same dense matrix below 100 unknowns; IDA runs as one "
-                  "scikit-sundae `solve` (its compiled one-step loop, not a Python loop of steps); CasADi IDAS evaluates compiled SX expressions; scipy BDF/Radau run the "
-                  "problem's explicit ODE form where it has one (a different, smaller system).",
-                  "- IDA (scikit-sundae 1.2) has no IDASetSuppressAlg: index-2 variables get atol = 1e10, which "
-                  "excludes them from its error test; CasADi IDAS runs with suppress_algebraic on index-2 forms.",
-                  f"- a (problem, solver) sweep stops tightening once a run takes more than "
-                  f"{wp.get('budget', '?')} s; those rows say 'not run'.", ""]
-        for pk in problems:
-            spec = PROBLEMS[pk]
-            img = IMG / f"wp_{pk}.png"
-            plot_problem(rows, pk, spec.title, img)
-            lines += [f"## {spec.title}", "", f"![work-precision, {pk}](img/{img.name})", ""]
-            for sk in _solvers_of(rows, pk):
-                label = next(r["label"] for r in rows if r["problem"] == pk and r["solver"] == sk)
-                lines += [f"### {label}", ""] + table(rows, pk, sk) + [""]
-    if scal:
-        img = IMG / "scaling_rc_ladder.png"
-        plot_scaling(scal, img)
-        lines += ["## Scaling: the RC ladder from N = 10 to 10,000", "", f"![scaling](img/{img.name})", "",
-                  scal.get("description", ""), "", "Total time [s] (build + compile + solve, rtol 1e-6; "
-                  "median of repeated runs where stated):", ""]
-        lines += scaling_section(scal) + [""]
-        if scal.get("published"):
-            lines += ["Published totals, other machines (shared/REFERENCES.md): " + "; ".join(
-                f"{tool}: " + ", ".join(f"N = {n:,}: {t:g} s" for n, t in pts)
-                for tool, pts in scal["published"].items()), ""]
-        for note in scal.get("notes", []):
-            lines += [f"- {note}"]
-        lines += [""]
-    # the flexible examples' section (benchmarks/flexible_problems.py): its own records, kept in place
-    from .flexible_problems import section as flexible_section  # noqa: PLC0415
-
-    lines += [""] + flexible_section()
-    # the modes section (benchmarks/modes.py): its own records, kept in place too
-    from .modes import section as modes_section  # noqa: PLC0415
-
-    lines += [""] + modes_section()
-    path.write_text("\n".join(lines).rstrip() + "\n")
-    return path
-
-
 def _solvers_of(rows: list[dict[str, Any]], problem: str) -> list[str]:
-    """The solver keys with records for ``problem``, in the order of the solver table (bondflow's
-    variants first), whatever order the records were merged in."""
+    """The solver keys with records for ``problem``, in the order of the solver table."""
     from .workprecision import SOLVERS  # noqa: PLC0415
 
     order = {k: i for i, k in enumerate(SOLVERS)}
@@ -294,11 +222,424 @@ def _solvers_of(rows: list[dict[str, Any]], problem: str) -> list[str]:
     return sorted(keys, key=lambda k: order.get(k, len(order)))
 
 
+def _loads(rows: list[dict[str, Any]]) -> str:
+    ls = [r["load1"] for r in rows if r.get("load1") is not None]
+    return f"{min(ls):.1f}-{max(ls):.1f} (median {statistics.median(ls):.1f})" if ls else "?"
+
+
 def _span(rows: list[dict[str, Any]]) -> str:
     ts = sorted(r["ran_at"] for r in rows if r.get("ran_at"))
-    return f"{ts[0]} and {ts[-1]}" if ts else "?"
+    return f"{ts[0]} to {ts[-1][-5:]} UTC" if ts else "?"
 
 
-def _load_range(rows: list[dict[str, Any]]) -> str:
-    ls = [r["load1"] for r in rows if r.get("load1") is not None]
-    return f"{min(ls):.1f} to {max(ls):.1f} (median {float(np.median(ls)):.1f})" if ls else "?"
+def _threads(rows: list[dict[str, Any]]) -> str:
+    """What threadpoolctl reported inside the runs, in short: BLAS threads (and how many libraries), OpenMP."""
+    th = next((r["threads"] for r in rows if r.get("threads")), None)
+    if not th:
+        return "threads not recorded"
+    blas = [t.rsplit(": ", 1)[1] for t in th if "openblas" in t.lower()]
+    other = [t for t in th if "openblas" not in t.lower()]
+    out = f"BLAS threads {'/'.join(sorted(set(blas)))} ({len(blas)} OpenBLAS libraries)" if blas else ""
+    return ", ".join([x for x in [out] + other if x])
+
+
+def _rtols(rs: list[dict[str, Any]]) -> str:
+    """A list of tolerances in short: the first and last and how many."""
+    ts = sorted((r["rtol"] for r in rs), reverse=True)
+    return f"{ts[0]:.1e}" if len(ts) == 1 else f"{ts[0]:.1e} to {ts[-1]:.1e} ({len(ts)} runs)"
+
+
+def _setup_line(m: dict[str, Any]) -> str:
+    peers = ", ".join(f"{k} {m.get(k, '?')}" for k in ("scikit-sundae", "SUNDIALS (scikit-sundae)", "casadi", "scipy",
+                                                        "numpy", "threadpoolctl"))
+    return (f"{m.get('cpu', '?')}, {m.get('cpus')} cores, {m.get('platform')}; Python {m.get('python')}, "
+            f"bondflow {m.get('bondflow', '?')}, {peers}; OPENBLAS_NUM_THREADS={m.get('OPENBLAS_NUM_THREADS')}, "
+            f"OPENBLAS_CORETYPE={m.get('OPENBLAS_CORETYPE')}")
+
+
+def _versioned(key: str, label: str, m: dict[str, Any]) -> str:
+    """A solver's label with the version of what runs it (from the records' machine)."""
+    v = {"ida": f"scikit-sundae {m.get('scikit-sundae', '?')}, SUNDIALS {m.get('SUNDIALS (scikit-sundae)', '?')}",
+         "ida-o2": f"scikit-sundae {m.get('scikit-sundae', '?')}", "casadi": f"casadi {m.get('casadi', '?')}",
+         "scipy-bdf": f"scipy {m.get('scipy', '?')}", "scipy-radau": f"scipy {m.get('scipy', '?')}"}.get(key)
+    if v is None and key.startswith("bondflow"):
+        v = f"bondflow {m.get('bondflow', '?')}"
+    return f"{label} ({v})" if v else label
+
+
+def _failures(rows: list[dict[str, Any]], problem: str) -> str:
+    parts = []
+    for sk in _solvers_of(rows, problem):
+        rs = [r for r in rows if r["problem"] == problem and r["solver"] == sk]
+        bad = [r for r in rs if r["status"] == "failed"]
+        notrun = [r for r in rs if r["status"] == "not run"]
+        label = rs[0]["label"]
+        if bad:
+            parts.append(f"{label} failed at rtol {_rtols(bad)} ({bad[0]['message'].strip().splitlines()[-1][-80:]})")
+        if notrun:
+            parts.append(f"{label} not run from rtol {notrun[0]['rtol']:.1e} on (a looser run was over the budget)")
+    return "; ".join(parts) if parts else "none"
+
+
+def _ratio_table(rows: list[dict[str, Any]], problem: str, peers: list[tuple[str, str]],
+                 targets: bool) -> list[str]:
+    """bondflow / each peer at equal scd: time, steps, LUs (targets in the cells where stated)."""
+    tmap = {(p, m): (t, c) for p, m, _, t, c in TARGETS} if targets else {}
+    out = ["| bondflow BDF / peer, at equal scd | time | steps | LU factorisations |", "|---|---|---|---|"]
+    for peer, label in peers:
+        cells = []
+        for metric in ("wall", "steps", "nlu"):
+            if metric != "wall" and not any(r["problem"] == problem and r["solver"] == peer and r.get(metric)
+                                            for r in rows):
+                cells.append("not reported")
+                continue
+            t = tmap.get((peer, metric))
+            q = ratio(rows, problem, "bondflow", peer, metric)
+            cells.append(_cell(q, *(t or (None,))) + (f" (target {t[1]} {t[0]:g})" if t else ""))
+        out.append(f"| {label} | " + " | ".join(cells) + " |")
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# sections
+# ---------------------------------------------------------------------------------------
+def glance(wp: dict[str, Any] | None, scal: dict[str, Any] | None, core: dict[str, Any] | None) -> list[str]:
+    """The targets the project states, measured, in one table."""
+    out = ["## The targets at a glance", "",
+           "Each figure is explained in its section below. \"met\" compares the median with the target; "
+           "a missed one says why.", "",
+           "| figure | target | measured | |", "|---|---|---|---|"]
+
+    def verdict(ok: bool, why: str) -> str:
+        return "met" if ok else f"**missed**: {WHY_MISSED[why]}"
+
+    if wp:
+        rows = wp["rows"]
+        for pk in TARGET_PROBLEMS:
+            for peer, metric, head, target, cmp in TARGETS:
+                q = ratio(rows, pk, "bondflow", peer, metric)
+                if q is None:
+                    continue
+                ok = q["median"] <= target if cmp == "<=" else q["median"] < target
+                spread = f" (rounds {q['rounds'][0]:.2f}-{q['rounds'][1]:.2f})" if "rounds" in q else ""
+                out.append(f"| {pk}: {head} at equal scd | {cmp} {target:g} | {q['median']:.2f}{spread} | "
+                           f"{verdict(ok, peer if metric == 'wall' else 'ida-count')} |")
+    if scal:
+        from .scaling import ratios  # noqa: PLC0415
+
+        big = [r for r in ratios(scal) if r["N"] == max(p["N"] for p in scal["series"]["bondflow"]["points"])]
+        for r in big:
+            for k, name in (("bondflow", "default compile"), ("bondflow-eliminate", "compile(eliminate=True)")):
+                if k in r:
+                    x = r[k]["ratio"]
+                    why = "ladder-default" if k == "bondflow" else "ladder-eliminate"
+                    out.append(f"| RC ladder N = {r['N']:,}: total / floor, {name} | <= {scal.get('target_ratio', 5):g} "
+                               f"| {x:.1f} | {verdict(x <= scal.get('target_ratio', 5), why)} |")
+    if core:
+        from .solver_core import AGAINST_TARGET, BUSY_TARGET  # noqa: PLC0415
+
+        if core.get("busy"):
+            w = max(r["busy_over_quiet"] for r in core["busy"] if r["threads_limited"])
+            out.append(f"| solver core: busy / quiet beside one busy process, largest | <= {BUSY_TARGET:g} | {w:.2f} | "
+                       f"{verdict(w <= BUSY_TARGET, 'busy')} |")
+        if core.get("against"):
+            for key in dict.fromkeys(r["problem"] for r in core["against"]):
+                x = statistics.median(r["ratio"] for r in core["against"] if r["problem"] == key)
+                out.append(f"| solver core: {key}, time / the code before its redesign | <= {AGAINST_TARGET:g} | "
+                           f"{x:.3f} | {verdict(x <= AGAINST_TARGET, 'against')} |")
+    return out + [""]
+
+
+def how_to_read(wp: dict[str, Any] | None, spawn: dict[str, Any] | None) -> list[str]:
+    out = ["## How to read this", "",
+           "- **scd** (significant correct digits) = -log10 of the largest relative error at the end time over "
+           "the reference's components; **mescd** weighs the error with atol/rtol. Both are the scores of the "
+           "Test Set for IVP Solvers (Mazzia and Magherini, release 2.4, section I.3); 4 scd is four correct digits.",
+           "- **At equal scd.** Solvers reach different accuracy at the same tolerance, so a ratio compares them "
+           "where they reach the same scd: for each bondflow run, the peer's time (or steps, or LU "
+           "factorisations) at that scd, interpolated in log scale between the peer's two runs that bracket it "
+           "(no extrapolation; bondflow runs outside the peer's scd range do not count).",
+           "- **A ratio** is bondflow BDF's figure over the peer's: below 1, bondflow is cheaper. A cell gives the "
+           "median over bondflow's runs, then \"rounds\": the same median from each round's times alone (how "
+           "much a re-run moves it), then the range over the runs and their number. Steps and LUs are counts and "
+           "do not depend on the machine; times do.",
+           "- **Diagrams** plot scd against the time of a solve, one line per solver: up and to the left is better.",
+           ""]
+    out += ["## How the times were measured", "",
+            "- Every time is the integration alone (a model's build and CasADi's symbolic build and code "
+            "generation are not in it), measured by `benchmarks/timing.py`:",
+            "  - **fresh processes**: every run of a solver at a tolerance is a process that has run nothing "
+            "before; it solves once untimed (its warm-up: generated code, caches), then "
+            + (f"{wp['policy']['min_repeats']}-{wp['policy']['max_repeats']} more times, the best kept "
+               f"(a warm-up over {wp['policy']['long_run']:g} s is the measurement itself)"
+               if wp and wp.get("policy") else "a few more times, the best kept") + ";",
+            "  - **paired and alternating**: at each tolerance the solvers' processes run back to back, "
+            + (f"{wp.get('rounds', '?')} rounds" if wp else "several rounds")
+            + ", the order rotated from round to round, so a change of the machine's load weighs on all of "
+            "them alike; a time is the median over the rounds;",
+            "  - **BLAS threads**: where bondflow holds BLAS to one thread (dense runs, up to 150 unknowns) every "
+            "solver's runs are held to one thread too (threadpoolctl); above that none is. The thread counts "
+            "the libraries reported are in each problem's setup.",
+            "- The processes are forked from a server that has imported the libraries and run nothing "
+            "(milliseconds to start instead of a second of imports)."]
+    if spawn and wp:
+        cmp = []
+        for pk in dict.fromkeys(r["problem"] for r in spawn["rows"]):
+            a, b = ratio(wp["rows"], pk, "bondflow", "casadi", "wall"), ratio(spawn["rows"], pk, "bondflow", "casadi",
+                                                                               "wall")
+            if a and b:
+                cmp.append(f"{pk} {b['median']:.2f} (forked: {a['median']:.2f})")
+        if cmp:
+            out[-1] += (" As a check, the same time / CasADi IDAS ratios measured with a new interpreter for every "
+                        f"run (`python -m benchmarks --check-spawn`, {_span(spawn['rows'])}): " + ", ".join(cmp) + ".")
+    if wp:
+        m = wp["machine"]
+        out += [f"- Machine: {_setup_line(m)}.",
+                f"- The sweep ran {_span(wp['rows'])}; the 1-minute load average during its runs was "
+                f"{_loads(wp['rows'])} on 2 cores shared with other work (a load above 1 means another process "
+                "competed for the second core; times carry that, counts and scd do not).",
+                "- Peers: **IDA** (SUNDIALS, through scikit-sundae) calls the same Python residual and analytic "
+                "Jacobians as bondflow, assembled into the same dense matrix below 100 unknowns; it runs as one "
+                "`solve` in scikit-sundae's compiled loop; its index-2 variables get atol = 1e10 (scikit-sundae has no "
+                "`IDASetSuppressAlg`). **CasADi IDAS** evaluates the residual compiled from CasADi expressions, "
+                "with suppress_algebraic on index-2 forms. **scipy BDF** runs the problem's explicit ODE form (a "
+                "different, smaller system) where it has one. Tolerances: rtol from 1e-2 to 1e-10 in half "
+                "decades, atol = rtol (Robertson: atol = rtol x (1e-4, 1e-10, 1e-4), the test set's weights). "
+                f"A solver stops tightening after a run slower than {wp.get('budget', '?'):g} s.",
+                "- Every run's counters, scd and times: [benchmarks/reports/workprecision.md]"
+                "(../benchmarks/reports/workprecision.md) (and the JSON beside it).", ""]
+    return out
+
+
+def problem_section(rows: list[dict[str, Any]], pk: str, plots: bool = True,
+                    m: dict[str, Any] | None = None) -> list[str]:
+    from .workprecision import PROBLEMS, SOLVERS  # noqa: PLC0415
+
+    spec = PROBLEMS[pk]
+    rs = [r for r in rows if r["problem"] == pk]
+    img = IMG / f"wp_{pk}.png"
+    if plots:
+        plot_problem(rows, pk, spec.title, img)
+    solvers = _solvers_of(rows, pk)
+    peers = [(k, SOLVERS[k].label) for k in ("ida", "casadi", "scipy-bdf", "scipy-radau") if k in solvers]
+    tols = sorted({r["rtol"] for r in rs})
+    out = [f"### {spec.title}", "",
+           f"Setup: {spec.n:,} unknowns; rtol {tols[-1]:.0e} to {tols[0]:.0e}; solvers: "
+           + ", ".join(_versioned(k, SOLVERS[k].label, m or {}) for k in solvers)
+           + f"; {'BLAS held to one thread for every solver' if spec.n <= 150 else 'BLAS threads not held'} "
+           f"({_threads(rs)}); load {_loads(rs)}. Failures: {_failures(rows, pk)}.", "",
+           f"![work-precision, {spec.title}](img/{img.name})", ""]
+    out += _ratio_table(rows, pk, peers, targets=pk in TARGET_PROBLEMS)
+    if "bondflow-compiled" in solvers:
+        q = ratio(rows, pk, "bondflow-compiled", "bondflow", "wall")
+        out += ["", "The same ladder built from bond-graph components and compiled (5N + 1 unknowns), against the "
+                f"hand-written DAE (N unknowns), both by bondflow: time {_cell(q)}."]
+    return out + [""]
+
+
+def flexible_section(flex: dict[str, Any], plots: bool = True) -> list[str]:
+    from .flexible_problems import CRAWL_MAX_STEPS, IDA_MAX_STEPS, RTOL_RANGE, SPECS  # noqa: PLC0415
+
+    rows = flex["rows"]
+    refs = _load("flexible_reference.json") or {}
+    out = ["## The source paper's flexible examples", "",
+           "Two compiled bond-graph models with beam elements (plugins bondflow-joint and bondflow-beam), index 2: "
+           "the rotating beam (hub, ten co-rotational elements, tip mass, torque 7 N m sin(2 pi t / 2 s)) and the "
+           "four-bar with flexible links (1 / 6 / 4 elements). Neither has a published reference solution: the "
+           "reference is bondflow's own BDF at a tight tolerance, checked by a run one decade looser, so scd here "
+           "measures convergence to bondflow's tight answer, not against an independent solution. Peers: IDA "
+           "on the same compiled residual and iteration matrix (dense LU), at its default max order 5 and at "
+           f"max order 2, at most {IDA_MAX_STEPS:,} steps; bondflow also without its filtered error estimate "
+           f"(at most {CRAWL_MAX_STEPS:,} steps). CasADi and scipy need a symbolic residual or an ODE form, "
+           "which a compiled model does not offer. Every solver starts from the same consistent values (bondflow "
+           "with `initialize=False`). atol = rtol on every unknown.", ""]
+    for key, spec in SPECS.items():
+        rs = [r for r in rows if r["problem"] == key]
+        if not rs:
+            continue
+        ref = refs.get(key, {})
+        img = IMG / f"wp_{key}.png"
+        if plots:
+            plot_problem(rows, key, spec.title, img)
+        lo, hi = RTOL_RANGE[key]
+        out += [f"### {spec.title}", "",
+                f"Setup: scored at t = {spec.t_end:g} s on " + ", ".join(f"`{o}`" for o in spec.outputs)
+                + "; solvers: " + ", ".join(_versioned(k, next(r["label"] for r in rs if r["solver"] == k),
+                                                       flex.get("machine", {}))
+                                            for k in dict.fromkeys(r["solver"] for r in rs))
+                + f"; rtol {hi:.0e} to {lo:.0e}; reference rtol {ref.get('rtol', float('nan')):g}, its check agrees "
+                f"to scd {ref.get('check_scd', float('nan')):.1f} (higher scores are not meaningful); load "
+                f"{_loads(rs)}, BLAS threads not held ({_threads(rs)}). Failures: {_failures(rows, key)}.", "",
+                f"![work-precision, {spec.title}](img/{img.name})", ""]
+        peers = [(k, next(r["label"] for r in rs if r["solver"] == k)) for k in ("ida", "ida-o2", "bondflow-nofilter")
+                 if any(r["solver"] == k for r in rs)]
+        out += _ratio_table(rows, key, peers, targets=False) + [""]
+    return out
+
+
+def scaling_section(scal: dict[str, Any], plots: bool = True) -> list[str]:
+    from .scaling import ratios  # noqa: PLC0415
+
+    img = IMG / "scaling_rc_ladder.png"
+    if plots:
+        plot_scaling(scal, img)
+    m = scal.get("machine", {})
+    bgt = [p for p in scal["series"].get("bondgraphtools", {}).get("points", []) if p.get("total") is not None]
+    loads = [p["load1"] for s in scal["series"].values() for p in s["points"] if p.get("load1") is not None]
+    out = ["## Scaling: the RC ladder from N = 10 to 10,000", "",
+           "A 1 V, 0.05 Hz sine source drives N stages of a 1 Ohm resistor and a 1 F capacitor, t in [0, 10] s, "
+           "rtol 1e-6, atol 1e-8. bondflow builds it from elementary bond-graph components and compiles it (by "
+           "default 5N + 1 unknowns; `compile(eliminate=True)` substitutes the explicit algebraic equations out: "
+           "N + 1); the figure is the **total** of build, compile, solve and reading capacitor 1's voltage by name. "
+           "The **floor** is the same ladder written by hand as N capacitor voltages, solved by scipy's BDF with its "
+           "sparse Jacobian and by CasADi IDAS (build and solve); the better of the two counts.", "",
+           f"Setup: at each N the four series alternate in fresh processes, {scal.get('rounds', '?')} rounds, each "
+           "process the best of 2-5 runs after a warm-up (the kernels are derived once per process, outside the "
+           f"figures; the cold first compile that derives them, N = 10: {_fmt(scal.get('cold_compile'))} s); "
+           + (f"load {min(loads):.1f}-{max(loads):.1f}" if loads else "load ?")]
+    out[-1] += f"; {_setup_line(m)}." if m else "."
+    out += ["", f"![RC ladder scaling](img/{img.name})", "",
+            "| N | floor [s] | total / floor, default | total / floor, eliminate=True | compile, default [s] "
+            "| compile, eliminate [s] |", "|---|---|---|---|---|---|"]
+    target = scal.get("target_ratio", 5.0)
+    for r in ratios(scal):
+        b, e = r.get("bondflow", {}), r.get("bondflow-eliminate", {})
+        out.append(f"| {r['N']:,} | {r['floor']:.3g} ({r['floor_is']}) | {_fmt(b.get('ratio'), 2)} | "
+                   f"{_fmt(e.get('ratio'), 2)} | {_fmt(b.get('compile'))} | {_fmt(e.get('compile'))} |")
+    out += ["", f"Target: at N = 10,000 the total within {target:g} times the floor. Below N = 300 a total is a few "
+            "milliseconds, of which a loaded machine's noise is a large part."]
+    if bgt:
+        out += ["", "BondGraphTools 0.4.6 (its `simulate` needs scikits.odes, which does not build here), deriving "
+                "the equations only: " + ", ".join(f"N = {p['N']}: {p['total']:.3g} s" for p in bgt)
+                + next((f"; N = {p['N']}: {p['note']}" for p in scal["series"]["bondgraphtools"]["points"]
+                        if p.get("total") is None), "") + "."]
+    if scal.get("published"):
+        out += ["", "Published totals of other tools, other machines (plotted dotted): " + "; ".join(
+            f"{tool}: " + ", ".join(f"N = {n:,}: {t:g} s" for n, t in pts) for tool, pts in scal["published"].items())
+            + "."]
+    return out + [""]
+
+
+def scenes_section(data: dict[str, Any]) -> list[str]:
+    from .example_scenes import section  # noqa: PLC0415
+
+    m = data.get("machine", {})
+    loads = [r["load1"] for r in data["rows"] if r.get("load1") is not None]
+    out = ["## The bundled example scenes", "",
+           "Every scene of examples/ and plugins/*/examples/, solved with its own settings: the solve time, the "
+           "time a step, and what the generated float code of small models buys (\"generated / grouped\": the "
+           "same model with that code switched off, each component type's kernel called by group; \"same run\": "
+           "the same steps and bits)"
+           + (f"; \"now / before\": this code against {data['label']}, a new interpreter per run" if data.get("label")
+              else "") + ".", "",
+           f"Setup: per scene the ways alternate in fresh processes, {data.get('rounds', '?')} rounds, each process "
+           "the best of 3-15 solves after a warm-up; load "
+           + (f"{min(loads):.1f}-{max(loads):.1f}" if loads else "?")
+           + (f"; {m.get('cpu', '?')}, Python {m.get('python')}, numpy {m.get('numpy')}." if m else "."), ""]
+    return out + section(data) + [""]
+
+
+def paper_section(data: Any) -> list[str]:
+    rows = data["rows"] if isinstance(data, dict) else data
+    out = ["## The source paper's examples over their whole runs", "",
+           "The rigid and flexible four-bar over a crank revolution (11 s) and the rotating beam over its 2 s torque "
+           "pulse and 1 s of free vibration, at rtol 1e-4, 1e-6, 1e-8 (atol = rtol / 100), by "
+           "`benchmarks/paper_examples.py` (accuracy measures in its docstring and in "
+           "[paper-examples.md](paper-examples.md)). One solve each in one process: the times are indicative.", ""]
+    if isinstance(data, dict):
+        out[-1] += f" Load {data.get('load_start', ['?'])[0]:.1f} at the start."
+        out += [""]
+    out += ["| example | rtol | solve [s] | steps | failed steps | accuracy |", "|---|---|---|---|---|---|"]
+    out += [f"| {r['example']} | {r['rtol']:g} | {r['solve']:.2f} | {r['steps']:,} | {r['failed']:,} | "
+            f"{r['accuracy']} |" for r in rows]
+    return out + [""]
+
+
+def workprecision_md(wp: dict[str, Any], flex: dict[str, Any] | None) -> str:
+    """benchmarks/reports/workprecision.md: every run's row."""
+    from .flexible_problems import SPECS  # noqa: PLC0415
+    from .workprecision import PROBLEMS  # noqa: PLC0415
+
+    lines = ["# Every run of the work-precision sweeps", "",
+             "Generated by `python -m benchmarks` with docs/benchmarks.md (which explains the columns). time: the "
+             "median over the rounds of each fresh process's best; \"rounds\": the rounds run; \"solves\": timed "
+             "solves a process after its warm-up (0: the warm-up was the measurement).", ""]
+    head = ["rtol", "steps", "failed", "nre", "nje", "nlu", "scd", "mescd", "time [s]", "rounds", "solves", "result"]
+    for data, titles in ((wp, {k: v.title for k, v in PROBLEMS.items()}),
+                         (flex, {k: v.title for k, v in SPECS.items()})):
+        if not data:
+            continue
+        rows = data["rows"]
+        for pk in dict.fromkeys(r["problem"] for r in rows):
+            lines += [f"## {titles.get(pk, pk)}", ""]
+            for sk in _solvers_of(rows, pk):
+                rs = [r for r in rows if r["problem"] == pk and r["solver"] == sk]
+                lines += [f"### {rs[0]['label']}", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+                for r in rs:
+                    if r["status"] == "not run":
+                        lines.append(f"| {r['rtol']:.1e} | " + " | ".join(["-"] * 10) + f" | {r['message']} |")
+                        continue
+                    cells = [f"{r['rtol']:.1e}"] + [_fmt(r.get(c)) for c in ("steps", "failed_steps", "nre", "nje",
+                                                                            "nlu", "scd", "mescd", "wall")]
+                    cells += [str(len(r.get("walls", []))), str(r.get("repeats", "-")),
+                              "ok" if r["status"] == "ok" else f"FAILED: {r['message'][:140]}"]
+                    lines.append("| " + " | ".join(cells) + " |")
+                lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------
+# the report
+# ---------------------------------------------------------------------------------------
+def build(plots: bool = True) -> tuple[str, str | None]:
+    """The report's text and the every-run page's, from the saved records (the diagrams written
+    into docs/img/ unless ``plots`` is False)."""
+    from .workprecision import PROBLEMS  # noqa: PLC0415
+
+    wp, spawn, flex = _load("workprecision.json"), _load("workprecision_spawn.json"), _load(
+        "workprecision_flexible.json")
+    scal, scenes, paper = _load("scaling.json"), _load("example_scenes.json"), _load("paper_examples.json")
+    modes, core = _load("modes.json"), _load("solver_core.json")
+    lines = ["# Benchmarks: what accuracy costs in time", "",
+             "bondflow's BDF solver against SUNDIALS IDA (through scikit-sundae), CasADi's IDAS and scipy on "
+             "published test problems, the cost of large and flexible models, and the solver on a busy "
+             "machine. Generated by `python -m benchmarks` (`--all` runs every benchmark it reads, "
+             "`--report-only` rebuilds it from the records in benchmarks/reports/): do not edit by hand.", ""]
+    lines += glance(wp, scal, core) + how_to_read(wp, spawn)
+    if wp:
+        lines += ["## Work-precision on the reference problems", "",
+                  "Published DAE test problems with reference solutions (`bondflow.reference`): Robertson, the "
+                  "index-2 pendulum and the transistor amplifier are the three with targets; the slider crank and "
+                  "the car axis come from the IVP Test Set, the RC ladder is the scaling problem at N = 1,000.", ""]
+        for pk in [p for p in PROBLEMS if any(r["problem"] == p for r in wp["rows"])]:
+            lines += problem_section(wp["rows"], pk, plots, wp.get("machine"))
+    if flex and flex.get("rows"):
+        lines += flexible_section(flex, plots)
+    if scal:
+        lines += scaling_section(scal, plots)
+    if scenes:
+        lines += scenes_section(scenes)
+    if paper:
+        lines += paper_section(paper)
+    if modes:
+        from .modes import section as modes_section  # noqa: PLC0415
+
+        lines += ["## Modes of large and flexible models", ""] + modes_section(modes)
+    if core and (core.get("busy") or core.get("against")):
+        from .solver_core import section as core_section  # noqa: PLC0415
+
+        lines += ["## The solver core on a busy machine, and against its earlier code", "",
+                  f"Robertson, the pendulum and the transistor, bondflow alone ({core.get('machine', {}).get('cpu', '?')}; "
+                  f"load {core['load'][0]:.1f} at the start; every tolerance's row: benchmarks/reports/solver_core.md).", ""]
+        lines += core_section(core, details=False)
+    text = "\n".join(lines).rstrip() + "\n"
+    return text, (workprecision_md(wp, flex) if wp else None)
+
+
+def write(path: Path = DOCS / "benchmarks.md", plots: bool = True) -> Path:
+    """Write the report, its diagrams and the every-run page from the saved records."""
+    text, runs = build(plots)
+    path.write_text(text)
+    if runs is not None:
+        (REPORTS / "workprecision.md").write_text(runs)
+    return path
