@@ -172,8 +172,9 @@ BUSY_TARGET = 1.3
 AGAINST_TARGET = 1.1
 
 
-def section(data: dict[str, Any]) -> list[str]:
-    """The markdown of a run's records (tables and how they were measured), for both reports."""
+def section(data: dict[str, Any], details: bool = True) -> list[str]:
+    """The markdown of a run's records (tables and how they were measured), for both reports;
+    ``details``: with every tolerance's row (in a collapsed block)."""
     lines: list[str] = []
     busy = data.get("busy")
     if busy:
@@ -214,7 +215,10 @@ def section(data: dict[str, Any]) -> list[str]:
             dscd = max(abs(r["scd_now"] - r["scd_before"]) for r in rs)
             lines.append(f"| {key} | **{meds[key]:.3f}** | {min(ratios):.2f}-{max(ratios):.2f} | {same} of {len(rs)} "
                          f"| {dscd:.2f} |")
-        lines += ["", "<details><summary>every tolerance</summary>", "",
+        lines.append("")
+        if not details:
+            return lines
+        lines += ["<details><summary>every tolerance</summary>", "",
                   "| problem | rtol | steps before / now | scd before / now | before [ms] | now [ms] | ratio |",
                   "|---|---|---|---|---|---|---|"]
         lines += [f"| {r['problem']} | {r['rtol']:.1e} | {r['steps_before']} / {r['steps_now']} | "
