@@ -16,7 +16,7 @@ def test_the_report_from_the_committed_records_stays_short_and_names_no_commit()
     for path in report.REPORTS.glob("*.json"):
         m = json.loads(path.read_text())
         m = m.get("machine", {}) if isinstance(m, dict) else {}
-        if m.get("commit"):
+        if isinstance(m, dict) and m.get("commit"):
             commits.add(m["commit"].split()[0])
     for c in commits:
         assert c not in text
