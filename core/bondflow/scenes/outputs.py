@@ -24,11 +24,6 @@ FUNCTIONS = {name: getattr(sympy, name) for name in ("sin", "cos", "tan", "exp",
                                                        "Max", "asin", "acos", "atan", "sinh", "cosh", "tanh")}
 FUNCTIONS["abs"] = sympy.Abs
 FUNCTIONS["pi"] = sympy.pi
-#: named SI units tried, in order, when reporting an expression's unit
-NAMED_UNITS = ("W", "J", "N", "N*m", "Pa", "V", "A", "C", "F", "H", "ohm", "S", "Wb", "T", "m/s", "m/s**2",
-               "rad/s", "kg", "m", "s", "K", "m**3/s", "m**3", "kg*m**2", "Hz")
-
-
 @dataclass
 class Column:
     """A recorded column: ``name``, ``unit`` (SI string), and either a variable (index into the DAE's y,
@@ -61,12 +56,14 @@ def _param(dae, path: str) -> tuple[float, str] | None:
 
 
 def _unit_of(q: pint.Quantity) -> str:
+    """The unit of an expression's value, by its dimension: a named SI unit where there is one
+    (:func:`~bondflow.units.simplify_unit`); an energy is J (an expression's N*m is more often an energy
+    than a torque: 0.5*k*x**2)."""
     dims = q.dimensionality
     if not dims:
         return ""
-    for u in NAMED_UNITS:
-        if ureg.Unit(u).dimensionality == dims:
-            return u
+    if dims == ureg.Unit("J").dimensionality:
+        return "J"
     return simplify_unit(str(q.to_base_units().units))
 
 
@@ -142,8 +139,18 @@ class OutputPlan:
             unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
             const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
             expr = expr.subs(consts)
+            if expr.has(sympy.zoo, sympy.nan, sympy.oo):  # (sympy folds x/0 to zoo; no printer writes it)
+                values = ", ".join(f"{d} = {consts[syms[d]]:g}" for d in dotted if syms[d] in consts)
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} is not finite"
+                                        + (f" with the parameters of the run ({values})" if values else "")
+                                        + ": it divides by zero" + ("; give the parameter another value"
+                                                                    if values else ""))
             args = [t, *var_syms]
-            f = sympy.lambdify(args, expr, modules="numpy")
+            try:
+                f = sympy.lambdify(args, expr, modules="numpy")
+            except Exception as exc:  # noqa: BLE001 - sympy's printers raise several kinds
+                raise src.error(e.path, f"expression {e.name!r}: {e.expr!r} cannot be evaluated with numpy "
+                                        f"({type(exc).__name__}: {exc})") from None
             # the unit: evaluate once on quantities of value one (parameters at their values)
             try:
                 fu = sympy.lambdify([*args, *(sympy.Symbol(f"_c_{k.name}", real=True) for k in consts)],
