@@ -38,7 +38,7 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from ..components import ModelError
-from .matching import maximum_matching
+from bondflow.matching import maximum_matching
 
 #: The two leading coefficients c of G = dF/dy + c dF/dy' at which singularity is tested (1/s: steps of
 #: ~1 ms and ~1 us), far apart so that neither is near a generalised eigenvalue of the pencil by chance.

@@ -34,7 +34,7 @@ def rlc():
 def test_rlc_state_space_has_the_analytic_poles_and_named_states(rlc):
     ss = linearize(rlc, inputs=["src"], outputs=["c.port.e", "r.port.f"]).state_space()
     assert ss.states == ["l.p", "c.q"]
-    assert ss.state_units == ["s*V", "A*s"]  # flux linkage, charge: SI, as the model's
+    assert ss.state_units == ["Wb", "C"]  # flux linkage, charge: named SI units, as the model's
     assert [c.name for c in ss.inputs] == ["src.E"] and ss.inputs[0].unit == "V" and ss.inputs[0].source == "src"
     assert [c.unit for c in ss.outputs] == ["V", "A"]
     poles = np.sort_complex(ss.eigenvalues())
@@ -114,7 +114,7 @@ def test_dc_motor_voltage_to_speed_has_its_two_analytic_poles(motor):
     ss = linearize(motor, inputs=["supply"], outputs=["J.port.f"]).state_space()
     # the flux linkage and the rotor's angular momentum: one component type (I) in two domains, each
     # instance in its own units
-    assert ss.states == ["La.p", "J.p"] and ss.state_units == ["s*V", "m*N*s"]
+    assert ss.states == ["La.p", "J.p"] and ss.state_units == ["Wb", "N*m*s"]
     # w / V = K / ((L s + R)(J s + b) + K^2): poles from L J s^2 + (L b + R J) s + (R b + K^2) = 0
     exact = np.sort(np.roots([LA * J, LA * B + RA * J, RA * B + K * K]).real)  # -98.7333, -1.3167 1/s
     assert np.allclose(np.sort(ss.eigenvalues().real), exact, rtol=1e-12)
@@ -181,7 +181,7 @@ def test_parameter_inputs_use_exact_derivatives(motor):
     assert np.allclose(dF, (up - down) / (2 * h), rtol=1e-8, atol=1e-12)
     # the speed's sensitivity to R at DC: dw/dR = -K V b / (R b + K^2)^2
     ss = linearize(motor, inputs=["Ra.R"], outputs=["J.port.f"], at=pt).state_space()
-    assert ss.inputs[0].unit == "V/A"  # the parameter R of a generic R in the electrical domain
+    assert ss.inputs[0].unit == "ohm"  # the parameter R of a generic R in the electrical domain
     dc = ss.frequency_response([1e-9]).response()[0].real
     assert dc == pytest.approx(-K * 12.0 * B / (RA * B + K * K) ** 2, rel=1e-7)
 
