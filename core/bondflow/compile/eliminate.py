@@ -48,6 +48,12 @@ MAX_ROUNDS = 200
 PIVOT_TOL = 1e-10
 
 
+class PivotError(ModelError):
+    """A parameter value that makes the coefficient of an eliminated variable in its pivot equation (nearly)
+    zero: the pivots were chosen from the values at compile time, and the model must be compiled again at
+    this value (a sweep does so for the members that need it)."""
+
+
 def _linear_rows(dae: CompiledDAE) -> np.ndarray:
     rows = []
     for g in dae.groups:
@@ -185,7 +191,7 @@ class _Plan:
             np.maximum.at(rowmax, er, np.abs(sub.data))
             tiny = np.abs(a) <= PIVOT_TOL * rowmax
             if tiny.any():
-                raise ModelError(f"{int(tiny.sum())} eliminated variable(s) lost their pivot (a parameter made "
+                raise PivotError(f"{int(tiny.sum())} eliminated variable(s) lost their pivot (a parameter made "
                                  f"the coefficient zero); compile again (Model.compile(eliminate=True)) or with "
                                  f"eliminate=False")
         vals = -sub.data[~is_piv] / a[er[~is_piv]]
@@ -476,9 +482,16 @@ class ReducedDAE:
         return self.full.param(path)
 
     def set_param(self, path: str, value: Any) -> None:
-        """Change a parameter without a rebuild; the substitution's coefficients follow."""
+        """Change a parameter without a rebuild; the substitution's coefficients follow. Raises
+        :class:`PivotError` (and keeps the value it had) for a value that takes away a pivot."""
+        old = self.full.param(path)
         self.full.set_param(path, value)
-        self._set_values(_jy(self.full))
+        try:
+            self._set_values(_jy(self.full))
+        except PivotError:
+            self.full.set_param(path, old)
+            self._set_values(_jy(self.full))
+            raise
 
     def equation_owner(self, row: int) -> str:
         return self.full.equation_owner(int(self.rows[row]))

@@ -55,8 +55,10 @@ class Scene:
         self.construct_s = time.perf_counter() - t0
         return self.built.model
 
-    def compile(self) -> Any:
-        """Build and compile; returns the :class:`~bondflow.CompiledDAE`. Raises :class:`SceneError`."""
+    def compile(self, *, eliminate: bool = False) -> Any:
+        """Build and compile; returns the :class:`~bondflow.CompiledDAE` (with ``eliminate``, the
+        :class:`~bondflow.compile.eliminate.ReducedDAE` of ``Model.compile(eliminate=True)``). Raises
+        :class:`SceneError`."""
         from ..components import ModelError
         from ..compile import StructuralError
         from ..units import UnitError
@@ -64,7 +66,7 @@ class Scene:
         model = self.build()
         t0 = time.perf_counter()
         try:
-            self.dae = model.compile()
+            self.dae = model.compile(eliminate=eliminate) if eliminate else model.compile()
         except (ModelError, UnitError, StructuralError, KeyError) as exc:
             raise compile_error(exc, self.built, self.spec) from None
         self.compile_s = time.perf_counter() - t0
@@ -164,6 +166,38 @@ class Scene:
             late.result = result  # type: ignore[attr-defined]  (the command says the outputs are complete)
             raise late
         return result
+
+    def sweep(self, vary: dict[str, Any] | None = None, *, executor: Any = None, workers: int | None = None,
+              scheduler: str | None = None, client: Any = None, out: str | Path | None = None,
+              t_end: float | None = None, progress: Any = None, plot: bool = True, resume: bool = True,
+              plot_against: str | None = None, **options: Any):
+        """Run a sweep of this scene and return a :class:`~bondflow.sweeps.SweepResult`.
+
+        ``vary``: {dotted path: values}, each a list (``["1 kohm", "2 kohm"]``), a range (``"1 kN/m .. 100 kN/m,
+        21, log"``) or a distribution (``"normal 5 %"``), added to the scene's ``[sweep]`` table (the grammar:
+        :mod:`bondflow.sweeps.spec`); ``options``: ``mode`` ("grid" or "zip"), ``samples``, ``sampling``
+        ("random", "lhs", "sobol"), ``seed``, ``variants``, ``summary``, ``series``, ``timeout``, ``batch``,
+        ``eliminate`` (as the table's keys). ``executor``: "serial", "processes" (the default: one worker
+        process per core) or "dask" (``scheduler``: an address, else a LocalCluster; or ``client``: a
+        ``distributed.Client``), or an :class:`~bondflow.sweeps.Executor`; ``workers``: how many. ``out``: write
+        the summary (sweep.csv, .npz, .png), each member's result and a manifest there, resuming a sweep of the
+        same inputs that was stopped (``resume``). ``progress``: a
+        :class:`~bondflow.sweeps.SweepProgress` or a callable ``(done, failed, total, eta_s)``.
+
+        Every value is checked (units, bounds) before anything runs: a :class:`SceneError` names the line of the
+        scene or the argument. A member that fails is recorded and the others go on.
+        """
+        from ..sweeps import SweepProgress, build_spec, run_sweep
+
+        spec = build_spec(self.spec.sweep, vary, file=self.file, label="Scene.sweep", **options)
+        if not spec.vary and not spec.variants:
+            raise SceneError(self.file, None, "nothing to sweep: give values to vary (scene.sweep({\"r.R\": [...]}) "
+                                              "or a [sweep.vary] table) or [sweep.variants]")
+        if progress is not None and not isinstance(progress, SweepProgress):
+            progress = SweepProgress(callback=progress)
+        return run_sweep(self, spec, executor=executor, workers=workers, scheduler=scheduler, client=client,
+                         out=out, t_end=t_end, progress=progress, plot=plot, resume=resume,
+                         plot_against=plot_against)
 
     def _manifest_info(self, plan: Any, t_end: float | None, formats: tuple[str, ...]) -> dict[str, Any]:
         """What the manifest records of this run besides its status and files (see :mod:`.outdir`)."""

@@ -139,10 +139,12 @@ class SceneSpec(Body):
     effects_off: list[tuple[str, Path]] = field(default_factory=list)
     simulation: SimulationSpec = field(default_factory=SimulationSpec)
     outputs: OutputSpec = field(default_factory=OutputSpec)
+    #: the ``[sweep]`` table, read by :func:`bondflow.sweeps.spec.from_table` (None without one)
+    sweep: Any = None
 
 
 TOP_KEYS = ("scene", "components", "connections", "parameters", "initial", "effects", "models", "simulation",
-            "outputs")
+            "outputs", "sweep")
 CONNECTION_KEYS = ("bonds", "signals", "nodes")
 MODEL_KEYS = ("description", "parameters", "ports", "components", "connections")
 SOLVER_OPTIONS = {"max_step": "time", "h0": "time", "max_order": int, "max_steps": int, "index2": str,
@@ -392,6 +394,10 @@ class _Reader:
         else:
             spec.simulation = None  # type: ignore[assignment]
         spec.outputs = self.outputs(self.table(data.get("outputs", {}), ("outputs",), "[outputs]"))
+        if "sweep" in data:
+            from ..sweeps.spec import from_table
+
+            spec.sweep = from_table(data["sweep"], self.src)
         return spec
 
 
