@@ -7,7 +7,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("scene_commands", "plugin_commands", "analysis_commands")
+SUBCOMMANDS = ("scene_commands", "sweep_commands", "plugin_commands", "analysis_commands")
 
 
 def build_parser() -> argparse.ArgumentParser:

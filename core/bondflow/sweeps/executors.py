@@ -64,11 +64,15 @@ class Executor:
 
 
 class SerialExecutor(Executor):
-    """Everything in this process, in order."""
+    """Everything in this process, in order, on a copy of the context (as a worker has: the members' values
+    never reach the scene's own compiled model)."""
 
     name = "serial"
 
     def run(self, ctx: Context, tasks: Sequence[Task], done: Callback) -> None:
+        if not tasks:
+            return
+        ctx = load_context(ctx.key, pickle.dumps(ctx, protocol=pickle.HIGHEST_PROTOCOL))
         for task in tasks:
             done(run_task(ctx, task))
 

@@ -208,40 +208,38 @@ def member_sha(scene_info: dict[str, Any], variant: VariantModel, values: dict[s
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def plan_sweep(scene: Any, spec: SweepSpec, scene_info: dict[str, Any]) -> SweepPlan:
+def plan_sweep(scene: Any, spec: SweepSpec, scene_info: dict[str, Any], base_dae: Any = None,
+               compiles: int = 0) -> SweepPlan:
     """Compile the variants, resolve the targets, make every member and check every value (module docstring).
-    ``scene_info``: what the members' hashes take besides their values (scene text, overrides, outputs).
-    Raises :class:`~.spec.SweepError` (a SceneError) naming the line or option."""
+    ``scene_info``: what the members' hashes take besides their values (scene text, overrides, outputs);
+    ``base_dae``: the scene's own compiled model (default ``scene.dae``; with elimination, the reduced one),
+    ``compiles``: how many compiles that took. Raises :class:`~.spec.SweepError` (a SceneError) naming the line
+    or option."""
     from ..scenes import Scene
     from ..scenes.schema import SceneError
-
-    compiles = 0
 
     def compile_variant(name: str | None, on: list[str], off: list[str], structural: dict[str, Any],
                         where: Where | None) -> VariantModel:
         nonlocal compiles
-        if name is None and not structural and not spec.eliminate:
-            vs = scene
-            if scene.dae is None:
-                scene.compile()
-                compiles += 1
-        else:
-            s2 = copy.copy(scene.spec)
-            s2.effects_on = list(scene.spec.effects_on) + [(e, ("sweep", "variants", name, "on", i))
-                                                           for i, e in enumerate(on)]
-            s2.effects_off = list(scene.spec.effects_off) + [(e, ("sweep", "variants", name, "off", i))
-                                                             for i, e in enumerate(off)]
-            s2.parameters = dict(scene.spec.parameters)
-            for path, value in structural.items():
-                s2.parameters[path] = (value, ("--set",))
-            vs = Scene(s2)
-            try:
-                vs.compile(eliminate=spec.eliminate)
-            except SceneError as exc:
-                if where is None:
-                    raise
-                raise where.error(exc.message) from None
-            compiles += 1
+        if name is None and not structural:
+            return VariantModel((None, ()), None, base_dae if base_dae is not None else scene.dae, scene.spec,
+                                scene.built)
+        s2 = copy.copy(scene.spec)
+        s2.effects_on = list(scene.spec.effects_on) + [(e, ("sweep", "variants", name, "on", i))
+                                                       for i, e in enumerate(on)]
+        s2.effects_off = list(scene.spec.effects_off) + [(e, ("sweep", "variants", name, "off", i))
+                                                         for i, e in enumerate(off)]
+        s2.parameters = dict(scene.spec.parameters)
+        for path, value in structural.items():
+            s2.parameters[path] = (value, ("--set",))
+        vs = Scene(s2)
+        try:
+            vs.compile(eliminate=spec.eliminate)
+        except SceneError as exc:
+            if where is None:
+                raise
+            raise where.error(exc.message) from None
+        compiles += 1
         return VariantModel((name, tuple(sorted((k, repr(v)) for k, v in structural.items()))), name, vs.dae,
                             vs.spec, vs.built, list(on), list(off), dict(structural))
 

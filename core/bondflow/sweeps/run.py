@@ -129,10 +129,18 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
     from ..scenes.schema import SceneError
 
     clock = time.perf_counter()
+    compiles, base = 0, None
+    if spec.eliminate:
+        base = scene.compile(eliminate=True)
+        scene.dae = getattr(base, "full", base)  # (the scene's own checks read the full model)
+        compiles = 1
+    elif scene.dae is None:
+        scene.compile()
+        compiles = 1
+    scene.check(t_end)  # (outputs and settings of the scene itself)
     _default_summary(scene, spec)
     info = _scene_info(scene, t_end, spec)
-    plan = plan_sweep(scene, spec, info)
-    scene.check(t_end)  # (outputs and settings of the scene itself)
+    plan = plan_sweep(scene, spec, info, base, compiles)
     settings = _settings(scene, t_end)
     exprs = {e.name: e.expr for e in scene.spec.outputs.expressions}
     plan_paths = {p for p, t in plan.targets.items() if t.kind == "param" and any(p in x for x in exprs.values())}

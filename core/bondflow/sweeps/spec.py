@@ -251,9 +251,8 @@ def parse_vary(path: str, value: Any, where: Where) -> Vary:
     if re.match(r"^[A-Za-z]+\s", text) and head not in ("inf", "nan"):
         from ..components import did_you_mean
 
-        hint = did_you_mean(head, DISTRIBUTIONS)
-        if hint:
-            raise where.error(f"unknown distribution {head!r}{hint}; expected one of {', '.join(DISTRIBUTIONS)}")
+        raise where.error(f"unknown distribution {head!r}{did_you_mean(head, DISTRIBUTIONS)}; expected one of "
+                          f"{', '.join(DISTRIBUTIONS)}, a range 'FROM .. TO, COUNT' or a list of values")
     return Vary(path, where, values=[_number_or_text(x) for x in text.split(",") if x.strip()], kind="list", text=text)
 
 
