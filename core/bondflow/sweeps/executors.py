@@ -59,6 +59,10 @@ class Executor:
     def run(self, ctx: Context, tasks: Sequence[Task], done: Callback) -> None:
         raise NotImplementedError
 
+    def slots(self) -> int:
+        """How many tasks run at once (a batched sweep makes one batch for each)."""
+        return self.workers
+
     def describe(self) -> str:
         return f"{self.name} ({self.workers} worker{'s' if self.workers != 1 else ''})"
 
@@ -201,23 +205,37 @@ class DaskExecutor(Executor):
         where = self.address or ("a client's cluster" if self.client is not None else "a LocalCluster")
         return f"dask on {where}" + (f" ({self.workers} workers)" if self.workers else "")
 
-    def run(self, ctx: Context, tasks: Sequence[Task], done: Callback) -> None:
-        from distributed import Client, LocalCluster, as_completed
+    def _connect(self) -> Any:
+        """The client: the one given, or one on the scheduler or on a new LocalCluster (kept for run())."""
+        from distributed import Client, LocalCluster
 
-        if not tasks:
-            return
-        cluster = None
-        client = self.client
-        if client is None:
+        if self.client is not None:
+            return self.client
+        if getattr(self, "_own", None) is None:
+            cluster = None
             if self.address:
                 client = Client(self.address)
             else:
                 cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                        dashboard_address=None)
                 client = Client(cluster)
+            self._own = (client, cluster)
+        return self._own[0]
+
+    def slots(self) -> int:
+        if not self.workers:
+            self.workers = len(self._connect().scheduler_info().get("workers", {})) or 1
+        return self.workers
+
+    def run(self, ctx: Context, tasks: Sequence[Task], done: Callback) -> None:
+        from distributed import as_completed
+
+        if not tasks:
+            self._close()
+            return
+        client = self._connect()
         try:
-            nworkers = len(client.scheduler_info().get("workers", {})) or 1
-            self.workers = self.workers or nworkers
+            self.slots()
             data = pickle.dumps(ctx, protocol=pickle.HIGHEST_PROTOCOL)
             scattered = client.scatter(data, broadcast=True, hash=False)
             futures = [client.submit(_dask_task, ctx.key, scattered, task, pure=False) for task in tasks]
@@ -233,10 +251,15 @@ class DaskExecutor(Executor):
                 client.cancel(futures)
                 raise
         finally:
-            if self.client is None:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+            self._close()
+
+    def _close(self) -> None:
+        own = getattr(self, "_own", None)
+        if own is not None:
+            self._own = None
+            own[0].close()
+            if own[1] is not None:
+                own[1].close()
 
 
 def make_executor(name: str | None, workers: int | None = None, scheduler: str | None = None,

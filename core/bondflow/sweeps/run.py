@@ -43,8 +43,10 @@ __all__ = ["run_sweep", "SweepProgress", "DEFAULT_POINTS", "BATCH_MIN"]
 
 #: output times of a sweep whose scene gives none (every member reports at the same times)
 DEFAULT_POINTS = 201
-#: batching pays from this many members of one variant on
-BATCH_MIN = 8
+#: with ``batch = "auto"``, a batch is made of at least this many members (below, a batch's fixed cost per
+#: step, ~1 ms of numpy calls and the rules in Python, outweighs separate runs: the DC motor, 50 members,
+#: ~9 ms a member batched against ~6 ms alone; 1,000 members, 0.3 ms)
+BATCH_MIN = 64
 #: the largest batch (memory: its output arrays are times x members x recorded variables)
 BATCH_MAX = 4096
 
@@ -249,10 +251,10 @@ def _tasks(todo: list[Any], spec: SweepSpec, plan: SweepPlan, ex: Executor) -> l
     for key, ms in by_key.items():
         dae = plan.variants[key].dae
         why = batchable(dae)
-        use = spec.batch == "on" or (spec.batch == "auto" and len(ms) >= BATCH_MIN)
+        slots = ex.slots() if spec.batch != "off" else 1
+        parts = max(1, min(len(ms), slots), -(-len(ms) // BATCH_MAX))
+        use = spec.batch == "on" or (spec.batch == "auto" and len(ms) >= BATCH_MIN * parts)
         if use and not why:
-            parts = max(1, min(len(ms), ex.workers if ex.name != "serial" else 1))
-            parts = max(parts, -(-len(ms) // BATCH_MAX))
             size = -(-len(ms) // parts)
             for a in range(0, len(ms), size):
                 tasks.append(Task(key, [(m.index, m.values) for m in ms[a:a + size]], batch=True))
