@@ -166,13 +166,14 @@ class _PoolBroken(Exception):
 
 def _stop(pool: Any) -> None:
     """Cancel what has not started and end the worker processes now (an interrupt)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # (shutdown forgets them)
     pool.shutdown(wait=False, cancel_futures=True)
-    for p in list(getattr(pool, "_processes", {}).values()):
+    for p in procs:
         try:
             p.terminate()
         except (OSError, AttributeError):
             pass
-    for p in list(getattr(pool, "_processes", {}).values()):
+    for p in procs:
         try:
             p.join(timeout=5)
         except (OSError, AttributeError, AssertionError):
