@@ -106,11 +106,15 @@ class RunDir:
 
     ``path``: the directory; ``stem``: the base name of the files; ``info``: what the manifest records of the
     run besides its files and status (scene, inputs_sha256, versions, columns; see the module docstring).
+    ``durable``: the manifest is flushed to the disk (fsync) before it is renamed into place, so that it
+    survives a power cut as well as a kill; a sweep's member, which is run again when its manifest is
+    missing or unreadable, goes without (an fsync costs milliseconds, more than a small member's run).
     """
 
-    def __init__(self, path: str | Path, stem: str, info: dict[str, Any]):
+    def __init__(self, path: str | Path, stem: str, info: dict[str, Any], durable: bool = True):
         self.path = Path(path)
         self.stem = stem
+        self.durable = durable
         self.run_id = new_run_id()
         self.info = dict(info)
         self.moved_to: Path | None = None
@@ -125,6 +129,16 @@ class RunDir:
         return self.path / f".{self.stem}.tmp-{self.run_id}{suffix}"  # (the suffix last: matplotlib reads it)
 
     # ----- the start ----------------------------------------------------------------------------
+    def prepare(self) -> None:
+        """Make the directory and move an earlier run aside (what :meth:`open` does before its manifest); a run
+        whose files are all written before :meth:`finish` (a sweep's member) needs no partial manifest. Raises
+        :class:`SceneError` for a path that cannot be a writable directory."""
+        with interrupts.deferred():
+            self._make()
+            self._move_aside()
+            self.manifest = {"format": FORMAT, "run_id": self.run_id, "started": _now(), **self.info,
+                             "previous": str(self.moved_to.relative_to(self.path)) if self.moved_to else None}
+
     def open(self, files: list[tuple[str, str]]) -> None:
         """Make the directory, move an earlier run aside, write the partial manifest listing ``files``
         ((name, role) of the partial files about to be written). Raises :class:`SceneError` for a path
@@ -193,7 +207,8 @@ class RunDir:
             json.dump(self.manifest, f, indent=1, allow_nan=False, default=str)
             f.write("\n")
             f.flush()
-            os.fsync(f.fileno())
+            if self.durable:
+                os.fsync(f.fileno())
         os.replace(tmp, self.path / MANIFEST)
 
     def finish(self, status: str, message: str, files: list[tuple[Path, str]], rows: int,

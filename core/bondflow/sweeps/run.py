@@ -6,8 +6,8 @@ an earlier sweep's summary files moved to ``previous/``), and one for each membe
 ``members/<index>/`` (``manifest.json`` with the member's ``inputs_sha256``: the hash of the scene, the
 overrides, the sweep's outputs, the variant and the member's values; ``member.json``: its status,
 message, steps, wall time, values and summary outputs; ``series.npz`` with series). A member's directory
-is written, atomically, as soon as its result arrives, so a sweep that is killed keeps every finished
-member; the same command run again skips each member whose directory holds a complete run of the same
+is written as soon as its result arrives (its files first, each renamed into place, then its manifest, once
+and complete), so a sweep that is killed keeps every finished member; the same command run again skips each member whose directory holds a complete run of the same
 hash (:func:`bondflow.scenes.outdir.matches`) and reads its result from there.
 
 When the sweep ends, however it ends, ``sweep.csv`` (a header row with units, one row per member) and
@@ -91,7 +91,7 @@ def _scene_info(scene: Any, t_end: float | None, spec: SweepSpec) -> dict[str, A
     text = scene.spec.source.lines.text
     sets = {k: v for k, (v, p) in scene.spec.parameters.items() if p == ("--set",)}
     return {"scene": text, "set": sets, "t_end": t_end, "series": spec.series, "eliminate": spec.eliminate,
-            "summary": [(s.name, s.stat, s.column) for s in spec.summary]}
+            "summary": [(s.name, s.stat, s.column, s.window) for s in spec.summary]}
 
 
 def _settings(scene: Any, t_end: float | None) -> dict[str, Any]:
@@ -150,7 +150,8 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
     variants = {k: (vm.dae, vm.spec) for k, vm in plan.variants.items()}
     key = hashlib.sha256(json.dumps(info, sort_keys=True, default=str).encode()).hexdigest()[:16] + \
         f"-{os.getpid()}-{time.time_ns()}"
-    ctx = Context(key, variants, targets, settings, [(s.name, s.stat, s.column) for s in spec.summary], spec.series,
+    ctx = Context(key, variants, targets, settings, [(s.name, s.stat, s.column, s.window) for s in spec.summary],
+                  spec.series,
                   spec.timeout, plan_paths)
     try:
         for k in plan.variants:
@@ -318,10 +319,10 @@ class _Store:
         """Write member m's directory (atomically: its manifest says complete only once its files are)."""
         d = self.dir_of(m.index)
         rd = RunDir(d, "member", {"inputs_sha256": m.sha, "sweep_run_id": self.run.run_id, "member": m.index,
-                                  "variant": m.variant, "values": {k: _json(v) for k, v in m.values.items()}})
-        files = [("member.json", "summary")] + ([("series.npz", "series")] if r.t is not None else [])
+                                  "variant": m.variant, "values": {k: _json(v) for k, v in m.values.items()}},
+                    durable=False)
         with interrupts.deferred():
-            rd.open(files)
+            rd.prepare()  # (its files are written before its one manifest: a kill before that leaves none)
             body = {"member": m.index, "variant": m.variant, "values": {k: _json(v) for k, v in m.values.items()},
                     "status": r.status, "message": r.message, "steps": r.steps, "failed_steps": r.failed_steps,
                     "wall_s": r.wall_s, "stepper": r.stepper, "batch_size": r.batch_size,

@@ -44,8 +44,8 @@ STATISTICS = {"final": "the value at the last output time", "initial": "the valu
               "mean": "the mean over the output times", "rms": "the root mean square over the output times",
               "ptp": "max - min", "tmax": "the time [s] of the largest value", "tmin": "the time [s] of the smallest value"}
 EXECUTORS = ("serial", "processes", "dask")
-#: a summary output: STAT(NAME)
-_SUMMARY = re.compile(r"^\s*([A-Za-z_]\w*)\s*\(\s*([A-Za-z_][\w.]*)\s*\)\s*$")
+#: a summary output: STAT(NAME) or STAT(NAME, FROM .. TO)
+_SUMMARY = re.compile(r"^\s*([A-Za-z_]\w*)\s*\(\s*([A-Za-z_][\w.]*)\s*(?:,\s*([^)]*?)\s*)?\)\s*$")
 
 
 class SweepError(SceneError):
@@ -106,12 +106,14 @@ class Variant:
 @dataclass
 class SummarySpec:
     """A scalar output of every member: ``stat`` of the column ``column`` (a recorded output, an
-    expression of ``[outputs]`` or any variable), named ``name``."""
+    expression of ``[outputs]`` or any variable) over the output times (within ``window``, (from, to) [s],
+    when given), named ``name``."""
 
     name: str
     stat: str
     column: str
     where: Where = field(default_factory=lambda: Where("summary"))
+    window: tuple[float, float] | None = None
 
 
 @dataclass
@@ -257,20 +259,34 @@ def parse_vary(path: str, value: Any, where: Where) -> Vary:
 
 
 def parse_summary(name: str | None, text: Any, where: Where) -> SummarySpec:
-    """``STAT(NAME)`` (a summary output), named ``name`` (default: the text itself)."""
+    """``STAT(NAME)`` or ``STAT(NAME, FROM .. TO)`` (a summary output over a window of time), named ``name``
+    (default: the text itself)."""
     if not isinstance(text, str):
         raise where.error(f"a summary output is 'STAT(NAME)', e.g. 'peak(tip_deflection)', got {text!r}")
     m = _SUMMARY.match(text)
     if not m:
-        raise where.error(f"a summary output is 'STAT(NAME)' with STAT one of {', '.join(STATISTICS)}, e.g. "
-                          f"'max(J.port.f)', got {text!r}")
+        raise where.error(f"a summary output is 'STAT(NAME)' or 'STAT(NAME, FROM .. TO)' with STAT one of "
+                          f"{', '.join(STATISTICS)}, e.g. 'max(J.port.f)', 'ptp(u.y, 0.1 s .. 0.2 s)', got {text!r}")
     stat, column = m.group(1).lower(), m.group(2)
+    window = None
+    if m.group(3):
+        from ..validation import SettingError, time_value
+
+        lo, dots, hi = m.group(3).partition("..")
+        if not dots:
+            raise where.error(f"a time window is 'FROM .. TO', e.g. '0.1 s .. 0.2 s', got {m.group(3)!r}")
+        try:
+            window = (time_value(_number_or_text(lo), "from"), time_value(_number_or_text(hi), "to"))
+        except SettingError as exc:
+            raise where.error(f"the window of {text!r}: {exc}") from None
+        if not window[0] < window[1]:
+            raise where.error(f"the window of {text!r} must run forward (FROM < TO)")
     if stat not in STATISTICS:
         from ..components import did_you_mean
 
         raise where.error(f"unknown statistic {stat!r}{did_you_mean(stat, STATISTICS)}; expected one of "
                           f"{', '.join(STATISTICS)}")
-    return SummarySpec(name or f"{stat}({column})", stat, column, where)
+    return SummarySpec(name or text.strip().replace(" ", ""), stat, column, where, window)
 
 
 def parse_variant(name: str, value: Any, where: Where) -> Variant:

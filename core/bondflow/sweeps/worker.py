@@ -76,7 +76,7 @@ class Context:
     variants: dict[tuple[Any, ...], tuple[Any, Any]]
     targets: dict[str, tuple[str, int, int]]
     settings: dict[str, Any]
-    summary: list[tuple[str, str, str]]
+    summary: list[tuple[str, str, str, Any]]
     series: bool = False
     timeout: float | None = None
     plan_paths: set[str] = field(default_factory=set)
@@ -104,7 +104,7 @@ class _Extract:
     """The recorded columns (the scene's OutputPlan, against the full model of a reduced one) and the
     summary's extra variables; ``columns`` are the model's indices a run must keep."""
 
-    def __init__(self, dae: Any, spec: Any, summary: list[tuple[str, str, str]]):
+    def __init__(self, dae: Any, spec: Any, summary: list[tuple[str, str, str, Any]]):
         from ..scenes.outputs import OutputPlan
 
         full = getattr(dae, "full", dae)
@@ -113,14 +113,15 @@ class _Extract:
         self.names = self.plan.names
         self.units = self.plan.units
         extra: list[tuple[int, int]] = []
-        self.where: list[tuple[str, int, int]] = []  # (stat, column in names, or -1 - extra index)
-        for name, stat, column in summary:
+        #: (stat, the column in names or -1 - its extra index, the time window or None)
+        self.where: list[tuple[str, int, Any]] = []
+        for name, stat, column, window in summary:
             if column in self.names:
-                self.where.append((stat, self.names.index(column), 0))
+                self.where.append((stat, self.names.index(column), window))
             else:
                 i, s = full.lookup(column)
                 extra.append((i, s))
-                self.where.append((stat, -len(extra), 0))
+                self.where.append((stat, -len(extra), window))
         self.extra = extra
         self.needed = np.concatenate([self.plan.needed, np.array([i for i, _ in extra], dtype=np.int64)])
 
@@ -135,13 +136,17 @@ class _Extract:
         with np.errstate(all="ignore"):
             cols = self.plan.columns_of(t, rows[:, :k]) if len(t) else np.zeros((0, len(self.names)))
         values = []
-        for stat, j, _ in self.where:
+        for stat, j, window in self.where:
             if j >= 0:
                 x = cols[:, j]
             else:
                 i, s = self.extra[-j - 1]
                 x = s * rows[:, k - j - 1]
-            values.append(statistic(stat, t, x))
+            if window is not None:
+                inside = (t >= window[0]) & (t <= window[1])
+                values.append(statistic(stat, t[inside], x[inside]))
+            else:
+                values.append(statistic(stat, t, x))
         return cols, values, []
 
 
@@ -232,7 +237,7 @@ def _result(ctx: Context, key: tuple[Any, ...], index: int, values: dict[str, An
     rows = y if needed_only else ext.rows_of(dae, y)
     cols, summary, _ = ext.outputs(t, rows)
     ok = status in ("success", "stopped")
-    names = [name for name, _, _ in ctx.summary]
+    names = [s[0] for s in ctx.summary]
     r = MemberResult(index, status, message, int(stats.get("steps", 0)), int(stats.get("failed_steps", 0)), wall,
                      {n: (v if ok else math.nan) for n, v in zip(names, summary)}, pid=os.getpid(),
                      loads=LOADS.get(ctx.key, 0), stepper=str(stats.get("stepper", "")),
@@ -257,7 +262,7 @@ def _run_one(ctx: Context, key: tuple[Any, ...], index: int, values: dict[str, A
         except (ValueError, KeyError) as exc:  # (a bound: checked before the run; a pivot: recompiled)
             return MemberResult(index, "failed", f"the member's values could not be set: {exc}",
                                 wall_s=time.perf_counter() - clock, pid=os.getpid(), loads=LOADS.get(ctx.key, 0),
-                                summary={n: math.nan for n, _, _ in ctx.summary})
+                                summary={s[0]: math.nan for s in ctx.summary})
         kw = dict(ctx.settings)
         t_end = kw.pop("t_end")
         deadline = clock + ctx.timeout if ctx.timeout else None
@@ -281,7 +286,7 @@ def _run_one(ctx: Context, key: tuple[Any, ...], index: int, values: dict[str, A
     except Exception as exc:  # noqa: BLE001 - whatever goes wrong stays this member's
         return MemberResult(index, "failed", f"{type(exc).__name__}: {exc}", wall_s=time.perf_counter() - clock,
                             pid=os.getpid(), loads=LOADS.get(ctx.key, 0),
-                            summary={n: math.nan for n, _, _ in ctx.summary})
+                            summary={s[0]: math.nan for s in ctx.summary})
     finally:
         dae.y0 = saved_y0
 
