@@ -138,12 +138,22 @@ def _t_end(args: argparse.Namespace) -> float | None:
 @_guard
 def cmd_check(args: argparse.Namespace) -> int:
     scene = _load(args)
-    plan = scene.check(_t_end(args))
+    t_end = _t_end(args)
+    plan = scene.check(t_end)
     dae = scene.dae
     counts = {k: int((dae.kinds == k).sum()) for k in (0, 1, 2)}
+    sweep = ""
+    sw = scene.spec.sweep
+    if sw is not None and (sw.vary or sw.variants):  # every value of its members checked too
+        import copy
+
+        from ..sweeps.run import prepare_sweep
+
+        splan, _, _ = prepare_sweep(scene, copy.deepcopy(sw), t_end)
+        sweep = f", a sweep of {len(splan.members)} members"
     print(f"ok: {scene.file}: scene {scene.name!r}: {len(scene.built.leaves)} components, {dae.n} unknowns "
           f"({counts[0]} differential, {counts[1]} algebraic, {counts[2]} index-2), structural index {dae.index}, "
-          f"{len(plan.names)} outputs")
+          f"{len(plan.names)} outputs{sweep}")
     return EXIT_OK
 
 

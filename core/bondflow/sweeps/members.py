@@ -11,7 +11,9 @@ only sets parameters (:meth:`CompiledDAE.set_param`) and initial values.
 Each varied path is resolved against the compiled model (:class:`Target`): a parameter, an initial value
 of a state, or structural. Every value of every member is converted to SI in the target's unit and
 checked against the parameter's declared bounds here, before anything runs; an error names the scene
-line (or the command-line option) that gave the value and, for a list or range, which value.
+line (or the command-line option) that gave the value and, for a list or range, which value. A random draw
+outside the bounds (a normal distribution's tail below zero) is not an error: its member is recorded as
+failed, with the value and the bounds, and not run.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 from ..components import ModelError, did_you_mean
 from ..dae import DIFFERENTIAL
 from ..units import UnitError, fill_placeholders, simplify_unit, to_si
-from .spec import SweepSpec, Vary, Where
+from .spec import SweepError, SweepSpec, Vary, Where
 
 __all__ = ["Target", "VariantModel", "Member", "SweepPlan", "plan_sweep", "sample_unit_cube"]
 
@@ -133,6 +135,8 @@ class Member:
     values: dict[str, Any]
     coords: dict[str, int]
     sha: str = ""
+    #: why the member is not run (a random draw outside its parameter's bounds), or ""
+    invalid: str = ""
 
 
 @dataclass
@@ -280,6 +284,7 @@ def plan_sweep(scene: Any, spec: SweepSpec, scene_info: dict[str, Any], base_dae
         points = list(itertools.product(*[range(len(axis_values[v.path])) for v in listed])) if listed else [()]
     # random samples
     samples: list[dict[str, float]] = [{}]
+    invalid: dict[int, str] = {}
     if randoms:
         if spec.samples is None:
             raise randoms[0].where.error("random values need a number of samples ([sweep] samples = N or "
@@ -290,7 +295,10 @@ def plan_sweep(scene: Any, spec: SweepSpec, scene_info: dict[str, Any], base_dae
             t = targets[v.path]
             values = _draw(v, t, u[:, k])
             for i, x in enumerate(values):
-                t.si(x, v.where, f"sample {i + 1} of {len(values)}")  # (bounds: a normal draw may leave them)
+                try:  # (a normal draw may leave the bounds: that sample is recorded as failed, not run)
+                    t.si(x, v.where, f"sample {i + 1} of {len(values)}")
+                except SweepError as exc:
+                    invalid.setdefault(i, f"not run: {exc.message}")
             drawn[v.path] = values
         samples = [{p: drawn[p][i] for p in drawn} for i in range(spec.samples)]
     elif spec.samples is not None and spec.samples > 1:
@@ -319,7 +327,8 @@ def plan_sweep(scene: Any, spec: SweepSpec, scene_info: dict[str, Any], base_dae
                         where = next(v.where for v in listed if v.path in structural)
                         variants[skey] = compile_variant(name, vm0.on, vm0.off, structural, where)
                     key = skey
-                members.append(Member(len(members), key, name, values, coords))
+                members.append(Member(len(members), key, name, values, coords,
+                                      invalid=invalid.get(si, "") if randoms else ""))
     # a model compiled with elimination: members whose values take away a pivot get their own compile
     if spec.eliminate:
         from ..compile.eliminate import PivotError

@@ -39,7 +39,7 @@ from .results import SweepResult
 from .spec import SweepSpec, Where
 from .worker import Context, MemberResult, Task
 
-__all__ = ["run_sweep", "SweepProgress", "DEFAULT_POINTS", "BATCH_MIN"]
+__all__ = ["run_sweep", "prepare_sweep", "SweepProgress", "DEFAULT_POINTS", "BATCH_MIN"]
 
 #: output times of a sweep whose scene gives none (every member reports at the same times)
 DEFAULT_POINTS = 201
@@ -120,17 +120,13 @@ def _units(plan: SweepPlan) -> list[str]:
     return out
 
 
-def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = None, workers: int | None = None,
-              scheduler: str | None = None, client: Any = None, out: str | Path | None = None,
-              t_end: float | None = None, progress: SweepProgress | None = None, plot: bool = True,
-              resume: bool = True, plot_against: str | None = None) -> SweepResult:
-    """Run the sweep ``spec`` of ``scene`` (the module docstring; :meth:`bondflow.scenes.Scene.sweep` is the
-    way in). Raises :class:`~.spec.SweepError` / SceneError for a bad sweep or scene before anything runs;
-    never for a failing member. An interrupt ends the sweep with its outputs complete and raises
-    KeyboardInterrupt carrying the result (``exc.result``) for the command to report."""
+def prepare_sweep(scene: Any, spec: SweepSpec, t_end: float | None = None) -> tuple[SweepPlan, Context, dict[str, Any]]:
+    """Everything a sweep does before it runs: compile (once per structural variant), make and check every
+    member, resolve the outputs in every variant. Returns (the plan, the workers' context, the members' hash
+    inputs). Raises :class:`~.spec.SweepError` / SceneError naming the line or the option; ``bondflow check``
+    calls it for a scene with a ``[sweep]``."""
     from ..scenes.schema import SceneError
 
-    clock = time.perf_counter()
     compiles, base = 0, None
     if spec.eliminate:
         base = scene.compile(eliminate=True)
@@ -161,6 +157,19 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
         if bad is not None:
             raise bad.where.error(f"{bad.column!r} is neither a recorded output nor a variable of the model") from None
         raise SceneError(scene.file, None, str(exc)) from None
+    return plan, ctx, info
+
+
+def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = None, workers: int | None = None,
+              scheduler: str | None = None, client: Any = None, out: str | Path | None = None,
+              t_end: float | None = None, progress: SweepProgress | None = None, plot: bool = True,
+              resume: bool = True, plot_against: str | None = None) -> SweepResult:
+    """Run the sweep ``spec`` of ``scene`` (the module docstring; :meth:`bondflow.scenes.Scene.sweep` is the
+    way in). Raises :class:`~.spec.SweepError` / SceneError for a bad sweep or scene before anything runs;
+    never for a failing member. An interrupt ends the sweep with its outputs complete and raises
+    KeyboardInterrupt carrying the result (``exc.result``) for the command to report."""
+    clock = time.perf_counter()
+    plan, ctx, info = prepare_sweep(scene, spec, t_end)
     ex = make_executor(executor if executor is not None else spec.executor, workers or spec.workers, scheduler,
                        client)
     members = plan.members
@@ -191,9 +200,9 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
             result.stepper[i], result.pids[i], result.loads[i] = r.stepper, r.pid, r.loads
             if r.t is not None:
                 series[i] = (r.t, r.data)
-            if store is not None and not r.resumed:
+            if store is not None and not r.resumed and not members[i].invalid:
                 store.member(members[i], r)
-        if progress is not None:
+        if progress is not None and results:
             done = sum(1 for s in result.status if s != "not run")
             failed = sum(1 for s in result.status if s not in ("not run", "success", "stopped"))
             progress(done, failed, M, result.resumed)
@@ -203,6 +212,8 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
         resumed = store.resumed() if resume else []
         result.resumed = len(resumed)
         take(resumed)
+    take([MemberResult(m.index, "failed", m.invalid, summary={}) for m in members if m.invalid
+          and result.status[m.index] == "not run"])
     todo = [m for m in members if result.status[m.index] == "not run"]
     tasks = _tasks(todo, spec, plan, ex)
     late: BaseException | None = None

@@ -110,10 +110,13 @@ def test_a_value_of_the_wrong_unit_and_an_unknown_path_are_errors_naming_where(t
         scene.sweep({"r.R": [1e3]}, summary=["max(nothing.here)"], executor="serial")
 
 
-def test_a_random_draw_outside_the_bounds_is_refused_before_anything_runs():
+def test_a_random_draw_outside_the_bounds_is_a_failed_member_that_is_not_run():
     scene = scenes.loads(RC, file="rc.toml")
-    with pytest.raises(SceneError, match=r"sample \d+ of 200.*expected C > 0"):
-        scene.sweep({"c.C": "normal 1 uF +- 1 uF"}, samples=200, seed=1, executor="serial")
+    res = scene.sweep({"c.C": "normal 1 uF +- 1 uF"}, samples=40, seed=1, executor="serial")
+    bad = [i for i in range(40) if res["c.C"][i] <= 0]
+    assert bad and all(res.status[i] == "failed" for i in bad) and res.steps[bad].sum() == 0
+    assert "not run: Scene.sweep: 'c.C': sample" in res.message[bad[0]] and "expected C > 0" in res.message[bad[0]]
+    assert all(res.status[i] == "success" for i in range(40) if i not in bad)
 
 
 def test_the_command_line_names_the_option(tmp_path, capsys):
@@ -326,3 +329,37 @@ def test_the_plot_is_written_with_a_quantile_band_for_samples(tmp_path):
     png = tmp_path / "mc" / "sweep.png"
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert len(res) == 60
+
+
+def test_check_checks_the_sweep_too(tmp_path, capsys):
+    good = write(tmp_path, RC + '\n[sweep.vary]\n"r.R" = "1 kohm .. 2 kohm, 5"\n"c.C" = ["1 uF", "2 uF"]\n', "g.toml")
+    assert main(["check", str(good)]) == 0
+    assert capsys.readouterr().out.rstrip().endswith("3 outputs, a sweep of 10 members")
+    text = RC + '\n[sweep.vary]\n"r.R" = "1 kohm .. 2 kohm, 5"\n"c.C" = ["1 uF", "2 H"]\n'
+    assert main(["check", str(write(tmp_path, text, "b.toml"))]) == 2
+    err = capsys.readouterr().err
+    line = text.splitlines().index('"c.C" = ["1 uF", "2 H"]') + 1
+    assert err.startswith(f"error: {tmp_path / 'b.toml'}:{line}: [sweep.vary] 'c.C': value 2 of 2 ('2 H')")
+    bad_key = RC + '\n[sweep]\nsample = 3\n'
+    assert main(["check", str(write(tmp_path, bad_key, "k.toml"))]) == 2
+    err = capsys.readouterr().err
+    assert "k.toml:21: [sweep]: unknown key 'sample' (did you mean" in err and "samples" in err
+
+
+def test_the_progress_line_counts_members_and_estimates_the_time_left():
+    import io
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    seen = []
+    stream = Tty()
+    from bondflow.sweeps import SweepProgress
+
+    bar = SweepProgress(stream, delay=0.0, callback=lambda *a: seen.append(a))
+    scene = scenes.loads(RC, file="rc.toml")
+    scene.sweep({"r.R": ["1 kohm", "2 kohm", "3 kohm"]}, executor="serial", batch="off", progress=bar)
+    bar.finish()
+    assert [s[:3] for s in seen][-1] == (3, 0, 3) and seen[0][0] == 1 and math.isfinite(seen[0][3])
+    assert "members 3/3 done, 0 failed" in stream.getvalue()
