@@ -130,8 +130,8 @@ class _Extract:
         full_rows = dae.expand(y) if self.reduced else y
         return full_rows[:, self.needed]
 
-    def outputs(self, t: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, dict[str, float], list[str]]:
-        """(recorded columns (k, c), summary values by position) from needed rows."""
+    def outputs(self, t: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, list[float]]:
+        """(recorded columns (k, c), the summary values in order) from the needed rows (k, len(needed))."""
         k = len(self.plan.needed)
         with np.errstate(all="ignore"):
             cols = self.plan.columns_of(t, rows[:, :k]) if len(t) else np.zeros((0, len(self.names)))
@@ -147,7 +147,7 @@ class _Extract:
                 values.append(statistic(stat, t[inside], x[inside]))
             else:
                 values.append(statistic(stat, t, x))
-        return cols, values, []
+        return cols, values
 
 
 def statistic(stat: str, t: np.ndarray, x: np.ndarray) -> float:
@@ -235,7 +235,7 @@ def _result(ctx: Context, key: tuple[Any, ...], index: int, values: dict[str, An
     """The member's outputs from its solution rows y (k, n), or (``needed_only``) the needed values only."""
     ext = ctx.plan(key, values if ctx.plan_paths & set(values) else None)
     rows = y if needed_only else ext.rows_of(dae, y)
-    cols, summary, _ = ext.outputs(t, rows)
+    cols, summary = ext.outputs(t, rows)
     ok = status in ("success", "stopped")
     names = [s[0] for s in ctx.summary]
     r = MemberResult(index, status, message, int(stats.get("steps", 0)), int(stats.get("failed_steps", 0)), wall,
@@ -340,12 +340,15 @@ def _run_batch(ctx: Context, task: Task) -> list[MemberResult]:
         res = solve_batch(sub, t_end, Y0a[run_idx], Yp0a[run_idx], t_eval=t_eval, deadline=deadline,
                           keep=ext.needed, **opts)
         wall = (time.perf_counter() - clock) / len(Y0)
+        per_member = bool(ctx.plan_paths)
         for j, m in enumerate(run_idx.tolist()):
             if j in res.ejected:
                 alone.append(m)
                 continue
             rows = res.rows(j)
             index, values = task.members[m]
+            if per_member:  # (an output expression reads a varied parameter: the member's value, set again)
+                _apply(ctx, dae, values)
             results[m] = _result(ctx, key, index, values, dae, res.t[rows], res.y[rows, j], res.status[j],
                                  res.message[j], res.stats, wall, needed_only=True)
     for m in alone:

@@ -363,3 +363,11 @@ def test_the_progress_line_counts_members_and_estimates_the_time_left():
     bar.finish()
     assert [s[:3] for s in seen][-1] == (3, 0, 3) and seen[0][0] == 1 and math.isfinite(seen[0][3])
     assert "members 3/3 done, 0 failed" in stream.getvalue()
+
+
+@pytest.mark.parametrize("batch", ["off", "on"])
+def test_an_output_expression_reads_each_members_own_parameter(batch):
+    scene = scenes.loads(RC, file="rc.toml")  # (v_c = c.q / c.C)
+    res = scene.sweep({"c.C": ["1 uF", "2 uF", "4 uF"]}, summary=["final(v_c)"], executor="serial", batch=batch)
+    C = np.array([1e-6, 2e-6, 4e-6])
+    np.testing.assert_allclose(res["final(v_c)"], 5 * (1 - np.exp(-5e-3 / (1e3 * C))), rtol=1e-6)
