@@ -28,3 +28,48 @@ def test_processes_equal_serial_and_load_the_model_once_per_worker(serial, batch
     np.testing.assert_allclose(res.summary, serial.summary, rtol=2e-5)
     assert len(set(res.pids)) == 2 and set(res.loads) == {1}  # two processes, each unpickled the context once
     assert set(res.stepper) == ({"batch"} if batch == "on" else {"specialised"})
+
+
+def test_the_optional_packages_are_imported_only_when_asked_for(tmp_path):
+    """A serial sweep imports neither dask.distributed nor pandas nor xarray (pint imports dask's core itself
+    where it is installed); asking for them without them installed says what to install."""
+    import subprocess
+    import sys
+
+    code = f"""
+import sys
+import bondflow.scenes as s
+r = s.load({str(MOTOR)!r}).sweep({{"Ra.R": [1.0, 2.0]}}, executor="serial", summary=["final(J.port.f)"])
+print(r.counts, sorted(m for m in ("distributed", "pandas", "xarray") if m in sys.modules))
+for m in ("distributed", "pandas", "xarray"):
+    sys.modules[m] = None  # (as if not installed)
+from bondflow.sweeps import DaskExecutor
+for call in (lambda: DaskExecutor(), r.to_pandas, r.to_xarray):
+    try:
+        call()
+    except ImportError as exc:
+        print(exc)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**__import__("os").environ, "PYTHONPATH": str(ROOT / "core")})
+    lines = out.stdout.splitlines()
+    assert out.returncode == 0, out.stderr
+    assert lines[0] == "{'success': 2} []"
+    assert lines[1:] == ['the dask executor needs dask.distributed: pip install "bondflow[dask]"',
+                         "SweepResult.to_pandas needs pandas: pip install pandas",
+                         "SweepResult.to_xarray needs xarray: pip install xarray"]
+
+
+def test_a_worker_holds_blas_to_one_thread():
+    import subprocess
+    import sys
+
+    code = """
+from bondflow.sweeps.worker import limit_blas
+from threadpoolctl import threadpool_info
+limit_blas()
+print(sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"}))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**__import__("os").environ, "PYTHONPATH": str(ROOT / "core")})
+    assert out.returncode == 0 and out.stdout.strip() == "[1]", out.stdout + out.stderr
