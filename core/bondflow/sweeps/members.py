@@ -84,8 +84,14 @@ def resolve_target(dae: Any, built: Any, path: str, where: Where) -> Target:
         unit = fill_placeholders(decl.unit, {name: (ds[j].effort_units[0], ds[j].flow_units[0])
                                              for name, ds in g.port_domains.items()})
         return Target(path, "param", unit, decl, full.paths[g.leaves[j]], nominal=float(g.P[i, j]))
+    from ..components import Component
+
     comp_path, _, key = path.rpartition(".")
     comp = built.leaves.get(comp_path) if built is not None else None
+    if comp is not None and not isinstance(comp, Component):
+        # a registered word model (a Model that builds its parts from its arguments: a beam's E goes to each
+        # element): each value is built anew; the build checks the value
+        return Target(path, "structural")
     if comp is not None and key in {s.name for s in comp.active_states()}:
         try:
             idx, sign = dae.lookup(path)
@@ -234,8 +240,15 @@ def plan_sweep(scene: Any, spec: SweepSpec, scene_info: dict[str, Any], base_dae
         s2.effects_off = list(scene.spec.effects_off) + [(e, ("sweep", "variants", name, "off", i))
                                                          for i, e in enumerate(off)]
         s2.parameters = dict(scene.spec.parameters)
+        s2.components = dict(scene.spec.components)
         for path, value in structural.items():
-            s2.parameters[path] = (value, ("--set",))
+            comp_path, _, key = path.rpartition(".")
+            if comp_path in s2.components:  # (a component of the scene itself: its entry takes the value)
+                entry = copy.copy(s2.components[comp_path])
+                entry.values = {**entry.values, key: value}
+                s2.components[comp_path] = entry
+            else:
+                s2.parameters[path] = (value, ("--set",))
         vs = Scene(s2)
         try:
             vs.compile(eliminate=spec.eliminate)

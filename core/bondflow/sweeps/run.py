@@ -112,11 +112,19 @@ def _default_summary(scene: Any, spec: SweepSpec) -> None:
 
 
 def _units(plan: SweepPlan) -> list[str]:
-    from ..units import simplify_unit
+    """The SI unit of each varied path (a structural one's from its values as given)."""
+    from ..units import Quantity, simplify_unit
 
     out = []
     for path, t in plan.targets.items():
-        out.append(simplify_unit(t.unit) if t.unit else "")
+        unit = t.unit
+        if t.kind == "structural":
+            v = next((m.values[path] for m in plan.members if isinstance(m.values.get(path), str)), None)
+            try:
+                unit = str(Quantity(v).to_base_units().units) if v is not None else ""
+            except Exception:  # noqa: BLE001 - not a quantity pint reads: no unit
+                unit = ""
+        out.append(simplify_unit(unit) if unit and unit != "dimensionless" else "")
     return out
 
 
@@ -246,9 +254,17 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
 
 
 def _num(v: Any) -> float:
+    """A value as an SI number for the table (a structural value given with units: in base SI units)."""
     try:
         return float(v)
     except (TypeError, ValueError):
+        pass
+    try:
+        from ..units import Quantity
+
+        q = Quantity(v)
+        return float(q.to_base_units().magnitude) if hasattr(q, "units") else float(q)
+    except Exception:  # noqa: BLE001 - not a quantity pint reads
         return math.nan
 
 

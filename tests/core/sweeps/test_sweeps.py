@@ -371,3 +371,19 @@ def test_an_output_expression_reads_each_members_own_parameter(batch):
     res = scene.sweep({"c.C": ["1 uF", "2 uF", "4 uF"]}, summary=["final(v_c)"], executor="serial", batch=batch)
     C = np.array([1e-6, 2e-6, 4e-6])
     np.testing.assert_allclose(res["final(v_c)"], 5 * (1 - np.exp(-5e-3 / (1e3 * C))), rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_a_registered_word_models_parameter_compiles_once_per_value(monkeypatch):
+    """The beam's E goes to its ten elements when the beam is built: each value is a structural variant."""
+    calls = []
+    real = compile_pkg.compile_model
+    monkeypatch.setattr(compile_pkg, "compile_model", lambda *a, **k: (calls.append(1), real(*a, **k))[1])
+    scene = scenes.load(ROOT / "examples" / "rotating_beam" / "rotating_beam.toml")
+    res = scene.sweep({"beam.E": ["69 GPa", "35 GPa"], "tip.m": ["85 g", "100 g"]}, executor="serial", t_end=0.3,
+                      summary={"peak": "peak(tip_deflection)"})
+    assert res.counts == {"success": 4} and len(calls) == 3 and res.compiles == 3
+    assert res.units[res.paths.index("beam.E")] == "Pa" and res["beam.E"].tolist() == [69e9, 69e9, 35e9, 35e9]
+    assert res["peak"][2] > 1.1 * res["peak"][0]  # a beam half as stiff deflects more
+    with pytest.raises(SceneError, match=r"'beam.E': beam.e1: parameter 'E' = '-1 GPa'.*expected E > 0"):
+        scene.sweep({"beam.E": ["69 GPa", "-1 GPa"]}, executor="serial", t_end=0.01)
