@@ -198,10 +198,14 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
     result.stepper, result.pids, result.loads = [""] * M, [0] * M, [0] * M
     store = _Store(Path(out), scene, plan, result, info, spec) if out is not None else None
     series: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    tally = {"done": 0, "failed": 0}  # (kept as results arrive: a count over all members each time is M^2)
 
     def take(results: list[MemberResult]) -> None:
         for r in results:
             i = r.index
+            if result.status[i] == "not run":
+                tally["done"] += 1
+                tally["failed"] += r.status not in ("success", "stopped")
             result.status[i], result.message[i] = r.status, r.message
             result.steps[i], result.wall_s[i] = r.steps, r.wall_s
             result.summary[i] = [r.summary.get(n, math.nan) for n in result.outputs]
@@ -211,9 +215,7 @@ def run_sweep(scene: Any, spec: SweepSpec, *, executor: str | Executor | None = 
             if store is not None and not r.resumed and not members[i].invalid:
                 store.member(members[i], r)
         if progress is not None and results:
-            done = sum(1 for s in result.status if s != "not run")
-            failed = sum(1 for s in result.status if s not in ("not run", "success", "stopped"))
-            progress(done, failed, M, result.resumed)
+            progress(tally["done"], tally["failed"], M, result.resumed)
 
     if store is not None:
         store.open()

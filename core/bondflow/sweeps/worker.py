@@ -317,7 +317,9 @@ def _run_batch(ctx: Context, task: Task) -> list[MemberResult]:
     t_end, t_eval = kw.pop("t_end"), kw.pop("t_eval")
     rtol, atol = per_variable(kw.get("rtol", 1e-6), dae.n, "rtol"), per_variable(kw.get("atol", 1e-8), dae.n, "atol")
     Y0a, Yp0a = np.array(Y0), np.tile(np.asarray(dae.yp0, dtype=float), (len(Y0), 1))
-    if (np.asarray(dae.kinds) == INDEX2).any():
+    if kw.get("initialize", True) is False:  # (the scene's values are consistent, it says)
+        ok = np.ones(len(Y0), dtype=bool)
+    elif (np.asarray(dae.kinds) == INDEX2).any():
         ok = np.zeros(len(Y0), dtype=bool)
     else:
         Y0a, Yp0a, ok = consistent_batch(stacked, dae.t0, Y0a, Yp0a, rtol, atol)
