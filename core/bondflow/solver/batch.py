@@ -85,8 +85,8 @@ class BatchDAE(Protocol):
     def subset(self, idx: np.ndarray) -> "BatchDAE": ...
 
 
-def batchable(dae: Any) -> str:
-    """Why the members of ``dae`` (one compiled model) cannot be batched, or "" when they can."""
+def batchable(dae: Any, t_end: float | None = None) -> str:
+    """Why the members of ``dae`` (one compiled model) cannot be batched to ``t_end`` [s], or "" when they can."""
     if int(getattr(dae, "n_events", 0)):
         return "it has event functions (members would have to share their event times)"
     if int(dae.n) > DENSE_MAX_N:
@@ -94,7 +94,7 @@ def batchable(dae: Any) -> str:
     if getattr(dae, "error_filter", False):
         return "its components ask for the filtered error estimate"
     stops = getattr(dae, "stop_times", None)
-    if stops is not None and len(list(stops(dae.t0, math.inf))):
+    if stops is not None and t_end is not None and len(list(stops(dae.t0, t_end))):
         return "it has stop times (corners of piecewise inputs)"
     if not hasattr(dae, "groups") or hasattr(dae, "full"):
         return "it is not a compiled model without elimination (compile(eliminate=False))"

@@ -158,6 +158,8 @@ class SweepPlan:
     random: list[str]
     members: list[Member]
     compiles: int = 0
+    #: the members' end time [s] (set with the solver settings)
+    t_end: float | None = None
 
 
 def sample_unit_cube(n: int, d: int, sampling: str, seed: int | None) -> np.ndarray:

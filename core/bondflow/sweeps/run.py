@@ -148,6 +148,7 @@ def prepare_sweep(scene: Any, spec: SweepSpec, t_end: float | None = None) -> tu
     info = _scene_info(scene, t_end, spec)
     plan = plan_sweep(scene, spec, info, base, compiles)
     settings = _settings(scene, t_end)
+    plan.t_end = settings["t_end"]
     exprs = {e.name: e.expr for e in scene.spec.outputs.expressions}
     plan_paths = {p for p, t in plan.targets.items() if t.kind == "param" and any(p in x for x in exprs.values())}
     targets = {p: (t.kind, t.index, t.sign) for p, t in plan.targets.items()}
@@ -280,7 +281,7 @@ def _tasks(todo: list[Any], spec: SweepSpec, plan: SweepPlan, ex: Executor) -> l
         by_key.setdefault(m.key, []).append(m)
     for key, ms in by_key.items():
         dae = plan.variants[key].dae
-        why = batchable(dae)
+        why = batchable(dae, plan.t_end)
         slots = ex.slots() if spec.batch != "off" else 1
         parts = max(1, min(len(ms), slots), -(-len(ms) // BATCH_MAX))
         use = spec.batch == "on" or (spec.batch == "auto" and len(ms) >= BATCH_MIN * parts)
