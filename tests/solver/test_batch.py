@@ -153,3 +153,32 @@ def test_batchable_says_why_not():
     assert "event" in batchable(rect)
     reduced = scenes.load(MOTOR).compile(eliminate=True)
     assert batchable(reduced) != "" or not hasattr(reduced, "full")
+
+
+def test_an_index_2_model_batches_with_each_member_initialised_alone():
+    """Two capacitors on one node (dependent storages: index 2): the batch starts from each member's own
+    consistent values (the batched start is index 1 only) and agrees with runs one by one."""
+    scene = scenes.loads("""
+[components]
+src = { type = "SE", E = "1 V", domain = "electrical" }
+loop = { type = "One" }
+r = { type = "R", R = "1 kohm" }
+node = { type = "Zero" }
+c1 = { type = "C", C = "1 uF" }
+c2 = { type = "C", C = "2 uF" }
+[connections]
+bonds = ["src.port -> loop", "loop -> r.port", "loop -> node", "node -> c1.port", "node -> c2.port"]
+[simulation]
+t_end = "10 ms"
+points = 11
+[outputs]
+record = ["c1.q", "c2.q"]
+""")
+    assert scene.compile().index == 2
+    kw = dict(executor="serial", summary=["final(c1.q)", "peak(r.port.f)"])
+    batched = scene.sweep({"r.R": "1 kohm .. 2 kohm, 6"}, batch="on", **kw)
+    alone = scene.sweep({"r.R": "1 kohm .. 2 kohm, 6"}, batch="off", **kw)
+    assert set(batched.stepper) == {"batch"} and batched.counts == {"success": 6}
+    np.testing.assert_allclose(batched.summary, alone.summary, rtol=1e-5)
+    R = np.linspace(1e3, 2e3, 6)
+    np.testing.assert_allclose(batched["final(c1.q)"], 1e-6 * (1 - np.exp(-10e-3 / (R * 3e-6))), rtol=1e-4)
