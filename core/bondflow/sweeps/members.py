@@ -184,8 +184,9 @@ def sample_unit_cube(n: int, d: int, sampling: str, seed: int | None) -> np.ndar
 
 
 def _draw(v: Vary, target: Target, u: np.ndarray) -> list[float]:
-    """The SI values of v's distribution at the unit-cube coordinates u (n,)."""
-    from scipy.stats import norm
+    """The SI values of v's distribution at the unit-cube coordinates u (n,) (the normal inverse CDF is
+    scipy.special.ndtri, scipy.stats.norm.ppf's own, without importing scipy.stats)."""
+    from scipy.special import ndtri
 
     r = v.random
     where = v.where
@@ -206,10 +207,10 @@ def _draw(v: Vary, target: Target, u: np.ndarray) -> list[float]:
     if r.dist == "uniform":
         return (center + spread * (2 * u - 1)).tolist()
     if r.dist == "normal":
-        return (center + spread * norm.ppf(u)).tolist()
+        return (center + spread * ndtri(u)).tolist()
     if not center > 0:
         raise where.error(f"lognormal needs a positive centre, got {center}")
-    return (center * np.exp(r.spread * norm.ppf(u))).tolist()
+    return (center * np.exp(r.spread * ndtri(u))).tolist()
 
 
 def member_sha(scene_info: dict[str, Any], variant: VariantModel, values: dict[str, Any]) -> str:

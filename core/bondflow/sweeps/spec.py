@@ -16,7 +16,7 @@ command line and in Python:
   by ``sampling`` = ``"random"`` (numpy's PCG64 generator), ``"lhs"`` (a Latin hypercube,
   :class:`scipy.stats.qmc.LatinHypercube`) or ``"sobol"`` (a scrambled Sobol sequence,
   :class:`scipy.stats.qmc.Sobol`), each from ``seed``; a unit-cube point becomes a value by the
-  distribution's inverse CDF (:func:`scipy.stats.norm.ppf`), so that the quasi-random designs keep
+  distribution's inverse CDF (:func:`scipy.special.ndtri` for the normal ones), so that the quasi-random designs keep
   their stratification.
 
 Listed and ranged values make a full grid (every combination), or with ``mode = "zip"`` the i-th

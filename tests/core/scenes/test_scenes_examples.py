@@ -23,7 +23,8 @@ def run(name: str):
 
 
 def test_every_core_example_is_checked_here():
-    assert {p.stem for p in EXAMPLES} == {"rc_circuit", "rc_ladder", "mass_spring_damper", "dc_motor"}
+    assert {p.stem for p in EXAMPLES} == {"rc_circuit", "rc_ladder", "mass_spring_damper", "dc_motor",
+                                          "dc_motor_tolerances"}
 
 
 def test_rc_circuit_matches_the_closed_form():
@@ -54,6 +55,15 @@ def test_dc_motor_reaches_its_steady_speed():
     w = K * V / (Ra * b + K * K)
     assert res["J.port.f"][-1] == pytest.approx(w, rel=1e-3)   # 10 s is about twelve mechanical time constants
     assert res["La.port.f"][-1] == pytest.approx(b * w / K, rel=1e-3)
+
+
+def test_dc_motor_tolerances_sweep_gives_each_members_steady_speed():
+    """The example's [sweep]: 1,000 members (batched in this process), each at its own steady speed."""
+    res = scenes.load(ROOT / "examples" / "dc_motor_tolerances.toml").sweep(executor="serial", plot=False)
+    assert res.counts == {"success": 1000} and set(res.stepper) == {"batch"}
+    K, V, b = 0.05, 12.0, 1e-4
+    np.testing.assert_allclose(res["w_end"], K * V / (res["Ra.R"] * b + K * K), rtol=1e-3)
+    assert 0.9e-2 <= np.min(res["La.I"]) and np.max(res["La.I"]) <= 1.1e-2 and 0.04 < np.std(res["Ra.R"]) < 0.06
 
 
 def test_rc_ladder_ends_as_a_divider():
