@@ -13,10 +13,9 @@ the same ``_v_*`` operations on stacked arrays. The members share one sequence o
 orders; every weighted norm the rules ask for (the prediction, each Newton correction, the error
 estimates of orders k-2 .. k+1) is the maximum over the members of that member's own weighted
 RMS norm, so a step passes the error test and the Newton test only where it passes them for
-every member, and the order moves only where it would for the member that limits the step.
-Each member is therefore integrated at least as accurately as in a run of its own (its local
-errors are within its own tolerances at every step), on the steps of whichever member needs the
-smallest at each time.
+every member, and the order follows the largest of the members' estimates at each order. Each
+member's local errors are therefore within its own tolerances at every step, as in a run of its
+own, on steps that are often shorter (those of whichever member needs the smallest at each time).
 
 The linear algebra: the M iteration matrices (M, n, n) are inverted in one call of
 :func:`numpy.linalg.inv`, numpy's generalised ufunc that runs LAPACK's ``dgesv`` (an LU with
@@ -35,10 +34,11 @@ and the members' parameter values. Models with events, stop times or the error f
 batched (the members would have to share their event times; the filter needs dF/dy'), nor models
 above ``DENSE_MAX_N`` unknowns (their iteration matrices are sparse): :func:`batchable` says why.
 
-:func:`solve_batch` drives it: consistent values per member, then the steps, output at the
-requested times from the shared interpolant, and a member whose trouble stops the common step (it
-dominates a failing error test or Newton iteration) is taken out, reported, and the others go on
-from the last accepted step.
+:func:`consistent_batch` makes the members' initial values consistent together (index 1: the
+stacked Newton iteration of :mod:`bondflow.solver.initial`); :func:`solve_batch` takes the steps,
+writes output at the requested times from the shared interpolant, and takes out (and reports) a
+member whose trouble stops the common step (it dominates a failing error test or Newton iteration,
+its residual is not finite, its matrix singular), the others going on from the last accepted step.
 """
 
 from __future__ import annotations
