@@ -6,6 +6,10 @@ in order in one namespace; in a ```console block each ``$ bondflow ...`` line is
 expected line matches anything). The exit status must be 0, or 2 when an ``error:`` line is expected (1 for
 ``error: simulation failed``, 130 for ``error: interrupted``). Everything runs in a fresh directory.
 
+A section that uses a plugin's components says so in a comment, ``<!-- needs: bondflow-electrical -->``: its
+blocks (to the next ``## `` or ``### `` heading) run where that distribution is installed (the ``core`` session of the
+test matrix has none) and are skipped elsewhere.
+
 Scene format: every ```toml block is a complete scene that loads, builds and compiles (and runs, when it
 has a [simulation] table); its ```python block runs.
 """
@@ -31,6 +35,33 @@ FENCE = re.compile(r"^```(\w+)\n(.*?)^```", re.S | re.M)
 def blocks(path: Path) -> list[tuple[str, str, int]]:
     text = path.read_text(encoding="utf-8")
     return [(m.group(1), m.group(2), text[:m.start()].count("\n") + 1) for m in FENCE.finditer(text)]
+
+
+NEEDS = re.compile(r"^<!-- needs: ([\w.-]+) -->\s*$")
+
+
+def needs(path: Path) -> dict[int, str]:
+    """The distribution each block's section needs (block line -> name), from the comments above."""
+    out, need = {}, None
+    for i, ln in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        if ln.startswith(("## ", "### ")):
+            need = None
+        m = NEEDS.match(ln)
+        if m:
+            need = m.group(1)
+        if ln.startswith("```") and len(ln) > 3 and need:
+            out[i] = need
+    return out
+
+
+def installed(dist: str) -> bool:
+    from importlib import metadata
+
+    try:
+        metadata.distribution(dist)
+    except metadata.PackageNotFoundError:
+        return False
+    return True
 
 
 def expected_status(lines: list[str]) -> int:
@@ -79,9 +110,12 @@ def test_user_guide(tmp_path, monkeypatch):
     before = {p.name for p in plugins.list_plugins() if p.in_process}
     namespace: dict = {"__name__": "user_guide"}
     ran = {"toml": 0, "python": 0, "console": 0}
+    need = needs(DOCS / "user-guide.md")
     try:
         for lang, text, line in blocks(DOCS / "user-guide.md"):
             where = f"docs/user-guide.md:{line}"
+            if line in need and not installed(need[line]):
+                continue
             if lang == "toml":
                 first = text.splitlines()[0]
                 m = re.fullmatch(r"# ([\w.-]+\.toml)\b.*", first)
