@@ -147,12 +147,16 @@ def test_a_member_that_stops_the_shared_step_is_taken_out_and_the_others_go_on(m
 
 
 def test_batchable_says_why_not():
+    from types import SimpleNamespace
+
     motor = scenes.load(MOTOR).compile()
     assert batchable(motor) == ""
-    rect = scenes.load(ROOT / "plugins" / "electrical" / "examples" / "half_wave_rectifier.toml").compile()
-    assert "event" in batchable(rect)
+    assert "event" in batchable(SimpleNamespace(n_events=2, n=3))
+    assert "above the dense LU" in batchable(SimpleNamespace(n_events=0, n=151))
+    assert "filtered error" in batchable(SimpleNamespace(n_events=0, n=3, error_filter=True))
     reduced = scenes.load(MOTOR).compile(eliminate=True)
-    assert batchable(reduced) != "" or not hasattr(reduced, "full")
+    assert hasattr(reduced, "full") and "without elimination" in batchable(reduced)
+    # (a compiled model with events: tests/integration/test_sweeps_plugins.py)
 
 
 def test_an_index_2_model_batches_with_each_member_initialised_alone():
