@@ -1,7 +1,7 @@
 """``bondflow sweep``: run a scene for many parameter values (its ``[sweep]`` table and/or the options).
 
-Exit codes: 0 every member ran (failed members are recorded in sweep.csv, and counted in the last
-line); 1 some members failed; 2 a bad scene, sweep or option (the message names the line or the option);
+Exit codes: 0 every member succeeded; 1 some members failed (each is recorded in sweep.csv with its message
+and values, the others ran); 2 a bad scene, sweep or option (the message names the line or the option);
 3 an internal error; 130, 143, 129 interrupted by Ctrl-C (SIGINT), SIGTERM or SIGHUP: the members that
 finished are kept, and the same command resumes the sweep.
 """
@@ -39,7 +39,8 @@ def add_parser(subparsers: Any) -> None:
                    help="a structural variant: 'flexible=on flexible', 'rigid=off flexible' (repeatable)")
     p.add_argument("--summary", action="append", default=[], metavar="[NAME=]STAT(OUTPUT)",
                    help="a scalar output of each member: final, initial, min, max, peak, mean, rms, ptp, tmax, "
-                        "tmin of a recorded output or variable, e.g. 'w=final(J.port.f)' (repeatable)")
+                        "tmin of a recorded output or variable, over all output times or a window, e.g. "
+                        "'w=final(J.port.f)', 'ptp(u.y, 0.1 s .. 0.2 s)' (repeatable)")
     p.add_argument("--series", action="store_true", help="keep each member's time series")
     p.add_argument("--timeout", metavar="TIME", help="give up a member after this long, e.g. '60 s'")
     p.add_argument("--executor", choices=("serial", "processes", "dask"),
