@@ -90,8 +90,11 @@ def executors_on_the_beam(members: int, out: dict[str, Any] | None = None) -> di
     kw = dict(t_end=0.5, summary={"peak_tip": "peak(tip_deflection)"}, plot=False)
     if out is None:
         out = {"members": members}
+        cpu = time.process_time()
         t, serial = timed(lambda: scene.sweep(vary, executor="serial", **kw))
         out["serial_s"] = t
+        # the share of a core the serial run got: below 1 when other processes ran on the machine too
+        out["serial_cpu_share"] = (time.process_time() - cpu) / t
         t, procs = timed(lambda: scene.sweep(vary, executor="processes", workers=2, **kw))
         out["processes_s"] = t
         out["_serial"], out["_procs"] = serial["peak_tip"].tolist(), procs["peak_tip"].tolist()
@@ -369,7 +372,9 @@ def report(rec: dict[str, Any]) -> str:
         f"{rec['wall_s']:.0f} s.",
         f"- A: {a['members']} members of `examples/rotating_beam/rotating_beam.toml` (305 unknowns, index 2, sparse "
         f"LU) to t_end 0.5 s, `drive.T0` 0.5 .. 1.5 N m, summary `peak(tip_deflection)`; a member takes "
-        f"{a['serial_per_member_s'] * 1e3:.0f} ms ({a['steps_median']:.0f} steps) in this process. Times of "
+        f"{a['serial_per_member_s'] * 1e3:.0f} ms ({a['steps_median']:.0f} steps) in this process, which had "
+        f"{100 * a.get('serial_cpu_share', float('nan')):.0f} % of a core while it ran serially (the CPU time it "
+        f"got over the wall time: the rest went to the other processes on the machine). Times of "
         f"`scene.sweep(...)` with the scene compiled before, worker start-up and the model's transfer included.",
         f"- B: {b['members']} members of `examples/dc_motor.toml` (11 unknowns) to 10 s at rtol 1e-6, atol 1e-8, "
         f"1001 output times; `Ra.R` normal 5 %, `J.I` uniform +- 20 %, Latin hypercube. Accuracy: the speed at "
