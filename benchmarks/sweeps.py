@@ -70,11 +70,40 @@ def load() -> list[float]:
     return list(os.getloadavg())
 
 
+#: per timed run: the CPU seconds this process and its children used, and those the whole machine used
+USAGE: list[dict[str, float]] = []
+
+
+def _machine_cpu() -> tuple[float, float]:
+    """(busy, total) CPU seconds of the whole machine since boot, from /proc/stat (0, 0 elsewhere)."""
+    try:
+        with open("/proc/stat") as f:
+            v = [float(x) for x in f.readline().split()[1:]]
+    except OSError:
+        return 0.0, 0.0
+    hz = os.sysconf("SC_CLK_TCK")
+    idle = v[3] + (v[4] if len(v) > 4 else 0.0)
+    return (sum(v) - idle) / hz, sum(v) / hz
+
+
 def timed(fn: Any) -> tuple[float, Any]:
+    """Wall time [s] of fn(), and its result; appends to USAGE how much CPU went to us and to the others."""
     gc.collect()
+    t0, m0 = os.times(), _machine_cpu()
     t = time.perf_counter()
     out = fn()
-    return time.perf_counter() - t, out
+    wall = time.perf_counter() - t
+    t1, m1 = os.times(), _machine_cpu()
+    ours = sum(t1[:4]) - sum(t0[:4])
+    USAGE.append({"wall_s": wall, "ours_cpu_s": ours, "machine_busy_s": m1[0] - m0[0],
+                  "machine_total_s": m1[1] - m0[1]})
+    return wall, out
+
+
+def others_share() -> float:
+    """The last timed run's share of the machine's CPU that went to other processes (0 .. 1)."""
+    u = USAGE[-1]
+    return max(0.0, u["machine_busy_s"] - u["ours_cpu_s"]) / u["machine_total_s"] if u["machine_total_s"] else 0.0
 
 
 # ----- A ---------------------------------------------------------------------------------------------------
@@ -95,8 +124,10 @@ def executors_on_the_beam(members: int, out: dict[str, Any] | None = None) -> di
         out["serial_s"] = t
         # the share of a core the serial run got: below 1 when other processes ran on the machine too
         out["serial_cpu_share"] = (time.process_time() - cpu) / t
+        out["others_during_serial"] = others_share()
         t, procs = timed(lambda: scene.sweep(vary, executor="processes", workers=2, **kw))
         out["processes_s"] = t
+        out["others_during_processes"] = others_share()
         out["_serial"], out["_procs"] = serial["peak_tip"].tolist(), procs["peak_tip"].tolist()
         out["steps_median"] = float(np.median(serial.steps))
         out["serial_per_member_s"] = out["serial_s"] / members
@@ -104,6 +135,7 @@ def executors_on_the_beam(members: int, out: dict[str, Any] | None = None) -> di
         return out
     t, dask1 = timed(lambda: scene.sweep(vary, executor="dask", workers=2, **kw))
     out["dask_with_start_s"] = t
+    out["others_during_dask"] = others_share()
     import distributed
 
     t0 = time.perf_counter()
@@ -112,6 +144,7 @@ def executors_on_the_beam(members: int, out: dict[str, Any] | None = None) -> di
     out["local_cluster_start_s"] = time.perf_counter() - t0
     try:
         t, dask2 = timed(lambda: scene.sweep(vary, executor="dask", client=client, **kw))
+        out["others_during_dask_running"] = others_share()
     finally:
         client.close()
         cluster.close()
@@ -375,7 +408,11 @@ def report(rec: dict[str, Any]) -> str:
         f"{a['serial_per_member_s'] * 1e3:.0f} ms ({a['steps_median']:.0f} steps) in this process, which had "
         f"{100 * a.get('serial_cpu_share', float('nan')):.0f} % of a core while it ran serially (the CPU time it "
         f"got over the wall time: the rest went to the other processes on the machine). Times of "
-        f"`scene.sweep(...)` with the scene compiled before, worker start-up and the model's transfer included.",
+        f"`scene.sweep(...)` with the scene compiled before, worker start-up and the model's transfer included. "
+        f"Other processes took {100 * a.get('others_during_serial', float('nan')):.0f} % of the machine's CPU "
+        f"during the serial run, {100 * a.get('others_during_processes', float('nan')):.0f} % during the "
+        f"processes run, {100 * a.get('others_during_dask', float('nan')):.0f} % and "
+        f"{100 * a.get('others_during_dask_running', float('nan')):.0f} % during the dask runs (/proc/stat).",
         f"- B: {b['members']} members of `examples/dc_motor.toml` (11 unknowns) to 10 s at rtol 1e-6, atol 1e-8, "
         f"1001 output times; `Ra.R` normal 5 %, `J.I` uniform +- 20 %, Latin hypercube. Accuracy: the speed at "
         f"the 1001 output times against bondflow at rtol 1e-11 for {b['accuracy_members']} members, the largest "
