@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("scene_commands", "plugin_commands", "analysis_commands", "scaffold_commands")
+SUBCOMMANDS = ("scene_commands", "sweep_commands", "plugin_commands", "analysis_commands", "scaffold_commands")
 
 
 def build_parser() -> argparse.ArgumentParser:
