@@ -1,15 +1,23 @@
-"""Alias elimination: a union-find with signs.
+"""Pass 2 of the compiler, aliases: the bond variables joined into unknowns by a union-find with signs.
 
 Junction equalities and two-term balances (x + y = 0, x - y = 0) make
 variables aliases of one another, x = s * y with s = +1 or -1. Each class of
-aliases keeps one representative, which becomes one unknown of the DAE.
+aliases keeps one representative, which becomes one unknown of the DAE
+(:func:`join_aliases`, giving :class:`PortUnknowns`); the balances of more
+terms stay as linear junction rows.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
+
+from ..components import ModelError
+from ..junctions import Junction
 
 
 class SignedUnionFind:
@@ -120,3 +128,162 @@ def eliminate(n_raw: int, pairs: tuple[np.ndarray, np.ndarray], rows: tuple[np.n
     sel = new_row[t_row] >= 0
     kept = (new_row[t_row[sel]], var_of_lab[t_lab[sel]], t_c[sel] * sgn[t_lab[sel]])
     return var, sign, kept, kept_ids
+
+
+@dataclass
+class PortUnknowns:
+    """What the aliases pass (:func:`join_aliases`) makes of a :class:`~bondflow.compile.flatten.Flat`: the
+    raw variables (every effort and flow of every bond, one per signal output) joined into unknowns.
+
+    Layout of the raw variables: bond b's efforts are raw ``bond_base[b] .. + bond_size[b]``, its flows the
+    next ``bond_size[b]``; signal outputs follow, ``sig_raw[(leaf, output)]``; a signal input reads its
+    source's, ``sig_in[(leaf, input)]``. Raw variable r is ``raw_sign[r] * y[raw_to_var[r]]``, the
+    unknowns 0 .. ``n_port_vars`` - 1. ``pid_sign``: +1 at a bond's head, -1 at its tail (n_pid,);
+    ``leaf_pid0``: each leaf's first power-port id, -1 for none (n_leaves,). ``kept`` = (row, unknown,
+    coefficient) of the junction balances left as equations, ``kept_ids`` their row ids among all
+    junction rows, ``row_junction`` the junction leaf of every junction row. ``best_v, best_q, best_p,
+    best_k``: the best-named port of each port unknown (unknown, quality, power-port id, 2 k + 0 for an
+    effort or 1 for a flow), each unknown oriented so that it reads its name with sign +1.
+    """
+
+    bond_size: np.ndarray
+    bond_base: np.ndarray
+    n_raw: int
+    sig_raw: dict[tuple[int, str], int]
+    sig_in: dict[tuple[int, str], int]
+    pid_sign: np.ndarray
+    leaf_pid0: np.ndarray
+    raw_to_var: np.ndarray
+    raw_sign: np.ndarray
+    n_port_vars: int
+    kept: tuple[np.ndarray, np.ndarray, np.ndarray]
+    kept_ids: np.ndarray
+    row_junction: np.ndarray
+    best: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def join_aliases(flat: Any) -> PortUnknowns:
+    """Pass 2, aliases: a :class:`~bondflow.compile.flatten.Flat` to its :class:`PortUnknowns`.
+
+    Junction equalities (a 0-junction's common effort, a 1-junction's common flow) and the junction
+    balances of two terms make raw variables signed aliases of one another (:func:`eliminate`); each
+    class becomes one unknown, named after its best port (a component's over a junction's, a bond's
+    head over its tail). Raises ModelError for a junction without bonds."""
+    layout = _raw_layout(flat)
+    pairs, rows, row_junction = _junction_relations(flat, layout)
+    raw_to_var, raw_sign, kept, kept_ids = eliminate(layout["n_raw"], pairs, rows)
+    n_port_vars = int(raw_to_var.max()) + 1 if layout["n_raw"] else 0
+    raw_sign, kept, best = _canonical(flat, layout, raw_to_var, raw_sign.astype(np.int8), kept, n_port_vars)
+    return PortUnknowns(raw_to_var=raw_to_var, raw_sign=raw_sign, n_port_vars=n_port_vars, kept=kept,
+                        kept_ids=kept_ids, row_junction=row_junction, best=best, **layout)
+
+
+def _raw_layout(flat: Any) -> dict[str, Any]:
+    """The raw variables' layout (the fields of :class:`PortUnknowns` that say where each raw variable is)."""
+    sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
+    n_bond = len(flat.bond_tail)
+    bond_size = sizes_pid[flat.bond_tail] if n_bond else np.zeros(0, np.int64)
+    bond_base = np.concatenate([[0], np.cumsum(2 * bond_size)]).astype(np.int64)
+    n_raw = int(bond_base[-1])
+    sig_raw: dict[tuple[int, str], int] = {}  # signal outputs get one raw variable each
+    for i, outputs in flat.signal_outputs:
+        for name in outputs:
+            sig_raw[(i, name)] = n_raw
+            n_raw += 1
+    # signal inputs alias their source output
+    sig_in = {key: sig_raw[src] for key, src in flat.signal_src.items()}
+    # a leaf's power ports have consecutive ids in the order of its specs: the first one of each leaf
+    pid_leaf_a = flat.pid_leaf
+    leaf_pid0 = np.full(len(flat.leaves), -1, dtype=np.int64)
+    if len(pid_leaf_a):
+        starts = np.flatnonzero(np.r_[True, pid_leaf_a[1:] != pid_leaf_a[:-1]])
+        leaf_pid0[pid_leaf_a[starts]] = starts
+    return {"bond_size": bond_size, "bond_base": bond_base, "n_raw": n_raw, "sig_raw": sig_raw, "sig_in": sig_in,
+            "pid_sign": np.where(flat.pid_is_head, 1, -1), "leaf_pid0": leaf_pid0}
+
+
+def _junction_relations(flat: Any, layout: dict[str, Any]
+                        ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """The junctions' equalities (pairs of raw variables) and balances (row, raw variable, +-1), vectorised
+    over all junction ports, and the junction leaf of each balance row."""
+    sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
+    leaf_pid0, pid_leaf_a = layout["leaf_pid0"], flat.pid_leaf
+    is_j_a = np.asarray(flat.is_junction, dtype=bool)
+    junctions = np.flatnonzero(is_j_a)
+    bare = np.flatnonzero(is_j_a & (leaf_pid0 < 0))
+    if len(bare):
+        raise ModelError(f"junction {flat.paths[int(bare[0])]} has no bonds")
+    junction_of_leaf = np.full(len(flat.leaves), -1, dtype=np.int64)
+    junction_of_leaf[junctions] = np.arange(len(junctions))
+    jp_pid_a = np.flatnonzero(is_j_a[pid_leaf_a]) if len(pid_leaf_a) else np.zeros(0, dtype=np.int64)
+    jp_junc_a = junction_of_leaf[pid_leaf_a[jp_pid_a]]
+    e_start_a = layout["bond_base"][flat.pid_bond]
+    kind_of_type = {t: 0 if t.kind == "0" else 1 for t in set(flat.types) if issubclass(t, Junction)}
+    j_kind = np.array([kind_of_type[flat.types[i]] for i in junctions.tolist()], dtype=np.int64)
+    j_first = np.zeros(len(junctions), dtype=np.int64)
+    if len(jp_junc_a):
+        _, first_idx = np.unique(jp_junc_a, return_index=True)
+        j_first = jp_pid_a[first_idx]
+    j_size = sizes_pid[j_first] if len(junctions) else np.zeros(0, dtype=np.int64)
+    j_row0 = np.concatenate([[0], np.cumsum(j_size)]).astype(np.int64)
+    pa, pb, r_row, r_raw, r_c = [], [], [], [], []
+    size_p = sizes_pid[jp_pid_a] if len(jp_pid_a) else np.zeros(0, dtype=np.int64)
+    common_off = j_kind[jp_junc_a] * size_p  # 0-junction: efforts common; 1: flows
+    other_off = (1 - j_kind[jp_junc_a]) * size_p
+    not_first = jp_pid_a != j_first[jp_junc_a]
+    head_c = np.where(flat.pid_is_head[jp_pid_a], 1.0, -1.0)  # bond pointing into the junction counts +
+    for k in range(int(size_p.max()) if len(size_p) else 0):
+        has = size_p > k
+        m_ = has & not_first
+        pa.append(e_start_a[jp_pid_a[m_]] + common_off[m_] + k)
+        pb.append(e_start_a[j_first[jp_junc_a[m_]]] + common_off[m_] + k)
+        r_row.append(j_row0[jp_junc_a[has]] + k)
+        r_raw.append(e_start_a[jp_pid_a[has]] + other_off[has] + k)
+        r_c.append(head_c[has])
+    row_junction = np.repeat(junctions.astype(np.int64), j_size)
+    return (_cat(pa, np.int64), _cat(pb, np.int64)), (_cat(r_row, np.int64), _cat(r_raw, np.int64),
+                                                      _cat(r_c, float)), row_junction
+
+
+def _cat(xs: list[np.ndarray], dtype: Any) -> np.ndarray:
+    return np.concatenate(xs).astype(dtype) if xs else np.zeros(0, dtype=dtype)
+
+
+def _canonical(flat: Any, layout: dict[str, Any], raw_to_var: np.ndarray, raw_sign: np.ndarray,
+               kept: tuple[np.ndarray, np.ndarray, np.ndarray], n_port_vars: int
+               ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, ...]]:
+    """Each port unknown's canonical name: the best of its ports (a component port over a junction's, a
+    bond's head over its tail, the first of equals); each unknown is then oriented so that its canonical
+    name reads it with sign +1 (value = sign * y). Returns the raw signs and kept balances so oriented and
+    (unknown, quality, power-port id, 2 k + 0 effort / 1 flow) of the best port of each."""
+    sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
+    n_pid = len(flat.pid_leaf)
+    is_junction = np.asarray(flat.is_junction, dtype=bool)[flat.pid_leaf].astype(np.int64) if n_pid \
+        else np.zeros(0, dtype=np.int64)
+    quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
+    pid_sign, bond_base = layout["pid_sign"], layout["bond_base"]
+    cand_var, cand_q, cand_pid, cand_k, cand_s = [], [], [], [], []
+    for k in range(int(sizes_pid.max()) if n_pid else 0):
+        has = np.flatnonzero(sizes_pid > k)
+        base = bond_base[flat.pid_bond[has]] + k
+        for off in (0, 1):  # effort, flow
+            raw = base + off * sizes_pid[has]
+            cand_var.append(raw_to_var[raw])
+            cand_q.append(quality_pid[has])
+            cand_s.append(raw_sign[raw].astype(np.int64) * (pid_sign[has] if off else 1))
+            cand_pid.append(has)
+            cand_k.append(np.full(len(has), 2 * k + off))
+    none = np.zeros(0, dtype=np.int64)
+    if not cand_var:
+        return raw_sign, kept, (none, none, none, none)
+    cv, cq, cpid, ck, cs = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k, cand_s))
+    # each variable's candidate of least quality, the first of equals (no sort: a minimum per variable)
+    m = len(cv)
+    best = np.full(n_port_vars, m * 4, dtype=np.int64)  # quality < 4
+    np.minimum.at(best, cv, cq * m + np.arange(m))
+    first = best[best < m * 4] % m  # in increasing variable order
+    flip = np.zeros(n_port_vars, dtype=bool)
+    flip[cv[first][cs[first] < 0]] = True
+    raw_sign = np.where(flip[raw_to_var], -raw_sign, raw_sign).astype(np.int8)
+    kept = (kept[0], kept[1], np.where(flip[kept[1]], -kept[2], kept[2]))
+    return raw_sign, kept, (cv[first], cq[first], cpid[first], ck[first])

@@ -1,4 +1,4 @@
-"""Flattening: the model tree to lists of leaf components, bonds and signal links.
+"""Pass 1 of the compiler, flatten: the model tree to lists of leaf components, bonds and signal links.
 
 Exposed ports of word models are resolved to the leaf ports behind them; every
 power port must carry exactly one bond and every signal input exactly one
@@ -104,24 +104,35 @@ def _port_specs(leaves: list[Component], types: list[type]) -> list[tuple]:
 
 
 def flatten(root: Model) -> Flat:
+    """Pass 1, flatten: the model tree under ``root`` to a :class:`Flat`: its leaf components depth first
+    (word models resolved to the leaf ports behind their exposed ports), one power-port id per leaf power
+    port, the bonds between them, the signal links, and the domain of every power port.
+
+    Raises ModelError for a port bonded twice or left open, a signal input linked twice or not at all,
+    an end that belongs to no component of the tree, or ports whose domain clashes or cannot be told."""
     leaves: list[Component] = []
     paths: list[str] = []
     models: list[Model] = []
     _leaves(root, f"{root.path}." if root.path else "", leaves, paths, models)
     flat = Flat(leaves, paths)
-    # a leaf's index from its owner's id: a sorted array searched (a dict of 40,000 ids costs more)
-    leaf_ids = np.fromiter(map(id, leaves), dtype=np.uint64, count=len(leaves))
-    id_order = np.argsort(leaf_ids)
-    sorted_ids = leaf_ids[id_order]
-    pid_name, pid_spec = flat.pid_name, flat.pid_spec
     flat.types = types = list(map(type, leaves))
     junction_types = {t for t in set(types) if issubclass(t, Junction)}
-    flat.is_junction = is_j = [t in junction_types for t in types]
-    flat.specs = specs_of = _port_specs(leaves, types)
-    # power-port ids: consecutive per leaf, in the order of its specs; a port's id is its leaf's first id
-    # plus its position among the leaf's power ports, from one table per spec tuple (shared by the
-    # instances of a class) or, for junctions (all of whose ports are power ports), one table of the
-    # bond positions b1, b2, ...
+    flat.is_junction = [t in junction_types for t in types]
+    flat.specs = _port_specs(leaves, types)
+    pos_of, pid0, inputs = _power_ports(flat)
+    tails, heads = _bonds(flat, models, pos_of, pid0)
+    _join_ends(flat, tails, heads, inputs)
+    _infer_domains(flat)
+    return flat
+
+
+def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], list[int], list[tuple[int, tuple[str, ...]]]]:
+    """Number the power ports: consecutive per leaf, in the order of its specs, so a port's id is its
+    leaf's first id (``pid0``) plus its position among the leaf's power ports (``pos_of[leaf][name]``),
+    from one table per spec tuple (shared by the instances of a class) or, for junctions (all of whose
+    ports are power ports), one table of the bond positions b1, b2, ... Sets ``pid_leaf``, ``pid_spec``,
+    ``pid_name`` and ``signal_outputs``; returns the tables, the first ids and the leaves with signal
+    inputs (with their input names)."""
     # per spec tuple: power-port positions, power specs, signal inputs, signal outputs
     tables: dict[int, tuple[dict[str, int], tuple, tuple[str, ...], tuple[str, ...]]] = {}
     junction_table: dict[str, int] = {}
@@ -129,10 +140,10 @@ def flatten(root: Model) -> Flat:
     power_of: list[tuple] = []
     inputs: list[tuple[int, tuple[str, ...]]] = []  # leaves with signal inputs
     outputs = flat.signal_outputs
-    for i, (specs, j) in enumerate(zip(specs_of, is_j)):
+    for i, (specs, j) in enumerate(zip(flat.specs, flat.is_junction)):
         if j:
             if not specs:
-                raise ModelError(f"junction {paths[i]} has no bonds; connect it (model.connect(junction, port)) "
+                raise ModelError(f"junction {flat.paths[i]} has no bonds; connect it (model.connect(junction, port)) "
                                  f"or remove it")
             while len(junction_table) < len(specs):
                 junction_table[f"b{len(junction_table) + 1}"] = len(junction_table)
@@ -151,20 +162,38 @@ def flatten(root: Model) -> Flat:
             inputs.append((i, entry[2]))
         if entry[3]:
             outputs.append((i, entry[3]))
-    counts = np.fromiter(map(len, power_of), dtype=np.int64, count=len(leaves))
-    pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64).tolist() if len(leaves) else []
-    flat.pid_leaf = np.repeat(np.arange(len(leaves), dtype=np.int64), counts)
-    pid_spec.extend(chain.from_iterable(power_of))
-    pid_name.extend([spec.name for spec in pid_spec])
-    n_pid = len(flat.pid_leaf)
+    n_leaves = len(flat.leaves)
+    counts = np.fromiter(map(len, power_of), dtype=np.int64, count=n_leaves)
+    pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64).tolist() if n_leaves else []
+    flat.pid_leaf = np.repeat(np.arange(n_leaves, dtype=np.int64), counts)
+    flat.pid_spec.extend(chain.from_iterable(power_of))
+    flat.pid_name.extend([spec.name for spec in flat.pid_spec])
+    return pos_of, pid0, inputs
 
-    def leaf_index(owners: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+
+class _LeafIndex:
+    """A leaf's index from its object's id: a sorted array searched (a dict of 40,000 ids costs more)."""
+
+    def __init__(self, leaves: list[Component]):
+        leaf_ids = np.fromiter(map(id, leaves), dtype=np.uint64, count=len(leaves))
+        self.order = np.argsort(leaf_ids)
+        self.sorted_ids = leaf_ids[self.order]
+
+    def __call__(self, owners: list[Any]) -> tuple[np.ndarray, np.ndarray]:
         """The leaf index of each owner, and whether it is a leaf of this tree."""
+        sorted_ids = self.sorted_ids
         ids = np.fromiter(map(id, owners), dtype=np.uint64, count=len(owners))
         at = np.minimum(np.searchsorted(sorted_ids, ids), max(len(sorted_ids) - 1, 0))
         found = sorted_ids[at] == ids if len(sorted_ids) else np.zeros(len(ids), dtype=bool)
-        return id_order[at], found
+        return self.order[at], found
 
+
+def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: list[int]
+           ) -> tuple[list[int], list[int]]:
+    """The power-port ids of every bond's tail and head, model by model in connection order (an end at a
+    word model's exposed port resolved to the leaf port behind it); the signal links go to
+    ``flat.signal_src``."""
+    leaf_index = _LeafIndex(flat.leaves)
     tails: list[int] = []
     heads: list[int] = []
     for model in models:
@@ -174,20 +203,7 @@ def flatten(root: Model) -> Flat:
             continue
         (ia, fa), (ib, fb) = leaf_index(oa), leaf_index(ob)
         if not (fa.all() and fb.all()):
-            ends = ((oa, na, sa, fa), (ob, nb, sb, fb))
-            # ends at a word model's exposed port: the leaf port behind it
-            for owners, names, specs, found in ends:
-                for k in np.flatnonzero(~found).tolist():
-                    if isinstance(owners[k], Model):
-                        r = _resolve(PortRef(owners[k], names[k]))
-                        owners[k], names[k], specs[k] = r.owner, r.name, r.spec
-            (ia, fa), (ib, fb) = leaf_index(oa), leaf_index(ob)
-            for (owners, names, specs, _), found in zip(ends, (fa, fb)):
-                if not found.all():
-                    k = int(np.flatnonzero(~found)[0])
-                    ref = PortRef(owners[k], names[k], specs[k])
-                    raise ModelError(f"model {model.path or model.name or 'root'}: port {ref.path} belongs to "
-                                     f"{ref.owner!r}, which was never added to the model (use model.add)")
+            (ia, fa), (ib, fb) = _resolve_ends(model, leaf_index, (oa, na, sa, fa), (ob, nb, sb, fb))
         ia, ib = ia.tolist(), ib.tolist()
         links = model._links  # connect() checked their kinds and directions
         if links:
@@ -202,6 +218,32 @@ def flatten(root: Model) -> Flat:
             ia, na, ib, nb = (list(compress(x, keep)) for x in (ia, na, ib, nb))
         tails.extend([pid0[i] + pos_of[i][name] for i, name in zip(ia, na)])
         heads.extend([pid0[i] + pos_of[i][name] for i, name in zip(ib, nb)])
+    return tails, heads
+
+
+def _resolve_ends(model: Model, leaf_index: _LeafIndex, *ends: tuple[list, list, list, np.ndarray]
+                  ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """Ends at a word model's exposed port replaced (in place) by the leaf port behind it; the leaf index
+    of every end found again. An end that is still no leaf of the tree is a ModelError."""
+    for owners, names, specs, found in ends:
+        for k in np.flatnonzero(~found).tolist():
+            if isinstance(owners[k], Model):
+                r = _resolve(PortRef(owners[k], names[k]))
+                owners[k], names[k], specs[k] = r.owner, r.name, r.spec
+    again = [leaf_index(owners) for owners, _, _, _ in ends]
+    for (owners, names, specs, _), (_, found) in zip(ends, again):
+        if not found.all():
+            k = int(np.flatnonzero(~found)[0])
+            ref = PortRef(owners[k], names[k], specs[k])
+            raise ModelError(f"model {model.path or model.name or 'root'}: port {ref.path} belongs to "
+                             f"{ref.owner!r}, which was never added to the model (use model.add)")
+    return again[0], again[1]
+
+
+def _join_ends(flat: Flat, tails: list[int], heads: list[int], inputs: list[tuple[int, tuple[str, ...]]]) -> None:
+    """Set ``bond_tail``, ``bond_head``, ``pid_bond`` and ``pid_is_head``: every power port carries exactly
+    one bond and every signal input one link, else a ModelError that names the port."""
+    n_pid = len(flat.pid_leaf)
     flat.bond_tail = tail_a = np.asarray(tails, dtype=np.int64)
     flat.bond_head = head_a = np.asarray(heads, dtype=np.int64)
     ends = np.empty(2 * len(tails), dtype=np.int64)  # bond k's tail, then its head, in connection order
@@ -226,11 +268,9 @@ def flatten(root: Model) -> Flat:
     for i, names_in in inputs:
         for name in names_in:
             if (i, name) not in flat.signal_src:
-                raise ModelError(f"signal input {paths[i]}.{name} is not connected; link a signal output "
-                                 f"to it (model.connect(source.y, {paths[i] or 'component'}.{name}))")
+                raise ModelError(f"signal input {flat.paths[i]}.{name} is not connected; link a signal output "
+                                 f"to it (model.connect(source.y, {flat.paths[i] or 'component'}.{name}))")
     flat.pid_bond, flat.pid_is_head = bond_of, is_head
-    _infer_domains(flat)
-    return flat
 
 
 def _infer_domains(flat: Flat) -> None:

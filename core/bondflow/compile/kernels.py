@@ -256,6 +256,17 @@ class Kernel:
         #: the class, effects and port sizes of the type, for the generated files' headers
         effects = ", ".join(sorted(proto.active_effects)) or "none"
         self.origin = f"{cls.__module__}.{cls.__qualname__} (effects: {effects}; port sizes {tuple(sizes)})"
+        s = self._symbols(proto, sizes)
+        eqs = self._equations(proto, s, sizes)
+        jexprs = self._derivatives(eqs, s)
+        evs = self._events(proto, s)
+        self._generate(s, eqs, jexprs, evs)
+        self._build()
+
+    def _symbols(self, proto: Component, sizes: tuple[int, ...]) -> Symbols:
+        """The symbols the type's equations are written in, and its local unknowns (``local``: port
+        variables in the order of the specs, efforts before flows, then states, then variables;
+        ``state_local``, ``params``, ``modes``)."""
         specs = proto.port_specs()
         params = [p.name for p in proto.active_parameters()]
         states = [s.name for s in proto.active_states()]
@@ -275,13 +286,19 @@ class Kernel:
         self.local = tuple(local)
         self.state_local = tuple(len(local) - len(variables) - len(states) + i for i in range(len(states)))
         self.params, self.modes = tuple(params), tuple(modes)
+        return s
+
+    def _equations(self, proto: Component, s: Symbols, sizes: tuple[int, ...]) -> list[sympy.Expr]:
+        """The component's residuals, checked: as many as its unknowns, in declared symbols only, not
+        folded to infinity by sympy; sets ``n_eq``, ``equations`` and ``equations_srepr``."""
+        specs = proto.port_specs()
         try:
             eqs = [sympy.sympify(e) for e in proto.equations(s)]
         except ModelError:
             raise
         except Exception as exc:
             raise ModelError(f"{self.type_name}: its equations fail to build: {type(exc).__name__}: {exc}") from exc
-        n_unknown = sum(1 for lv in local if lv.kind in ("state", "var")) \
+        n_unknown = sum(1 for lv in self.local if lv.kind in ("state", "var")) \
             + sum(size for spec, size in zip(specs, sizes) if isinstance(spec, Power)) \
             + sum(1 for spec in specs if not isinstance(spec, Power) and spec.direction == "out")
         if len(eqs) != n_unknown:
@@ -305,6 +322,12 @@ class Kernel:
         #: names, E, I, S, N, Q, O, as sympy's constants and objects, not as the component's symbols)
         self.equations_srepr = tuple(sympy.srepr(e) for e in eqs)
         self._symbolic: tuple[sympy.Expr, ...] | None = tuple(eqs)
+        return eqs
+
+    def _derivatives(self, eqs: list[sympy.Expr], s: Symbols) -> list[sympy.Expr]:
+        """The nonzero partial derivatives of the residuals with respect to the local unknowns, then to
+        the states' derivatives (``jac_y``, ``jac_yp``: their (equation, local unknown) pairs); sets
+        ``constant_jacobian`` and ``linear``."""
         jy, jyp, jexprs = [], [], []
         for i, e in enumerate(eqs):
             for j, v in enumerate(s.local):
@@ -332,6 +355,11 @@ class Kernel:
             and all(sympy.diff(e, v).free_symbols <= params_set for v in locals_ if e.has(v))
             and sympy.expand(e.xreplace(zero)) == 0
             for e in eqs)
+        return jexprs
+
+    def _events(self, proto: Component, s: Symbols) -> list[Any]:
+        """The component's event functions, checked; sets ``n_events``, ``event_directions`` and
+        ``event_labels``."""
         evs = list(proto.events(s))
         for i, ev in enumerate(evs):
             if not (isinstance(ev, (tuple, list)) and len(ev) in (2, 3) and ev[1] in (-1, 0, 1)):
@@ -341,6 +369,12 @@ class Kernel:
         self.event_directions = tuple(int(ev[1]) for ev in evs)
         #: what each event function detects (the optional third item of events(), else "event i")
         self.event_labels = tuple(str(ev[2]) if len(ev) == 3 else f"event {i}" for i, ev in enumerate(evs))
+        return evs
+
+    def _generate(self, s: Symbols, eqs: list[sympy.Expr], jexprs: list[sympy.Expr], evs: list[Any]) -> None:
+        """The source of the four calls (residual, jacobian, events, derived) in positional names, with
+        the parameter-only parts hoisted (:func:`_hoist_parameters`), and its float form; sets
+        ``n_derived``, ``imports``, ``source``, ``float_source`` and ``float_costs``."""
         body = [*eqs, *jexprs, *(ev[0] for ev in evs)]
         body, qsyms, qexprs = _hoist_parameters(body, set(s.params))
         self.n_derived = len(qsyms)
@@ -354,40 +388,43 @@ class Kernel:
                 ren[sym] = new
                 unpack.append(f"{new} = {arr}[{i}]")
         args = ["t", "V", "D", "P", "M", "N"]
+        modules: set[str] = set()
 
-        def gen(name, exprs):
+        def gen(name: str, exprs: list[Any]) -> str:
             exprs = [sympy.sympify(x).xreplace(ren) for x in exprs]
             used = set().union(*(x.free_symbols for x in exprs)) if exprs else set()
             unp = [u for u in unpack if u.split(" = ")[0] in {str(x) for x in used}]
             return _codegen(name, args, exprs, unp, modules)
 
         ne, nj = len(eqs), len(jexprs)
-        modules: set[str] = set()
         try:
             functions = (gen("residual", body[:ne]) + gen("jacobian", body[ne:ne + nj])
                          + gen("events", body[ne + nj:]) + gen("derived", qexprs))
         except NotImplementedError as exc:  # (sympy's PrintMethodNotImplementedError)
-            what = str(exc).split("\n")[0].rsplit(": ", 1)[-1]
-            left = sorted(set().union(*(d.atoms(sympy.Derivative) for d in jexprs)), key=str)
-            if "Derivative" in what and left:  # (a function sympy cannot differentiate: Derivative(f(x), x))
-                shown = {sym: sympy.Symbol(lv.name) for sym, lv in zip(s.local, self.local)}
-                shown.update({dv: sympy.Symbol(f"der({lv.name})") for dv, lv in
-                              zip(s.derivatives, (self.local[i] for i in self.state_local))})
-                f, x = (e.xreplace(shown) for e in (left[0].expr, left[0].variables[0]))
-                raise ModelError(f"{self.type_name}: the derivative of {f} with respect to {x}, which the "
-                                 f"iteration matrix needs, has no closed form; write the law with differentiable "
-                                 f"functions (exp, log, sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, "
-                                 f"Piecewise, ...), a step as a mode switched by an event") from exc
-            raise ModelError(f"{self.type_name}: its equations (or their derivatives) use {what}, which bondflow "
-                             f"cannot evaluate with numpy; write the law with functions numpy has (exp, log, "
-                             f"sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, Piecewise, ...)") from exc
+            raise self._unprintable(exc, s, jexprs) from exc
         #: the modules the source imports (beyond those of the files' headers: :data:`_HEADER_MODULES`)
         self.imports = tuple(sorted(modules))
         self.source = "".join(f"import {m}\n" for m in self.imports) + ("\n\n" if modules else "") + functions
         #: the source on one instance's floats (:func:`_float_form`), None where there is none; the
         #: estimated costs of each of its calls (a vectorised call, one instance on floats)
         self.float_source, self.float_costs = _float_form(self.source)
-        self._build()
+
+    def _unprintable(self, exc: NotImplementedError, s: Symbols, jexprs: list[sympy.Expr]) -> ModelError:
+        """The ModelError for equations (or derivatives) that sympy's printer cannot write as numpy code."""
+        what = str(exc).split("\n")[0].rsplit(": ", 1)[-1]
+        left = sorted(set().union(*(d.atoms(sympy.Derivative) for d in jexprs)), key=str)
+        if "Derivative" in what and left:  # (a function sympy cannot differentiate: Derivative(f(x), x))
+            shown = {sym: sympy.Symbol(lv.name) for sym, lv in zip(s.local, self.local)}
+            shown.update({dv: sympy.Symbol(f"der({lv.name})") for dv, lv in
+                          zip(s.derivatives, (self.local[i] for i in self.state_local))})
+            f, x = (e.xreplace(shown) for e in (left[0].expr, left[0].variables[0]))
+            return ModelError(f"{self.type_name}: the derivative of {f} with respect to {x}, which the "
+                              f"iteration matrix needs, has no closed form; write the law with differentiable "
+                              f"functions (exp, log, sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, "
+                              f"Piecewise, ...), a step as a mode switched by an event")
+        return ModelError(f"{self.type_name}: its equations (or their derivatives) use {what}, which bondflow "
+                          f"cannot evaluate with numpy; write the law with functions numpy has (exp, log, "
+                          f"sqrt, sin, atan2, tanh, Abs, Min, Max, Heaviside, Piecewise, ...)")
 
     def _build(self) -> None:
         numeric = generated_module(f"kernel_{self.type_name}", self.source, self._header(_NUMPY_CODE))

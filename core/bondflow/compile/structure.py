@@ -1,4 +1,5 @@
-"""Structural analysis of F(t, y, y') = 0 from its incidence (the Jacobian patterns).
+"""Pass 5 of the compiler, structure and index: F(t, y, y') = 0 classified from its incidence (the
+Jacobian patterns): :func:`classify` on a compiled model, :func:`analyse` on patterns.
 
 1. Structural regularity: a maximum transversal of equations against
    unknowns (y and y' of a variable count as one). A deficient one means the
@@ -24,6 +25,7 @@ patterns, scipy issue #26147).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -154,3 +156,42 @@ def analyse(n_eq: int, n_var: int, jy: tuple[np.ndarray, np.ndarray], jyp: tuple
         raise StructuralError("index above two: differentiating the constraints once does not fix every "
                               "unknown", bad, u_c2, "index")
     return Structure(kinds, eq_kinds, 2)
+
+
+def classify(dae: Any) -> Any:
+    """Pass 5, structure and index: classify the unknowns and equations of an assembled
+    :class:`~bondflow.compile.system.CompiledDAE` from its Jacobian patterns (:func:`analyse`) and set its
+    ``kinds``, ``eq_kinds`` and ``index``; returns it.
+
+    Raises :class:`StructuralError` for a structurally singular model or one of index above two, its
+    message naming the components, equations and unknowns involved."""
+    n_eq, n_var = dae.n_eq, dae.n_var
+    try:
+        st = analyse(n_eq, n_var, *dae.coo_patterns())
+    except StructuralError as exc:
+        raise explain(exc, dae, n_eq, n_var) from None
+    dae.kinds, dae.eq_kinds, dae.index = st.kinds, st.eq_kinds, st.index
+    return dae
+
+
+def explain(exc: StructuralError, dae: Any, n_eq: int, n_var: int) -> StructuralError:
+    """``exc`` in the words of the model: the components, equations (by component) and unknowns (by name)
+    involved, and what typically causes it."""
+    rows = [r for r in exc.rows if r < n_eq]
+    cols = [c for c in exc.cols if c < n_var]
+    owners = sorted({dae.equation_owner(r).split(" (")[0] for r in rows})
+    eqs = [dae.equation_owner(r) for r in rows[:8]]
+    var_names = [dae.names[c] for c in cols[:8]]
+    if exc.kind == "singular":
+        msg = (f"the model is structurally singular ({n_eq} equations, {n_var} unknowns): "
+               f"over- or under-determined around {', '.join(owners) or 'nothing identifiable'}.\n"
+               f"  equations involved: {'; '.join(eqs)}\n"
+               f"  unknowns involved: {', '.join(var_names)}\n"
+               f"  typical causes: two effort sources on one 0-junction, two flow sources on one 1-junction, "
+               f"or a loop of junctions with no component to set its effort or flow")
+    else:
+        msg = (f"the model has index above two: the constraints from {', '.join(owners)} do not fix every "
+               f"unknown after one differentiation.\n  constraints: {'; '.join(eqs)}\n"
+               f"  unknowns left: {', '.join(var_names)}\n"
+               f"  a position-level constraint between bodies or storages needs a velocity formulation")
+    return StructuralError(msg, rows, cols, exc.kind)
