@@ -429,9 +429,14 @@ def linearize(model: Any, inputs: Sequence[str] = (), outputs: Sequence[str] = (
             for key in ("rtol", "atol", "max_step", "index2", "max_order"):
                 if key in settings and key not in point_options:
                     point_options[key] = settings[key]
-    if scene is not None and scene.dae is model:
-        plan = scene.outputs()
     full = full_model(model)
+    if scene is not None and scene.dae is model:
+        from ..scenes.outputs import OutputPlan, check_plot_panels
+
+        # (in the full model's unknowns, which the linearisation is made in, also where the scene's model
+        # is a reduced one)
+        plan = OutputPlan(full, scene.spec)
+        check_plot_panels(plan, scene.spec)
     if isinstance(inputs, str):
         inputs = [inputs]
     if isinstance(outputs, str):

@@ -182,7 +182,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     st = res.stats
     if not args.quiet:
         dae = scene.dae
-        print(f"scene {scene.name!r} ({scene.file}): {len(scene.built.leaves)} components, {dae.n} unknowns, "
+        elim = getattr(dae, "stats", {}).get("elimination", {})
+        reduced = f" ({elim['eliminated']:,} of {elim['unknowns_full']:,} eliminated)" if elim.get("chosen") else ""
+        print(f"scene {scene.name!r} ({scene.file}): {len(scene.built.leaves)} components, {dae.n} unknowns{reduced}, "
               f"index {dae.index}; plugins: {', '.join(sorted(set(scene.built.providers.values())))}")
         print(f"build {_fmt_s(scene.build_s)} (read {_fmt_s(scene.read_s)}, construct {_fmt_s(scene.construct_s)}, "
               f"compile {_fmt_s(scene.compile_s)}); solve {_fmt_s(result.solve_s)}")

@@ -22,6 +22,7 @@ equations) and the assembly (their index arrays and the junction rows) give, so 
 from __future__ import annotations
 
 import gc
+import time
 from typing import Any
 
 from ..components import Component
@@ -36,15 +37,17 @@ from .system import CompiledDAE
 __all__ = ["compile_model", "CompiledDAE", "StructuralError"]
 
 
-def compile_model(root: Model | Component, *, eliminate: bool = False) -> Any:
-    """Compile ``root`` (a :class:`~bondflow.models.Model`, or one component) into a :class:`CompiledDAE`.
+def compile_model(root: Model | Component, *, eliminate: bool | str = "auto") -> Any:
+    """Compile ``root`` (a :class:`~bondflow.models.Model`, or one component) into a DAE: a
+    :class:`CompiledDAE`, or a :class:`~bondflow.compile.eliminate.ReducedDAE` where the algebraic
+    variables that one linear equation defines explicitly (a resistor's effort, a capacitor's voltage, a
+    junction balance's last flow) are substituted out.
 
-    ``eliminate=True``: also substitute out the algebraic variables that one
-    linear equation defines explicitly (a resistor's effort, a capacitor's
-    voltage, a junction balance's last flow); the result is a
-    :class:`~bondflow.compile.eliminate.ReducedDAE` with fewer unknowns, whose
-    ``lookup`` covers the kept variables and ``value(name, y)`` (or
-    ``Results[name]``) every variable. See :mod:`.eliminate`.
+    ``eliminate``: ``"auto"`` (the default) substitutes where it reduces the work (the rule:
+    :func:`~bondflow.compile.eliminate.choose_elimination`; a model of at most 150 unknowns keeps them
+    all); ``True`` wherever it can; ``False`` never. A reduced model's ``lookup`` covers the kept
+    variables, ``value(name, y)`` and ``Results[name]`` every variable; its error test covers the kept
+    unknowns. ``stats`` of the result says what was chosen and why, and how long each pass took [s].
 
     Raises :class:`ModelError` (dangling port, domain clash, bad parameter),
     :class:`~bondflow.units.UnitError`, or :class:`StructuralError` (singular,
@@ -57,17 +60,32 @@ def compile_model(root: Model | Component, *, eliminate: bool = False) -> Any:
     was_enabled = gc.isenabled()
     gc.disable()
     try:
-        flat = flatten(_as_model(root))
-        ports = join_aliases(flat)
-        dae = classify(assemble(flat, ports, group_kernels(flat, ports)))
-        if eliminate:
-            from .eliminate import eliminate_explicit
+        times = _Times()
+        flat = times("flatten", flatten, _as_model(root))
+        ports = times("aliases", join_aliases, flat)
+        groups = times("kernels", group_kernels, flat, ports)
+        dae = times("assembly", assemble, flat, ports, groups)
+        times("structure", classify, dae)
+        dae.stats["passes"] = times.passes
+        from .eliminate import choose_elimination
 
-            return eliminate_explicit(dae)
-        return dae
+        return times("elimination", choose_elimination, dae, eliminate)
     finally:
         if was_enabled:
             gc.enable()
+
+
+class _Times:
+    """Calls a pass and keeps its wall time [s] under its name (``passes``)."""
+
+    def __init__(self) -> None:
+        self.passes: dict[str, float] = {}
+
+    def __call__(self, name: str, fn: Any, *args: Any) -> Any:
+        t0 = time.perf_counter()
+        out = fn(*args)
+        self.passes[name] = time.perf_counter() - t0
+        return out
 
 
 def _as_model(root: Model | Component) -> Model:

@@ -46,6 +46,28 @@ MAX_FILL = 32
 MAX_ROUNDS = 200
 #: a pivot below this fraction of its row's largest coefficient is not used
 PIVOT_TOL = 1e-10
+#: The rule of ``eliminate="auto"`` (:func:`choose_elimination`), measured on the RC ladder (10 to 100,000
+#: stages), the rotating beam, the four-bars and the example scenes (benchmarks/reports/elimination.md):
+#:
+#: 1. A model of at most AUTO_MIN_N unknowns keeps every unknown. The solver factors it with a dense LU
+#:    (bondflow.solver.linear.DENSE_MAX_N = 150) and the compiled model evaluates it by generated
+#:    straight-line code on floats (its residual, dense matrix and events: :mod:`.flat`), which a reduced
+#:    model has not: reduced, the example scenes (3 to 73 unknowns) solved 1.1 to 2.9 times slower, the
+#:    135-unknown planar mechanism of joint parts about 2 times.
+#: 2. Above, the reduced model is chosen when it keeps at most AUTO_KEEP_FRACTION of the unknowns and its
+#:    iteration matrix has no more entries (:func:`pattern_entries`). There a step costs about a fixed
+#:    amount per unknown (the solver's vector operations, the banded or sparse LU's solves), while the
+#:    reduced model adds a few microseconds per component type and residual (each type's local unknowns
+#:    are its rows of E times z). The ladders (5N + 1 to N + 1 unknowns, or 2N + 1 where a 1 uF capacitor
+#:    keeps its voltage) solve 2 to 12 times faster reduced; the rotating beam (305 to 296 unknowns) and
+#:    the flexible four-bar (334 to 315) 1.2 times slower, so they keep every unknown.
+#: 3. A variable whose substitution would loosen the error control is kept: the solver's error test
+#:    covers the kept unknowns only, so an eliminated x = sum_j E_ij z_j is held to about
+#:    sum_j |E_ij| atol instead of atol; where that sum exceeds GAIN_MAX (a capacitor's voltage q / C at
+#:    C = 1 uF: 1e6) the variable stays an unknown, with its error test (eliminate=True has no such cap).
+AUTO_MIN_N = 150
+AUTO_KEEP_FRACTION = 0.75
+GAIN_MAX = 10.0
 
 
 def _linear_rows(dae: CompiledDAE) -> np.ndarray:
@@ -144,14 +166,19 @@ class _Plan:
     from the same sum on |T| (no cancellation), the values from T.
     """
 
-    def __init__(self, n: int, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, piv_k: np.ndarray):
+    def __init__(self, n: int, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, piv_k: np.ndarray,
+                 gain_max: float | None = None):
         self.n = n
-        # a row of E over MAX_FILL keeps its variable (its pivot row stays an equation): the earliest
-        # round's first, as later rows may be over only through it
+        # a row of E over MAX_FILL entries, or (with gain_max) whose magnitudes sum above gain_max, keeps
+        # its variable (its pivot row stays an equation): the earliest round's first, as later rows may be
+        # over only through it. The pattern is that of the sums of T's patterns (whatever the values); the
+        # sums of |T| bound the magnitudes of E's rows (no cancellation).
         for it in range(MAX_ROUNDS + 1):
             T_ee, T_ek = self._terms(jy, piv_r, piv_v)
             acc = self._sum(_ones(T_ee), _ones(T_ek))
             over = np.diff(acc.indptr) > MAX_FILL
+            if gain_max is not None:
+                over |= np.asarray(self._sum(abs(T_ee), abs(T_ek)).sum(axis=1)).ravel() > gain_max
             if not over.any() or it == MAX_ROUNDS:
                 break
             drop = over if it == MAX_ROUNDS - 1 else over & (piv_k == piv_k[over].min())
@@ -273,7 +300,30 @@ class ReducedDAE:
         self.y0 = full.y0[kept].copy()
         self.yp0 = np.zeros(self.n)
         self.t0 = full.t0
-        # dF/dy entries of kept rows expanded through E: entry p times E[col_p, :]
+        self._expanded_patterns(keep_row, new_row)
+        self._evaluation_plan(keep_row, new_row)
+        self._set_values(jy)
+        # events and modes are the full model's (their variables are never eliminated)
+        self.n_events = full.n_events
+        self.event_directions = full.event_directions
+        self.event_owners = full.event_owners
+        self.event_names = full.event_names
+        self.max_order = full.max_order
+        self.error_filter = full.error_filter
+        self.constant_jacobian = full.constant_jacobian  # E is fixed by the parameters too
+        self.leaves, self.paths, self.groups = full.leaves, full.paths, full.groups
+        self.kinds = np.zeros(self.n, dtype=np.int8)
+        self.eq_kinds = np.zeros(self.n, dtype=np.int8)
+        self.index = 0
+        self._alias: dict[str, tuple[int, int]] | None = None
+        #: the compile's statistics (:attr:`CompiledDAE.stats`), the elimination's choice among them
+        self.stats: dict[str, Any] = dict(full.stats)
+
+    def _expanded_patterns(self, keep_row: np.ndarray, new_row: np.ndarray) -> None:
+        """The reduced Jacobians' patterns: each dF/dy entry p of a kept row times row col_p of E (entry
+        ``_p_idx[k]`` of the full model's values, weight E entry ``_e_pos[k]``), and the dF/dy' entries of
+        kept rows (their variables are never eliminated)."""
+        full, plan = self.full, self.plan
         (ry, cy), (rp, cp) = full.coo_patterns()
         sel = np.flatnonzero(keep_row[ry])
         counts = np.diff(plan.E_indptr)[cy[sel]]
@@ -290,8 +340,12 @@ class ReducedDAE:
         self._pat_yp = Pattern(self.n, pr, pc)
         self._pat_iter = Pattern(self.n, np.concatenate([out_r, pr]), np.concatenate([out_c, pc]))
         self._coo = ((out_r, out_c), (pr, pc))
-        # only the groups (component types) with a kept equation are evaluated; a group whose every
-        # equation was a pivot (the resistors of an RC ladder) is not, nor the pivoted junction balances
+
+    def _evaluation_plan(self, keep_row: np.ndarray, new_row: np.ndarray) -> None:
+        """Which groups are evaluated and where their values go. Only the groups (component types) with a
+        kept equation are evaluated; a group whose every equation was a pivot (the resistors of an RC
+        ladder) is not, nor the pivoted junction balances."""
+        full, plan = self.full, self.plan
         self._need, self._off_y, self._off_yp = [], [], []
         oy = op = 0
         for g in full.groups:
@@ -322,20 +376,6 @@ class ReducedDAE:
             dz = plan.red_of[g.Ld]
             sd = None if (g.Sd == 1).all() else g.Sd.astype(float)
             self._evaluated.append((g, take, out, dz, sd))
-        self._set_values(jy)
-        # events and modes are the full model's (their variables are never eliminated)
-        self.n_events = full.n_events
-        self.event_directions = full.event_directions
-        self.event_owners = full.event_owners
-        self.event_names = full.event_names
-        self.max_order = full.max_order
-        self.error_filter = full.error_filter
-        self.constant_jacobian = full.constant_jacobian  # E is fixed by the parameters too
-        self.leaves, self.paths, self.groups = full.leaves, full.paths, full.groups
-        self.kinds = np.zeros(self.n, dtype=np.int8)
-        self.eq_kinds = np.zeros(self.n, dtype=np.int8)
-        self.index = 0
-        self._alias: dict[str, tuple[int, int]] | None = None
 
     def _set_values(self, jy: sp.csr_matrix) -> None:
         self._E_data = self.plan.values(jy)
@@ -453,6 +493,13 @@ class ReducedDAE:
                            f"unknowns): read it with dae.value({name!r}, y) or Results[{name!r}]")
         return r, s
 
+    def combination(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Variable ``name`` (any alias, kept or eliminated) as a combination of reduced unknowns: (cols
+        (k,), weights (k,)) with value = weights @ z[cols], at the current parameters."""
+        i, s = self.full.lookup(name)
+        lo, hi = self.plan.E_indptr[i], self.plan.E_indptr[i + 1]
+        return self._E_cols[lo:hi], s * self._E_data[lo:hi]
+
     def value(self, name: str, z: np.ndarray) -> np.ndarray | float:
         """Variable ``name`` (any alias, kept or eliminated) from reduced values z (n,) or (m, n)."""
         i, s = self.full.lookup(name)
@@ -484,6 +531,7 @@ class ReducedDAE:
         return self.full.equation_owner(int(self.rows[row]))
 
     def describe(self) -> str:
+        """As :meth:`CompiledDAE.describe`, in the reduced unknowns, with how many were eliminated."""
         head = (f"({self.n_eliminated} more variables of the model were eliminated by substitution: "
                 f"defined explicitly and linearly by one equation each)")
         return CompiledDAE.describe(self) + "\n" + head  # type: ignore[arg-type]
@@ -501,20 +549,45 @@ class ReducedDAE:
 
         kw = simulation_settings(t_end, t0=self.t0, n=self.n, **options)
         check_start(self)
-        return solve(self, kw.pop("t_end"), **kw)
+        res = solve(self, kw.pop("t_end"), **kw)
+        if "elimination" in self.stats:  # (what the compiler chose, beside the solver's counters)
+            res.stats["elimination"] = self.stats["elimination"]
+        return res
 
 
 def _jy(dae: CompiledDAE) -> sp.csr_matrix:
     """dF/dy at the start values, CSR, duplicates summed (by scipy's conversion: the model's own CSC
     pattern is not needed for it)."""
-    vy, _ = dae._jac_values(dae.t0, dae.y0, dae.yp0)
+    with np.errstate(all="ignore"):  # (values that are not finite are the start check's to report)
+        vy, _ = dae._jac_values(dae.t0, dae.y0, dae.yp0)
     (ry, cy), _ = dae.coo_patterns()
     return sp.csr_matrix((vy, (ry, cy)), shape=(dae.n, dae.n))
 
 
-def eliminate_explicit(dae: CompiledDAE) -> CompiledDAE | ReducedDAE:
+def eliminate_explicit(dae: CompiledDAE, gain_max: float | None = None) -> CompiledDAE | ReducedDAE:
     """``dae`` with its explicitly and linearly defined algebraic variables substituted out
-    (a :class:`ReducedDAE`), or ``dae`` itself when nothing can be eliminated safely."""
+    (a :class:`ReducedDAE`), or ``dae`` itself when nothing can be eliminated safely. ``gain_max``: keep
+    a variable whose row of E has magnitudes summing above it (see :data:`GAIN_MAX`)."""
+    plan, jy = _plan(dae, gain_max)
+    if plan is None:
+        return dae
+    red = ReducedDAE(dae, plan, jy)
+    try:
+        st = analyse(red.n, red.n, *red.coo_patterns())
+    except StructuralError:
+        return dae  # the substitution must not change the structure; keep the full system
+    same = (st.index == dae.index and int((st.kinds != ALGEBRAIC).sum()) == int((dae.kinds != ALGEBRAIC).sum())
+            and int((st.eq_kinds == CONSTRAINT).sum()) == int((dae.eq_kinds == CONSTRAINT).sum()))
+    if not same:
+        return dae
+    red.kinds, red.eq_kinds, red.index = st.kinds, st.eq_kinds, st.index
+    return red
+
+
+def _plan(dae: CompiledDAE, gain_max: float | None) -> tuple[_Plan | None, sp.csr_matrix | None]:
+    """The substitution of ``dae`` (its pivots and E's pattern) and dF/dy at the start, or (None, None)
+    when there is nothing to eliminate: candidates are the algebraic variables outside constraints,
+    derivatives and components with events; pivots the linear rows that are not constraints."""
     n = dae.n
     jy = _jy(dae)
     lin = np.zeros(n, dtype=bool)
@@ -535,22 +608,57 @@ def eliminate_explicit(dae: CompiledDAE) -> CompiledDAE | ReducedDAE:
     other[jcoo.col[stays]] = True
     lin_rows = np.flatnonzero(lin)
     if not len(lin_rows) or not candidate.any():
-        return dae
+        return None, None
+    if not np.isfinite(jy[lin_rows].data).all():
+        return None, None  # (coefficients that are not finite at these parameters: nothing to solve for)
     piv_r, piv_v, piv_k = choose_pivots(jy, lin_rows, candidate, other)
     if not len(piv_v):
-        return dae
-    plan = _Plan(n, jy, piv_r, piv_v, piv_k)
-    if not len(plan.piv_v):
-        return dae
-    red = ReducedDAE(dae, plan, jy)
-    (ry, cy), (rp2, cp2) = red.coo_patterns()
-    try:
-        st = analyse(red.n, red.n, (ry, cy), (rp2, cp2))
-    except StructuralError:
-        return dae  # the substitution must not change the structure; keep the full system
-    same = (st.index == dae.index and int((st.kinds != ALGEBRAIC).sum()) == int((dae.kinds != ALGEBRAIC).sum())
-            and int((st.eq_kinds == CONSTRAINT).sum()) == int((dae.eq_kinds == CONSTRAINT).sum()))
-    if not same:
-        return dae
-    red.kinds, red.eq_kinds, red.index = st.kinds, st.eq_kinds, st.index
-    return red
+        return None, None
+    plan = _Plan(n, jy, piv_r, piv_v, piv_k, gain_max)
+    return (plan, jy) if len(plan.piv_v) else (None, None)
+
+
+def pattern_entries(dae: CompiledDAE | ReducedDAE) -> int:
+    """The entries of the iteration matrix's pattern, dF/dy and dF/dy' (duplicates counted: a bound on
+    its nonzeros, and what its assembly touches at every Jacobian)."""
+    (ry, _), (rp, _) = dae.coo_patterns()
+    return int(len(ry) + len(rp))
+
+
+def choose_elimination(dae: CompiledDAE, eliminate: bool | str = "auto") -> CompiledDAE | ReducedDAE:
+    """Pass 6, elimination: a classified :class:`CompiledDAE` as it is, or reduced (:class:`ReducedDAE`).
+
+    ``eliminate=False`` keeps it; ``True`` substitutes out every variable it can
+    (:func:`eliminate_explicit`); ``"auto"`` (the compiler's default) substitutes where that reduces the
+    work, by the rule of :data:`AUTO_MIN_N`, :data:`AUTO_KEEP_FRACTION` and :data:`GAIN_MAX`. What was
+    chosen and why is ``stats["elimination"]`` of the result (and a line of its ``describe()``)."""
+    if eliminate not in (True, False, "auto"):
+        raise ValueError(f"eliminate must be True, False or 'auto', got {eliminate!r}")
+    n_full = dae.n
+    info: dict[str, Any] = {"mode": eliminate, "chosen": False, "unknowns_full": n_full, "unknowns": n_full,
+                            "eliminated": 0}
+    if eliminate is False:
+        return _with_choice(dae, info, "off (eliminate=False)")
+    if eliminate == "auto" and n_full <= AUTO_MIN_N:
+        return _with_choice(dae, info, f"none: {n_full} unknowns, at most {AUTO_MIN_N}, where the full model's "
+                                       f"generated float code and the dense LU are faster")
+    red = eliminate_explicit(dae, GAIN_MAX if eliminate == "auto" else None)
+    if red is dae:
+        return _with_choice(dae, info, "nothing to eliminate")
+    e_full, e_red = pattern_entries(dae), pattern_entries(red)
+    info.update(entries_full=e_full, entries=e_red)
+    what = (f"{red.n_eliminated:,} of {n_full:,} unknowns (keeping {red.n / n_full:.0%}), "
+            f"iteration matrix {e_red:,} entries against {e_full:,}")
+    if eliminate is True:
+        return _with_choice(red, info | {"chosen": True, "unknowns": red.n, "eliminated": red.n_eliminated},
+                            f"on (eliminate=True): {what}")
+    if red.n <= AUTO_KEEP_FRACTION * n_full and e_red <= e_full:
+        return _with_choice(red, info | {"chosen": True, "unknowns": red.n, "eliminated": red.n_eliminated},
+                            f"eliminated {what}")
+    return _with_choice(dae, info, f"none: eliminating {what} would not pay (the rule: keep at most "
+                                   f"{AUTO_KEEP_FRACTION:.0%} of the unknowns and no more entries)")
+
+
+def _with_choice(dae: Any, info: dict[str, Any], reason: str) -> Any:
+    dae.stats["elimination"] = {**info, "reason": reason}
+    return dae

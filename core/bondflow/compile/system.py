@@ -174,6 +174,9 @@ class CompiledDAE:
         #: each event function as "component path: what it detects" (Component.events' names)
         self.event_names = [f"{paths[leaves_j]}: {label}" for g in groups for label in g.kernel.event_labels
                             for leaves_j in g.leaves]
+        #: what the compile did: ``passes`` (wall time of each pass [s]) and ``elimination`` (the choice of
+        #: :func:`bondflow.compile.eliminate.choose_elimination`: chosen, unknowns before and after, reason)
+        self.stats: dict[str, Any] = {}
         self._patterns()
 
     @property
@@ -513,6 +516,8 @@ class CompiledDAE:
     def describe(self) -> str:
         """A text summary: variables by kind, equations with the component they come from."""
         lines = [f"{self.n} unknowns, structural index {self.index}"]
+        if "elimination" in self.stats:
+            lines.append(f"elimination: {self.stats['elimination']['reason']}")
         for code, label in KIND_NAMES.items():
             idx = np.flatnonzero(self.kinds == code)
             lines.append(f"{label} ({len(idx)}): " + ", ".join(self.names[i] for i in idx[:50])
@@ -551,7 +556,10 @@ class CompiledDAE:
 
         kw = simulation_settings(t_end, t0=self.t0, n=self.n, **options)
         check_start(self)
-        return solve(self, kw.pop("t_end"), **kw)
+        res = solve(self, kw.pop("t_end"), **kw)
+        if "elimination" in self.stats:  # (what the compiler chose, beside the solver's counters)
+            res.stats["elimination"] = self.stats["elimination"]
+        return res
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

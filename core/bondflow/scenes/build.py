@@ -168,11 +168,14 @@ class Builder:
     def leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
              chain: list[EffectScope], inst: str, where: str) -> Component:
         values: dict[str, Any] = {}
+        origins = self.origins
         for k, v in c.values.items():
-            values[k], self.origins[(inst, k)] = self.subst(v, c.path + (k,), scope,
-                                                            f"{where}component {c.name!r}: {k}")
+            if type(v) is str and v.startswith("$"):  # a word-model parameter (its messages made here only)
+                values[k], origins[(inst, k)] = self.subst(v, c.path + (k,), scope,
+                                                           f"{where}component {c.name!r}: {k}")
+            else:
+                values[k], origins[(inst, k)] = v, c.path + (k,)
         label = f"{where}component {c.name!r} ({c.type})"
-        origin = {k: self.origins[(inst, k)] for k in values}
         kwargs: dict[str, Any] = {}
         if c.domain is not None:
             kwargs["domain"] = c.domain
@@ -185,7 +188,7 @@ class Builder:
                 raise self.err(c.path + ("effects",), f"{label}: a junction has no effects")
             if isinstance(c.domain, dict):
                 raise self.err(c.path + ("domain",), f"{label}: domain must be one domain name for a junction")
-        else:
+        elif c.effects is not None or getattr(cls, "effects", None):  # (a class without effects has none to choose)
             effects = self.effects_for(cls, c, chain, where)
             if getattr(cls, "effects", None):  # components without effects may not take the keyword
                 kwargs["effects"] = effects
@@ -209,9 +212,9 @@ class Builder:
         try:
             comp = cls(**kwargs, **values)
         except ModelError as exc:
-            raise self._value_error(exc, c, label, values, origin) from None
+            raise self._value_error(exc, c, label, values, inst) from None
         except UnitError as exc:
-            raise self._value_error(exc, c, label, values, origin) from None
+            raise self._value_error(exc, c, label, values, inst) from None
         except KeyError as exc:  # e.g. a domain a plugin should have registered
             raise self.err(c.path, f"{label}: {exc.args[0] if exc.args else exc}") from None
         except TypeError as exc:
@@ -230,11 +233,12 @@ class Builder:
             if isinstance(comp, Component):  # a registered word model checks its own values when built
                 comp.check_values()
         except (UnitError, ModelError) as exc:  # (wrong units; out of range or not finite)
-            raise self._value_error(exc, c, label, values, origin) from None
+            raise self._value_error(exc, c, label, values, inst) from None
         return comp
 
     def _value_error(self, exc: Exception, c: ComponentSpec, label: str, values: dict[str, Any],
-                     origin: dict[str, Path]) -> SceneError:
+                     inst: str) -> SceneError:
+        origin = {k: self.origins[(inst, k)] for k in values}
         msg = str(exc)
         m = re.search(r"unknown parameter '(\w+)'", msg)
         if m:
@@ -355,6 +359,10 @@ class Builder:
                         if spec.kind != kind:
                             break  # reported below
                         return PortRef(child, parts[1], spec)
+        elif len(parts) == 1 and kind == "power":  # the other common case, a junction by its name
+            child = model.children.get(text)
+            if isinstance(child, Junction):
+                return child
         here = f"{where}{conn.a} -> {conn.b}" if conn.a != conn.b else f"{where}{text}"
         for i, part in enumerate(parts):
             last = i == len(parts) - 1

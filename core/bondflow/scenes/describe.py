@@ -71,6 +71,9 @@ def describe_scene(scene, limit: int = 400) -> str:
         lines.append(f"  {path:<{width}}  {typ:<{twidth}}  {built.providers.get(typ, '')}" + (f"  {eff}" if eff else ""))
     lines.append("")
     lines.append(f"{dae.n} unknowns, {dae.n} equations, structural index {dae.index}")
+    elimination = getattr(dae, "stats", {}).get("elimination")
+    if elimination is not None:
+        lines.append(f"elimination: {elimination['reason']}")
     for code, label in KIND_NAMES.items():
         n, text = _names(dae, code, limit)
         lines.append(f"{label} ({n}): {text}")
@@ -83,7 +86,7 @@ def describe_scene(scene, limit: int = 400) -> str:
         path, _, rest = owner.partition(" (")
         rest = rest[:-1] if rest.endswith(")") else rest
         typ_prefix = rest.split(": ", 1)
-        if len(typ_prefix) == 2 and r < dae.jrow0:
+        if len(typ_prefix) == 2 and not rest.endswith("-junction balance"):
             rest = _pretty(typ_prefix[1], built.leaves.get(path))
         if path not in groups:
             order.append(path)

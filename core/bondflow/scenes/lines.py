@@ -1,10 +1,14 @@
 """Where each key and array element of a TOML file sits (line numbers for error messages).
 
 The standard library's :mod:`tomllib` parses but keeps no positions, so this
-module scans the (already valid) text once and maps every key path to the line
+module scans the (already valid) text and maps every key path to the line
 it is written on: ``("components", "r", "R") -> 12``; array elements get their
 index (``("connections", "bonds", 2) -> 17``). Headers ``[a.b]`` map ``("a", "b")``;
 arrays of tables ``[[a]]`` map ``("a", k)`` for the k-th table.
+
+Only an error needs a line, so the scan runs when :meth:`LineMap.line` is first
+asked (a valid scene is never scanned: the scan of a 10,000-stage ladder took
+longer than tomllib's parse of it).
 """
 
 from __future__ import annotations
@@ -23,21 +27,29 @@ class LineMap:
 
     def __init__(self, text: str):
         self.text = text
-        self.lines: dict[Path, int] = {}
-        self._starts = [0] + [m.end() for m in re.finditer(r"\n", text)]
-        self._aot: dict[Path, int] = {}
-        self._i = 0
-        try:
-            self._scan()
-        except (IndexError, ValueError):  # the text is valid TOML; a scanner gap only costs precision
-            pass
+        self._lines: dict[Path, int] | None = None
+
+    @property
+    def lines(self) -> dict[Path, int]:
+        """Every key path -> its line (the text scanned when first asked for)."""
+        if self._lines is None:
+            self._lines = {}
+            self._starts = [0] + [m.end() for m in re.finditer(r"\n", self.text)]
+            self._aot: dict[Path, int] = {}
+            self._i = 0
+            try:
+                self._scan()
+            except (IndexError, ValueError):  # the text is valid TOML; a scanner gap only costs precision
+                pass
+        return self._lines
 
     def line(self, path: Path) -> int | None:
         """The line of ``path`` or of its longest recorded prefix (None if nothing matches)."""
+        lines = self.lines
         path = tuple(path)
         while path:
-            if path in self.lines:
-                return self.lines[path]
+            if path in lines:
+                return lines[path]
             path = path[:-1]
         return None
 
@@ -103,7 +115,7 @@ class LineMap:
 
     def _value(self, path: Path) -> None:
         self._skip(False)
-        self.lines.setdefault(path, self._lineno(self._i))
+        self._lines.setdefault(path, self._lineno(self._i))
         c = self._peek()
         t = self.text
         if c == "{":
@@ -118,7 +130,7 @@ class LineMap:
                     continue
                 start = self._i
                 key = self._key()
-                self.lines.setdefault(path + tuple(key), self._lineno(start))
+                self._lines.setdefault(path + tuple(key), self._lineno(start))
                 self._i += 1  # '='
                 self._value(path + tuple(key))
         elif c == "[":
@@ -154,17 +166,17 @@ class LineMap:
                 k = self._aot.get(key, 0)
                 self._aot[key] = k + 1
                 table = key + (k,)
-                self.lines.setdefault(key, self._lineno(start))
-                self.lines[table] = self._lineno(start)
+                self._lines.setdefault(key, self._lineno(start))
+                self._lines[table] = self._lineno(start)
                 self._i = t.index("]]", self._i) + 2
             elif t[self._i] == "[":
                 self._i += 1
                 table = tuple(self._key())
-                self.lines.setdefault(table, self._lineno(start))
+                self._lines.setdefault(table, self._lineno(start))
                 self._i = t.index("]", self._i) + 1
             else:
                 key = tuple(self._key())
-                self.lines.setdefault(table + key, self._lineno(start))
+                self._lines.setdefault(table + key, self._lineno(start))
                 self._skip(False)
                 self._i += 1  # '='
                 self._value(table + key)

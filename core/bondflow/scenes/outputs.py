@@ -45,6 +45,10 @@ class Column:
     #: an expression's (sympy expression, [t, *its variables' symbols]), parameters substituted: what
     #: bondflow.analysis differentiates for an output's exact gradient
     symbolic: object = None
+    #: for a DAE that eliminated some variables (:class:`bondflow.compile.eliminate.ReducedDAE`): each input
+    #: of ``func`` as (positions in OutputPlan.needed, weights), its value the weighted sum (an eliminated
+    #: variable is a linear combination of kept unknowns); None where every input is one unknown
+    mix: object = None
 
 
 def _param(dae, path: str) -> tuple[float, str] | None:
@@ -74,6 +78,11 @@ def _unit_of(q: pint.Quantity) -> str:
     return simplify_unit(str(q.to_base_units().units))
 
 
+def _total(t: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """A recorded eliminated variable: its one input, the weighted sum (:attr:`Column.mix`)."""
+    return value
+
+
 class OutputPlan:
     """The columns a run records, resolved against ``dae``; ``needed``: DAE indices read per row."""
 
@@ -86,15 +95,26 @@ class OutputPlan:
         def need(i: int) -> int:
             return needed.setdefault(i, len(needed))
 
-        def lookup(name: str, path, what: str) -> tuple[int, int]:
+        def lookup(name: str, path, what: str) -> list[tuple[int, float]]:
+            """The unknowns and weights whose sum is the variable ``name``: [(index, sign)] for a kept one,
+            the combination of kept unknowns for one the compiler eliminated."""
             try:
-                return dae.lookup(name)
+                return [dae.lookup(name)]
             except KeyError:
+                pass
+            try:
+                cols, weights = dae.combination(name)
+                return list(zip(cols.tolist(), weights.tolist()))
+            except (AttributeError, KeyError):
                 states = [dae.names[i] for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)][:8]
+                known = getattr(dae, "full", dae).alias
                 raise src.error(path, f"{what}: no variable {name!r} in the compiled scene"
-                                      f"{did_you_mean(name, dae.alias)}; names are dotted paths to a port's e or "
+                                      f"{did_you_mean(name, known)}; names are dotted paths to a port's e or "
                                       f"f (r.port.f), a state (c.q) or a signal (sine.y); states here: "
                                       f"{', '.join(states) or 'none'}") from None
+
+        def unit_of(name: str, terms: list[tuple[int, float]]) -> str:
+            return dae.units[terms[0][0]] if len(terms) == 1 and abs(terms[0][1]) == 1 else dae.unit_of(name)
 
         if out.record is None:
             record = [(dae.names[i], None) for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)]
@@ -107,9 +127,15 @@ class OutputPlan:
             if name in seen:
                 raise src.error(path, f"record: {name!r} is listed twice")
             seen.add(name)
-            i, sgn = lookup(name, path, "record")
-            need(i)
-            self.columns.append(Column(name, dae.units[i], i, sgn))
+            terms = lookup(name, path, "record")
+            if len(terms) == 1 and abs(terms[0][1]) == 1:
+                i, sgn = terms[0]
+                need(i)
+                self.columns.append(Column(name, dae.units[i], i, int(sgn)))
+                continue
+            pos = tuple(need(i) for i, _ in terms)  # (an eliminated variable: a sum of kept unknowns)
+            self.columns.append(Column(name, unit_of(name, terms), func=(_total, np.ones(1)),
+                                       args=pos[:1], mix=[(pos, tuple(w for _, w in terms))]))
         t = sympy.Symbol("t", real=True)
         for e in out.expressions:
             if e.name in RESERVED:
@@ -147,13 +173,13 @@ class OutputPlan:
             consts: dict[sympy.Symbol, float] = {}
             const_units: dict[sympy.Symbol, str] = {}
             for d in dotted:
-                par = None if d in dae.alias else _param(dae, d)
+                par = None if d in getattr(dae, "full", dae).alias else _param(dae, d)
                 if par is not None:  # a parameter: a constant of the run
                     consts[syms[d]], const_units[syms[d]] = par
                     continue
-                i, sgn = lookup(d, e.path, f"expression {e.name!r}")
-                idx.append((i, sgn))
-                units.append(dae.units[i])
+                terms = lookup(d, e.path, f"expression {e.name!r}")
+                idx.append(terms)
+                units.append(unit_of(d, terms))
             var_syms = [syms[d] for d in dotted if syms[d] not in consts]
             unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
             const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
@@ -198,9 +224,11 @@ class OutputPlan:
                     raise src.error(e.path, f"expression {e.name!r}: stated unit {e.unit!r} does not match the unit "
                                             f"of {e.expr!r}, which is {derived or 'dimensionless'}")
                 unit = e.unit if derived is None else derived
-            pos = tuple(need(i) for i, _ in idx)
-            signs = np.array([s for _, s in idx], dtype=float)
-            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos, symbolic=(expr, args)))
+            plain = all(len(terms) == 1 and abs(terms[0][1]) == 1 for terms in idx)
+            pos = tuple(need(terms[0][0]) if terms else 0 for terms in idx)
+            signs = np.array([terms[0][1] if plain else 1.0 for terms in idx], dtype=float)
+            mix = None if plain else [(tuple(need(i) for i, _ in terms), tuple(w for _, w in terms)) for terms in idx]
+            self.columns.append(Column(e.name, unit, func=(f, signs), args=pos, symbolic=(expr, args), mix=mix))
         self.needed = np.array(sorted(needed, key=needed.get), dtype=np.int64)
         self.signs = np.ones(len(self.needed))
         for c in self.columns:
@@ -218,7 +246,11 @@ class OutputPlan:
                 out[:, j] = c.sign * rows[:, self._pos[c.index]]
             else:
                 f, signs = c.func
-                vals = [rows[:, p] * s for p, s in zip(c.args, signs)]
+                if c.mix is None:
+                    vals = [rows[:, p] * s for p, s in zip(c.args, signs)]
+                else:
+                    vals = [rows[:, list(ps)] @ np.asarray(ws, dtype=float) if ps else np.zeros(len(t))
+                            for ps, ws in c.mix]
                 out[:, j] = np.broadcast_to(np.asarray(f(t, *vals), dtype=float), (len(t),))
         return out
 

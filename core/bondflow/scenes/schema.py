@@ -151,6 +151,12 @@ SIM_KEYS = ("t_end", "rtol", "atol", "points", "interval", "times", *SOLVER_OPTI
 RESERVED = ("type", "effects", "domain")
 
 
+#: a well-formed connection, "a.b -> c" (names of ASCII letters, digits and '_'; anything else, a name of
+#: other letters included, takes the checks of _Reader.connection)
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*"
+_CONNECTION = re.compile(rf"[ \t]*({_NAME})[ \t]*->[ \t]*({_NAME})[ \t]*")
+
+
 def _type_name(v: Any) -> str:
     return {str: "a string", bool: "a boolean", int: "an integer", float: "a number", list: "a list",
             dict: "a table"}.get(type(v), type(v).__name__)
@@ -186,6 +192,19 @@ class _Reader:
 
     # ----- components and connections ---------------------------------------------------------
     def component(self, name: str, v: Any, path: Path) -> ComponentSpec:
+        # the common entry, once per component of a large scene, checked without making the messages:
+        # a table with a string type, no effects and at most a domain name
+        if type(v) is dict and type(v.get("type")) is str and "effects" not in v and name.isidentifier():
+            domain = v.get("domain")
+            if domain is None or type(domain) is str:
+                values = v.copy()
+                del values["type"]
+                values.pop("domain", None)
+                return ComponentSpec(name, v["type"], values, None, domain, path)
+        return self._component(name, v, path)
+
+    def _component(self, name: str, v: Any, path: Path) -> ComponentSpec:
+        """:meth:`component`, every check with its message."""
         if not name.isidentifier():
             raise self.err(path, f"component name {name!r} must be an identifier (letters, digits, '_', "
                                  f"not starting with a digit)")
@@ -216,6 +235,18 @@ class _Reader:
         values = {k: x for k, x in d.items() if k not in RESERVED}
         return ComponentSpec(name, typ, values, effects, domain, path)
 
+    def connections(self, items: list[Any], path: Path, key: str, target: list[Connection]) -> None:
+        """The ``"FROM -> TO"`` strings of ``bonds`` or ``signals`` at ``path`` into ``target``: each
+        matched by one regular expression, the messages made only for an item that fails it."""
+        match = _CONNECTION.fullmatch
+        append = target.append
+        for i, x in enumerate(items):
+            m = match(x) if type(x) is str else None
+            if m is not None:
+                append(Connection(m.group(1), m.group(2), path + (i,)))
+            else:
+                append(self.connection(x, path + (i,), f"{key}[{i}]", key))
+
     def connection(self, v: Any, path: Path, what: str, kind: str) -> Connection:
         s = self.string(v, path, what)
         parts = [p.strip() for p in s.split("->")]
@@ -242,8 +273,7 @@ class _Reader:
                 if not isinstance(items, list):
                     raise self.err(kpath + (key,), f"{key} must be a list of \"FROM -> TO\" strings, got "
                                                    f"{_type_name(items)}")
-                for i, x in enumerate(items):
-                    target.append(self.connection(x, kpath + (key, i), f"{key}[{i}]", key))
+                self.connections(items, kpath + (key,), key, target)
         if "nodes" in conns:
             npath = kpath + ("nodes",)
             nodes = self.table(conns["nodes"], npath, "nodes")

@@ -181,7 +181,7 @@ def test_many_instances_of_a_cheap_kernel_stay_vectorised(rng):
     for i in range(300):
         m.add(f"r{i}", R(R=1.0 + i))
         m.connect(m.j, m[f"r{i}"].port)
-    dae = m.compile()
+    dae = m.compile(eliminate=False)  # (the full model's evaluation is what is tested)
     assert not dae._on_floats()
     y = rng.normal(size=dae.n)
     F = dae.residual(0.0, y, np.zeros(dae.n))
