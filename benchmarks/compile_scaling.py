@@ -1,4 +1,6 @@
-"""Build and compile time, peak memory, and total time (build + compile + solve) of the RC ladder.
+"""Build and compile time, peak memory, and total time (build + compile + solve) of the RC ladder, in-process.
+
+The fresh-process figures against the floor, to 100,000 cells and with RSS, are benchmarks/ladder_scaling.py's.
 
 The ladder of shared/REFERENCES.md, built from elementary components
 (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), at
@@ -62,7 +64,7 @@ def _solve_and_read(dae):
     return res
 
 
-def measure(N: int, eliminate: bool, fl: float) -> tuple:
+def measure(N: int, eliminate: bool | str, fl: float) -> tuple:
     b, c, s, steps = [], [], [], 0
     for _ in range(REPEATS[N]):
         gc.collect()
@@ -77,7 +79,7 @@ def measure(N: int, eliminate: bool, fl: float) -> tuple:
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     row = (N, dae.n, statistics.median(b), statistics.median(c), peak / 2**20, statistics.median(s), steps, fl)
-    print(("eliminate" if eliminate else "full"), row, flush=True)
+    print(("auto" if eliminate else "full"), row, flush=True)
     return row
 
 
@@ -86,10 +88,10 @@ def main() -> None:
     kernels._CACHE.clear()
     os.environ["BONDFLOW_CACHE_DIR"] = "off"  # cold: derived, not read from the disk cache
     cold, _ = timed(lambda: rc_ladder_model(10).compile())
-    rows: dict[bool, list] = {False: [], True: []}
+    rows: dict[bool | str, list] = {False: [], "auto": []}
     for N in SIZES:
         fl = floor_time(N)
-        for eliminate in (False, True):
+        for eliminate in (False, "auto"):
             rows[eliminate].append(measure(N, eliminate, fl))
     lines = [
         "# RC ladder: build, compile, memory and total time",
@@ -108,15 +110,16 @@ def main() -> None:
             "| total [s] | floor: scipy BDF, hand-written ODE [s] | total / floor |",
             "|---|---|---|---|---|---|---|---|---|---|"]
     for eliminate, title, note in (
-            (False, "## `model.compile()` (default): alias elimination only",
+            (False, "## `model.compile(eliminate=False)`: alias elimination only",
              "Every port variable that alias elimination cannot remove stays (5N + 1 unknowns against the "
-             "floor's N): efforts and flows of R and C are algebraic unknowns of the sparse Newton system."),
-            (True, "## `model.compile(eliminate=True)`: explicit algebraic elimination as well",
-             "The variables that one linear equation defines explicitly (each resistor's effort and flow, "
-             "each capacitor's effort and flow, the junction balances) are substituted out "
-             "(core/bondflow/compile/eliminate.py): N + 1 unknowns (the N charges and the sine source's "
-             "output). Compile includes the elimination; the eliminated variables stay readable by name "
-             "(`Results[name]`, `dae.value(name, y)`).")):
+             "floor's N): efforts and flows of R and C are algebraic unknowns of the sparse Newton system. "
+             "This was the default before the compiler chose elimination."),
+            ("auto", "## `model.compile()` (the default, `eliminate=\"auto\"`): explicit algebraic elimination where it pays",
+             "Above 150 unknowns the variables that one linear equation defines explicitly (each resistor's effort "
+             "and flow, each capacitor's effort and flow, the junction balances) are substituted out "
+             "(core/bondflow/compile/eliminate.py, choose_elimination): N + 1 unknowns (the N charges and the sine "
+             "source's output); at most 150 unknowns (N <= 29) every unknown stays. Compile includes the "
+             "elimination; the eliminated variables stay readable by name (`Results[name]`, `dae.value(name, y)`).")):
         lines += [title, "", note, "", *head]
         for N, n, tb, tc, mem, ts, steps, fl in rows[eliminate]:
             tot = tb + tc + ts

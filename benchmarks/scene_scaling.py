@@ -1,21 +1,30 @@
-"""What the scene layer costs: reading, constructing and compiling RC-ladder scenes of N word-model stages.
+"""What the scene layer costs: reading, constructing and compiling RC-ladder scenes of N stages, in-process.
 
-Each scene is generated text in the format of docs/scene-format.md: a word model ``Stage`` (a 1-junction,
-a 0-junction, an R and a C) instantiated N times and chained between a source and a load (the layout of
-examples/rc_ladder.toml). Phases, medians of repeated runs in one process:
+Two ways of writing the ladder, generated text in the format of docs/scene-format.md:
 
-- read: ``tomllib`` plus the line map that error messages use (:mod:`bondflow.scenes.lines`);
-- construct: scene to :class:`bondflow.Model` (type lookup, units, effects, word models, connections);
-- compile: :meth:`Model.compile` (the core; the same cost as for a model built in Python).
+- ``word``: a word model ``Stage`` (a 1-junction, a 0-junction, an R and a C) instantiated N times and
+  chained between a source and a load (the layout of examples/rc_ladder.toml);
+- ``flat``: every component and bond a line of its own (:func:`benchmarks.ladder_scaling.flat_scene`, the
+  model of :func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`).
 
-The floor of "construct" is the same ladder built in Python with the same classes
-(4 components per stage, the same bonds), so the difference is the scene layer's own cost.
+Phases, medians of repeated runs in one process:
+
+- tomllib: ``tomllib.loads`` of the text;
+- schema: the shape check of the parsed tables (:func:`bondflow.scenes.schema.parse_scene` less tomllib);
+- construct: the checked scene to a :class:`bondflow.Model` (type lookup, units, effects, connections);
+- compile: :meth:`Model.compile` (the core; the same cost as for a model built in Python);
+- line map: the scan of the text for key lines, which only an error asks for (the first
+  :meth:`LineMap.line` call; a valid scene is never scanned).
+
+The floor of "construct" is the same ladder built in Python with the same classes (4 components per
+stage, the same bonds), so the difference is the scene layer's own cost.
 
 Run: ``python benchmarks/scene_scaling.py`` (writes benchmarks/reports/scene_scaling.md).
 """
 
 from __future__ import annotations
 
+import os
 import platform
 import statistics
 import sys
@@ -28,10 +37,17 @@ import numpy as np
 import bondflow.scenes as scenes
 from bondflow import Model, One, Zero
 from bondflow.elements import C, R, SE
+from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.scenes.lines import LineMap
 
-SIZES = (10, 100, 1000, 5000)
-REPEATS = {10: 7, 100: 5, 1000: 3, 5000: 3}
+try:
+    from benchmarks.ladder_scaling import flat_scene
+except ImportError:  # run as a script from benchmarks/
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from benchmarks.ladder_scaling import flat_scene
+
+SIZES = (100, 1000, 10000)
+REPEATS = {100: 7, 1000: 5, 10000: 3}
 HEAD = """\
 [models.Stage]
 parameters = { R = "1 kohm", C = "1 uF" }
@@ -47,6 +63,7 @@ bonds = ["series -> r.port", "series -> node", "node -> c.port"]
 
 
 def scene_text(n: int) -> str:
+    """The ladder of ``n`` word-model stages between a source and a load."""
     lines = [HEAD, "[components]", 'source = { type = "SE", E = "1 V", domain = "electrical" }']
     lines += [f's{i} = {{ type = "Stage" }}' for i in range(1, n + 1)]
     lines += ['load = { type = "R", R = "10 kohm" }', "[connections]", "bonds = [", '    "source.port -> s1.inlet",']
@@ -56,6 +73,7 @@ def scene_text(n: int) -> str:
 
 
 def python_model(n: int) -> Model:
+    """The word-model ladder built through the Python API."""
     m = Model("ladder")
     m.add("source", SE(E=1.0, domain="electrical"))
     prev = m.source.port
@@ -85,44 +103,51 @@ def median_time(fn, k: int) -> float:
     return statistics.median(out)
 
 
+def measure(kind: str, n: int) -> tuple:
+    text = scene_text(n) if kind == "word" else flat_scene(n)
+    python = python_model if kind == "word" else rc_ladder_model
+    k = REPEATS[n]
+    t_toml = median_time(lambda: tomllib.loads(text), k)
+    t_read = median_time(lambda: scenes.loads(text), k)
+    scene = scenes.loads(text)
+    t_construct = median_time(scene.build, k)
+    t_python = median_time(lambda: python(n), k)
+    t_compile = median_time(lambda: scene.built.model.compile() if scene.build() is not None else None, k)
+    t_compile -= t_construct  # the lambda rebuilds the model first (a model compiles once)
+    t_lines = median_time(lambda: LineMap(text).line(("components",)), k)
+    dae = scene.compile()
+    return (kind, n, len(scene.built.leaves), dae.n, len(text) // 1024, t_toml, max(t_read - t_toml, 0.0),
+            t_construct, t_python, max(t_compile, 0.0), t_lines)
+
+
 def main() -> None:
     scenes.loads(scene_text(3)).compile()  # derive the kernels once (the cold compile is not the scene's cost)
-    rows = []
-    for n in SIZES:
-        text = scene_text(n)
-        k = REPEATS[n]
-        t_toml = median_time(lambda: tomllib.loads(text), k)
-        t_lines = median_time(lambda: LineMap(text), k)
-        scene = scenes.loads(text)
-        t_construct = median_time(scene.build, k)
-        t_python = median_time(lambda: python_model(n), k)
-        t_compile = median_time(lambda: scene.built.model.compile() if scene.build() is not None else None, k)
-        t_compile -= t_construct  # the lambda rebuilds the model first (a model compiles once)
-        dae = scene.compile()
-        rows.append((n, len(scene.built.leaves), dae.n, len(text) // 1024, t_toml, t_lines, t_construct, t_python,
-                     max(t_compile, 0.0)))
-        print(rows[-1], flush=True)
+    scenes.loads(flat_scene(200)).compile()
+    load0 = os.getloadavg()[0]
+    rows = [measure(kind, n) for kind in ("word", "flat") for n in SIZES]
+    for r in rows:
+        print(r, flush=True)
     out = Path(__file__).parent / "reports" / "scene_scaling.md"
     lines = ["# Scenes: what reading and building a scene file costs", "",
-             f"Machine: {platform.machine()}, Python {sys.version.split()[0]}, numpy {np.__version__}; "
-             f"{time.strftime('%Y-%m-%d')}. Script: benchmarks/scene_scaling.py (medians of 3 to 7 runs, warm "
-             f"kernels).", "",
-             "RC ladders of N word-model stages (4 components each), generated in the scene format.", "",
-             "| N stages | components | unknowns | file [KiB] | tomllib [s] | line map [s] | construct [s] | "
-             "same model built in Python [s] | compile [s] |", "|---|---|---|---|---|---|---|---|---|"]
+             f"Machine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python {sys.version.split()[0]}, numpy "
+             f"{np.__version__}; {time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, 1-minute load {load0:.1f} at "
+             f"the start, {os.getloadavg()[0]:.1f} at the end. Script: benchmarks/scene_scaling.py (medians of 3 to 7 "
+             f"runs, warm kernels).", "",
+             "RC ladders of N stages (4 components each), generated in the scene format: as word-model instances "
+             "(`word`) and with every component and bond a line (`flat`). The line map is the scan of the text "
+             "that only an error asks for (a valid scene is not scanned).", "",
+             "| scene | N stages | components | unknowns | file [KiB] | tomllib [s] | schema [s] | construct [s] | "
+             "same model built in Python [s] | compile [s] | line map, on an error [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]:.4f} | {r[5]:.4f} | {r[6]:.4f} | {r[7]:.4f} | "
-                     f"{r[8]:.4f} |")
-    first, last = rows[-2], rows[-1]
-    ratio = last[0] / first[0]
-    lines += ["", f"From N = {first[0]} to {last[0]} ({ratio:.0f}x): construct grows {last[6] / first[6]:.1f}x, the "
-                  f"line map {last[5] / first[5]:.1f}x, tomllib {last[4] / first[4]:.1f}x.",
-              f"At N = {last[0]}, reading and constructing the scene take "
-              f"{(last[4] + last[5] + last[6]) / max(last[7], 1e-9):.1f} times as long as building the same model "
-              f"in Python, and {(last[4] + last[5] + last[6]) / max(last[8], 1e-9):.1f} times the compile; the line "
-              f"map costs {last[5] / max(last[4], 1e-9):.1f} times tomllib's own parse.",
-              "", "Before string conversions were cached in bondflow.units.to_si, compiling the 5000-stage scene "
-              "took 12.8 s (pint parsed \"1 kohm\" once per instance, about 0.5 ms a call)."]
+        lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} | {r[5]:.4f} | {r[6]:.4f} | {r[7]:.4f} | "
+                     f"{r[8]:.4f} | {r[9]:.4f} | {r[10]:.4f} |")
+    for kind in ("word", "flat"):
+        a, b = [r for r in rows if r[0] == kind][-2:]
+        lines += ["", f"{kind}: from N = {a[1]:,} to {b[1]:,} ({b[1] / a[1]:.0f}x) tomllib grows {b[5] / a[5]:.1f}x, "
+                      f"the schema {b[6] / max(a[6], 1e-9):.1f}x, construct {b[7] / a[7]:.1f}x. At N = {b[1]:,}, "
+                      f"reading and constructing take {b[5] + b[6] + b[7]:.3f} s against {b[8]:.3f} s to build the "
+                      f"same model in Python; tomllib is {b[5] / (b[5] + b[6] + b[7]):.0%} of it."]
     out.write_text("\n".join(lines) + "\n")
     print(out.read_text())
 

@@ -23,6 +23,28 @@ _PREFIXES: dict[tuple[str | None, int], tuple[Power, ...]] = {}
 _NO_EFFECTS: frozenset[str] = frozenset()
 
 
+class _NoValues(dict):
+    """The values of every junction: one shared empty mapping that refuses to be given any (a junction
+    takes no parameters), rather than an empty dict per junction (13 MiB of a 100,000-cell ladder)."""
+
+    __slots__ = ()
+
+    def _refuse(self, *args, **kwargs):
+        raise ModelError("a junction takes no parameters or initial values")
+
+    __setitem__ = __delitem__ = update = setdefault = pop = popitem = clear = _refuse  # type: ignore[assignment]
+
+    def __reduce__(self):
+        return (_no_values, ())
+
+
+def _no_values() -> "_NoValues":
+    return _NO_VALUES
+
+
+_NO_VALUES = _NoValues()
+
+
 class Junction(Component):
     """Base of the two junctions. Ports are made as bonds are connected (``b1``, ``b2``, ...).
 
@@ -39,7 +61,7 @@ class Junction(Component):
         self.parent = None
         self._domains = _NO_DOMAINS
         self.active_effects = _NO_EFFECTS
-        self.values = {}
+        self.values = _NO_VALUES
         self._bonds = 0  # bond positions b1 .. b<_bonds>: the first _bonds of _PORTS[domain]
         self._domain = domain
 

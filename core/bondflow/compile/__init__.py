@@ -65,6 +65,7 @@ def compile_model(root: Model | Component, *, eliminate: bool | str = "auto") ->
         ports = times("aliases", join_aliases, flat)
         groups = times("kernels", group_kernels, flat, ports)
         dae = times("assembly", assemble, flat, ports, groups)
+        _release(flat, ports)
         times("structure", classify, dae)
         dae.stats["passes"] = times.passes
         from .eliminate import choose_elimination
@@ -86,6 +87,14 @@ class _Times:
         out = fn(*args)
         self.passes[name] = time.perf_counter() - t0
         return out
+
+
+def _release(flat: Any, ports: Any) -> None:
+    """Drop what no pass needs after the assembly from the flattened model and the port unknowns (the
+    model's names keep the rest: :class:`~.assemble.Naming`): 40 MiB at 100,000 RC cells."""
+    flat.bond_tail, flat.bond_head, flat.pid_is_head = None, None, None
+    flat.is_junction, flat.types, flat.signal_outputs = [], [], []
+    ports.kept = ports.kept_ids = ports.row_junction = ports.bond_size = ports.best = None
 
 
 def _as_model(root: Model | Component) -> Model:

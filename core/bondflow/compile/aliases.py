@@ -21,22 +21,22 @@ from ..junctions import Junction
 
 
 class SignedUnionFind:
-    """Classes of variables 0..n-1 where each member is ``sign * representative``."""
+    """Classes of variables 0..n-1 where each member is ``sign * representative``.
+
+    Only variables joined to another are stored (``parent``, ``sign``: dicts of the non-roots; a variable
+    absent from them is its own root): a bond graph joins few of its raw variables by two-term balances,
+    and lists of all of them took 30 MiB at 100,000 RC cells."""
 
     def __init__(self, n: int):
-        self.parent = list(range(n))
-        self.sign = [1] * n  # sign relative to parent
-
-    def grow(self, n: int) -> None:
-        old = len(self.parent)
-        self.parent.extend(range(old, n))
-        self.sign.extend([1] * (n - old))
+        self.n = n
+        self.parent: dict[int, int] = {}
+        self.sign: dict[int, int] = {}  # sign relative to parent
 
     def find(self, x: int) -> tuple[int, int]:
         """(representative, s) with x = s * representative."""
         parent, sign = self.parent, self.sign
         path = []
-        while parent[x] != x:
+        while x in parent:
             path.append(x)
             x = parent[x]
         root = x
@@ -61,15 +61,16 @@ class SignedUnionFind:
         self.sign[ra] = sa * s * sb
         return True
 
+    def joined(self) -> list[int]:
+        """The variables that are not their own representative, in increasing order."""
+        return sorted(self.parent)
+
     def resolve(self) -> tuple[np.ndarray, np.ndarray]:
         """Arrays (rep, sign) for every variable, after full compression."""
-        n = len(self.parent)
-        rep = np.empty(n, dtype=np.int64)
-        sgn = np.empty(n, dtype=np.int8)
-        for x in range(n):
-            r, s = self.find(x)
-            rep[x] = r
-            sgn[x] = s
+        rep = np.arange(self.n, dtype=np.int64)
+        sgn = np.ones(self.n, dtype=np.int8)
+        for x in self.joined():
+            rep[x], sgn[x] = self.find(x)
         return rep, sgn
 
 
@@ -111,12 +112,7 @@ def eliminate(n_raw: int, pairs: tuple[np.ndarray, np.ndarray], rows: tuple[np.n
     present = np.bincount(r_row, minlength=n_rows) > 0
     present[row_ids] = False
     empty = np.flatnonzero(present)
-    rep = np.arange(n_lab)
-    sgn = np.ones(n_lab, dtype=np.int8)
-    touched = np.flatnonzero(np.asarray(uf.parent) != np.arange(n_lab))
-    for x in touched.tolist():
-        r, s = uf.find(x)
-        rep[x], sgn[x] = r, s
+    rep, sgn = uf.resolve()
     # unknowns numbered by their representatives in increasing order
     is_rep = rep == np.arange(n_lab)
     var_of_lab = (np.cumsum(is_rep) - 1)[rep]
@@ -199,7 +195,7 @@ def _raw_layout(flat: Any) -> dict[str, Any]:
         starts = np.flatnonzero(np.r_[True, pid_leaf_a[1:] != pid_leaf_a[:-1]])
         leaf_pid0[pid_leaf_a[starts]] = starts
     return {"bond_size": bond_size, "bond_base": bond_base, "n_raw": n_raw, "sig_raw": sig_raw, "sig_in": sig_in,
-            "pid_sign": np.where(flat.pid_is_head, 1, -1), "leaf_pid0": leaf_pid0}
+            "pid_sign": np.where(flat.pid_is_head, 1, -1).astype(np.int8), "leaf_pid0": leaf_pid0}
 
 
 def _junction_relations(flat: Any, layout: dict[str, Any]
@@ -246,7 +242,10 @@ def _junction_relations(flat: Any, layout: dict[str, Any]
 
 
 def _cat(xs: list[np.ndarray], dtype: Any) -> np.ndarray:
-    return np.concatenate(xs).astype(dtype) if xs else np.zeros(0, dtype=dtype)
+    """The arrays joined, of ``dtype`` (one array is not copied twice)."""
+    if len(xs) == 1:
+        return xs[0].astype(dtype, copy=False)
+    return np.concatenate(xs).astype(dtype, copy=False) if xs else np.zeros(0, dtype=dtype)
 
 
 def _canonical(flat: Any, layout: dict[str, Any], raw_to_var: np.ndarray, raw_sign: np.ndarray,
@@ -255,35 +254,53 @@ def _canonical(flat: Any, layout: dict[str, Any], raw_to_var: np.ndarray, raw_si
     """Each port unknown's canonical name: the best of its ports (a component port over a junction's, a
     bond's head over its tail, the first of equals); each unknown is then oriented so that its canonical
     name reads it with sign +1 (value = sign * y). Returns the raw signs and kept balances so oriented and
-    (unknown, quality, power-port id, 2 k + 0 effort / 1 flow) of the best port of each."""
+    (unknown, quality, power-port id, 2 k + 0 effort / 1 flow) of the best port of each.
+
+    The candidates are every port's efforts and flows, in the order (k, effort or flow, port); they are
+    taken a chunk of one (k, effort or flow) at a time (not one array of them all: at 100,000 RC cells
+    that took 170 MiB)."""
     sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
     n_pid = len(flat.pid_leaf)
-    is_junction = np.asarray(flat.is_junction, dtype=bool)[flat.pid_leaf].astype(np.int64) if n_pid \
-        else np.zeros(0, dtype=np.int64)
-    quality_pid = 2 * is_junction + np.where(flat.pid_is_head, 0, 1)
-    pid_sign, bond_base = layout["pid_sign"], layout["bond_base"]
-    cand_var, cand_q, cand_pid, cand_k, cand_s = [], [], [], [], []
-    for k in range(int(sizes_pid.max()) if n_pid else 0):
-        has = np.flatnonzero(sizes_pid > k)
-        base = bond_base[flat.pid_bond[has]] + k
-        for off in (0, 1):  # effort, flow
-            raw = base + off * sizes_pid[has]
-            cand_var.append(raw_to_var[raw])
-            cand_q.append(quality_pid[has])
-            cand_s.append(raw_sign[raw].astype(np.int64) * (pid_sign[has] if off else 1))
-            cand_pid.append(has)
-            cand_k.append(np.full(len(has), 2 * k + off))
     none = np.zeros(0, dtype=np.int64)
-    if not cand_var:
+    if not n_pid:
         return raw_sign, kept, (none, none, none, none)
-    cv, cq, cpid, ck, cs = (np.concatenate(x) for x in (cand_var, cand_q, cand_pid, cand_k, cand_s))
+    quality_pid = (2 * np.asarray(flat.is_junction, dtype=np.int8)[flat.pid_leaf]
+                   + np.where(flat.pid_is_head, 0, 1).astype(np.int8))
+    bond_base = layout["bond_base"]
+    chunks = []  # (ports, k, effort 0 / flow 1, first position)
+    m = 0
+    for k in range(int(sizes_pid.max())):
+        has = np.flatnonzero(sizes_pid > k) if k else None  # (None: every port, the common case)
+        for off in (0, 1):
+            chunks.append((has, k, off, m))
+            m += n_pid if has is None else len(has)
     # each variable's candidate of least quality, the first of equals (no sort: a minimum per variable)
-    m = len(cv)
     best = np.full(n_port_vars, m * 4, dtype=np.int64)  # quality < 4
-    np.minimum.at(best, cv, cq * m + np.arange(m))
-    first = best[best < m * 4] % m  # in increasing variable order
+    for has, k, off, start in chunks:
+        raw = _chunk_raw(flat, bond_base, sizes_pid, has, k, off)
+        q = quality_pid if has is None else quality_pid[has]
+        np.minimum.at(best, raw_to_var[raw], q.astype(np.int64) * m + (start + np.arange(len(raw))))
+    first = best[best < m * 4] % m  # the winning positions, in increasing variable order
+    which = np.searchsorted(np.array([c[3] for c in chunks]), first, side="right") - 1
+    best_v = np.empty(len(first), dtype=np.int64)
+    best_p, best_k = np.empty_like(best_v), np.empty_like(best_v)
+    sign = np.empty(len(first), dtype=np.int64)
+    for c, (has, k, off, start) in enumerate(chunks):
+        at = np.flatnonzero(which == c)
+        pid = first[at] - start if has is None else has[first[at] - start]
+        raw = bond_base[flat.pid_bond[pid]] + k + off * sizes_pid[pid]
+        best_v[at], best_p[at], best_k[at] = raw_to_var[raw], pid, 2 * k + off
+        sign[at] = raw_sign[raw].astype(np.int64) * (layout["pid_sign"][pid] if off else 1)
     flip = np.zeros(n_port_vars, dtype=bool)
-    flip[cv[first][cs[first] < 0]] = True
+    flip[best_v[sign < 0]] = True
     raw_sign = np.where(flip[raw_to_var], -raw_sign, raw_sign).astype(np.int8)
     kept = (kept[0], kept[1], np.where(flip[kept[1]], -kept[2], kept[2]))
-    return raw_sign, kept, (cv[first], cq[first], cpid[first], ck[first])
+    return raw_sign, kept, (best_v, quality_pid[best_p].astype(np.int64), best_p, best_k)
+
+
+def _chunk_raw(flat: Any, bond_base: np.ndarray, sizes_pid: np.ndarray, has: np.ndarray | None, k: int,
+               off: int) -> np.ndarray:
+    """The raw variable of effort (off 0) or flow (off 1) k of the ports ``has`` (None: every port)."""
+    if has is None:
+        return bond_base[flat.pid_bond] + k + off * sizes_pid
+    return bond_base[flat.pid_bond[has]] + k + off * sizes_pid[has]

@@ -35,7 +35,7 @@ def assemble(flat: Flat, ports: PortUnknowns, groups: Groups) -> CompiledDAE:
     naming = Naming(flat, ports, groups)
     dae = CompiledDAE(leaves=flat.leaves, paths=flat.paths, groups=groups.groups, n=max(n_eq, n_var), names=None,
                       units=None, names_of=naming.names_of, alias=None, junction_matrix=A,
-                      junction_leaves=ports.row_junction[ports.kept_ids].tolist(), y0=groups.y0,
+                      junction_leaves=ports.row_junction[ports.kept_ids], y0=groups.y0,
                       alias_builder=naming.alias_map, jrow0=groups.n_rows, resolver=naming.resolve)
     naming.dae = dae
     dae.n_eq, dae.n_var = n_eq, n_var
@@ -62,9 +62,11 @@ class Naming:
     def __init__(self, flat: Flat, ports: PortUnknowns, groups: Groups):
         self.flat, self.ports, self.n_var = flat, ports, groups.n_var
         self.dae: Any = None
-        best_v, best_q, best_p, _ = ports.best
-        self.quality = np.full(groups.n_var, 9, dtype=np.int64)
+        best_v, best_q, best_p, best_k = ports.best
+        self.quality = np.full(groups.n_var, 9, dtype=np.int8)
         self.quality[best_v] = best_q
+        #: the best-named port of each port unknown (unknown, power-port id, 2 k + 0 effort / 1 flow)
+        self.best = (best_v, best_p, best_k.astype(np.int8))
         self.scalar = np.asarray(flat.pid_size, dtype=np.int64)[best_p] == 1
         self.unit_table = np.array([[d.effort_units[0], d.flow_units[0]] for d in flat.domains], dtype=object
                                    ).reshape(len(flat.domains), 2)
@@ -121,7 +123,7 @@ class Naming:
     def _port_names(self, want: np.ndarray, names_a: np.ndarray, units_a: np.ndarray) -> None:
         """The port unknowns' names and units (of those ``want`` holds) into ``names_a``, ``units_a``."""
         flat = self.flat
-        best_v, _, best_p, best_k = self.ports.best
+        best_v, best_p, best_k = self.best
         paths, pid_name, pid_leaf_a = flat.paths, flat.pid_name, flat.pid_leaf
         chosen = want[best_v]
         scalar = self.scalar
@@ -160,17 +162,15 @@ class Naming:
         """``alias_map()[name]`` for one name, without building every name: a port variable
         ``<leaf>.<port>.<e, f or the domain's pair name>``, a signal ``<leaf>.<signal>``, or a
         variable's own name; None if it is none of these."""
-        flat, ports = self.flat, self.ports
-        if not self._leaf_at:
-            self._leaf_at.update(zip(flat.paths, range(len(flat.paths))))
+        ports = self.ports
         head, _, last = name.rpartition(".")
         leaf_path, _, port = head.rpartition(".")
-        i = self._leaf_at.get(leaf_path)
+        i = self._leaf(leaf_path)
         if i is not None:
             found = self._port_variable(i, port, last)
             if found is not None:
                 return found
-        i = self._leaf_at.get(head)
+        i = self._leaf(head)
         if i is not None:
             raw = ports.sig_raw.get((i, last), ports.sig_in.get((i, last)))
             if raw is not None:
@@ -180,6 +180,24 @@ class Naming:
             self._name_at.update(zip(reversed(names), range(len(names) - 1, -1, -1)))  # the first of equal names
         v = self._name_at.get(name)
         return None if v is None else (v, 1)
+
+    #: names resolved before the map of every leaf path is made (each a scan of the paths in C, a few ms
+    #: at 400,000 leaves; the map held 30 MiB there, more than reading a few results is worth)
+    SCANS = 16
+
+    def _leaf(self, path: str) -> int | None:
+        """The index of the leaf at ``path``, or None."""
+        if self._leaf_at:
+            return self._leaf_at.get(path)
+        paths = self.flat.paths
+        self._scans = getattr(self, "_scans", 0) + 1
+        if self._scans > self.SCANS:
+            self._leaf_at.update(zip(paths, range(len(paths))))
+            return self._leaf_at.get(path)
+        try:
+            return paths.index(path)
+        except ValueError:
+            return None
 
     def _port_variable(self, i: int, port: str, last: str) -> tuple[int, int] | None:
         """(unknown, sign) of effort or flow ``last`` of leaf i's power port ``port``, or None."""

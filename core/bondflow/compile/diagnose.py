@@ -336,6 +336,20 @@ def _singular_error(dae: Any, found: tuple[list[int], list[int]], t: float, near
     return StartError(msg, "singular", rows, cols, comps)
 
 
+def _clearly_sound(dae: Any, t: float, y: np.ndarray, yp: np.ndarray) -> bool:
+    """Whether ``dae``'s residual and iteration matrix at (t, y, y') are finite and the matrix's LU, at
+    the first of :data:`C_VALUES`, is clearly regular (no more to check: what :func:`_singular` finds
+    at once for a regular start)."""
+    with np.errstate(all="ignore"):
+        if not np.isfinite(np.asarray(dae.residual(t, y, yp), dtype=float)).all():
+            return False
+        A = sp.csr_matrix(dae.jacobian(t, y, yp, C_VALUES[0]))
+        if not np.isfinite(A.data).all():
+            return False
+        A.sum_duplicates()
+        return _quick_regular(_equilibrate(A)[0])
+
+
 def explain_singular_start(dae: Any) -> str | None:
     """Which components make the iteration matrix singular at the very start values (t0, y0, y0'), even where
     it is regular nearby (which :func:`check_start` lets pass, for the solver's initialisation to step off):
@@ -358,8 +372,14 @@ def check_start(dae: Any, t: float | None = None, y: np.ndarray | None = None, y
     yp = np.asarray(dae.yp0 if yp is None else yp, dtype=float)
     if getattr(dae, "full", None) is not None:
         # a ReducedDAE: its substitutions are exact (y = E z, each pivot nonzero), so its iteration matrix is
-        # singular exactly when the full model's is (a Schur complement); the full model names every
-        # equation involved, also those substituted away
+        # singular exactly when the full model's is (a Schur complement: det G_full = det P det G_reduced, P
+        # the pivots' triangular block), and its values are finite where the full model's are (the pivot
+        # rows are linear with finite coefficients, the kept rows' entries reach it through E). A reduced
+        # model that passes is passed (its LU is five times smaller than the full model's at the RC
+        # ladder); one that does not is diagnosed on the full model, which names every equation involved,
+        # also those substituted away
+        if _clearly_sound(dae, t, y, yp):
+            return
         full, _, y, yp = _full(dae, y, yp)
         dae = full
     if dae.n == 0:

@@ -183,7 +183,7 @@ class _Plan:
                 break
             drop = over if it == MAX_ROUNDS - 1 else over & (piv_k == piv_k[over].min())
             piv_r, piv_v, piv_k = piv_r[~drop], piv_v[~drop], piv_k[~drop]
-        self.piv_r, self.piv_v, self.piv_k = piv_r, piv_v, piv_k
+        self.piv_r, self.piv_v = piv_r, piv_v
         # the terms at this jy, for its values (asked for next, by the reduced model)
         self._terms_at: tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix] | None = (jy, T_ee, T_ek)
         is_elim = np.zeros(n, dtype=bool)
@@ -193,7 +193,13 @@ class _Plan:
         self.red_of[self.kept] = np.arange(len(self.kept))
         E_pat = self._assemble(acc)
         self.E_indptr, self.E_full_indices = E_pat.indptr, E_pat.indices.astype(np.int64)
-        self.E_keys = np.repeat(np.arange(n), np.diff(E_pat.indptr)).astype(np.int64) * n + self.E_full_indices
+
+    @property
+    def E_keys(self) -> np.ndarray:
+        """row * n + column of each entry of E's pattern, ascending (made when asked for: by :meth:`values`
+        after a parameter change)."""
+        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.E_indptr))
+        return rows * self.n + self.E_full_indices
 
     def _terms(self, jy: sp.csr_matrix, piv_r: np.ndarray, piv_v: np.ndarray, check: bool = False
                ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
@@ -261,9 +267,10 @@ class _Plan:
             T_ee, T_ek = self._terms(jy, self.piv_r, self.piv_v, check=True)
         E = self._assemble(self._sum(T_ee, T_ek))
         keys = np.repeat(np.arange(n), np.diff(E.indptr)).astype(np.int64) * n + E.indices
-        out = np.zeros(len(self.E_keys))
-        pos = np.searchsorted(self.E_keys, keys)
-        if len(keys) and not (self.E_keys[np.minimum(pos, len(self.E_keys) - 1)] == keys).all():
+        E_keys = self.E_keys
+        out = np.zeros(len(E_keys))
+        pos = np.searchsorted(E_keys, keys)
+        if len(keys) and not (E_keys[np.minimum(pos, len(E_keys) - 1)] == keys).all():
             raise AssertionError("internal: a substitution coefficient falls outside its fixed pattern")
         out[pos] = E.data
         return out
@@ -303,6 +310,10 @@ class ReducedDAE:
         self._expanded_patterns(keep_row, new_row)
         self._evaluation_plan(keep_row, new_row)
         self._set_values(jy)
+        # the full model's caches of its patterns and its gather, made for the elimination, are made again
+        # if it is evaluated itself (a diagnosis, an analysis): 25 MiB at 100,000 RC cells
+        for cache in ("_coo", "_gather"):
+            full.__dict__.pop(cache, None)
         # events and modes are the full model's (their variables are never eliminated)
         self.n_events = full.n_events
         self.event_directions = full.event_directions
@@ -336,8 +347,10 @@ class ReducedDAE:
             raise ModelError("internal: an eliminated variable or pivot row carries a derivative")
         self._pp_idx = selp
         pr, pc = new_row[rp[selp]], plan.red_of[cp[selp]]
-        self._pat_y = Pattern(self.n, out_r, out_c)
-        self._pat_yp = Pattern(self.n, pr, pc)
+        # (the two patterns of jacobians() are made when it is first called: the solver asks for the
+        # iteration matrix only)
+        self._pat_y: Pattern | None = None
+        self._pat_yp: Pattern | None = None
         self._pat_iter = Pattern(self.n, np.concatenate([out_r, pr]), np.concatenate([out_c, pc]))
         self._coo = ((out_r, out_c), (pr, pc))
 
@@ -363,7 +376,6 @@ class ReducedDAE:
         jk = self.rows[self.rows >= full.jrow0]
         self._j_out = new_row[jk]
         self._A_kept = full.A[jk - full.jrow0].tocsr()
-        self._E_cols = plan.red_of[plan.E_full_indices]
         # per evaluated group: its kept rows (positions in its residual block, reduced rows) and its
         # states' derivatives as positions in z' (an eliminated variable has none)
         self._evaluated: list[tuple[Any, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray | None]] = []
@@ -379,7 +391,8 @@ class ReducedDAE:
 
     def _set_values(self, jy: sp.csr_matrix) -> None:
         self._E_data = self.plan.values(jy)
-        self.E = sp.csr_matrix((self._E_data, self._E_cols, self.plan.E_indptr), shape=(self.full.n, self.n))
+        cols = self.plan.red_of[self.plan.E_full_indices]  # (E keeps them, as its indices)
+        self.E = sp.csr_matrix((self._E_data, cols, self.plan.E_indptr), shape=(self.full.n, self.n))
         self._w = self._E_data[self._e_pos]
         # each evaluated group's local unknowns straight from z: its rows of E, signed (S E[L] z is
         # S y[L] without forming y), and the kept junction rows as A E
@@ -434,6 +447,9 @@ class ReducedDAE:
     def jacobians(self, t: float, z: np.ndarray, zp: np.ndarray) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """((dF/dy) E, dF/dy'), CSC (n, n), fixed patterns."""
         vy, vp = self._jac_values(t, z, zp)
+        if self._pat_y is None:
+            (out_r, out_c), (pr, pc) = self._coo
+            self._pat_y, self._pat_yp = Pattern(self.n, out_r, out_c), Pattern(self.n, pr, pc)
         return self._pat_y.matrix(vy), self._pat_yp.matrix(vp)
 
     def jacobian(self, t: float, z: np.ndarray, zp: np.ndarray, c: float) -> sp.csc_matrix:
@@ -498,13 +514,13 @@ class ReducedDAE:
         (k,), weights (k,)) with value = weights @ z[cols], at the current parameters."""
         i, s = self.full.lookup(name)
         lo, hi = self.plan.E_indptr[i], self.plan.E_indptr[i + 1]
-        return self._E_cols[lo:hi], s * self._E_data[lo:hi]
+        return self.E.indices[lo:hi], s * self._E_data[lo:hi]
 
     def value(self, name: str, z: np.ndarray) -> np.ndarray | float:
         """Variable ``name`` (any alias, kept or eliminated) from reduced values z (n,) or (m, n)."""
         i, s = self.full.lookup(name)
         lo, hi = self.plan.E_indptr[i], self.plan.E_indptr[i + 1]
-        cols, w = self._E_cols[lo:hi], self._E_data[lo:hi]
+        cols, w = self.E.indices[lo:hi], self._E_data[lo:hi]
         z = np.asarray(z, dtype=float)
         out = z[..., cols] @ w
         return s * (float(out) if z.ndim == 1 else out)
@@ -642,10 +658,11 @@ def choose_elimination(dae: CompiledDAE, eliminate: bool | str = "auto") -> Comp
     if eliminate == "auto" and n_full <= AUTO_MIN_N:
         return _with_choice(dae, info, f"none: {n_full} unknowns, at most {AUTO_MIN_N}, where the full model's "
                                        f"generated float code and the dense LU are faster")
+    e_full = pattern_entries(dae)  # (before the reduction, which drops the full model's cached patterns)
     red = eliminate_explicit(dae, GAIN_MAX if eliminate == "auto" else None)
     if red is dae:
         return _with_choice(dae, info, "nothing to eliminate")
-    e_full, e_red = pattern_entries(dae), pattern_entries(red)
+    e_red = pattern_entries(red)
     info.update(entries_full=e_full, entries=e_red)
     what = (f"{red.n_eliminated:,} of {n_full:,} unknowns (keeping {red.n / n_full:.0%}), "
             f"iteration matrix {e_red:,} entries against {e_full:,}")

@@ -46,12 +46,20 @@ class Flat:
     signal_src: dict[tuple[int, str], tuple[int, str]] = field(default_factory=dict)
     domains: np.ndarray | None = None  # (n_domains,) object array: the domains present
     pid_domain_code: np.ndarray | None = None  # (n_pid,) each power port's position in ``domains``
-    pid_spec: list[Power] = field(default_factory=list)
+    #: (n_pid,) each power port's declared domain as a position in ``declared_names``, -1 for a generic
+    #: port (kept until the domains are inferred)
+    pid_declared: np.ndarray | None = None
+    declared_names: list[str] = field(default_factory=list)
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
     pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
     is_junction: list[bool] = field(default_factory=list)
     types: list[type] = field(default_factory=list)  # the class of each leaf
     signal_outputs: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)  # (leaf, output names)
+
+    @property
+    def pid_spec(self) -> list[Power]:
+        """The declaration of each power port (n_pid,), made when asked for."""
+        return [sp_ for specs, j in zip(self.specs, self.is_junction) for sp_ in specs if j or sp_.kind == "power"]
 
     def domain_of(self, pid: int) -> Domain:
         return self.domains[self.pid_domain_code[pid]]
@@ -126,49 +134,65 @@ def flatten(root: Model) -> Flat:
     return flat
 
 
-def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], list[int], list[tuple[int, tuple[str, ...]]]]:
+def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tuple[int, tuple[str, ...]]]]:
     """Number the power ports: consecutive per leaf, in the order of its specs, so a port's id is its
     leaf's first id (``pid0``) plus its position among the leaf's power ports (``pos_of[leaf][name]``),
     from one table per spec tuple (shared by the instances of a class) or, for junctions (all of whose
-    ports are power ports), one table of the bond positions b1, b2, ... Sets ``pid_leaf``, ``pid_spec``,
-    ``pid_name`` and ``signal_outputs``; returns the tables, the first ids and the leaves with signal
-    inputs (with their input names)."""
-    # per spec tuple: power-port positions, power specs, signal inputs, signal outputs
-    tables: dict[int, tuple[dict[str, int], tuple, tuple[str, ...], tuple[str, ...]]] = {}
+    ports are power ports), one table of the bond positions b1, b2, ... Sets ``pid_leaf``, ``pid_name``,
+    ``pid_declared`` with ``declared_names`` and ``signal_outputs``; returns the tables, the first ids and
+    the leaves with signal inputs (with their input names).
+
+    What a spec tuple gives (positions, port names, declared domains, signals) is worked out once per
+    tuple; per leaf only references to it are kept (per port, lists of 800,000 specs and their domains
+    held 13 MiB of a 100,000-cell compile)."""
+    # per spec tuple: power-port positions, power-port names, their declared domains, signal inputs, outputs
+    tables: dict[int, tuple[dict[str, int], tuple[str, ...], tuple[Any, ...], tuple[str, ...], tuple[str, ...]]] = {}
     junction_table: dict[str, int] = {}
     pos_of: list[dict[str, int]] = []
-    power_of: list[tuple] = []
+    names_of: list[tuple[str, ...]] = []
+    domains_of: list[tuple[Any, ...]] = []
     inputs: list[tuple[int, tuple[str, ...]]] = []  # leaves with signal inputs
     outputs = flat.signal_outputs
     for i, (specs, j) in enumerate(zip(flat.specs, flat.is_junction)):
-        if j:
-            if not specs:
-                raise ModelError(f"junction {flat.paths[i]} has no bonds; connect it (model.connect(junction, port)) "
-                                 f"or remove it")
-            while len(junction_table) < len(specs):
-                junction_table[f"b{len(junction_table) + 1}"] = len(junction_table)
-            pos_of.append(junction_table)
-            power_of.append(specs)
-            continue
-        entry = tables.get(id(specs))
+        entry = tables.get(id(specs) + j)  # (ids are even: + 1 keeps a junction's apart)
         if entry is None:
-            power = tuple([sp_ for sp_ in specs if sp_.kind == "power"])
-            entry = tables[id(specs)] = ({sp_.name: k for k, sp_ in enumerate(power)}, power, tuple(
-                [sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "in"]), tuple(
-                [sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "out"]))
+            entry = tables[id(specs) + j] = _spec_table(flat, i, specs, j, junction_table)
         pos_of.append(entry[0])
-        power_of.append(entry[1])
-        if entry[2]:
-            inputs.append((i, entry[2]))
+        names_of.append(entry[1])
+        domains_of.append(entry[2])
         if entry[3]:
-            outputs.append((i, entry[3]))
+            inputs.append((i, entry[3]))
+        if entry[4]:
+            outputs.append((i, entry[4]))
     n_leaves = len(flat.leaves)
-    counts = np.fromiter(map(len, power_of), dtype=np.int64, count=n_leaves)
-    pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64).tolist() if n_leaves else []
+    counts = np.fromiter(map(len, names_of), dtype=np.int64, count=n_leaves)
+    pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if n_leaves else np.zeros(0, np.int64)
     flat.pid_leaf = np.repeat(np.arange(n_leaves, dtype=np.int64), counts)
-    flat.pid_spec.extend(chain.from_iterable(power_of))
-    flat.pid_name.extend([spec.name for spec in flat.pid_spec])
+    flat.pid_name.extend(chain.from_iterable(names_of))
+    flat.declared_names = sorted({d for e in tables.values() for d in e[2] if d is not None})
+    code_of: dict[Any, int] = {d: k for k, d in enumerate(flat.declared_names)}
+    code_of[None] = -1
+    flat.pid_declared = np.fromiter(map(code_of.__getitem__, chain.from_iterable(domains_of)), dtype=np.int64,
+                                    count=len(flat.pid_leaf))
     return pos_of, pid0, inputs
+
+
+def _spec_table(flat: Flat, i: int, specs: tuple, junction: bool, junction_table: dict[str, int]
+                ) -> tuple[dict[str, int], tuple[str, ...], tuple[Any, ...], tuple[str, ...], tuple[str, ...]]:
+    """(positions of the power ports by name, their names, their declared domains, signal inputs, signal
+    outputs) of one spec tuple; a junction's positions are the shared table of b1, b2, ..."""
+    if junction:
+        if not specs:
+            raise ModelError(f"junction {flat.paths[i]} has no bonds; connect it (model.connect(junction, port)) "
+                             f"or remove it")
+        while len(junction_table) < len(specs):
+            junction_table[f"b{len(junction_table) + 1}"] = len(junction_table)
+        return junction_table, tuple(sp_.name for sp_ in specs), tuple(sp_.domain for sp_ in specs), (), ()
+    power = tuple([sp_ for sp_ in specs if sp_.kind == "power"])
+    return ({sp_.name: k for k, sp_ in enumerate(power)}, tuple(sp_.name for sp_ in power),
+            tuple(sp_.domain for sp_ in power),
+            tuple([sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "in"]),
+            tuple([sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "out"]))
 
 
 class _LeafIndex:
@@ -188,14 +212,15 @@ class _LeafIndex:
         return self.order[at], found
 
 
-def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: list[int]
-           ) -> tuple[list[int], list[int]]:
+def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: np.ndarray
+           ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The power-port ids of every bond's tail and head, model by model in connection order (an end at a
     word model's exposed port resolved to the leaf port behind it); the signal links go to
     ``flat.signal_src``."""
     leaf_index = _LeafIndex(flat.leaves)
-    tails: list[int] = []
-    heads: list[int] = []
+    pid0_a = np.asarray(pid0, dtype=np.int64)
+    tails: list[np.ndarray] = []
+    heads: list[np.ndarray] = []
     for model in models:
         e = model._ends
         oa, na, sa, ob, nb, sb = (e[k::6] for k in range(6))
@@ -204,21 +229,28 @@ def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: 
         (ia, fa), (ib, fb) = leaf_index(oa), leaf_index(ob)
         if not (fa.all() and fb.all()):
             (ia, fa), (ib, fb) = _resolve_ends(model, leaf_index, (oa, na, sa, fa), (ob, nb, sb, fb))
-        ia, ib = ia.tolist(), ib.tolist()
         links = model._links  # connect() checked their kinds and directions
         if links:
             for k in links:
-                key = (ib[k], nb[k])
+                key = (int(ib[k]), nb[k])
                 if key in flat.signal_src:
                     raise ModelError(f"signal input {PortRef(ob[k], nb[k], sb[k]).path} is linked twice")
-                flat.signal_src[key] = (ia[k], na[k])
-            keep = [True] * len(ia)
-            for k in links:
-                keep[k] = False
-            ia, na, ib, nb = (list(compress(x, keep)) for x in (ia, na, ib, nb))
-        tails.extend([pid0[i] + pos_of[i][name] for i, name in zip(ia, na)])
-        heads.extend([pid0[i] + pos_of[i][name] for i, name in zip(ib, nb)])
+                flat.signal_src[key] = (int(ia[k]), na[k])
+            keep = np.ones(len(ia), dtype=bool)
+            keep[links] = False
+            ia, ib = ia[keep], ib[keep]
+            na, nb = list(compress(na, keep.tolist())), list(compress(nb, keep.tolist()))
+        # a port's id: its leaf's first id plus its position among the leaf's power ports (small ints, which
+        # Python does not allocate: lists of 400,000 large ones held 30 MiB of a 100,000-cell compile)
+        tails.append(pid0_a[ia] + np.fromiter(map(_position, map(pos_of.__getitem__, ia.tolist()), na),
+                                              dtype=np.int64, count=len(na)))
+        heads.append(pid0_a[ib] + np.fromiter(map(_position, map(pos_of.__getitem__, ib.tolist()), nb),
+                                              dtype=np.int64, count=len(nb)))
     return tails, heads
+
+
+def _position(table: dict[str, int], name: str) -> int:
+    return table[name]
 
 
 def _resolve_ends(model: Model, leaf_index: _LeafIndex, *ends: tuple[list, list, list, np.ndarray]
@@ -240,13 +272,14 @@ def _resolve_ends(model: Model, leaf_index: _LeafIndex, *ends: tuple[list, list,
     return again[0], again[1]
 
 
-def _join_ends(flat: Flat, tails: list[int], heads: list[int], inputs: list[tuple[int, tuple[str, ...]]]) -> None:
+def _join_ends(flat: Flat, tails: list[np.ndarray], heads: list[np.ndarray], inputs: list[tuple[int, tuple[str, ...]]]
+               ) -> None:
     """Set ``bond_tail``, ``bond_head``, ``pid_bond`` and ``pid_is_head``: every power port carries exactly
     one bond and every signal input one link, else a ModelError that names the port."""
     n_pid = len(flat.pid_leaf)
-    flat.bond_tail = tail_a = np.asarray(tails, dtype=np.int64)
-    flat.bond_head = head_a = np.asarray(heads, dtype=np.int64)
-    ends = np.empty(2 * len(tails), dtype=np.int64)  # bond k's tail, then its head, in connection order
+    flat.bond_tail = tail_a = np.concatenate(tails) if tails else np.zeros(0, dtype=np.int64)
+    flat.bond_head = head_a = np.concatenate(heads) if heads else np.zeros(0, dtype=np.int64)
+    ends = np.empty(2 * len(tail_a), dtype=np.int64)  # bond k's tail, then its head, in connection order
     ends[0::2], ends[1::2] = tail_a, head_a
     if len(ends) and np.bincount(ends, minlength=n_pid).max() > 1:
         _, first = np.unique(ends, return_index=True)
@@ -254,8 +287,8 @@ def _join_ends(flat: Flat, tails: list[int], heads: list[int], inputs: list[tupl
         raise ModelError(f"port {flat.port_path(int(ends[again]))} is bonded twice; join more than two bonds "
                          f"with a junction (Zero or One)")
     bond_of = np.full(n_pid, -1, dtype=np.int64)
-    bond_of[tail_a] = np.arange(len(tails))
-    bond_of[head_a] = np.arange(len(heads))
+    bond_of[tail_a] = np.arange(len(tail_a))
+    bond_of[head_a] = np.arange(len(head_a))
     is_head = np.zeros(n_pid, dtype=bool)
     is_head[head_a] = True
     dangling = np.flatnonzero(bond_of < 0)
@@ -287,11 +320,7 @@ def _infer_domains(flat: Flat) -> None:
     graph = sp.coo_matrix((np.ones(len(tails), dtype=np.int8), (tails, heads)), shape=(n, n))
     _, label = connected_components(graph, directed=False)
     # each port's declared domain as a code (-1: generic), then each joined set's first declared one
-    spec_domain = [spec.domain for spec in flat.pid_spec]
-    names = sorted({d for d in spec_domain if d is not None})
-    code_of: dict[str | None, int] = {d: k for k, d in enumerate(names)}
-    code_of[None] = -1
-    codes = np.fromiter(map(code_of.__getitem__, spec_domain), dtype=np.int64, count=n)
+    names, codes = flat.declared_names, flat.pid_declared
     declared = np.flatnonzero(codes >= 0)
     set_code = np.full(int(label.max()) + 1 if n else 0, -1, dtype=np.int64)
     set_port = np.full(len(set_code), -1, dtype=np.int64)
@@ -304,8 +333,8 @@ def _infer_domains(flat: Flat) -> None:
             p = int(declared[clash[0]])
             other = int(set_port[label[p]])
             raise ModelError(
-                f"bond between different domains: {flat.port_path(other)} is {spec_domain[other]}, "
-                f"{flat.port_path(p)} is {spec_domain[p]}; ports joined by bonds and junctions must share one "
+                f"bond between different domains: {flat.port_path(other)} is {names[codes[other]]}, "
+                f"{flat.port_path(p)} is {names[codes[p]]}; ports joined by bonds and junctions must share one "
                 f"domain (use a TF or GY between domains)")
     port_code = set_code[label] if n else np.zeros(0, dtype=np.int64)
     missing = np.flatnonzero(port_code < 0)
@@ -316,10 +345,11 @@ def _infer_domains(flat: Flat) -> None:
                          f"bond it to a port of a known domain")
     first_of_name = {}
     for p in declared[np.unique(codes[declared], return_index=True)[1]].tolist() if len(declared) else []:
-        first_of_name[spec_domain[p]] = p
+        first_of_name[names[codes[p]]] = p
     domains = [get_domain(name, f"{flat.port_path(first_of_name[name])}: ") for name in names]
     flat.domains = np.empty(len(domains), dtype=object)
     flat.domains[:] = domains
     flat.pid_domain_code = port_code
+    flat.pid_declared = None  # (what the ports declare is in their domains now)
     flat.pid_size = np.array([d.size for d in domains], dtype=np.int64)[port_code] if n \
         else np.zeros(0, dtype=np.int64)
