@@ -95,15 +95,18 @@ class OutputPlan:
         def need(i: int) -> int:
             return needed.setdefault(i, len(needed))
 
+        eliminated: set[str] = set()
+
         def lookup(name: str, path, what: str) -> list[tuple[int, float]]:
             """The unknowns and weights whose sum is the variable ``name``: [(index, sign)] for a kept one,
-            the combination of kept unknowns for one the compiler eliminated."""
+            the combination of kept unknowns for one the compiler eliminated (then in ``eliminated``)."""
             try:
                 return [dae.lookup(name)]
             except KeyError:
                 pass
             try:
                 cols, weights = dae.combination(name)
+                eliminated.add(name)
                 return list(zip(cols.tolist(), weights.tolist()))
             except (AttributeError, KeyError):
                 states = [dae.names[i] for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)][:8]
@@ -114,7 +117,7 @@ class OutputPlan:
                                       f"{', '.join(states) or 'none'}") from None
 
         def unit_of(name: str, terms: list[tuple[int, float]]) -> str:
-            return dae.units[terms[0][0]] if len(terms) == 1 and abs(terms[0][1]) == 1 else dae.unit_of(name)
+            return dae.unit_of(name) if name in eliminated else dae.units[terms[0][0]]
 
         if out.record is None:
             record = [(dae.names[i], None) for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)]
@@ -128,7 +131,7 @@ class OutputPlan:
                 raise src.error(path, f"record: {name!r} is listed twice")
             seen.add(name)
             terms = lookup(name, path, "record")
-            if len(terms) == 1 and abs(terms[0][1]) == 1:
+            if name not in eliminated:
                 i, sgn = terms[0]
                 need(i)
                 self.columns.append(Column(name, dae.units[i], i, int(sgn)))

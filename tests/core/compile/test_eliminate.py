@@ -175,3 +175,98 @@ def test_a_reduced_dae_pickles_and_solves_the_same():
     # (the same code on the same values in one process: identical)
     assert np.array_equal(r1.y, r2.y)
     assert np.array_equal(r1["r3.port.f"], r2["r3.port.f"])
+
+
+# ----- the compiler's choice (eliminate="auto", the default) ----------------------------------------------
+def test_a_small_model_keeps_every_unknown_and_says_why():
+    dae = rc_ladder_model(29).compile()  # 146 unknowns: at most AUTO_MIN_N
+    assert not isinstance(dae, ReducedDAE) and dae.n == 146
+    choice = dae.stats["elimination"]
+    assert choice["mode"] == "auto" and not choice["chosen"] and choice["unknowns"] == 146
+    assert "at most 150" in choice["reason"]
+    assert "elimination: none: 146 unknowns" in dae.describe()
+    assert set(dae.stats["passes"]) == {"flatten", "aliases", "kernels", "assembly", "structure", "elimination"}
+    assert all(t >= 0.0 for t in dae.stats["passes"].values())
+
+
+def test_above_the_dense_size_the_ladder_is_reduced_and_reads_every_name():
+    dae = rc_ladder_model(30).compile()  # 151 unknowns
+    assert isinstance(dae, ReducedDAE) and dae.n == 31
+    choice = dae.stats["elimination"]
+    assert choice["chosen"] and (choice["unknowns_full"], choice["unknowns"], choice["eliminated"]) == (151, 31, 120)
+    assert choice["entries"] <= choice["entries_full"]
+    assert choice["reason"].startswith("eliminated 120 of 151 unknowns")
+    res = dae.simulate(10.0, rtol=1e-8, atol=1e-10, t_eval=[0.0, 10.0])
+    assert res.stats["elimination"] is choice
+    full = rc_ladder_model(30).compile(eliminate=False)
+    ref = solve(full, 10.0, rtol=1e-8, atol=1e-10, t_eval=[0.0, 10.0])
+    for name in ("c1.port.e", "r7.port.f", "s3.b1.e", "c30.q"):  # eliminated, eliminated, an alias, kept
+        assert res[name][-1] == pytest.approx(ref[name][-1], abs=1e-7), name
+
+
+def test_a_capacitor_voltage_that_would_lose_its_error_control_is_kept():
+    """1 uF: q / C amplifies the charge's error 1e6-fold, beyond GAIN_MAX: the voltages stay unknowns under
+    the default rule (eliminate=True takes them too)."""
+    auto = rc_ladder_model(40, R_ohm=1e3, C_farad=1e-6).compile()
+    wholesale = rc_ladder_model(40, R_ohm=1e3, C_farad=1e-6).compile(eliminate=True)
+    assert isinstance(auto, ReducedDAE) and auto.n == 2 * 40 + 1 and wholesale.n == 40 + 1
+    assert "c7.port.e" in auto.names and "c7.port.e" not in wholesale.names
+    # every row of the reduced model's substitution within the cap
+    E = abs(auto.E).sum(axis=1).A.ravel()
+    assert E.max() <= elim_mod.GAIN_MAX
+
+
+def test_a_reduction_that_would_not_pay_is_not_taken(monkeypatch):
+    monkeypatch.setattr(elim_mod, "AUTO_KEEP_FRACTION", 0.1)  # the ladder keeps 20 % of its unknowns
+    dae = rc_ladder_model(40).compile()
+    assert not isinstance(dae, ReducedDAE) and dae.n == 201
+    assert "would not pay" in dae.stats["elimination"]["reason"]
+
+
+def test_the_explicit_choices_and_a_bad_one():
+    off = rc_ladder_model(40).compile(eliminate=False)
+    assert off.n == 201 and off.stats["elimination"]["reason"] == "off (eliminate=False)"
+    on = rc_ladder_model(5).compile(eliminate=True)
+    assert on.n == 6 and on.stats["elimination"]["reason"].startswith("on (eliminate=True)")
+    with pytest.raises(ValueError, match="eliminate must be True, False or 'auto'"):
+        rc_ladder_model(5).compile(eliminate="yes")
+
+
+def ladder_scene(n: int = 40):
+    """A flat scene of an RC ladder of ``n`` cells on a 1 V source (above 150 unknowns from n = 30)."""
+    import bondflow.scenes as scenes
+
+    lines = ['[components]', 'src = { type = "SE", E = "1 V", domain = "electrical" }', 'n0 = { type = "Zero" }']
+    bonds = ['"src.port -> n0"']
+    for k in range(1, n + 1):
+        lines += [f's{k} = {{ type = "One" }}', f'r{k} = {{ type = "R", R = 1.0 }}', f'n{k} = {{ type = "Zero" }}',
+                  f'c{k} = {{ type = "C", C = 1.0 }}']
+        bonds += [f'"n{k - 1} -> s{k}"', f'"s{k} -> r{k}.port"', f'"s{k} -> n{k}"', f'"n{k} -> c{k}.port"']
+    lines += ["[connections]", f"bonds = [{', '.join(bonds)}]", "[simulation]", 't_end = "2 s"', "rtol = 1e-8",
+              "atol = 1e-10", "points = 5", "[outputs]", 'record = ["c1.port.e", "r2.port.f", "c3.q"]',
+              'expressions = { P1 = "r1.port.e * r1.port.f" }']
+    return scenes.loads("\n".join(lines) + "\n")
+
+
+def test_a_reduced_scene_records_and_computes_eliminated_variables():
+    scene = ladder_scene()
+    result = scene.run()
+    assert isinstance(scene.dae, ReducedDAE) and result.status == "success"
+    assert [c.unit for c in scene.outputs().columns] == ["V", "A", "C", "W"]
+    ref = solve(scene.build().compile(eliminate=False), 2.0, rtol=1e-8, atol=1e-10, t_eval=result.t)
+    for name in ("c1.port.e", "r2.port.f", "c3.q"):
+        assert np.abs(result[name] - ref[name]).max() < 1e-7, name
+    assert np.abs(result["P1"] - ref["r1.port.e"] * ref["r1.port.f"]).max() < 1e-7
+
+
+def test_linearising_a_reduced_scene_takes_its_outputs_in_the_full_model():
+    from bondflow.analysis import linearize
+
+    scene = ladder_scene()
+    scene.compile()
+    assert isinstance(scene.dae, ReducedDAE)
+    lin = linearize(scene, inputs=["src"], outputs=["c1.port.e", "P1"], at="steady")
+    assert lin.C.shape == (2, scene.dae.full.n)
+    # at rest every capacitor holds the source's voltage: a gain of 1 from E to c1's voltage at low frequency
+    fr = lin.state_space().frequency_response([1e-6])
+    assert abs(fr.response("c1.port.e")[0]) == pytest.approx(1.0, rel=1e-6)

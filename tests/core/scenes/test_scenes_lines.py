@@ -60,3 +60,11 @@ def test_unknown_paths_fall_back_to_the_nearest_enclosing_key():
     m = LineMap(TEXT)
     assert m.line(("components", "r", "nothing", 3)) == 9
     assert m.line(("nowhere",)) is None
+
+
+def test_the_text_is_scanned_only_when_a_line_is_asked_for():
+    """A valid scene is never scanned (the scan of a 10,000-cell ladder took longer than tomllib's parse)."""
+    m = LineMap(TEXT)
+    assert m._lines is None
+    assert m.line(("components", "big", "I")) == 15
+    assert m._lines is not None and m.line(("scene", "name")) == 3
