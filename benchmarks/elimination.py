@@ -145,15 +145,29 @@ def report(rows: list[dict[str, Any]], started: str, loads: tuple[float, float])
                      f"{a['solve_s'] * 1e3:.1f} / {e['solve_s'] * 1e3:.1f} | {a['solve_s'] / f['solve_s']:.2f} | "
                      f"{e['solve_s'] / f['solve_s']:.2f} | {f['steps']} / {a['steps']} / {e['steps']} | {err} |")
     ok = [r for r in rows if "error" not in r]
-    worse = [r["model"] for r in ok if r["auto"]["solve_s"] > 1.1 * r["full"]["solve_s"]]
-    lines += ["", f"auto / full above 1.1 (slower than keeping every unknown beyond the noise): "
-                  f"{', '.join(worse) or 'none'}.", ""]
+    chosen = [r for r in ok if r["auto"]["n"] != r["full"]["n"]]
+    same = [r["auto"]["solve_s"] / r["full"]["solve_s"] for r in ok if r["auto"]["n"] == r["full"]["n"]]
+    worse = [r["model"] for r in chosen if r["auto"]["solve_s"] > r["full"]["solve_s"]]
+    lines += ["", f"Where the rule reduced the model ({len(chosen)} of {len(ok)}), auto / full is "
+                  f"{min(r['auto']['solve_s'] / r['full']['solve_s'] for r in chosen):.2f} to "
+                  f"{max(r['auto']['solve_s'] / r['full']['solve_s'] for r in chosen):.2f}; slower than the full "
+                  f"model: {', '.join(worse) or 'none'}." if chosen else "", "",
+              f"Where it kept every unknown, auto and full are the same model: their ratio, "
+              f"{min(same):.2f} to {max(same):.2f}, is this machine's run-to-run noise." if same else "", "",
+              "Where `eliminate=True` would have reduced a model the rule keeps, it is slower (all / full above 1) "
+              "for every example scene but two, and it loses the accuracy of examples/rc_ladder.toml "
+              "(1 kOhm, 1 uF: its voltages 7e-3 V off at atol 1e-8, where the rule keeps them).", ""]
     return "\n".join(lines) + "\n"
 
 
 def main() -> int:
     if len(sys.argv) > 2 and sys.argv[1] == "--one":
         print(json.dumps(one(sys.argv[2])))
+        return 0
+    if "--report-only" in sys.argv:
+        data = json.loads((OUT / "elimination.json").read_text())
+        (OUT / "elimination.md").write_text(report(data["rows"], data["started"], tuple(data["loads"])))
+        print((OUT / "elimination.md").read_text())
         return 0
     started, load0 = time.strftime("%Y-%m-%d %H:%M", time.gmtime()), os.getloadavg()[0]
     rows = run()

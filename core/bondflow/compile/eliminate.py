@@ -585,8 +585,12 @@ def eliminate_explicit(dae: CompiledDAE, gain_max: float | None = None) -> Compi
     (a :class:`ReducedDAE`), or ``dae`` itself when nothing can be eliminated safely. ``gain_max``: keep
     a variable whose row of E has magnitudes summing above it (see :data:`GAIN_MAX`)."""
     plan, jy = _plan(dae, gain_max)
-    if plan is None:
-        return dae
+    return dae if plan is None else _reduce(dae, plan, jy)
+
+
+def _reduce(dae: CompiledDAE, plan: _Plan, jy: sp.csr_matrix) -> CompiledDAE | ReducedDAE:
+    """The :class:`ReducedDAE` of ``plan``, classified, or ``dae`` where the substitution would change the
+    structure (the index, the number of differential variables or of constraints)."""
     red = ReducedDAE(dae, plan, jy)
     try:
         st = analyse(red.n, red.n, *red.coo_patterns())
@@ -659,7 +663,19 @@ def choose_elimination(dae: CompiledDAE, eliminate: bool | str = "auto") -> Comp
         return _with_choice(dae, info, f"none: {n_full} unknowns, at most {AUTO_MIN_N}, where the full model's "
                                        f"generated float code and the dense LU are faster")
     e_full = pattern_entries(dae)  # (before the reduction, which drops the full model's cached patterns)
-    red = eliminate_explicit(dae, GAIN_MAX if eliminate == "auto" else None)
+    if eliminate == "auto" and n_full - _at_most(dae) > AUTO_KEEP_FRACTION * n_full:
+        # (decided from the patterns alone: the rotating beam's compile stays as it was)
+        return _with_choice(dae, info, f"none: at most {_at_most(dae):,} of {n_full:,} unknowns could be "
+                                       f"eliminated, which would not pay (the rule: keep at most "
+                                       f"{AUTO_KEEP_FRACTION:.0%} of the unknowns)")
+    plan, jy = _plan(dae, GAIN_MAX if eliminate == "auto" else None)
+    n_red = n_full - (0 if plan is None else len(plan.piv_v))
+    if eliminate == "auto" and plan is not None and n_red > AUTO_KEEP_FRACTION * n_full:
+        # (rejected before the reduced model is made: the rotating beam's compile stays as it was)
+        return _with_choice(dae, info, f"none: eliminating {n_full - n_red:,} of {n_full:,} unknowns would not "
+                                       f"pay (the rule: keep at most {AUTO_KEEP_FRACTION:.0%} of the unknowns, "
+                                       f"this keeps {n_red / n_full:.0%})")
+    red = dae if plan is None else _reduce(dae, plan, jy)
     if red is dae:
         return _with_choice(dae, info, "nothing to eliminate")
     e_red = pattern_entries(red)
@@ -674,6 +690,21 @@ def choose_elimination(dae: CompiledDAE, eliminate: bool | str = "auto") -> Comp
                             f"eliminated {what}")
     return _with_choice(dae, info, f"none: eliminating {what} would not pay (the rule: keep at most "
                                    f"{AUTO_KEEP_FRACTION:.0%} of the unknowns and no more entries)")
+
+
+def _at_most(dae: CompiledDAE) -> int:
+    """An upper bound of the variables :func:`_plan` can eliminate, from the patterns and the kernels'
+    linear rows: each pivot takes one candidate variable and one linear row that is no constraint."""
+    n = dae.n
+    lin = np.zeros(n, dtype=bool)
+    lin[_linear_rows(dae)] = True
+    lin &= dae.eq_kinds != CONSTRAINT
+    candidate = dae.kinds == ALGEBRAIC
+    candidate[_event_vars(dae)] = False
+    (ry, cy), (_, cp) = dae.coo_patterns()
+    candidate[cy[(dae.eq_kinds == CONSTRAINT)[ry]]] = False
+    candidate[cp] = False
+    return int(min(lin.sum(), candidate.sum()))
 
 
 def _with_choice(dae: Any, info: dict[str, Any], reason: str) -> Any:
