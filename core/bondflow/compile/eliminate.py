@@ -46,25 +46,26 @@ MAX_FILL = 32
 MAX_ROUNDS = 200
 #: a pivot below this fraction of its row's largest coefficient is not used
 PIVOT_TOL = 1e-10
-#: The rule of ``eliminate="auto"`` (:func:`choose_elimination`), measured on the RC ladder (10 to 100,000
-#: stages), the rotating beam, the four-bars and the example scenes (benchmarks/reports/elimination.md):
+#: The rule of ``eliminate="auto"`` (:func:`choose_elimination`), measured on the example scenes, the rotating
+#: beams, the four-bars and RC ladders of 10 to 10,000 cells (benchmarks/reports/elimination.md):
 #:
 #: 1. A model of at most AUTO_MIN_N unknowns keeps every unknown. The solver factors it with a dense LU
 #:    (bondflow.solver.linear.DENSE_MAX_N = 150) and the compiled model evaluates it by generated
 #:    straight-line code on floats (its residual, dense matrix and events: :mod:`.flat`), which a reduced
-#:    model has not: reduced, the example scenes (3 to 73 unknowns) solved 1.1 to 2.9 times slower, the
-#:    135-unknown planar mechanism of joint parts about 2 times.
-#: 2. Above, the reduced model is chosen when it keeps at most AUTO_KEEP_FRACTION of the unknowns and its
+#:    model has not: reduced, the example scenes (5 to 73 unknowns) solved 1.2 to 3 times slower, but for
+#:    two whose error control the reduction loosens (fewer steps: the 1 uF ladder scene, the transistor).
+#: 2. Above, the reduced model is taken when it keeps at most AUTO_KEEP_FRACTION of the unknowns and its
 #:    iteration matrix has no more entries (:func:`pattern_entries`). There a step costs about a fixed
 #:    amount per unknown (the solver's vector operations, the banded or sparse LU's solves), while the
 #:    reduced model adds a few microseconds per component type and residual (each type's local unknowns
 #:    are its rows of E times z). The ladders (5N + 1 to N + 1 unknowns, or 2N + 1 where a 1 uF capacitor
-#:    keeps its voltage) solve 2 to 12 times faster reduced; the rotating beam (305 to 296 unknowns) and
-#:    the flexible four-bar (334 to 315) 1.2 times slower, so they keep every unknown.
+#:    keeps its voltage) solved 1.3 to 9 times faster reduced; the rotating beams (305 to 296 unknowns)
+#:    1.3 times and the flexible four-bar (334 to 315) 1.2 times slower, so they keep every unknown.
 #: 3. A variable whose substitution would loosen the error control is kept: the solver's error test
 #:    covers the kept unknowns only, so an eliminated x = sum_j E_ij z_j is held to about
 #:    sum_j |E_ij| atol instead of atol; where that sum exceeds GAIN_MAX (a capacitor's voltage q / C at
-#:    C = 1 uF: 1e6) the variable stays an unknown, with its error test (eliminate=True has no such cap).
+#:    C = 1 uF: 1e6) the variable stays an unknown, with its error test (eliminate=True has no such cap:
+#:    examples/rc_ladder.toml's voltages came out 7e-3 V off with it, 4e-7 V without).
 AUTO_MIN_N = 150
 AUTO_KEEP_FRACTION = 0.75
 GAIN_MAX = 10.0
