@@ -252,6 +252,7 @@ class Runner:
             raise ValueError(f"mode must be 'fork' or 'spawn', got {mode!r}")
         self.mode, self.policy, self.timeout = mode, policy or Policy(), timeout
         self._proc: subprocess.Popen | None = None
+        self._buffer = b""  # (what was read from the fork server's output and not yet taken as lines)
         self._preload = list(preload) if preload is not None else _available_preload()
         self._prepare = list(prepare)
 
@@ -261,7 +262,8 @@ class Runner:
                                            *(["--prepare", *self._prepare] if self._prepare else [])],
                                           cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                                           bufsize=1)
-            line = self._proc.stdout.readline()
+            self._buffer = b""
+            line = self._line(self._proc, time.monotonic() + self.timeout) or ""
             if not line.startswith("@@timing-ready"):
                 raise RuntimeError(f"the fork server did not start: {line!r}")
         return self._proc
@@ -291,34 +293,50 @@ class Runner:
         return res
 
     def _fork(self, job: Job, policy: dict[str, Any]) -> dict[str, Any]:
-        import selectors  # noqa: PLC0415
-
         proc = self._server()
         proc.stdin.write(json.dumps({"job": asdict(job), "policy": policy}) + "\n")
         proc.stdin.flush()
-        sel = selectors.DefaultSelector()
-        sel.register(proc.stdout, selectors.EVENT_READ)
-        res, child, deadline = None, None, time.monotonic() + self.timeout
-        try:
-            while True:
-                if not sel.select(max(0.0, deadline - time.monotonic())):
-                    if child is not None:
-                        os.kill(child, 9)  # (our own child; the server then reports it done)
-                    res = {"key": job.key, "error": f"timeout: no result within {self.timeout:g} s (killed)"}
-                    deadline = time.monotonic() + 30.0
-                    continue
-                line = proc.stdout.readline()
-                if not line:
-                    raise RuntimeError("the fork server stopped")
-                if line.startswith(RESULT_MARK):
-                    res = json.loads(line[len(RESULT_MARK):])
-                elif line.startswith("@@timing-child "):
-                    child = int(line.split()[1])
-                elif line.startswith("@@timing-done "):
-                    break
-        finally:
-            sel.close()
+        res, child, line = None, None, ""
+        deadline = time.monotonic() + self.timeout
+        while True:
+            line = self._line(proc, deadline)
+            if line is None:  # (no line in time: kill the child; the server then reports it done)
+                if child is not None:
+                    try:
+                        os.kill(child, 9)
+                    except ProcessLookupError:
+                        pass
+                res = {"key": job.key, "error": f"timeout: no result within {self.timeout:g} s (killed)"}
+                deadline = time.monotonic() + 30.0
+                continue
+            if not line:
+                raise RuntimeError("the fork server stopped")
+            if line.startswith(RESULT_MARK):
+                res = json.loads(line[len(RESULT_MARK):])
+            elif line.startswith("@@timing-child "):
+                child = int(line.split()[1])
+            elif line.startswith("@@timing-done "):
+                break
         return res or {"key": job.key, "error": f"the child died without a result ({line.strip()})"}
+
+    def _line(self, proc: subprocess.Popen, deadline: float) -> str | None:
+        """The server's next line ("" when it stopped), or None if none came before ``deadline``. Read
+        from the pipe's descriptor with a buffer of our own: a select on a buffered file would miss the
+        lines its buffer already holds."""
+        import select  # noqa: PLC0415
+
+        fd = proc.stdout.fileno()
+        while b"\n" not in self._buffer:
+            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                return None
+            chunk = os.read(fd, 1 << 16)
+            if not chunk:
+                out, self._buffer = self._buffer, b""
+                return out.decode()
+            self._buffer += chunk
+        head, _, self._buffer = self._buffer.partition(b"\n")
+        return head.decode() + "\n"
 
     def _spawn(self, job: Job, policy: dict[str, Any]) -> dict[str, Any]:
         env = dict(os.environ, **(job.env or {}))

@@ -181,4 +181,4 @@ def test_what_the_fast_way_doubts_takes_the_slow_way(expr):
     scene = scenes.loads(text + f'[outputs]\nexpressions = {{ e = "{expr}" }}\n')
     dae = scene.compile()
     spec = scene.spec.outputs.expressions[0]
-    assert outputs._fast_column(spec, dae, lambda n, p, w: dae.lookup(n), lambda i: 0) is None
+    assert outputs._fast_column(spec, dae, lambda n, p, w: ([dae.lookup(n)], dae.units[dae.lookup(n)[0]]), lambda i: 0) is None

@@ -87,6 +87,10 @@ class Column:
     #: an expression's (sympy expression, [t, *its variables' symbols]), parameters substituted: what
     #: bondflow.analysis differentiates for an output's exact gradient
     symbolic: object = None
+    #: for a DAE that eliminated some variables (:class:`bondflow.compile.eliminate.ReducedDAE`): each input
+    #: of ``func`` as (positions in OutputPlan.needed, weights), its value the weighted sum (an eliminated
+    #: variable is a linear combination of kept unknowns); None where every input is one unknown
+    mix: object = None
 
 
 def _param(dae, path: str) -> tuple[float, str] | None:
@@ -119,6 +123,21 @@ def _unit_of(q: Any) -> str:
     return simplify_unit(str(q.to_base_units().units))
 
 
+def _total(t: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """A recorded eliminated variable: its one input, the weighted sum (:attr:`Column.mix`)."""
+    return value
+
+
+def _inputs(idx: list[list[tuple[int, float]]], need: Any) -> tuple[tuple[int, ...], np.ndarray, Any]:
+    """An expression's inputs from each variable's terms (:meth:`OutputPlan` ``lookup``): the positions in
+    ``needed``, the signs, and the mix (:attr:`Column.mix`) where a variable is not one unknown."""
+    plain = all(len(terms) == 1 and abs(terms[0][1]) == 1 for terms in idx)
+    pos = tuple(need(terms[0][0]) if terms else 0 for terms in idx)
+    signs = np.array([terms[0][1] if plain else 1.0 for terms in idx], dtype=float)
+    mix = None if plain else [(tuple(need(i) for i, _ in terms), tuple(w for _, w in terms)) for terms in idx]
+    return pos, signs, mix
+
+
 class OutputPlan:
     """The columns a run records, resolved against ``dae``; ``needed``: DAE indices read per row."""
 
@@ -131,13 +150,22 @@ class OutputPlan:
         def need(i: int) -> int:
             return needed.setdefault(i, len(needed))
 
-        def lookup(name: str, path, what: str) -> tuple[int, int]:
+        def lookup(name: str, path, what: str) -> tuple[list[tuple[int, float]], str]:
+            """The unknowns and weights whose sum is the variable ``name`` ([(index, sign)] for a kept one, the
+            combination of kept unknowns for one the compiler eliminated), and its unit."""
             try:
-                return dae.lookup(name)
+                i, sgn = dae.lookup(name)
+                return [(i, sgn)], dae.units[i]
             except KeyError:
+                pass
+            try:
+                cols, weights = dae.combination(name)
+                return list(zip(cols.tolist(), weights.tolist())), dae.unit_of(name)
+            except (AttributeError, KeyError):
                 states = [dae.names[i] for i in np.flatnonzero(dae.kinds == DIFFERENTIAL)][:8]
+                known = getattr(dae, "full", dae).alias
                 raise src.error(path, f"{what}: no variable {name!r} in the compiled scene"
-                                      f"{did_you_mean(name, dae.alias)}; names are dotted paths to a port's e or "
+                                      f"{did_you_mean(name, known)}; names are dotted paths to a port's e or "
                                       f"f (r.port.f), a state (c.q) or a signal (sine.y); states here: "
                                       f"{', '.join(states) or 'none'}") from None
 
@@ -152,9 +180,15 @@ class OutputPlan:
             if name in seen:
                 raise src.error(path, f"record: {name!r} is listed twice")
             seen.add(name)
-            i, sgn = lookup(name, path, "record")
-            need(i)
-            self.columns.append(Column(name, dae.units[i], i, sgn))
+            terms, unit = lookup(name, path, "record")
+            if len(terms) == 1 and abs(terms[0][1]) == 1:
+                i, sgn = terms[0]
+                need(i)
+                self.columns.append(Column(name, unit, i, int(sgn)))
+                continue
+            pos = tuple(need(i) for i, _ in terms)  # (an eliminated variable: a sum of kept unknowns)
+            self.columns.append(Column(name, unit, func=(_total, np.ones(1)), args=pos[:1],
+                                       mix=[(pos, tuple(w for _, w in terms))]))
         for e in out.expressions:
             if e.name in RESERVED:
                 raise src.error(e.path, f"expression {e.name!r}: the name is taken by the outputs themselves (the "
@@ -183,7 +217,11 @@ class OutputPlan:
                 out[:, j] = c.sign * rows[:, self._pos[c.index]]
             else:
                 f, signs = c.func
-                vals = [rows[:, p] * s for p, s in zip(c.args, signs)]
+                if c.mix is None:
+                    vals = [rows[:, p] * s for p, s in zip(c.args, signs)]
+                else:
+                    vals = [rows[:, list(ps)] @ np.asarray(ws, dtype=float) if ps else np.zeros(len(t))
+                            for ps, ws in c.mix]
                 out[:, j] = np.broadcast_to(np.asarray(f(t, *vals), dtype=float), (len(t),))
         return out
 
@@ -227,18 +265,18 @@ def _fast_column(e: Any, dae: Any, lookup: Any, need: Any) -> "Column | None":
             return None
     consts: dict[str, float] = {}
     unit_of: dict[str, Any] = {"t": si.parse("s")}
-    idx: list[tuple[int, int]] = []
+    idx: list[list[tuple[int, float]]] = []
     variables: list[str] = []
     for d in dotted:
-        par = None if d in dae.alias else _param(dae, d)
+        par = None if d in getattr(dae, "full", dae).alias else _param(dae, d)
         if par is not None:  # a parameter: a constant of the run
             consts[names[d]] = par[0]
             unit_of[names[d]] = si.parse(par[1] or "")
             continue
-        i, sgn = lookup(d, e.path, f"expression {e.name!r}")
-        idx.append((i, sgn))
+        terms, unit = lookup(d, e.path, f"expression {e.name!r}")
+        idx.append(terms)
         variables.append(names[d])
-        unit_of[names[d]] = si.parse(dae.units[i] or "")
+        unit_of[names[d]] = si.parse(unit or "")
     if any(u is None for u in unit_of.values()):
         return None
     try:
@@ -259,9 +297,9 @@ def _fast_column(e: Any, dae: Any, lookup: Any, need: Any) -> "Column | None":
         if given is None or given.dims != unit.dims:
             return None  # (the slow way reads it with pint and says what does not match)
     func = _numpy_function(tree, e.name, variables, consts)
-    pos = tuple(need(i) for i, _ in idx)
-    signs = np.array([s for _, s in idx], dtype=float)
-    return Column(e.name, derived, func=(func, signs), args=pos, symbolic=_LazySymbolic(text, list(names.values()), consts))
+    pos, signs, mix = _inputs(idx, need)
+    return Column(e.name, derived, func=(func, signs), args=pos, mix=mix,
+                  symbolic=_LazySymbolic(text, list(names.values()), consts))
 
 
 def _is_constant(node: ast.AST, consts: dict[str, float]) -> bool:
@@ -405,13 +443,13 @@ def _slow_column(e: Any, dae: Any, src: Any, lookup: Any, need: Any) -> Column:
     for q in literals:
         consts[sympy.Symbol(q.name, real=True)], const_units[sympy.Symbol(q.name, real=True)] = q.value, q.unit
     for d in dotted:
-        par = None if d in dae.alias else _param(dae, d)
+        par = None if d in getattr(dae, "full", dae).alias else _param(dae, d)
         if par is not None:  # a parameter: a constant of the run
             consts[syms[d]], const_units[syms[d]] = par
             continue
-        i, sgn = lookup(d, e.path, f"expression {e.name!r}")
-        idx.append((i, sgn))
-        units.append(dae.units[i])
+        terms, unit = lookup(d, e.path, f"expression {e.name!r}")
+        idx.append(terms)
+        units.append(unit)
     var_syms = [syms[d] for d in dotted if syms[d] not in consts]
     unit_expr = expr.subs({k: sympy.Symbol(f"_c_{k.name}", real=True) for k in consts})
     const_q = [ureg.Quantity(consts[k], const_units[k] or "") for k in consts]
@@ -456,9 +494,8 @@ def _slow_column(e: Any, dae: Any, src: Any, lookup: Any, need: Any) -> Column:
             raise src.error(e.path, f"expression {e.name!r}: stated unit {e.unit!r} does not match the unit "
                                     f"of {e.expr!r}, which is {derived or 'dimensionless'}")
         unit = e.unit if derived is None else derived
-    pos = tuple(need(i) for i, _ in idx)
-    signs = np.array([s for _, s in idx], dtype=float)
-    return Column(e.name, unit, func=(f, signs), args=pos, symbolic=(expr, args))
+    pos, signs, mix = _inputs(idx, need)
+    return Column(e.name, unit, func=(f, signs), args=pos, symbolic=(expr, args), mix=mix)
 
 
 def check_plot_panels(plan: OutputPlan, spec: SceneSpec) -> None:
