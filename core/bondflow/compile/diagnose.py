@@ -177,8 +177,8 @@ def _equilibrate(A: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray, np.ndarra
 
 def _quick_regular(B: sp.csr_matrix) -> bool:
     """An LU of the equilibrated matrix whose every pivot is well above zero: regular, no more to do."""
-    # (SuperLU at every size: one thread, where a threaded dense LAPACK call that wakes its thread pool
-    # took 100 ms on a loaded machine for a 305-unknown beam)
+    # (SuperLU at every size: one thread, where a threaded dense LAPACK call wakes its thread pool, which
+    # on a loaded machine costs far more than the factorisation)
     try:
         d = np.abs(spla.splu(B.tocsc()).U.diagonal())
     except (RuntimeError, ValueError):  # "Factor is exactly singular"

@@ -98,8 +98,8 @@ def _codegen(name: str, args: list[str], outputs: list[sympy.Expr], unpack: list
 
     printer = _printer_class()({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
     lines = [f"def {name}({', '.join(args)}):", *("    " + u for u in unpack)]
-    # no pre-optimizations: "basic" adds factor_terms, which took half of a beam element's derivation and
-    # made its kernels slower to evaluate (bondflow: 538 -> 481 us a residual of the rotating beam)
+    # no pre-optimizations: "basic" adds factor_terms, which doubles a beam element's derivation and makes
+    # its kernels slower to evaluate
     subexprs, reduced = sympy.cse(outputs, symbols=sympy.numbered_symbols("_c"))
     for sym, expr in subexprs:
         lines.append(f"    {sym} = {printer.doprint(expr)}")
@@ -117,8 +117,8 @@ def _hoist_parameters(exprs: list[sympy.Expr], params: set[sympy.Symbol]
     and numbers alone (at least one operation on at least one parameter), and in a sum or product
     the group of its parameter-only terms or factors, becomes a new symbol. Returns the
     rewritten expressions, the symbols and what each stands for. These parts are the same at every
-    call for given parameter values; evaluated once per value (:meth:`Kernel.prepare`), they left
-    the flexible four-bar's residual 7 % faster (361 -> 336 us; its Jacobians 930 -> 887 us)."""
+    call for given parameter values, so they are evaluated once per value (:meth:`Kernel.prepare`)
+    instead of at every call."""
     import sympy
 
     found: dict[sympy.Expr, sympy.Symbol] = {}

@@ -85,8 +85,8 @@ class Group:
     def evaluate(self, name: str, t: float, V: np.ndarray, D: np.ndarray) -> np.ndarray:
         """The kernel's call ``name`` ("residual", "jacobian", "events") at the instances' local
         unknowns V (m, N) and states' derivatives D (k, N): (outputs, N). Few instances are evaluated
-        one at a time on Python floats (:attr:`Kernel.on_floats`: the beam element's residual at
-        N = 10, 245 -> 113 us), more with numpy on all at once. Both give the same values to roundoff
+        one at a time on Python floats (:attr:`Kernel.on_floats`: numpy's fixed cost per call outweighs
+        the arithmetic of a few instances), more with numpy on all at once. Both give the same values to roundoff
         (math's functions on floats, numpy's on arrays: :mod:`bondflow.compile.floatmath`); where math
         raises, numpy's call answers (nan or inf)."""
         one = self.kernel.on_floats.get(name)
