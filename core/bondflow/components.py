@@ -31,7 +31,8 @@ import difflib
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, ClassVar, Iterable, Mapping, Sequence
+from typing import Any, ClassVar
+from collections.abc import Iterable, Mapping, Sequence
 
 from typing import TYPE_CHECKING
 
@@ -74,7 +75,7 @@ class Bounds:
     text: str = ""
 
     @classmethod
-    def parse(cls, spec: "str | Bounds | None") -> "Bounds | None":
+    def parse(cls, spec: str | Bounds | None) -> Bounds | None:
         """The :class:`Bounds` of ``spec`` (None stays None: any finite value). Raises ValueError."""
         if spec is None or isinstance(spec, Bounds):
             return spec
@@ -105,7 +106,7 @@ class Bounds:
         return math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo) \
             and (x < self.hi if self.hi_open else x <= self.hi)
 
-    def mask(self, x: "np.ndarray") -> "np.ndarray":
+    def mask(self, x: np.ndarray) -> np.ndarray:
         """:meth:`contains` of every element of an array (bool, same shape)."""
         import numpy as np
 
@@ -120,7 +121,7 @@ class Bounds:
         return f"{name} {self.text}"
 
 
-def out_of_range(where: str, decl: "Param", si: float, unit: str, given: Any = None, default: bool = False) -> str:
+def out_of_range(where: str, decl: Param, si: float, unit: str, given: Any = None, default: bool = False) -> str:
     """The message for a parameter value outside its declared range (or not finite): names the parameter,
     the value as given and in SI, what was expected. ``where`` is the component's path or type;
     ``default``: the value is the declaration's default (a plugin's bug, not the user's)."""
@@ -201,7 +202,7 @@ class Mode:
     unit: str = ""
 
 
-def _real(name: str) -> "sympy.Symbol":
+def _real(name: str) -> sympy.Symbol:
     import sympy  # (here, not at the top: only deriving equations needs it)
 
     return sympy.Symbol(name, real=True)
@@ -523,11 +524,11 @@ class Component:
         return ()
 
     # ----- equations ------------------------------------------------------------------------
-    def equations(self, s: Symbols) -> "list[sympy.Expr]":
+    def equations(self, s: Symbols) -> list[sympy.Expr]:
         """The residuals, each = 0 (see the class docstring for the count)."""
         raise NotImplementedError(f"{type(self).__name__} defines no equations")
 
-    def events(self, s: Symbols) -> "list[tuple[sympy.Expr, int] | tuple[sympy.Expr, int, str]]":
+    def events(self, s: Symbols) -> list[tuple[sympy.Expr, int] | tuple[sympy.Expr, int, str]]:
         """Zero-crossing functions with their direction (-1 falling, +1 rising, 0 both), and optionally
         what each detects (a short phrase: "the gap closes"), which the results' event log shows as
         "path: phrase" (without one, "path: event i")."""

@@ -53,7 +53,8 @@ A DAE with no events sets ``n_events = 0``; :class:`DAEBase` gives the defaults 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.sparse as sp

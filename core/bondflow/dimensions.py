@@ -51,18 +51,18 @@ class Dim:
     exps: tuple[tuple[str, Any], ...] = ()
 
     @classmethod
-    def of_pint(cls, dims: Any) -> "Dim":
+    def of_pint(cls, dims: Any) -> Dim:
         import sympy
 
         return cls(tuple(sorted((k, sympy.nsimplify(v)) for k, v in dims.items() if v)))
 
-    def __mul__(self, other: "Dim") -> "Dim":
+    def __mul__(self, other: Dim) -> Dim:
         return self._combine(other, 1)
 
-    def __truediv__(self, other: "Dim") -> "Dim":
+    def __truediv__(self, other: Dim) -> Dim:
         return self._combine(other, -1)
 
-    def _combine(self, other: "Dim", sign: int) -> "Dim":
+    def _combine(self, other: Dim, sign: int) -> Dim:
         import sympy
 
         out = dict(self.exps)
@@ -70,7 +70,7 @@ class Dim:
             out[k] = sympy.simplify(out.get(k, 0) + sign * v)
         return Dim(tuple(sorted((k, v) for k, v in out.items() if v != 0)))
 
-    def __pow__(self, p: Any) -> "Dim":
+    def __pow__(self, p: Any) -> Dim:
         import sympy
 
         return Dim(tuple((k, e) for k, e in ((k, sympy.simplify(v * p)) for k, v in self.exps) if e != 0))
@@ -261,8 +261,8 @@ class _Walker:
         return _Any(self.show(e))
 
 
-def equation_dimensions(eqs: list[Any], dims: dict[Any, Any], show: Any = str, modes: "list[Any] | tuple" = (),
-                        params: "set[Any] | frozenset" = frozenset()) -> tuple[list[Any], list[str]]:
+def equation_dimensions(eqs: list[Any], dims: dict[Any, Any], show: Any = str, modes: list[Any] | tuple = (),
+                        params: set[Any] | frozenset = frozenset()) -> tuple[list[Any], list[str]]:
     """The dimension of each residual of ``eqs`` (a residual equates its terms, so a sum's terms must
     agree), and the functions it could not look into. ``modes``: the symbols of dimensionless modes (an
     equation with some is checked with each at 0 and at 1); ``params``: the parameter symbols (which may
@@ -296,7 +296,7 @@ def equation_dimensions(eqs: list[Any], dims: dict[Any, Any], show: Any = str, m
     return out, w.skipped
 
 
-def dimension_of(expr: Any, dims: dict[Any, Any], show: Any = str, params: "set[Any] | frozenset" = frozenset()) -> Any:
+def dimension_of(expr: Any, dims: dict[Any, Any], show: Any = str, params: set[Any] | frozenset = frozenset()) -> Any:
     """The dimension of one expression (DimensionError if its parts disagree)."""
     return _Walker(dims, show, params).of(expr)
 

@@ -26,7 +26,8 @@ graphs (Karnopp, Margolis & Rosenberg, *System Dynamics*, 5th ed., 2012, section
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
 
 from .ports import Power
 
@@ -54,8 +55,8 @@ class PortEffect:
     name: str
     description: str
     ports: tuple[Power, ...]
-    equations: Callable[["Component", "Symbols"], list[Any]]
-    dissipation: Callable[["Component", "Symbols"], Any] | None = None
+    equations: Callable[[Component, Symbols], list[Any]]
+    dissipation: Callable[[Component, Symbols], Any] | None = None
     applies_to: Callable[[type], bool] | None = None
     doc: str = ""
     #: the modules whose source fixes the equations (the disk cache's key of a kernel includes them)
@@ -136,7 +137,7 @@ def port_effect(cls: type, name: str) -> PortEffect | None:
     return None
 
 
-def port_effects_for(cls: type, active: "frozenset[str] | set[str]") -> tuple[PortEffect, ...]:
+def port_effects_for(cls: type, active: frozenset[str] | set[str]) -> tuple[PortEffect, ...]:
     """The port effects among ``active`` that components of ``cls`` take, in name order."""
     out = []
     for name in sorted(active):

@@ -32,7 +32,8 @@ A complete plugin module::
 from __future__ import annotations
 
 import re
-from typing import TYPE_CHECKING, Any, Callable, Iterable
+from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Iterable
 
 import pluggy
 
@@ -94,7 +95,7 @@ def api_hook(spec: str) -> Callable[..., None]:
     return bondflow_register
 
 
-def component_hooks(components: "Iterable[tuple[str, type]]") -> tuple[Callable[..., None], Callable[[], list[str]]]:
+def component_hooks(components: Iterable[tuple[str, type]]) -> tuple[Callable[..., None], Callable[[], list[str]]]:
     """Both hooks for an in-process plugin that registers a fixed list of (name, component class) pairs
     (an installed plugin names its classes in its entry points instead)::
 
@@ -123,7 +124,7 @@ class Registrar:
     the hook returns without error.
     """
 
-    def __init__(self, plugin: "PluginInfo"):
+    def __init__(self, plugin: PluginInfo):
         self._plugin = plugin
         self.api_range: str | None = None
         self.components: dict[str, type] = {}

@@ -38,7 +38,7 @@ class _NoValues(dict):
         return (_no_values, ())
 
 
-def _no_values() -> "_NoValues":
+def _no_values() -> _NoValues:
     return _NO_VALUES
 
 

@@ -25,7 +25,8 @@ port, parameter and variable has a dotted path from the root
 
 from __future__ import annotations
 
-from typing import Any, Iterator
+from typing import Any
+from collections.abc import Iterator
 
 from .components import Component, ModelError, did_you_mean, tree_path
 from .junctions import Junction
@@ -64,7 +65,7 @@ class Model:
         self.exposed: dict[str, PortRef] = {}
 
     # ----- building -------------------------------------------------------------------------
-    def add(self, name: str, child: "Component | Model") -> Any:
+    def add(self, name: str, child: Component | Model) -> Any:
         """Add ``child`` under ``name`` and return it."""
         children = self.children
         if type(name) is not str or not name.isidentifier() or name in children \
@@ -210,7 +211,7 @@ class Model:
     def _where(self) -> str:
         return f"model {self.path or self.name or type(self).__name__}"
 
-    def walk(self) -> Iterator[tuple["Model", Component]]:
+    def walk(self) -> Iterator[tuple[Model, Component]]:
         """Every leaf component below, with the model that holds it (depth first)."""
         for child in self.children.values():
             if isinstance(child, Model):
@@ -218,7 +219,7 @@ class Model:
             else:
                 yield self, child
 
-    def models(self) -> Iterator["Model"]:
+    def models(self) -> Iterator[Model]:
         yield self
         for child in self.children.values():
             if isinstance(child, Model):

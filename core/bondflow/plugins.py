@@ -229,7 +229,7 @@ def discover() -> tuple[list[PluginInfo], list[str]]:
 
 
 # ----- 2. policy: identity, allow and block lists, clashes -------------------------------------------
-def _matches(name: str, infos: "Iterator[PluginInfo] | list[PluginInfo]") -> list[PluginInfo]:
+def _matches(name: str, infos: Iterator[PluginInfo] | list[PluginInfo]) -> list[PluginInfo]:
     """The plugins ``name`` identifies: the one whose distribution it names, else those whose short name
     it is (several when distributions share one)."""
     infos = list(infos)
@@ -627,7 +627,7 @@ class PluginManager:
         listing = "; ".join(groups) or "none"
         return f"no component named {name!r} in any installed bondflow plugin.{hint} Available: {listing}"
 
-    def provider(self, what: "str | type") -> PluginInfo:
+    def provider(self, what: str | type) -> PluginInfo:
         if isinstance(what, type):
             return self._provider_of_class(what)
         key = self.component_plugin.get(what)
@@ -818,7 +818,7 @@ def loaded_plugins() -> list[PluginInfo]:
     return [i for i in _manager().plugins.values() if i.status == "loaded"]
 
 
-def provider_of(what: "str | type") -> PluginInfo:
+def provider_of(what: str | type) -> PluginInfo:
     """The plugin that provides a component: by registered name (from metadata; no import), or by class
     (a loaded plugin that provides it, else the plugin whose entry point names it). Raises
     :class:`UnknownComponentError` when none does, :class:`PluginClashError` when two do."""

@@ -119,7 +119,7 @@ class PortRef:
 
     __slots__ = ("owner", "name", "_spec")
 
-    def __init__(self, owner: "Component", name: str, spec: PortSpec | None = None):
+    def __init__(self, owner: Component, name: str, spec: PortSpec | None = None):
         self.owner = owner
         self.name = name
         self._spec = spec

@@ -81,15 +81,15 @@ class SIUnit:
     dims: Dims
     names: tuple[tuple[tuple[str, str], Fraction], ...] = ()
 
-    def __mul__(self, other: "SIUnit") -> "SIUnit":
+    def __mul__(self, other: SIUnit) -> SIUnit:
         return SIUnit(self.factor * other.factor, tuple(a + b for a, b in zip(self.dims, other.dims)),
                       _merge(self.names, other.names, 1))
 
-    def __truediv__(self, other: "SIUnit") -> "SIUnit":
+    def __truediv__(self, other: SIUnit) -> SIUnit:
         return SIUnit(self.factor / other.factor, tuple(a - b for a, b in zip(self.dims, other.dims)),
                       _merge(self.names, other.names, -1))
 
-    def __pow__(self, p: Fraction) -> "SIUnit":
+    def __pow__(self, p: Fraction) -> SIUnit:
         return SIUnit(self.factor ** float(p), tuple(a * p for a in self.dims),
                       tuple((k, e * p) for k, e in self.names if e * p != 0))
 
@@ -101,7 +101,7 @@ class SIUnit:
         """pint's canonical names of the units it is written in (``u._units``'s keys)."""
         return {k[0] for k, _ in self.names}
 
-    def base(self) -> "SIUnit":
+    def base(self) -> SIUnit:
         """The same dimensions in base units, factor 1 (pint's ``to_base_units().units``; radians kept)."""
         rad = sum((e for (name, _), e in self.names if name in ("radian", "degree")), Fraction(0))
         names = [((n, s), e) for (n, s), e in zip(_BASE_UNITS, self.dims) if e]

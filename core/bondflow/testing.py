@@ -64,7 +64,8 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any
+from collections.abc import Callable, Iterable, Mapping
 
 import numpy as np
 import sympy
@@ -697,7 +698,7 @@ def check_plugin(name: str, *, samples: Mapping[str, Any] | None = None, raise_o
     return report
 
 
-def entry_point_problems(pyproject: "str | Any", modules: Iterable[Any] = (), ignore: Iterable[str] = ()) -> list[str]:
+def entry_point_problems(pyproject: str | Any, modules: Iterable[Any] = (), ignore: Iterable[str] = ()) -> list[str]:
     """What is wrong with a plugin's entry points as its ``pyproject.toml`` declares them (read from the
     file, so a source tree is checked before it is installed): a ``bondflow`` entry point that is missing
     or not one, a component entry point that does not name a ``module:Class`` that loads a

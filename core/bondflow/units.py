@@ -20,8 +20,9 @@ import math
 import re
 import tokenize
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Any, Collection, Mapping
+from functools import lru_cache, cache
+from typing import Any
+from collections.abc import Collection, Mapping
 
 from . import si
 
@@ -39,14 +40,14 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _registry() -> Any:
     import pint
 
     return pint.get_application_registry()
 
 
-@lru_cache(maxsize=None)
+@cache
 def parse_unit(unit: str) -> Any:
     """The pint Unit of an SI unit string ("" is dimensionless)."""
     ureg = _registry()
@@ -136,7 +137,7 @@ NAMED_UNITS = ("C", "Wb", "ohm", "S", "F", "H", "W", "Pa", "kg", "kg*m**2", "m**
 _ENERGY = ("J", "N*m")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _named_by_dimension() -> dict[Any, str]:
     out: dict[Any, str] = {}
     for name in NAMED_UNITS:
@@ -144,7 +145,7 @@ def _named_by_dimension() -> dict[Any, str]:
     return out
 
 
-@lru_cache(maxsize=None)
+@cache
 def _named_by_dims() -> dict[tuple, str]:
     """:data:`NAMED_UNITS` by their dimensions in :mod:`bondflow.si`'s terms (no pint)."""
     out: dict[tuple, str] = {}
@@ -156,7 +157,7 @@ def _named_by_dims() -> dict[tuple, str]:
 _ANGLES = {"radian", "degree", "turn", "revolution"}
 
 
-def _simplify_si(u: "si.SIUnit") -> str | None:
+def _simplify_si(u: si.SIUnit) -> str | None:
     """:func:`simplify_unit` of a unit read by :mod:`bondflow.si`, the same steps on its terms; None
     where only pint can say (pint's text of a unit with a factor, say)."""
     if not u.names:

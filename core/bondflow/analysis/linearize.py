@@ -61,7 +61,8 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.linalg as sla
@@ -194,7 +195,7 @@ def _additive_parameters(full: Any, comp_path: str) -> tuple[list[str], list[str
     """(parameters that enter some equation of the component with a constant coefficient, all its
     parameters), or None when there is no component at ``comp_path`` with parameters."""
     for g in full.groups:
-        for j, leaf in enumerate(g.leaves):
+        for leaf in g.leaves:
             if full.paths[leaf] != comp_path:
                 continue
             k = g.kernel
@@ -222,7 +223,7 @@ def resolve_input(full: Any, name: str) -> Channel:
         if len(additive) == 1:
             pname = f"{name}.{additive[0]}"
             return Channel(pname, _parameter_unit(full, pname), "parameter", source=name)
-        detail = (f"it has no parameter that enters its equations additively" if not additive else
+        detail = ("it has no parameter that enters its equations additively" if not additive else
                   f"several of its parameters enter its equations additively ({', '.join(additive)})")
         raise LinearizationError(
             f"input {name!r}: {detail}, so it is not a source with one value to perturb; give a parameter as "
@@ -310,13 +311,13 @@ class DescriptorSystem:
         """H(s) = C (s E - A)^{-1} B + D, complex (p, m), at one point s [1/s] of the complex plane."""
         return _transfer(self, np.array([s]))[0]
 
-    def frequency_response(self, f_hz: Sequence[float] | np.ndarray) -> "FrequencyResponse":
+    def frequency_response(self, f_hz: Sequence[float] | np.ndarray) -> FrequencyResponse:
         """H(j 2 pi f) at the frequencies f [Hz]: a :class:`bondflow.analysis.frequency.FrequencyResponse`."""
         from .frequency import frequency_response
 
         return frequency_response(self, f_hz)
 
-    def state_space(self) -> "StateSpaceSystem":
+    def state_space(self) -> StateSpaceSystem:
         """The minimal state space (A, B, C, D) of the finite dynamics (see the module docstring).
 
         Raises :class:`LinearizationError` for a singular K (the operating point is a singular
@@ -389,7 +390,7 @@ class StateSpaceSystem:
         """The eigenvalues of A [1/s], complex (k,)."""
         return np.linalg.eigvals(self.A) if len(self.A) else np.zeros(0, dtype=complex)
 
-    def frequency_response(self, f_hz: Sequence[float] | np.ndarray) -> "FrequencyResponse":
+    def frequency_response(self, f_hz: Sequence[float] | np.ndarray) -> FrequencyResponse:
         """H(j 2 pi f) = C (j 2 pi f I - A)^{-1} B + D at f [Hz] (see :mod:`.frequency`)."""
         from .frequency import frequency_response
 
@@ -492,7 +493,6 @@ class _Solver:
 
 def _reduce(ds: DescriptorSystem) -> StateSpaceSystem:
     n = ds.n
-    full = ds.dae
     names = ds.states
     kinds = np.asarray(ds.kinds)
     eqk = np.asarray(ds.eq_kinds)
@@ -512,7 +512,6 @@ def _reduce(ds: DescriptorSystem) -> StateSpaceSystem:
     S = np.flatnonzero((kinds == DIFFERENTIAL) | ((kinds == ALGEBRAIC) & in_con))
     O = np.setdiff1d(np.arange(n), S)
     Q = np.flatnonzero(is_con)
-    N = np.flatnonzero(~is_con)
     n_diff = int((kinds == DIFFERENTIAL).sum())
     k_states = n_diff - (len(Q) - (len(S) - n_diff))
     if k_states > STATE_SPACE_MAX:

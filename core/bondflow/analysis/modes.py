@@ -39,7 +39,8 @@ are counted in ``n_zero`` and not reported among the ``count`` lowest.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.linalg as sla
@@ -318,7 +319,6 @@ def _sparse_modes(ds: DescriptorSystem, count: int, zero_hz: float, sigma: float
     """Eigenvalues nearest sigma of the deflated pencil by shift-invert ARPACK, with full eigenvectors;
     the number of cyclic positions deflated, and which eigenvalues are zero modes."""
     A, E, keep_c, keep_r, cyc, rows = _deflated_pencil(ds)
-    m = A.shape[0]
     n = ds.n
     tries = [sigma] if sigma is not None else [0.0, -2 * np.pi * max(zero_hz, 1e-9) * 10.0]
     lu, sig = None, None

@@ -12,7 +12,8 @@ method that reports positions in a run draws the shapes.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 

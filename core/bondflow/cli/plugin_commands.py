@@ -108,7 +108,7 @@ def decl_lines(items: Any, value_attr: str, units: dict[str, tuple[str, str]] | 
     return out
 
 
-def _prototype(cls: type, effects: list[str] | None, domain: str) -> "Component | None":
+def _prototype(cls: type, effects: list[str] | None, domain: str) -> Component | None:
     try:
         kw: dict[str, Any] = {}
         if any(isinstance(p, Power) and p.domain is None for p in cls.ports):
@@ -118,7 +118,7 @@ def _prototype(cls: type, effects: list[str] | None, domain: str) -> "Component 
         return None
 
 
-def _pretty(kernel_symbols: "list[sympy.Symbol]") -> "dict[sympy.Symbol, sympy.Symbol]":
+def _pretty(kernel_symbols: list[sympy.Symbol]) -> dict[sympy.Symbol, sympy.Symbol]:
     """Readable names: port_e0 -> port.e, der_q -> q'."""
     import sympy
 
@@ -159,7 +159,7 @@ def equation_lines(cls: type, effects: list[str] | None = None, domain: str = "e
     return out
 
 
-def _local_symbols(k: Any) -> "list[sympy.Symbol]":
+def _local_symbols(k: Any) -> list[sympy.Symbol]:
     """The symbols of ``k.local`` as ``Symbols`` names them (port p, pair i: p_e{i} / p_f{i})."""
     import sympy
 

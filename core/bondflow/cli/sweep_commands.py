@@ -156,7 +156,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"scene {scene.name!r} ({scene.file}): {len(result)} members of {', '.join(result.paths) or 'variants'}"
               f" on {result.executor}; compiled {result.compiles} time{'s' if result.compiles != 1 else ''}"
               + (f"; {result.resumed} resumed" if result.resumed else ""))
-        print(f"members: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) +
+        print("members: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) +
               f"; {result.wall_total_s:.2f} s")
         for f in result.files:
             print(f"wrote {f}")

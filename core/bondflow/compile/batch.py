@@ -12,7 +12,8 @@ scattered into M dense (n, n) blocks by the model's own fixed pattern.
 from __future__ import annotations
 
 import contextlib
-from typing import Any, Iterator
+from typing import Any
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -56,7 +57,7 @@ class StackedMembers:
         self._nnz = len(self._flat)
         self._offsets = (np.arange(M, dtype=np.int64) * n * n)[:, None]
 
-    def subset(self, idx: np.ndarray) -> "StackedMembers":
+    def subset(self, idx: np.ndarray) -> StackedMembers:
         """The same batch with only the members ``idx`` (in that order)."""
         return StackedMembers(self.dae, [self.P[int(m)] for m in idx])
 

@@ -30,7 +30,8 @@ volts is six orders of magnitude too loose).
 
 from __future__ import annotations
 
-from typing import Any, Iterator
+from typing import Any
+from collections.abc import Iterator
 
 import numpy as np
 import scipy.sparse as sp

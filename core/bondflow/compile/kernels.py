@@ -36,7 +36,8 @@ import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -59,7 +60,7 @@ class LocalVar:
     index: int = 0  # component of a vector port
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _printer_class() -> type:
     """sympy's NumPy printer with bondflow's few changes (made on first use: it needs sympy)."""
     import sympy
@@ -267,7 +268,6 @@ class Kernel:
     """
 
     def __init__(self, proto: Component, sizes: tuple[int, ...]):
-        import sympy  # (deriving needs it; a kernel read from the cache does not)
 
         cls = type(proto)
         self.type_name = cls.__name__
@@ -533,7 +533,7 @@ class Kernel:
         return json.dumps({"format": _FORMAT, **state})
 
     @classmethod
-    def from_json(cls, text: str) -> "Kernel":
+    def from_json(cls, text: str) -> Kernel:
         state = json.loads(text)
         if state.pop("format", None) != _FORMAT:
             raise ValueError("another kernel format")
@@ -603,7 +603,7 @@ def _package_fingerprint(module_name: str) -> str | None:
     return _FINGERPRINTS[top][1]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sympy_version() -> str:
     """sympy's version, from its metadata when it is not imported (a kernel read from the cache needs no
     sympy: importing it only for its version would cost a fifth of a second)."""

@@ -31,7 +31,8 @@ def _pretty(text: str, comp) -> str:
             pat = re.compile(rf"\b{re.escape(spec.name)}_{letter}(\d+)\b")
             ks = {m.group(1) for m in pat.finditer(text)}
             scalar = ks <= {"0"}
-            text = pat.sub(lambda m: f"{spec.name}.{letter}" if scalar else f"{spec.name}.{letter}[{m.group(1)}]", text)
+            text = pat.sub(lambda m, name=spec.name, letter=letter, scalar=scalar:
+                          f"{name}.{letter}" if scalar else f"{name}.{letter}[{m.group(1)}]", text)
     return re.sub(r"\bder_(\w+)", r"\1'", text)
 
 

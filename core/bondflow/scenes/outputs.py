@@ -237,7 +237,7 @@ class _Doubt(Exception):
     """The fast way is not sure: the slow way decides (and says what is wrong, if anything is)."""
 
 
-def _fast_column(e: Any, dae: Any, lookup: Any, need: Any) -> "Column | None":
+def _fast_column(e: Any, dae: Any, lookup: Any, need: Any) -> Column | None:
     """An expression's column without sympy or pint, or None where the slow way must decide (see the
     module doc). Its variables are looked up as the slow way does (with the same errors)."""
     from .. import si

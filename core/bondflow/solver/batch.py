@@ -46,7 +46,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Protocol, Sequence
+from typing import Any, Protocol
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -82,7 +83,7 @@ class BatchDAE(Protocol):
 
     def jacobian_matrices(self, t: float, Y: np.ndarray, Yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def subset(self, idx: np.ndarray) -> "BatchDAE": ...
+    def subset(self, idx: np.ndarray) -> BatchDAE: ...
 
 
 def batchable(dae: Any, t_end: float | None = None) -> str:

@@ -48,7 +48,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -375,7 +376,7 @@ class DifferenceJacobians:
         rng = np.random.default_rng(seed)
         u = rng.uniform(0.5, 1.0, size=2 * n + 1)
         for scale in OFFSET_RETRIES:
-            def moved(v: np.ndarray, uu: np.ndarray) -> np.ndarray:
+            def moved(v: np.ndarray, uu: np.ndarray, scale: float = scale) -> np.ndarray:
                 return v + _away_from_zero(v) * scale * OFFSET_REL * np.maximum(np.abs(v), DETECT_FLOOR) * uu
             t1 = float(moved(np.array([t0]), u[-1:])[0])
             y1, yp1 = moved(y0, u[:n]), moved(yp0, u[n:2 * n])

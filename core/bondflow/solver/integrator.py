@@ -260,7 +260,7 @@ class Integrator:
             opts["error_filter"] = (asked if asked is True or int(asked) > 1 else True) if asked else (
                 "auto" if not self._n_ev else False)
         cls = specialised_stepper(self.n) if self._dense_kind and self.n <= SPECIALISE_MAX_N else _bdf.BDF
-        s = self.stepper = cls(dae, t0, y, yp, self._stops[0] if self._stops else self.t_end, rtol=self.rtol,
+        self.stepper = cls(dae, t0, y, yp, self._stops[0] if self._stops else self.t_end, rtol=self.rtol,
                                atol=self.atol, **opts)
         # nothing to do between steps (no events, no output or callback at every step): the stepper
         # runs on to the next output time in one call

@@ -8,7 +8,8 @@ gbtrf/gbtrs) when a reordering makes it narrow, else by SuperLU.
 
 from __future__ import annotations
 
-from typing import Any, Iterator
+from typing import Any
+from collections.abc import Iterator
 
 import numpy as np
 from scipy.linalg.lapack import (dgbtrf as _gbtrf, dgbtrs as _gbtrs, dgetrf as _getrf, dgetrs as _getrs,

@@ -4,7 +4,8 @@ and initialisations) and :class:`EventRecord`."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 

@@ -19,7 +19,8 @@ from .run import SweepProgress, run_sweep
 from .spec import SweepError, SweepSpec, Where, parse_summary, parse_variant, parse_vary
 
 __all__ = ["SweepResult", "SweepSpec", "SweepError", "SweepProgress", "Executor", "SerialExecutor",
-           "ProcessExecutor", "DaskExecutor", "make_executor", "run_sweep", "build_spec"]
+           "ProcessExecutor", "DaskExecutor", "make_executor", "run_sweep", "build_spec", "Where", "parse_summary",
+           "parse_variant", "parse_vary"]
 
 
 def build_spec(base: SweepSpec | None = None, vary: dict[str, Any] | None = None, *, file: str = "<sweep>",

@@ -149,7 +149,7 @@ class ProcessExecutor(Executor):
                         done([MemberResult(i, "failed", f"its worker process died ({exc})") for i, _ in task.members])
                         raise _PoolBroken from None
         except _PoolBroken:
-            for f, task in futures.items():
+            for task in futures.values():
                 done([MemberResult(i, "failed", "not run: a worker process died") for i, _ in task.members])
             for task in pending:
                 done([MemberResult(i, "failed", "not run: a worker process died") for i, _ in task.members])

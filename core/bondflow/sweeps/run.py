@@ -27,12 +27,13 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import IO, Any, Callable
+from typing import IO, Any
+from collections.abc import Callable
 
 import numpy as np
 
 from ..scenes import interrupts
-from ..scenes.outdir import RunDir, matches, read_manifest, sha256_text, versions
+from ..scenes.outdir import RunDir, matches, sha256_text, versions
 from .executors import Executor, make_executor
 from .members import SweepPlan, plan_sweep
 from .results import SweepResult

@@ -29,7 +29,7 @@ __all__ = ["Context", "Task", "MemberResult", "run_task", "load_context", "LOADS
 
 #: how many times this process unpickled a sweep context, by its key (what the tests read: once a worker)
 LOADS: dict[str, int] = {}
-_CONTEXTS: dict[str, "Context"] = {}
+_CONTEXTS: dict[str, Context] = {}
 
 
 @dataclass
@@ -87,7 +87,7 @@ class Context:
         state["_plans"] = {}  # (the plans hold lambdified functions: made again where they are used)
         return state
 
-    def plan(self, key: tuple[Any, ...], values: dict[str, Any] | None = None) -> "_Extract":
+    def plan(self, key: tuple[Any, ...], values: dict[str, Any] | None = None) -> _Extract:
         """The output plan of variant ``key`` (made once; again for each member where its expressions read
         a varied parameter: they take parameters as constants)."""
         per_member = bool(self.plan_paths) and values is not None
@@ -115,7 +115,7 @@ class _Extract:
         extra: list[tuple[int, int]] = []
         #: (stat, the column in names or -1 - its extra index, the time window or None)
         self.where: list[tuple[str, int, Any]] = []
-        for name, stat, column, window in summary:
+        for _name, stat, column, window in summary:
             if column in self.names:
                 self.where.append((stat, self.names.index(column), window))
             else:

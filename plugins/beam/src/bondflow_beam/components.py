@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from typing import Any
+from collections.abc import Iterable
 
 from bondflow import Component, Model, ModelError, Param, Power, State, Var
 from bondflow.units import to_si

@@ -27,7 +27,7 @@ forces dD/dv, dissipated power 2D (integrated in the state Ed).
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy
 
@@ -75,7 +75,7 @@ def _rotate_to_global(c, s, y):
     return [c * y[0] - s * y[1], s * y[0] + c * y[1], y[2], c * y[3] - s * y[4], s * y[3] + c * y[4], y[5]]
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive(effects: frozenset[str]):
     """Symbolic element, written with the chord quantities as internal variables (see :data:`CHORD`).
 
@@ -172,7 +172,7 @@ def closed(expr, d):
     return expr
 
 
-@lru_cache(maxsize=None)
+@cache
 def energy_functions(effects: frozenset[str]):
     """numpy functions (q..., v..., params...) -> T, U, 2D, Vg, vectorised over arrays."""
     d = derive(effects)

@@ -311,7 +311,7 @@ def drain_current(vgs: float, vds: float, vbs: float, *, VTO: float = 0.7, KP: f
     return beta * (vgt * vds - vds**2 / 2) if vds < vgt else beta * vgt**2 / 2
 
 
-def terminal_charges(device: Component, v: dict[str, "object"]) -> dict[str, "object"]:
+def terminal_charges(device: Component, v: dict[str, object]) -> dict[str, object]:
     """The charges [C] of the pins g, d, s, b of ``device`` (an NMOS or PMOS, its parameters as given) at
     pin potentials ``v`` (name -> number or numpy array [V]): the charge functions of the module, for
     checks; they sum to zero."""

@@ -20,7 +20,8 @@ solver lands on each, and the event there is found at once.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import sympy
 

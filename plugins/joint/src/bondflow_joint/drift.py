@@ -7,7 +7,8 @@ integration error: :func:`joint_drift` reports how far apart they are.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 

@@ -22,7 +22,8 @@ prescribed motions (:mod:`bondflow_joint.sources`) read their laws here, with on
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import Any
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 import pint

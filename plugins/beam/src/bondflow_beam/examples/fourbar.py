@@ -44,6 +44,6 @@ def fourbar(flexible: bool = False, T0: float = T0, tau: float = TAU, E_scale: f
     return m
 
 
-def crank_angle(res, flexible: bool) -> "object":
+def crank_angle(res, flexible: bool) -> object:
     """The crank angle [rad] over time: the rigid crank's theta, or the flexible crank's first-node angle."""
     return res["crank.beam.e1.a1"] if flexible else res["crank.body.theta"]
