@@ -424,6 +424,86 @@ def consistent_batch(dae: BatchDAE, t: float, Y: np.ndarray, Yp: np.ndarray, rto
     return Y, Yp, ok
 
 
+class _BatchRun:
+    """What one :func:`solve_batch` keeps while its stepper runs: the members still running, how each ended,
+    the outputs at the times of ``te`` and the counters of the steppers it used."""
+
+    def __init__(self, M: int, te: np.ndarray, cols: np.ndarray, keep_yp: bool):
+        self.te, self.cols, self.keep_yp = te, cols, keep_yp
+        self.Y = np.full((len(te), M, len(cols)), np.nan)
+        self.Yp = np.full((len(te), M, len(cols)), np.nan) if keep_yp else np.zeros((len(te), M, 0))
+        self.status, self.message = ["running"] * M, [""] * M
+        self.counts = dict.fromkeys(("steps", "failed_steps", "error_test_failures", "convergence_failures", "nre",
+                                     "nje", "nlu", "newton_iters"), 0)
+        self.active = np.arange(M)
+        self.ejected: list[int] = []
+        self.j = 0  # the next output time
+
+    def start(self, t0: float, y0: np.ndarray, yp0: np.ndarray) -> None:
+        self.j = int(np.searchsorted(self.te, t0, side="right"))
+        if self.te[0] == t0:
+            self.Y[0] = y0[:, self.cols]
+            if self.keep_yp:
+                self.Yp[0] = yp0[:, self.cols]
+
+    def next_time(self, t_end: float) -> float:
+        return float(self.te[self.j]) if self.j < len(self.te) else t_end
+
+    def end(self, members: Any, status: str, why: str) -> None:
+        for m in members:
+            self.status[m], self.message[m] = status, why
+
+    def stop_all(self, status: str, why: str) -> None:
+        self.end(self.active, status, why)
+        self.active = self.active[:0]
+
+    def add(self, stepper: BatchBDF) -> None:
+        for key, attr in (("steps", "nst"), ("error_test_failures", "netf"), ("convergence_failures", "ncfn"),
+                          ("nre", "nre"), ("nje", "nje"), ("nlu", "nlu"), ("newton_iters", "nni")):
+            self.counts[key] += getattr(stepper, attr)
+
+    def eject(self, s: BatchBDF) -> tuple[float, np.ndarray, np.ndarray]:
+        """Take out the member that stopped the shared step (all, if the stepper cannot tell which); returns
+        where the others go on from."""
+        dom = s.dominant or s.limiting()
+        who = s.dominant_member
+        out = [int(self.active[who])] if who is not None and len(self.active) > 1 else self.active.tolist()
+        names = ", ".join(f"{nm} ({w:.3g})" for nm, w in dom)
+        self.end(out, "failed", f"at t = {s.t:.10g} with step h = {s.h:.3g} of the batch: {s.message}"
+                                + (f"; dominant variables (weighted): {names}" if names else ""))
+        self.ejected += out
+        keep = np.isin(self.active, out, invert=True)
+        self.add(s)
+        self.active = self.active[keep]
+        return s.t, s.y[keep], s.yp[keep]
+
+    def record(self, s: BatchBDF) -> None:
+        """The outputs at the times the last step passed."""
+        j0 = self.j
+        while self.j < len(self.te) and self.te[self.j] <= s.t:
+            self.j += 1
+        if self.j > j0:
+            yy, yyp = s.interpolate(self.te[j0:self.j])
+            self.Y[j0:self.j][:, self.active] = yy[:, :, self.cols]
+            if self.keep_yp:
+                self.Yp[j0:self.j][:, self.active] = yyp[:, :, self.cols]
+
+    def results(self, dae: BatchDAE, t_end: float, max_order: int, seconds_taken: float,
+                initial: list[Any] | None) -> BatchResults:
+        self.end([m for m, st in enumerate(self.status) if st == "running"], "success",
+                 f"reached t_end = {t_end:.10g}")
+        counts = self.counts
+        counts["failed_steps"] = counts["error_test_failures"] + counts["convergence_failures"]
+        stats = {**counts, "events": 0, "stops": 0, "init_nre": 0, "init_nje": 0, "time_s": seconds_taken,
+                 "linear_solver": "dense", "lu": "batched", "stepper": "batch", "batch_size": len(self.status),
+                 "jacobian": "analytic", "nre_jacobian": 0, "max_order": max_order, "error_filter": False,
+                 "error_filter_from": None}
+        names, units = list(dae.names), list(dae.units)
+        return BatchResults(self.te, self.Y, self.Yp, [names[i] for i in self.cols], [units[i] for i in self.cols],
+                            self.status, self.message, stats, self.ejected,
+                            list(initial) if initial is not None else [], self.cols)
+
+
 def solve_batch(dae: BatchDAE, t_end: float, y0: np.ndarray, yp0: np.ndarray, *, t_eval: Sequence[float],
                 rtol: float | np.ndarray = 1e-6, atol: float | np.ndarray = 1e-8, max_order: int = 5,
                 max_step: float = math.inf, h0: float | None = None, index2: str = "exclude",
@@ -446,91 +526,37 @@ def solve_batch(dae: BatchDAE, t_end: float, y0: np.ndarray, yp0: np.ndarray, *,
     if not len(te) or te[0] < t0 or te[-1] > t_end or (np.diff(te) < 0).any():
         raise ValueError(f"t_eval must be ascending within [t0, t_end] = [{t0}, {t_end}]")
     rtol_a, atol_a = per_variable(rtol, n, "rtol"), per_variable(atol, n, "atol")
-    cols = np.arange(n) if keep is None else np.asarray(keep, dtype=np.int64)
-    Y = np.full((len(te), M, len(cols)), np.nan)
-    Yp = np.full((len(te), M, len(cols)), np.nan) if keep_yp else np.zeros((len(te), M, 0))
-    status, message = ["running"] * M, [""] * M
-    counts = {"steps": 0, "failed_steps": 0, "error_test_failures": 0, "convergence_failures": 0, "nre": 0,
-              "nje": 0, "nlu": 0, "newton_iters": 0}
+    run = _BatchRun(M, te, np.arange(n) if keep is None else np.asarray(keep, dtype=np.int64), keep_yp)
     clock = time.perf_counter()
     cap = getattr(dae, "max_order", None)
     opts = dict(max_order=min(max_order, cap) if cap else max_order, max_step=max_step, h0=h0, index2=index2)
-    active = np.arange(M)
-    ejected: list[int] = []
-    j = int(np.searchsorted(te, t0, side="right"))
-    if te[0] == t0:
-        Y[0] = np.asarray(y0)[:, cols]
-        if keep_yp:
-            Yp[0] = np.asarray(yp0)[:, cols]
     s: BatchBDF | None = None
     t_at, y_at, yp_at = t0, np.asarray(y0, dtype=float), np.asarray(yp0, dtype=float)
-
-    def add(stepper: BatchBDF) -> None:
-        for key, attr in (("steps", "nst"), ("error_test_failures", "netf"), ("convergence_failures", "ncfn"),
-                          ("nre", "nre"), ("nje", "nje"), ("nlu", "nlu"), ("newton_iters", "nni")):
-            counts[key] += getattr(stepper, attr)
-
+    run.start(t0, y_at, yp_at)
     with single_threaded_blas(), np.errstate(over="ignore", divide="ignore", invalid="ignore"):
         try:
-            while len(active):
+            while len(run.active):
                 if s is None:
-                    s = BatchBDF(dae.subset(active), t_at, y_at, yp_at, t_end, rtol=rtol_a, atol=atol_a, **opts)
+                    s = BatchBDF(dae.subset(run.active), t_at, y_at, yp_at, t_end, rtol=rtol_a, atol=atol_a, **opts)
                 if s.t >= t_end:
                     break
-                steps_left = max_steps - counts["steps"] - s.nst
+                steps_left = max_steps - run.counts["steps"] - s.nst
                 if steps_left <= 0:
-                    for m in active:
-                        status[m] = "failed"
-                        message[m] = (f"too many steps: {max_steps} shared steps of the batch reached at t = "
-                                      f"{s.t:.10g}")
-                    active = active[:0]
+                    run.stop_all("failed", f"too many steps: {max_steps} shared steps of the batch reached at "
+                                           f"t = {s.t:.10g}")
                     break
-                code = s.advance(float(te[j]) if j < len(te) else t_end, steps_left)
-                if code != _bdf.OK:
-                    dom = s.dominant or s.limiting()
-                    who = s.dominant_member
-                    out = [int(active[who])] if who is not None and len(active) > 1 else active.tolist()
-                    names = ", ".join(f"{nm} ({w:.3g})" for nm, w in dom)
-                    for m in out:
-                        status[m] = "failed"
-                        message[m] = (f"at t = {s.t:.10g} with step h = {s.h:.3g} of the batch: {s.message}"
-                                      + (f"; dominant variables (weighted): {names}" if names else ""))
-                        ejected.append(m)
-                    keep = np.isin(active, out, invert=True)
-                    t_at, y_at, yp_at = s.t, s.y[keep], s.yp[keep]
-                    add(s)
+                if s.advance(run.next_time(t_end), steps_left) != _bdf.OK:
+                    t_at, y_at, yp_at = run.eject(s)
                     s = None
-                    active = active[keep]
                     continue
-                j0 = j
-                while j < len(te) and te[j] <= s.t:
-                    j += 1
-                if j > j0:
-                    yy, yyp = s.interpolate(te[j0:j])
-                    Y[j0:j][:, active] = yy[:, :, cols]
-                    if keep_yp:
-                        Yp[j0:j][:, active] = yyp[:, :, cols]
+                run.record(s)
                 if deadline is not None and time.perf_counter() > deadline and s.t < t_end:
-                    for m in active:
-                        status[m] = "failed"
-                        message[m] = f"timeout: the batch's time ran out at t = {s.t:.10g}"
-                    active = active[:0]
+                    run.stop_all("failed", f"timeout: the batch's time ran out at t = {s.t:.10g}")
         except KeyboardInterrupt:
-            for m in active:
-                status[m] = "interrupted"
-                message[m] = f"interrupted (KeyboardInterrupt) at t = {s.t if s is not None else t_at:.10g}"
-            active = active[:0]
+            run.stop_all("interrupted", f"interrupted (KeyboardInterrupt) at t = "
+                                        f"{s.t if s is not None else t_at:.10g}")
             raise
         finally:
             if s is not None:
-                add(s)
-    for m in range(M):
-        if status[m] == "running":
-            status[m], message[m] = "success", f"reached t_end = {t_end:.10g}"
-    counts["failed_steps"] = counts["error_test_failures"] + counts["convergence_failures"]
-    stats = {**counts, "events": 0, "stops": 0, "init_nre": 0, "init_nje": 0, "time_s": time.perf_counter() - clock,
-             "linear_solver": "dense", "lu": "batched", "stepper": "batch", "batch_size": M, "jacobian": "analytic",
-             "nre_jacobian": 0, "max_order": opts["max_order"], "error_filter": False, "error_filter_from": None}
-    names, units = list(dae.names), list(dae.units)
-    return BatchResults(te, Y, Yp, [names[i] for i in cols], [units[i] for i in cols], status, message, stats,
-                        ejected, list(initial) if initial is not None else [], cols)
+                run.add(s)
+    return run.results(dae, t_end, opts["max_order"], time.perf_counter() - clock, initial)
