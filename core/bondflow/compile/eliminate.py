@@ -571,23 +571,10 @@ class ReducedDAE:
                 f"defined explicitly and linearly by one equation each)")
         return CompiledDAE.describe(self) + "\n" + head  # type: ignore[arg-type]
 
-    def initial_values(self, rtol: float = 1e-6, atol: float = 1e-8):
-        from ..solver.initial import consistent_init
-
-        return consistent_init(self, self.t0, self.y0, self.yp0, rtol=rtol, atol=atol)
-
-    def simulate(self, t_end: float | str, **options: Any):
-        """As :meth:`CompiledDAE.simulate` (settings and start checked first), in the reduced unknowns."""
-        from ..solver import solve
-        from ..validation import simulation_settings
-        from .diagnose import check_start
-
-        kw = simulation_settings(t_end, t0=self.t0, n=self.n, **options)
-        check_start(self)
-        res = solve(self, kw.pop("t_end"), **kw)
-        if "elimination" in self.stats:  # (what the compiler chose, beside the solver's counters)
-            res.stats["elimination"] = self.stats["elimination"]
-        return res
+    # the full model's, which read only t0, n, y0, yp0 and stats: the same checks and solve, in the reduced
+    # unknowns
+    initial_values = CompiledDAE.initial_values
+    simulate = CompiledDAE.simulate
 
 
 def _jy(dae: CompiledDAE) -> sp.csr_matrix:

@@ -373,48 +373,6 @@ def test_an_output_expression_reads_each_members_own_parameter(batch):
     np.testing.assert_allclose(res["final(v_c)"], 5 * (1 - np.exp(-5e-3 / (1e3 * C))), rtol=1e-6)
 
 
-def test_check_checks_the_sweep_too(tmp_path, capsys):
-    good = write(tmp_path, RC + '\n[sweep.vary]\n"r.R" = "1 kohm .. 2 kohm, 5"\n"c.C" = ["1 uF", "2 uF"]\n', "g.toml")
-    assert main(["check", str(good)]) == 0
-    assert capsys.readouterr().out.rstrip().endswith("3 outputs, a sweep of 10 members")
-    text = RC + '\n[sweep.vary]\n"r.R" = "1 kohm .. 2 kohm, 5"\n"c.C" = ["1 uF", "2 H"]\n'
-    assert main(["check", str(write(tmp_path, text, "b.toml"))]) == 2
-    err = capsys.readouterr().err
-    line = text.splitlines().index('"c.C" = ["1 uF", "2 H"]') + 1
-    assert err.startswith(f"error: {tmp_path / 'b.toml'}:{line}: [sweep.vary] 'c.C': value 2 of 2 ('2 H')")
-    bad_key = RC + '\n[sweep]\nsample = 3\n'
-    assert main(["check", str(write(tmp_path, bad_key, "k.toml"))]) == 2
-    err = capsys.readouterr().err
-    assert "k.toml:21: [sweep]: unknown key 'sample' (did you mean" in err and "samples" in err
-
-
-def test_the_progress_line_counts_members_and_estimates_the_time_left():
-    import io
-
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    seen = []
-    stream = Tty()
-    from bondflow.sweeps import SweepProgress
-
-    bar = SweepProgress(stream, delay=0.0, callback=lambda *a: seen.append(a))
-    scene = scenes.loads(RC, file="rc.toml")
-    scene.sweep({"r.R": ["1 kohm", "2 kohm", "3 kohm"]}, executor="serial", batch="off", progress=bar)
-    bar.finish()
-    assert [s[:3] for s in seen][-1] == (3, 0, 3) and seen[0][0] == 1 and math.isfinite(seen[0][3])
-    assert "members 3/3 done, 0 failed" in stream.getvalue()
-
-
-@pytest.mark.parametrize("batch", ["off", "on"])
-def test_an_output_expression_reads_each_members_own_parameter(batch):
-    scene = scenes.loads(RC, file="rc.toml")  # (v_c = c.q / c.C)
-    res = scene.sweep({"c.C": ["1 uF", "2 uF", "4 uF"]}, summary=["final(v_c)"], executor="serial", batch=batch)
-    C = np.array([1e-6, 2e-6, 4e-6])
-    np.testing.assert_allclose(res["final(v_c)"], 5 * (1 - np.exp(-5e-3 / (1e3 * C))), rtol=1e-6)
-
-
 @pytest.mark.slow
 def test_a_registered_word_models_parameter_compiles_once_per_value(monkeypatch):
     """The beam's E goes to its ten elements when the beam is built: each value is a structural variant."""
