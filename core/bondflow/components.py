@@ -253,7 +253,8 @@ class Symbols:
         #: the power-port variables whose derivatives the equations use (in the order first asked for;
         #: their derivative symbols follow the states' in ``derivatives``)
         self.port_derivatives: list[sympy.Symbol] = []
-        self._port_variables = {x for spec, _ in ports if isinstance(spec, Power) for x in getattr(self, spec.name).flat}
+        self._port_variables = {x for spec, _ in ports if isinstance(spec, Power)
+                                for x in getattr(self, spec.name).flat}
         self.local.extend(self.state_symbols)
         var_syms = [_real(n) for n in variables]
         self.local.extend(var_syms)

@@ -248,7 +248,8 @@ def _is_unit_name(name: str, reserved: Collection[str]) -> bool:
     return True
 
 
-def inline_quantities(text: str, reserved: Collection[str] = (), prefix: str = "_q") -> tuple[str, list[InlineQuantity]]:
+def inline_quantities(text: str, reserved: Collection[str] = (),
+                      prefix: str = "_q") -> tuple[str, list[InlineQuantity]]:
     """Replace every quantity written inline in the expression ``text`` (:data:`INLINE_RULE`) by a
     placeholder name ``<prefix><k>``; returns the new text and the quantities, in SI.
 

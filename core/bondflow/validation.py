@@ -211,7 +211,8 @@ def simulation_settings(t_end: Any, *, t0: float = 0.0, n: int | None = None, **
         elif key in ("initialize", "dense_output"):
             kw[key] = _choice(value, key, (True, False))
         elif key == "error_filter":  # (or the number of times it is applied)
-            kw[key] = _integer(value, key, 1, 3) if type(value) is int else _choice(value, key, (None, True, False, "auto"))
+            kw[key] = (_integer(value, key, 1, 3) if type(value) is int
+                       else _choice(value, key, (None, True, False, "auto")))
         elif key in ("progress", "on_step"):
             if value is not None and not isinstance(value, Callable):
                 raise SettingError(key, f"{key} must be a function or None, got {value!r}")

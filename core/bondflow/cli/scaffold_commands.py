@@ -91,7 +91,8 @@ from .components import {cls}
 
 __all__ = ["{cls}"]
 ''',
-        f"src/{module}/plugin.py": f'''"""The plugin module of {dist} (entry point ``bondflow: {name}``): its hook declares the range of the
+        f"src/{module}/plugin.py": (
+            f'''"""The plugin module of {dist} (entry point ``bondflow: {name}``): its hook declares the range of the
 plugin API (bondflow.API_VERSION) it is written for; its components are its entry points (pyproject.toml)."""
 
 from bondflow.hookspecs import hookimpl
@@ -100,7 +101,7 @@ from bondflow.hookspecs import hookimpl
 @hookimpl
 def bondflow_register(register):
     register.api("{api}")
-''',
+'''),
         f"src/{module}/components.py": f'''"""The components of {dist}."""
 
 from bondflow import Param

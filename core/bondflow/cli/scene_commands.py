@@ -28,7 +28,8 @@ def add_parser(subparsers: Any) -> None:
     run = subparsers.add_parser("run", help="simulate a scene and write its outputs",
                                 description="Simulate a scene file; write the recorded outputs (CSV with units, "
                                             ".npz, PNG plots) as they are computed; print a summary.",
-                                epilog=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+                                epilog=__doc__.split("\n\n", 1)[1],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     run.add_argument("scene", help="the scene file (TOML)")
     run.add_argument("-o", "--out", help="output directory (default: <scene name>-results in the current directory)")
     run.add_argument("--t-end", help="end time overriding the scene's, e.g. '2 s' or 0.5")

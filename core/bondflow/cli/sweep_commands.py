@@ -116,8 +116,8 @@ def spec_of(args: argparse.Namespace, scene: Any) -> Any:
     if args.batch:
         spec.batch = args.batch
     if not spec.vary and not spec.variants:
-        raise SweepError(args.scene, None, "nothing to sweep: give --vary PATH=VALUES (or --variant), or a [sweep.vary] "
-                                           "table in the scene")
+        raise SweepError(args.scene, None, "nothing to sweep: give --vary PATH=VALUES (or --variant), or a "
+                                           "[sweep.vary] table in the scene")
     return spec
 
 

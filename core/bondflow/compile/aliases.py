@@ -198,8 +198,9 @@ def _raw_layout(flat: Any) -> dict[str, Any]:
             "pid_sign": np.where(flat.pid_is_head, 1, -1).astype(np.int8), "leaf_pid0": leaf_pid0}
 
 
-def _junction_relations(flat: Any, layout: dict[str, Any]
-                        ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+def _junction_relations(
+        flat: Any, layout: dict[str, Any]
+) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
     """The junctions' equalities (pairs of raw variables) and balances (row, raw variable, +-1), vectorised
     over all junction ports, and the junction leaf of each balance row."""
     sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)

@@ -298,8 +298,8 @@ def _join_ends(flat: Flat, tails: list[np.ndarray], heads: list[np.ndarray], inp
         more = f" and {len(dangling) - 6} more" if len(dangling) > 6 else ""
         raise ModelError(f"dangling port{'s' if len(dangling) > 1 else ''}: {', '.join(names)}{more} "
                          f"{'is' if len(dangling) == 1 else 'are'} not connected; bond each to a component or a "
-                         f"junction (a source, ground or sink closes a circuit; a point of a mechanism left free takes a "
-                         f"zero-effort source, FreeEnd in bondflow-joint)")
+                         "junction (a source, ground or sink closes a circuit; a point of a mechanism left free takes "
+                         "a zero-effort source, FreeEnd in bondflow-joint)")
     for i, names_in in inputs:
         for name in names_in:
             if (i, name) not in flat.signal_src:

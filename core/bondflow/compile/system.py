@@ -187,7 +187,8 @@ class CompiledDAE:
         if fast is None:
             fast = self._fast = FastPaths(
                 residual_floats=self.residual_floats, events_floats=self.events_floats,
-                iteration_matrix_floats=self.iteration_matrix_floats, iteration_matrix_dense=self.iteration_matrix_dense,
+                iteration_matrix_floats=self.iteration_matrix_floats,
+                iteration_matrix_dense=self.iteration_matrix_dense,
                 jacobians_dense=self.jacobians_dense, coo_patterns=self.coo_patterns)
         return fast
 

@@ -52,7 +52,8 @@ def describe_scene(scene, limit: int = 400) -> str:
     loaded = sorted(p.label for p in plugins.loaded_plugins())
     lines.append(f"plugins imported in this process: {', '.join(loaded) or '-'}")
     if built.word_models:
-        lines.append("word models: " + ", ".join(f"{k}" + (f" ({v})" if v else "") for k, v in built.word_models.items()))
+        lines.append("word models: "
+                     + ", ".join(f"{k}" + (f" ({v})" if v else "") for k, v in built.word_models.items()))
     lines.append("")
     lines.append(f"components ({len(built.leaves)}):")
     width = max((len(p) for p in built.leaves), default=4)
@@ -69,7 +70,8 @@ def describe_scene(scene, limit: int = 400) -> str:
         if offered:
             off = [e for e in offered if e not in active]
             eff = f"effects on: {', '.join(active) or '-'}; off: {', '.join(off) or '-'}"
-        lines.append(f"  {path:<{width}}  {typ:<{twidth}}  {built.providers.get(typ, '')}" + (f"  {eff}" if eff else ""))
+        lines.append(f"  {path:<{width}}  {typ:<{twidth}}  {built.providers.get(typ, '')}"
+                     + (f"  {eff}" if eff else ""))
     lines.append("")
     lines.append(f"{dae.n} unknowns, {dae.n} equations, structural index {dae.index}")
     elimination = getattr(dae, "stats", {}).get("elimination")

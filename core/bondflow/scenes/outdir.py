@@ -83,7 +83,8 @@ def matches(directory: str | Path, inputs_sha256: str) -> bool:
     m = read_manifest(directory)
     if m is None or not m.get("complete") or m.get("inputs_sha256") != inputs_sha256:
         return False
-    return all((Path(directory) / f["name"]).is_file() and (Path(directory) / f["name"]).stat().st_size == f.get("bytes")
+    return all((Path(directory) / f["name"]).is_file()
+               and (Path(directory) / f["name"]).stat().st_size == f.get("bytes")
                for f in m.get("files", []))
 
 

@@ -309,7 +309,8 @@ def _is_constant(node: ast.AST, consts: dict[str, float]) -> bool:
 
 def _constant_value(node: ast.AST, consts: dict[str, float]) -> float:
     """The value of a part made of numbers and parameters; _Doubt unless it is a finite real number."""
-    env = {**consts, "pi": math.pi, **{k: getattr(math, v if v != "abs" else "fabs") for k, v in _FAST_FUNCTIONS.items()}}
+    env = {**consts, "pi": math.pi,
+           **{k: getattr(math, v if v != "abs" else "fabs") for k, v in _FAST_FUNCTIONS.items()}}
     try:
         value = eval(compile(ast.Expression(node), "<constant>", "eval"), {"__builtins__": {}}, env)  # noqa: S307
     except (ArithmeticError, ValueError, TypeError):

@@ -110,7 +110,8 @@ def check_dae(dae: Any) -> None:
     missing = [a for a in REQUIRED if not hasattr(dae, a)]
     if missing:
         what = "; ".join(f"{a}: {REQUIRED[a]}" for a in missing)
-        raise TypeError(f"{_name(dae)} is not a complete DAE: missing {', '.join(map(repr, missing))} ({what}); {GUIDE}")
+        raise TypeError(f"{_name(dae)} is not a complete DAE: missing {', '.join(map(repr, missing))} "
+                        f"({what}); {GUIDE}")
     n = dae.n
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
         raise TypeError(f"{_name(dae)}.n is {n!r}, expected {REQUIRED['n']}; {GUIDE}")
@@ -155,7 +156,8 @@ def check_dae(dae: Any) -> None:
             raise TypeError(f"{_name(dae)}.{attr} is not callable; {GUIDE}")
     n_ev = getattr(dae, "n_events", 0)
     if isinstance(n_ev, bool) or not isinstance(n_ev, numbers.Integral) or n_ev < 0:
-        raise TypeError(f"{_name(dae)}.n_events is {n_ev!r}, expected the number of event functions, an int >= 0; {GUIDE}")
+        raise TypeError(f"{_name(dae)}.n_events is {n_ev!r}, expected the number of event functions, "
+                        f"an int >= 0; {GUIDE}")
     if n_ev:
         if not hasattr(dae, "events"):
             raise TypeError(f"{_name(dae)} has n_events = {n_ev} but no events(t, y, yp) -> array ({n_ev},); {GUIDE}")
@@ -190,7 +192,8 @@ def as_pattern(p: Any, n: int, what: str = "pattern") -> sp.csc_matrix:
             raise TypeError(f"{what}: expected (rows, cols), an (n, n) array or a scipy.sparse matrix, "
                             f"got {type(p).__name__}") from None
         if rows.shape != cols.shape or rows.ndim != 1:
-            raise ValueError(f"{what}: rows and cols must be 1-d of one length, got shapes {rows.shape} and {cols.shape}")
+            raise ValueError(f"{what}: rows and cols must be 1-d of one length, "
+                             f"got shapes {rows.shape} and {cols.shape}")
         if len(rows) and (rows.dtype.kind not in "iu" or cols.dtype.kind not in "iu"):
             raise TypeError(f"{what}: rows and cols must be integer arrays")
         shape = (n, n)

@@ -71,7 +71,7 @@ def check_stepper_options(max_order: int, max_step: float, index2: str, error_fi
         raise ValueError(f"index2 must be 'exclude' or 'scale', got {index2!r}")
     if error_filter not in (True, False, "auto") and not (
             isinstance(error_filter, (int, np.integer)) and 1 <= error_filter <= MAX_FILTER_PASSES):
-        raise ValueError(f"error_filter must be True, False, 'auto' or the number of filter passes 1..{MAX_FILTER_PASSES}, "
-                         f"got {error_filter!r}")
+        raise ValueError(f"error_filter must be True, False, 'auto' or the number of filter passes "
+                         f"1..{MAX_FILTER_PASSES}, got {error_filter!r}")
     if h0 is not None and not (math.isfinite(float(h0)) and float(h0) != 0):
         raise ValueError(f"h0 must be a finite, non-zero first step [s] or None, got {h0!r}")

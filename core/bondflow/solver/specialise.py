@@ -309,7 +309,8 @@ class _Inliner:
         suffix = name.strip("_")
         mapping = {v: f"{v}_{suffix}" for v in local if v in caller}
         body = [_Rename(mapping).visit(s) for s in body]
-        stored = {x.id for x in ast.walk(ast.Module(body, [])) if isinstance(x, ast.Name) and isinstance(x.ctx, ast.Store)}
+        stored = {x.id for x in ast.walk(ast.Module(body, []))
+                  if isinstance(x, ast.Name) and isinstance(x.ctx, ast.Store)}
         # a parameter never assigned in the block, given a plain name, is that name (no binding)
         forward = {mapping.get(p, p): arg.id for p, arg in zip(params, call.args)
                    if isinstance(arg, ast.Name) and mapping.get(p, p) not in stored}

@@ -107,7 +107,8 @@ def resolve_target(dae: Any, built: Any, path: str, where: Where) -> Target:
                           f"a component inside it (its parameters are set on the instance)")
     options = sorted({f"{full.paths[leaf]}.{p}" for g in full.groups for leaf in g.leaves for p in g.kernel.params})
     if comp is None:
-        raise where.error(f"no component {comp_path!r} in the scene{did_you_mean(comp_path, built.leaves if built else [])}")
+        raise where.error(f"no component {comp_path!r} in the scene"
+                          f"{did_you_mean(comp_path, built.leaves if built else [])}")
     raise where.error(f"component {comp_path!r} has no parameter or state {key!r}"
                       f"{did_you_mean(key, sorted(comp.settable()))}; its parameters and states are "
                       f"{', '.join(sorted(comp.settable())) or 'none'}" + ("" if options else ""))

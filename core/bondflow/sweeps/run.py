@@ -7,8 +7,9 @@ an earlier sweep's summary files moved to ``previous/``), and one for each membe
 overrides, the sweep's outputs, the variant and the member's values; ``member.json``: its status,
 message, steps, wall time, values and summary outputs; ``series.npz`` with series). A member's directory
 is written as soon as its result arrives (its files first, each renamed into place, then its manifest, once
-and complete), so a sweep that is killed keeps every finished member; the same command run again skips each member whose directory holds a complete run of the same
-hash (:func:`bondflow.scenes.outdir.matches`) and reads its result from there.
+and complete), so a sweep that is killed keeps every finished member; the same command run again skips
+each member whose directory holds a complete run of the same hash (:func:`bondflow.scenes.outdir.matches`)
+and reads its result from there.
 
 When the sweep ends, however it ends, ``sweep.csv`` (a header row with units, one row per member) and
 ``sweep.npz`` (each column as an array, ``names``, ``units``, ``status``, ``message``) are written, with

@@ -42,7 +42,8 @@ SAMPLINGS = ("random", "lhs", "sobol")
 STATISTICS = {"final": "the value at the last output time", "initial": "the value at the first output time",
               "min": "the smallest value", "max": "the largest value", "peak": "the largest absolute value",
               "mean": "the mean over the output times", "rms": "the root mean square over the output times",
-              "ptp": "max - min", "tmax": "the time [s] of the largest value", "tmin": "the time [s] of the smallest value"}
+              "ptp": "max - min", "tmax": "the time [s] of the largest value",
+              "tmin": "the time [s] of the smallest value"}
 EXECUTORS = ("serial", "processes", "dask")
 #: a summary output: STAT(NAME) or STAT(NAME, FROM .. TO)
 _SUMMARY = re.compile(r"^\s*([A-Za-z_]\w*)\s*\(\s*([A-Za-z_][\w.]*)\s*(?:,\s*([^)]*?)\s*)?\)\s*$")

@@ -58,7 +58,8 @@ class BeamElement(Component):
               State("Ed", "J", 0.0, "energy dissipated by structural damping", effect="damping"))
     variables = (Var("l", "m", 1.0, "chord length"), Var("c", "", 1.0, "chord direction, cos"),
                  Var("s", "", 0.0, "chord direction, sin"), Var("t1", "rad", 0.0, "node-1 rotation from the chord"),
-                 Var("t2", "rad", 0.0, "node-2 rotation from the chord"),                  Var("ul1", "m/s", 0.0, "node-1 velocity along the chord"),
+                 Var("t2", "rad", 0.0, "node-2 rotation from the chord"),
+                 Var("ul1", "m/s", 0.0, "node-1 velocity along the chord"),
                  Var("wl1", "m/s", 0.0, "node-1 velocity across the chord"),
                  Var("ul2", "m/s", 0.0, "node-2 velocity along the chord"),
                  Var("wl2", "m/s", 0.0, "node-2 velocity across the chord"))

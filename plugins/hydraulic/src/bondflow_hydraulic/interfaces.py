@@ -28,7 +28,8 @@ ROTATIONAL = "rotational"
 
 def hport(name: str, doc: str = "") -> Power:
     """A hydraulic port: effort = pressure [Pa], flow = volume flow into the component [m**3/s]."""
-    return Power(name, HYDRAULIC, doc or f"port {name}: pressure [Pa], volume flow into the component [m**3/s]", pin=True)
+    return Power(name, HYDRAULIC, doc or f"port {name}: pressure [Pa], volume flow into the component [m**3/s]",
+                 pin=True)
 
 
 class OnePort(Component):

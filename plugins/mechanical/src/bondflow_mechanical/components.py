@@ -23,8 +23,8 @@ from .interfaces import (OneFlange, RotationalOneFlange, RotationalTwoFlange, Tw
                          rotational_flange)
 from bondflow import Component
 
-__all__ = ["Mass", "Fixed", "Spring", "CubicSpring", "NonlinearSpring", "Damper", "TranslationalSpringDamper", "Friction",
-           "HardStop", "Inertia", "RotationalFixed", "TorsionSpring", "TorsionDamper", "RotationalFriction",
+__all__ = ["Mass", "Fixed", "Spring", "CubicSpring", "NonlinearSpring", "Damper", "TranslationalSpringDamper",
+           "Friction", "HardStop", "Inertia", "RotationalFixed", "TorsionSpring", "TorsionDamper", "RotationalFriction",
            "Gear", "RackPinion", "Lever"]
 
 

@@ -38,7 +38,8 @@ def flange(name: str, doc: str = "") -> Power:
 
 def rotational_flange(name: str, doc: str = "") -> Power:
     """A rotational flange: effort = torque on the component [N*m], flow = angular velocity [rad/s]."""
-    return Power(name, ROTATIONAL, doc or f"flange {name}: torque on the component [N*m], angular velocity [rad/s]", pin=True)
+    return Power(name, ROTATIONAL, doc or f"flange {name}: torque on the component [N*m], angular velocity [rad/s]",
+                 pin=True)
 
 
 class OneFlange(Component):

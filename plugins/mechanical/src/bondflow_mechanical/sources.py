@@ -12,8 +12,8 @@ from bondflow import Param, Signal
 
 from .interfaces import OneFlange, RotationalOneFlange, flange, rotational_flange
 
-__all__ = ["ConstantForce", "ForceSource", "ConstantVelocity", "VelocitySource", "ConstantTorque", "TorqueSource", "ConstantSpeed",
-           "SpeedSource"]
+__all__ = ["ConstantForce", "ForceSource", "ConstantVelocity", "VelocitySource", "ConstantTorque", "TorqueSource",
+           "ConstantSpeed", "SpeedSource"]
 
 
 class ConstantForce(OneFlange):

@@ -25,7 +25,8 @@ L, A, RHO, I, E = 1.8, 2.5e-4, 2766.0, 1.3021e-10, 6.9e10
 R_HUB, J_HUB, M_TIP = 0.05, 0.30, 0.085
 TP = 2.0
 TORQUE_LAW = "T0*sin(2*pi*t/Tp)*Heaviside(Tp - t, 0)"
-#: exact natural frequencies of the clamped cantilever with tip mass [Hz] (the frequency equation of an Euler-Bernoulli cantilever with a point tip mass)
+#: exact natural frequencies of the clamped cantilever with tip mass [Hz] (the frequency equation of an
+#: Euler-Bernoulli cantilever with a point tip mass)
 CANTILEVER_HZ = (0.5513, 3.5310, 10.0325)
 
 
