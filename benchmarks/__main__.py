@@ -22,10 +22,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-try:  # run from a checkout without installing the core
+try:  # run from a checkout without installing the core and the test set
     import bondflow  # noqa: F401
+    import bondflow_testset  # noqa: F401
 except ImportError:  # pragma: no cover
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+    for _p in ("core", "testset/src"):
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / _p))
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "benchmarks" / "reports"

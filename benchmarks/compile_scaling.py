@@ -2,13 +2,13 @@
 
 The fresh-process figures against the floor, to 100,000 cells and with RSS, are benchmarks/ladder_scaling.py's.
 
-The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`), built from elementary components
-(:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), at
+The RC ladder of the reference problems (:class:`bondflow_testset.RCLadder`), built from elementary components
+(:func:`bondflow_testset.rc_ladder_bond_graph.rc_ladder_model`), at
 N = 10, 100, 1,000, 10,000. Times are medians of repeated runs in one process
 ("warm": the component kernels are derived once per process and cached; the
 first, "cold" compile, which derives them, is reported apart). Peak memory is
 tracemalloc's peak during one build + compile. The floor is the same ladder
-written by hand as N capacitor voltages (bondflow.reference.RCLadder) solved
+written by hand as N capacitor voltages (bondflow_testset.RCLadder) solved
 by scipy's BDF with its sparse Jacobian, rtol 1e-6.
 
 Run: ``python benchmarks/compile_scaling.py`` (writes benchmarks/reports/compile_scaling.md).
@@ -29,9 +29,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from bondflow.compile import kernels
-from bondflow.reference import RCLadder
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
+from bondflow_testset import RCLadder
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 SIZES = (10, 100, 1000, 10000)
 REPEATS = {10: 7, 100: 7, 1000: 5, 10000: 3}

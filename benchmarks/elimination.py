@@ -46,7 +46,7 @@ def _model(key: str) -> tuple[Any, float, dict[str, Any], Any]:
     import bondflow.scenes as sc
 
     if key.startswith("ladder:"):
-        from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+        from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
         _, n, r, c = key.split(":")
         n, r, c = int(n), float(r), float(c)
@@ -102,7 +102,8 @@ def run() -> list[dict[str, Any]]:
     keys = [str(p.relative_to(ROOT)) for p in scenes()] + ["examples/fourbar/fourbar.toml@flexible"]
     keys += [f"ladder:{n}:{r:g}:{c:g}" for n, r, c in LADDERS]
     rows = []
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "core") + os.pathsep + str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(str(ROOT / p) for p in ("core", "testset/src", "")),
+           "OPENBLAS_NUM_THREADS": "1"}
     for key in keys:
         p = subprocess.run([sys.executable, "-m", "benchmarks.elimination", "--one", key], env=env, cwd=ROOT,
                            capture_output=True, text=True)

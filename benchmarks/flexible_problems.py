@@ -41,13 +41,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 try:  # run from a checkout without installing
     import bondflow_beam  # noqa: F401
+    import bondflow_testset  # noqa: F401
 except ImportError:  # pragma: no cover
-    for _p in ("core", "plugins/joint/src", "plugins/beam/src"):
+    for _p in ("core", "testset/src", "plugins/joint/src", "plugins/beam/src"):
         sys.path.insert(0, str(ROOT / _p))
 
-from bondflow.reference import Reference  # noqa: E402
 from bondflow.solver import solve  # noqa: E402
 from bondflow.solver.initial import consistent_init  # noqa: E402
+from bondflow_testset import Reference  # noqa: E402
 
 REPORTS = Path(__file__).resolve().parent / "reports"
 REF_JSON = REPORTS / "flexible_reference.json"
@@ -119,7 +120,7 @@ class CompiledProblem:
     """A compiled bondflow model as a benchmark problem: the DAE protocol by delegation to the
     :class:`~bondflow.compile.system.CompiledDAE`, with consistent ``y0``/``yp0`` (so that IDA
     starts from the same point as bondflow), ``iteration_pattern()`` for IDA's sparse solver,
-    no ODE form and no CasADi residual, and ``reference`` (:class:`bondflow.reference.Reference`
+    no ODE form and no CasADi residual, and ``reference`` (:class:`bondflow_testset.Reference`
     over the output variables, from :data:`REF_JSON`; None before it is computed).
     ``max_steps``: the cap used by the adapters for runs expected to crawl."""
 
@@ -176,7 +177,7 @@ def _tight_run(key: str, rtol: float) -> dict[str, Any]:
 
 def compute_reference(keys: list[str], log: Any = print) -> dict[str, Any]:
     """Reference and check runs; writes :data:`REF_JSON` (merged per problem)."""
-    from bondflow.reference import scd  # noqa: PLC0415
+    from bondflow_testset import scd  # noqa: PLC0415
 
     from .timing import machine  # noqa: PLC0415
 
@@ -313,7 +314,7 @@ def filter_horizon(log: Any = print) -> dict[str, Any]:
     and without the error filter at :data:`FILTER_RTOLS` (no filter: at most
     :data:`CRAWL_MAX_STEPS` steps), one run each; outputs compared with a filtered run at
     :data:`FILTER_REF_RTOL` (a rough self-reference: no convergence check). Writes :data:`FILTER_JSON`."""
-    from bondflow.reference import scd  # noqa: PLC0415
+    from bondflow_testset import scd  # noqa: PLC0415
 
     p = CompiledProblem("rotating_beam")
     tf = FILTER_T_END

@@ -1,12 +1,12 @@
 """RC ladder scaling to 100,000 cells: total time and memory, each measurement in a fresh process.
 
-The ladder of the reference problems (:class:`bondflow.reference.RCLadder`: a 1 V, 0.05 Hz sine source;
+The ladder of the reference problems (:class:`bondflow_testset.RCLadder`: a 1 V, 0.05 Hz sine source;
 N cells of a 1 Ohm resistor in series and a 1 F capacitor to ground; t in [0, 10] s, rtol 1e-6, atol
 1e-8), four ways:
 
 - ``floor``: the ladder written by hand as an ODE in the N capacitor voltages, scipy's BDF
   (``solve_ivp(method="BDF")``) with its analytic sparse Jacobian; total = make the ODE + solve.
-- ``python``: bondflow through the Python API (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`),
+- ``python``: bondflow through the Python API (:func:`bondflow_testset.rc_ladder_bond_graph.rc_ladder_model`),
   the default compile (``eliminate="auto"``), :meth:`simulate` (its settings and start checked), and
   capacitor 1's voltage read by name; total = build + compile + simulate + read.
 - ``full``: the same with ``compile(eliminate=False)`` (every port variable an unknown: 5N + 1), the
@@ -71,7 +71,7 @@ THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS
 
 def flat_scene(n: int) -> str:
     """The ladder of ``n`` cells as a flat scene: the components and bonds of
-    :func:`~bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`, one TOML entry each."""
+    :func:`~bondflow_testset.rc_ladder_bond_graph.rc_ladder_model`, one TOML entry each."""
     lines = ["[scene]", 'name = "ladder"', "", "[components]", 'src = { type = "MSE", domain = "electrical" }',
              'sine = { type = "Sine", amplitude = 1.0, frequency = 0.05 }', 'n0 = { type = "Zero" }']
     for k in range(1, n + 1):
@@ -98,7 +98,7 @@ def _peak_mib() -> float:
 def _floor(n: int) -> dict[str, Any]:
     from scipy.integrate import solve_ivp
 
-    from bondflow.reference import RCLadder
+    from bondflow_testset import RCLadder
 
     t0 = time.perf_counter()
     ode = RCLadder(n).ode_form()
@@ -109,7 +109,7 @@ def _floor(n: int) -> dict[str, Any]:
 
 
 def _python(n: int, eliminate: Any) -> dict[str, Any]:
-    from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+    from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
     t0 = time.perf_counter()
     model = rc_ladder_model(n)
@@ -159,7 +159,7 @@ def measure(series: str, n: int) -> dict[str, Any]:
 # ----- the driver ------------------------------------------------------------------------------------
 def child(series: str, n: int) -> dict[str, Any]:
     """:func:`measure` in a fresh interpreter (one BLAS thread), its JSON line read back."""
-    env = {**os.environ, **THREADS, "PYTHONPATH": str(ROOT / "core") + os.pathsep + str(ROOT)}
+    env = {**os.environ, **THREADS, "PYTHONPATH": os.pathsep.join(str(ROOT / p) for p in ("core", "testset/src", ""))}
     p = subprocess.run([sys.executable, "-m", "benchmarks.ladder_scaling", "--one", series, str(n)], env=env,
                        capture_output=True, text=True, cwd=ROOT)
     if p.returncode != 0:

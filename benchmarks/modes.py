@@ -127,7 +127,7 @@ def ladder_exact(N: int) -> np.ndarray:
 
 def run_all(qz_max: int, sizes: tuple[int, ...] = LADDER_SIZES) -> dict[str, Any]:
     import bondflow.scenes as scenes
-    from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+    from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
     rows = []
     for label, scene_file in (("rotating beam, hub locked (10 elements)", "rotating_beam_locked.toml"),

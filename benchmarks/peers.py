@@ -28,14 +28,16 @@ from typing import Any, Callable
 
 import numpy as np
 
-try:  # let the script run from a checkout without installing the core
+try:  # let the script run from a checkout without installing the core and the test set
     import bondflow  # noqa: F401
+    import bondflow_testset  # noqa: F401
 except ImportError:  # pragma: no cover
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+    for _p in ("core", "testset/src"):
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / _p))
 
 from bondflow.dae import DIFFERENTIAL, INDEX2, fast_paths
-from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor, mescd, scd
 from bondflow.solver.linear import DenseIterationMatrix
+from bondflow_testset import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor, mescd, scd
 
 #: IDA: use the sparse direct solver (SuperLU_MT) from this many unknowns on;
 #: below it, dense LU is much faster (measured: Robertson 0.6 s sparse, 0.04 s dense).

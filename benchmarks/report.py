@@ -608,7 +608,7 @@ def build(plots: bool = True) -> tuple[str, str | None]:
     lines += glance(wp, scal, core) + how_to_read(wp, spawn)
     if wp:
         lines += ["## Work-precision on the reference problems", "",
-                  "Published DAE test problems with reference solutions (`bondflow.reference`): Robertson, the "
+                  "Published DAE test problems with reference solutions (`bondflow_testset`): Robertson, the "
                   "index-2 pendulum and the transistor amplifier are the three with targets; the slider crank and "
                   "the car axis come from the IVP Test Set, the RC ladder is the scaling problem at N = 1,000.", ""]
         for pk in [p for p in PROBLEMS if any(r["problem"] == p for r in wp["rows"])]:

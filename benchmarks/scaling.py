@@ -1,18 +1,18 @@
 """RC ladder scaling: total time (build + compile + solve) from N = 10 to 10,000 stages.
 
-The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`: a 1 V, 0.05 Hz sine source; N stages of a
+The RC ladder of the reference problems (:class:`bondflow_testset.RCLadder`: a 1 V, 0.05 Hz sine source; N stages of a
 1 Ohm resistor and a 1 F capacitor to ground; t in [0, 10] s), solved at
 rtol 1e-6, atol 1e-8, by
 
 - bondflow: built from elementary components
-  (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), compiled
+  (:func:`bondflow_testset.rc_ladder_bond_graph.rc_ladder_model`), compiled
   (5N + 1 unknowns), solved by bondflow's BDF. Total = build the model +
   compile + solve. The component kernels are derived once per process and
   cached; the cold first compile is reported apart. The solve includes
   reading the answer (capacitor 1's voltage) by name. A second series compiles
   with ``eliminate=True`` (explicit algebraic elimination: N + 1 unknowns).
 - the floor: the ladder written by hand as N capacitor voltages
-  (:class:`bondflow.reference.RCLadder`), with scipy's BDF and its sparse
+  (:class:`bondflow_testset.RCLadder`), with scipy's BDF and its sparse
   constant Jacobian, and with CasADi's IDAS (SX expressions built and
   compiled, then integrated; total = build + integrate).
 - BondGraphTools 0.4.6: only its equation derivation
@@ -47,10 +47,10 @@ from typing import Any, Callable
 from .timing import Job, Policy, Runner, alternate, machine, now, summary
 
 from bondflow.compile import kernels
-from bondflow.reference import RCLadder
 from bondflow.solver.linear import DENSE_MAX_N
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
+from bondflow_testset import RCLadder
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 SIZES = (10, 30, 100, 300, 1000, 3000, 10000)
 RTOL, ATOL = 1e-6, 1e-8

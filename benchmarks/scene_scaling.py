@@ -5,7 +5,7 @@ Two ways of writing the ladder, generated text in the format of docs/scene-forma
 - ``word``: a word model ``Stage`` (a 1-junction, a 0-junction, an R and a C) instantiated N times and
   chained between a source and a load (the layout of examples/rc_ladder.toml);
 - ``flat``: every component and bond a line of its own (:func:`benchmarks.ladder_scaling.flat_scene`, the
-  model of :func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`).
+  model of :func:`bondflow_testset.rc_ladder_bond_graph.rc_ladder_model`).
 
 Phases, medians of repeated runs in one process:
 
@@ -37,8 +37,8 @@ import numpy as np
 import bondflow.scenes as scenes
 from bondflow import Model, One, Zero
 from bondflow.elements import C, R, SE
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.scenes.lines import LineMap
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 try:
     from benchmarks.ladder_scaling import flat_scene

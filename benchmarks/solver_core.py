@@ -12,8 +12,10 @@ Two measurements, written to benchmarks/reports/solver_core.md (and .json):
    ``bondflow`` package, e.g. ``git archive <commit> core | tar -x -C /tmp/old``, then ``/tmp/old/core``):
    Robertson, the pendulum and the transistor at rtol 1e-2 .. 1e-10 in half decades (atol as the
    work-precision sweep's), each tolerance timed by :mod:`benchmarks.timing`: a new interpreter per
-   run (``PYTHONPATH`` set to each code's folder), the two codes alternating, ``--rounds`` rounds,
-   each process the best of 3-7 solves after a warm-up (:data:`AGAINST_POLICY`). Neither side's BLAS
+   run (``PYTHONPATH`` set to each code's folder, and its ``testset/src`` if it has one; a checkout from
+   before the test set left the core runs its own ``bondflow.reference``), the two codes alternating,
+   ``--rounds`` rounds, each process the best of 3-7 solves after a warm-up (:data:`AGAINST_POLICY`).
+   (With ``git archive <commit> core testset``, DIR ``/tmp/old/core``.) Neither side's BLAS
    threads are held by the harness: each code runs as it would for a user. Both runs are scored by scd
    at the reference time; the figure is the median over the rounds of this code's time over the
    other's in the same round (the runs take the same steps to rounding, so the scd are equal or within
@@ -50,10 +52,21 @@ PAIRS = 7
 TOLERANCES = tuple(10.0 ** (-k / 2) for k in range(4, 21))
 
 
-def _problem(key: str) -> Any:
-    from bondflow.reference import Pendulum, Robertson, Transistor
+def _testset() -> Any:
+    """The module of the test problems: ``bondflow.reference`` when the bondflow imported is a checkout from
+    before the test set left the core (so that a checkout runs its own problems, as it always did), else
+    :mod:`bondflow_testset`."""
+    import importlib
+    import importlib.util
 
-    return {"robertson": Robertson, "pendulum": Pendulum, "transistor": Transistor}[key]()
+    if importlib.util.find_spec("bondflow.reference") is not None:
+        return importlib.import_module("bondflow.reference")
+    return importlib.import_module("bondflow_testset")
+
+
+def _problem(key: str) -> Any:
+    ts = _testset()
+    return {"robertson": ts.Robertson, "pendulum": ts.Pendulum, "transistor": ts.Transistor}[key]()
 
 
 def _atol(key: str, rtol: float) -> Any:
@@ -62,9 +75,9 @@ def _atol(key: str, rtol: float) -> Any:
 
 def solve_once(key: str, rtol: float) -> tuple[float, int, float]:
     """(wall time [s], steps, scd) of one solve of a reference problem, output at its end time."""
-    from bondflow.reference import scd
     from bondflow.solver import solve
 
+    scd = _testset().scd
     p = _problem(key)
     tf = float(p.reference.t_end)
     t0 = time.perf_counter()
@@ -132,6 +145,13 @@ def solve_timed(key: str, rtol: float) -> dict[str, Any]:
             "core": str(Path(bondflow.__file__).resolve().parents[1])}
 
 
+def _path(core: Path) -> str:
+    """``PYTHONPATH`` for a checkout's ``core`` folder: with the checkout's test set (``testset/src``
+    beside it) when it has one."""
+    testset = core.parent / "testset" / "src"
+    return os.pathsep.join([str(core), *([str(testset)] if testset.is_dir() else [])])
+
+
 def against(other: Path, rounds: int, log: Any = print) -> list[dict[str, Any]]:
     import bondflow
 
@@ -141,8 +161,8 @@ def against(other: Path, rounds: int, log: Any = print) -> list[dict[str, Any]]:
         for key in ("robertson", "pendulum", "transistor"):
             for rtol in TOLERANCES:
                 kw = {"key": key, "rtol": rtol}
-                jobs = [Job("before", "benchmarks.solver_core:solve_timed", kw, env={"PYTHONPATH": str(other)}),
-                        Job("now", "benchmarks.solver_core:solve_timed", kw, env={"PYTHONPATH": str(mine)})]
+                jobs = [Job("before", "benchmarks.solver_core:solve_timed", kw, env={"PYTHONPATH": _path(other)}),
+                        Job("now", "benchmarks.solver_core:solve_timed", kw, env={"PYTHONPATH": _path(mine)})]
                 res = alternate(jobs, rounds, runner)
                 for side in ("before", "now"):
                     bad = [r for r in res[side] if "error" in r]

@@ -67,7 +67,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: What the fork server imports before it forks (import costs, not measured, paid once).
 PRELOAD: tuple[str, ...] = ("numpy", "scipy.integrate", "scipy.sparse.linalg", "threadpoolctl", "bondflow",
-                            "bondflow.solver", "bondflow.reference", "benchmarks.peers",
+                            "bondflow.solver", "bondflow_testset", "benchmarks.peers",
                             "benchmarks.workprecision", "benchmarks.scaling")
 #: Optional peers and plugins the fork server imports when they are installed.
 PRELOAD_OPTIONAL: tuple[str, ...] = ("casadi", "sksundae", "bondflow_beam", "bondflow_joint",

@@ -4,7 +4,7 @@ For every problem of :data:`PROBLEMS` and every solver asked for (:data:`DEFAULT
 in :data:`SOLVERS`), the tolerance runs from rtol = 1e-2 to 1e-10 in half decades (atol as the
 problem states, :func:`benchmarks.peers.default_atol`). Each run is scored at the reference time by
 scd and mescd (the IVP Test Set's scores, Mazzia and Magherini, release 2.4, section I.3:
-:mod:`bondflow.reference.scores`), and its counters are kept: steps, failed steps, residual
+:mod:`bondflow_testset.scores`), and its counters are kept: steps, failed steps, residual
 evaluations (nre), Jacobian evaluations (nje), LU factorisations (nlu).
 
 Time is the integration only (CasADi's symbolic build and code generation is kept apart, as
@@ -29,10 +29,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
 from bondflow.solver.linear import DENSE_MAX_N
+from bondflow_testset import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 from .peers import PeerResult, _score, default_atol, run_casadi, run_ida, run_scipy
 from .timing import Job, Runner, alternate, now, summary

@@ -38,8 +38,7 @@ _EXPORTS = {
 #: the submodules, imported when first read as attributes (``bondflow.elements.C`` after ``import bondflow``)
 _SUBMODULES = frozenset({"analysis", "builtins", "cache", "cli", "compile", "components", "dae", "dimensions",
                          "effects", "elements", "hookspecs", "interfaces", "junctions", "matching", "models",
-                         "plugins", "ports", "reference", "scenes", "si", "signals", "solver", "testing", "units",
-                         "validation"})
+                         "plugins", "ports", "scenes", "si", "signals", "solver", "testing", "units", "validation"})
 
 __all__ = ["Component", "EventContext", "Mode", "ModelError", "Param", "State", "Var", "CompiledDAE",
            "StructuralError", "compile_model", "One", "Zero", "Model", "Domain", "Power", "Signal",

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
-from bondflow.reference.car_axis import CarAxis
 from bondflow.solver import solve
 from bondflow.structural_index import structural_index
+from bondflow_testset.car_axis import CarAxis
 
 
 def _pattern(dae):

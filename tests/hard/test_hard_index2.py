@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from bondflow.reference import Pendulum, SliderCrank, mescd
 from bondflow.solver import solve
+from bondflow_testset import Pendulum, SliderCrank, mescd
 
 from .checks import assert_finished, assert_steps_sound
 

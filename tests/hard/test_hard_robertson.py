@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bondflow.reference import Robertson, mescd
 from bondflow.solver import solve
+from bondflow_testset import Robertson, mescd
 
 from .checks import assert_finished, assert_steps_sound
 

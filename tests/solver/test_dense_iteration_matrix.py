@@ -7,10 +7,10 @@ import pytest
 import scipy.sparse as sp
 
 from bondflow.dae import DIFFERENTIAL, INDEX2, DAEBase
-from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
 from bondflow.solver.bdf import BDF
+from bondflow_testset import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 from .problems import Oscillator
 

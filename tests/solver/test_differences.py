@@ -14,10 +14,10 @@ import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2, EventAction
-from bondflow.reference import CarAxis, Pendulum, Robertson, Transistor
 from bondflow.solver import consistent_init, solve
 from bondflow.solver.differences import (CompletedDAE, DifferenceJacobians, as_pattern, check_dae, column_groups,
                                          complete)
+from bondflow_testset import CarAxis, Pendulum, Robertson, Transistor
 
 ROBERTSON_Y = np.array([5.2083451767987e-08, 2.0833381779253e-13, 0.99999994791634])  # t = 4e10
 PENDULUM_X, PENDULUM_LAMBDA = 0.2750874625762502, 28.294567206066137  # t = 10, m = L = 1, g = 9.81

@@ -4,8 +4,8 @@ exceptions from the model."""
 import numpy as np
 import pytest
 
-from bondflow.reference import Robertson
 from bondflow.solver import solve
+from bondflow_testset import Robertson
 
 from .problems import Blowup, Interrupting, Oscillator
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from bondflow.reference import scd
-from bondflow.reference.car_axis import CarAxis
-from bondflow.reference.pendulum import PENDULUM_FULL_STATE_T10, Pendulum
-from bondflow.reference.slider_crank import SliderCrank
 from bondflow.solver import solve
+from bondflow_testset import scd
+from bondflow_testset.car_axis import CarAxis
+from bondflow_testset.pendulum import PENDULUM_FULL_STATE_T10, Pendulum
+from bondflow_testset.slider_crank import SliderCrank
 
 X_REF, LAM_REF = 0.2750874625762502, 28.294567206066137
 

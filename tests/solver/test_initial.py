@@ -8,9 +8,9 @@ import scipy.sparse as sp
 
 from bondflow.dae import ALGEBRAIC, DIFFERENTIAL, DAEBase
 
-from bondflow.reference import Robertson
-from bondflow.reference.pendulum import Pendulum
 from bondflow.solver import consistent_init, solve
+from bondflow_testset import Robertson
+from bondflow_testset.pendulum import Pendulum
 
 
 def test_index1_fixes_algebraic_and_derivatives():

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bondflow.reference import Robertson
 from bondflow.solver import Integrator, solve
 from bondflow.solver.output import EVERY_STEP_START
+from bondflow_testset import Robertson
 
 from .problems import Oscillator
 

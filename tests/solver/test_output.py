@@ -4,9 +4,9 @@ and dense against sparse LU."""
 import numpy as np
 import pytest
 
-from bondflow.reference import Robertson
-from bondflow.reference.rc_ladder import RCLadder
 from bondflow.solver import solve
+from bondflow_testset import Robertson
+from bondflow_testset.rc_ladder import RCLadder
 
 from .problems import Oscillator
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from bondflow.reference import Robertson, scd
 from bondflow.solver import solve
+from bondflow_testset import Robertson, scd
 
 WEIGHTS = np.array([1e-4, 1e-10, 1e-4])  # the peer figures' atol = rtol * WEIGHTS
 # SUNDIALS IDA (analytic Jacobian), measured by this project on a machine of its kind: rtol -> (steps, Jacobians, scd)

@@ -96,7 +96,7 @@ def test_auto_filter_breaks_the_transistors_failure_cycle(rtol, max_steps, filte
     # LUs in the 21:05 sweep, numpy 2.4); whether it does follows the last bits (numpy 2.5 / scipy 1.18
     # run it without), so there the test asks only that the run is cheap and accurate, as "auto" makes it
     # (11,047 steps with numpy 2.4, the filter on from t = 0.024 s)
-    from bondflow.reference import Transistor, scd
+    from bondflow_testset import Transistor, scd
 
     p = Transistor()
     res = solve(p, 0.2, rtol=rtol, atol=rtol, t_eval=[0.2], max_steps=max_steps)
@@ -111,7 +111,7 @@ def test_auto_filter_breaks_the_transistors_failure_cycle(rtol, max_steps, filte
 
 @pytest.mark.parametrize("rtol", [1e-4, 1e-8])
 def test_auto_filter_stays_off_where_the_error_test_passes(rtol):
-    from bondflow.reference import Pendulum, Robertson
+    from bondflow_testset import Pendulum, Robertson
 
     for make in (Robertson, Pendulum):
         auto = solve(make(), 2.0, rtol=rtol, atol=rtol, t_eval=[2.0])

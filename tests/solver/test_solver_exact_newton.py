@@ -5,9 +5,9 @@ answer (the RC ladder against its reference values at t = 10, by Radau and BDF a
 import numpy as np
 import pytest
 
-from bondflow.reference.rc_ladder import RCLadder
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
+from bondflow_testset.rc_ladder import RCLadder
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 NAMES = ("c1.port.e", "c2.port.e", "c10.port.e")  # the reference's v1, v2, v10
 

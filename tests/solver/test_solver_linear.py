@@ -169,9 +169,9 @@ def test_an_unknown_kind_names_the_choices():
 
 @pytest.mark.parametrize("eliminate", [False, True])
 def test_a_compiled_ladder_solves_banded_as_with_superlu(eliminate, monkeypatch):
-    from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
     from bondflow.solver import solve
     import bondflow.solver.linear as linear
+    from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
     dae = rc_ladder_model(300).compile(eliminate=eliminate)
     banded = solve(dae, 10.0, rtol=1e-6, atol=1e-8)

@@ -10,16 +10,16 @@ rate estimate S that the solver can vouch for:
 
 The checks read the stepper's corrector trace (``BDF.corrector_trace``: S, the Newton iteration
 count and the flag of a fresh rate before and after each call), on Robertson (index 1) and the
-index-2 pendulum (bondflow.reference).
+index-2 pendulum (bondflow_testset).
 """
 
 from __future__ import annotations
 
 import pytest
 
-from bondflow.reference import Pendulum, Robertson
 from bondflow.solver import bdf as bdf_mod
 from bondflow.solver import solve
+from bondflow_testset import Pendulum, Robertson
 
 
 def _record_calls(monkeypatch: pytest.MonkeyPatch) -> list[dict]:

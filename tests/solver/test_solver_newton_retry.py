@@ -5,9 +5,9 @@ never by a smaller step."""
 
 from __future__ import annotations
 
-from bondflow.reference import SliderCrank
 from bondflow.solver import bdf as bdf_mod
 from bondflow.solver import solve
+from bondflow_testset import SliderCrank
 
 
 def test_a_failure_with_a_matrix_for_another_cj_is_retried_with_a_fresh_one(monkeypatch):

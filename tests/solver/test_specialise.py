@@ -22,10 +22,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from bondflow.dae import INDEX2
-from bondflow.reference import CarAxis, Pendulum, Robertson, Transistor
 from bondflow.solver import BDF, solve
 from bondflow.solver import specialise
 from bondflow.solver.specialise import LU_FLOATS_MAX_N, SPECIALISE_MAX_N, specialised_stepper
+from bondflow_testset import CarAxis, Pendulum, Robertson, Transistor
 
 from .problems import Oscillator
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_info
 
-from bondflow.reference import RCLadder
 from bondflow.solver import single_threaded_blas, solve
+from bondflow_testset import RCLadder
 
 from .problems import Oscillator
 

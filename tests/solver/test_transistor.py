@@ -2,9 +2,9 @@
 
 import pytest
 
-from bondflow.reference import scd
-from bondflow.reference.transistor import Transistor
 from bondflow.solver import solve
+from bondflow_testset import scd
+from bondflow_testset.transistor import Transistor
 
 
 @pytest.mark.parametrize("tol, digits", [(1e-6, 4.0)])

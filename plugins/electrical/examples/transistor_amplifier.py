@@ -1,7 +1,7 @@
 """The test set's two-stage transistor amplifier built from library components,
 compared with the published reference at t = 0.2 s.
 
-    PYTHONPATH=core:plugins/electrical/src python plugins/electrical/examples/transistor_amplifier.py [rtol]
+    PYTHONPATH=core:testset/src:plugins/electrical/src python plugins/electrical/examples/transistor_amplifier.py [rtol]
 """
 
 import sys
@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 
-from bondflow.reference.transistor import TRANSISTOR_REFERENCE
 from bondflow.solver import solve
 from bondflow_electrical.examples import TRANSISTOR_NODE_PROBES, transistor_amplifier
+from bondflow_testset.transistor import TRANSISTOR_REFERENCE
 
 tol = float(sys.argv[1]) if len(sys.argv) > 1 else 1e-5
 clock = time.perf_counter()

@@ -50,7 +50,7 @@ def test_half_wave_rectifier_scene(tmp_path):
 
 @pytest.mark.slow
 def test_transistor_amplifier_scene(tmp_path):
-    from bondflow.reference.transistor import TRANSISTOR_REFERENCE
+    from bondflow_testset.transistor import TRANSISTOR_REFERENCE
 
     out = run("transistor_amplifier", tmp_path)
     probes = ["r0.p.e", "r1.p.e", "r3.p.e", "r4.n.e", "r5.p.e", "r7.p.e", "r8.n.e", "r9.p.e"]

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bondflow.reference.transistor import TRANSISTOR_REFERENCE, Transistor
 from bondflow.solver import solve
 from bondflow_electrical.examples import TRANSISTOR_NODE_PROBES, transistor_amplifier
+from bondflow_testset.transistor import TRANSISTOR_REFERENCE, Transistor
 
 
 def node_voltages(dae, y: np.ndarray) -> np.ndarray:

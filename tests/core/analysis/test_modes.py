@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg as sla
 
 from bondflow.analysis import linearize, modes
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 
 def ladder_eigenvalues(n: int, k: int) -> np.ndarray:

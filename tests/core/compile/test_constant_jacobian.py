@@ -4,8 +4,8 @@ whose kernels all have them (affine in y and y', with a Jacobian that a run neve
 from bondflow import Model, One, Zero
 from bondflow.compile.kernels import kernel_for
 from bondflow.elements import C, MR, MSE, R, NonlinearR
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.signals import Constant, Sine
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 
 def _kernel(comp, sizes=(1,)):

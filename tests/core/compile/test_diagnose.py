@@ -120,7 +120,7 @@ def test_a_regular_model_costs_one_lu(monkeypatch):
     calls = []
     real = diagnose._blocks
     monkeypatch.setattr(diagnose, "_blocks", lambda p: calls.append(1) or real(p))
-    from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+    from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
     check_start(rc_ladder_model(200).compile())
     assert not calls                                          # no block decomposition: the LU was enough

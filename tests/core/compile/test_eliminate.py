@@ -13,10 +13,10 @@ from bondflow.compile import eliminate as elim_mod
 from bondflow.compile.eliminate import ReducedDAE
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
 from bondflow.elements import C, MSE, R, SF
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.signals import Step
 from bondflow.solver import solve
 from bondflow.testing import jacobian_error
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 from ..helpers import dc_motor, series_rlc
 from .test_models import gear_train

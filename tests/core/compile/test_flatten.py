@@ -100,7 +100,7 @@ def test_generic_ports_take_the_domain_of_what_they_are_bonded_to():
 
 def test_flatten_is_linear_in_the_number_of_components():
     """The ids of 4,000 stages are found by a sorted-array search, not per-leaf lookups in Python lists."""
-    from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+    from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
     flat = flatten(rc_ladder_model(1000))
     assert len(flat.leaves) == 4 * 1000 + 3

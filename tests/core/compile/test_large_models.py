@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from bondflow.compile.eliminate import ReducedDAE
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 #: the reference problems' RC ladder at N = 1,000, t = 10 s: v1 (the first capacitor's voltage; it changes by
 #: under 1e-8 beyond N = 1,000, the far stages moving too little to matter)

@@ -8,8 +8,8 @@ import pytest
 from bondflow.elements import C, MSE, R
 from bondflow.junctions import One, Zero
 from bondflow.models import Model
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.signals import Sine
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 from ..helpers import planar_push
 

@@ -3,8 +3,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bondflow.dae import ALGEBRAIC, DIFFERENTIAL, DAE
-from bondflow.reference import Robertson, scd
-from bondflow.reference.checks import jacobian_error, pattern_covers, same_pattern, fd_jacobians
+from bondflow_testset import Robertson, scd
+from bondflow_testset.checks import jacobian_error, pattern_covers, same_pattern, fd_jacobians
 
 
 @pytest.fixture

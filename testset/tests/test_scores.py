@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from bondflow.reference.scores import mescd, scd
+from bondflow_testset.scores import mescd, scd
 
 
 def test_scd_counts_digits():
@@ -30,8 +30,8 @@ def test_shape_mismatch_is_an_error():
 def test_iteration_matrix_pattern_is_fixed_for_every_problem():
     """jacobian(t, y, yp, c) keeps one pattern even where values are 0, and
     equals dF/dy + c dF/dy'."""
-    from bondflow.reference import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
-    from bondflow.reference.checks import same_pattern
+    from bondflow_testset import CarAxis, Pendulum, RCLadder, Robertson, SliderCrank, Transistor
+    from bondflow_testset.checks import same_pattern
 
     rng = np.random.default_rng(7)
     for p in (Robertson(), Pendulum(), Transistor(), SliderCrank(), CarAxis(), CarAxis("velocity"), RCLadder(5)):

@@ -3,9 +3,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bondflow.dae import CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
-from bondflow.reference import Pendulum, scd
-from bondflow.reference.checks import fd_jacobians, jacobian_error, pattern_covers, same_pattern
-from bondflow.reference.pendulum import PENDULUM_FULL_STATE_T10
+from bondflow_testset import Pendulum, scd
+from bondflow_testset.checks import fd_jacobians, jacobian_error, pattern_covers, same_pattern
+from bondflow_testset.pendulum import PENDULUM_FULL_STATE_T10
 
 
 @pytest.fixture

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from bondflow.reference.rc_ladder import RC_LADDER_REFERENCES
-from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.solver import solve
+from bondflow_testset.rc_ladder import RC_LADDER_REFERENCES
+from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
 
 
 def test_rc_ladder_ten_stages_matches_reference():

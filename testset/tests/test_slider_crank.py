@@ -3,9 +3,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bondflow.dae import ALGEBRAIC, CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
-from bondflow.reference import SliderCrank, scd
-from bondflow.reference.checks import fd_jacobians, pattern_covers, same_pattern
-from bondflow.reference.slider_crank import CRANK_REFERENCE_FULL
+from bondflow_testset import SliderCrank, scd
+from bondflow_testset.checks import fd_jacobians, pattern_covers, same_pattern
+from bondflow_testset.slider_crank import CRANK_REFERENCE_FULL
 
 OPTIONS = [{}, {"nonlinear_stiffness": True, "damping": True, "grav": 9.81}]
 

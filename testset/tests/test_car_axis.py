@@ -3,8 +3,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bondflow.dae import CONSTRAINT, DAE, DIFFERENTIAL, INDEX2
-from bondflow.reference import CarAxis, scd
-from bondflow.reference.checks import fd_jacobians, jacobian_error, pattern_covers, same_pattern
+from bondflow_testset import CarAxis, scd
+from bondflow_testset.checks import fd_jacobians, jacobian_error, pattern_covers, same_pattern
 
 FORMS = ["ggl", "velocity"]
 

@@ -3,9 +3,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bondflow.dae import DAE, DIFFERENTIAL
-from bondflow.reference import Transistor, scd
-from bondflow.reference.checks import fd_jacobians, jacobian_error, pattern_covers, same_pattern
-from bondflow.reference.transistor import TESTSET_YP0_PRINTED
+from bondflow_testset import Transistor, scd
+from bondflow_testset.checks import fd_jacobians, jacobian_error, pattern_covers, same_pattern
+from bondflow_testset.transistor import TESTSET_YP0_PRINTED
 
 
 @pytest.fixture(scope="module")

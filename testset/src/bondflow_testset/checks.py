@@ -1,6 +1,6 @@
 """Checks any hand-written DAE can run on itself: residual at the initial
 values, analytic Jacobians against finite differences, fixed sparsity
-pattern. Used by tests/reference and usable by plugin authors."""
+pattern. Used by testset/tests and usable by plugin authors."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ lambda * L is the rod tension [N] and lambda > 0 when the rod pulls. With
 m = L = 1 this gives lambda = phi'^2 - g sin(phi) in the angle coordinate
 (x, y) = L (cos phi, sin phi), about 3 g at the lowest point; the published
 lambda(10) = 28.294567206066137 follows this convention (confirmed in
-tests/reference/test_pendulum.py against the angle ODE). Differentiating the
+testset/tests/test_pendulum.py against the angle ODE). Differentiating the
 constraint once gives lambda = m (u^2 + v^2 - g y) / (x^2 + y^2), which
 fixes lambda: it is INDEX2. The position constraint x^2 + y^2 = L^2 is not
 imposed; it drifts by the integration error (see :meth:`Pendulum.drift`).

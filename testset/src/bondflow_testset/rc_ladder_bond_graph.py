@@ -1,6 +1,6 @@
 """The RC ladder of the scaling benchmark built from elementary components.
 
-The hand-written floor is :class:`bondflow.reference.RCLadder`; this is the
+The hand-written floor is :class:`bondflow_testset.RCLadder`; this is the
 same circuit as a bond graph: a modulated effort source driven by a sine
 block feeds node 0 (a 0-junction); stage k is a 1-junction (the series
 current) carrying the resistor R_k and leading to node k, which carries the

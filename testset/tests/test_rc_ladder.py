@@ -3,8 +3,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bondflow.dae import DAE, DIFFERENTIAL
-from bondflow.reference import RCLadder, scd
-from bondflow.reference.checks import jacobian_error, same_pattern
+from bondflow_testset import RCLadder, scd
+from bondflow_testset.checks import jacobian_error, same_pattern
 
 
 @pytest.mark.parametrize("N", [1, 2, 10])
