@@ -1,6 +1,7 @@
 """Checks any hand-written DAE can run on itself: residual at the initial
 values, analytic Jacobians against finite differences, fixed sparsity
-pattern. Used by testset/tests and usable by plugin authors."""
+pattern. Used by testset/tests (a plugin author has the same finite-difference
+check in the core's contract kit, :func:`bondflow.testing.jacobian_error`)."""
 
 from __future__ import annotations
 
