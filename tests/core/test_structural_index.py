@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bondflow.dae import ALGEBRAIC, CONSTRAINT, DIFFERENTIAL, INDEX2
+from bondflow.dae import CONSTRAINT, DIFFERENTIAL, INDEX2
 from bondflow.solver import solve
 from bondflow.structural_index import structural_index
 from bondflow_testset.car_axis import CarAxis

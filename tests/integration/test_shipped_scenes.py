@@ -36,7 +36,7 @@ def test_check_and_describe(path, capsys):
     assert main(["describe", str(path)]) == 0, capsys.readouterr().err
     text = capsys.readouterr().out
     n = scenes.load(path).compile().n
-    assert f"components (" in text and f"{n} unknowns, {n} equations" in text and "equations by component:" in text
+    assert "components (" in text and f"{n} unknowns, {n} equations" in text and "equations by component:" in text
 
 
 def _run(path: Path, out: Path, t_end: float | None, capsys) -> np.lib.npyio.NpzFile:

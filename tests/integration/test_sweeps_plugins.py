@@ -5,11 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
 
-import bondflow.compile as compile_pkg
 import bondflow.scenes as scenes
-from bondflow.scenes import SceneError
 from bondflow.solver.batch import batchable
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -5,7 +5,7 @@ action that changes nothing for a function merely sitting at zero is not an even
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pytest

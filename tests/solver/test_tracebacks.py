@@ -7,7 +7,6 @@ from __future__ import annotations
 import os
 import traceback
 
-import numpy as np
 import pytest
 
 from bondflow.solver import solve

@@ -97,8 +97,8 @@ class Clash(Component):
     states = (State("_q1", "", 0.0),)
 
     def equations(self, s):
-        q = getattr(s, "_q1")
-        return [s.der(q) - s.port.f, s.port.e - 2 * s.a * s.b * q - sympy.Max(s.a, getattr(s, "_q0")) * s.port.f]
+        q = s._q1
+        return [s.der(q) - s.port.f, s.port.e - 2 * s.a * s.b * q - sympy.Max(s.a, s._q0) * s.port.f]
 
 
 def test_derived_symbols_do_not_take_a_components_own_names():

@@ -103,7 +103,7 @@ def test_an_error_in_a_law_shows_the_generated_lines(tabled):
     V, D, M = np.zeros((len(k.local), 1)), np.zeros((0, 1)), np.zeros((0, 1))
     paths += [("vectorised kernel", lambda: k.residual(2.0, V, D, g.PX, M, 1)),
               ("float kernel", lambda: k.on_floats["residual"][0](2.0, [0.0, 0.0], [], g.PXt[0], [], 1))]
-    for what, call in paths:
+    for _what, call in paths:
         with pytest.raises(LookupError, match="the table ends") as info:
             call()
         assert_readable(info.value.__traceback__, "lawpkg.laws.table(t)")

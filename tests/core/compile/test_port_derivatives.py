@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import sympy
 
 from bondflow import Component, Model, ModelError, Param, Power
 from bondflow.dae import DIFFERENTIAL

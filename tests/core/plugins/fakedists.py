@@ -67,7 +67,7 @@ def fake_dist(root: Path, dist: str, module: str, short: str, components: dict[s
     if api is not None:
         body.append(f"    register.api({api!r})")
     if legacy:
-        body.append(f"    from . import parts")
+        body.append("    from . import parts")
         body += [f"    register.component(parts.{c}, {n!r})" for n, c in components.items()]
     body += [f"    {line}" for line in textwrap.dedent(extra_hook).splitlines() if line.strip()]
     (pkg / "plugin.py").write_text(HOOK.format(module=module, body="\n".join(body) or "    pass"))

@@ -131,7 +131,7 @@ class ForkServer:
             self.proc.stdin.close()
             self.proc.wait(timeout=30)
 
-    def __enter__(self) -> "ForkServer":
+    def __enter__(self) -> ForkServer:
         return self
 
     def __exit__(self, *exc) -> None:

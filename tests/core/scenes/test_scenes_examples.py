@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import bondflow.scenes as scenes
-from bondflow.cli import main
 
 ROOT = Path(__file__).resolve().parents[3]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))

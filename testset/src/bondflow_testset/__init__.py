@@ -30,4 +30,5 @@ from .slider_crank import SliderCrank
 from .transistor import Transistor
 from .scores import mescd, scd
 
-__all__ = ["CarAxis", "ODEForm", "Reference", "Pendulum", "RCLadder", "ReferenceProblem", "Robertson", "SliderCrank", "Transistor", "mescd", "scd"]
+__all__ = ["CarAxis", "ODEForm", "Reference", "Pendulum", "RCLadder", "ReferenceProblem", "Robertson", "SliderCrank",
+           "Transistor", "mescd", "scd"]

@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any, Callable, Sequence
+from typing import Any
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -188,7 +189,8 @@ class ReferenceProblem(DAEBase):
         fast = self.__dict__.get("_fast")
         if fast is None:
             fast = self._fast = FastPaths(
-                residual_floats=getattr(self, "residual_floats", None), iteration_matrix_floats=self.iteration_matrix_floats,
+                residual_floats=getattr(self, "residual_floats", None),
+                iteration_matrix_floats=self.iteration_matrix_floats,
                 jacobians_dense=self.jacobians_dense,
                 coo_patterns=self.coo_patterns if "_jy_rows" in self.__dict__ else None)
         return fast
@@ -249,7 +251,8 @@ class ReferenceProblem(DAEBase):
         n = self.n
         for attr in ("names", "units", "kinds", "eq_kinds", "y0", "yp0"):
             if len(getattr(self, attr)) != n:
-                raise ValueError(f"{type(self).__name__}.{attr} has length {len(getattr(self, attr))}, expected n = {n}")
+                raise ValueError(f"{type(self).__name__}.{attr} has length {len(getattr(self, attr))}, "
+                                 f"expected n = {n}")
 
     # -- the iteration matrix with a fixed pattern --------------------------------
     # DAEBase.jacobian computes jy + c*jyp with scipy, whose sparse addition
@@ -270,7 +273,7 @@ class ReferenceProblem(DAEBase):
         mat = sp.csc_matrix((np.zeros(len(keys)), rows.astype(np.int32), indptr), shape=(n, n))
         # maps from the CSC data order of jy / jyp into mat.data
         order_y = np.searchsorted(keys, (jy.indices.astype(np.int64) + n * np.repeat(np.arange(n), np.diff(jy.indptr))))
-        order_p = np.searchsorted(keys, (jyp.indices.astype(np.int64) + n * np.repeat(np.arange(n), np.diff(jyp.indptr))))
+        order_p = np.searchsorted(keys, jyp.indices.astype(np.int64) + n * np.repeat(np.arange(n), np.diff(jyp.indptr)))
         return mat, order_y, order_p
 
     def iteration_pattern(self) -> sp.csc_matrix:
@@ -301,7 +304,8 @@ class ReferenceProblem(DAEBase):
         return f"{type(self).__name__}(n={self.n})"
 
 
-def _matrix_code(n: int, rows: np.ndarray, cols: np.ndarray, jyp: np.ndarray) -> Callable[[list[float], float], list[float]]:
+def _matrix_code(n: int, rows: np.ndarray, cols: np.ndarray,
+                 jyp: np.ndarray) -> Callable[[list[float], float], list[float]]:
     """A function (values of dF/dy on its pattern (rows, cols), c) -> the n * n entries of
     dF/dy + c dF/dy' column by column, written out (each entry jy + c jyp as numpy sums them; a
     pattern position given twice takes the last value, as an array assignment does)."""
