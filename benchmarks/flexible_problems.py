@@ -23,6 +23,8 @@ alternating in fresh processes forked from a server that has compiled both model
 benchmark report's section reads (:func:`benchmarks.report.flexible_section`); ``--report``
 rebuilds that report. ``--filter-3s`` runs the beam over its whole pulse with and without the
 filtered error estimate (benchmarks/reports/flexible_filter_3s.json; a design note, not in the report).
+``--fourbar-12s`` runs the flexible four-bar scene over 12 s against the rigid one in fresh processes and notes
+what holds its step (benchmarks/reports/flexible_fourbar_12s.json, the report's flexible multibody target).
 """
 
 from __future__ import annotations
@@ -352,6 +354,140 @@ def filter_horizon(log: Any = print) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------
+# the flexible four-bar over 12 s against the rigid one (the report's flexible multibody target)
+# ---------------------------------------------------------------------------------------
+FOURBAR_JSON = REPORTS / "flexible_fourbar_12s.json"
+FOURBAR_SCENE = ROOT / "examples" / "fourbar" / "fourbar.toml"
+RIGID_SCENE = ROOT / "examples" / "fourbar" / "fourbar_rigid.toml"
+FOURBAR_T_END = 12.0
+#: the target: the flexible four-bar's 12 s at the scene's rtol 1e-6 in at most this many steps, and its solve
+#: at most this many times the rigid four-bar's
+FOURBAR_TARGETS = {"steps": 8_000, "wall_ratio": 50.0}
+#: the accuracy check's reference: the same scene at this rtol (atol in proportion)
+FOURBAR_REF_RTOL = 1e-9
+
+
+def fourbar_scene(flexible: bool, error_filter: int | None = None, rtol: float | None = None) -> Any:
+    """examples/fourbar/fourbar.toml with its links flexible (its one line ``[effects] on``), or
+    fourbar_rigid.toml; ``error_filter``, ``rtol`` (atol in the scene's proportion) instead of the scene's."""
+    import re  # noqa: PLC0415
+
+    import bondflow.scenes as scenes  # noqa: PLC0415
+
+    path = FOURBAR_SCENE if flexible else RIGID_SCENE
+    text = path.read_text()
+    if flexible:
+        text = text.replace("on = []", 'on = ["flexible"]', 1)
+    if error_filter is not None:
+        text = re.sub(r"(?m)^error_filter = .*$", f"error_filter = {error_filter}", text)
+    if rtol is not None:
+        m = re.search(r"(?m)^rtol = (.*)$", text), re.search(r"(?m)^atol = (.*)$", text)
+        ratio = float(m[1][1]) / float(m[0][1])
+        text = re.sub(r"(?m)^rtol = .*$", f"rtol = {rtol!r}", text)
+        text = re.sub(r"(?m)^atol = .*$", f"atol = {rtol * ratio!r}", text)
+    return scenes.loads(text, name=path.stem, file=str(path))
+
+
+def fourbar_run(flexible: bool) -> dict[str, Any]:
+    """One run of the four-bar scene over :data:`FOURBAR_T_END` (:mod:`benchmarks.timing`'s job target):
+    ``wall`` the solve, ``total`` read + build + compile + solve."""
+    t0 = time.perf_counter()
+    scene = fourbar_scene(flexible)
+    result = scene.run(t_end=FOURBAR_T_END)
+    total = time.perf_counter() - t0
+    res, st = result.results, result.results.stats
+    a1 = res["crank.beam.e1.a1" if flexible else "crank.theta"][-1]
+    return {"wall": result.solve_s, "total": total, "build": scene.build_s, "steps": st["steps"],
+            "failed_steps": st["failed_steps"], "nlu": st["nlu"], "nre": st["nre"], "unknowns": scene.dae.n,
+            "a1": float(a1), "W": float(res["drive.W"][-1]), "success": result.status == "success"}
+
+
+def fourbar_diagnose(flexible: bool = True, error_filter: int | None = None, rtol: float | None = None,
+                     max_steps: int = 2_000_000) -> dict[str, Any]:
+    """One run of the four-bar scene over :data:`FOURBAR_T_END`, noting after every accepted step its size,
+    its order and the variable whose (filtered) local error, relative to its weight, was the largest: the one
+    that holds the step (``Stepper.limiting``). Untimed (the hook costs)."""
+    from collections import Counter  # noqa: PLC0415
+
+    from bondflow.solver.integrator import Integrator  # noqa: PLC0415
+
+    scene = fourbar_scene(flexible, error_filter, rtol)
+    dae = scene.compile()
+    kw = scene.settings(FOURBAR_T_END)
+    t_end = kw.pop("t_end")
+    hs, ks, who = [], [], Counter()
+    box: dict[str, Any] = {}
+
+    def hook(t: float, fraction: float) -> None:
+        s = box["integ"].stepper
+        hs.append(s.hold)
+        ks.append(s.kold)
+        lim = s.limiting(1)
+        if lim:
+            who[lim[0][0]] += 1
+
+    kw.setdefault("t_eval", [t_end])
+    kw.setdefault("max_steps", max_steps)
+    integ = box["integ"] = Integrator(dae, t_end, progress=hook, **kw)
+    t0 = time.perf_counter()
+    res = integ.run()
+    wall = time.perf_counter() - t0
+    st = res.stats
+    a1 = res["crank.beam.e1.a1" if flexible else "crank.theta"][-1]
+    n = max(sum(who.values()), 1)
+    orders = Counter(ks)
+    return {"flexible": flexible, "error_filter": kw.get("error_filter"), "rtol": kw["rtol"], "atol": kw["atol"],
+            "status": res.status, "steps": st["steps"], "failed_steps": st["failed_steps"], "nlu": st["nlu"],
+            "wall_hooked": wall, "a1": float(a1), "W": float(res["drive.W"][-1]),
+            "h_median": float(np.median(hs)) if hs else None, "h_max": float(np.max(hs)) if hs else None,
+            "orders": {str(k): v / len(ks) for k, v in sorted(orders.items())},
+            "limiting": [[name, c / n] for name, c in who.most_common(8)]}
+
+
+def fourbar_12s(rounds: int = 3, log: Any = print) -> dict[str, Any]:
+    """The flexible four-bar scene (two passes of the error filter, as the scene asks) and the rigid one over
+    12 s at the scenes' rtol 1e-6, alternating in fresh processes (a new interpreter each), ``rounds`` rounds;
+    then, untimed, what holds the step (:func:`fourbar_diagnose`) with one and two passes and in the rigid
+    model, and the flexible scene at :data:`FOURBAR_REF_RTOL` as the accuracy's reference. Writes
+    :data:`FOURBAR_JSON`."""
+    from .timing import Job, Runner, alternate, machine, now, paired_ratios, summary  # noqa: PLC0415
+
+    data: dict[str, Any] = {"t_end": FOURBAR_T_END, "scene": "examples/fourbar/fourbar.toml",
+                            "rigid_scene": "examples/fourbar/fourbar_rigid.toml", "targets": FOURBAR_TARGETS,
+                            "rounds": rounds, "started": now(), "load_start": list(os.getloadavg()),
+                            "machine": machine()}
+    jobs = [Job(k, "benchmarks.flexible_problems:fourbar_run", {"flexible": k == "flexible"},
+                env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}) for k in ("flexible", "rigid")]
+    with Runner("spawn", timeout=1800.0) as runner:
+        res = alternate(jobs, rounds, runner, log=log)
+    data["timed"] = {k: [{**r.get("fields", {}), "wall": r.get("best"), "round": r["round"], "pid": r.get("pid"),
+                          "repeats": r.get("repeats"), "load1_start": r.get("load1_start"),
+                          "load1_end": r.get("load1_end"), "error": r.get("error")} for r in rs]
+                     for k, rs in res.items()}
+    sf, sr = summary(res["flexible"]), summary(res["rigid"])
+    per = paired_ratios(res["flexible"], res["rigid"])
+    tot = [a["fields"]["total"] / b["fields"]["total"] for a, b in zip(res["flexible"], res["rigid"])
+           if "error" not in a and "error" not in b]
+    data["summary"] = {"flexible": {"wall": sf["wall"], **sf["fields"]}, "rigid": {"wall": sr["wall"], **sr["fields"]},
+                       "wall_ratio": sf["wall"] / sr["wall"], "wall_ratio_rounds": [min(per), max(per)],
+                       "total_ratio": float(np.median(tot)) if tot else None}
+    log(f"flexible/rigid solve {data['summary']['wall_ratio']:.1f} (rounds {per}), totals {tot}")
+    data["diagnosis"] = []
+    for flexible, passes in ((True, 2), (True, 1), (False, None)):
+        d = fourbar_diagnose(flexible, passes)
+        log(f"diagnosis flexible={flexible} passes={passes}: {d['steps']} steps, h median {d['h_median']:.3g}, "
+            f"orders {d['orders']}, limiting {d['limiting'][:3]}")
+        data["diagnosis"].append(d)
+    ref = fourbar_diagnose(True, None, FOURBAR_REF_RTOL)
+    log(f"reference rtol {FOURBAR_REF_RTOL:g}: {ref['steps']} steps, a1 {ref['a1']!r}, W {ref['W']!r}")
+    data["reference"] = {k: ref[k] for k in ("rtol", "atol", "error_filter", "status", "steps", "a1", "W",
+                                             "wall_hooked")}
+    data.update(finished=now(), load_end=list(os.getloadavg()))
+    FOURBAR_JSON.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    return data
+
+
+# ---------------------------------------------------------------------------------------
 # command line
 # ---------------------------------------------------------------------------------------
 def main(argv: list[str] | None = None) -> int:
@@ -365,6 +501,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=3, help="rounds of fresh processes per (problem, tolerance)")
     ap.add_argument("--mode", choices=("fork", "spawn"), default="fork", help="how each run gets its fresh process")
     ap.add_argument("--filter-3s", action="store_true", help="the beam over 3 s with and without the filter")
+    ap.add_argument("--fourbar-12s", action="store_true",
+                    help="the flexible four-bar over 12 s against the rigid one, and what holds its step")
     ap.add_argument("--report", action="store_true", help="rebuild docs/benchmarks.md from the saved records")
     args = ap.parse_args(argv)
     if args.reference:
@@ -374,6 +512,8 @@ def main(argv: list[str] | None = None) -> int:
                   mode=args.mode)
     if args.filter_3s:
         filter_horizon()
+    if args.fourbar_12s:
+        fourbar_12s(rounds=args.rounds)
     if args.report:
         from .report import write  # noqa: PLC0415
 
