@@ -1,13 +1,13 @@
 """``python -m benchmarks``: the work-precision sweep, the scaling run and the report.
 
-Writes benchmarks/reports/workprecision.json, benchmarks/reports/scaling.json,
-docs/benchmarks.md and docs/img/*.png; every timing comes from :mod:`benchmarks.timing` (fresh
-processes, paired and alternating). Runs of some problems or solvers only (``--problems``,
+Writes benchmarks/reports/workprecision.json, benchmarks/reports/scaling.json (the RC ladder to 100,000
+cells, :mod:`benchmarks.scaling`), docs/benchmarks.md and docs/img/*.png; every timing comes from
+:mod:`benchmarks.timing` (fresh processes, paired and alternating). Runs of some problems or solvers only (``--problems``,
 ``--solvers``) replace those pairs in the saved records and keep the others, so a long sweep can be
 done in parts. ``--check-spawn`` measures the headline problems again with a new interpreter per run
 (the independent check of the fork server's figures, shown in the report). ``--all`` also runs the
-other benchmarks the report reads (flexible problems, example scenes, solver core, modes, paper
-examples), each its own script. ``--report-only`` rebuilds the report from the saved records.
+other benchmarks the report reads (flexible problems and the flexible four-bar over 12 s, example scenes,
+solver core, modes, paper examples), each its own script. ``--report-only`` rebuilds the report from the saved records.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ SPAWN_CHECK = (("robertson", "pendulum"), ("bondflow", "casadi"))
 #: The other scripts of ``--all``, in the order they run (each writes the records the report reads).
 OTHERS: tuple[tuple[str, ...], ...] = (
     ("-m", "benchmarks.flexible_problems", "--sweep"),
+    ("-m", "benchmarks.flexible_problems", "--fourbar-12s"),
     ("benchmarks/example_scenes.py",),
     ("-m", "benchmarks.modes"),
     ("benchmarks/paper_examples.py",),
@@ -109,8 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.check_spawn:
             run_sweep(SPAWN_JSON, list(SPAWN_CHECK[0]), list(SPAWN_CHECK[1]), tols, rounds=rounds,
                       budget=args.budget, mode="spawn")
-        if not args.skip_scaling:
-            _save(SCALING_JSON, scaling.run(log=print, rounds=rounds, mode=args.mode))
+        if not args.skip_scaling:  # (a new interpreter per measurement whatever --mode says: it measures RSS)
+            _save(SCALING_JSON, scaling.run(rounds={n: 1 for n in scaling.SIZES} if args.quick else None))
         if args.all:
             for cmd in OTHERS:
                 print("running", " ".join(cmd), flush=True)

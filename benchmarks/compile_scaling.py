@@ -1,6 +1,6 @@
 """Build and compile time, peak memory, and total time (build + compile + solve) of the RC ladder, in-process.
 
-The fresh-process figures against the floor, to 100,000 cells and with RSS, are benchmarks/ladder_scaling.py's.
+The fresh-process figures against the floor, to 100,000 cells and with RSS, are benchmarks/scaling.py's.
 
 The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`), built from elementary components
 (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), at

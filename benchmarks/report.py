@@ -53,10 +53,6 @@ WHY_MISSED = {
            "bondflow's interpreted step against IDA's compiled one",
     "ida-count": "bondflow's step-size, order and matrix-reuse rules take more steps or LU factorisations than "
                  "IDA's on this problem",
-    "ladder-default": "the default compile keeps every port variable that alias elimination leaves (5N + 1 unknowns "
-                      "against the floor's N): its solve is a sparse Newton system five times the floor's",
-    "ladder-eliminate": "with the explicit algebraic equations substituted out (N + 1 unknowns) the total is build, "
-                        "compile and solve in interpreted Python against a hand-written right-hand side",
     "busy": "a run whose linear algebra is not held to one BLAS thread waits for a core the busy process holds",
     "against": "this code's step costs more than the earlier code's on this problem",
 }
@@ -179,32 +175,39 @@ def plot_problem(rows: list[dict[str, Any]], problem: str, title: str, path: Pat
 
 
 def plot_scaling(scal: dict[str, Any], path: Path) -> None:
-    """Total time against N, per series; published totals of other tools dotted."""
+    """Total time and peak RSS growth against N, per series (medians of the rounds); BondGraphTools and the
+    published totals of other tools on the time panel, dotted."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig, ax = plt.subplots(figsize=(7.2, 4.6))
-    styles = {"bondflow": ("C0", "o", "-"), "bondflow-eliminate": ("C9", "D", "-"),
-              "bondgraphtools": ("C5", "s", "-"), "floor-scipy": ("C3", "x", "--"), "floor-casadi": ("C2", "P", "--")}
-    for key, series in scal["series"].items():
-        pts = [(p["N"], p["total"]) for p in series["points"] if p.get("total") is not None]
-        if not pts:
+    med = scal["summary"]["medians"]
+    styles = {"floor": ("C3", "x", "--"), "casadi": ("C2", "P", "--"), "python": ("C0", "o", "-"),
+              "full": ("C9", "D", "-"), "scene": ("C1", "s", "-")}
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10.5, 5.2))
+    for key, label in scal["labels"].items():
+        ns = [n for n in scal["sizes"] if (med.get(key, {}).get(str(n)) or {}).get("total")]
+        if not ns:
             continue
         col, mk, ls = styles.get(key, ("k", ".", "-"))
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], color=col, marker=mk, ls=ls, label=series["label"])
+        ax1.plot(ns, [med[key][str(n)]["total"] for n in ns], color=col, marker=mk, ls=ls, label=label)
+        ax2.plot(ns, [max(med[key][str(n)]["rss_growth"] or 0.0, 0.5) for n in ns], color=col, marker=mk, ls=ls,
+                 label=label)
+    bgt = [(p["N"], p["total"]) for p in scal.get("bondgraphtools", []) if p.get("total") is not None]
+    if bgt:
+        ax1.plot(*zip(*bgt), color="C5", marker="s", ls=":", label="BondGraphTools 0.4.6 (derivation only)")
     for i, (tool, pts) in enumerate(scal.get("published", {}).items()):
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], ls=":", marker="d", color=f"C{6 + i}", alpha=0.7,
-                label=f"{tool} (published, another machine)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("N (stages of the RC ladder)")
-    ax.set_ylabel("total: build + compile + solve [s]")
-    ax.set_title("RC ladder, rtol 1e-6 (down is better)", fontsize=10)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6.5)
-    fig.tight_layout()
+        ax1.plot([p[0] for p in pts], [p[1] for p in pts], ls=":", marker="d", color=f"C{6 + i}", alpha=0.7,
+                 label=f"{tool} (published)")
+    ax1.set(xscale="log", yscale="log", xlabel="N (cells of the RC ladder)",
+            ylabel="total: build + compile + solve [s]", title="time (down is better)")
+    ax2.set(xscale="log", yscale="log", xlabel="N (cells of the RC ladder)", ylabel="peak RSS growth [MiB]",
+            title="memory of the run (0.5: under 1 MiB)")
+    for ax in (ax1, ax2):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.legend(*ax1.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=6.5, frameon=False)
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -257,14 +260,10 @@ def _setup_line(m: dict[str, Any]) -> str:
             f"OPENBLAS_CORETYPE={m.get('OPENBLAS_CORETYPE')}")
 
 
-def _versioned(key: str, label: str, m: dict[str, Any]) -> str:
-    """A solver's label with the version of what runs it (from the records' machine)."""
-    v = {"ida": f"scikit-sundae {m.get('scikit-sundae', '?')}, SUNDIALS {m.get('SUNDIALS (scikit-sundae)', '?')}",
-         "ida-o2": f"scikit-sundae {m.get('scikit-sundae', '?')}", "casadi": f"casadi {m.get('casadi', '?')}",
-         "scipy-bdf": f"scipy {m.get('scipy', '?')}", "scipy-radau": f"scipy {m.get('scipy', '?')}"}.get(key)
-    if v is None and key.startswith("bondflow"):
-        v = f"bondflow {m.get('bondflow', '?')}"
-    return f"{label} ({v})" if v else label
+def _versions_of(m: dict[str, Any]) -> str:
+    """What ran the flexible sweep's solvers, in one phrase."""
+    return (f"Versions: bondflow {m.get('bondflow', '?')}, scikit-sundae {m.get('scikit-sundae', '?')} (SUNDIALS "
+            f"{m.get('SUNDIALS (scikit-sundae)', '?')})")
 
 
 def _failures(rows: list[dict[str, Any]], problem: str) -> str:
@@ -303,7 +302,8 @@ def _ratio_table(rows: list[dict[str, Any]], problem: str, peers: list[tuple[str
 # ---------------------------------------------------------------------------------------
 # sections
 # ---------------------------------------------------------------------------------------
-def glance(wp: dict[str, Any] | None, scal: dict[str, Any] | None, core: dict[str, Any] | None) -> list[str]:
+def glance(wp: dict[str, Any] | None, scal: dict[str, Any] | None, core: dict[str, Any] | None,
+           fourbar: dict[str, Any] | None = None) -> list[str]:
     """The targets the project states, measured, in one table."""
     out = ["## The targets at a glance", "",
            "Each figure is explained in its section below. \"met\" compares the median with the target; "
@@ -324,17 +324,10 @@ def glance(wp: dict[str, Any] | None, scal: dict[str, Any] | None, core: dict[st
                 spread = f" (rounds {q['rounds'][0]:.2f}-{q['rounds'][1]:.2f})" if "rounds" in q else ""
                 out.append(f"| {pk}: {head} at equal scd | {cmp} {target:g} | {q['median']:.2f}{spread} | "
                            f"{verdict(ok, peer if metric == 'wall' else 'ida-count')} |")
-    if scal:
-        from .scaling import ratios  # noqa: PLC0415
-
-        big = [r for r in ratios(scal) if r["N"] == max(p["N"] for p in scal["series"]["bondflow"]["points"])]
-        for r in big:
-            for k, name in (("bondflow", "default compile"), ("bondflow-eliminate", "compile(eliminate=True)")):
-                if k in r:
-                    x = r[k]["ratio"]
-                    why = "ladder-default" if k == "bondflow" else "ladder-eliminate"
-                    out.append(f"| RC ladder N = {r['N']:,}: total / floor, {name} | <= {scal.get('target_ratio', 5):g} "
-                               f"| {x:.1f} | {verdict(x <= scal.get('target_ratio', 5), why)} |")
+    if scal and scal.get("summary"):
+        out += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in ladder_targets(scal)]
+    if fourbar:
+        out += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in fourbar_targets(fourbar)]
     if core:
         from .solver_core import AGAINST_TARGET, BUSY_TARGET  # noqa: PLC0415
 
@@ -425,7 +418,7 @@ def problem_section(rows: list[dict[str, Any]], pk: str, plots: bool = True,
     tols = sorted({r["rtol"] for r in rs})
     out = [f"### {spec.title}", "",
            f"Setup: {spec.n:,} unknowns; rtol {tols[-1]:.0e} to {tols[0]:.0e}; solvers: "
-           + ", ".join(_versioned(k, SOLVERS[k].label, m or {}) for k in solvers)
+           + ", ".join(SOLVERS[k].label for k in solvers)
            + f"; {'BLAS held to one thread for every solver' if spec.n <= 150 else 'BLAS threads not held'} "
            f"({_threads(rs)}); load {_loads(rs)}. Failures: {_failures(rows, pk)}.", "",
            f"![work-precision, {spec.title}](img/{img.name})", ""]
@@ -452,7 +445,8 @@ def flexible_section(flex: dict[str, Any], plots: bool = True) -> list[str]:
            f"max order 2, at most {IDA_MAX_STEPS:,} steps; bondflow also without its filtered error estimate "
            f"(at most {CRAWL_MAX_STEPS:,} steps). CasADi and scipy need a symbolic residual or an ODE form, "
            "which a compiled model does not offer. Every solver starts from the same consistent values (bondflow "
-           "with `initialize=False`). atol = rtol on every unknown.", ""]
+           "with `initialize=False`). atol = rtol on every unknown. "
+           + _versions_of(flex.get("machine", {})) + ".", ""]
     for key, spec in SPECS.items():
         rs = [r for r in rows if r["problem"] == key]
         if not rs:
@@ -464,9 +458,6 @@ def flexible_section(flex: dict[str, Any], plots: bool = True) -> list[str]:
         lo, hi = RTOL_RANGE[key]
         out += [f"### {spec.title}", "",
                 f"Setup: scored at t = {spec.t_end:g} s on " + ", ".join(f"`{o}`" for o in spec.outputs)
-                + "; solvers: " + ", ".join(_versioned(k, next(r["label"] for r in rs if r["solver"] == k),
-                                                       flex.get("machine", {}))
-                                            for k in dict.fromkeys(r["solver"] for r in rs))
                 + f"; rtol {hi:.0e} to {lo:.0e}; reference rtol {ref.get('rtol', float('nan')):g}, its check agrees "
                 f"to scd {ref.get('check_scd', float('nan')):.1f} (higher scores are not meaningful); load "
                 f"{_loads(rs)}, BLAS threads not held ({_threads(rs)}). Failures: {_failures(rows, key)}.", "",
@@ -477,46 +468,213 @@ def flexible_section(flex: dict[str, Any], plots: bool = True) -> list[str]:
     return out
 
 
-def scaling_section(scal: dict[str, Any], plots: bool = True) -> list[str]:
-    from .scaling import ratios  # noqa: PLC0415
+def _ladder(scal: dict[str, Any], series: str, n: int) -> dict[str, Any]:
+    """The medians of ``series`` at ``n`` cells ({} where not measured)."""
+    return scal["summary"]["medians"].get(series, {}).get(str(n)) or {}
 
+
+def _ladder_ratio(scal: dict[str, Any], name: str, n: int) -> tuple[float | None, str]:
+    """A ratio of the medians at ``n`` cells, and its range over the rounds as text ("" if one round)."""
+    r = scal["summary"]["ratios"].get(str(n), {}).get(name) or {}
+    lo_hi = r.get("rounds")
+    return r.get("ratio"), (f" ({lo_hi[0]:.2f}-{lo_hi[1]:.2f})" if lo_hi and lo_hi[0] != lo_hi[1] else "")
+
+
+def ladder_targets(scal: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The scaling targets, measured: (figure, target, measured, verdict) rows for the targets table."""
+    from .scaling import target_rows  # noqa: PLC0415
+
+    out = []
+    for t in target_rows(scal):
+        name, n, target, x = t["name"], t["N"], t["target"], t["ratio"]
+        if x is None:
+            continue
+        p, f, sc = _ladder(scal, "python", n), _ladder(scal, "floor", n), _ladder(scal, "scene", n)
+        _, spread = _ladder_ratio(scal, name, n)
+        if name == "python/floor":
+            fig = f"RC ladder N = {n:,}: total / floor, default compile"
+            why = (f"build {p['build']:.2f} s + compile {p['compile']:.2f} s, interpreted Python per component and "
+                   f"bond, against the floor's whole {f['total']:.2f} s (the solve: {p['solve']:.2f} s)")
+        elif name == "scene/python":
+            fig = f"RC ladder N = {n:,}: flat scene / Python API, total"
+            why = (f"reading the file {sc['read']:.2f} s (tomllib, shape check) and constructing the model "
+                   f"{sc['build']:.2f} s, against the Python API's build {p['build']:.2f} s")
+        else:
+            fig = f"RC ladder N = {n:,}: peak RSS growth / floor's, default compile"
+            why = (f"{p['rss_growth']:.0f} MiB against {f['rss_growth']:.0f} MiB: the model's and the compile's "
+                   f"arrays per component and bond")
+        ok = x <= target
+        out.append((fig, f"<= {target:g}", f"{x:.2f}{spread}", "met" if ok else f"**missed**: {why}"))
+    out.append(("RC ladder: a section with these ratios, RSS and growth with N, fresh processes", "stated",
+                f"N = {scal['sizes'][0]:,}-{scal['sizes'][-1]:,}", "met"))
+    return out
+
+
+def _fourbar_figures(fb: dict[str, Any]) -> dict[str, Any]:
+    """The four-bar record's figures by name: the timed runs' medians, the diagnoses, the reference."""
+    s, diag = fb["summary"], {(d["flexible"], d["error_filter"]): d for d in fb["diagnosis"]}
+    two, one = diag.get((True, 2)), diag.get((True, 1))
+    rigid = next(d for d in fb["diagnosis"] if not d["flexible"])
+    ref = fb["reference"]
+    return {"steps": s["flexible"]["steps"], "wall": s["flexible"]["wall"], "rigid_wall": s["rigid"]["wall"],
+            "rigid_steps": s["rigid"]["steps"], "ratio": s["wall_ratio"], "ratio_rounds": s["wall_ratio_rounds"],
+            "total_ratio": s.get("total_ratio"), "two": two, "one": one, "rigid": rigid, "ref": ref,
+            "da1": abs(s["flexible"]["a1"] - ref["a1"]), "dW": abs(s["flexible"]["W"] - ref["W"]) / abs(ref["W"]),
+            "n": s["flexible"]["unknowns"], "n_rigid": s["rigid"]["unknowns"]}
+
+
+def _held_by(d: dict[str, Any], count: int = 3) -> str:
+    """The variables that held a run's step most often, with their shares of its steps."""
+    return ", ".join(f"`{name}` {share:.0%}" for name, share in d["limiting"][:count])
+
+
+def _held_by_element(d: dict[str, Any]) -> list[tuple[str, float]]:
+    """The shares of the steps held by a variable of each beam element (component.beam.eK), largest first."""
+    by: dict[str, float] = {}
+    for name, share in d["limiting"]:
+        parts = name.split(".")
+        key = ".".join(parts[:3]) if len(parts) > 3 and parts[1] == "beam" else name
+        by[key] = by.get(key, 0.0) + share
+    return sorted(by.items(), key=lambda kv: -kv[1])
+
+
+def _crank_axial(d: dict[str, Any]) -> tuple[str, float]:
+    """The crank's variable that held the most steps of a run, and its share."""
+    return next(((n, v) for n, v in d["limiting"] if n.startswith("crank.")), ("-", 0.0))
+
+
+def fourbar_targets(fb: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The flexible multibody target, measured: (figure, target, measured, verdict) rows."""
+    f, t = _fourbar_figures(fb), fb["targets"]
+    ok_steps, ok_wall = f["steps"] <= t["steps"], f["ratio"] <= t["wall_ratio"]
+    els = _held_by_element(f["two"])[:2]
+    why_steps = (f"the rod's end rotation rates at pins A and B (" + ", ".join(f"`{k}`" for k, _ in els)
+                 + f") hold {sum(v for _, v in els):.0%} of the steps, at order 2 (the beam elements' cap): median "
+                 f"step {f['two']['h_median'] * 1e3:.2g} ms (rigid: {f['rigid']['h_median'] * 1e3:.2g} ms, order <= 5)")
+    why_wall = (f"{f['steps'] / f['rigid_steps']:.0f}x the rigid model's steps, each "
+                f"{f['wall'] / f['steps'] / (f['rigid_wall'] / f['rigid_steps']):.1f}x as costly ({f['n']} unknowns "
+                f"against {f['n_rigid']})")
+    lo, hi = f["ratio_rounds"]
+    return [("flexible four-bar, 12 s at rtol 1e-6: steps", f"<= {t['steps']:,}", f"{f['steps']:,}",
+             "met" if ok_steps else f"**missed**: {why_steps}"),
+            ("flexible four-bar, 12 s: solve time / the rigid four-bar's", f"<= {t['wall_ratio']:g}",
+             f"{f['ratio']:.0f} ({lo:.0f}-{hi:.0f})", "met" if ok_wall else f"**missed**: {why_wall}")]
+
+
+def fourbar_section(fb: dict[str, Any]) -> list[str]:
+    """The flexible four-bar over 12 s against its target: its setup and a paragraph of figures."""
+    f, t = _fourbar_figures(fb), fb["targets"]
+    timed = [r for rs in fb["timed"].values() for r in rs]
+    loads = [x for r in timed for x in (r.get("load1_start"), r.get("load1_end")) if x is not None]
+    two, one, rig = f["two"], f["one"], f["rigid"]
+    order5 = rig["orders"].get("5", 0.0)
+    missed = [w for w, x in (("steps", f["steps"] / t["steps"]), ("time", f["ratio"] / t["wall_ratio"])) if x > 1]
+    out = ["### The flexible four-bar over 12 s", "",
+           f"Setup: `{fb['scene']}` with its links flexible (crank 1, rod 6, follower 4 elements, {f['n']} unknowns, "
+           f"two passes of the error filter as the scene asks) and `{fb['rigid_scene']}` ({f['n_rigid']} unknowns), "
+           f"each `Scene.run(t_end={fb['t_end']:g})` at rtol {_tol(two['rtol'])}, atol {_tol(two['atol'])}, "
+           f"alternating in new interpreters, {fb['rounds']} rounds, medians (the rigid solve the best of a few after "
+           f"a warm-up, the flexible its first); load {min(loads):.1f}-{max(loads):.1f}. What holds the step: in "
+           "an untimed run, each accepted step's variable of largest weighted (filtered) local error.", "",
+           f"The flexible run takes **{f['steps']:,} steps** (target <= {t['steps']:,}) and its solve "
+           f"{f['wall']:.2f} s, **{f['ratio']:.0f} times** the rigid run's {f['rigid_wall'] * 1e3:.0f} ms for "
+           f"{f['rigid_steps']:,} steps (target <= {t['wall_ratio']:g}; read, compile and solve together "
+           f"{f['total_ratio']:.0f} times). Its crank angle at {fb['t_end']:g} s is within {f['da1']:.1e} rad and "
+           f"its work within {f['dW']:.1e} (relative) of a run at rtol {_tol(f['ref']['rtol'])} "
+           f"({f['ref']['steps']:,} steps; one pass: {abs(one['a1'] - f['ref']['a1']):.1e} rad, "
+           f"{abs(one['W'] - f['ref']['W']) / abs(f['ref']['W']):.1e}). What holds the step: {_held_by(two)} of the "
+           f"steps, the rotation rates where the rod's first and last elements meet pins A and B; with one pass of "
+           f"the filter ({one['steps']:,} steps) also the crank's axial velocity (`{_crank_axial(one)[0]}`, "
+           f"{_crank_axial(one)[1]:.0%}), which the second pass damps. The beam elements cap the order at 2 (BDF "
+           f"above 2 is not A-stable): the median step is "
+           f"{two['h_median'] * 1e3:.2g} ms, the rigid model's {rig['h_median'] * 1e3:.2g} ms with {order5:.0%} of its "
+           f"steps at order 5."]
+    if missed:
+        out[-1] += (f" Missed by {f['steps'] / t['steps']:.1f}x in steps and {f['ratio'] / t['wall_ratio']:.1f}x "
+                    f"in time: the steps the rod's end rotations ask for at order 2, each "
+                    f"{f['wall'] / f['steps'] / (f['rigid_wall'] / f['rigid_steps']):.1f}x a rigid step's cost.")
+    return out + [""]
+
+
+def _tol(x: float) -> str:
+    """A tolerance as 1e-6 (not 1e-06)."""
+    k = round(math.log10(x))
+    return f"1e{k}" if math.isclose(x, 10.0 ** k) else f"{x:g}"
+
+
+def scaling_section(scal: dict[str, Any], plots: bool = True) -> list[str]:
     img = IMG / "scaling_rc_ladder.png"
     if plots:
         plot_scaling(scal, img)
+    from .scaling import CASADI_MAX, SCENE_MAX  # noqa: PLC0415
+
     m = scal.get("machine", {})
-    bgt = [p for p in scal["series"].get("bondgraphtools", {}).get("points", []) if p.get("total") is not None]
-    loads = [p["load1"] for s in scal["series"].values() for p in s["points"] if p.get("load1") is not None]
-    out = ["## Scaling: the RC ladder from N = 10 to 10,000", "",
-           "A 1 V, 0.05 Hz sine source drives N stages of a 1 Ohm resistor and a 1 F capacitor, t in [0, 10] s, "
-           "rtol 1e-6, atol 1e-8. bondflow builds it from elementary bond-graph components and compiles it (by "
-           "default 5N + 1 unknowns; `compile(eliminate=True)` substitutes the explicit algebraic equations out: "
-           "N + 1); the figure is the **total** of build, compile, solve and reading capacitor 1's voltage by name. "
-           "The **floor** is the same ladder written by hand as N capacitor voltages, solved by scipy's BDF with its "
-           "sparse Jacobian and by CasADi IDAS (build and solve); the better of the two counts.", "",
-           f"Setup: at each N the four series alternate in fresh processes, {scal.get('rounds', '?')} rounds, each "
-           "process the best of 2-5 runs after a warm-up (the kernels are derived once per process, outside the "
-           f"figures; the cold first compile that derives them, N = 10: {_fmt(scal.get('cold_compile'))} s); "
-           + (f"load {min(loads):.1f}-{max(loads):.1f}" if loads else "load ?")]
-    out[-1] += f"; {_setup_line(m)}." if m else "."
-    out += ["", f"![RC ladder scaling](img/{img.name})", "",
-            "| N | floor [s] | total / floor, default | total / floor, eliminate=True | compile, default [s] "
-            "| compile, eliminate [s] |", "|---|---|---|---|---|---|"]
-    target = scal.get("target_ratio", 5.0)
-    for r in ratios(scal):
-        b, e = r.get("bondflow", {}), r.get("bondflow-eliminate", {})
-        out.append(f"| {r['N']:,} | {r['floor']:.3g} ({r['floor_is']}) | {_fmt(b.get('ratio'), 2)} | "
-                   f"{_fmt(e.get('ratio'), 2)} | {_fmt(b.get('compile'))} | {_fmt(e.get('compile'))} |")
-    out += ["", f"Target: at N = 10,000 the total within {target:g} times the floor. Below N = 300 a total is a few "
-            "milliseconds, of which a loaded machine's noise is a large part."]
+    procs = [r for by_n in scal["runs"].values() for rs in by_n.values() for r in rs]
+    loads = [x for r in procs for x in (r.get("load1_start"), r.get("load1_end")) if x is not None]
+    rounds: dict[int, list[int]] = {}
+    for n, r in scal["rounds"].items():
+        rounds.setdefault(r, []).append(int(n))
+    rounds_txt = "; ".join(f"{min(ns):,}" + (f" to {max(ns):,}" if len(ns) > 1 else "") + f": {r}"
+                           for r, ns in rounds.items())
+    g = scal["summary"]["growth"]
+    out = ["## Scaling: the RC ladder to 100,000 cells", "",
+           "A 1 V, 0.05 Hz sine source drives N cells of a 1 Ohm resistor and a 1 F capacitor, t in [0, 10] s, "
+           f"rtol {_tol(scal['rtol'])}, atol {_tol(scal['atol'])}. The **floor** (the targets' denominator): the "
+           "ladder written by hand as N capacitor voltages, scipy's BDF with its sparse Jacobian; beside it the same "
+           f"ODE in CasADi IDAS (build and solve, to {CASADI_MAX:,} cells). bondflow: the **Python API**, "
+           "`rc_ladder_model(N).compile()` (the default `eliminate=\"auto\"`: N + 1 unknowns), `simulate`, "
+           "capacitor 1's voltage read by name; the same with `eliminate=False` (5N + 1 unknowns); the same model as "
+           f"a **flat scene** (a line per component and bond), `bondflow.scenes.load(path).run()`, to {SCENE_MAX:,} "
+           "cells. A total runs from the first line to the answer.", "",
+           f"Setup: each measurement a new interpreter (one BLAS thread): a warm-up run at N = {scal['warm_up']}, "
+           "then one timed run at N and the growth of its peak RSS; the series alternate in rotated order, every "
+           f"round through every N; rounds {rounds_txt}. A time is the median of its rounds, a ratio the median of "
+           f"its rounds' ratios (range in brackets). Load {min(loads):.1f}-{max(loads):.1f} (median "
+           f"{statistics.median(loads):.1f}), {scal['started']} to {scal['finished'][-5:]} UTC; {m.get('cpu', '?')}, "
+           f"{m.get('cpus')} cores; cold first compile (N = 10, kernels derived): {_fmt(scal.get('cold_compile'))} s.",
+           "",
+           f"![RC ladder scaling: time and memory](img/{img.name})", "",
+           "| N | floor [s] | Python API / floor | eliminate=False / floor | CasADi / floor | scene / Python API "
+           "| RSS growth [MiB]: floor, Python API, scene | RSS Python API / floor (floor's >= 5 MiB) |",
+           "|---|---|---|---|---|---|---|---|"]
+
+    def cell(name: str, n: int, spread: bool = False) -> str:
+        x, lo_hi = _ladder_ratio(scal, name, n)
+        return "-" if x is None else f"{x:.2f}" + (lo_hi if spread else "")
+
+    for n in scal["sizes"]:
+        f, p, sc = _ladder(scal, "floor", n), _ladder(scal, "python", n), _ladder(scal, "scene", n)
+        rss = ", ".join("-" if d.get("rss_growth") is None else f"{d['rss_growth']:.0f}" for d in (f, p, sc))
+        rss_ratio = cell("RSS python/floor", n, True) if (f.get("rss_growth") or 0) >= 5 else "-"
+        big = n >= 10_000  # (the ranges where the targets are)
+        out.append(f"| {n:,} | {_fmt(f.get('total'))} | {cell('python/floor', n, big)} | {cell('full/floor', n)} | "
+                   f"{cell('casadi/floor', n)} | {cell('scene/python', n, big)} | {rss} | {rss_ratio} |")
+    fits = [(k, g[k]["fit_from_1000"], g[k]["sizes"]) for k in ("floor", "python", "full", "scene", "casadi")
+            if g.get(k, {}).get("fit_from_1000") is not None]
+    names = {"floor": "floor", "python": "Python API", "full": "eliminate=False", "scene": "flat scene",
+             "casadi": "CasADi"}
+    out += ["",
+            "- **Growth with N**: the total grows as N^k, k fitted from 1,000 cells on: " + ", ".join(
+                f"{names[k]} {x:.2f}" + (f" (to {ns[-1]:,})" if ns[-1] != scal["sizes"][-1] else "")
+                for k, x, ns in fits) + "; from 10,000 to 100,000 cells: " + ", ".join(
+                f"{names[k]} {g[k]['from_10000']:.2f}" for k in ("floor", "python", "full")
+                if g.get(k, {}).get("from_10000") is not None) + "."]
+    for n in (10_000, 100_000):
+        p, f, sc = _ladder(scal, "python", n), _ladder(scal, "floor", n), _ladder(scal, "scene", n)
+        if p.get("total"):
+            out.append(f"- **{n:,} cells**: Python API build {p['build']:.3f} s, compile {p['compile']:.3f} s, "
+                       f"solve {p['solve']:.3f} s ({p['steps']:.0f} steps; the floor {f['total']:.3f} s, "
+                       f"{f['steps']:.0f} steps)"
+                       + (f"; flat scene read {sc['read']:.3f} s, construct {sc['build']:.3f} s, compile "
+                          f"{sc['compile']:.3f} s, solve {sc['solve']:.3f} s" if sc.get("total") else "") + ".")
+    bgt = [p for p in scal.get("bondgraphtools", []) if p.get("total") is not None]
     if bgt:
-        out += ["", "BondGraphTools 0.4.6 (its `simulate` needs scikits.odes, which does not build here), deriving "
-                "the equations only: " + ", ".join(f"N = {p['N']}: {p['total']:.3g} s" for p in bgt)
-                + next((f"; N = {p['N']}: {p['note']}" for p in scal["series"]["bondgraphtools"]["points"]
-                        if p.get("total") is None), "") + "."]
+        out += ["- BondGraphTools 0.4.6 deriving the equations only (its `simulate` needs scikits.odes, which does "
+                "not build): " + ", ".join(f"N = {p['N']}: {p['total']:.3g} s" for p in bgt)
+                + next((f"; N = {p['N']}: {p['note']}" for p in scal["bondgraphtools"] if p.get("total") is None), "")
+                + "."]
     if scal.get("published"):
-        out += ["", "Published totals of other tools, other machines (plotted dotted): " + "; ".join(
-            f"{tool}: " + ", ".join(f"N = {n:,}: {t:g} s" for n, t in pts) for tool, pts in scal["published"].items())
-            + "."]
+        out += ["- Dotted: published totals (other machines) of " + ", ".join(scal["published"]) + "."]
     return out + [""]
 
 
@@ -599,13 +757,17 @@ def build(plots: bool = True) -> tuple[str, str | None]:
     wp, spawn, flex = _load("workprecision.json"), _load("workprecision_spawn.json"), _load(
         "workprecision_flexible.json")
     scal, scenes, paper = _load("scaling.json"), _load("example_scenes.json"), _load("paper_examples.json")
-    modes, core = _load("modes.json"), _load("solver_core.json")
+    modes, core, fourbar = _load("modes.json"), _load("solver_core.json"), _load("flexible_fourbar_12s.json")
+    if scal and scal.get("runs"):
+        from .scaling import summarise  # noqa: PLC0415
+
+        scal["summary"] = summarise(scal)  # (the figures of the runs as the code reads them now)
     lines = ["# Benchmarks: what accuracy costs in time", "",
              "bondflow's BDF solver against SUNDIALS IDA (through scikit-sundae), CasADi's IDAS and scipy on "
              "published test problems, the cost of large and flexible models, and the solver on a busy "
              "machine. Generated by `python -m benchmarks` (`--all` runs every benchmark it reads, "
              "`--report-only` rebuilds it from the records in benchmarks/reports/): do not edit by hand.", ""]
-    lines += glance(wp, scal, core) + how_to_read(wp, spawn)
+    lines += glance(wp, scal, core, fourbar) + how_to_read(wp, spawn)
     if wp:
         lines += ["## Work-precision on the reference problems", "",
                   "Published DAE test problems with reference solutions (`bondflow.reference`): Robertson, the "
@@ -615,7 +777,9 @@ def build(plots: bool = True) -> tuple[str, str | None]:
             lines += problem_section(wp["rows"], pk, plots, wp.get("machine"))
     if flex and flex.get("rows"):
         lines += flexible_section(flex, plots)
-    if scal:
+    if fourbar:
+        lines += fourbar_section(fourbar)
+    if scal and scal.get("summary"):
         lines += scaling_section(scal, plots)
     if scenes:
         lines += scenes_section(scenes)

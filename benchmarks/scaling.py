@@ -1,71 +1,99 @@
-"""RC ladder scaling: total time (build + compile + solve) from N = 10 to 10,000 stages.
+"""RC ladder scaling, N = 100 to 100,000 cells: total time and memory, every measurement a fresh process.
 
-The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`: a 1 V, 0.05 Hz sine source; N stages of a
-1 Ohm resistor and a 1 F capacitor to ground; t in [0, 10] s), solved at
-rtol 1e-6, atol 1e-8, by
+The RC ladder of the reference problems (:class:`bondflow.reference.RCLadder`: a 1 V, 0.05 Hz sine source;
+N cells of a 1 Ohm resistor in series and a 1 F capacitor to ground; t in [0, 10] s, rtol 1e-6, atol 1e-8),
+five ways (:data:`SERIES`):
 
-- bondflow: built from elementary components
-  (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`), compiled
-  (5N + 1 unknowns), solved by bondflow's BDF. Total = build the model +
-  compile + solve. The component kernels are derived once per process and
-  cached; the cold first compile is reported apart. The solve includes
-  reading the answer (capacitor 1's voltage) by name. A second series compiles
-  with ``eliminate=True`` (explicit algebraic elimination: N + 1 unknowns).
-- the floor: the ladder written by hand as N capacitor voltages
-  (:class:`bondflow.reference.RCLadder`), with scipy's BDF and its sparse
-  constant Jacobian, and with CasADi's IDAS (SX expressions built and
-  compiled, then integrated; total = build + integrate).
-- BondGraphTools 0.4.6: only its equation derivation
-  (``model.constitutive_relations``) runs here (its ``simulate`` needs
-  scikits.odes, which does not build); each N runs in a child process
-  limited to :data:`BGT_LIMIT` seconds, up to the first N that does not
-  finish. numpy 2 dropped ``np.NaN``, which BondGraphTools still uses: the
-  child sets ``np.NaN = np.nan`` first. The source is a constant effort
-  source (the sympy work of the derivation does not depend on the source
-  law; a time-varying source needs BondGraphTools' control variables, whose
-  ``lambdify`` on ``sympy.symarray`` fails with sympy 1.14).
+- ``floor``: the ladder written by hand as an ODE in the N capacitor voltages, scipy's BDF
+  (``solve_ivp(method="BDF")``) with its analytic sparse Jacobian; total = make the ODE + solve. The
+  targets are ratios to this floor.
+- ``casadi``: the same hand-written ODE in CasADi IDAS (SX expressions built and compiled, then
+  integrated; total = build + integrate), a second floor, up to :data:`CASADI_MAX` cells.
+- ``python``: bondflow through the Python API (:func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`),
+  the default compile (``eliminate="auto"``: N + 1 unknowns here), :meth:`simulate` (its settings and start
+  checked), and capacitor 1's voltage read by name; total = build + compile + simulate + read.
+- ``full``: the same with ``compile(eliminate=False)`` (every port variable that alias elimination leaves an
+  unknown: 5N + 1), the compile that was the default before ``"auto"``.
+- ``scene``: the same model written as a flat scene file (every component and bond a line of TOML,
+  :func:`flat_scene`, written to a file before the clock starts), run by :meth:`bondflow.scenes.Scene.run` in
+  memory; total = read + construct + compile + run + read; up to :data:`SCENE_MAX` cells.
 
-Each point is measured by :mod:`benchmarks.timing`: at each N the four series alternate in fresh
-processes over :data:`ROUNDS` rounds, each process the best of a few runs after a warm-up run (so
-the kernels are derived or read from the disk cache once, outside the figures: "warm"), each run
-after a ``gc.collect()``; a point is the median of its rounds. The cold first compile, which derives
-the kernels with the disk cache off, is a process of its own.
+Every measurement is a new interpreter (:class:`benchmarks.timing.Runner` in ``"spawn"`` mode, one BLAS and
+OpenMP thread: the machine is shared and has two cores): it imports, makes a warm-up run at
+:data:`WARM_UP` cells (kernels from the disk cache, the first-call costs of numpy, scipy and the solver on
+the paths of the large runs), collects garbage, notes its RSS and resets the kernel's high-water mark to it,
+then times one run at N and reports the growth of its peak RSS (``VmHWM``) over that. In-process repeats
+flatter the floor (its second ``solve_ivp`` is faster than its first), so nothing is repeated in a process;
+instead the series alternate in a rotated order (:func:`benchmarks.timing.round_order`) at each N, and
+every round goes through every size (up to its :data:`ROUNDS`), so that a change of the machine's load weighs
+on all sizes alike; a point is the median of its rounds, a ratio the median of its rounds' ratios. Each
+process records the 1-minute load before and after it, as every job of the harness does.
 
-Published totals of other tools are other machines and say so.
+Besides: the cold first compile (N = 10, the kernels derived with the disk cache off, a process of its own);
+BondGraphTools 0.4.6's equation derivation (``model.constitutive_relations``; its ``simulate`` needs
+scikits.odes, which does not build), each N a child limited to :data:`BGT_LIMIT` seconds up to the first that
+does not finish (numpy 2 dropped ``np.NaN``, which it still uses: the child sets it first; the source is a
+constant effort source, since a time-varying one needs its control variables, whose ``lambdify`` on
+``sympy.symarray`` fails with sympy 1.14); and published totals of other tools, from other machines.
+
+``python -m benchmarks.scaling`` (or ``python -m benchmarks``) writes benchmarks/reports/scaling.json, which
+:func:`benchmarks.report.scaling_section` reads; ``--sizes``, ``--rounds`` choose less, ``--no-bgt`` skips
+BondGraphTools.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import math
 import os
+import resource
+import statistics
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
+from pathlib import Path
 from typing import Any, Callable
 
-
-from .timing import Job, Policy, Runner, alternate, machine, now, summary
+from .timing import Job, Policy, Runner, machine, now, paired_ratios, round_order
 
 from bondflow.compile import kernels
 from bondflow.reference import RCLadder
-from bondflow.solver.linear import DENSE_MAX_N
 from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
-from bondflow.solver import solve
 
-SIZES = (10, 30, 100, 300, 1000, 3000, 10000)
-RTOL, ATOL = 1e-6, 1e-8
-T_END = 10.0
+ROOT = Path(__file__).resolve().parents[1]
+JSON = ROOT / "benchmarks" / "reports" / "scaling.json"
+
+SIZES = (100, 300, 1_000, 3_000, 10_000, 30_000, 100_000)
+SERIES = ("floor", "casadi", "python", "full", "scene")
+LABELS = {"floor": "floor: hand-written ODE, scipy BDF", "casadi": "hand-written ODE, CasADi IDAS",
+          "python": "bondflow, Python API (default compile)", "full": "bondflow, compile(eliminate=False)",
+          "scene": "bondflow, flat scene file"}
+#: the flat scene's largest size (its text at 100,000 cells is 20 MB, whose parse alone takes ~7 s)
+SCENE_MAX = 30_000
+#: CasADi's largest size (its SX graph and generated code grow with N; a floor beside scipy's)
+CASADI_MAX = 30_000
+#: rounds per size (the targets' sizes 10,000 and 100,000 the most; a 100,000-cell run of the full compile
+#: takes ~10 s; the whole run ~10-15 minutes on two shared cores)
+ROUNDS = {100: 7, 300: 7, 1_000: 7, 3_000: 7, 10_000: 11, 30_000: 5, 100_000: 9}
+RTOL, ATOL, T_END = 1e-6, 1e-8, 10.0
+#: The targets: the default compile's total against the floor's (at 10,000 and 100,000 cells), the flat
+#: scene's against the Python API's (10,000), and the RSS growth against the floor's (100,000).
+TARGETS = {"python/floor": {10_000: 2.0, 100_000: 2.5}, "scene/python": {10_000: 1.5},
+           "RSS python/floor": {100_000: 4.0}}
+#: The warm-up run's cells: above 150 unknowns, so that it takes the paths of the large runs (the
+#: elimination, the sparse and banded LU, scipy's sparse BDF) and their first-call costs stay out.
+WARM_UP = 200
+#: Each child's environment: one BLAS and OpenMP thread.
+THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: What a child imports before its job (the harness' default also imports every peer and plugin).
+PRELOAD = ("numpy", "scipy.integrate", "scipy.sparse.linalg", "threadpoolctl", "bondflow", "bondflow.solver",
+           "bondflow.reference", "benchmarks.scaling")
 #: Seconds allowed to one BondGraphTools derivation.
 BGT_LIMIT = 60.0
 BGT_SIZES = (2, 5, 10, 20, 40)
-
-#: Rounds of fresh processes per N.
-ROUNDS = 3
-#: Every process times at least two runs after its warm-up (a run at N = 10,000 takes ~1 s, and its
-#: warm-up pays for reading the kernels, which the figures leave out).
-POLICY = Policy(min_repeats=2, max_repeats=5, process_budget=1.0, long_run=float("inf"))
-#: The project's target: bondflow's total at N = 10,000 at most this many times the best floor's.
-TARGET_RATIO = 5.0
 #: Published totals (build + simulate) of other tools, from other machines; the sympy-based toolkit's
 #: figures are its equation derivation on a machine of this project's kind.
 PUBLISHED = {
@@ -75,44 +103,128 @@ PUBLISHED = {
 }
 
 
-def bondflow_point(N: int, eliminate: bool = False) -> dict[str, Any]:
-    t0 = time.perf_counter()
-    model = rc_ladder_model(N)
-    t1 = time.perf_counter()
-    dae = model.compile(eliminate=eliminate)
-    t2 = time.perf_counter()
-    res = solve(dae, T_END, rtol=RTOL, atol=ATOL, t_eval=[T_END])
-    v1 = float(res["c1.port.e"][-1])  # the answer read by name is part of the total (the floor's is an array)
-    t3 = time.perf_counter()
-    ref = RCLadder(N).reference
-    err = abs(v1 - ref.y[0]) / abs(ref.y[0]) if ref is not None else None
-    return {"N": N, "unknowns": dae.n, "build": t1 - t0, "compile": t2 - t1, "solve": t3 - t2, "total": t3 - t0,
-            "wall": t3 - t0, "steps": res.stats["steps"], "nlu": res.stats["nlu"], "status": res.status,
-            "success": res.status == "success", "rel_err_v1": err,
-            "note": "" if res.status == "success" else f"FAILED: {res.message[:100]}"}
+def flat_scene(n: int) -> str:
+    """The ladder of ``n`` cells as a flat scene: the components and bonds of
+    :func:`~bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`, one TOML entry each."""
+    lines = ["[scene]", 'name = "ladder"', "", "[components]", 'src = { type = "MSE", domain = "electrical" }',
+             'sine = { type = "Sine", amplitude = 1.0, frequency = 0.05 }', 'n0 = { type = "Zero" }']
+    for k in range(1, n + 1):
+        lines += [f's{k} = {{ type = "One" }}', f'r{k} = {{ type = "R", R = 1.0 }}', f'n{k} = {{ type = "Zero" }}',
+                  f'c{k} = {{ type = "C", C = 1.0 }}']
+    lines += ["", "[connections]", 'signals = ["sine.y -> src.u"]', "bonds = [", '    "src.port -> n0",']
+    lines += [f'    "n{k - 1} -> s{k}", "s{k} -> r{k}.port", "s{k} -> n{k}", "n{k} -> c{k}.port",'
+              for k in range(1, n + 1)]
+    lines += ["]", "", "[simulation]", 't_end = "10 s"', f"rtol = {RTOL}", f"atol = {ATOL}", 'times = ["10 s"]',
+              "", "[outputs]", 'record = ["c1.port.e"]']
+    return "\n".join(lines) + "\n"
 
 
-def scipy_floor_point(N: int) -> dict[str, Any]:
+# ----- one run (in a child process) ------------------------------------------------------------------
+def _rss_mib() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def _reset_peak() -> bool:
+    """Set the kernel's high-water mark of this process's RSS to its RSS now (Linux >= 4.0); False if it
+    cannot (the peak is then ``ru_maxrss``, which also holds what ran before)."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _peak_mib(reset: bool) -> float:
+    if reset:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024  # (kB)
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # (kilobytes on Linux)
+
+
+def _floor(n: int) -> dict[str, Any]:
     from scipy.integrate import solve_ivp  # noqa: PLC0415
 
     t0 = time.perf_counter()
-    prob = RCLadder(N)
-    ode = prob.ode_form()
+    ode = RCLadder(n).ode_form()
     sol = solve_ivp(ode.fun, (0.0, T_END), ode.z0, method="BDF", jac=ode.jac, rtol=RTOL, atol=ATOL)
     total = time.perf_counter() - t0
-    return {"N": N, "total": total, "wall": total, "steps": len(sol.t) - 1, "success": bool(sol.success),
-            "status": "success" if sol.success else "failed", "note": "" if sol.success else f"FAILED: {sol.message}"}
+    return {"total": total, "solve": total, "v1": float(sol.y[0, -1]), "steps": int(sol.t.size - 1),
+            "unknowns": n, "success": bool(sol.success)}
 
 
-def casadi_floor_point(N: int) -> dict[str, Any]:
+def _casadi(n: int) -> dict[str, Any]:
     from .peers import run_casadi  # noqa: PLC0415
 
     t0 = time.perf_counter()
-    r = run_casadi(RCLadder(N), RTOL, ATOL, t_end=T_END)
+    r = run_casadi(RCLadder(n), RTOL, ATOL, t_end=T_END)
     total = time.perf_counter() - t0
-    return {"N": N, "total": total, "wall": total, "build": r.build, "solve": r.wall, "steps": r.steps,
-            "success": bool(r.success), "status": "success" if r.success else "failed",
-            "note": "" if r.success else f"FAILED: {r.message[:100]}"}
+    return {"total": total, "build": r.build, "solve": r.wall, "v1": float(r.y[0]) if r.y is not None else None,
+            "steps": int(r.steps or 0), "unknowns": n, "success": bool(r.success)}
+
+
+def _python(n: int, eliminate: Any) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    model = rc_ladder_model(n)
+    t1 = time.perf_counter()
+    dae = model.compile(eliminate=eliminate)
+    t2 = time.perf_counter()
+    res = dae.simulate(T_END, rtol=RTOL, atol=ATOL, t_eval=[T_END])
+    v1 = float(res["c1.port.e"][-1])  # the answer read by name is part of the total (the floor's is an array)
+    t3 = time.perf_counter()
+    return {"total": t3 - t0, "build": t1 - t0, "compile": t2 - t1, "solve": t3 - t2, "v1": v1,
+            "steps": int(res.stats["steps"]), "nlu": int(res.stats["nlu"]), "unknowns": int(dae.n),
+            "success": res.status == "success"}
+
+
+def _scene(n: int) -> dict[str, Any]:
+    import bondflow.scenes as scenes  # noqa: PLC0415
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "ladder.toml"
+        path.write_text(flat_scene(n))
+        t0 = time.perf_counter()
+        scene = scenes.load(path)
+        result = scene.run()
+        v1 = float(result["c1.port.e"][-1])
+        total = time.perf_counter() - t0
+    return {"total": total, "read": scene.read_s, "build": scene.construct_s, "compile": scene.compile_s,
+            "solve": result.solve_s, "v1": v1, "steps": int(result.results.stats["steps"]),
+            "unknowns": int(scene.dae.n), "success": result.status == "success"}
+
+
+RUNS: dict[str, Callable[[int], dict[str, Any]]] = {
+    "floor": _floor, "casadi": _casadi, "python": lambda n: _python(n, "auto"),
+    "full": lambda n: _python(n, False), "scene": _scene}
+
+
+def point(series: str, N: int) -> dict[str, Any]:
+    """One run of ``series`` at ``N`` cells after a warm-up at :data:`WARM_UP` cells, with the growth of the
+    peak RSS [MiB] over the RSS before it (:mod:`benchmarks.timing`'s job target; ``wall`` is the total)."""
+    import gc  # noqa: PLC0415
+
+    run = RUNS[series]
+    run(WARM_UP)
+    gc.collect()
+    rss0, reset = _rss_mib(), _reset_peak()
+    out = run(N)
+    out["rss_growth"], out["rss_before"] = _peak_mib(reset) - rss0, rss0
+    out["rss_peak"] = "VmHWM after clear_refs" if reset else "ru_maxrss"
+    out["wall"] = out["total"]
+    return out
+
+
+def cold_compile() -> dict[str, Any]:
+    """The first compile in a process with the disk cache off: N = 10, deriving the R, C, MSE and
+    Sine kernels (a job target: its warm-up is the measurement)."""
+    os.environ["BONDFLOW_CACHE_DIR"] = "off"  # (this child only)
+    kernels._CACHE.clear()
+    t = time.perf_counter()
+    rc_ladder_model(10).compile()
+    return {"wall": time.perf_counter() - t, "success": True}
 
 
 _BGT_CHILD = textwrap.dedent("""
@@ -144,7 +256,9 @@ _BGT_CHILD = textwrap.dedent("""
 
 def bgt_point(N: int, limit: float = BGT_LIMIT) -> dict[str, Any]:
     try:
-        import BondGraphTools  # noqa: F401, PLC0415
+        from importlib.metadata import version  # noqa: PLC0415
+
+        version("BondGraphTools")
     except Exception as exc:  # noqa: BLE001
         return {"N": N, "total": None, "note": f"BondGraphTools not installed ({exc})"}
     try:
@@ -155,88 +269,150 @@ def bgt_point(N: int, limit: float = BGT_LIMIT) -> dict[str, Any]:
     if p.returncode != 0:
         return {"N": N, "total": None, "note": "failed: " + (p.stderr.strip().splitlines() or ["?"])[-1][:120]}
     build, derive = map(float, p.stdout.split()[-2:])
-    return {"N": N, "total": build + derive, "build": build, "derive": derive,
-            "note": "equation derivation only"}
+    return {"N": N, "total": build + derive, "build": build, "derive": derive, "note": "equation derivation only"}
 
 
-def point(series: str, N: int) -> dict[str, Any]:
-    """One run of a series at N (:mod:`benchmarks.timing`'s job target); ``wall`` is the total."""
-    fns: dict[str, Callable[[int], dict[str, Any]]] = {
-        "bondflow": bondflow_point, "bondflow-eliminate": lambda N: bondflow_point(N, True),
-        "floor-scipy": scipy_floor_point, "floor-casadi": casadi_floor_point}
-    return fns[series](N)
+# ----- the driver ------------------------------------------------------------------------------------
+def series_at(n: int) -> list[str]:
+    """The series measured at ``n`` cells."""
+    return [s for s in SERIES if not (s == "scene" and n > SCENE_MAX) and not (s == "casadi" and n > CASADI_MAX)]
 
 
-def cold_compile() -> dict[str, Any]:
-    """The first compile in a process with the disk cache off: N = 10, deriving the R, C, MSE and
-    Sine kernels (a job target: its warm-up is the measurement)."""
-    os.environ["BONDFLOW_CACHE_DIR"] = "off"  # (this child only)
-    kernels._CACHE.clear()
-    t = time.perf_counter()
-    rc_ladder_model(10).compile()
-    return {"wall": time.perf_counter() - t, "success": True}
+def _run_record(res: dict[str, Any]) -> dict[str, Any]:
+    """What a record keeps of one process's result."""
+    if "error" in res:
+        return {"error": res["error"].strip().splitlines()[-1][:300], "success": False, "round": res.get("round")}
+    f = res["fields"]
+    return {**f, "total": res["best"], "round": res["round"], "pid": res["pid"], "load1_start": res.get("load1_start"),
+            "load1_end": res.get("load1_end"), "threads": res.get("threads"), "wall_clock": res.get("wall_clock")}
 
 
-SERIES = {
-    "bondflow": "bondflow (bond graph: build + compile + solve)",
-    "bondflow-eliminate": "bondflow, compile(eliminate=True) (N + 1 unknowns)",
-    "floor-scipy": "floor: hand-written ODE, scipy BDF",
-    "floor-casadi": "floor: hand-written ODE, CasADi IDAS (build + solve)",
-}
-
-
-def run(sizes: tuple[int, ...] = SIZES, log: Callable[[str], Any] | None = print, *, rounds: int = ROUNDS,
-        mode: str = "fork") -> dict[str, Any]:
-    """All series; a dict for JSON and :func:`benchmarks.report.plot_scaling`."""
-    series: dict[str, Any] = {k: {"label": v, "points": []} for k, v in SERIES.items()}
-    series["bondgraphtools"] = {"label": "BondGraphTools 0.4.6 (equation derivation only)", "points": []}
-    started, load = now(), list(os.getloadavg())
-    with Runner(mode, policy=POLICY) as runner:
-        cold = runner.run(Job("cold", "benchmarks.scaling:cold_compile"), policy=Policy(long_run=0.0))
-        for N in sizes:
-            jobs = [Job(k, "benchmarks.scaling:point", {"series": k, "N": N}, single_thread_blas=5 * N + 1 <= DENSE_MAX_N)
-                    for k in SERIES]
-            results = alternate(jobs, rounds, runner)
-            for k in SERIES:
-                s = summary(results[k])
-                if "error" in s:
-                    p = {"N": N, "total": None, "note": f"failed: {s['error'].strip().splitlines()[-1][:100]}"}
-                else:
-                    p = {**s["fields"], "total": s["wall"], "totals": s["walls"], "runs": s["repeats"],
-                         "load1": s["load1"]}
-                    p.pop("wall", None)
-                series[k]["points"].append(p)
-                if log:
-                    log(f"scaling {k:18s} N = {N:6d}: total {p['total'] if p['total'] is None else round(p['total'], 4)} s "
-                        f"(rounds {[round(x, 4) for x in p.get('totals', [])]}) {p.get('note', '')}")
-    for N in BGT_SIZES:
+def run(sizes: tuple[int, ...] = SIZES, rounds: dict[int, int] | None = None, log: Callable[[str], Any] | None = print,
+        *, bgt: bool = True) -> dict[str, Any]:
+    """Every series at every size, alternating in fresh processes; the runs, medians, ratios and growth."""
+    rounds = {n: (rounds or ROUNDS).get(n, 3) for n in sizes}
+    started, load0, m = now(), list(os.getloadavg()), machine()
+    runs: dict[str, dict[str, list[dict[str, Any]]]] = {s: {} for s in SERIES}
+    with Runner("spawn", policy=Policy(long_run=0.0), timeout=900.0, preload=PRELOAD) as runner:
+        cold = runner.run(Job("cold", "benchmarks.scaling:cold_compile", env=THREADS))
+        for r in range(max(rounds.values())):
+            for n in sizes:  # (every size in every round: a change of the load weighs on all sizes alike)
+                if r >= rounds[n]:
+                    continue
+                for s in round_order(series_at(n), r):
+                    res = runner.run(Job(s, "benchmarks.scaling:point", {"series": s, "N": n}, env=THREADS))
+                    res["round"] = r
+                    rec = _run_record(res)
+                    runs[s].setdefault(str(n), []).append(rec)
+                    if log:
+                        log(f"scaling round {r + 1} {s:7s} N = {n:7,d}: " + (
+                            f"total {rec['total']:.4f} s, RSS growth {rec['rss_growth']:.0f} MiB, load "
+                            f"{rec['load1_end']:.2f}" if rec.get("success") else f"FAILED {rec.get('error', '')}"))
+    bgt_points: list[dict[str, Any]] = []
+    for N in BGT_SIZES if bgt else ():
         p = bgt_point(N)
-        series["bondgraphtools"]["points"].append(p)
+        bgt_points.append(p)
         if log:
             log(f"scaling BondGraphTools N = {N}: {p.get('total')} {p.get('note')}")
         if p.get("total") is None:
             break
-    return {"series": series, "published": {k: v for k, v in PUBLISHED.items()},
-            "cold_compile": cold.get("best"), "target_ratio": TARGET_RATIO, "rounds": rounds,
-            "machine": machine(), "started": started, "load_start": load, "finished": now(),
-            "load_end": list(os.getloadavg())}
+    data = {"started": started, "finished": now(), "load_start": load0, "load_end": list(os.getloadavg()),
+            "machine": m, "rtol": RTOL, "atol": ATOL, "t_end": T_END, "sizes": list(sizes),
+            "rounds": {str(n): r for n, r in rounds.items()}, "warm_up": WARM_UP, "threads_env": THREADS,
+            "labels": LABELS, "targets": {k: {str(n): v for n, v in t.items()} for k, t in TARGETS.items()},
+            "cold_compile": cold.get("best"), "runs": runs, "bondgraphtools": bgt_points,
+            "published": PUBLISHED}
+    data["summary"] = summarise(data)
+    return data
 
 
-def ratios(scal: dict[str, Any]) -> list[dict[str, Any]]:
-    """Per N: bondflow's totals over the best floor's (default compile and eliminate=True)."""
-    pts = {k: {p["N"]: p for p in s["points"] if p.get("total")} for k, s in scal["series"].items()}
+# ----- the figures of a record -----------------------------------------------------------------------
+KEYS = ("total", "build", "compile", "solve", "read", "rss_growth", "unknowns", "steps")
+
+
+def _median(runs: list[dict[str, Any]], key: str) -> float | None:
+    vals = [r[key] for r in runs if r.get("success") and r.get(key) is not None]
+    return statistics.median(vals) if vals else None
+
+
+def _paired(a: list[dict[str, Any]], b: list[dict[str, Any]], key: str = "total") -> list[float]:
+    """Round by round, a's figure over b's (:func:`benchmarks.timing.paired_ratios` of ``key``)."""
+    def shaped(rs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [{"round": r["round"], "best": r[key]} if r.get("success") and r.get(key) else {"error": "-"}
+                for r in rs]
+
+    return paired_ratios(shaped(a), shaped(b))
+
+
+def fit_exponent(ns: list[int], ts: list[float]) -> float | None:
+    """The least-squares slope of log t against log N (cost ~ N^slope)."""
+    if len(ns) < 2:
+        return None
+    x, y = [math.log(n) for n in ns], [math.log(t) for t in ts]
+    mx, my = statistics.fmean(x), statistics.fmean(y)
+    return sum((a - mx) * (b - my) for a, b in zip(x, y)) / sum((a - mx) ** 2 for a in x)
+
+
+def summarise(data: dict[str, Any]) -> dict[str, Any]:
+    """Medians per series and size; per size the ratios (the median of the rounds' ratios, their range, and
+    the ratio of the medians); the growth exponents of the total, between successive sizes, fitted from 1,000
+    cells on, and from 10,000 cells to the largest."""
+    runs, sizes = data["runs"], data["sizes"]
+    med = {s: {n: {k: _median(rs, k) for k in KEYS} for n, rs in by_n.items()} for s, by_n in runs.items()}
+    pairs = {"python/floor": ("python", "floor", "total"), "full/floor": ("full", "floor", "total"),
+             "casadi/floor": ("casadi", "floor", "total"), "scene/python": ("scene", "python", "total"),
+             "scene/floor": ("scene", "floor", "total"), "RSS python/floor": ("python", "floor", "rss_growth"),
+             "RSS full/floor": ("full", "floor", "rss_growth"), "RSS scene/floor": ("scene", "floor", "rss_growth")}
+    ratios: dict[str, dict[str, Any]] = {}
+    for n in map(str, sizes):
+        row: dict[str, Any] = {}
+        for name, (a, b, key) in pairs.items():
+            x, y = med.get(a, {}).get(n, {}).get(key), med.get(b, {}).get(n, {}).get(key)
+            per = _paired(runs.get(a, {}).get(n, []), runs.get(b, {}).get(n, []), key)
+            row[name] = {"ratio": statistics.median(per) if per else (x / y if x and y else None),
+                         "rounds": [min(per), max(per)] if per else None, "of_medians": x / y if x and y else None}
+        ratios[n] = row
+    growth: dict[str, Any] = {}
+    for s in med:
+        ns = [n for n in sizes if med[s].get(str(n), {}).get("total")]
+        ts = [med[s][str(n)]["total"] for n in ns]
+        steps = [math.log(tb / ta) / math.log(b / a) for a, b, ta, tb in zip(ns, ns[1:], ts, ts[1:])]
+        big = [(n, t) for n, t in zip(ns, ts) if n >= 1_000]
+        top = [(n, t) for n, t in zip(ns, ts) if n >= 10_000]
+        growth[s] = {"sizes": ns, "steps": steps,
+                     "fit_from_1000": fit_exponent([n for n, _ in big], [t for _, t in big]),
+                     "from_10000": (math.log(top[-1][1] / top[0][1]) / math.log(top[-1][0] / top[0][0])
+                                    if len(top) > 1 else None)}
+    return {"medians": med, "ratios": ratios, "growth": growth}
+
+
+def target_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """The targets measured: name, N, target, the ratio of the medians and its range over the rounds."""
     out = []
-    for N in sorted(pts.get("bondflow", {})):
-        floors = [pts[f][N]["total"] for f in ("floor-scipy", "floor-casadi") if N in pts.get(f, {})]
-        if not floors:
-            continue
-        floor = min(floors)
-        row = {"N": N, "floor": floor, "floor_is": "scipy BDF" if floor == pts["floor-scipy"].get(N, {}).get("total")
-               else "CasADi IDAS"}
-        for k in ("bondflow", "bondflow-eliminate"):
-            if N in pts.get(k, {}):
-                b = pts[k][N]
-                row[k] = {"total": b["total"], "ratio": b["total"] / floor, "build": b.get("build"),
-                          "compile": b.get("compile"), "solve": b.get("solve"), "unknowns": b.get("unknowns")}
-        out.append(row)
+    for name, by_n in data.get("targets", {}).items():
+        for n, target in by_n.items():
+            r = data["summary"]["ratios"].get(str(n), {}).get(name)
+            if r is not None:
+                out.append({"name": name, "N": int(n), "target": target, "ratio": r["ratio"], "rounds": r["rounds"]})
     return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.scaling", description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    ap.add_argument("--rounds", type=int, help="rounds at every size (default: ROUNDS)")
+    ap.add_argument("--no-bgt", action="store_true", help="skip BondGraphTools' derivation")
+    ap.add_argument("--out", type=Path, default=JSON, help="the record to write")
+    args = ap.parse_args(argv)
+    rounds = {n: args.rounds for n in args.sizes} if args.rounds else None
+    data = run(tuple(args.sizes), rounds, bgt=not args.no_bgt)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    for t in target_rows(data):
+        print(f"{t['name']} at {t['N']:,}: {t['ratio']} (target {t['target']}; rounds {t['rounds']})")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -4,7 +4,7 @@ Two ways of writing the ladder, generated text in the format of docs/scene-forma
 
 - ``word``: a word model ``Stage`` (a 1-junction, a 0-junction, an R and a C) instantiated N times and
   chained between a source and a load (the layout of examples/rc_ladder.toml);
-- ``flat``: every component and bond a line of its own (:func:`benchmarks.ladder_scaling.flat_scene`, the
+- ``flat``: every component and bond a line of its own (:func:`benchmarks.scaling.flat_scene`, the
   model of :func:`bondflow.reference.rc_ladder_bond_graph.rc_ladder_model`).
 
 Phases, medians of repeated runs in one process:
@@ -41,10 +41,10 @@ from bondflow.reference.rc_ladder_bond_graph import rc_ladder_model
 from bondflow.scenes.lines import LineMap
 
 try:
-    from benchmarks.ladder_scaling import flat_scene
+    from benchmarks.scaling import flat_scene
 except ImportError:  # run as a script from benchmarks/
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from benchmarks.ladder_scaling import flat_scene
+    from benchmarks.scaling import flat_scene
 
 SIZES = (100, 1000, 10000)
 REPEATS = {100: 7, 1000: 5, 10000: 3}

@@ -27,7 +27,7 @@ def test_a_ladder_of_100000_cells_is_reduced_and_solved():
 @pytest.mark.slow
 def test_a_flat_scene_of_10000_cells_compiles_and_runs_as_the_python_model():
     import bondflow.scenes as scenes
-    from benchmarks.ladder_scaling import flat_scene
+    from benchmarks.scaling import flat_scene
 
     scene = scenes.loads(flat_scene(10_000))
     result = scene.run()
