@@ -11,6 +11,7 @@ it, the test set (``bondflow-testset``, ``testset/``: the published DAE test pro
   tree: shipped plugins, the test set), running its tests.
 - ``all``: the core with the test set and every plugin, all tests, on the default Python.
 - ``slow``: the long cases (``-m slow``), everything installed.
+- ``lint``: ruff over the whole tree (its configuration is in pyproject.toml; `.ci/run` runs it too).
 - ``bench``: the benchmarks (peer solvers as optional extras), everything installed; writes docs/benchmarks.md.
 - ``portability``: everything installed, the core and solver tests (``tests/`` except
   ``tests/integration/``) four times, under the OpenBLAS settings that change the machine's
@@ -96,6 +97,12 @@ for _name in PLUGINS:
 def all_(session: nox.Session) -> None:
     install_all(session)
     session.run("pytest", "-q", *session.posargs)
+
+
+@nox.session
+def lint(session: nox.Session) -> None:
+    session.install("ruff>=0.6")
+    session.run("ruff", "check", ".", *session.posargs)
 
 
 @nox.session

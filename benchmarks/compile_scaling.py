@@ -69,8 +69,8 @@ def measure(N: int, eliminate: bool | str, fl: float) -> tuple:
     for _ in range(REPEATS[N]):
         gc.collect()
         tb, model = timed(lambda: rc_ladder_model(N))
-        tc, dae = timed(lambda: model.compile(eliminate=eliminate))
-        ts, res = timed(lambda: _solve_and_read(dae))
+        tc, dae = timed(lambda model=model: model.compile(eliminate=eliminate))
+        ts, res = timed(lambda dae=dae: _solve_and_read(dae))
         assert res.status == "success", res.message
         b.append(tb), c.append(tc), s.append(ts)
         steps = res.stats["steps"]

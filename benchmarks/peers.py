@@ -24,7 +24,8 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -123,7 +124,7 @@ def _t_end(problem: Any, t_end: float | None) -> float:
     ref = getattr(problem, "reference", None)
     if ref is not None:
         return float(ref.t_end)
-    return float(getattr(problem, "t_end"))
+    return float(problem.t_end)
 
 
 # ---------------------------------------------------------------------------------------
@@ -382,7 +383,7 @@ def run_casadi(problem: Any, rtol: float, atol: float | np.ndarray, *, t_end: fl
         [opts["step0"], _ida_h0(problem, tf, rtol, atol_v), 1e-6 * span, 1e-4 * span, 1e-3 * span]))
     build = time.perf_counter() - tb
     wall = 0.0
-    for k, h0 in enumerate(tries):
+    for k, h0 in enumerate(tries):  # noqa: B007 - k, the try that worked, is read after the loop
         opts["step0"] = h0
         tb = time.perf_counter()
         try:

@@ -548,7 +548,7 @@ def fourbar_targets(fb: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     f, t = _fourbar_figures(fb), fb["targets"]
     ok_steps, ok_wall = f["steps"] <= t["steps"], f["ratio"] <= t["wall_ratio"]
     els = _held_by_element(f["two"])[:2]
-    why_steps = (f"the rod's end rotation rates at pins A and B (" + ", ".join(f"`{k}`" for k, _ in els)
+    why_steps = ("the rod's end rotation rates at pins A and B (" + ", ".join(f"`{k}`" for k, _ in els)
                  + f") hold {sum(v for _, v in els):.0%} of the steps, at order 2 (the beam elements' cap): median "
                  f"step {f['two']['h_median'] * 1e3:.2g} ms (rigid: {f['rigid']['h_median'] * 1e3:.2g} ms, order <= 5)")
     why_wall = (f"{f['steps'] / f['rigid_steps']:.0f}x the rigid model's steps, each "

@@ -55,7 +55,8 @@ import tempfile
 import textwrap
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 from .timing import Job, Policy, Runner, machine, now, paired_ratios, round_order
 

@@ -300,7 +300,7 @@ def overhead(members: int, out: dict[str, Any] | None = None) -> dict[str, Any]:
     t, _ = timed(lambda: [solve(dae, t_end, **kw) for _ in range(200)])
     out = {"members": members, "solve_alone_s": t / 200}
     for name, extra in (("serial", {}), ("processes", {"workers": 2})):
-        t, _ = timed(lambda: scene.sweep(vary, executor=name, **kw2, **extra))
+        t, _ = timed(lambda name=name, extra=extra: scene.sweep(vary, executor=name, **kw2, **extra))
         out[f"{name}_per_member_s"] = t / members
 
     import tempfile
@@ -430,9 +430,9 @@ def report(rec: dict[str, Any]) -> str:
             r["processes"]),
         row("A: `dask` on a 2-worker LocalCluster (started by the sweep) against `serial`", "dask", r["dask"]),
         row("A: `dask` on a 2-worker LocalCluster already running against `serial`", "dask", r["dask_running"]),
-        row(f"B: batched against separate in-process bondflow runs, per member", "batch_vs_bondflow",
+        row("B: batched against separate in-process bondflow runs, per member", "batch_vs_bondflow",
             r["batch_vs_bondflow"]),
-        row(f"B: batched against separate IDA (scikit-sundae) runs, per member", "batch_vs_ida", r["batch_vs_ida"]),
+        row("B: batched against separate IDA (scikit-sundae) runs, per member", "batch_vs_ida", r["batch_vs_ida"]),
         "",
         "## The numbers",
         "",
@@ -448,7 +448,7 @@ def report(rec: dict[str, Any]) -> str:
         f"{b['batch_s'] / b['members'] * 1e3:.3f} ms |",
         f"| B: separate bondflow runs (median {b['separate_steps_median']:.0f} steps) | {b['separate_s']:.2f} s | "
         f"{b['separate_s'] / b['members'] * 1e3:.2f} ms |",
-        f"| B: separate IDA runs | " + (f"{b['ida_s']:.2f} s | {b['ida_s'] / b['members'] * 1e3:.2f} ms |"
+        "| B: separate IDA runs | " + (f"{b['ida_s']:.2f} s | {b['ida_s'] / b['members'] * 1e3:.2f} ms |"
                                        if b.get("ida_s") else "not run | |"),
         f"| C: serial | | {c['serial_per_member_s'] * 1e3:.2f} ms |",
         f"| C: processes, 2 workers | | {c['processes_per_member_s'] * 1e3:.2f} ms |",
@@ -471,7 +471,6 @@ def report(rec: dict[str, Any]) -> str:
 
 def _notes(rec: dict[str, Any]) -> list[str]:
     a, b, c = rec["beam"], rec["motor"], rec["overhead"]
-    r = ratios(rec)
     out = [
         f"- **Processes.** Two workers cannot give more than 2x; the rest goes to starting them (forked: "
         f"milliseconds), sending the compiled model once to each and the summary rows back, and to the parent, "

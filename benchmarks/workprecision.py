@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -233,7 +234,7 @@ def sweep_problem(spec: ProblemSpec, solvers: list[SolverSpec], tolerances: tupl
             if log:
                 sc = row.get("scd")
                 log(f"{spec.key:13s} {sol.key:18s} rtol {rtol:8.1e}  {row['status']:6s} steps {row.get('steps')!s:>7s} "
-                    f"nlu {row.get('nlu')!s:>6s} scd {('%.2f' % sc) if sc is not None else '-':>6s} "
+                    f"nlu {row.get('nlu')!s:>6s} scd {f'{sc:.2f}' if sc is not None else '-':>6s} "
                     f"time {row.get('wall', math.nan):.4g} s x{len(row['walls'])} rounds"
                     + ("" if row["success"] else f"  [{row['message'][:70]}]"))
             if row["walls"] and row["walls"][0] > budget:
