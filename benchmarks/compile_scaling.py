@@ -102,8 +102,8 @@ def main() -> None:
         f"times are medians of the runs stated in the script).",
         "",
         f"Cold compile of N = 10 (derives the R, C, MSE and Sine kernels once per process): {cold:.3f} s.",
-        "Targets (issue 2): compile N = 1,000 under 0.2 s and N = 10,000 under 2 s, growing linearly; "
-        "(issue 7) total at N = 10,000 within 5x the floor.",
+        "Targets: compile N = 1,000 under 0.2 s and N = 10,000 under 2 s, growing linearly; "
+        "total at N = 10,000 within 5x the floor.",
         "",
     ]
     head = ["| N | unknowns | build model [s] | compile [s] | peak memory [MiB] | solve rtol 1e-6, read c1.port.e [s] | steps "

@@ -10,7 +10,7 @@ shared machine falls on all of them alike): the reference ``python -c "import nu
 times are measured around the process (``time.perf_counter``), CPU times (user + system) from
 ``resource.getrusage(RUSAGE_CHILDREN)``; the report gives medians and quartiles, and the ratios of the
 medians to the reference's: targets 1.5x for ``--version`` and ``plugins --names``, 3x for the run
-(issue 26). The load average (``os.getloadavg``) before and after is recorded: on a shared machine
+The load average (``os.getloadavg``) before and after is recorded: on a shared machine
 the wall times of every command grow with it, the CPU times far less.
 
 Python's bytecode cache is on, as it is where bondflow is installed: ``PYTHONDONTWRITEBYTECODE`` is

@@ -1,4 +1,4 @@
-"""Sweeps on all cores, on Dask, and batched: the figures of issue 28, for docs/sweeps.md.
+"""Sweeps on all cores, on Dask, and batched: the figures of docs/sweeps.md.
 
 Three measurements, on this machine (2 cores):
 

@@ -1,7 +1,7 @@
 """The solver imports only the DAE protocol and neutral modules of bondflow (dae, matching, cache,
 structural_index),
 numpy, scipy, threadpoolctl and the standard library: the compiler may import the solver, never the
-reverse (DESIGN.md, "Layers point one way")."""
+reverse (docs/solver.md, "How the code is laid out")."""
 
 from __future__ import annotations
 
