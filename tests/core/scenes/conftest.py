@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import types
 from pathlib import Path
@@ -35,21 +36,29 @@ class LeakyC(bondflow.Component):
         return eqs + [s.der(s.q) - s.port.f]
 
 
-@pytest.fixture
-def leaky_plugin():
-    """Registers ``LeakyC`` from an in-process plugin ``scenetest`` for one test."""
-    mod = types.ModuleType("scenetest_plugin")
+@contextlib.contextmanager
+def in_process_plugin(name: str, cls: type):
+    """``cls`` registered under its class name by an in-process plugin ``name`` (distribution
+    ``bondflow-<name>``) while the block runs."""
+    mod = types.ModuleType(f"{name}_plugin")
 
     @hookimpl
     def bondflow_register(register):
-        register.component(LeakyC, "LeakyC")
+        register.component(cls, cls.__name__)
 
     mod.bondflow_register = bondflow_register
-    plugins.register_plugin(mod, "scenetest", "1.0", "bondflow-scenetest")
+    plugins.register_plugin(mod, name, "1.0", f"bondflow-{name}")
     try:
-        yield LeakyC
+        yield cls
     finally:
-        plugins.unregister_plugin("scenetest")
+        plugins.unregister_plugin(name)
+
+
+@pytest.fixture
+def leaky_plugin():
+    """Registers ``LeakyC`` from an in-process plugin ``scenetest`` for one test."""
+    with in_process_plugin("scenetest", LeakyC) as cls:
+        yield cls
 
 
 RC = """\

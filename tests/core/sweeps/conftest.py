@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import types
 
 import pytest
 
 import bondflow
-from bondflow import plugins
-from bondflow.hookspecs import hookimpl
-from tests.core.scenes.conftest import LeakyC
+from tests.core.scenes.conftest import LeakyC, in_process_plugin
 
 
 class LeakyC1k(LeakyC):
@@ -21,15 +18,5 @@ class LeakyC1k(LeakyC):
 
 @pytest.fixture
 def leaky_1k():
-    mod = types.ModuleType("sweeptest_plugin")
-
-    @hookimpl
-    def bondflow_register(register):
-        register.component(LeakyC1k, "LeakyC1k")
-
-    mod.bondflow_register = bondflow_register
-    plugins.register_plugin(mod, "sweeptest", "1.0", "bondflow-sweeptest")
-    try:
-        yield LeakyC1k
-    finally:
-        plugins.unregister_plugin("sweeptest")
+    with in_process_plugin("sweeptest", LeakyC1k) as cls:
+        yield cls
