@@ -190,7 +190,8 @@ def test_a_signal_mid_run_ends_it_like_ctrl_c(signame, code, server, earlier, tm
 
     out = fresh(earlier, tmp_path, 0)
     log = tmp_path / "run.log"
-    pid = server.start([*RUN_B, "-o", out], log, flush_rows=FLUSH_ROWS)
+    # (ten times the run's length, so that on a loaded machine the run is still going when the signal comes)
+    pid = server.start([*RUN_B, "--t-end", "300", "-o", out], log, flush_rows=FLUSH_ROWS)
     partial = out / f"{STEM}.partial.csv"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (partial.exists() and partial.read_text().count("\n") > 400):
@@ -205,7 +206,7 @@ def test_a_signal_mid_run_ends_it_like_ctrl_c(signame, code, server, earlier, tm
     assert str(z["status"]) == "interrupted" and str(z["message"]).startswith("interrupted by ")
     with open(out / f"{STEM}.csv", newline="") as fh:
         rows = list(csv.reader(fh))[1:]
-    assert 400 <= len(rows) == len(z["t"]) < 3001
+    assert 400 <= len(rows) == len(z["t"]) < 30001
     np.testing.assert_array_equal(np.array(rows, dtype=float)[:, 0], z["t"])   # the same rows, to the bit
     m = read_manifest(out)
     assert m["status"] == "interrupted" and m["rows"] == len(rows)
