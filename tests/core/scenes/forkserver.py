@@ -23,6 +23,10 @@ ROOT = Path(__file__).resolve().parents[3]
 SERVER = r'''
 import builtins, json, os, signal, sys
 signal.signal(signal.SIGINT, signal.default_int_handler)
+# (as in a terminal: a server started under nohup, or by a CI runner that ignores SIGHUP, would pass the
+# ignored disposition on, and bondflow leaves an ignored signal ignored)
+signal.signal(signal.SIGTERM, signal.SIG_DFL)
+signal.signal(signal.SIGHUP, signal.SIG_DFL)
 import numpy
 import bondflow.cli, bondflow.scenes, bondflow.scenes.run
 try:  # (the plot's import, once here rather than in every child)
