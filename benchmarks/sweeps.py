@@ -66,6 +66,22 @@ record = ["r.port.f"]
 TARGETS = {"processes": 1.7, "dask": 1.5, "batch_vs_bondflow": 5.0, "batch_vs_ida": 5.0}
 
 
+
+class _NoProfiler:
+    """dask's configuration without the workers' statistical profiler, for the clusters made here."""
+
+    def __enter__(self):
+        import dask
+
+        self._cm = dask.config.set({"distributed.worker.profile.enabled": False})
+        return self._cm.__enter__()
+
+    def __exit__(self, *exc):
+        return self._cm.__exit__(*exc)
+
+
+NO_PROFILER = _NoProfiler()
+
 def load() -> list[float]:
     return list(os.getloadavg())
 
@@ -139,7 +155,8 @@ def executors_on_the_beam(members: int, out: dict[str, Any] | None = None) -> di
     import distributed
 
     t0 = time.perf_counter()
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    with NO_PROFILER:
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     client = distributed.Client(cluster)
     out["local_cluster_start_s"] = time.perf_counter() - t0
     try:
@@ -283,7 +300,9 @@ def overhead(members: int, out: dict[str, Any] | None = None) -> dict[str, Any]:
     if out is not None:
         import distributed
 
-        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        with NO_PROFILER:
+            cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                               dashboard_address=None)
         client = distributed.Client(cluster)
         try:
             scene.sweep({"r.R": "1 ohm .. 2 ohm, 4"}, executor="dask", client=client, **kw2)  # (workers warm)
@@ -481,7 +500,10 @@ def _notes(rec: dict[str, Any]) -> list[str]:
         f"scheduler, two nannies, two workers, each importing bondflow): started by the sweep itself that is "
         f"{a['local_cluster_start_s'] / a['serial_s'] * 100:.0f} % of the serial time; on a cluster already "
         f"running it is not paid. Each task then costs the scheduler's round trip "
-        f"({c['dask_per_member_s'] * 1e3:.1f} ms a member in C).",
+        f"({c['dask_per_member_s'] * 1e3:.1f} ms a member in C). The workers run without dask's statistical "
+        f"profiler (`distributed.worker.profile.enabled: false`), as those of the LocalCluster bondflow starts do: "
+        f"sampling every thread's stack each 10 ms, it takes about a third of a worker's time on pure-Python members; "
+        f"on a cluster of your own, set it in the workers' dask configuration.",
         f"- **Batched.** {b['members']} members share {b['batch_steps']} steps (a separate run takes "
         f"{b['separate_steps_median']:.0f}: the shared sequence follows whichever member needs the smaller step), "
         f"but each step is a few dozen numpy calls on (1000, 11) arrays and one kernel call per component type, "

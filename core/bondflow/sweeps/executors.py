@@ -217,8 +217,13 @@ class DaskExecutor(Executor):
             if self.address:
                 client = Client(self.address)
             else:
-                cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+                import dask
+
+                # without the workers' statistical profiler: it samples every thread's stack every 10 ms, and
+                # took a third of a worker's time on a sweep's pure-Python members
+                with dask.config.set({"distributed.worker.profile.enabled": False}):
+                    cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
                 client = Client(cluster)
             self._own = (client, cluster)
         return self._own[0]
