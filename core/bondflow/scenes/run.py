@@ -270,28 +270,27 @@ class Recorder:
 
 
 # ----- progress -------------------------------------------------------------------------------
-class ProgressBar:
-    """A one-line progress bar on ``stream``, shown only on a terminal and only after ``delay`` seconds."""
+class StatusLine:
+    """One line of ``stream`` rewritten in place: shown only on a terminal (or with ``force``), only after
+    ``delay`` seconds and at most ten times a second; :meth:`finish` ends it."""
 
-    def __init__(self, stream: IO[str] | None = None, delay: float = 1.0, width: int = 30):
+    def __init__(self, stream: IO[str] | None = None, delay: float = 1.0, force: bool = False):
         self.stream = stream if stream is not None else sys.stderr
-        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.delay, self.width = delay, width
+        self.enabled = force or bool(getattr(self.stream, "isatty", lambda: False)())
+        self.delay = delay
         self.start = time.perf_counter()
         self._last = 0.0
         self.shown = False
 
-    def __call__(self, t: float, fraction: float) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if now - self.start < self.delay or now - self._last < 0.1:
-            return
+    def due(self, now: float, last: bool = False) -> bool:
+        """Whether to write the line now (``last``: the final state, written whatever the delay)."""
+        if not self.enabled or (not last and (now - self.start < self.delay or now - self._last < 0.1)):
+            return False
         self._last = now
-        fraction = min(max(fraction, 0.0), 1.0)
-        n = int(round(fraction * self.width))
-        self.stream.write(f"\r[{'#' * n}{'.' * (self.width - n)}] {100 * fraction:5.1f}%  t = {t:.4g} s  "
-                          f"{now - self.start:.1f} s ")
+        return True
+
+    def show(self, text: str) -> None:
+        self.stream.write(f"\r{text}")
         self.stream.flush()
         self.shown = True
 
@@ -299,6 +298,23 @@ class ProgressBar:
         if self.shown:
             self.stream.write("\n")
             self.stream.flush()
+
+
+class ProgressBar(StatusLine):
+    """A one-line progress bar on ``stream``, shown only on a terminal and only after ``delay`` seconds."""
+
+    def __init__(self, stream: IO[str] | None = None, delay: float = 1.0, width: int = 30):
+        super().__init__(stream, delay)
+        self.width = width
+
+    def __call__(self, t: float, fraction: float) -> None:
+        now = time.perf_counter()
+        if not self.due(now):
+            return
+        fraction = min(max(fraction, 0.0), 1.0)
+        n = int(round(fraction * self.width))
+        self.show(f"[{'#' * n}{'.' * (self.width - n)}] {100 * fraction:5.1f}%  t = {t:.4g} s  "
+                  f"{now - self.start:.1f} s ")
 
 
 # ----- plots ----------------------------------------------------------------------------------

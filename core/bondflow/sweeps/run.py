@@ -25,7 +25,6 @@ import hashlib
 import json
 import math
 import os
-import sys
 import time
 from pathlib import Path
 from typing import IO, Any
@@ -35,6 +34,7 @@ import numpy as np
 
 from ..scenes import interrupts
 from ..scenes.outdir import RunDir, matches, sha256_text, versions
+from ..scenes.run import StatusLine
 from .executors import Executor, make_executor
 from .members import SweepPlan, plan_sweep
 from .results import SweepResult
@@ -53,20 +53,15 @@ BATCH_MIN = 64
 BATCH_MAX = 4096
 
 
-class SweepProgress:
+class SweepProgress(StatusLine):
     """``members done / failed / total`` and the time left, on one line of ``stream``, only on a terminal and
     only after ``delay`` seconds (as the run's progress bar). ``callback(done, failed, total, eta_s)`` instead
     of (or as well as) the line."""
 
     def __init__(self, stream: IO[str] | None = None, delay: float = 1.0, callback: Callable[..., Any] | None = None,
                  force: bool = False):
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = force or bool(getattr(self.stream, "isatty", lambda: False)())
-        self.delay = delay
+        super().__init__(stream, delay, force)
         self.callback = callback
-        self.start = time.perf_counter()
-        self._last = 0.0
-        self.shown = False
 
     def __call__(self, done: int, failed: int, total: int, resumed: int = 0) -> None:
         now = time.perf_counter()
@@ -74,19 +69,10 @@ class SweepProgress:
         eta = (now - self.start) / ran * (total - done) if ran > 0 else math.inf
         if self.callback is not None:
             self.callback(done, failed, total, eta)
-        if not self.enabled or (now - self.start < self.delay and done < total) or (now - self._last < 0.1
-                                                                                      and done < total):
+        if not self.due(now, last=done >= total):
             return
-        self._last = now
         left = "" if not math.isfinite(eta) else (f", {eta:.0f} s left" if eta < 120 else f", {eta / 60:.1f} min left")
-        self.stream.write(f"\rmembers {done}/{total} done, {failed} failed{left}   ")
-        self.stream.flush()
-        self.shown = True
-
-    def finish(self) -> None:
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.show(f"members {done}/{total} done, {failed} failed{left}   ")
 
 
 def _scene_info(scene: Any, t_end: float | None, spec: SweepSpec) -> dict[str, Any]:
