@@ -342,3 +342,25 @@ def test_a_function_of_the_authors_own_is_not_looked_into():
     report = check_components([Tabled], raise_on_failure=False, docs=False)
     (f,) = [f for f in report.findings if f.check == "dimensions"]
     assert f.status == "ok" and "not looked into: table(port.f)" in f.message
+
+
+def test_the_jacobian_check_takes_one_side_on_a_kink_of_the_law_and_still_catches_a_wrong_slope():
+    """A clamped resistor, e = R0 f for f > 0 and 0 below, at f = 0 exactly: its symbolic slope there is the
+    lower branch's (0), the central difference averages the sides (R0 / 2); the backward difference
+    agrees with the symbolic one, so the check passes. A slope that matches neither side is still caught."""
+    import numpy as np
+
+    import bondflow.testing as kit
+
+    comp = el.NonlinearR(law="Piecewise((R0*f, f > 0), (0, True))", R0=2.0)
+    k, _ = kit._kernel(comp)
+    t, V, D, P, M = kit._random_inputs(k, comp, np.random.default_rng(0), 4)
+    f_row = next(i for i, lv in enumerate(k.local) if lv.name.endswith("f"))
+    V[f_row] = 0.0  # every point on the kink
+    problems, J = kit._check_jacobian(k, (t, V, D, P, M), 1e-5)
+    assert problems == [] and np.allclose(J[0, f_row], 0.0)
+
+    good = k.jacobian
+    k.jacobian = lambda *a: good(*a) + 0.6  # slope 0.6 at the kink: neither 0 (below) nor 2 (above)
+    problems, _ = kit._check_jacobian(k, (t, V, D, P, M), 1e-5)
+    assert len(problems) == 1 and "finite difference" in problems[0]
