@@ -12,6 +12,7 @@ from bondflow.elements import MSF
 from bondflow.signals import Sine
 from bondflow.solver import solve
 from bondflow.testing import check_components
+from bondflow.units import parse_unit
 from bondflow_joint import (Body, Force, FreeEnd, Ground, PrescribedAngle, PrescribedMotion, Torque,
                             energy_balance, energy_terms)
 
@@ -234,3 +235,13 @@ def test_a_position_level_pin_is_told_to_be_written_at_velocity_level():
     assert err.value.index == 3
     assert msg.startswith("index 3: write the constraint at velocity level: the equations of pin")
     assert "pin (PositionPin: x - x0 = 0)" in msg and "docs/own-dae.md" in msg
+
+
+def test_a_quantity_written_in_a_law_is_a_parameter_in_its_unit():
+    """theta = 0.4 rad/s**2 * t**2: the 0.4 rad/s**2 becomes the parameter theta_q0 [rad/s**2] (so that the
+    equations carry its unit and a sweep can set it); the law's value is unchanged."""
+    angle = PrescribedAngle(theta="0.4 rad/s**2 * t**2")
+    (q,) = [p for p in angle.active_parameters() if p.name == "theta_q0"]
+    assert parse_unit(q.unit) == parse_unit("rad/s**2") and angle.values["theta_q0"] == pytest.approx(0.4)
+    slow = PrescribedAngle(theta="400 mrad/s**2 * t**2")
+    assert slow.values["theta_q0"] == pytest.approx(0.4)  # in SI
