@@ -67,20 +67,23 @@ TARGETS = {"processes": 1.7, "dask": 1.5, "batch_vs_bondflow": 5.0, "batch_vs_id
 
 
 
-class _NoProfiler:
-    """dask's configuration without the workers' statistical profiler, for the clusters made here."""
+class _QuietWorkers:
+    """dask's configuration for the clusters made here: bondflow's settings for sweep workers
+    (``bondflow.sweeps.executors.DASK_WORKER_CONFIG``)."""
 
     def __enter__(self):
         import dask
 
-        self._cm = dask.config.set({"distributed.worker.profile.enabled": False})
+        from bondflow.sweeps.executors import DASK_WORKER_CONFIG
+
+        self._cm = dask.config.set(DASK_WORKER_CONFIG)
         return self._cm.__enter__()
 
     def __exit__(self, *exc):
         return self._cm.__exit__(*exc)
 
 
-NO_PROFILER = _NoProfiler()
+QUIET_WORKERS = _QuietWorkers()
 
 def load() -> list[float]:
     return list(os.getloadavg())
@@ -102,15 +105,32 @@ def _machine_cpu() -> tuple[float, float]:
     return (sum(v) - idle) / hz, sum(v) / hz
 
 
+def _our_cpu() -> float:
+    """CPU seconds [s] of this process, its finished children and its live descendants (the workers of a
+    LocalCluster started here, which os.times counts only once they have ended)."""
+    total = sum(os.times()[:4])
+    try:
+        import psutil  # (a dependency of dask.distributed)
+    except ImportError:
+        return total
+    for p in psutil.Process().children(recursive=True):
+        try:
+            c = p.cpu_times()
+            total += c.user + c.system
+        except psutil.Error:
+            pass
+    return total
+
+
 def timed(fn: Any) -> tuple[float, Any]:
     """Wall time [s] of fn(), and its result; appends to USAGE how much CPU went to us and to the others."""
     gc.collect()
-    t0, m0 = os.times(), _machine_cpu()
+    c0, m0 = _our_cpu(), _machine_cpu()
     t = time.perf_counter()
     out = fn()
     wall = time.perf_counter() - t
-    t1, m1 = os.times(), _machine_cpu()
-    ours = sum(t1[:4]) - sum(t0[:4])
+    c1, m1 = _our_cpu(), _machine_cpu()
+    ours = c1 - c0
     USAGE.append({"wall_s": wall, "ours_cpu_s": ours, "machine_busy_s": m1[0] - m0[0],
                   "machine_total_s": m1[1] - m0[1]})
     return wall, out
@@ -155,7 +175,7 @@ def executors_on_the_beam(members: int, out: dict[str, Any] | None = None) -> di
     import distributed
 
     t0 = time.perf_counter()
-    with NO_PROFILER:
+    with QUIET_WORKERS:
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     client = distributed.Client(cluster)
     out["local_cluster_start_s"] = time.perf_counter() - t0
@@ -300,7 +320,7 @@ def overhead(members: int, out: dict[str, Any] | None = None) -> dict[str, Any]:
     if out is not None:
         import distributed
 
-        with NO_PROFILER:
+        with QUIET_WORKERS:
             cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                                dashboard_address=None)
         client = distributed.Client(cluster)
@@ -397,6 +417,8 @@ def ratios(rec: dict[str, Any]) -> dict[str, float | None]:
 
 
 def report(rec: dict[str, Any]) -> str:
+    from bondflow.sweeps.executors import TASK_S
+
     a, b, c = rec["beam"], rec["motor"], rec["overhead"]
     r = ratios(rec)
     m = rec["machine"]
@@ -437,7 +459,8 @@ def report(rec: dict[str, Any]) -> str:
         f"the 1001 output times against bondflow at rtol 1e-11 for {b['accuracy_members']} members, the largest "
         f"error relative to the largest speed.",
         f"- C: {c['members']} members of a source on a resistor (no state, 2 output times; its solve alone "
-        f"{c['solve_alone_s'] * 1e3:.2f} ms), one member per task (no batching).",
+        f"{c['solve_alone_s'] * 1e3:.2f} ms), not batched: the parallel executors make tasks of about "
+        f"{TASK_S:g} s of members as they go (the user guide, section 10).",
         "",
         "![Sweep timings](img/sweeps.png)",
         "",
@@ -493,24 +516,30 @@ def _notes(rec: dict[str, Any]) -> list[str]:
     out = [
         f"- **Processes.** Two workers cannot give more than 2x; the rest goes to starting them (forked: "
         f"milliseconds), sending the compiled model once to each and the summary rows back, and to the parent, "
-        f"which shares the 2 cores with the workers while it collects results. At load "
+        f"which shares the 2 cores with the workers while it collects results. A worker runs its tasks on a "
+        f"thread of their own: on the stack it inherits from the fork, CPython would map and unmap a chunk of "
+        f"frame memory at every call of the model's generated residual, a tenth of a beam member's time. At load "
         f"{rec['load_before'][0]:.1f} the other engineers' processes take part of the two cores too, which "
         f"lowers every parallel ratio.",
         f"- **Dask.** A LocalCluster of two worker processes starts in {a['local_cluster_start_s']:.1f} s (a "
         f"scheduler, two nannies, two workers, each importing bondflow): started by the sweep itself that is "
         f"{a['local_cluster_start_s'] / a['serial_s'] * 100:.0f} % of the serial time; on a cluster already "
-        f"running it is not paid. Each task then costs the scheduler's round trip "
-        f"({c['dask_per_member_s'] * 1e3:.1f} ms a member in C). The workers run without dask's statistical "
-        f"profiler (`distributed.worker.profile.enabled: false`), as those of the LocalCluster bondflow starts do: "
-        f"sampling every thread's stack each 10 ms, it takes about a third of a worker's time on pure-Python members; "
-        f"on a cluster of your own, set it in the workers' dask configuration.",
+        f"running it is not paid. Each worker then imports bondflow and the scene's plugins and unpickles the "
+        f"model on its first task (about 0.6 s here), and each task costs the scheduler's round trip, shared by "
+        f"the members it holds ({c['dask_per_member_s'] * 1e3:.2f} ms a member in C). Both clusters' workers run "
+        f"with bondflow's settings for sweep workers (`bondflow.sweeps.executors.DASK_WORKER_CONFIG`), as those "
+        f"of the LocalCluster bondflow starts do: no statistical profiler (sampling every thread's stack each "
+        f"10 ms, it takes about a third of a worker's time on pure-Python members) and the event loop's "
+        f"periodic checks once a second (4 % of a member's time); on a cluster of your own, set them in the "
+        f"workers' dask configuration.",
         f"- **Batched.** {b['members']} members share {b['batch_steps']} steps (a separate run takes "
         f"{b['separate_steps_median']:.0f}: the shared sequence follows whichever member needs the smaller step), "
         f"but each step is a few dozen numpy calls on (1000, 11) arrays and one kernel call per component type, "
         f"instead of a step in Python per member; the accuracy is the separate runs' or better, since every "
         f"member's error is within its own tolerance at every shared step.",
         "- **Overhead.** Serial: setting the member's values, the integrator's set-up, the summary; processes "
-        "and dask add the round trip of a task; writing a member's directory (its manifest twice, with fsync, "
+        "and dask add the round trip of a task, shared by its members, and run on two cores; writing a member's "
+        "directory (its manifest twice, with fsync, "
         "and member.json) adds about a millisecond. Batching removes nearly all of it for models it applies to.",
     ]
     return out

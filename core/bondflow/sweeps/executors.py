@@ -18,6 +18,13 @@ once per member), then runs :class:`~.worker.Task` s and calls back with their r
   single-threaded worker process per core; the context is ``scatter`` ed to every worker once
   (``broadcast=True``) and each task takes the scattered future, so the workers keep one copy.
 
+Both parallel executors keep two tasks per worker in flight and make them from the members as they go
+(:class:`Feed`): one member a task until members have finished, then as many members of one variant as
+fill about :data:`TASK_S` seconds at the mean time of a member so far, and never more than a
+1/(2 workers) share of what is left, so that the last tasks stay short and the workers finish together.
+A round trip of a task costs a Dask scheduler a few milliseconds of the machine's CPU, which on a small
+machine the workers share; a quarter-second task makes that about 1 %.
+
 An interrupt (KeyboardInterrupt: Ctrl-C, or SIGTERM / SIGHUP through :mod:`bondflow.scenes.interrupts`)
 while tasks run cancels what has not finished, stops the workers and passes through; what finished has
 been called back.
@@ -29,14 +36,20 @@ import os
 import pickle
 import signal
 import sys
+import threading
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from .worker import Context, MemberResult, Task, limit_blas, load_context, run_task
 
-__all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "cpu_count"]
+__all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "DASK_WORKER_CONFIG", "Feed",
+           "make_executor", "on_new_thread", "cpu_count"]
 
 Callback = Callable[[list[MemberResult]], None]
+
+TASK_S = 0.25
+"""Seconds of members' solver time a task of a parallel executor is made of, once members' times are known."""
 
 
 def cpu_count() -> int:
@@ -81,6 +94,42 @@ class SerialExecutor(Executor):
             done(run_task(ctx, task))
 
 
+class Feed:
+    """The tasks of a parallel executor, made as they are handed out (module docstring). ``tasks``: as the
+    sweep made them, one member each or batches (handed out as they are); ``workers``: how many run at once."""
+
+    def __init__(self, tasks: Sequence[Task], workers: int):
+        self.left = deque(tasks)
+        self.workers = max(1, workers)
+        self.finished = 0
+        self.member_s = 0.0
+
+    def __bool__(self) -> bool:
+        return bool(self.left)
+
+    def take(self) -> Task:
+        """The next task: the next member joined with those after it of its variant, up to the size above."""
+        task = self.left.popleft()
+        if task.batch or len(task.members) != 1 or not self.finished:
+            return task
+        size = min(int(TASK_S * self.finished / max(self.member_s, 1e-9)), len(self.left) // (2 * self.workers))
+        members = list(task.members)
+        while len(members) < size and self.left and _joins(self.left[0], task):
+            members += self.left.popleft().members
+        return Task(task.key, members)
+
+    def finish(self, results: Sequence[MemberResult]) -> None:
+        """Learn the members' times from a finished task's results."""
+        for r in results:
+            if r.wall_s > 0 and not r.resumed:
+                self.finished += 1
+                self.member_s += r.wall_s
+
+
+def _joins(task: Task, first: Task) -> bool:
+    return not task.batch and len(task.members) == 1 and task.key == first.key
+
+
 # ----- processes -------------------------------------------------------------------------------------
 _WORKER_CTX: list[Any] = []
 
@@ -93,7 +142,34 @@ def _init_process(key: str, data: bytes) -> None:
 
 
 def _process_task(task: Task) -> list[MemberResult]:
-    return run_task(_WORKER_CTX[0], task)
+    return on_new_thread(run_task, _WORKER_CTX[0], task)
+
+
+def on_new_thread(fn: Callable[..., Any], *args: Any) -> Any:
+    """fn(*args) run on a thread of its own: its result, or its exception raised here.
+
+    CPython keeps a thread's frames in chunks of 16 KiB or more; a call that does not fit in what is left
+    of the chunk maps a new one, which is unmapped when the call returns (``_PyThreadState_PushFrame`` and
+    ``_PyThreadState_PopFrame`` in CPython's Python/pystate.c). A model's generated residual has a frame of
+    one slot per value (11 KiB for the rotating beam). Called from deep in a stack, as a task is in a
+    forked worker (the parent's frames at the fork come with it) or in a Dask worker, every call of it maps
+    and unmaps a chunk and faults its pages in: eight times the page faults and a tenth of a beam member's
+    time. A new thread's frames start at the beginning of its first chunk."""
+    out: list[Any] = []
+
+    def call() -> None:
+        try:
+            out.append((True, fn(*args)))
+        except BaseException as exc:  # noqa: BLE001 - raised again on the calling thread
+            out.append((False, exc))
+
+    thread = threading.Thread(target=call, name="bondflow-task")
+    thread.start()
+    thread.join()
+    ok, value = out[0]
+    if not ok:
+        raise value
+    return value
 
 
 def _start_method() -> str:
@@ -101,7 +177,6 @@ def _start_method() -> str:
     nothing to import again: the quickest start, and a script without a ``__main__`` guard works),
     ``forkserver`` on Linux from a process with threads (a Dask client, a GUI), ``spawn`` elsewhere."""
     import multiprocessing as mp
-    import threading
 
     if not sys.platform.startswith("linux"):
         return "spawn"
@@ -133,25 +208,25 @@ class ProcessExecutor(Executor):
         pool = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), mp_context=mpc,
                                    initializer=_init_process, initargs=(ctx.key, data))
         futures: dict[Any, Task] = {}
+        feed = Feed(tasks, self.workers)
         try:
-            pending = list(tasks)[::-1]
             # a few tasks ahead of the workers, not all: an interrupt then has little to cancel
-            while pending or futures:
-                while pending and len(futures) < 2 * self.workers:
-                    task = pending.pop()
+            while feed or futures:
+                while feed and len(futures) < 2 * self.workers:
+                    task = feed.take()
                     futures[pool.submit(_process_task, task)] = task
                 finished, _ = wait(list(futures), return_when=FIRST_COMPLETED)
                 for f in finished:
                     task = futures.pop(f)
                     try:
-                        done(f.result())
+                        results = f.result()
                     except BrokenProcessPool as exc:
                         done([MemberResult(i, "failed", f"its worker process died ({exc})") for i, _ in task.members])
                         raise _PoolBroken from None
+                    feed.finish(results)
+                    done(results)
         except _PoolBroken:
-            for task in futures.values():
-                done([MemberResult(i, "failed", "not run: a worker process died") for i, _ in task.members])
-            for task in pending:
+            for task in [*futures.values(), *feed.left]:
                 done([MemberResult(i, "failed", "not run: a worker process died") for i, _ in task.members])
         except BaseException:
             _stop(pool)
@@ -181,9 +256,22 @@ def _stop(pool: Any) -> None:
 
 
 # ----- dask -------------------------------------------------------------------------------------------
+#: The dask settings of the workers of the LocalCluster a sweep starts, and the ones to give the workers of a
+#: cluster of one's own: no statistical profiler (it samples every thread's stack every 10 ms, and took a
+#: third of a worker's time on a sweep's pure-Python members), and the event loop's periodic checks once a
+#: second rather than every 20 to 500 ms (each wakes the worker's event loop, which takes the GIL from the
+#: member's thread: 4 % of a rotating-beam member's time).
+DASK_WORKER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "1s",
+}
+
+
 def _dask_task(key: str, data: bytes, task: Task) -> list[MemberResult]:
     limit_blas()
-    return run_task(load_context(key, data), task)
+    return on_new_thread(run_task, load_context(key, data), task)
 
 
 class DaskExecutor(Executor):
@@ -219,9 +307,7 @@ class DaskExecutor(Executor):
             else:
                 import dask
 
-                # without the workers' statistical profiler: it samples every thread's stack every 10 ms, and
-                # took a third of a worker's time on a sweep's pure-Python members
-                with dask.config.set({"distributed.worker.profile.enabled": False}):
+                with dask.config.set(DASK_WORKER_CONFIG):
                     cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                            dashboard_address=None)
                 client = Client(cluster)
@@ -244,17 +330,31 @@ class DaskExecutor(Executor):
             self.slots()
             data = pickle.dumps(ctx, protocol=pickle.HIGHEST_PROTOCOL)
             scattered = client.scatter(data, broadcast=True, hash=False)
-            futures = [client.submit(_dask_task, ctx.key, scattered, task, pure=False) for task in tasks]
-            tasks_of = dict(zip(futures, tasks))
+            feed = Feed(tasks, self.workers)
+            tasks_of: dict[Any, Task] = {}
+            running = as_completed()
+
+            def submit() -> None:
+                while feed and len(tasks_of) < 2 * self.workers:
+                    task = feed.take()
+                    fut = client.submit(_dask_task, ctx.key, scattered, task, pure=False)
+                    tasks_of[fut] = task
+                    running.add(fut)
+
             try:
-                for fut in as_completed(futures):
+                submit()
+                for fut in running:
+                    task = tasks_of.pop(fut)
                     try:
-                        done(fut.result())
+                        results = fut.result()
                     except Exception as exc:  # noqa: BLE001 - a worker lost: its members failed
-                        done([MemberResult(i, "failed", f"its dask task failed: {type(exc).__name__}: {exc}")
-                              for i, _ in tasks_of[fut].members])
+                        results = [MemberResult(i, "failed", f"its dask task failed: {type(exc).__name__}: {exc}")
+                                   for i, _ in task.members]
+                    feed.finish(results)
+                    submit()
+                    done(results)
             except BaseException:
-                client.cancel(futures)
+                client.cancel(list(tasks_of))
                 raise
         finally:
             self._close()

@@ -73,3 +73,40 @@ print(sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "b
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                          env={**__import__("os").environ, "PYTHONPATH": str(ROOT / "core")})
     assert out.returncode == 0 and out.stdout.strip() == "[1]", out.stdout + out.stderr
+
+
+def test_the_feed_joins_members_into_tasks_of_about_task_s_and_keeps_the_last_ones_short():
+    from bondflow.sweeps.executors import TASK_S, Feed
+    from bondflow.sweeps.worker import MemberResult, Task
+
+    tasks = [Task(("a",), [(i, {})]) for i in range(400)] + [Task(("b",), [(400, {})]), Task(("a",), [(401, {})])]
+    feed = Feed(tasks, workers=2)
+    first = [feed.take() for _ in range(4)]
+    assert [len(t.members) for t in first] == [1, 1, 1, 1]  # nothing known yet: a member a task
+    member_s = TASK_S / 20
+    feed.finish([MemberResult(t.members[0][0], "success", "", wall_s=member_s) for t in first])
+    sizes, handed, of_b = [], [i for t in first for i, _ in t.members], None
+    while feed:
+        task = feed.take()
+        sizes.append(len(task.members))
+        handed += [i for i, _ in task.members]
+        if task.key == ("b",):
+            of_b = task
+    assert handed == list(range(402))  # every member once, in order
+    assert sizes[0] == 20  # TASK_S of members at the mean time so far
+    assert max(sizes) <= 20 and sizes[-3:] == [1, 1, 1]  # the last tasks short
+    assert [i for i, _ in of_b.members] == [400]  # members of another variant are not joined
+
+
+def test_a_task_on_a_new_thread_gives_its_result_or_raises_its_exception_here():
+    import threading
+
+    from bondflow.sweeps.executors import on_new_thread
+
+    assert on_new_thread(lambda a, b: (a + b, threading.current_thread().name), 2, 3) == (5, "bondflow-task")
+
+    def fails():
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        on_new_thread(fails)
