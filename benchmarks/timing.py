@@ -208,8 +208,7 @@ def _prepare(calls: Sequence[str]) -> None:
 
 def _serve(preload: Sequence[str], prepare: Sequence[str] = ()) -> int:
     """The fork server: import ``preload``, call ``prepare``, then for every job line on stdin fork a
-    child that runs :func:`measure` and prints its result; print the child's pid before and
-    ``@@timing-done`` after."""
+    child that prints its pid, runs :func:`measure` and prints its result; print ``@@timing-done`` after."""
     _import_all(preload)
     _prepare(prepare)
     out = sys.stdout
@@ -223,6 +222,9 @@ def _serve(preload: Sequence[str], prepare: Sequence[str] = ()) -> int:
         if pid == 0:  # the child: never returns into the server's loop
             code = 0
             try:
+                # (the child's own lines, one write each: the server writes nothing until the child has ended)
+                out.write(f"@@timing-child {os.getpid()}\n")
+                out.flush()
                 res = measure(spec["job"], spec.get("policy"))
                 out.write(RESULT_MARK + json.dumps(res, default=float) + "\n")
                 out.flush()
@@ -230,7 +232,6 @@ def _serve(preload: Sequence[str], prepare: Sequence[str] = ()) -> int:
                 code = 1
             finally:
                 os._exit(code)
-        print(f"@@timing-child {pid}", flush=True)
         _, status = os.waitpid(pid, 0)
         print(f"@@timing-done {status}", flush=True)
     return 0
