@@ -68,6 +68,22 @@ class Built:
     effects: dict[str, list[str]] = field(default_factory=dict)
 
 
+_JUNCTION, _PLAIN, _OTHER = "junction", (), "other"
+
+
+def _leaf_kind(cls: type) -> Any:
+    """For :meth:`Builder.leaf`: ``_JUNCTION``; ``_PLAIN`` for a component class without effects; for a
+    component class with effects, the list of its default effects; ``_OTHER`` for anything else (a
+    registered word model)."""
+    if not isinstance(cls, type) or not issubclass(cls, Component):
+        return _OTHER
+    if issubclass(cls, Junction):
+        return _JUNCTION
+    if not getattr(cls, "effects", None):
+        return _PLAIN
+    return list(cls.default_effects)
+
+
 class _ModelType(Model):
     """Base of the Model subclasses made for a scene's word models (so reprs name the word model)."""
 
@@ -85,6 +101,8 @@ class Builder:
         self.scopes: list[EffectScope] = []
         self.model_classes: dict[str, type] = {}
         self.effects: dict[str, list[str]] = {}
+        self.kinds: dict[type, Any] = {}
+        self.checked: set[tuple[Any, ...]] = set()
 
     def err(self, path: Path, msg: str) -> SceneError:
         return self.src.error(path, msg)
@@ -170,6 +188,48 @@ class Builder:
 
     def leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
              chain: list[EffectScope], inst: str, where: str) -> Component:
+        # the common entry, once per component of a large flat scene: a component class (or a junction
+        # without values) given only values, no $-references, its effects the class's defaults (no effect
+        # scope switches any); anything else, or any error, takes the general path and its messages
+        if c.domain is None and c.effects is None:
+            kind = self.kinds.get(cls)
+            if kind is None:
+                kind = self.kinds[cls] = _leaf_kind(cls)
+            values, path, origins = c.values, c.path, self.origins
+            for k, v in values.items():
+                if type(v) is str and v[:1] == "$":
+                    break
+                origins[(inst, k)] = path + (k,)
+            else:
+                if kind is _JUNCTION and not values:
+                    return cls()
+                if kind is _PLAIN or (type(kind) is list and not any(s.on or s.off for s in chain)):
+                    try:
+                        comp = cls(**values)
+                        if kind is not _PLAIN:
+                            self.effects[inst] = list(kind)
+                        self.check_once(comp, values)
+                        return comp
+                    except Exception:  # noqa: BLE001 (made again below, for its message)
+                        pass
+        return self._leaf(cls, c, scope, chain, inst, where)
+
+    def check_once(self, comp: Component, values: dict[str, Any]) -> None:
+        """``comp.check_values()``, once per class, effects and values: the check of a component depends
+        only on them (no parent yet, no domain override), and a large scene repeats a few."""
+        try:
+            key = (type(comp), comp.active_effects, *values.items())
+            if key in self.checked:
+                return
+        except TypeError:  # (a value that is not hashable: checked every time)
+            comp.check_values()
+            return
+        comp.check_values()
+        self.checked.add(key)
+
+    def _leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
+              chain: list[EffectScope], inst: str, where: str) -> Component:
+        """:meth:`leaf`, every case with its messages."""
         values: dict[str, Any] = {}
         origins = self.origins
         for k, v in c.values.items():
@@ -194,8 +254,11 @@ class Builder:
         elif c.effects is not None or getattr(cls, "effects", None):  # (a class without effects has none to choose)
             effects = self.effects_for(cls, c, chain, where)
             if getattr(cls, "effects", None):  # components without effects may not take the keyword
-                kwargs["effects"] = effects
                 self.effects[inst] = list(effects or ())
+                # a component of the class's default effects is made without the keyword (as in Python): its
+                # effects are then the set the class shares among such instances
+                if not (issubclass(cls, Component) and effects == list(cls.default_effects)):
+                    kwargs["effects"] = effects
         if c.domain is not None:
             doms = c.domain.items() if isinstance(c.domain, dict) else [(None, c.domain)]
             for port, dom in doms:
@@ -234,7 +297,10 @@ class Builder:
                                    f"{type(exc).__name__}: {exc}") from None
         try:
             if isinstance(comp, Component):  # a registered word model checks its own values when built
-                comp.check_values()
+                if c.domain is None:
+                    self.check_once(comp, values)
+                else:
+                    comp.check_values()
         except (UnitError, ModelError) as exc:  # (wrong units; out of range or not finite)
             raise self._value_error(exc, c, label, values, inst) from None
         return comp
