@@ -84,6 +84,21 @@ def _leaf_kind(cls: type) -> Any:
     return list(cls.default_effects)
 
 
+def _power_end(children: dict[str, Any], text: str) -> Any:
+    """The common ends of a bond, found without preparing messages: a junction by its name, or a leaf
+    component's power port ``"child.port"``; None for anything else (:meth:`Builder.endpoint` then)."""
+    child = children.get(text)
+    if child is not None:
+        return child if isinstance(child, Junction) else None
+    name, _, port = text.partition(".")
+    child = children.get(name)
+    if isinstance(child, Component) and not isinstance(child, Junction):
+        for spec in child.port_specs():
+            if spec.name == port:
+                return PortRef(child, port, spec) if spec.kind == "power" else None
+    return None
+
+
 class _ModelType(Model):
     """Base of the Model subclasses made for a scene's word models (so reprs name the word model)."""
 
@@ -383,12 +398,25 @@ class Builder:
                     msg += (f"; no port here fixes it: give it, e.g. {node.name} = {{ ports = [...], "
                             f"domain = \"electrical\" }}")
                 raise self.err(node.path, f"{where}node {node.name!r}: {msg}") from None
+        power_end = _power_end
+        children, connect = model.children, model.connect
         for conn in body.bonds:
-            a = self.endpoint(model, conn.a, conn, "power", where)
-            b = self.endpoint(model, conn.b, conn, "power", where)
+            a = power_end(children, conn.a)
+            if a is None:
+                a = self.endpoint(model, conn.a, conn, "power", where)
+            b = power_end(children, conn.b)
+            if b is None:
+                b = self.endpoint(model, conn.b, conn, "power", where)
             for end, text in ((a, conn.a), (b, conn.b)):
-                self.claim(used, end, text, conn.path, "bonded")
-            self.connect(model, a, b, conn, where)
+                if not isinstance(end, Junction):
+                    key = (id(end.owner), end.name)
+                    if key in used:
+                        self.claim(used, end, text, conn.path, "bonded")  # (raises)
+                    used[key] = conn.path
+            try:
+                connect(a, b)
+            except ModelError:
+                self.connect(model, a, b, conn, where)  # (raises, with the bond's line)
         for conn in body.signals:
             a = self.endpoint(model, conn.a, conn, "signal", where)
             b = self.endpoint(model, conn.b, conn, "signal", where)

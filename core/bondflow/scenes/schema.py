@@ -17,6 +17,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from ..components import did_you_mean
+from . import quick_toml
 from .lines import LineMap, Path
 
 
@@ -484,8 +485,17 @@ def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -
 
 
 def _parse_scene(text: str, file: str, default_name: str) -> SceneSpec:
+    data = quick_toml.loads(text)  # (the plain TOML of a large generated scene; None for anything else)
+    if data is None:
+        data = _toml(text, file)
+    src = Source(file, LineMap(text))
+    return _Reader(src).scene(data, default_name)
+
+
+def _toml(text: str, file: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, its error a SceneError at the line, with a hint."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         line = None
@@ -505,8 +515,6 @@ def _parse_scene(text: str, file: str, default_name: str) -> SceneSpec:
         elif msg.startswith("Unclosed"):
             hint = "; a bracket or brace opened on this line or above is not closed"
         raise SceneError(file, line, f"malformed TOML: {msg}{hint}") from None
-    src = Source(file, LineMap(text))
-    return _Reader(src).scene(data, default_name)
 
 
 def read_scene(path: str | FsPath) -> SceneSpec:
