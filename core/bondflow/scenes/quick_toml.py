@@ -26,12 +26,14 @@ _SCALAR = rf"(?:\"[^\"\\{_CTRL}]*\"|'[^'{_CTRL}]*'|{_NUM}|true|false)"
 _PAIR = rf"{_KEY}{_WS}={_WS}{_SCALAR}{_WS}"
 _INLINE = rf"\{{{_WS}(?:{_PAIR}(?:,{_WS}{_PAIR})*)?\}}"
 #: whitespace, newlines and comments between the items of an array
-_GAP = rf"(?:[ \t\n]|#[^{_CTRL}]*\n)*"
+_GAP = rf"[ \t\n]*(?:#[^{_CTRL}]*\n[ \t\n]*)*"
 _ARRAY = rf"\[(?:{_GAP}{_SCALAR}{_GAP},)*{_GAP}(?:{_SCALAR}{_GAP})?\]"
-#: one line (an array value: several): a header (group 1), or a key (2) and its value (3), or neither; then
-#: a comment and the end of the line
-_LINE = re.compile(rf"{_WS}(?:\[{_WS}({_KEY}){_WS}\]|({_KEY}){_WS}={_WS}({_SCALAR}|{_INLINE}|{_ARRAY}))?"
+#: one line (an array value: several): a header (group 1), or a key (2) and its value, an inline table's
+#: text (3, checked by _INLINE once per distinct text) or any other (4), or neither; then a comment and the
+#: end of the line
+_LINE = re.compile(rf"{_WS}(?:\[{_WS}({_KEY}){_WS}\]|({_KEY}){_WS}={_WS}(?:(\{{[^\n]*?\}})|({_SCALAR}|{_ARRAY})))?"
                    rf"{_WS}(?:#[^{_CTRL}]*)?(?:\n|\Z)")
+_INLINE_TABLE = re.compile(_INLINE)
 #: a scalar as groups: a basic string's text, a literal string's text, or a number or boolean
 _SCALAR_GROUPS = rf"(?:\"([^\"\\{_CTRL}]*)\"|'([^'{_CTRL}]*)'|({_NUM}|true|false))"
 _PAIRS = re.compile(rf"({_KEY}){_WS}={_WS}{_SCALAR_GROUPS}")
@@ -54,7 +56,10 @@ def loads(text: str) -> dict[str, Any] | None:
     """``tomllib.loads(text)`` for text in the subset above, else None."""
     root: dict[str, Any] = {}
     table = root
-    words: dict[str, Any] = {}  # number and boolean texts read so far -> values (a large scene repeats a few)
+    # the texts of numbers and booleans, and of inline tables, read so far -> their values (a large scene
+    # repeats a few: 40,000 inline tables of 4 texts)
+    words: dict[str, Any] = {}
+    tables: dict[str, dict[str, Any]] = {}
 
     def word(s: str) -> Any:
         v = words.get(s)
@@ -69,17 +74,23 @@ def loads(text: str) -> dict[str, Any] | None:
         if m is None:
             return None
         pos = m.end()
-        header, key, value = m.groups()
+        header, key, inline, value = m.groups()
         if key is not None:
             if key in table:
                 return None
+            if inline is not None:
+                v = tables.get(inline)
+                if v is None:
+                    if not _INLINE_TABLE.fullmatch(inline):
+                        return None
+                    pairs = pairs_of(inline)
+                    v = tables[inline] = {k: word(w) if w else b or lit for k, b, lit, w in pairs}
+                    if len(v) != len(pairs):
+                        return None
+                table[key] = v.copy()
+                continue
             c = value[0]
-            if c == "{":
-                pairs = pairs_of(value)
-                v = {k: word(w) if w else b or lit for k, b, lit, w in pairs}
-                if len(v) != len(pairs):
-                    return None
-            elif c == "[":
+            if c == "[":
                 v = [] if no_items(value) else \
                     [word(w) if w else b or lit for b, lit, w in items_of(value, 1, len(value) - 1)]
             elif c == '"' or c == "'":
