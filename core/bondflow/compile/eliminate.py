@@ -545,7 +545,8 @@ class ReducedDAE:
             raise KeyError(f"no variable {name!r}{did_you_mean(name, self.full.alias)}") from None
 
     def unit_of(self, name: str) -> str:
-        return self.full.units[self.full.lookup(name)[0]]
+        # (the unit of this one unknown: the full system's names and units of all 5N + 1 would be made for it)
+        return self.full.names_of(np.array([self.full.lookup(name)[0]]))[1][0]
 
     def param(self, path: str) -> float:
         return self.full.param(path)
