@@ -202,7 +202,8 @@ class Builder:
         return active
 
     def leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
-             chain: list[EffectScope], inst: str, where: str) -> Component:
+             chain: list[EffectScope], inst: str, where: str, switched: bool = True) -> Component:
+        """The component of entry ``c``; ``switched``: whether a scope of ``chain`` switches effects."""
         # the common entry, once per component of a large flat scene: a component class (or a junction
         # without values) given only values, no $-references, its effects the class's defaults (no effect
         # scope switches any); anything else, or any error, takes the general path and its messages
@@ -218,7 +219,7 @@ class Builder:
             else:
                 if kind is _JUNCTION and not values:
                     return cls()
-                if kind is _PLAIN or (type(kind) is list and not any(s.on or s.off for s in chain)):
+                if kind is _PLAIN or (type(kind) is list and not switched):
                     try:
                         comp = cls(**values)
                         if kind is not _PLAIN:
@@ -355,20 +356,20 @@ class Builder:
     # ----- bodies -----------------------------------------------------------------------------
     def fill(self, model: Model, body: Body, scope: dict[str, tuple[Any, Path]] | None, chain: list[EffectScope],
              prefix: str, stack: tuple[str, ...], where: str) -> None:
+        switched = any(s.on or s.off for s in chain)
+        entries, types, leaves, classes, add = self.entries, self.types, self.leaves, self.classes, model.add
         for name, c in body.components.items():
-            target = self.resolve_type(c, where)
+            target = classes.get(c.type) or self.resolve_type(c, where)  # (a cached class is no word model's name)
             inst = prefix + name
-            self.entries[inst] = c.path
-            self.types[inst] = c.type
+            entries[inst] = c.path
+            types[inst] = c.type
             if isinstance(target, WordModelSpec):
                 if target.name in stack:
                     raise self.err(c.path + ("type",), f"{where}component {name!r}: word model {target.name!r} "
                                                        f"contains itself ({' -> '.join(stack + (target.name,))})")
-                model.add(name, self.instance(target, c, scope, chain, inst, stack))
+                add(name, self.instance(target, c, scope, chain, inst, stack))
             else:
-                comp = self.leaf(target, c, scope, chain, inst, where)
-                model.add(name, comp)
-                self.leaves[inst] = comp
+                leaves[inst] = add(name, self.leaf(target, c, scope, chain, inst, where, switched))
         used: dict[tuple[int, str], Path] = {}
         for node in body.nodes:
             refs = []
@@ -407,12 +408,16 @@ class Builder:
             b = power_end(children, conn.b)
             if b is None:
                 b = self.endpoint(model, conn.b, conn, "power", where)
-            for end, text in ((a, conn.a), (b, conn.b)):
-                if not isinstance(end, Junction):
-                    key = (id(end.owner), end.name)
-                    if key in used:
-                        self.claim(used, end, text, conn.path, "bonded")  # (raises)
-                    used[key] = conn.path
+            if not isinstance(a, Junction):
+                key = (id(a.owner), a.name)
+                if key in used:
+                    self.claim(used, a, conn.a, conn.path, "bonded")  # (raises)
+                used[key] = conn.path
+            if not isinstance(b, Junction):
+                key = (id(b.owner), b.name)
+                if key in used:
+                    self.claim(used, b, conn.b, conn.path, "bonded")  # (raises)
+                used[key] = conn.path
             try:
                 connect(a, b)
             except ModelError:
