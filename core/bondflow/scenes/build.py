@@ -370,7 +370,7 @@ class Builder:
                 add(name, self.instance(target, c, scope, chain, inst, stack))
             else:
                 leaves[inst] = add(name, self.leaf(target, c, scope, chain, inst, where, switched))
-        used: dict[tuple[int, str], Path] = {}
+        used: dict[tuple[int, str], Path | Connection] = {}
         for node in body.nodes:
             refs = []
             for i, p in enumerate(node.ports):
@@ -412,12 +412,12 @@ class Builder:
                 key = (id(a.owner), a.name)
                 if key in used:
                     self.claim(used, a, conn.a, conn.path, "bonded")  # (raises)
-                used[key] = conn.path
+                used[key] = conn
             if not isinstance(b, Junction):
                 key = (id(b.owner), b.name)
                 if key in used:
                     self.claim(used, b, conn.b, conn.path, "bonded")  # (raises)
-                used[key] = conn.path
+                used[key] = conn
             try:
                 connect(a, b)
             except ModelError:
@@ -434,15 +434,20 @@ class Builder:
             self.claim(used, b, conn.b, conn.path, "linked")
             self.connect(model, a, b, conn, where)
 
-    def claim(self, used: dict[tuple[int, str], Path], end: Any, text: str, path: Path, verb: str) -> None:
+    def claim(self, used: dict[tuple[int, str], Path | Connection], end: Any, text: str, path: Path,
+              verb: str) -> None:
+        """Note that ``end`` is taken (at ``path``); raise if it already was (``used``: where it was, a path
+        or the bond of the fast loop of :meth:`fill`)."""
         if isinstance(end, Junction):
             return
         key = (id(end.owner), end.name)
         if key in used:
-            raise self.err(path, f"port {text} is {verb} twice (first at line {self.src.line(used[key])}); a port "
+            first = used[key]
+            first = first.path if isinstance(first, Connection) else first
+            raise self.err(path, f"port {text} is {verb} twice (first at line {self.src.line(first)}); a port "
                                  f"carries one bond: join three or more ports with a junction or a node "
                                  f"([connections] nodes = {{ n1 = [...] }})" if verb == "bonded" else
-                           f"signal input {text} is linked twice (first at line {self.src.line(used[key])}); an "
+                           f"signal input {text} is linked twice (first at line {self.src.line(first)}); an "
                            f"input takes one signal")
         used[key] = path
 

@@ -60,13 +60,21 @@ class ComponentSpec:
     path: Path
 
 
-@dataclass
+@dataclass(slots=True)
 class Connection:
-    """``"a -> b"``: power (or signal) from ``a`` to ``b``; ``path`` locates the string."""
+    """``"a -> b"``: power (or signal) from ``a`` to ``b``; ``path`` locates the string: ``at``, or with an
+    ``index``, item ``index`` of the array at ``at``."""
 
     a: str
     b: str
-    path: Path
+    at: Path
+    index: int | None = None
+
+    @property
+    def path(self) -> Path:
+        # (made when asked for, on an error's path: a tuple per bond of a large scene, kept, would cost
+        # its making and the cyclic collector's pass over it)
+        return self.at if self.index is None else self.at + (self.index,)
 
 
 @dataclass
@@ -248,7 +256,7 @@ class _Reader:
         for i, x in enumerate(items):
             m = match(x) if type(x) is str else None
             if m is not None:
-                append(Connection(m.group(1), m.group(2), path + (i,)))
+                append(Connection(m.group(1), m.group(2), path, i))
             else:
                 append(self.connection(x, path + (i,), f"{key}[{i}]", key))
 

@@ -154,3 +154,12 @@ def test_a_key_given_twice_in_a_large_flat_scene_is_tomllib_s_error_at_its_line(
         scenes.loads(text, file="big.toml")
     assert exc.value.line == _line_of(text, 'r10 = { type = "R", R = 2.0 }')
     assert "the key 'r10' is given twice in [components]" in exc.value.message
+
+
+def test_a_port_bonded_twice_in_a_large_flat_scene_names_both_lines():
+    text = flat(500).replace('    "src.port -> n0",', '    "src.port -> n0",\n    "n0 -> r10.port",')
+    with pytest.raises(scenes.SceneError) as exc:
+        scenes.loads(text, file="big.toml").build()
+    first = _line_of(text, '    "n0 -> r10.port",')
+    assert exc.value.line == _line_of(text, '    "n9 -> s10", "s10 -> r10.port", "s10 -> n10", "n10 -> c10.port",')
+    assert f"port r10.port is bonded twice (first at line {first})" in exc.value.message
