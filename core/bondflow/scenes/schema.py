@@ -17,7 +17,6 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from ..components import did_you_mean
-from . import quick_toml
 from .lines import LineMap, Path
 
 
@@ -493,9 +492,7 @@ def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -
 
 
 def _parse_scene(text: str, file: str, default_name: str) -> SceneSpec:
-    data = quick_toml.loads(text)  # (the plain TOML of a large generated scene; None for anything else)
-    if data is None:
-        data = _toml(text, file)
+    data = _toml(text, file)
     src = Source(file, LineMap(text))
     return _Reader(src).scene(data, default_name)
 
