@@ -68,6 +68,37 @@ class Built:
     effects: dict[str, list[str]] = field(default_factory=dict)
 
 
+_JUNCTION, _PLAIN, _OTHER = "junction", (), "other"
+
+
+def _leaf_kind(cls: type) -> Any:
+    """For :meth:`Builder.leaf`: ``_JUNCTION``; ``_PLAIN`` for a component class without effects; for a
+    component class with effects, the list of its default effects; ``_OTHER`` for anything else (a
+    registered word model)."""
+    if not isinstance(cls, type) or not issubclass(cls, Component):
+        return _OTHER
+    if issubclass(cls, Junction):
+        return _JUNCTION
+    if not getattr(cls, "effects", None):
+        return _PLAIN
+    return list(cls.default_effects)
+
+
+def _power_end(children: dict[str, Any], text: str) -> Any:
+    """The common ends of a bond, found without preparing messages: a junction by its name, or a leaf
+    component's power port ``"child.port"``; None for anything else (:meth:`Builder.endpoint` then)."""
+    child = children.get(text)
+    if child is not None:
+        return child if isinstance(child, Junction) else None
+    name, _, port = text.partition(".")
+    child = children.get(name)
+    if isinstance(child, Component) and not isinstance(child, Junction):
+        for spec in child.port_specs():
+            if spec.name == port:
+                return PortRef(child, port, spec) if spec.kind == "power" else None
+    return None
+
+
 class _ModelType(Model):
     """Base of the Model subclasses made for a scene's word models (so reprs name the word model)."""
 
@@ -85,6 +116,8 @@ class Builder:
         self.scopes: list[EffectScope] = []
         self.model_classes: dict[str, type] = {}
         self.effects: dict[str, list[str]] = {}
+        self.kinds: dict[type, Any] = {}
+        self.checked: set[tuple[Any, ...]] = set()
 
     def err(self, path: Path, msg: str) -> SceneError:
         return self.src.error(path, msg)
@@ -169,7 +202,50 @@ class Builder:
         return active
 
     def leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
-             chain: list[EffectScope], inst: str, where: str) -> Component:
+             chain: list[EffectScope], inst: str, where: str, switched: bool = True) -> Component:
+        """The component of entry ``c``; ``switched``: whether a scope of ``chain`` switches effects."""
+        # the common entry, once per component of a large flat scene: a component class (or a junction
+        # without values) given only values, no $-references, its effects the class's defaults (no effect
+        # scope switches any); anything else, or any error, takes the general path and its messages
+        if c.domain is None and c.effects is None:
+            kind = self.kinds.get(cls)
+            if kind is None:
+                kind = self.kinds[cls] = _leaf_kind(cls)
+            values, path, origins = c.values, c.path, self.origins
+            for k, v in values.items():
+                if type(v) is str and v[:1] == "$":
+                    break
+                origins[(inst, k)] = path + (k,)
+            else:
+                if kind is _JUNCTION and not values:
+                    return cls()
+                if kind is _PLAIN or (type(kind) is list and not switched):
+                    try:
+                        comp = cls(**values)
+                        if kind is not _PLAIN:
+                            self.effects[inst] = list(kind)
+                        self.check_once(comp, values)
+                        return comp
+                    except Exception:  # noqa: BLE001 (made again below, for its message)
+                        pass
+        return self._leaf(cls, c, scope, chain, inst, where)
+
+    def check_once(self, comp: Component, values: dict[str, Any]) -> None:
+        """``comp.check_values()``, once per class, effects and values: the check of a component depends
+        only on them (no parent yet, no domain override), and a large scene repeats a few."""
+        try:
+            key = (type(comp), comp.active_effects, *values.items())
+            if key in self.checked:
+                return
+        except TypeError:  # (a value that is not hashable: checked every time)
+            comp.check_values()
+            return
+        comp.check_values()
+        self.checked.add(key)
+
+    def _leaf(self, cls: type, c: ComponentSpec, scope: dict[str, tuple[Any, Path]] | None,
+              chain: list[EffectScope], inst: str, where: str) -> Component:
+        """:meth:`leaf`, every case with its messages."""
         values: dict[str, Any] = {}
         origins = self.origins
         for k, v in c.values.items():
@@ -194,8 +270,11 @@ class Builder:
         elif c.effects is not None or getattr(cls, "effects", None):  # (a class without effects has none to choose)
             effects = self.effects_for(cls, c, chain, where)
             if getattr(cls, "effects", None):  # components without effects may not take the keyword
-                kwargs["effects"] = effects
                 self.effects[inst] = list(effects or ())
+                # a component of the class's default effects is made without the keyword (as in Python): its
+                # effects are then the set the class shares among such instances
+                if not (issubclass(cls, Component) and effects == list(cls.default_effects)):
+                    kwargs["effects"] = effects
         if c.domain is not None:
             doms = c.domain.items() if isinstance(c.domain, dict) else [(None, c.domain)]
             for port, dom in doms:
@@ -234,7 +313,10 @@ class Builder:
                                    f"{type(exc).__name__}: {exc}") from None
         try:
             if isinstance(comp, Component):  # a registered word model checks its own values when built
-                comp.check_values()
+                if c.domain is None:
+                    self.check_once(comp, values)
+                else:
+                    comp.check_values()
         except (UnitError, ModelError) as exc:  # (wrong units; out of range or not finite)
             raise self._value_error(exc, c, label, values, inst) from None
         return comp
@@ -274,21 +356,21 @@ class Builder:
     # ----- bodies -----------------------------------------------------------------------------
     def fill(self, model: Model, body: Body, scope: dict[str, tuple[Any, Path]] | None, chain: list[EffectScope],
              prefix: str, stack: tuple[str, ...], where: str) -> None:
+        switched = any(s.on or s.off for s in chain)
+        entries, types, leaves, classes, add = self.entries, self.types, self.leaves, self.classes, model.add
         for name, c in body.components.items():
-            target = self.resolve_type(c, where)
+            target = classes.get(c.type) or self.resolve_type(c, where)  # (a cached class is no word model's name)
             inst = prefix + name
-            self.entries[inst] = c.path
-            self.types[inst] = c.type
+            entries[inst] = c.path
+            types[inst] = c.type
             if isinstance(target, WordModelSpec):
                 if target.name in stack:
                     raise self.err(c.path + ("type",), f"{where}component {name!r}: word model {target.name!r} "
                                                        f"contains itself ({' -> '.join(stack + (target.name,))})")
-                model.add(name, self.instance(target, c, scope, chain, inst, stack))
+                add(name, self.instance(target, c, scope, chain, inst, stack))
             else:
-                comp = self.leaf(target, c, scope, chain, inst, where)
-                model.add(name, comp)
-                self.leaves[inst] = comp
-        used: dict[tuple[int, str], Path] = {}
+                leaves[inst] = add(name, self.leaf(target, c, scope, chain, inst, where, switched))
+        used: dict[tuple[int, str], Path | Connection] = {}
         for node in body.nodes:
             refs = []
             for i, p in enumerate(node.ports):
@@ -317,12 +399,29 @@ class Builder:
                     msg += (f"; no port here fixes it: give it, e.g. {node.name} = {{ ports = [...], "
                             f"domain = \"electrical\" }}")
                 raise self.err(node.path, f"{where}node {node.name!r}: {msg}") from None
+        power_end = _power_end
+        children, connect = model.children, model.connect
         for conn in body.bonds:
-            a = self.endpoint(model, conn.a, conn, "power", where)
-            b = self.endpoint(model, conn.b, conn, "power", where)
-            for end, text in ((a, conn.a), (b, conn.b)):
-                self.claim(used, end, text, conn.path, "bonded")
-            self.connect(model, a, b, conn, where)
+            a = power_end(children, conn.a)
+            if a is None:
+                a = self.endpoint(model, conn.a, conn, "power", where)
+            b = power_end(children, conn.b)
+            if b is None:
+                b = self.endpoint(model, conn.b, conn, "power", where)
+            if not isinstance(a, Junction):
+                key = (id(a.owner), a.name)
+                if key in used:
+                    self.claim(used, a, conn.a, conn.path, "bonded")  # (raises)
+                used[key] = conn
+            if not isinstance(b, Junction):
+                key = (id(b.owner), b.name)
+                if key in used:
+                    self.claim(used, b, conn.b, conn.path, "bonded")  # (raises)
+                used[key] = conn
+            try:
+                connect(a, b)
+            except ModelError:
+                self.connect(model, a, b, conn, where)  # (raises, with the bond's line)
         for conn in body.signals:
             a = self.endpoint(model, conn.a, conn, "signal", where)
             b = self.endpoint(model, conn.b, conn, "signal", where)
@@ -335,15 +434,20 @@ class Builder:
             self.claim(used, b, conn.b, conn.path, "linked")
             self.connect(model, a, b, conn, where)
 
-    def claim(self, used: dict[tuple[int, str], Path], end: Any, text: str, path: Path, verb: str) -> None:
+    def claim(self, used: dict[tuple[int, str], Path | Connection], end: Any, text: str, path: Path,
+              verb: str) -> None:
+        """Note that ``end`` is taken (at ``path``); raise if it already was (``used``: where it was, a path
+        or the bond of the fast loop of :meth:`fill`)."""
         if isinstance(end, Junction):
             return
         key = (id(end.owner), end.name)
         if key in used:
-            raise self.err(path, f"port {text} is {verb} twice (first at line {self.src.line(used[key])}); a port "
+            first = used[key]
+            first = first.path if isinstance(first, Connection) else first
+            raise self.err(path, f"port {text} is {verb} twice (first at line {self.src.line(first)}); a port "
                                  f"carries one bond: join three or more ports with a junction or a node "
                                  f"([connections] nodes = {{ n1 = [...] }})" if verb == "bonded" else
-                           f"signal input {text} is linked twice (first at line {self.src.line(used[key])}); an "
+                           f"signal input {text} is linked twice (first at line {self.src.line(first)}); an "
                            f"input takes one signal")
         used[key] = path
 

@@ -59,13 +59,21 @@ class ComponentSpec:
     path: Path
 
 
-@dataclass
+@dataclass(slots=True)
 class Connection:
-    """``"a -> b"``: power (or signal) from ``a`` to ``b``; ``path`` locates the string."""
+    """``"a -> b"``: power (or signal) from ``a`` to ``b``; ``path`` locates the string: ``at``, or with an
+    ``index``, item ``index`` of the array at ``at``."""
 
     a: str
     b: str
-    path: Path
+    at: Path
+    index: int | None = None
+
+    @property
+    def path(self) -> Path:
+        # (made when asked for, on an error's path: a tuple per bond of a large scene, kept, would cost
+        # its making and the cyclic collector's pass over it)
+        return self.at if self.index is None else self.at + (self.index,)
 
 
 @dataclass
@@ -247,7 +255,7 @@ class _Reader:
         for i, x in enumerate(items):
             m = match(x) if type(x) is str else None
             if m is not None:
-                append(Connection(m.group(1), m.group(2), path + (i,)))
+                append(Connection(m.group(1), m.group(2), path, i))
             else:
                 append(self.connection(x, path + (i,), f"{key}[{i}]", key))
 
@@ -484,8 +492,15 @@ def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -
 
 
 def _parse_scene(text: str, file: str, default_name: str) -> SceneSpec:
+    data = _toml(text, file)
+    src = Source(file, LineMap(text))
+    return _Reader(src).scene(data, default_name)
+
+
+def _toml(text: str, file: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, its error a SceneError at the line, with a hint."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         line = None
@@ -505,8 +520,6 @@ def _parse_scene(text: str, file: str, default_name: str) -> SceneSpec:
         elif msg.startswith("Unclosed"):
             hint = "; a bracket or brace opened on this line or above is not closed"
         raise SceneError(file, line, f"malformed TOML: {msg}{hint}") from None
-    src = Source(file, LineMap(text))
-    return _Reader(src).scene(data, default_name)
 
 
 def read_scene(path: str | FsPath) -> SceneSpec:
