@@ -55,6 +55,8 @@ class Junction(Component):
     #: "0" or "1"
     kind: ClassVar[str] = ""
 
+    __slots__ = ("_bonds", "_domain")
+
     def __init__(self, name: str | None = None, /, *, domain: str | None = None):
         # Component.__init__ for no effects, values or domain override, inline (once per junction)
         self.name = name
@@ -112,6 +114,7 @@ class Zero(Junction):
     """
 
     kind = "0"
+    __slots__ = ()
 
 
 class One(Junction):
@@ -125,3 +128,4 @@ class One(Junction):
     """
 
     kind = "1"
+    __slots__ = ()
