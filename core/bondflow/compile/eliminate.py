@@ -274,6 +274,8 @@ class _Plan:
         else:
             T_ee, T_ek = self._terms(jy, self.piv_r, self.piv_v, check=True)
         E = self._assemble(self._sum(T_ee, T_ek))
+        if np.array_equal(E.indptr, self.E_indptr) and np.array_equal(E.indices, self.E_full_indices):
+            return E.data  # on the pattern itself (no coefficient cancelled): nothing to place
         keys = np.repeat(np.arange(n), np.diff(E.indptr)).astype(np.int64) * n + E.indices
         E_keys = self.E_keys
         out = np.zeros(len(E_keys))
