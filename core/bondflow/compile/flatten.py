@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import chain, compress
+from operator import getitem
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,8 @@ from ..models import Model
 from ..ports import Domain, PortRef, Power, get_domain
 
 _JUNCTION_PORTS = Junction.port_specs
+#: at most this many signal links of a model are taken out of its ends' lists in place (more: the lists copied)
+_FEW_LINKS = 16
 
 
 @dataclass
@@ -146,36 +149,39 @@ def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tup
     What a spec tuple gives (positions, port names, declared domains, signals) is worked out once per
     tuple; per leaf only references to it are kept (per port, lists of 800,000 specs and their domains
     held 13 MiB of a 100,000-cell compile)."""
-    # per spec tuple: power-port positions, power-port names, their declared domains, signal inputs, outputs
-    tables: dict[int, tuple[dict[str, int], tuple[str, ...], tuple[Any, ...], tuple[str, ...], tuple[str, ...]]] = {}
-    junction_table: dict[str, int] = {}
-    pos_of: list[dict[str, int]] = []
-    names_of: list[tuple[str, ...]] = []
-    domains_of: list[tuple[Any, ...]] = []
-    inputs: list[tuple[int, tuple[str, ...]]] = []  # leaves with signal inputs
-    outputs = flat.signal_outputs
-    for i, (specs, j) in enumerate(zip(flat.specs, flat.is_junction)):
-        entry = tables.get(id(specs) + j)  # (ids are even: + 1 keeps a junction's apart)
-        if entry is None:
-            entry = tables[id(specs) + j] = _spec_table(flat, i, specs, j, junction_table)
-        pos_of.append(entry[0])
-        names_of.append(entry[1])
-        domains_of.append(entry[2])
-        if entry[3]:
-            inputs.append((i, entry[3]))
-        if entry[4]:
-            outputs.append((i, entry[4]))
     n_leaves = len(flat.leaves)
-    counts = np.fromiter(map(len, names_of), dtype=np.int64, count=n_leaves)
+    # each leaf's spec tuple by identity (+ 1 for a junction's: ids are even), numbered; the tables are made
+    # in the order of their first leaf (a junction without bonds is reported at the first)
+    keys = np.fromiter(map(id, flat.specs), dtype=np.uint64, count=n_leaves)
+    keys += np.asarray(flat.is_junction, dtype=np.uint64)
+    _, first, code = np.unique(keys, return_index=True, return_inverse=True)
+    junction_table: dict[str, int] = {}
+    entries: list[Any] = [None] * len(first)
+    for c in np.argsort(first).tolist():
+        i = int(first[c])
+        entries[c] = _spec_table(flat, i, flat.specs[i], flat.is_junction[i], junction_table)
+    code = code.reshape(-1)
+    codes = code.tolist()
+    pos_of = list(map([e[0] for e in entries].__getitem__, codes))
+    counts = np.array([len(e[1]) for e in entries], dtype=np.int64)[code] if n_leaves else np.zeros(0, np.int64)
     pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if n_leaves else np.zeros(0, np.int64)
     flat.pid_leaf = np.repeat(np.arange(n_leaves, dtype=np.int64), counts)
-    flat.pid_name.extend(chain.from_iterable(names_of))
-    flat.declared_names = sorted({d for e in tables.values() for d in e[2] if d is not None})
+    flat.pid_name.extend(chain.from_iterable(map([e[1] for e in entries].__getitem__, codes)))
+    flat.declared_names = sorted({d for e in entries for d in e[2] if d is not None})
     code_of: dict[Any, int] = {d: k for k, d in enumerate(flat.declared_names)}
     code_of[None] = -1
-    flat.pid_declared = np.fromiter(map(code_of.__getitem__, chain.from_iterable(domains_of)), dtype=np.int64,
+    declared = [tuple(map(code_of.__getitem__, e[2])) for e in entries]
+    flat.pid_declared = np.fromiter(chain.from_iterable(map(declared.__getitem__, codes)), dtype=np.int64,
                                     count=len(flat.pid_leaf))
+    # the few leaves with signal inputs or outputs, in leaf order
+    inputs = [(i, entries[codes[i]][3]) for i in _leaves_with([bool(e[3]) for e in entries], code)]
+    flat.signal_outputs.extend((i, entries[codes[i]][4]) for i in _leaves_with([bool(e[4]) for e in entries], code))
     return pos_of, pid0, inputs
+
+
+def _leaves_with(flags: list[bool], code: np.ndarray) -> list[int]:
+    """The leaves whose spec tuple's flag is set (``flags`` by code), ascending."""
+    return np.flatnonzero(np.asarray(flags, dtype=bool)[code]).tolist() if any(flags) else []
 
 
 def _spec_table(flat: Flat, i: int, specs: tuple, junction: bool, junction_table: dict[str, int]
@@ -240,18 +246,18 @@ def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: 
             keep = np.ones(len(ia), dtype=bool)
             keep[links] = False
             ia, ib = ia[keep], ib[keep]
-            na, nb = list(compress(na, keep.tolist())), list(compress(nb, keep.tolist()))
+            if len(links) <= _FEW_LINKS:  # (a few links among many bonds: dropped in place, not copied)
+                for k in reversed(links):
+                    del na[k], nb[k]
+            else:
+                na, nb = list(compress(na, keep.tolist())), list(compress(nb, keep.tolist()))
         # a port's id: its leaf's first id plus its position among the leaf's power ports (small ints, which
         # Python does not allocate: lists of 400,000 large ones held 30 MiB of a 100,000-cell compile)
-        tails.append(pid0_a[ia] + np.fromiter(map(_position, map(pos_of.__getitem__, ia.tolist()), na),
+        tails.append(pid0_a[ia] + np.fromiter(map(getitem, map(pos_of.__getitem__, ia.tolist()), na),
                                               dtype=np.int64, count=len(na)))
-        heads.append(pid0_a[ib] + np.fromiter(map(_position, map(pos_of.__getitem__, ib.tolist()), nb),
+        heads.append(pid0_a[ib] + np.fromiter(map(getitem, map(pos_of.__getitem__, ib.tolist()), nb),
                                               dtype=np.int64, count=len(nb)))
     return tails, heads
-
-
-def _position(table: dict[str, int], name: str) -> int:
-    return table[name]
 
 
 def _resolve_ends(model: Model, leaf_index: _LeafIndex, *ends: tuple[list, list, list, np.ndarray]
