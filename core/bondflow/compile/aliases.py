@@ -215,8 +215,8 @@ def _junction_relations(
     jp_pid_a = np.flatnonzero(is_j_a[pid_leaf_a]) if len(pid_leaf_a) else np.zeros(0, dtype=np.int64)
     jp_junc_a = junction_of_leaf[pid_leaf_a[jp_pid_a]]
     e_start_a = layout["bond_base"][flat.pid_bond]
-    kind_of_type = {t: 0 if t.kind == "0" else 1 for t in set(flat.types) if issubclass(t, Junction)}
-    j_kind = np.array([kind_of_type[flat.types[i]] for i in junctions.tolist()], dtype=np.int64)
+    kind_of_type = {t: (0 if t.kind == "0" else 1) if issubclass(t, Junction) else -1 for t in set(flat.types)}
+    j_kind = np.fromiter(map(kind_of_type.__getitem__, flat.types), dtype=np.int64, count=len(flat.types))[junctions]
     j_first = np.zeros(len(junctions), dtype=np.int64)
     if len(jp_junc_a):
         _, first_idx = np.unique(jp_junc_a, return_index=True)
