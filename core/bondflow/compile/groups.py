@@ -12,6 +12,8 @@ their declared bounds), the modes, and the initial values and units of the insta
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import repeat
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -206,6 +208,9 @@ class _PortUnits:
         return tuple(self.flat.domain_of(self.pids[sp_.name][j]).name for sp_ in self.power)
 
 
+_VALUES = attrgetter("values")
+
+
 def _values(flat: Flat, proto: Component, kernel: Kernel, members: list[int], units: _PortUnits,
             unit_cache: dict[Any, str]) -> tuple[np.ndarray, np.ndarray]:
     """(P, y_own): the parameter values, (len(params), N), and the initial values and guesses of the own
@@ -224,7 +229,8 @@ def _values(flat: Flat, proto: Component, kernel: Kernel, members: list[int], un
                      dtype=float).reshape(len(decls_s), 1).repeat(N, axis=1)
     row_of = {d.name: r for r, d in enumerate(decls_s)}
     prow_of = {n_: r for r, n_ in enumerate(kernel.params)}
-    given = [leaves[i].values for i in members]
+    # (C-level maps over the instances: a large model has 100,000 of a type)
+    given = list(map(_VALUES, map(leaves.__getitem__, members)))
     convert: set[int] = set()
     for vname in set().union(*given):
         if vname in prow_of:
@@ -233,8 +239,8 @@ def _values(flat: Flat, proto: Component, kernel: Kernel, members: list[int], un
             target, r = y_own, row_of[vname]
         else:
             continue  # a mode
-        raws = [v.get(vname, _ABSENT) for v in given]
-        is_float = np.array([isinstance(x, float) for x in raws], dtype=bool)
+        raws = list(map(dict.get, given, repeat(vname), repeat(_ABSENT)))
+        is_float = np.fromiter(map(isinstance, raws, repeat(float)), dtype=bool, count=len(raws))
         if is_float.all():
             target[r] = raws
             continue
