@@ -256,13 +256,18 @@ class _Plan:
     def _assemble(self, acc: sp.csr_matrix) -> sp.csr_matrix:
         """E (n, n) in full-column space: identity rows for the kept, ``acc``'s rows for the eliminated."""
         n, kept = self.n, self.kept
-        a = acc.tocoo()
-        rows = np.concatenate([kept, self.piv_v[a.row]])
-        cols = np.concatenate([kept, a.col])
-        vals = np.concatenate([np.ones(len(kept)), a.data])
-        E = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
-        E.sum_duplicates()
-        E.sort_indices()
+        # made as CSR directly (the rows of kept and eliminated variables are disjoint, acc's rows are
+        # sorted and without duplicates): each row's entries gathered from [identity entries, acc's entries]
+        counts = np.ones(n, dtype=np.int64)
+        counts[self.piv_v] = np.diff(acc.indptr)
+        start = np.empty(n, dtype=np.int64)
+        start[kept] = np.arange(len(kept))
+        start[self.piv_v] = len(kept) + acc.indptr[:-1]
+        at = _ranges(start, counts)
+        indices = np.concatenate([kept, acc.indices])[at]
+        data = np.concatenate([np.ones(len(kept)), acc.data])[at]
+        E = sp.csr_matrix((data, indices, np.concatenate([[0], np.cumsum(counts)])), shape=(n, n))
+        E.has_sorted_indices = True
         return E
 
     def values(self, jy: sp.csr_matrix) -> np.ndarray:
