@@ -91,7 +91,7 @@ def _leaves(model: Model, prefix: str, leaves: list[Component], paths: list[str]
     children = model.children
     if not any(issubclass(t, Model) for t in set(map(type, children.values()))):
         leaves.extend(children.values())
-        paths.extend([prefix + name for name in children])
+        paths.extend([prefix + name for name in children] if prefix else children)  # ("" + name is name)
         return
     for name, child in children.items():
         if isinstance(child, Model):
