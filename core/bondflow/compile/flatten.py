@@ -131,16 +131,16 @@ def flatten(root: Model) -> Flat:
     junction_types = {t for t in set(types) if issubclass(t, Junction)}
     flat.is_junction = [t in junction_types for t in types]
     flat.specs = _port_specs(leaves, types)
-    pos_of, pid0, inputs = _power_ports(flat)
-    tails, heads = _bonds(flat, models, pos_of, pid0)
+    positions, pid0, inputs = _power_ports(flat)
+    tails, heads = _bonds(flat, models, positions, pid0)
     _join_ends(flat, tails, heads, inputs)
     _infer_domains(flat)
     return flat
 
 
-def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tuple[int, tuple[str, ...]]]]:
+def _power_ports(flat: Flat) -> tuple[_Positions, np.ndarray, list[tuple[int, tuple[str, ...]]]]:
     """Number the power ports: consecutive per leaf, in the order of its specs, so a port's id is its
-    leaf's first id (``pid0``) plus its position among the leaf's power ports (``pos_of[leaf][name]``),
+    leaf's first id (``pid0``) plus its position among the leaf's power ports (:class:`_Positions`),
     from one table per spec tuple (shared by the instances of a class) or, for junctions (all of whose
     ports are power ports), one table of the bond positions b1, b2, ... Sets ``pid_leaf``, ``pid_name``,
     ``pid_declared`` with ``declared_names`` and ``signal_outputs``; returns the tables, the first ids and
@@ -162,7 +162,6 @@ def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tup
         entries[c] = _spec_table(flat, i, flat.specs[i], flat.is_junction[i], junction_table)
     code = code.reshape(-1)
     codes = code.tolist()
-    pos_of = list(map([e[0] for e in entries].__getitem__, codes))
     counts = np.array([len(e[1]) for e in entries], dtype=np.int64)[code] if n_leaves else np.zeros(0, np.int64)
     pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if n_leaves else np.zeros(0, np.int64)
     flat.pid_leaf = np.repeat(np.arange(n_leaves, dtype=np.int64), counts)
@@ -176,7 +175,7 @@ def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tup
     # the few leaves with signal inputs or outputs, in leaf order
     inputs = [(i, entries[codes[i]][3]) for i in _leaves_with([bool(e[3]) for e in entries], code)]
     flat.signal_outputs.extend((i, entries[codes[i]][4]) for i in _leaves_with([bool(e[4]) for e in entries], code))
-    return pos_of, pid0, inputs
+    return _Positions(code, [e[0] for e in entries]), pid0, inputs
 
 
 def _leaves_with(flags: list[bool], code: np.ndarray) -> list[int]:
@@ -202,6 +201,20 @@ def _spec_table(flat: Flat, i: int, specs: tuple, junction: bool, junction_table
             tuple([sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "out"]))
 
 
+class _Positions:
+    """A power port's position among its leaf's power ports, from the leaf's spec tuple's table (port name
+    -> position) found by the tuple's code: the codes are few, so looking the tables up by them makes no
+    Python int per bond end (leaf indices would: 25 MiB of short-lived ints at 100,000 RC cells)."""
+
+    def __init__(self, code: np.ndarray, tables: list[dict[str, int]]):
+        self.code, self.tables = code, tables
+
+    def __call__(self, leaves: np.ndarray, names: list[str]) -> np.ndarray:
+        """The position of port ``names[k]`` of leaf ``leaves[k]``, each k."""
+        tables = map(self.tables.__getitem__, self.code[leaves].tolist())
+        return np.fromiter(map(getitem, tables, names), dtype=np.int64, count=len(names))
+
+
 class _LeafIndex:
     """A leaf's index from its object's id: a sorted array searched (a dict of 40,000 ids costs more)."""
 
@@ -219,7 +232,7 @@ class _LeafIndex:
         return self.order[at], found
 
 
-def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: np.ndarray
+def _bonds(flat: Flat, models: list[Model], positions: _Positions, pid0: np.ndarray
            ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The power-port ids of every bond's tail and head, model by model in connection order (an end at a
     word model's exposed port resolved to the leaf port behind it); the signal links go to
@@ -253,10 +266,8 @@ def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: 
                 na, nb = list(compress(na, keep.tolist())), list(compress(nb, keep.tolist()))
         # a port's id: its leaf's first id plus its position among the leaf's power ports (small ints, which
         # Python does not allocate: lists of 400,000 large ones held 30 MiB of a 100,000-cell compile)
-        tails.append(pid0_a[ia] + np.fromiter(map(getitem, map(pos_of.__getitem__, ia.tolist()), na),
-                                              dtype=np.int64, count=len(na)))
-        heads.append(pid0_a[ib] + np.fromiter(map(getitem, map(pos_of.__getitem__, ib.tolist()), nb),
-                                              dtype=np.int64, count=len(nb)))
+        tails.append(pid0_a[ia] + positions(ia, na))
+        heads.append(pid0_a[ib] + positions(ib, nb))
     return tails, heads
 
 
