@@ -642,7 +642,7 @@ def _plan(dae: CompiledDAE, gain_max: float | None) -> tuple[_Plan | None, sp.cs
     lin_rows = np.flatnonzero(lin)
     if not len(lin_rows) or not candidate.any():
         return None, None
-    if not np.isfinite(jy[lin_rows].data).all():
+    if not np.isfinite(jy.data).all() and not np.isfinite(jy[lin_rows].data).all():  # (all finite: no slice)
         return None, None  # (coefficients that are not finite at these parameters: nothing to solve for)
     piv_r, piv_v, piv_k = choose_pivots(jy, lin_rows, candidate, other)
     if not len(piv_v):
