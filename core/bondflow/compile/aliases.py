@@ -219,8 +219,9 @@ def _junction_relations(
     j_kind = np.fromiter(map(kind_of_type.__getitem__, flat.types), dtype=np.int64, count=len(flat.types))[junctions]
     j_first = np.zeros(len(junctions), dtype=np.int64)
     if len(jp_junc_a):
-        _, first_idx = np.unique(jp_junc_a, return_index=True)
-        j_first = jp_pid_a[first_idx]
+        # (a leaf's ports are consecutive and the junctions numbered in leaf order: jp_junc_a is sorted, and
+        # each junction's first port is where its number first appears)
+        j_first = jp_pid_a[np.flatnonzero(np.r_[True, jp_junc_a[1:] != jp_junc_a[:-1]])]
     j_size = sizes_pid[j_first] if len(junctions) else np.zeros(0, dtype=np.int64)
     j_row0 = np.concatenate([[0], np.cumsum(j_size)]).astype(np.int64)
     pa, pb, r_row, r_raw, r_c = [], [], [], [], []

@@ -316,6 +316,8 @@ def _own_units(flat: Flat, proto: Component, members: list[int], units: _PortUni
                       for d in decls_s]
     if len(members) > 1 and units.power and any("{" in d.unit for d in decls_s):
         codes = np.stack([flat.pid_domain_code[units.pids[sp_.name]] for sp_ in units.power])
+        if (codes == codes[:, :1]).all():  # one domain for all (the common case, far cheaper than unique)
+            return own_units
         kinds_u, which = np.unique(codes, axis=1, return_inverse=True)
         if kinds_u.shape[1] > 1:
             first_of = [int(np.flatnonzero(which.reshape(-1) == k)[0]) for k in range(kinds_u.shape[1])]
