@@ -93,7 +93,7 @@ def _release(flat: Any, ports: Any) -> None:
     """Drop what no pass needs after the assembly from the flattened model and the port unknowns (the
     model's names keep the rest: :class:`~.assemble.Naming`): 40 MiB at 100,000 RC cells."""
     flat.bond_tail, flat.bond_head, flat.pid_is_head = None, None, None
-    flat.is_junction, flat.types, flat.signal_outputs = [], [], []
+    flat.is_junction, flat.types, flat.signal_outputs, flat.junction_mask = [], [], [], None
     ports.kept = ports.kept_ids = ports.row_junction = ports.bond_size = ports.best = None
 
 

@@ -205,7 +205,7 @@ def _junction_relations(
     over all junction ports, and the junction leaf of each balance row."""
     sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
     leaf_pid0, pid_leaf_a = layout["leaf_pid0"], flat.pid_leaf
-    is_j_a = np.asarray(flat.is_junction, dtype=bool)
+    is_j_a = flat.junction_mask
     junctions = np.flatnonzero(is_j_a)
     bare = np.flatnonzero(is_j_a & (leaf_pid0 < 0))
     if len(bare):
@@ -266,7 +266,7 @@ def _canonical(flat: Any, layout: dict[str, Any], raw_to_var: np.ndarray, raw_si
     none = np.zeros(0, dtype=np.int64)
     if not n_pid:
         return raw_sign, kept, (none, none, none, none)
-    quality_pid = (2 * np.asarray(flat.is_junction, dtype=np.int8)[flat.pid_leaf]
+    quality_pid = (2 * flat.junction_mask.astype(np.int8)[flat.pid_leaf]
                    + np.where(flat.pid_is_head, 0, 1).astype(np.int8))
     bond_base = layout["bond_base"]
     chunks = []  # (ports, k, effort 0 / flow 1, first position)

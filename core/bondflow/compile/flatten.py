@@ -56,6 +56,8 @@ class Flat:
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
     pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
     is_junction: list[bool] = field(default_factory=list)
+    #: ``is_junction`` as a bool array (n_leaves,), which the passes index with arrays
+    junction_mask: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     types: list[type] = field(default_factory=list)  # the class of each leaf
     signal_outputs: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)  # (leaf, output names)
 
@@ -129,7 +131,8 @@ def flatten(root: Model) -> Flat:
     flat = Flat(leaves, paths)
     flat.types = types = list(map(type, leaves))
     junction_types = {t for t in set(types) if issubclass(t, Junction)}
-    flat.is_junction = [t in junction_types for t in types]
+    flat.junction_mask = np.fromiter(map(junction_types.__contains__, types), dtype=bool, count=len(types))
+    flat.is_junction = flat.junction_mask.tolist()
     flat.specs = _port_specs(leaves, types)
     positions, pid0, inputs = _power_ports(flat)
     tails, heads = _bonds(flat, models, positions, pid0)
@@ -153,7 +156,7 @@ def _power_ports(flat: Flat) -> tuple[_Positions, np.ndarray, list[tuple[int, tu
     # each leaf's spec tuple by identity (+ 1 for a junction's: ids are even), numbered; the tables are made
     # in the order of their first leaf (a junction without bonds is reported at the first)
     keys = np.fromiter(map(id, flat.specs), dtype=np.uint64, count=n_leaves)
-    keys += np.asarray(flat.is_junction, dtype=np.uint64)
+    keys += flat.junction_mask
     _, first, code = np.unique(keys, return_index=True, return_inverse=True)
     junction_table: dict[str, int] = {}
     entries: list[Any] = [None] * len(first)
@@ -333,7 +336,7 @@ def _infer_domains(flat: Flat) -> None:
         pl = flat.pid_leaf
         same = np.r_[False, pl[1:] == pl[:-1]]
         first = np.maximum.accumulate(np.where(same, 0, np.arange(n)))
-        join = same & np.asarray(flat.is_junction, dtype=bool)[pl]
+        join = same & flat.junction_mask[pl]
         tails = np.concatenate([tails, np.flatnonzero(join)])
         heads = np.concatenate([heads, first[join]])
     graph = sp.coo_matrix((np.ones(len(tails), dtype=np.int8), (tails, heads)), shape=(n, n))

@@ -97,7 +97,7 @@ def _by_type(flat: Flat, leaf_pid0: np.ndarray) -> dict[Any, list[int]]:
     # instances of a class without structural options that share its effects and port tuple share a
     # list, found by identities (one dict lookup per instance)
     shared: dict[tuple[type, int, int], list[int]] = {}
-    for i in np.flatnonzero(~np.asarray(flat.is_junction, dtype=bool)).tolist():
+    for i in np.flatnonzero(~flat.junction_mask).tolist():
         comp = leaves[i]
         cls, specs_i, effects = type(comp), specs_of[i], comp.active_effects
         members = shared.get((cls, id(effects), id(specs_i)))
