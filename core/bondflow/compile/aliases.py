@@ -205,7 +205,7 @@ def _junction_relations(
     over all junction ports, and the junction leaf of each balance row."""
     sizes_pid = np.asarray(flat.pid_size, dtype=np.int64)
     leaf_pid0, pid_leaf_a = layout["leaf_pid0"], flat.pid_leaf
-    is_j_a = np.asarray(flat.is_junction, dtype=bool)
+    is_j_a = flat.junction_mask
     junctions = np.flatnonzero(is_j_a)
     bare = np.flatnonzero(is_j_a & (leaf_pid0 < 0))
     if len(bare):
@@ -215,12 +215,13 @@ def _junction_relations(
     jp_pid_a = np.flatnonzero(is_j_a[pid_leaf_a]) if len(pid_leaf_a) else np.zeros(0, dtype=np.int64)
     jp_junc_a = junction_of_leaf[pid_leaf_a[jp_pid_a]]
     e_start_a = layout["bond_base"][flat.pid_bond]
-    kind_of_type = {t: 0 if t.kind == "0" else 1 for t in set(flat.types) if issubclass(t, Junction)}
-    j_kind = np.array([kind_of_type[flat.types[i]] for i in junctions.tolist()], dtype=np.int64)
+    kind_of_type = {t: (0 if t.kind == "0" else 1) if issubclass(t, Junction) else -1 for t in set(flat.types)}
+    j_kind = np.fromiter(map(kind_of_type.__getitem__, flat.types), dtype=np.int64, count=len(flat.types))[junctions]
     j_first = np.zeros(len(junctions), dtype=np.int64)
     if len(jp_junc_a):
-        _, first_idx = np.unique(jp_junc_a, return_index=True)
-        j_first = jp_pid_a[first_idx]
+        # (a leaf's ports are consecutive and the junctions numbered in leaf order: jp_junc_a is sorted, and
+        # each junction's first port is where its number first appears)
+        j_first = jp_pid_a[np.flatnonzero(np.r_[True, jp_junc_a[1:] != jp_junc_a[:-1]])]
     j_size = sizes_pid[j_first] if len(junctions) else np.zeros(0, dtype=np.int64)
     j_row0 = np.concatenate([[0], np.cumsum(j_size)]).astype(np.int64)
     pa, pb, r_row, r_raw, r_c = [], [], [], [], []
@@ -265,7 +266,7 @@ def _canonical(flat: Any, layout: dict[str, Any], raw_to_var: np.ndarray, raw_si
     none = np.zeros(0, dtype=np.int64)
     if not n_pid:
         return raw_sign, kept, (none, none, none, none)
-    quality_pid = (2 * np.asarray(flat.is_junction, dtype=np.int8)[flat.pid_leaf]
+    quality_pid = (2 * flat.junction_mask.astype(np.int8)[flat.pid_leaf]
                    + np.where(flat.pid_is_head, 0, 1).astype(np.int8))
     bond_base = layout["bond_base"]
     chunks = []  # (ports, k, effort 0 / flow 1, first position)

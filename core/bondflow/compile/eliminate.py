@@ -256,13 +256,18 @@ class _Plan:
     def _assemble(self, acc: sp.csr_matrix) -> sp.csr_matrix:
         """E (n, n) in full-column space: identity rows for the kept, ``acc``'s rows for the eliminated."""
         n, kept = self.n, self.kept
-        a = acc.tocoo()
-        rows = np.concatenate([kept, self.piv_v[a.row]])
-        cols = np.concatenate([kept, a.col])
-        vals = np.concatenate([np.ones(len(kept)), a.data])
-        E = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
-        E.sum_duplicates()
-        E.sort_indices()
+        # made as CSR directly (the rows of kept and eliminated variables are disjoint, acc's rows are
+        # sorted and without duplicates): each row's entries gathered from [identity entries, acc's entries]
+        counts = np.ones(n, dtype=np.int64)
+        counts[self.piv_v] = np.diff(acc.indptr)
+        start = np.empty(n, dtype=np.int64)
+        start[kept] = np.arange(len(kept))
+        start[self.piv_v] = len(kept) + acc.indptr[:-1]
+        at = _ranges(start, counts)
+        indices = np.concatenate([kept, acc.indices])[at]
+        data = np.concatenate([np.ones(len(kept)), acc.data])[at]
+        E = sp.csr_matrix((data, indices, np.concatenate([[0], np.cumsum(counts)])), shape=(n, n))
+        E.has_sorted_indices = True
         return E
 
     def values(self, jy: sp.csr_matrix) -> np.ndarray:
@@ -274,6 +279,8 @@ class _Plan:
         else:
             T_ee, T_ek = self._terms(jy, self.piv_r, self.piv_v, check=True)
         E = self._assemble(self._sum(T_ee, T_ek))
+        if np.array_equal(E.indptr, self.E_indptr) and np.array_equal(E.indices, self.E_full_indices):
+            return E.data  # on the pattern itself (no coefficient cancelled): nothing to place
         keys = np.repeat(np.arange(n), np.diff(E.indptr)).astype(np.int64) * n + E.indices
         E_keys = self.E_keys
         out = np.zeros(len(E_keys))
@@ -636,7 +643,7 @@ def _plan(dae: CompiledDAE, gain_max: float | None) -> tuple[_Plan | None, sp.cs
     lin_rows = np.flatnonzero(lin)
     if not len(lin_rows) or not candidate.any():
         return None, None
-    if not np.isfinite(jy[lin_rows].data).all():
+    if not np.isfinite(jy.data).all() and not np.isfinite(jy[lin_rows].data).all():  # (all finite: no slice)
         return None, None  # (coefficients that are not finite at these parameters: nothing to solve for)
     piv_r, piv_v, piv_k = choose_pivots(jy, lin_rows, candidate, other)
     if not len(piv_v):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import chain, compress
+from operator import getitem
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,8 @@ from ..models import Model
 from ..ports import Domain, PortRef, Power, get_domain
 
 _JUNCTION_PORTS = Junction.port_specs
+#: at most this many signal links of a model are taken out of its ends' lists in place (more: the lists copied)
+_FEW_LINKS = 16
 
 
 @dataclass
@@ -53,6 +56,8 @@ class Flat:
     specs: list[tuple] = field(default_factory=list)  # port specs of each leaf
     pid_size: np.ndarray | None = None  # (n_pid,) pairs of each power port (its domain's size)
     is_junction: list[bool] = field(default_factory=list)
+    #: ``is_junction`` as a bool array (n_leaves,), which the passes index with arrays
+    junction_mask: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     types: list[type] = field(default_factory=list)  # the class of each leaf
     signal_outputs: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)  # (leaf, output names)
 
@@ -88,7 +93,7 @@ def _leaves(model: Model, prefix: str, leaves: list[Component], paths: list[str]
     children = model.children
     if not any(issubclass(t, Model) for t in set(map(type, children.values()))):
         leaves.extend(children.values())
-        paths.extend([prefix + name for name in children])
+        paths.extend([prefix + name for name in children] if prefix else children)  # ("" + name is name)
         return
     for name, child in children.items():
         if isinstance(child, Model):
@@ -126,18 +131,19 @@ def flatten(root: Model) -> Flat:
     flat = Flat(leaves, paths)
     flat.types = types = list(map(type, leaves))
     junction_types = {t for t in set(types) if issubclass(t, Junction)}
-    flat.is_junction = [t in junction_types for t in types]
+    flat.junction_mask = np.fromiter(map(junction_types.__contains__, types), dtype=bool, count=len(types))
+    flat.is_junction = flat.junction_mask.tolist()
     flat.specs = _port_specs(leaves, types)
-    pos_of, pid0, inputs = _power_ports(flat)
-    tails, heads = _bonds(flat, models, pos_of, pid0)
+    positions, pid0, inputs = _power_ports(flat)
+    tails, heads = _bonds(flat, models, positions, pid0)
     _join_ends(flat, tails, heads, inputs)
     _infer_domains(flat)
     return flat
 
 
-def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tuple[int, tuple[str, ...]]]]:
+def _power_ports(flat: Flat) -> tuple[_Positions, np.ndarray, list[tuple[int, tuple[str, ...]]]]:
     """Number the power ports: consecutive per leaf, in the order of its specs, so a port's id is its
-    leaf's first id (``pid0``) plus its position among the leaf's power ports (``pos_of[leaf][name]``),
+    leaf's first id (``pid0``) plus its position among the leaf's power ports (:class:`_Positions`),
     from one table per spec tuple (shared by the instances of a class) or, for junctions (all of whose
     ports are power ports), one table of the bond positions b1, b2, ... Sets ``pid_leaf``, ``pid_name``,
     ``pid_declared`` with ``declared_names`` and ``signal_outputs``; returns the tables, the first ids and
@@ -146,36 +152,38 @@ def _power_ports(flat: Flat) -> tuple[list[dict[str, int]], np.ndarray, list[tup
     What a spec tuple gives (positions, port names, declared domains, signals) is worked out once per
     tuple; per leaf only references to it are kept (per port, lists of 800,000 specs and their domains
     held 13 MiB of a 100,000-cell compile)."""
-    # per spec tuple: power-port positions, power-port names, their declared domains, signal inputs, outputs
-    tables: dict[int, tuple[dict[str, int], tuple[str, ...], tuple[Any, ...], tuple[str, ...], tuple[str, ...]]] = {}
-    junction_table: dict[str, int] = {}
-    pos_of: list[dict[str, int]] = []
-    names_of: list[tuple[str, ...]] = []
-    domains_of: list[tuple[Any, ...]] = []
-    inputs: list[tuple[int, tuple[str, ...]]] = []  # leaves with signal inputs
-    outputs = flat.signal_outputs
-    for i, (specs, j) in enumerate(zip(flat.specs, flat.is_junction)):
-        entry = tables.get(id(specs) + j)  # (ids are even: + 1 keeps a junction's apart)
-        if entry is None:
-            entry = tables[id(specs) + j] = _spec_table(flat, i, specs, j, junction_table)
-        pos_of.append(entry[0])
-        names_of.append(entry[1])
-        domains_of.append(entry[2])
-        if entry[3]:
-            inputs.append((i, entry[3]))
-        if entry[4]:
-            outputs.append((i, entry[4]))
     n_leaves = len(flat.leaves)
-    counts = np.fromiter(map(len, names_of), dtype=np.int64, count=n_leaves)
+    # each leaf's spec tuple by identity (+ 1 for a junction's: ids are even), numbered; the tables are made
+    # in the order of their first leaf (a junction without bonds is reported at the first)
+    keys = np.fromiter(map(id, flat.specs), dtype=np.uint64, count=n_leaves)
+    keys += flat.junction_mask
+    _, first, code = np.unique(keys, return_index=True, return_inverse=True)
+    junction_table: dict[str, int] = {}
+    entries: list[Any] = [None] * len(first)
+    for c in np.argsort(first).tolist():
+        i = int(first[c])
+        entries[c] = _spec_table(flat, i, flat.specs[i], flat.is_junction[i], junction_table)
+    code = code.reshape(-1)
+    codes = code.tolist()
+    counts = np.array([len(e[1]) for e in entries], dtype=np.int64)[code] if n_leaves else np.zeros(0, np.int64)
     pid0 = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if n_leaves else np.zeros(0, np.int64)
     flat.pid_leaf = np.repeat(np.arange(n_leaves, dtype=np.int64), counts)
-    flat.pid_name.extend(chain.from_iterable(names_of))
-    flat.declared_names = sorted({d for e in tables.values() for d in e[2] if d is not None})
+    flat.pid_name.extend(chain.from_iterable(map([e[1] for e in entries].__getitem__, codes)))
+    flat.declared_names = sorted({d for e in entries for d in e[2] if d is not None})
     code_of: dict[Any, int] = {d: k for k, d in enumerate(flat.declared_names)}
     code_of[None] = -1
-    flat.pid_declared = np.fromiter(map(code_of.__getitem__, chain.from_iterable(domains_of)), dtype=np.int64,
+    declared = [tuple(map(code_of.__getitem__, e[2])) for e in entries]
+    flat.pid_declared = np.fromiter(chain.from_iterable(map(declared.__getitem__, codes)), dtype=np.int64,
                                     count=len(flat.pid_leaf))
-    return pos_of, pid0, inputs
+    # the few leaves with signal inputs or outputs, in leaf order
+    inputs = [(i, entries[codes[i]][3]) for i in _leaves_with([bool(e[3]) for e in entries], code)]
+    flat.signal_outputs.extend((i, entries[codes[i]][4]) for i in _leaves_with([bool(e[4]) for e in entries], code))
+    return _Positions(code, [e[0] for e in entries]), pid0, inputs
+
+
+def _leaves_with(flags: list[bool], code: np.ndarray) -> list[int]:
+    """The leaves whose spec tuple's flag is set (``flags`` by code), ascending."""
+    return np.flatnonzero(np.asarray(flags, dtype=bool)[code]).tolist() if any(flags) else []
 
 
 def _spec_table(flat: Flat, i: int, specs: tuple, junction: bool, junction_table: dict[str, int]
@@ -196,6 +204,20 @@ def _spec_table(flat: Flat, i: int, specs: tuple, junction: bool, junction_table
             tuple([sp_.name for sp_ in specs if sp_.kind == "signal" and sp_.direction == "out"]))
 
 
+class _Positions:
+    """A power port's position among its leaf's power ports, from the leaf's spec tuple's table (port name
+    -> position) found by the tuple's code: the codes are few, so looking the tables up by them makes no
+    Python int per bond end (leaf indices would: 25 MiB of short-lived ints at 100,000 RC cells)."""
+
+    def __init__(self, code: np.ndarray, tables: list[dict[str, int]]):
+        self.code, self.tables = code, tables
+
+    def __call__(self, leaves: np.ndarray, names: list[str]) -> np.ndarray:
+        """The position of port ``names[k]`` of leaf ``leaves[k]``, each k."""
+        tables = map(self.tables.__getitem__, self.code[leaves].tolist())
+        return np.fromiter(map(getitem, tables, names), dtype=np.int64, count=len(names))
+
+
 class _LeafIndex:
     """A leaf's index from its object's id: a sorted array searched (a dict of 40,000 ids costs more)."""
 
@@ -213,7 +235,7 @@ class _LeafIndex:
         return self.order[at], found
 
 
-def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: np.ndarray
+def _bonds(flat: Flat, models: list[Model], positions: _Positions, pid0: np.ndarray
            ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The power-port ids of every bond's tail and head, model by model in connection order (an end at a
     word model's exposed port resolved to the leaf port behind it); the signal links go to
@@ -240,18 +262,16 @@ def _bonds(flat: Flat, models: list[Model], pos_of: list[dict[str, int]], pid0: 
             keep = np.ones(len(ia), dtype=bool)
             keep[links] = False
             ia, ib = ia[keep], ib[keep]
-            na, nb = list(compress(na, keep.tolist())), list(compress(nb, keep.tolist()))
+            if len(links) <= _FEW_LINKS:  # (a few links among many bonds: dropped in place, not copied)
+                for k in reversed(links):
+                    del na[k], nb[k]
+            else:
+                na, nb = list(compress(na, keep.tolist())), list(compress(nb, keep.tolist()))
         # a port's id: its leaf's first id plus its position among the leaf's power ports (small ints, which
         # Python does not allocate: lists of 400,000 large ones held 30 MiB of a 100,000-cell compile)
-        tails.append(pid0_a[ia] + np.fromiter(map(_position, map(pos_of.__getitem__, ia.tolist()), na),
-                                              dtype=np.int64, count=len(na)))
-        heads.append(pid0_a[ib] + np.fromiter(map(_position, map(pos_of.__getitem__, ib.tolist()), nb),
-                                              dtype=np.int64, count=len(nb)))
+        tails.append(pid0_a[ia] + positions(ia, na))
+        heads.append(pid0_a[ib] + positions(ib, nb))
     return tails, heads
-
-
-def _position(table: dict[str, int], name: str) -> int:
-    return table[name]
 
 
 def _resolve_ends(model: Model, leaf_index: _LeafIndex, *ends: tuple[list, list, list, np.ndarray]
@@ -316,7 +336,7 @@ def _infer_domains(flat: Flat) -> None:
         pl = flat.pid_leaf
         same = np.r_[False, pl[1:] == pl[:-1]]
         first = np.maximum.accumulate(np.where(same, 0, np.arange(n)))
-        join = same & np.asarray(flat.is_junction, dtype=bool)[pl]
+        join = same & flat.junction_mask[pl]
         tails = np.concatenate([tails, np.flatnonzero(join)])
         heads = np.concatenate([heads, first[join]])
     graph = sp.coo_matrix((np.ones(len(tails), dtype=np.int8), (tails, heads)), shape=(n, n))

@@ -12,6 +12,8 @@ their declared bounds), the modes, and the initial values and units of the insta
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import repeat
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -95,7 +97,7 @@ def _by_type(flat: Flat, leaf_pid0: np.ndarray) -> dict[Any, list[int]]:
     # instances of a class without structural options that share its effects and port tuple share a
     # list, found by identities (one dict lookup per instance)
     shared: dict[tuple[type, int, int], list[int]] = {}
-    for i in np.flatnonzero(~np.asarray(flat.is_junction, dtype=bool)).tolist():
+    for i in np.flatnonzero(~flat.junction_mask).tolist():
         comp = leaves[i]
         cls, specs_i, effects = type(comp), specs_of[i], comp.active_effects
         members = shared.get((cls, id(effects), id(specs_i)))
@@ -206,6 +208,9 @@ class _PortUnits:
         return tuple(self.flat.domain_of(self.pids[sp_.name][j]).name for sp_ in self.power)
 
 
+_VALUES = attrgetter("values")
+
+
 def _values(flat: Flat, proto: Component, kernel: Kernel, members: list[int], units: _PortUnits,
             unit_cache: dict[Any, str]) -> tuple[np.ndarray, np.ndarray]:
     """(P, y_own): the parameter values, (len(params), N), and the initial values and guesses of the own
@@ -224,7 +229,8 @@ def _values(flat: Flat, proto: Component, kernel: Kernel, members: list[int], un
                      dtype=float).reshape(len(decls_s), 1).repeat(N, axis=1)
     row_of = {d.name: r for r, d in enumerate(decls_s)}
     prow_of = {n_: r for r, n_ in enumerate(kernel.params)}
-    given = [leaves[i].values for i in members]
+    # (C-level maps over the instances: a large model has 100,000 of a type)
+    given = list(map(_VALUES, map(leaves.__getitem__, members)))
     convert: set[int] = set()
     for vname in set().union(*given):
         if vname in prow_of:
@@ -233,8 +239,8 @@ def _values(flat: Flat, proto: Component, kernel: Kernel, members: list[int], un
             target, r = y_own, row_of[vname]
         else:
             continue  # a mode
-        raws = [v.get(vname, _ABSENT) for v in given]
-        is_float = np.array([isinstance(x, float) for x in raws], dtype=bool)
+        raws = list(map(dict.get, given, repeat(vname), repeat(_ABSENT)))
+        is_float = np.fromiter(map(isinstance, raws, repeat(float)), dtype=bool, count=len(raws))
         if is_float.all():
             target[r] = raws
             continue
@@ -310,6 +316,8 @@ def _own_units(flat: Flat, proto: Component, members: list[int], units: _PortUni
                       for d in decls_s]
     if len(members) > 1 and units.power and any("{" in d.unit for d in decls_s):
         codes = np.stack([flat.pid_domain_code[units.pids[sp_.name]] for sp_ in units.power])
+        if (codes == codes[:, :1]).all():  # one domain for all (the common case, far cheaper than unique)
+            return own_units
         kinds_u, which = np.unique(codes, axis=1, return_inverse=True)
         if kinds_u.shape[1] > 1:
             first_of = [int(np.flatnonzero(which.reshape(-1) == k)[0]) for k in range(kinds_u.shape[1])]
