@@ -21,10 +21,10 @@ equations) and the assembly (their index arrays and the junction rows) give, so 
 
 from __future__ import annotations
 
-import gc
 import time
 from typing import Any
 
+from ..collector import collector_paused
 from ..components import Component
 from ..models import Model
 from .aliases import join_aliases
@@ -53,13 +53,7 @@ def compile_model(root: Model | Component, *, eliminate: bool | str = "auto") ->
     :class:`~bondflow.units.UnitError`, or :class:`StructuralError` (singular,
     index above two) with the components named.
     """
-    # The compile makes a few small containers per component (keys, tuples, lists) and frees almost none
-    # until it ends: the cyclic garbage collector's passes over the growing heap find nothing to free and
-    # took about a fifth of the compile time of a 10,000-stage RC ladder (benchmarks/compile_scaling.py),
-    # so it is paused meanwhile (reference counting still frees what is dropped) and restored after.
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
+    with collector_paused():
         times = _Times()
         flat = times("flatten", flatten, _as_model(root))
         ports = times("aliases", join_aliases, flat)
@@ -71,9 +65,6 @@ def compile_model(root: Model | Component, *, eliminate: bool | str = "auto") ->
         from .eliminate import choose_elimination
 
         return times("elimination", choose_elimination, dae, eliminate)
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 class _Times:

@@ -12,12 +12,12 @@ caused it.
 
 from __future__ import annotations
 
-import gc
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from .. import plugins
+from ..collector import collector_paused
 from ..components import Component, ModelError, did_you_mean
 from ..junctions import Junction, One, Zero
 from ..models import Model
@@ -618,14 +618,8 @@ class Builder:
                                       f"{', '.join(sorted(scope.offered)) or 'no effects'}")
 
     def build(self) -> Built:
-        # many small objects: the cyclic collector would rescan them all again and again (superlinear)
-        enabled = gc.isenabled()
-        gc.disable()
-        try:
+        with collector_paused():
             return self._build()
-        finally:
-            if enabled:
-                gc.enable()
 
     def _build(self) -> Built:
         root = Model(self.spec.name if self.spec.name.isidentifier() else None)

@@ -9,13 +9,13 @@ errors through the same :class:`SceneError`.
 
 from __future__ import annotations
 
-import gc
 import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+from ..collector import collector_paused
 from ..components import did_you_mean
 from .lines import LineMap, Path
 
@@ -479,16 +479,8 @@ def _duplicate(text: str, line: int, msg: str) -> str:
 
 def parse_scene(text: str, file: str = "<scene>", default_name: str = "scene") -> SceneSpec:
     """Parse and shape-check scene text; ``file`` names it in errors."""
-    # tomllib's tables and the checked specifications are many small objects that live on: the cyclic
-    # garbage collector's passes over them find nothing to free and took 60 % of the shape check of a
-    # 10,000-cell flat scene (0.25 s of 0.4), so it is paused meanwhile (as the builder does)
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
+    with collector_paused():  # (tomllib's tables and the checked specifications: many small objects)
         return _parse_scene(text, file, default_name)
-    finally:
-        if enabled:
-            gc.enable()
 
 
 def _parse_scene(text: str, file: str, default_name: str) -> SceneSpec:
