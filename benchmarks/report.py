@@ -497,8 +497,9 @@ def ladder_targets(scal: dict[str, Any]) -> list[tuple[str, str, str, str]]:
                    f"bond, against the floor's whole {f['total']:.2f} s (the solve: {p['solve']:.2f} s)")
         elif name == "scene/python":
             fig = f"RC ladder N = {n:,}: flat scene / Python API, total"
-            why = (f"reading the file {sc['read']:.2f} s (tomllib, shape check) and constructing the model "
-                   f"{sc['build']:.2f} s, against the Python API's build {p['build']:.2f} s")
+            parse = f"tomllib's parse alone {sc['parse']:.2f} s" if sc.get("parse") else "tomllib"
+            why = (f"reading the file {sc['read']:.2f} s ({parse}; the shape check) and constructing the model "
+                   f"{sc['build']:.2f} s, against the Python API's whole {p['total']:.2f} s")
         else:
             fig = f"RC ladder N = {n:,}: peak RSS growth / floor's, default compile"
             why = (f"{p['rss_growth']:.0f} MiB against {f['rss_growth']:.0f} MiB: the model's and the compile's "
@@ -665,7 +666,9 @@ def scaling_section(scal: dict[str, Any], plots: bool = True) -> list[str]:
             out.append(f"- **{n:,} cells**: Python API build {p['build']:.3f} s, compile {p['compile']:.3f} s, "
                        f"solve {p['solve']:.3f} s ({p['steps']:.0f} steps; the floor {f['total']:.3f} s, "
                        f"{f['steps']:.0f} steps)"
-                       + (f"; flat scene read {sc['read']:.3f} s, construct {sc['build']:.3f} s, compile "
+                       + (f"; flat scene read {sc['read']:.3f} s"
+                          + (f" (tomllib's parse alone {sc['parse']:.3f} s)" if sc.get("parse") else "")
+                          + f", construct {sc['build']:.3f} s, compile "
                           f"{sc['compile']:.3f} s, solve {sc['solve']:.3f} s" if sc.get("total") else "") + ".")
     bgt = [p for p in scal.get("bondgraphtools", []) if p.get("total") is not None]
     if bgt:

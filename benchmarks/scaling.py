@@ -54,12 +54,14 @@ import sys
 import tempfile
 import textwrap
 import time
+import tomllib
 from pathlib import Path
 from typing import Any
 from collections.abc import Callable
 
 from .timing import Job, Policy, Runner, machine, now, paired_ratios, round_order
 
+from bondflow.collector import collector_paused
 from bondflow.compile import kernels
 from bondflow_testset import RCLadder
 from bondflow_testset.rc_ladder_bond_graph import rc_ladder_model
@@ -192,7 +194,14 @@ def _scene(n: int) -> dict[str, Any]:
         result = scene.run()
         v1 = float(result["c1.port.e"][-1])
         total = time.perf_counter() - t0
-    return {"total": total, "read": scene.read_s, "build": scene.construct_s, "compile": scene.compile_s,
+        # tomllib's share of the read: the same text parsed again after the timed run, as the read parses it
+        # (the collector paused)
+        text = path.read_text()
+        with collector_paused():
+            t0 = time.perf_counter()
+            tomllib.loads(text)
+            parse = time.perf_counter() - t0
+    return {"total": total, "read": scene.read_s, "parse": parse, "build": scene.construct_s, "compile": scene.compile_s,
             "solve": result.solve_s, "v1": v1, "steps": int(result.results.stats["steps"]),
             "unknowns": int(scene.dae.n), "success": result.status == "success"}
 
@@ -328,7 +337,7 @@ def run(sizes: tuple[int, ...] = SIZES, rounds: dict[int, int] | None = None, lo
 
 
 # ----- the figures of a record -----------------------------------------------------------------------
-KEYS = ("total", "build", "compile", "solve", "read", "rss_growth", "unknowns", "steps")
+KEYS = ("total", "build", "compile", "solve", "read", "parse", "rss_growth", "unknowns", "steps")
 
 
 def _median(runs: list[dict[str, Any]], key: str) -> float | None:
