@@ -360,12 +360,16 @@ class DaskExecutor(Executor):
             self._close()
 
     def _close(self) -> None:
+        """Close the client this executor made, and the LocalCluster it started on a thread of its own
+        (``closing``): the sweep returns while the workers shut down (0.2-0.3 s), and the interpreter waits
+        for the thread before it exits."""
         own = getattr(self, "_own", None)
         if own is not None:
             self._own = None
             own[0].close()
             if own[1] is not None:
-                own[1].close()
+                self.closing = threading.Thread(target=own[1].close, name="bondflow-dask-close")
+                self.closing.start()
 
 
 def make_executor(name: str | None, workers: int | None = None, scheduler: str | None = None,

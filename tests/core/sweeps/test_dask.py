@@ -51,3 +51,32 @@ def test_the_command_on_a_scheduler_address(cluster, tmp_path, capsys):
     assert code == 0 and f"on dask on {cluster.scheduler_address}" in text
     rows = (out / "sweep.csv").read_text().splitlines()
     assert len(rows) == 5 and all(",success," in r for r in rows[1:])
+
+
+@pytest.mark.filterwarnings("ignore:Port 8787 is already in use")  # (the module's cluster has it)
+def test_a_sweep_starts_its_own_local_cluster_with_bondflows_worker_settings_and_closes_it(monkeypatch):
+    """Without a scheduler or client the sweep starts a LocalCluster of ``workers`` single-threaded workers
+    under DASK_WORKER_CONFIG (no profiler, the event loop's checks once a second), and closes it after (on a
+    thread of its own)."""
+    import dask
+
+    from bondflow.sweeps.executors import DASK_WORKER_CONFIG, DaskExecutor
+
+    made = []
+
+    class Recorded(distributed.LocalCluster):
+        def __init__(self, *args, **kwargs):
+            made.append(({k: dask.config.get(k) for k in DASK_WORKER_CONFIG}, kwargs))
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(distributed, "LocalCluster", Recorded)
+    serial = scenes.load(MOTOR).sweep(VARY, executor="serial", summary=SUMMARY, batch="off")
+    ex = DaskExecutor(workers=2)
+    res = scenes.load(MOTOR).sweep(VARY, executor=ex, summary=SUMMARY, batch="off")
+    assert res.counts == {"success": 12} and res.executor == "dask on a LocalCluster (2 workers)"
+    np.testing.assert_allclose(res.summary, serial.summary, rtol=2e-5)
+    (config, kwargs), cluster = made
+    assert config == DASK_WORKER_CONFIG and kwargs["n_workers"] == 2 and kwargs["threads_per_worker"] == 1
+    ex.closing.join(timeout=30)  # (closed on a thread of its own while the sweep returned)
+    assert cluster.status.name == "closed"
