@@ -68,7 +68,7 @@ class Built:
     effects: dict[str, list[str]] = field(default_factory=dict)
 
 
-_JUNCTION, _PLAIN, _OTHER = "junction", (), "other"
+_JUNCTION, _PLAIN, _OTHER = "junction", "plain", "other"
 
 
 def _leaf_kind(cls: type) -> Any:
@@ -408,16 +408,8 @@ class Builder:
             b = power_end(children, conn.b)
             if b is None:
                 b = self.endpoint(model, conn.b, conn, "power", where)
-            if not isinstance(a, Junction):
-                key = (id(a.owner), a.name)
-                if key in used:
-                    self.claim(used, a, conn.a, conn.path, "bonded")  # (raises)
-                used[key] = conn
-            if not isinstance(b, Junction):
-                key = (id(b.owner), b.name)
-                if key in used:
-                    self.claim(used, b, conn.b, conn.path, "bonded")  # (raises)
-                used[key] = conn
+            self.claim(used, a, conn.a, conn, "bonded")
+            self.claim(used, b, conn.b, conn, "bonded")
             try:
                 connect(a, b)
             except ModelError:
@@ -434,22 +426,21 @@ class Builder:
             self.claim(used, b, conn.b, conn.path, "linked")
             self.connect(model, a, b, conn, where)
 
-    def claim(self, used: dict[tuple[int, str], Path | Connection], end: Any, text: str, path: Path,
+    def claim(self, used: dict[tuple[int, str], Path | Connection], end: Any, text: str, at: Path | Connection,
               verb: str) -> None:
-        """Note that ``end`` is taken (at ``path``); raise if it already was (``used``: where it was, a path
-        or the bond of the fast loop of :meth:`fill`)."""
+        """Note that ``end`` is taken at ``at`` (a path, or a bond, whose path is made only for an error); raise
+        if it already was (``used``: where)."""
         if isinstance(end, Junction):
             return
         key = (id(end.owner), end.name)
         if key in used:
-            first = used[key]
-            first = first.path if isinstance(first, Connection) else first
+            first, path = (x.path if isinstance(x, Connection) else x for x in (used[key], at))
             raise self.err(path, f"port {text} is {verb} twice (first at line {self.src.line(first)}); a port "
                                  f"carries one bond: join three or more ports with a junction or a node "
                                  f"([connections] nodes = {{ n1 = [...] }})" if verb == "bonded" else
                            f"signal input {text} is linked twice (first at line {self.src.line(first)}); an "
                            f"input takes one signal")
-        used[key] = path
+        used[key] = at
 
     def connect(self, model: Model, a: Any, b: Any, conn: Connection, where: str) -> None:
         try:
