@@ -66,6 +66,13 @@ CONSTRAINT = 2  # equation class: a constraint to differentiate once
 
 KIND_NAMES = {DIFFERENTIAL: "differential", ALGEBRAIC: "algebraic", INDEX2: "index-2"}
 
+#: Highest BDF order, the bound of ``max_order`` (BDF6 and above are not zero-stable; Brenan, Campbell &
+#: Petzold 1996, 5.1).
+MAX_ORDER = 5
+#: The error filter is applied at most this many times (``error_filter`` as a number of passes;
+#: docs/solver.md, "Error filter").
+MAX_FILTER_PASSES = 8
+
 
 @dataclass
 class EventAction:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .dae import MAX_FILTER_PASSES, MAX_ORDER
 from .units import UnitError, to_si
 
 #: The most output times a run may ask for (points, interval or times): each is a row of every
@@ -201,7 +202,7 @@ def simulation_settings(t_end: Any, *, t0: float = 0.0, n: int | None = None, **
                 raise SettingError(key, f"{key} must be positive, got {value!r}")
             kw[key] = step
         elif key == "max_order":
-            kw[key] = _integer(value, key, 1, 5)
+            kw[key] = _integer(value, key, 1, MAX_ORDER)
         elif key in ("max_steps", "chatter_count"):
             kw[key] = _integer(value, key, 1)
         elif key == "index2":
@@ -211,7 +212,7 @@ def simulation_settings(t_end: Any, *, t0: float = 0.0, n: int | None = None, **
         elif key in ("initialize", "dense_output"):
             kw[key] = _choice(value, key, (True, False))
         elif key == "error_filter":  # (or the number of times it is applied)
-            kw[key] = (_integer(value, key, 1, 3) if type(value) is int
+            kw[key] = (_integer(value, key, 1, MAX_FILTER_PASSES) if type(value) is int
                        else _choice(value, key, (None, True, False, "auto")))
         elif key in ("progress", "on_step"):
             if value is not None and not isinstance(value, Callable):

@@ -8,6 +8,7 @@ from bondflow.dae import DIFFERENTIAL, DAEBase
 
 from bondflow.solver import solve
 from bondflow.solver.bdf import BDF, OK
+from bondflow.solver.vectors import filtered_rows
 
 from .problems import Oscillator
 
@@ -124,22 +125,34 @@ def test_auto_filter_stays_off_where_the_error_test_passes(rtol):
 
 def test_error_filter_takes_only_true_false_auto_or_a_number_of_passes():
     dae = Oscillator(w=1.0, with_energy=False)
-    for bad in ("on", 4, 1.5):
+    for bad in ("on", 9, 1.5):
         with pytest.raises(ValueError, match="error_filter must be True, False, 'auto' or the number of filter passes"):
             BDF(dae, 0.0, dae.y0, dae.yp0, 1.0, error_filter=bad)
 
 
-def test_the_filter_applied_twice_is_its_square():
-    """P^2 v = P (P v): two passes of the filter on the same matrix."""
+@pytest.mark.parametrize("passes", [2, 5])
+def test_the_filter_applied_p_times_is_its_power(passes):
+    """P^p v = P (P (... P v)): p passes of the filter on the same matrix."""
     dae = Oscillator(w=3.0)
     runs = {}
-    for passes in (1, 2):
-        b = BDF(dae, 0.0, dae.y0, dae.yp0, 10.0, rtol=1e-6, atol=1e-8, error_filter=passes)
+    for p in (1, passes):
+        b = BDF(dae, 0.0, dae.y0, dae.yp0, 10.0, rtol=1e-6, atol=1e-8, error_filter=p)
         for _ in range(30):
             assert b.step() == 0
-        runs[passes] = b
-    b1, b2 = runs[1], runs[2]
+        runs[p] = b
+    b1, bp = runs[1], runs[passes]
     v = np.random.default_rng(1).standard_normal((3, dae.n))
-    b2.lin, b2._jyp, b2._matrix_cj = b1.lin, b1._jyp, b1._matrix_cj  # (the same matrix for both)
-    np.testing.assert_allclose(b2._filter(v), b1._filter(b1._filter(v)), rtol=1e-12, atol=1e-14)
-    assert b1.filter_passes == 1 and b2.filter_passes == 2
+    bp.lin, bp._jyp, bp._matrix_cj = b1.lin, b1._jyp, b1._matrix_cj  # (the same matrix for both)
+    once = v
+    for _ in range(passes):
+        once = b1._filter(once)
+    np.testing.assert_allclose(bp._filter(v), once, rtol=1e-12, atol=1e-14)
+    assert b1.filter_passes == 1 and bp.filter_passes == passes
+
+
+def test_the_filter_skips_the_row_of_an_order_the_step_cannot_rise_to():
+    """At the highest order allowed the order selection reads no estimate of order k + 1, so its
+    row of the history is not filtered (a solve per pass saved)."""
+    assert filtered_rows(2, 5) == [1, 2, 3]
+    assert filtered_rows(2, 2) == [1, 2]
+    assert filtered_rows(1, 1) == [1]

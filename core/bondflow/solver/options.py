@@ -8,10 +8,7 @@ from typing import Any
 
 import numpy as np
 
-#: Highest BDF order (BDF6 and above are not zero-stable; Brenan, Campbell & Petzold 1996, 5.1).
-MAX_ORDER = 5
-#: The error filter is applied at most this many times (docs/solver.md, "Error filter").
-MAX_FILTER_PASSES = 3
+from bondflow.dae import MAX_FILTER_PASSES, MAX_ORDER
 
 
 def per_variable(v: float | np.ndarray, n: int, what: str = "tolerance") -> np.ndarray:

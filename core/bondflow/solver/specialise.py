@@ -188,7 +188,7 @@ class FloatBDF(BDF):
     def _filtered_norms(self, k: int) -> tuple[float, float]:
         """With the error filter on: ||P e|| and (k > 1) ||P e + P phi_k|| in the error weights, from the
         history and correction the step's code has stored (``_p``, ``_ze``, ``_iwe``)."""
-        p, js = self._p, filtered_rows(k)
+        p, js = self._p, filtered_rows(k, self.max_order)
         e, *rows = self._filter(np.array([self._ze, *[p[j] for j in js]])).tolist()
         self._e_est = e
         self._fphil = dict(zip(js, rows))

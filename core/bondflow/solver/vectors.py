@@ -45,9 +45,10 @@ def interpolation_coefficients(dt: Any, c: Any, d: Any, k: int, psi: list[float]
     return cs, ds
 
 
-def filtered_rows(k: int) -> list[int]:
-    """The rows of phi that the order selection reads filtered at order k (k-1, k, k+1)."""
-    return [j for j in (k - 1, k, k + 1) if 1 <= j < HISTORY_ROWS]
+def filtered_rows(k: int, max_order: int) -> list[int]:
+    """The rows of phi that the order selection reads filtered at order k (k-1, k, and k+1 unless k is
+    the highest order allowed: the order cannot rise, and each filtered row costs a solve per pass)."""
+    return [j for j in (k - 1, k, k + 1) if 1 <= j < HISTORY_ROWS and j <= max_order]
 
 
 def dominant_entries(names: list[str], v: np.ndarray, iw: np.ndarray, count: int = 3) -> list[tuple[str, float]]:
@@ -363,7 +364,7 @@ class ArrayVectors:
         alpha_s), e itself where h |lambda| is small and e / (h |lambda|) for stiff components, which
         the step damps and need not resolve. Returns P e and P phi_j for the j the order selection
         reads (k-1, k, k+1), from one multi-right-hand-side solve with the current LU."""
-        js = filtered_rows(k)
+        js = filtered_rows(k, self.max_order)
         out = self._filter(np.vstack([e[None, :], self.phi[js]]))
         self._fphi = {j: out[1 + i] for i, j in enumerate(js)}
         return np.ascontiguousarray(out[0]), self._fphi

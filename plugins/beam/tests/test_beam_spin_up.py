@@ -1,12 +1,9 @@
-"""A beam spun up about a fixed axis by a prescribed angle (Kane, Ryan & Banerjee, J. Guidance 10, 1987).
+"""A beam spun up about a fixed axis by a prescribed angle (Kane, Ryan & Banerjee, J. Guidance 10, 1987;
+the model: :mod:`bondflow_beam.examples.spin_up`).
 
-A uniform beam without tip mass, clamped at the axis (L = 10 m, EA = 2.8e7 N, rho A = 1.2 kg/m,
-EI = 1.4e4 N m^2: E = 7e10 Pa, A = 4e-4 m^2, rho = 3000 kg/m^3, I = 2e-7 m^4), is driven through a
-bondflow-joint PrescribedAngle from rest to Omega = 6 rad/s by their spin-up law over Ts = 15 s, then at
-constant speed; its tip is a FreeEnd. Checks: the transverse tip deflection stays bounded (a model
-without the coupling of the axial force with bending diverges at this speed; KRB's figure peaks near
-0.57 m) and the tip stretch settles at the closed form of a bar in steady rotation,
-rho A Omega^2 L^3 / (3 EA) = 0.514 mm (u'' EA = -rho A Omega^2 x, u(0) = 0, u'(L) = 0), within 2 %.
+Checks: the transverse tip deflection stays bounded (a model without the coupling of the axial force
+with bending diverges at this speed; KRB's figure peaks near 0.57 m) and the tip stretch settles at the
+closed form of a bar in steady rotation, rho A Omega^2 L^3 / (3 EA) = 0.514 mm, within 2 %.
 
 The tolerance: the stretch is 5e-5 of the tip's 10 m radius, so positions need an absolute error well
 below it: rtol 1e-5 (1e-4 m per step on 10 m, in the direction of travel; radially the axial stiffness
@@ -18,35 +15,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bondflow import Model
 from bondflow.solver import solve
-from bondflow_beam import Beam
-from bondflow_joint import FreeEnd, Ground, PrescribedAngle
-
-L, E, A, RHO, I = 10.0, 7e10, 4e-4, 3000.0, 2e-7
-OMEGA, TS = 6.0, 15.0
-SPIN_UP = ("Omega/Ts*(t**2/2 + (Ts/(2*pi))**2*(cos(2*pi*t/Ts) - 1))*Heaviside(Ts - t, 1)"
-           " + Omega*(t - Ts/2)*Heaviside(t - Ts, 0)")
-#: rho A Omega^2 L^3 / (3 EA) [m]
-STRETCH = 1.2 * OMEGA**2 * L**3 / (3 * 2.8e7)
-
-
-def spun_beam(n: int) -> Model:
-    model = Model("krb")
-    ground = model.add("ground", Ground())
-    beam = model.add("beam", Beam(n=n, L=L, E=E, A=A, I=I, rho=RHO))
-    drive = model.add("drive", PrescribedAngle(theta=SPIN_UP, Omega=f"{OMEGA} rad/s", Ts=f"{TS} s"))
-    end = model.add("end", FreeEnd())
-    model.node(ground.port, drive.a, name="axis")
-    model.node(drive.b, beam.a, name="root")  # clamped: the root turns with the drive
-    model.node(beam.b, end.port, name="tip")
-    return model
+from bondflow_beam.examples.spin_up import L, STRETCH, TS, atol, spun_beam
 
 
 def run(n: int, rtol: float, t_end: float):
     dae = spun_beam(n).compile()
-    atol = np.array([1e-2 if u in ("m/s", "rad/s") else 1e-6 for u in dae.units])
-    res = solve(dae, t_end, rtol=rtol, atol=atol, t_eval=np.linspace(0.0, t_end, int(40 * t_end) + 1))
+    res = solve(dae, t_end, rtol=rtol, atol=atol(dae), t_eval=np.linspace(0.0, t_end, int(40 * t_end) + 1))
     assert res.status == "success", res.message
     th = res["drive.theta"]
     x, y = res[f"beam.e{n}.x2"], res[f"beam.e{n}.y2"]
