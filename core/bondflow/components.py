@@ -181,13 +181,17 @@ class State:
 
 @dataclass(frozen=True)
 class Var:
-    """An internal algebraic variable; ``guess`` seeds consistent initialisation."""
+    """An internal algebraic variable; ``guess`` seeds consistent initialisation. ``error_test=False``
+    marks a quantity derived from other unknowns, which the solver leaves out of its local error test:
+    its accuracy is theirs, and a value near 0 computed from large ones (a velocity in a moving frame)
+    would otherwise be held to atol alone."""
 
     name: str
     unit: str = ""
     guess: float = 0.0
     doc: str = ""
     effect: str | None = None
+    error_test: bool = True
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,9 @@ A DAE has n unknowns y and n equations. **What every DAE must give** (a user-wri
    dF/dy', so one Newton iteration with a matrix at the current c solves the corrector;
    ``max_order`` (default 5): the highest BDF order the model's components allow;
    ``error_filter`` (default False): the model asks for the filtered error estimate (components
-   whose undamped high-frequency modes need not be resolved); ``lookup(name)`` -> (index, sign)
+   whose undamped high-frequency modes need not be resolved); ``error_test`` (default None: every
+   unknown): a bool mask (n,), False for the unknowns the local error test leaves out (derived
+   quantities, :class:`bondflow.components.Var`); ``lookup(name)`` -> (index, sign)
    and ``derive(name, y)`` -> column: results found by names that are not columns of y (aliases,
    eliminated variables).
 11. ``fast``: a :class:`FastPaths`, the faster forms of items 5-7 that a compiled model gives for

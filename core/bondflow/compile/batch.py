@@ -41,6 +41,7 @@ class StackedMembers:
         self.names, self.units = list(dae.names), list(dae.units)
         self.kinds, self.eq_kinds, self.t0 = dae.kinds, dae.eq_kinds, float(dae.t0)
         self.max_order = dae.max_order
+        self.error_test = dae.error_test
         self.constant_jacobian = dae.constant_jacobian
         self.lookup = dae.lookup
         self.derive = getattr(dae, "derive", None)

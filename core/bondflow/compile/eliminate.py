@@ -336,6 +336,7 @@ class ReducedDAE:
         self.event_names = full.event_names
         self.max_order = full.max_order
         self.error_filter = full.error_filter
+        self.error_test = None if full.error_test is None else full.error_test[kept]
         self.constant_jacobian = full.constant_jacobian  # E is fixed by the parameters too
         self.leaves, self.paths, self.groups = full.leaves, full.paths, full.groups
         self.kinds = np.zeros(self.n, dtype=np.int8)

@@ -121,6 +121,19 @@ class Pattern:
         return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
 
 
+def _error_test(leaves: list[Component], groups: list[Group], n: int) -> np.ndarray | None:
+    """The mask (n,) of the unknowns in the local error test (False for every instance's variables
+    declared ``Var(error_test=False)``), or None when every unknown is in it."""
+    mask = None
+    for g in groups:
+        untested = {v.name for v in leaves[g.leaves[0]].active_variables() if not v.error_test}
+        rows = [j for j, lv in enumerate(g.kernel.local) if lv.kind == "var" and lv.name in untested]
+        if rows:
+            mask = np.ones(n, dtype=bool) if mask is None else mask
+            mask[g.L[rows].ravel()] = False
+    return mask
+
+
 class CompiledDAE:
     """A model compiled to F(t, y, y') = 0; the DAE protocol of :mod:`bondflow.dae`.
 
@@ -166,6 +179,9 @@ class CompiledDAE:
         #: the solver's filtered error estimate, asked for by a component: how many times the filter is
         #: applied (Component.error_filter; 0: not asked for)
         self.error_filter = max((int(type(leaves[g.leaves[0]]).error_filter) for g in groups), default=0)
+        #: the unknowns in the solver's local error test: False for the derived quantities components
+        #: declare with ``Var(error_test=False)``; None: every one
+        self.error_test = _error_test(leaves, groups, n)
         self.n_events = sum(g.kernel.n_events * g.N for g in groups)
         dirs = [np.repeat(np.array(g.kernel.event_directions, dtype=np.int8), g.N) for g in groups if g.kernel.n_events]
         self.event_directions = np.concatenate(dirs) if dirs else np.zeros(0, dtype=np.int8)

@@ -168,7 +168,6 @@ class BatchVectors:
         M, n = int(self.dae.M), self.n
         self.M = M
         self.lin = _StackedInverse()
-        self._keep = (~self.i2).astype(float) if self._exclude_i2 else np.ones(n)
         self.phi = np.zeros((HISTORY_ROWS, M, n))
         self.e = np.zeros((M, n))
         self.iw = np.zeros((M, n))
@@ -197,7 +196,7 @@ class BatchVectors:
 
     def _set_weights(self, y: np.ndarray) -> None:
         self.iw = 1.0 / (np.abs(y) * self.rtol + self.atol)
-        self._iw_err_cur = self.iw * self._keep if self._exclude_i2 else self.iw
+        self._iw_err_cur = self.iw * self._keep if self._masked else self.iw
         self._iw_newton = self.iw
 
     def _norms(self, v: np.ndarray, iw: np.ndarray) -> np.ndarray:
@@ -267,8 +266,8 @@ class BatchVectors:
     def _v_i2_weights(self, h: float, relax: bool) -> None:
         i2 = self.i2
         if not self._exclude_i2:
-            iw_err = self.iw.copy()
-            iw_err[:, i2] *= abs(h)
+            iw_err = self.iw * self._keep if self._masked else self.iw.copy()
+            iw_err[:, i2] = self.iw[:, i2] * abs(h)
             self._iw_err_cur = iw_err
         if relax:
             iw_n = self.iw.copy()

@@ -204,6 +204,16 @@ class BDF(ArrayVectors):
         self.has_i2 = bool(self.i2.any())
         #: INDEX2 variables out of the error test
         self._exclude_i2 = self.has_i2 and index2 == "exclude"
+        #: the unknowns in the error test: not the excluded INDEX2 ones, nor those the model leaves out
+        #: (``dae.error_test``); ``_masked``: some are out
+        tested = getattr(dae, "error_test", None)
+        keep = np.ones(n, dtype=bool) if tested is None else np.asarray(tested, dtype=bool).copy()
+        if keep.shape != (n,):
+            raise ValueError(f"dae.error_test must be a mask of the {n} unknowns, got shape {keep.shape}")
+        if self._exclude_i2:
+            keep &= ~self.i2
+        self._keep = keep.astype(float)
+        self._masked = not bool(keep.all())
         #: F affine with a constant Jacobian (dae.py): one Newton step with a matrix made at the
         #: current cj solves the corrector
         self._exact_newton = bool(getattr(dae, "constant_jacobian", False))

@@ -146,7 +146,7 @@ class FloatBDF(BDF):
         1 / 0); the error test's with excluded INDEX2 variables at 0."""
         iw = self._iwl = [1.0 / v if v else math.inf for v in (abs(a) * r + b for a, r, b in
                                                               zip(y, self._rtl, self._atl))]
-        self._iwe = [w * m for w, m in zip(iw, self._keepl)] if self._exclude_i2 else iw
+        self._iwe = [w * m for w, m in zip(iw, self._keepl)] if self._masked else iw
         self._iwn = iw
 
     def _v_history(self, k: int) -> np.ndarray:
@@ -517,8 +517,10 @@ class _FloatCode:
         return self.scale(t, lo, hi, "/")
 
     def i2_weights(self, t: list[str], h: str, relax: str) -> list[str]:
+        # (the error weights without the unknowns the test leaves out; the Newton weights with every one)
+        tested = self.vec("iwl[{i}] * c if m{i} else iwl[{i}] * keep[{i}]")
         scaled = self.vec("iwl[{i}] * c if m{i} else iwl[{i}]")
-        return ["if not exclude_i2:", f"    c = abs({h})", f"    iwe = {scaled}",
+        return ["if not exclude_i2:", f"    c = abs({h})", f"    iwe = {tested}",
                 f"if {relax}:", f"    c = min(abs({h}), 1.0)", f"    iwn = {scaled}", "else:", "    iwn = iwl"]
 
     def predict(self, t: list[str], k: str) -> list[str]:
@@ -597,13 +599,13 @@ class _FloatCode:
         return [*self.by_order(k, branch), f"acc = ({', '.join(f'{v}{i}' for v in 'yqe' for i in self.rn)})",
                 each("v{i} = abs(y{i}) * rtl[{i}] + atl[{i}]"),
                 f"iwl = iwn = {self.vec('1.0 / v{i} if v{i} else _inf')}",
-                f"iwe = {self.vec('iwl[{i}] * keep[{i}]')} if exclude_i2 else iwl"]
+                f"iwe = {self.vec('iwl[{i}] * keep[{i}]')} if masked else iwl"]
 
 
 def _prologue(n: int) -> list[str]:
     """The vectors into locals when ``_steps`` starts."""
     lines = ["p = self._p; res = self._res_floats; names = self.names", "rtl = self._rtl; atl = self._atl",
-             "keep = self._keepl; exclude_i2 = self._exclude_i2",
+             "keep = self._keepl; exclude_i2 = self._exclude_i2; masked = self._masked",
              f"{', '.join(f'm{i}' for i in range(n))}, = self._i2l",
              "iwl = self._iwl; iwe = self._iwe; iwn = self._iwn",
              *(f"{', '.join(f'z{j}_{i}' for i in range(n))}, = p[{j}]" for j in range(HISTORY_ROWS)), "acc = None"]

@@ -70,6 +70,8 @@ class ArrayVectors:
     i2: np.ndarray
     error_filter: bool
     _exclude_i2: bool
+    _masked: bool
+    _keep: np.ndarray
 
     # --- set-up -------------------------------------------------------------------
     def _setup_linear(self, linear_solver: str) -> None:
@@ -79,8 +81,6 @@ class ArrayVectors:
         self._dense = DenseIterationMatrix(self.dae) if self.lin.kind == "dense" else None
         self._residual = self.dae.residual
         self._small = n < LARGE_N
-        #: 1 for variables in the error test, 0 for excluded INDEX2 ones
-        self._keep = (~self.i2).astype(float) if self._exclude_i2 else np.ones(n)
         #: dF/dy' of the last matrix (for the error filter) and the cj it was made with
         self._jyp: Any = None
         self._matrix_cj = 1.0
@@ -136,13 +136,13 @@ class ArrayVectors:
         return self.phi[: k + 1]
 
     def _set_weights(self, y: np.ndarray) -> None:
-        """Error weights 1 / (rtol |y| + atol) (n,); those of the error test with excluded INDEX2
-        variables at 0."""
+        """Error weights 1 / (rtol |y| + atol) (n,); those of the error test with the unknowns it leaves
+        out (excluded INDEX2 ones, derived ones) at 0."""
         b = np.abs(y, out=self._buf)
         b *= self.rtol
         b += self.atol
         np.reciprocal(b, out=self.iw)
-        if self._exclude_i2:
+        if self._masked:
             np.multiply(self.iw, self._keep, out=self._iw_err)
             self._iw_err_cur = self._iw_err
         else:
@@ -232,6 +232,8 @@ class ArrayVectors:
         if not self._exclude_i2:
             iw_err = self._iw_err
             iw_err[:] = self.iw
+            if self._masked:
+                iw_err *= self._keep
             iw_err[self.i2] = self.iw[self.i2] * abs(h)
             self._iw_err_cur = iw_err
         if relax:

@@ -56,13 +56,19 @@ class BeamElement(Component):
     states = (*(State(n, "rad" if n.startswith("a") else "m", 0.0, "node coordinate") for n in Q_NAMES),
               *(State(n, "rad/s" if n.startswith("w") else "m/s", 0.0, "node velocity") for n in V_NAMES),
               State("Ed", "J", 0.0, "energy dissipated by structural damping", effect="damping"))
-    variables = (Var("l", "m", 1.0, "chord length"), Var("c", "", 1.0, "chord direction, cos"),
-                 Var("s", "", 0.0, "chord direction, sin"), Var("t1", "rad", 0.0, "node-1 rotation from the chord"),
-                 Var("t2", "rad", 0.0, "node-2 rotation from the chord"),
-                 Var("ul1", "m/s", 0.0, "node-1 velocity along the chord"),
-                 Var("wl1", "m/s", 0.0, "node-1 velocity across the chord"),
-                 Var("ul2", "m/s", 0.0, "node-2 velocity along the chord"),
-                 Var("wl2", "m/s", 0.0, "node-2 velocity across the chord"))
+    #: the chord quantities are derived from the node coordinates and velocities, so they are out of the
+    #: local error test: the local velocities, near 0 where the beam turns fast, would be held to atol
+    #: while the nodes they are computed from move at their full speed (the 7 N m rotating beam: a
+    #: quarter fewer steps at the same accuracy; benchmarks/notes/flexible.md)
+    variables = (Var("l", "m", 1.0, "chord length", error_test=False),
+                 Var("c", "", 1.0, "chord direction, cos", error_test=False),
+                 Var("s", "", 0.0, "chord direction, sin", error_test=False),
+                 Var("t1", "rad", 0.0, "node-1 rotation from the chord", error_test=False),
+                 Var("t2", "rad", 0.0, "node-2 rotation from the chord", error_test=False),
+                 Var("ul1", "m/s", 0.0, "node-1 velocity along the chord", error_test=False),
+                 Var("wl1", "m/s", 0.0, "node-1 velocity across the chord", error_test=False),
+                 Var("ul2", "m/s", 0.0, "node-2 velocity along the chord", error_test=False),
+                 Var("wl2", "m/s", 0.0, "node-2 velocity across the chord", error_test=False))
     effects = EFFECTS
     default_effects = ("geometric_stiffening", "rotary_inertia")
 
