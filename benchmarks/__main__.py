@@ -40,6 +40,7 @@ SPAWN_CHECK = (("robertson", "pendulum"), ("bondflow", "casadi"))
 OTHERS: tuple[tuple[str, ...], ...] = (
     ("-m", "benchmarks.flexible_problems", "--sweep"),
     ("-m", "benchmarks.flexible_problems", "--fourbar-12s"),
+    ("-m", "benchmarks.flexible_problems", "--holders"),
     ("benchmarks/example_scenes.py",),
     ("-m", "benchmarks.modes"),
     ("benchmarks/paper_examples.py",),

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -403,46 +404,115 @@ def fourbar_run(flexible: bool) -> dict[str, Any]:
             "a1": float(a1), "W": float(res["drive.W"][-1]), "success": result.status == "success"}
 
 
-def fourbar_diagnose(flexible: bool = True, error_filter: int | None = None, rtol: float | None = None,
-                     max_steps: int = 2_000_000) -> dict[str, Any]:
-    """One run of the four-bar scene over :data:`FOURBAR_T_END`, noting after every accepted step its size,
-    its order and the variable whose (filtered) local error, relative to its weight, was the largest: the one
-    that holds the step (``Stepper.limiting``). Untimed (the hook costs)."""
+def step_holders(dae: Any, t_end: float, windows: tuple[float, ...] = (), **kw: Any) -> dict[str, Any]:
+    """One run of ``dae`` to ``t_end`` (solver options ``kw``), noting after every accepted step its size, its
+    order and the variable whose (filtered) local error, relative to its weight, was the largest: the one
+    that holds the step (``Stepper.limiting``). ``windows``: times that split the run into phases, each
+    summarised alike. Untimed (the hook costs); then the cost of one residual and of one pass of the
+    error filter at the end state, the best of repeated calls [s]."""
     from collections import Counter  # noqa: PLC0415
 
     from bondflow.solver.integrator import Integrator  # noqa: PLC0415
 
-    scene = fourbar_scene(flexible, error_filter, rtol)
-    dae = scene.compile()
-    kw = scene.settings(FOURBAR_T_END)
-    t_end = kw.pop("t_end")
-    hs, ks, who = [], [], Counter()
+    ts, hs, ks, who = [], [], [], []
     box: dict[str, Any] = {}
 
     def hook(t: float, fraction: float) -> None:
         s = box["integ"].stepper
+        ts.append(t)
         hs.append(s.hold)
         ks.append(s.kold)
         lim = s.limiting(1)
-        if lim:
-            who[lim[0][0]] += 1
+        who.append(lim[0][0] if lim else "")
 
     kw.setdefault("t_eval", [t_end])
-    kw.setdefault("max_steps", max_steps)
+    kw.setdefault("max_steps", 2_000_000)
     integ = box["integ"] = Integrator(dae, t_end, progress=hook, **kw)
     t0 = time.perf_counter()
     res = integ.run()
     wall = time.perf_counter() - t0
-    st = res.stats
-    a1 = res["crank.beam.e1.a1" if flexible else "crank.theta"][-1]
-    n = max(sum(who.values()), 1)
+    st, s = res.stats, integ.stepper
+    t_arr, h_arr, who_arr = np.array(ts), np.array(hs), np.array(who)
+
+    def summary(mask: np.ndarray) -> dict[str, Any]:
+        n = int(mask.sum())
+        c = Counter(who_arr[mask].tolist())
+        return {"steps": n, "h_median": float(np.median(h_arr[mask])) if n else None,
+                "limiting": [[name, k / max(n, 1)] for name, k in c.most_common(8) if name]}
+
+    edges = (0.0, *windows, t_end)
+    phases = [{"from": a, "to": b, **summary((t_arr > a) & (t_arr <= b))} for a, b in zip(edges, edges[1:])]
+    y, yp = s.y, s.yp
+    costs = {"residual_s": _best_of(lambda: dae.residual(res.t[-1], y, yp))}
+    if s.error_filter and s._jyp is not None:
+        rows = np.vstack([s.e, s.e])
+        costs["filter_pass_s"] = _best_of(lambda: s._filter(rows)) / s.filter_passes
     orders = Counter(ks)
-    return {"flexible": flexible, "error_filter": kw.get("error_filter"), "rtol": kw["rtol"], "atol": kw["atol"],
-            "status": res.status, "steps": st["steps"], "failed_steps": st["failed_steps"], "nlu": st["nlu"],
-            "wall_hooked": wall, "a1": float(a1), "W": float(res["drive.W"][-1]),
-            "h_median": float(np.median(hs)) if hs else None, "h_max": float(np.max(hs)) if hs else None,
-            "orders": {str(k): v / len(ks) for k, v in sorted(orders.items())},
-            "limiting": [[name, c / n] for name, c in who.most_common(8)]}
+    return {**summary(np.ones(len(t_arr), dtype=bool)), "status": res.status, "t_reached": float(res.t[-1]),
+            "steps": st["steps"], "failed_steps": st["failed_steps"], "nlu": st["nlu"], "nre": st["nre"],
+            "wall_hooked": wall, "error_filter_passes": st.get("error_filter_passes"),
+            "max_order": st.get("max_order"), "h_max": float(np.max(h_arr)) if len(h_arr) else None,
+            "orders": {str(k): v / len(ks) for k, v in sorted(orders.items())}, "phases": phases, **costs,
+            "result": res}
+
+
+def _best_of(call: Any, repeats: int = 200) -> float:
+    """The best time of ``call()`` [s] over ``repeats`` calls."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        call()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def fourbar_diagnose(flexible: bool = True, error_filter: int | None = None, rtol: float | None = None,
+                     max_steps: int = 2_000_000) -> dict[str, Any]:
+    """:func:`step_holders` of the four-bar scene over :data:`FOURBAR_T_END` (``error_filter``, ``rtol``
+    instead of the scene's), with the crank angle ``a1`` and the work ``W`` at the end."""
+    scene = fourbar_scene(flexible, error_filter, rtol)
+    dae = scene.compile()
+    kw = scene.settings(FOURBAR_T_END)
+    t_end = kw.pop("t_end")
+    d = step_holders(dae, t_end, max_steps=max_steps, **kw)
+    res = d.pop("result")
+    a1 = res["crank.beam.e1.a1" if flexible else "crank.theta"][-1]
+    return {"flexible": flexible, "error_filter": error_filter, "rtol": kw["rtol"], "atol": kw["atol"], **d,
+            "a1": float(a1), "W": float(res["drive.W"][-1])}
+
+
+#: the passes of the error filter compared (:func:`filter_passes`)
+PASSES = (1, 2, 3, 4, 5, 6, 8)
+#: the rotating beam's comparison of passes: rtol, atol over :data:`FILTER_T_END`
+PASSES_BEAM = (1e-4, 1e-6)
+
+
+def filter_passes(fourbar_ref: dict[str, Any], log: Any = print) -> dict[str, Any]:
+    """Steps, LUs and accuracy against the number of passes of the error filter, one untimed run each:
+    the flexible four-bar over :data:`FOURBAR_T_END` at the scene's tolerances (crank angle ``a1`` and work
+    ``W`` at the end against ``fourbar_ref``), and the rotating beam at 7 N m over :data:`FILTER_T_END` at
+    :data:`PASSES_BEAM` (hub angle, tip x, y against the rtol 1e-7 run of :func:`filter_horizon`)."""
+    fourbar = []
+    for passes in PASSES:
+        d = fourbar_diagnose(True, passes)
+        row = {k: d[k] for k in ("error_filter", "status", "steps", "failed_steps", "nlu", "h_median", "limiting")}
+        row.update(da1=d["a1"] - fourbar_ref["a1"], dW=(d["W"] - fourbar_ref["W"]) / fourbar_ref["W"])
+        log(f"four-bar, {passes} passes: {row['steps']} steps, crank angle {row['da1']:.2e} rad, W {row['dW']:.2e}")
+        fourbar.append(row)
+    beam = []
+    ref = json.loads(FILTER_JSON.read_text())["reference"]
+    p = CompiledProblem("rotating_beam")
+    rtol, atol = PASSES_BEAM
+    for passes in (1, 2, 5):
+        res = solve(p, FILTER_T_END, rtol=rtol, atol=atol, t_eval=[FILTER_T_END], error_filter=passes,
+                    initialize=False)
+        err = float(np.max(np.abs(res.y[-1][p.indices] - np.array(ref["y"]))))
+        st = res.stats
+        beam.append({"error_filter": passes, "status": res.status, "steps": st["steps"],
+                     "failed_steps": st["failed_steps"], "nlu": st["nlu"], "error": err})
+        log(f"beam 7 N m, {passes} passes: {st['steps']} steps, error {err:.2e}")
+    return {"fourbar": fourbar, "beam": beam, "beam_rtol": rtol, "beam_atol": atol, "beam_t_end": FILTER_T_END,
+            "beam_reference_rtol": ref["rtol"]}
 
 
 def fourbar_12s(rounds: int = 3, log: Any = print) -> dict[str, Any]:
@@ -474,7 +544,7 @@ def fourbar_12s(rounds: int = 3, log: Any = print) -> dict[str, Any]:
                        "total_ratio": float(np.median(tot)) if tot else None}
     log(f"flexible/rigid solve {data['summary']['wall_ratio']:.1f} (rounds {per}), totals {tot}")
     data["diagnosis"] = []
-    for flexible, passes in ((True, 2), (True, 1), (False, None)):
+    for flexible, passes in ((True, None), (True, 1), (False, None)):
         d = fourbar_diagnose(flexible, passes)
         log(f"diagnosis flexible={flexible} passes={passes}: {d['steps']} steps, h median {d['h_median']:.3g}, "
             f"orders {d['orders']}, limiting {d['limiting'][:3]}")
@@ -483,8 +553,56 @@ def fourbar_12s(rounds: int = 3, log: Any = print) -> dict[str, Any]:
     log(f"reference rtol {FOURBAR_REF_RTOL:g}: {ref['steps']} steps, a1 {ref['a1']!r}, W {ref['W']!r}")
     data["reference"] = {k: ref[k] for k in ("rtol", "atol", "error_filter", "status", "steps", "a1", "W",
                                              "wall_hooked")}
+    data["passes"] = filter_passes(data["reference"], log)
     data.update(finished=now(), load_end=list(os.getloadavg()))
     FOURBAR_JSON.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    return data
+
+
+# ---------------------------------------------------------------------------------------
+# what holds the step in the rotating beam and in a beam spun up by a prescribed angle
+# ---------------------------------------------------------------------------------------
+HOLDERS_JSON = REPORTS / "flexible_holders.json"
+#: the spin-up's run: elements, rtol, end time [s], the times that split it into phases (the spin-up ends
+#: at 15 s, at 6 rad/s after)
+SPIN = {"n": 10, "rtol": 1e-6, "t_end": 20.0, "windows": (5.0, 10.0, 15.0)}
+
+
+def flexible_holders(log: Any = print) -> dict[str, Any]:
+    """:func:`step_holders` of the rotating beam at 7 N m over :data:`FILTER_T_END` (rtol 1e-6, atol 1e-8,
+    as in benchmarks/paper_examples.py; phases: the 2 s pulse and the free vibration after), and of the
+    10-element beam of :mod:`bondflow_beam.examples.spin_up` over :data:`SPIN` with two sets of atol: that
+    of its test (positions 1e-6, velocities 1e-2) and 1e-8 on every unknown (with one pass of the filter,
+    the beam's, and with five); the spin-up's accuracy is the mean tip stretch after the spin-up against
+    its closed form. Writes :data:`HOLDERS_JSON`."""
+    from bondflow_beam.examples.spin_up import L, STRETCH, TS, atol, spun_beam  # noqa: PLC0415
+
+    runs = []
+    p = CompiledProblem("rotating_beam")
+    d = step_holders(p, FILTER_T_END, (2.0,), rtol=1e-6, atol=1e-8, initialize=False)
+    d.pop("result")
+    runs.append({"case": "rotating beam, T0 = 7 N m", "rtol": 1e-6, "atol": "1e-8", **d})
+    log(f"beam 7 N m: {d['steps']} steps, held by {d['limiting'][:3]}")
+    n, tf = SPIN["n"], SPIN["t_end"]
+    for label, passes in (("positions 1e-6, velocities 1e-2", None), ("1e-8", None), ("1e-8", 5)):
+        dae = spun_beam(n).compile()
+        a = atol(dae) if label != "1e-8" else 1e-8
+        extra = {} if passes is None else {"error_filter": passes}
+        d = step_holders(dae, tf, SPIN["windows"], rtol=SPIN["rtol"], atol=a,
+                         t_eval=np.linspace(0.0, tf, int(40 * tf) + 1), **extra)
+        res = d.pop("result")
+        th, x, y = res["drive.theta"], res[f"beam.e{n}.x2"], res[f"beam.e{n}.y2"]
+        after = res.t > TS
+        stretch = float(np.mean(np.cos(th[after]) * x[after] + np.sin(th[after]) * y[after] - L))
+        late = d["phases"][-1]
+        revs = (late["to"] - late["from"]) * 6.0 / (2 * math.pi)
+        case = f"spin-up beam, {n} elements" + ("" if passes is None else f", {passes} filter passes")
+        runs.append({"case": case, "rtol": SPIN["rtol"], "atol": label, **d,
+                     "stretch_error": stretch / STRETCH - 1, "steps_per_rev": late["steps"] / revs})
+        log(f"{case}, atol {label}: {d['steps']} steps ({late['steps'] / revs:.0f} a revolution at 6 rad/s), "
+            f"stretch error {stretch / STRETCH - 1:.1e}, held by {late['limiting'][:3]}")
+    data = {"runs": runs, "ran_at": time.strftime("%Y-%m-%d %H:%M", time.gmtime())}
+    HOLDERS_JSON.write_text(json.dumps(data, indent=1, default=float) + "\n")
     return data
 
 
@@ -504,6 +622,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--filter-3s", action="store_true", help="the beam over 3 s with and without the filter")
     ap.add_argument("--fourbar-12s", action="store_true",
                     help="the flexible four-bar over 12 s against the rigid one, and what holds its step")
+    ap.add_argument("--holders", action="store_true",
+                    help="what holds the step in the rotating beam and in the spin-up beam (about 2 min)")
     ap.add_argument("--report", action="store_true", help="rebuild docs/benchmarks.md from the saved records")
     args = ap.parse_args(argv)
     if args.reference:
@@ -515,6 +635,8 @@ def main(argv: list[str] | None = None) -> int:
         filter_horizon()
     if args.fourbar_12s:
         fourbar_12s(rounds=args.rounds)
+    if args.holders:
+        flexible_holders()
     if args.report:
         from .report import write  # noqa: PLC0415
 

@@ -512,16 +512,19 @@ def ladder_targets(scal: dict[str, Any]) -> list[tuple[str, str, str, str]]:
 
 
 def _fourbar_figures(fb: dict[str, Any]) -> dict[str, Any]:
-    """The four-bar record's figures by name: the timed runs' medians, the diagnoses, the reference."""
+    """The four-bar record's figures by name: the timed runs' medians, the diagnoses (``scene``: with the
+    scene's passes of the error filter, ``one``: one pass), the reference."""
     s, diag = fb["summary"], {(d["flexible"], d["error_filter"]): d for d in fb["diagnosis"]}
-    two, one = diag.get((True, 2)), diag.get((True, 1))
+    scene, one = diag[(True, None)], diag.get((True, 1))
     rigid = next(d for d in fb["diagnosis"] if not d["flexible"])
     ref = fb["reference"]
+    per_step, rigid_per_step = s["flexible"]["wall"] / s["flexible"]["steps"], s["rigid"]["wall"] / s["rigid"]["steps"]
     return {"steps": s["flexible"]["steps"], "wall": s["flexible"]["wall"], "rigid_wall": s["rigid"]["wall"],
             "rigid_steps": s["rigid"]["steps"], "ratio": s["wall_ratio"], "ratio_rounds": s["wall_ratio_rounds"],
-            "total_ratio": s.get("total_ratio"), "two": two, "one": one, "rigid": rigid, "ref": ref,
+            "total_ratio": s.get("total_ratio"), "scene": scene, "one": one, "rigid": rigid, "ref": ref,
             "da1": abs(s["flexible"]["a1"] - ref["a1"]), "dW": abs(s["flexible"]["W"] - ref["W"]) / abs(ref["W"]),
-            "n": s["flexible"]["unknowns"], "n_rigid": s["rigid"]["unknowns"]}
+            "n": s["flexible"]["unknowns"], "n_rigid": s["rigid"]["unknowns"], "per_step": per_step,
+            "step_cost": per_step / rigid_per_step, "passes": scene["error_filter_passes"]}
 
 
 def _held_by(d: dict[str, Any], count: int = 3) -> str:
@@ -529,32 +532,22 @@ def _held_by(d: dict[str, Any], count: int = 3) -> str:
     return ", ".join(f"`{name}` {share:.0%}" for name, share in d["limiting"][:count])
 
 
-def _held_by_element(d: dict[str, Any]) -> list[tuple[str, float]]:
-    """The shares of the steps held by a variable of each beam element (component.beam.eK), largest first."""
-    by: dict[str, float] = {}
-    for name, share in d["limiting"]:
-        parts = name.split(".")
-        key = ".".join(parts[:3]) if len(parts) > 3 and parts[1] == "beam" else name
-        by[key] = by.get(key, 0.0) + share
-    return sorted(by.items(), key=lambda kv: -kv[1])
-
-
-def _crank_axial(d: dict[str, Any]) -> tuple[str, float]:
-    """The crank's variable that held the most steps of a run, and its share."""
-    return next(((n, v) for n, v in d["limiting"] if n.startswith("crank.")), ("-", 0.0))
+def _step_cost(f: dict[str, Any]) -> str:
+    """What a flexible step costs: its residuals and its passes of the error filter."""
+    d = f["scene"]
+    return (f"a step ({f['per_step'] * 1e6:.0f} us) makes {d['nre'] / d['steps']:.1f} residual evaluations of "
+            f"{d['residual_s'] * 1e6:.0f} us (the 11 beam elements' equations in Python floats) and "
+            f"{f['passes']} passes of the error filter of {d['filter_pass_s'] * 1e6:.0f} us (a sparse solve each)")
 
 
 def fourbar_targets(fb: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     """The flexible multibody target, measured: (figure, target, measured, verdict) rows."""
     f, t = _fourbar_figures(fb), fb["targets"]
     ok_steps, ok_wall = f["steps"] <= t["steps"], f["ratio"] <= t["wall_ratio"]
-    els = _held_by_element(f["two"])[:2]
-    why_steps = ("the rod's end rotation rates at pins A and B (" + ", ".join(f"`{k}`" for k, _ in els)
-                 + f") hold {sum(v for _, v in els):.0%} of the steps, at order 2 (the beam elements' cap): median "
-                 f"step {f['two']['h_median'] * 1e3:.2g} ms (rigid: {f['rigid']['h_median'] * 1e3:.2g} ms, order <= 5)")
-    why_wall = (f"{f['steps'] / f['rigid_steps']:.0f}x the rigid model's steps, each "
-                f"{f['wall'] / f['steps'] / (f['rigid_wall'] / f['rigid_steps']):.1f}x as costly ({f['n']} unknowns "
-                f"against {f['n_rigid']})")
+    why_steps = (f"held by {_held_by(f['scene'], 2)} at order 2 (the beam elements' cap): median step "
+                 f"{f['scene']['h_median'] * 1e3:.2g} ms")
+    why_wall = (f"{f['steps'] / f['rigid_steps']:.0f}x the rigid model's steps, each {f['step_cost']:.1f}x as "
+                f"costly ({f['n']} unknowns against {f['n_rigid']}; its section says where a step's time goes)")
     lo, hi = f["ratio_rounds"]
     return [("flexible four-bar, 12 s at rtol 1e-6: steps", f"<= {t['steps']:,}", f"{f['steps']:,}",
              "met" if ok_steps else f"**missed**: {why_steps}"),
@@ -563,38 +556,75 @@ def fourbar_targets(fb: dict[str, Any]) -> list[tuple[str, str, str, str]]:
 
 
 def fourbar_section(fb: dict[str, Any]) -> list[str]:
-    """The flexible four-bar over 12 s against its target: its setup and a paragraph of figures."""
+    """The flexible four-bar over 12 s against its target: its setup, a paragraph of figures and the table of
+    the error filter's passes."""
     f, t = _fourbar_figures(fb), fb["targets"]
     timed = [r for rs in fb["timed"].values() for r in rs]
     loads = [x for r in timed for x in (r.get("load1_start"), r.get("load1_end")) if x is not None]
-    two, one, rig = f["two"], f["one"], f["rigid"]
+    sc, rig, ref = f["scene"], f["rigid"], f["ref"]
     order5 = rig["orders"].get("5", 0.0)
-    missed = [w for w, x in (("steps", f["steps"] / t["steps"]), ("time", f["ratio"] / t["wall_ratio"])) if x > 1]
     out = ["### The flexible four-bar over 12 s", "",
            f"Setup: `{fb['scene']}` with its links flexible (crank 1, rod 6, follower 4 elements, {f['n']} unknowns, "
-           f"two passes of the error filter as the scene asks) and `{fb['rigid_scene']}` ({f['n_rigid']} unknowns), "
-           f"each `Scene.run(t_end={fb['t_end']:g})` at rtol {_tol(two['rtol'])}, atol {_tol(two['atol'])}, "
-           f"alternating in new interpreters, {fb['rounds']} rounds, medians (the rigid solve the best of a few after "
-           f"a warm-up, the flexible its first); load {min(loads):.1f}-{max(loads):.1f}. What holds the step: in "
-           "an untimed run, each accepted step's variable of largest weighted (filtered) local error.", "",
+           f"{f['passes']} passes of the error filter as the scene asks) and `{fb['rigid_scene']}` ({f['n_rigid']} "
+           f"unknowns), each `Scene.run(t_end={fb['t_end']:g})` at rtol {_tol(sc['rtol'])}, atol {_tol(sc['atol'])}, "
+           f"alternating in new interpreters, {fb['rounds']} rounds, medians; load {min(loads):.1f}-{max(loads):.1f}. Accuracy: the crank angle "
+           f"and the torque's work at {fb['t_end']:g} s against the same scene at rtol {_tol(ref['rtol'])} "
+           f"({ref['steps']:,} steps). Held by: the variable of largest weighted error, by share of the steps.", "",
            f"The flexible run takes **{f['steps']:,} steps** (target <= {t['steps']:,}) and its solve "
            f"{f['wall']:.2f} s, **{f['ratio']:.0f} times** the rigid run's {f['rigid_wall'] * 1e3:.0f} ms for "
-           f"{f['rigid_steps']:,} steps (target <= {t['wall_ratio']:g}; read, compile and solve together "
-           f"{f['total_ratio']:.0f} times). Its crank angle at {fb['t_end']:g} s is within {f['da1']:.1e} rad and "
-           f"its work within {f['dW']:.1e} (relative) of a run at rtol {_tol(f['ref']['rtol'])} "
-           f"({f['ref']['steps']:,} steps; one pass: {abs(one['a1'] - f['ref']['a1']):.1e} rad, "
-           f"{abs(one['W'] - f['ref']['W']) / abs(f['ref']['W']):.1e}). What holds the step: {_held_by(two)} of the "
-           f"steps, the rotation rates where the rod's first and last elements meet pins A and B; with one pass of "
-           f"the filter ({one['steps']:,} steps) also the crank's axial velocity (`{_crank_axial(one)[0]}`, "
-           f"{_crank_axial(one)[1]:.0%}), which the second pass damps. The beam elements cap the order at 2 (BDF "
-           f"above 2 is not A-stable): the median step is "
-           f"{two['h_median'] * 1e3:.2g} ms, the rigid model's {rig['h_median'] * 1e3:.2g} ms with {order5:.0%} of its "
-           f"steps at order 5."]
-    if missed:
-        out[-1] += (f" Missed by {f['steps'] / t['steps']:.1f}x in steps and {f['ratio'] / t['wall_ratio']:.1f}x "
-                    f"in time: the steps the rod's end rotations ask for at order 2, each "
-                    f"{f['wall'] / f['steps'] / (f['rigid_wall'] / f['rigid_steps']):.1f}x a rigid step's cost.")
+           f"{f['rigid_steps']:,} steps (target <= {t['wall_ratio']:g}). Its crank angle is within {f['da1']:.1e} rad and its work within "
+           f"{f['dW']:.1e} (relative) of the reference. The beam elements cap the order at 2 (BDF above 2 "
+           f"is not A-stable): the median step is {sc['h_median'] * 1e3:.2g} ms, the rigid "
+           f"model's {rig['h_median'] * 1e3:.2g} ms with {order5:.0%} of its steps at order 5; {_step_cost(f)}."]
+    if f["ratio"] > t["wall_ratio"]:
+        out[-1] += (f" The time is missed by {f['ratio'] / t['wall_ratio']:.1f}x: {f['steps'] / f['rigid_steps']:.0f} "
+                    f"times the steps at {f['step_cost']:.1f} times a rigid step's cost.")
+    passes = fb.get("passes")
+    if passes:
+        out += ["", "**The passes of the error filter.** Each pass divides a mode's share of the estimate by "
+                "|1 - i h omega / alpha_s| once more: resolved modes stay, those the step damps go. With one pass the "
+                "rod's end rotation rates hold the step: P maps the position errors of the short elements' "
+                "half-resolved axial modes into them. Up to five passes remove that at the same accuracy; beyond, "
+                "the crank angle's error grows:", "",
+                "| passes | steps | crank angle error [rad] | work error (relative) | held by |", "|---|---|---|---|---|"]
+        out += [f"| {r['error_filter']} | {r['steps']:,} | {abs(r['da1']):.1e} | {abs(r['dW']):.1e} | "
+                f"{_held_by(r, 1)} |" for r in passes["fourbar"]]
+        beam = passes["beam"]
+        out += ["", f"On the rotating beam at 7 N m ({passes['beam_t_end']:g} s, rtol {_tol(passes['beam_rtol'])}, "
+                f"atol {_tol(passes['beam_atol'])}; largest error of hub angle and tip against rtol "
+                f"{_tol(passes['beam_reference_rtol'])}) the half-resolved modes carry the solution: "
+                + "; ".join(f"{r['error_filter']}: {r['steps']:,} steps, {r['error']:.1e}" for r in beam)
+                + ". So the beam elements ask for one pass, the four-bar scene for five."]
     return out + [""]
+
+
+def holders_section(h: dict[str, Any]) -> list[str]:
+    """What holds the step in the rotating beam and the spin-up beam: a row a run, its last phase."""
+    out = ["### What holds the step in the rotating beam and in a spin-up", "",
+           "Setup: untimed runs (`flexible_problems.flexible_holders`): the rotating beam at 7 N m over 3 s, and "
+           "the 10-element beam of Kane, Ryan & Banerjee (J. Guidance 10, 1987: L = 10 m, spun up to 6 rad/s over "
+           "15 s by a prescribed angle, `bondflow_beam.examples.spin_up`) over 20 s. Its accuracy: the mean tip "
+           "stretch after 15 s against the closed form rho A Omega^2 L^3 / (3 EA) = 0.514 mm. \"At the end\": "
+           "the beam's free vibration from 2 s, the spin-up at 6 rad/s from 15 s.", "",
+           "| model | rtol, atol | steps | at the end: median step [ms], held by | spin-up: steps a revolution, stretch error |",
+           "|---|---|---|---|---|"]
+    for r in h["runs"]:
+        ph = r["phases"][-1]
+        spin = (f"{r['steps_per_rev']:,.0f}, {abs(r['stretch_error']):.1e}" if "stretch_error" in r else "-")
+        out.append(f"| {r['case']} | {_tol(r['rtol'])}, {r['atol']} | {r['steps']:,} | {ph['h_median'] * 1e3:.2g}, "
+                   f"{_held_by(ph, 1)} | {spin} |")
+    spins = [r for r in h["runs"] if "stretch_error" in r]
+    beam = next(r for r in h["runs"] if "stretch_error" not in r)
+    tight = [r for r in spins if r["atol"] == "1e-8"]
+    late = tight[0]["phases"][-1]
+    out += ["", "- **With its test's atol** the spin-up at full speed follows the tip's circular motion at order 2.",
+            f"- **With atol 1e-8 on every unknown** the step at full speed is held by `{late['limiting'][0][0]}`, the "
+            "rotation rate of the tip's cross-section. That is the free end's local bending mode, about 2,200 rad/s "
+            "for elements 1 m long, left in the estimate by one pass of the filter. Five passes take "
+            f"{tight[-1]['steps'] / tight[0]['steps']:.0%} of the steps for the same stretch.",
+            f"- **The 7 N m beam** spreads its steps over its node velocities (`{beam['limiting'][0][0]}` holds the "
+            f"most, {beam['limiting'][0][1]:.0%}).", ""]
+    return out
 
 
 def _tol(x: float) -> str:
@@ -702,18 +732,25 @@ def scenes_section(data: dict[str, Any]) -> list[str]:
 
 def paper_section(data: Any) -> list[str]:
     rows = data["rows"] if isinstance(data, dict) else data
-    out = ["## The source paper's examples over their whole runs", "",
-           "The rigid and flexible four-bar over a crank revolution (11 s) and the rotating beam over its 2 s torque "
-           "pulse and 1 s of free vibration, at rtol 1e-4, 1e-6, 1e-8 (atol = rtol / 100), by "
-           "`benchmarks/paper_examples.py` (accuracy measures in its docstring and in "
-           "[paper-examples.md](paper-examples.md)). One solve each in one process: the times are indicative.", ""]
+    intro = ("The rigid and flexible four-bar over a crank revolution (11 s) and the rotating beam over its 2 s torque "
+             "pulse and 1 s of free vibration, at rtol 1e-4, 1e-6, 1e-8 (atol = rtol / 100), by "
+             "`benchmarks/paper_examples.py` (accuracy measures in its docstring and in "
+             "[paper-examples.md](paper-examples.md)). One solve each in one process: the times are indicative.")
     if isinstance(data, dict):
-        out[-1] += f" Load {data.get('load_start', ['?'])[0]:.1f} at the start."
-        out += [""]
-    out += ["| example | rtol | solve [s] | steps | failed steps | accuracy |", "|---|---|---|---|---|---|"]
+        intro += f" Load {data.get('load_start', ['?'])[0]:.1f} at the start."
+    out = ["## The source paper's examples over their whole runs", "", intro, "",
+           "| example | rtol | solve [s] | steps | failed steps | accuracy |", "|---|---|---|---|---|---|"]
     out += [f"| {r['example']} | {r['rtol']:g} | {r['solve']:.2f} | {r['steps']:,} | {r['failed']:,} | "
-            f"{r['accuracy']} |" for r in rows]
+            f"{_short_accuracy(r['accuracy'])} |" for r in rows]
     return out + [""]
+
+
+def _short_accuracy(text: str) -> str:
+    """A paper example's accuracy without what every row of its example repeats (the beam's largest tip
+    deflection, the four-bar's revolutions)."""
+    import re  # noqa: PLC0415
+
+    return re.sub(r" \(max tip deflection [^)]*\)|; [0-9.]+ rev\b", "", text)
 
 
 def workprecision_md(wp: dict[str, Any], flex: dict[str, Any] | None) -> str:
@@ -782,6 +819,9 @@ def build(plots: bool = True) -> tuple[str, str | None]:
         lines += flexible_section(flex, plots)
     if fourbar:
         lines += fourbar_section(fourbar)
+    holders = _load("flexible_holders.json")
+    if holders:
+        lines += holders_section(holders)
     if scal and scal.get("summary"):
         lines += scaling_section(scal, plots)
     if scenes:

@@ -42,7 +42,7 @@ class BeamElement(Component):
     #: above 2 are unstable for them (the step collapsed to ~1e-5 s); orders 1-2 are A-stable
     max_order = 2
     #: and an error estimate filtered by the iteration matrix, so that those modes, which the A-stable
-    #: step damps, do not hold the step down to their period (a scene may ask for two passes: see
+    #: step damps, do not hold the step down to their period (a scene may ask for more passes: see
     #: docs/solver.md, "Error filter")
     error_filter = 1
     parameters = (Param("E", "Pa", 2.1e11, "Young's modulus", bounds=">0"),
