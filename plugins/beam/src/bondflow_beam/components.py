@@ -58,8 +58,7 @@ class BeamElement(Component):
               State("Ed", "J", 0.0, "energy dissipated by structural damping", effect="damping"))
     #: the chord quantities are derived from the node coordinates and velocities, so they are out of the
     #: local error test: the local velocities, near 0 where the beam turns fast, would be held to atol
-    #: while the nodes they are computed from move at their full speed (the 7 N m rotating beam: a
-    #: quarter fewer steps at the same accuracy; benchmarks/notes/flexible.md)
+    #: while the nodes they are computed from move at their full speed (benchmarks/notes/flexible.md)
     variables = (Var("l", "m", 1.0, "chord length", error_test=False),
                  Var("c", "", 1.0, "chord direction, cos", error_test=False),
                  Var("s", "", 0.0, "chord direction, sin", error_test=False),
