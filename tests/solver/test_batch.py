@@ -15,6 +15,7 @@ from bondflow.solver import bdf, solve
 from bondflow.solver.batch import BatchBDF, BatchVectors, batchable, consistent_batch, solve_batch
 from bondflow.solver.initial import consistent_values
 from bondflow.solver.vectors import ArrayVectors
+from tests.core.compile.test_error_test import _circuit
 
 ROOT = Path(__file__).resolve().parents[2]
 MOTOR = ROOT / "examples" / "dc_motor.toml"
@@ -186,3 +187,30 @@ record = ["c1.q", "c2.q"]
     np.testing.assert_allclose(batched.summary, alone.summary, rtol=1e-5)
     R = np.linspace(1e3, 2e3, 6)
     np.testing.assert_allclose(batched["final(c1.q)"], 1e-6 * (1 - np.exp(-10e-3 / (R * 3e-6))), rtol=1e-4)
+
+
+def test_a_batch_leaves_the_unknowns_its_model_leaves_out_of_the_error_test():
+    """A model whose mask (``error_test``) leaves out a derived quantity: the batch's error weights are 0
+    there and its members match their separate runs, which leave it out too."""
+    dae = _circuit(inductors=1).compile()  # (one inductor: index 1, as consistent_batch needs)
+    assert dae.error_test is not None and not dae.error_test.all()
+    values = [1.0, 2.0]
+    P = []
+    for L in values:
+        dae.set_param("l0.L", L)
+        P.append([g.P.copy() for g in dae.groups])
+    dae.set_param("l0.L", 1.0)
+    b = StackedMembers(dae, P)
+    assert b.error_test is dae.error_test
+    s = BatchBDF(b, 0.0, np.tile(dae.y0, (2, 1)), np.tile(dae.yp0, (2, 1)), 1.0, rtol=1e-6, atol=1e-8)
+    assert s._masked and np.all(s._iw_err_cur[:, ~dae.error_test] == 0.0)
+    rtol, atol = np.full(dae.n, 1e-6), np.full(dae.n, 1e-8)
+    Y0, Yp0, ok = consistent_batch(b, 0.0, np.tile(dae.y0, (2, 1)), np.tile(dae.yp0, (2, 1)), rtol, atol)
+    i = dae.lookup("l0.i")[0]
+    res = solve_batch(b, 5.0, Y0, Yp0, t_eval=[5.0], rtol=1e-6, atol=1e-8, keep=[i])
+    assert res.status == ["success", "success"]
+    for m, L in enumerate(values):
+        dae.set_param("l0.L", L)
+        own = solve(dae, 5.0, rtol=1e-6, atol=1e-8, t_eval=[5.0])
+        np.testing.assert_allclose(res.y[-1, m, 0], own["l0.i"][-1], rtol=1e-4)
+    dae.set_param("l0.L", 1.0)

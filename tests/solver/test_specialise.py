@@ -43,10 +43,19 @@ def _close_counts(a: int, b: int) -> bool:
     return abs(a - b) <= max(2, 0.02 * max(a, b))
 
 
+def _masked_pendulum() -> Pendulum:
+    """The pendulum with its x-velocity left out of the error test (``error_test``)."""
+    p = Pendulum()
+    p.error_test = np.array([True, True, False, True, True])
+    return p
+
+
 CASES = {
     "oscillator": (lambda: Oscillator(w=2.0), 10.0, {"rtol": 1e-6, "atol": 1e-8}),
     "pendulum, INDEX2 excluded": (Pendulum, 3.0, {"rtol": 1e-5, "atol": 1e-6}),
     "pendulum, INDEX2 scaled by h": (Pendulum, 3.0, {"rtol": 1e-5, "atol": 1e-6, "index2": "scale"}),
+    "pendulum, a mask, INDEX2 excluded": (_masked_pendulum, 3.0, {"rtol": 1e-5, "atol": 1e-6}),
+    "pendulum, a mask, INDEX2 scaled by h": (_masked_pendulum, 3.0, {"rtol": 1e-5, "atol": 1e-6, "index2": "scale"}),
     "oscillator, filtered estimate": (lambda: Oscillator(w=2.0), 10.0, {"rtol": 1e-6, "atol": 1e-8,
                                                                        "error_filter": True}),
     "transistor (n = 8)": (Transistor, 0.01, {"rtol": 1e-5, "atol": 1e-6}),
