@@ -40,7 +40,9 @@ def test_dask_equals_serial_and_sends_the_model_once_per_worker(client, batch):
     res = scenes.load(MOTOR).sweep(VARY, executor="dask", client=client, summary=SUMMARY, batch=batch)
     assert res.counts == {"success": 12}
     np.testing.assert_allclose(res.summary, serial.summary, rtol=2e-5)
-    assert len(set(res.pids)) == 2 and set(res.loads) == {1}
+    # each worker that ran members loaded the model once (which workers dask gives 12 small members to
+    # depends on the machine's load: on a busy one, one worker may take them all)
+    assert 1 <= len(set(res.pids)) <= 2 and set(res.loads) == {1}
 
 
 def test_the_command_on_a_scheduler_address(cluster, tmp_path, capsys):

@@ -26,7 +26,9 @@ def test_processes_equal_serial_and_load_the_model_once_per_worker(serial, batch
     res = scenes.load(MOTOR).sweep(VARY, executor="processes", workers=2, summary=SUMMARY, batch=batch)
     assert res.counts == {"success": 12} and res.executor == "processes (2 workers)"
     np.testing.assert_allclose(res.summary, serial.summary, rtol=2e-5)
-    assert len(set(res.pids)) == 2 and set(res.loads) == {1}  # two processes, each unpickled the context once
+    # each worker process that ran members unpickled the context once (on a busy machine one of the two may
+    # take all 12)
+    assert 1 <= len(set(res.pids)) <= 2 and set(res.loads) == {1}
     assert set(res.stepper) == ({"batch"} if batch == "on" else {"specialised"})
 
 
