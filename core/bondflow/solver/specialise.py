@@ -143,7 +143,7 @@ class FloatBDF(BDF):
 
     def _set_weights(self, y: list[float]) -> None:
         """The weights 1 / (rtol |y| + atol) as lists (an infinite weight where both are 0, as numpy's
-        1 / 0); the error test's with excluded INDEX2 variables at 0."""
+        1 / 0); the error test's with the unknowns it leaves out (excluded INDEX2, masked) at 0."""
         iw = self._iwl = [1.0 / v if v else math.inf for v in (abs(a) * r + b for a, r, b in
                                                               zip(y, self._rtl, self._atl))]
         self._iwe = [w * m for w, m in zip(iw, self._keepl)] if self._masked else iw
