@@ -51,6 +51,7 @@ except ImportError:  # pragma: no cover
 
 from bondflow.solver import solve  # noqa: E402
 from bondflow.solver.initial import consistent_init  # noqa: E402
+from bondflow.solver.vectors import filtered_rows  # noqa: E402
 from bondflow_testset import Reference  # noqa: E402
 
 REPORTS = Path(__file__).resolve().parent / "reports"
@@ -445,7 +446,8 @@ def step_holders(dae: Any, t_end: float, windows: tuple[float, ...] = (), **kw: 
     y, yp = s.y, s.yp
     costs = {"residual_s": _best_of(lambda: dae.residual(res.t[-1], y, yp))}
     if s.error_filter and s._jyp is not None:
-        rows = np.vstack([s.e, s.e])
+        # (the rows a step filters at its last order: the estimate and the history rows order selection reads)
+        rows = np.vstack([s.e, *s.phi[filtered_rows(s.kold, s.max_order)]])
         costs["filter_pass_s"] = _best_of(lambda: s._filter(rows)) / s.filter_passes
     orders = Counter(ks)
     return {**summary(np.ones(len(t_arr), dtype=bool)), "status": res.status, "t_reached": float(res.t[-1]),
